@@ -1,0 +1,336 @@
+"""Compiled Dormand-Prince 8(5,3) integrator with slack/taut event location.
+
+This is scipy's ``solve_ivp(method="DOP853")`` algorithm, step for step: the same Butcher tableau
+(imported from ``scipy.integrate._ivp.dop853_coefficients``), the same error norm, step-size
+controller (safety 0.9, factors 0.2..10, exponent -1/8) and initial-step heuristic (Hairer,
+Norsett & Wanner, Sec. II.4), and the same 7th-order dense output. It is rewritten here only so
+that the whole loop runs compiled (numba) around the model's right-hand side; the tests compare
+it with ``solve_ivp`` on the same problem.
+
+Events: after every accepted step, the slack functions of all tethers are compared with their
+values at the start of the step. On a sign change the earliest root is bracketed and bisected on
+the dense-output polynomial, the state there becomes the new initial state and integration restarts
+from it. The kink of the unilateral tension law is thus never inside a step, and every transition
+is recorded (``theta``, tether, direction).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from .dynamics import slack_functions, state_derivative
+
+_NS = _dop.N_STAGES  # 12
+_A = np.ascontiguousarray(_dop.A)  # (16, 16), rows 13..15 are the dense-output stages
+_B = np.ascontiguousarray(_dop.B)
+_C = np.ascontiguousarray(_dop.C)
+_E3 = np.ascontiguousarray(_dop.E3)
+_E5 = np.ascontiguousarray(_dop.E5)
+_D = np.ascontiguousarray(_dop.D)  # (4, 16)
+
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERROR_EXPONENT = -1.0 / 8.0
+
+#: status codes returned by :func:`integrate`
+STATUS_OK = 0
+STATUS_MAX_STEPS = 1
+STATUS_STEP_TOO_SMALL = 2
+STATUS_NOT_FINITE = 3
+
+STATUS_MESSAGES = {
+    STATUS_OK: "the integration reached the end of the interval",
+    STATUS_MAX_STEPS: "the maximum number of steps was reached",
+    STATUS_STEP_TOO_SMALL: "the required step size fell below round-off (the state may have become "
+    "singular, e.g. the subsatellite reached an attachment point)",
+    STATUS_NOT_FINITE: "the right-hand side was not finite at the initial state",
+}
+
+
+@njit(cache=True, error_model="numpy")
+def _rms(v, scale):
+    s = 0.0
+    for i in range(v.size):
+        q = v[i] / scale[i]
+        s += q * q
+    return math.sqrt(s / v.size)
+
+
+@njit(cache=True, error_model="numpy")
+def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, ureel):
+    n = y0.size
+    scale = atol + np.abs(y0) * rtol
+    d0 = _rms(y0, scale)
+    d1 = _rms(f0, scale)
+    interval = abs(t_bound - t0)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, interval)
+    y1 = y0 + h0 * f0
+    f1 = np.empty(n)
+    state_derivative(t0 + h0, y1, f1, P, delta, eta, kreel, ureel)
+    d2 = _rms(f1 - f0, scale) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / 8.0)
+    return min(100.0 * h0, h1, interval)
+
+
+@njit(cache=True, error_model="numpy")
+def _combine(y, h, K, coeffs, s, out):
+    """``out = y + h * sum_{r < s} coeffs[r] K[r]``, skipping the tableau's zeros."""
+    n = y.size
+    for i in range(n):
+        out[i] = y[i]
+    for r in range(s):
+        c = h * coeffs[r]
+        if c != 0.0:
+            for i in range(n):
+                out[i] += c * K[r, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, ureel):
+    n = y.size
+    for i in range(n):
+        K[0, i] = f[i]
+    for s in range(1, _NS):
+        _combine(y, h, K, _A[s], s, ytmp)
+        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, ureel)
+    _combine(y, h, K, _B, _NS, ynew)
+    state_derivative(t + h, ynew, K[_NS], P, delta, eta, kreel, ureel)
+
+
+@njit(cache=True, error_model="numpy")
+def _error_norm(K, h, y, ynew, rtol, atol):
+    n = y.size
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(n):
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        a5 = 0.0
+        a3 = 0.0
+        for r in range(_NS + 1):
+            a5 += K[r, i] * _E5[r]
+            a3 += K[r, i] * _E3[r]
+        a5 /= sc
+        a3 /= sc
+        e5 += a5 * a5
+        e3 += a3 * a3
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, kreel, ureel):
+    n = y_old.size
+    for s in range(_NS + 1, 16):
+        _combine(y_old, h, K, _A[s], s, ytmp)
+        state_derivative(t_old + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, ureel)
+    for i in range(n):
+        dy = y_new[i] - y_old[i]
+        F[0, i] = dy
+        F[1, i] = h * f_old[i] - dy
+        F[2, i] = 2.0 * dy - h * (f_new[i] + f_old[i])
+        for q in range(4):
+            acc = 0.0
+            for r in range(16):
+                acc += _D[q, r] * K[r, i]
+            F[3 + q, i] = h * acc
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_eval(t, t_old, h, y_old, F, out):
+    x = (t - t_old) / h
+    n = y_old.size
+    for i in range(n):
+        acc = 0.0
+        for k in range(7):
+            acc += F[6 - k, i]
+            if k % 2 == 0:
+                acc *= x
+            else:
+                acc *= 1.0 - x
+        out[i] = acc + y_old[i]
+
+
+@njit(cache=True, error_model="numpy")
+def integrate(y0, t0, t1, h_abs, t_eval, rtol, atol, max_steps, P, delta, eta, kreel, ureel):
+    """Integrate the model from ``t0`` to ``t1`` with event location.
+
+    Parameters
+    ----------
+    y0 : ndarray
+        Initial state (see :mod:`tethercontrol.dynamics`).
+    t0, t1 : float
+        Interval of orbit angle, ``t1 > t0``.
+    h_abs : float
+        First step to try; ``<= 0`` selects it automatically.
+    t_eval : ndarray
+        Increasing output points inside ``[t0, t1]``.
+    rtol, atol : float
+        Tolerances as in ``solve_ivp``.
+    max_steps : int
+        Budget of accepted steps.
+    P, delta, eta, kreel, ureel : ndarray
+        Model parameters (:func:`tethercontrol.dynamics.state_derivative`).
+
+    Returns
+    -------
+    status, t, y, h_abs, y_eval, ev_theta, ev_tether, ev_direction, nfev, nsteps
+        ``t``/``y`` are where the integration stopped, ``h_abs`` the next step size to try,
+        ``ev_direction`` +1 for slack -> taut, -1 for taut -> slack.
+    """
+    n = y0.size
+    n_t = P.shape[0]
+    K = np.empty((16, n))
+    F = np.empty((7, n))
+    y = y0.copy()
+    f = np.empty(n)
+    ynew = np.empty(n)
+    ytmp = np.empty(n)
+    yev = np.empty(n)
+    g_old = np.empty(n_t)
+    g_new = np.empty(n_t)
+    g_tmp = np.empty(n_t)
+    y_eval = np.empty((t_eval.size, n))
+    ev_theta = []
+    ev_tether = []
+    ev_direction = []
+
+    t = t0
+    state_derivative(t, y, f, P, delta, eta, kreel, ureel)
+    nfev = 1
+    for i in range(n):
+        if not math.isfinite(f[i]):
+            return (STATUS_NOT_FINITE, t, y, h_abs, y_eval, np.array(ev_theta),
+                    np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
+                    nfev, 0)
+    if h_abs <= 0.0:
+        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, ureel)
+        nfev += 1
+    slack_functions(y, g_old, P, eta, kreel, ureel)
+
+    i_eval = 0
+    while i_eval < t_eval.size and t_eval[i_eval] <= t0:
+        y_eval[i_eval] = y
+        i_eval += 1
+
+    status = STATUS_OK
+    nsteps = 0
+    while t < t1:
+        if nsteps >= max_steps:
+            status = STATUS_MAX_STEPS
+            break
+        min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
+        if h_abs < min_step:
+            h_abs = min_step
+        accepted = False
+        rejected = False
+        h = h_abs
+        t_new = t
+        while not accepted:
+            if h_abs < min_step:
+                status = STATUS_STEP_TOO_SMALL
+                break
+            t_new = t + h_abs
+            if t_new > t1:
+                t_new = t1
+            h = t_new - t
+            h_abs = h
+            _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, ureel)
+            nfev += _NS
+            err = _error_norm(K, h, y, ynew, rtol, atol)
+            if err < 1.0:
+                if err == 0.0:
+                    factor = MAX_FACTOR
+                else:
+                    factor = min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                accepted = True
+            else:
+                # a NaN error (singular state) also lands here and shrinks the step
+                if math.isfinite(err):
+                    h_abs *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+                else:
+                    h_abs *= MIN_FACTOR
+                rejected = True
+        if status != STATUS_OK:
+            break
+        nsteps += 1
+
+        slack_functions(ynew, g_new, P, eta, kreel, ureel)
+        have_dense = False
+        j_event = -1
+        t_event = t_new
+        for j in range(n_t):
+            if (g_old[j] > 0.0) != (g_new[j] > 0.0):
+                if not have_dense:
+                    _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
+                                        P, delta, eta, kreel, ureel)
+                    nfev += 3
+                    have_dense = True
+                # bisection on the interpolant; keep the end on the new side of the transition
+                a = t
+                b = t_new
+                new_side = g_new[j] > 0.0
+                for _ in range(200):
+                    m = 0.5 * (a + b)
+                    if m <= a or m >= b:
+                        break
+                    _dense_eval(m, t, h, y, F, ytmp)
+                    slack_functions(ytmp, g_tmp, P, eta, kreel, ureel)
+                    if (g_tmp[j] > 0.0) == new_side:
+                        b = m
+                    else:
+                        a = m
+                if b < t_event:
+                    t_event = b
+                    j_event = j
+
+        t_stop = t_new if j_event < 0 else t_event
+        while i_eval < t_eval.size and t_eval[i_eval] <= t_stop:
+            te = t_eval[i_eval]
+            if te == t_new:
+                y_eval[i_eval] = ynew
+            else:
+                if not have_dense:
+                    _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
+                                        P, delta, eta, kreel, ureel)
+                    nfev += 3
+                    have_dense = True
+                _dense_eval(te, t, h, y, F, y_eval[i_eval])
+            i_eval += 1
+
+        if j_event >= 0:
+            _dense_eval(t_event, t, h, y, F, yev)
+            ev_theta.append(t_event)
+            ev_tether.append(j_event)
+            ev_direction.append(1 if g_new[j_event] > 0.0 else -1)
+            t = t_event
+            y[:] = yev
+            state_derivative(t, y, f, P, delta, eta, kreel, ureel)
+            nfev += 1
+            slack_functions(y, g_old, P, eta, kreel, ureel)
+            # the bisection kept the new side; make it exact against round-off in the restart
+            g_old[j_event] = 1.0 if g_new[j_event] > 0.0 else -1.0
+        else:
+            t = t_new
+            y[:] = ynew
+            f[:] = K[_NS]
+            g_old[:] = g_new
+
+    return (status, t, y, h_abs, y_eval, np.array(ev_theta, dtype=np.float64),
+            np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
+            nfev, nsteps)

@@ -1,0 +1,74 @@
+"""Nondimensionalization: the one boundary between the SI world and the nondimensional core.
+
+Following the paper (Eq. 10), the independent variable is the orbit angle ``theta = Omega t``,
+lengths are divided by a reference length ``L_ref`` and forces by ``m Omega^2 L_ref``.
+The reference length is the largest unstretched tether length at ``theta = 0`` (for the paper's
+cases, where all tethers have the same initial length, this is the paper's choice: "the initial
+unstretched value of L").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """Reference quantities of the nondimensional model.
+
+    Parameters
+    ----------
+    length_ref_m : float
+        Reference length ``L_ref`` [m].
+    orbital_rate_rad_s : float
+        Orbital rate ``Omega`` [rad/s].
+    mass_kg : float
+        Subsatellite mass ``m`` [kg].
+    """
+
+    length_ref_m: float
+    orbital_rate_rad_s: float
+    mass_kg: float
+
+    @property
+    def force_ref_n(self) -> float:
+        """Force unit ``m Omega^2 L_ref`` [N]."""
+        return self.mass_kg * self.orbital_rate_rad_s**2 * self.length_ref_m
+
+    @property
+    def time_ref_s(self) -> float:
+        """Time unit ``1 / Omega`` [s] (one radian of orbit angle)."""
+        return 1.0 / self.orbital_rate_rad_s
+
+    @property
+    def energy_ref_j(self) -> float:
+        """Energy unit ``m Omega^2 L_ref^2`` [J]."""
+        return self.force_ref_n * self.length_ref_m
+
+    # SI -> nondimensional
+    def length(self, length_m):
+        return length_m / self.length_ref_m
+
+    def force(self, force_n):
+        return force_n / self.force_ref_n
+
+    def theta(self, time_s):
+        return time_s * self.orbital_rate_rad_s
+
+    def length_rate(self, rate_m_s):
+        """Length rate [m/s] -> d(l)/d(theta)."""
+        return rate_m_s / (self.length_ref_m * self.orbital_rate_rad_s)
+
+    # nondimensional -> SI
+    def length_m(self, length):
+        return length * self.length_ref_m
+
+    def force_n(self, force):
+        return force * self.force_ref_n
+
+    def time_s(self, theta):
+        return theta / self.orbital_rate_rad_s
+
+    def length_rate_m_s(self, rate):
+        """d(l)/d(theta) -> length rate [m/s]."""
+        return rate * self.length_ref_m * self.orbital_rate_rad_s

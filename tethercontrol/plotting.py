@@ -1,0 +1,119 @@
+"""Time-history plots of a :class:`~tethercontrol.simulation.SimulationResult`.
+
+Figures are built with :class:`matplotlib.figure.Figure` (no pyplot state, no GUI backend needed);
+save them with ``fig.savefig(path)``. The horizontal axis is the orbit angle in orbits
+(``theta / 2 pi``), as the paper's figures plot against the orbit angle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .errors import ConfigurationError
+
+
+def _orbits(result):
+    return result.theta / (2.0 * math.pi)
+
+
+def steady_tension_n(result) -> float:
+    """The paper's steady-state total tension ``3 m Omega^2 L`` [N] at the run's mean length."""
+    s = result.system
+    return 3.0 * s.subsatellite.mass_kg * s.orbit.rate_rad_s**2 * float(np.mean(result.length_m))
+
+
+def plot_tension(result, ax, tether: int | None = None, label: str | None = None, **kw):
+    """Tension [N] against orbits on ``ax`` (the paper's Figs. 2, 3 and 5).
+
+    ``tether=None`` plots the total tension with the paper's steady value ``3 m Omega^2 L``
+    (dotted); ``tether=j`` (from 1) plots tether ``j`` with its share ``3 m Omega^2 L / N``.
+    """
+    x = _orbits(result)
+    n = result.n_tethers
+    s = result.system
+    # the paper's steady-state tension at the current length (a curve during retrieval)
+    t_ss = 3.0 * s.subsatellite.mass_kg * s.orbit.rate_rad_s**2 * result.length_m
+    if tether is None:
+        y = result.tension_n.sum(axis=1)
+        ref, ref_label = t_ss, "3 m Ω² L"
+        label = label or ("total" if n > 1 else "tension")
+    else:
+        if not 1 <= tether <= n:
+            raise ConfigurationError(f"tether must be in 1..{n}, got {tether!r}")
+        y = result.tension_n[:, tether - 1]
+        ref, ref_label = t_ss / n, f"3 m Ω² L / {n}"
+        label = label or f"tether {tether}"
+    kw.setdefault("lw", 0.6)
+    ax.plot(x, y, label=label, **kw)
+    if np.ptp(result.length_m) < 1e-3 * np.mean(result.length_m):
+        ref_label += f" = {np.mean(ref):.3g} N"
+    ax.plot(x, ref, ls=":", color="0.2", lw=1.2, label=ref_label)
+    ax.set_xlabel("orbit angle θ / 2π [orbits]")
+    ax.set_ylabel("tension [N]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    return ax
+
+
+def _tension_panels(result, axes):
+    """Total tension, then one panel per tether, on the given axes."""
+    plot_tension(result, axes[0], color="k")
+    for j in range(1, len(axes)):
+        plot_tension(result, axes[j], tether=j, color=f"C{j - 1}")
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+
+
+def plot_pitch(result, ax, label: str | None = None, **kw):
+    """Pitch angle [deg] against orbits on ``ax`` (the paper's Fig. 4)."""
+    ax.plot(_orbits(result), np.degrees(result.alpha_rad), label=label or result.system.name, **kw)
+    ax.set_xlabel("orbit angle θ / 2π [orbits]")
+    ax.set_ylabel("pitch α [deg]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return ax
+
+
+def plot_result(result, kind: str = "overview") -> Figure:
+    """A figure of ``result``.
+
+    Parameters
+    ----------
+    kind : {"overview", "tension", "pitch"}
+        ``overview``: tensions, pitch and roll, and distance ``L``, stacked. ``tension``: the
+        tensions alone. ``pitch``: pitch alone.
+    """
+    n = result.n_tethers
+    tension_rows = 1 + (n if n > 1 else 0)
+    if kind == "tension":
+        fig = Figure(figsize=(9, 2.4 * tension_rows + 0.6), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(tension_rows, 1, sharex=True))
+        _tension_panels(result, axes)
+    elif kind == "pitch":
+        fig = Figure(figsize=(9, 4), layout="constrained")
+        plot_pitch(result, fig.add_subplot())
+    elif kind == "overview":
+        fig = Figure(figsize=(9, 2.3 * (tension_rows + 2) + 0.6), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(tension_rows + 2, 1, sharex=True))
+        _tension_panels(result, axes[:tension_rows])
+        ax2, ax3 = axes[tension_rows:]
+        x = _orbits(result)
+        ax2.plot(x, np.degrees(result.alpha_rad), lw=0.8, label="pitch α")
+        ax2.plot(x, np.degrees(result.gamma_rad), lw=0.8, label="roll γ")
+        ax2.set_ylabel("angle [deg]")
+        ax2.grid(True, alpha=0.3)
+        ax2.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+        ax3.plot(x, result.length_m, lw=0.8, color="C2", label="distance L")
+        ax3.set_ylabel("L [m]")
+        ax3.set_xlabel("orbit angle θ / 2π [orbits]")
+        ax3.grid(True, alpha=0.3)
+        ax3.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+        for ax in axes[:-1]:
+            ax.set_xlabel("")
+    else:
+        raise ConfigurationError(f"kind must be 'overview', 'tension' or 'pitch', got {kind!r}")
+    fig.suptitle(f"{result.system.name}: {result.theta[-1] / (2 * math.pi):.3g} orbits")
+    return fig

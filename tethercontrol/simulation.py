@@ -42,20 +42,31 @@ class Problem:
         return self.P.shape[0]
 
 
-def equilibrium_length_m(system: System, alpha_rad: float = 0.0, gamma_rad: float = 0.0) -> float:
-    """Static distance ``L`` [m] at a fixed attitude with the initial unstretched lengths.
+def equilibrium_length_m(
+    system: System,
+    alpha_rad: float = 0.0,
+    gamma_rad: float = 0.0,
+    alpha_dtheta: float = 0.0,
+    gamma_dtheta: float = 0.0,
+) -> float:
+    """Distance ``L`` [m] at which the tethers balance the radial load, at a fixed attitude.
 
-    Solves, along the line of sight ``u(alpha, gamma)``, the balance of the tether forces with
-    the gravity-gradient and centrifugal force ``l (3 u_y^2 - u_x^2)`` (velocities zero). At
-    ``alpha = gamma = 0`` with a single tether this gives the paper's steady-state tension
-    ``3 m Omega^2 L``.
+    Solves, along the line of sight ``u(alpha, gamma)`` and with the initial unstretched lengths,
+    ``l [(1 + alpha')^2 cos^2 gamma + gamma'^2 + 3 cos^2 alpha cos^2 gamma - 1] = sum_j lambda_j
+    (r - p_j).u / l_j`` (the paper's Eq. 13 with ``l'' = 0``). With the rates at their default 0 this
+    is the static stretch (used for ``initial.length_m = "equilibrium"``); at ``alpha = gamma = 0``
+    with a single tether it gives the paper's steady-state tension ``3 m Omega^2 L``. Passing the
+    initial rates gives the length that also carries their centrifugal load, which starts the run
+    without exciting the longitudinal elastic mode.
     """
     sc = system.scaling
     P = np.array([t.attachment_m for t in system.tethers]) / sc.length_ref_m
     delta = np.array([t.axial_stiffness_n for t in system.tethers]) / sc.force_ref_n
     l0 = np.array([t.length_m for t in system.tethers]) / sc.length_ref_m
     u = kinematics.position(alpha_rad, gamma_rad, 1.0)
-    field_coeff = 3.0 * u[1] ** 2 - u[0] ** 2
+    cg2 = math.cos(gamma_rad) ** 2
+    field_coeff = ((1.0 + alpha_dtheta) ** 2 * cg2 + gamma_dtheta**2
+                   + 3.0 * math.cos(alpha_rad) ** 2 * cg2 - 1.0)
     if field_coeff <= 0.0:
         raise ConfigurationError(
             f"initial attitude alpha={alpha_rad!r}, gamma={gamma_rad!r} rad has no static length: "

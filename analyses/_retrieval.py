@@ -1,0 +1,26 @@
+"""Runs shared by the retrieval figures (4 and 5): each preset as specified and with a matched start."""
+
+from __future__ import annotations
+
+from tethercontrol import case, load_case, simulate
+
+
+def matched_start_overrides(name: str) -> list[str]:
+    """``--set`` overrides that start a retrieval preset moving with its reel.
+
+    The presets start with dL/dt = 0 (as the issue specifies) while the reel already runs at
+    dL0/dtheta = -K L0; the tether then takes up the difference with a jerk. Starting at
+    dL/dt = -K Omega L(0) removes that jerk.
+    """
+    s = case(name)
+    from tethercontrol.simulation import equilibrium_length_m
+
+    ini = s.initial
+    length = equilibrium_length_m(s, ini.alpha_rad, ini.gamma_rad)
+    rate = -s.reel.rate_constant * s.orbit.rate_rad_s * length
+    return [f"initial.length_rate_m_s={rate!r}"]
+
+
+def run_pair(name: str, orbits: float, points_per_orbit: int, matched: bool):
+    system = load_case(name, matched_start_overrides(name)) if matched else case(name)
+    return simulate(system, orbits=orbits, points_per_orbit=points_per_orbit)

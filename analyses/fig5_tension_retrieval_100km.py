@@ -1,0 +1,122 @@
+"""Paper Fig. 5: tension during exponential retrieval from 100 km (K = 0.2), single against two.
+
+Paper statements: the initial behaviour is similar, except that the single tether carries twice
+the tension of each of the two tethers; the load is shared more or less evenly by the two tethers;
+for very small lengths each tether becomes alternately slack and taut, as at 1 km.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from tethercontrol.plotting import plot_tension
+
+from ._common import cli, fmt
+from ._retrieval import run_pair
+
+STEM = "fig5_tension_retrieval_100km"
+#: "initial behaviour": the first tenth of an orbit
+EARLY_ORBITS = 0.1
+
+
+def run(orbits: float = 1.5, points_per_orbit: int = 2000):
+    """Simulate both retrieval cases from 100 km, as specified and with a matched start."""
+    m = {"orbits": orbits}
+    runs = {}
+    for matched in (False, True):
+        tag = "matched" if matched else "preset"
+        for kind in ("single", "two"):
+            r = run_pair(f"paper-retrieval-100km-{kind}", orbits, points_per_orbit, matched)
+            runs[tag, kind] = r
+        single, two = runs[tag, "single"], runs[tag, "two"]
+        early = single.theta <= 2 * math.pi * EARLY_ORBITS
+        m[f"{tag}_early_single_n"] = float(single.tension_n[early].sum(axis=1).mean())
+        m[f"{tag}_early_two_per_tether_n"] = two.tension_n[early].mean(axis=0).tolist()
+        t1, t2 = two.tension_n.mean(axis=0)
+        m[f"{tag}_two_share_ratio"] = float(t1 / t2)
+        m[f"{tag}_two_max_share_imbalance"] = float(
+            np.max(np.abs(two.tension_n[:, 0] - two.tension_n[:, 1]))
+            / np.max(two.tension_n.sum(axis=1)))
+        for kind, r in (("single", single), ("two", two)):
+            m[f"{tag}_{kind}_slack_events"] = len(r.events)
+            first = next((e for e in r.events if e["kind"] == "slack"), None)
+            m[f"{tag}_{kind}_first_slack_theta"] = first["theta"] if first else float("nan")
+            if first:
+                k = int(np.searchsorted(r.theta, first["theta"]))
+                m[f"{tag}_{kind}_first_slack_length_m"] = float(r.length_m[min(k, r.theta.size - 1)])
+            else:
+                m[f"{tag}_{kind}_first_slack_length_m"] = float("nan")
+        m["final_unstretched_length_m"] = float(two.unstretched_length_m[-1, 0])
+
+    fig = Figure(figsize=(14, 8), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    for row, (tag, start) in enumerate((("preset", "presets, dL/dt = 0 at θ = 0"),
+                                        ("matched", "matched start, dL/dt = -K Ω L"))):
+        plot_tension(runs[tag, "single"], axes[row, 0], color="k", label="single tether")
+        axes[row, 0].set_title(f"{'ac'[row]}) single tether ({start})")
+        two = runs[tag, "two"]
+        ax = axes[row, 1]
+        plot_tension(two, ax, tether=1, color="C0")
+        ax.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1",
+                label="tether 2")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+        ax.set_title(f"{'bd'[row]}) two tethers, per tether ({start})")
+    for ax in axes[0]:
+        ax.set_xlabel("")
+    fig.suptitle(f"Fig. 5 reproduced: tension during exponential retrieval from 100 km (K = 0.2), "
+                 f"{orbits:g} orbits")
+    return m, {"tension": fig}
+
+
+def note(m) -> str:
+    rows = []
+    for tag, label in (("preset", "preset (dL/dt = 0 at start)"), ("matched", "matched start")):
+        e1, e2 = m[f"{tag}_early_two_per_tether_n"]
+        rows.append(
+            f"| {label} | {fmt(m[f'{tag}_early_single_n'], 4)} | {fmt(e1, 4)} / {fmt(e2, 4)} "
+            f"| {fmt(m[f'{tag}_early_single_n'] / ((e1 + e2) / 2), 4)} "
+            f"| {fmt(m[f'{tag}_two_share_ratio'], 4)} "
+            f"| {m[f'{tag}_single_slack_events']} / {m[f'{tag}_two_slack_events']} "
+            f"| {fmt(m[f'{tag}_two_first_slack_length_m'], 4)} m |"
+        )
+    table = "\n".join(rows)
+    return f"""# Fig. 5: tension during exponential retrieval from 100 km (K = 0.2)
+
+Reproduced by `python -m analyses.fig5_tension_retrieval_100km` ({m['orbits']:g} orbits; the
+unstretched length falls from 100 km to {fmt(m['final_unstretched_length_m'], 4)} m). Figure:
+`{STEM}_tension.png`. Presets `paper-retrieval-100km-single` and `paper-retrieval-100km-two`.
+
+| start | single-tether tension, first {EARLY_ORBITS:g} orbit [N] | two tethers, each [N] | ratio (paper: 2) | mean T1/T2 (paper: about 1) | slack/taut events single / two | L at the first two-tether slack |
+|---|---|---|---|---|---|---|
+{table}
+
+Reading. As in the paper, the initial behaviour of the two systems is alike, with the single tether
+carrying twice the tension of each of the two tethers, and the two tethers share the load evenly
+(mean ratio near 1) as long as both are taut: at these lengths the 10 m between the attachment
+points changes the two tether lengths by only c α, a few metres against a static stretch of tens of
+metres. The tension falls with the length (3 m Ω² L) and swings with the pitch libration, which
+retrieval makes grow (see Fig. 4).
+
+Where we differ. The paper finds the tethers going alternately slack and taut "for very small
+lengths". We find the first slack event much earlier, at the length in the last column: by then
+the growing pitch libration (about exp(Kθ), as in Fig. 4) has made the pitch rate negative enough
+to take the centrifugal part out of the tension, and both systems go slack together. With K = 0.2
+the libration turns into tumbling after about 1.6 orbits, at a length of some 13 km, long before
+the lengths the paper's remark refers to; the paper does not state how long its run was or how it
+avoided the tumble. The longitudinal jerk of the preset start (dL/dt = 0 while the reel runs at
+-K L0) is violent at 100 km: the reel speed K Ω L0 = 24 m/s has to be taken up by a tether whose
+static stretch is only about 80 m, so the tension spikes to several times its static value and the
+subsatellite bounces between slack and taut for the rest of the run (panels a and b). The paper's
+smooth curves correspond to the matched start (panels c and d), which is the one to read against
+its Fig. 5.
+"""
+
+
+main = cli(run, note, STEM, "Reproduce the paper's Fig. 5 (tension during retrieval from 100 km).",
+           1.5)
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+"""``make demo``: reproduce the paper's uncontrolled figures (Figs. 2-5) into one folder.
+
+Usage: ``python -m analyses.run_all [--out out]``. Each figure's script writes its PNG and a
+Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import time
+from pathlib import Path
+
+from ._common import write_outputs
+
+MODULES = (
+    "fig2_tension_100km",
+    "fig3_tension_1km",
+    "fig4_pitch_retrieval_1km",
+    "fig5_tension_retrieval_100km",
+)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out", help="output folder (default out/)")
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    lines = ["# tethercontrol: the paper's uncontrolled figures reproduced", ""]
+    for name in MODULES:
+        mod = importlib.import_module(f"analyses.{name}")
+        start = time.perf_counter()
+        metrics, figures = mod.run()
+        paths = write_outputs(out, mod.STEM, figures, mod.note(metrics))
+        took = time.perf_counter() - start
+        print(f"{name}: {took:.1f} s -> " + ", ".join(str(p) for p in paths))
+        title = mod.note(metrics).splitlines()[0].lstrip("# ")
+        pngs = ", ".join(f"[{p.name}]({p.name})" for p in paths if p.suffix == ".png")
+        lines.append(f"- [{title}]({mod.STEM}.md); figure {pngs}")
+    (out / "index.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / 'index.md'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from tethercontrol import case, equilibrium_length_m, load_case, simulate

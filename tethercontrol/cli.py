@@ -79,7 +79,7 @@ def _cmd_simulate(args) -> int:
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress(show, f"simulate {system.name}")
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
-                      points_per_orbit=args.points_per_orbit, progress=progress)
+                      points_per_orbit=args.points_per_orbit, progress=progress if show else None)
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / "history.csv")
     summary = result.summary()

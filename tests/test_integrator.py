@@ -1,0 +1,103 @@
+"""The compiled DOP853 core against scipy's solve_ivp and against its own plain-Python source."""
+
+import math
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol import dynamics, kinematics
+from tethercontrol.simulation import _run_scipy, build_problem
+
+
+def test_pure_python_rhs_equals_compiled():
+    prob = build_problem(tc.case("paper-retrieval-1km-two"))
+    rng = np.random.default_rng(1)
+    py = dynamics.pure_python(dynamics.state_derivative)
+    assert "CPUDispatcher" not in type(py).__name__
+    for _ in range(50):
+        y = prob.y0 + rng.normal(scale=1e-3, size=prob.y0.size)
+        a, b = np.empty_like(y), np.empty_like(y)
+        dynamics.state_derivative(0.3, y, a, prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel)
+        py(0.3, y, b, prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel)
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", ["paper-1km-two", "paper-retrieval-1km-two"])
+def test_compiled_matches_solve_ivp_with_events(name):
+    # Same algorithm, same tolerances: the two agree to well below the accuracy target (1e-6 rad)
+    # and locate the same slack/taut transitions (solve_ivp finds them with its own root finder).
+    # They are not bit-identical (the stage sums are ordered differently), so an event time can
+    # move by the state difference over the slope of the strain: ~1e-9 (the tolerance) over
+    # d(eps)/d(theta) ~ eps * omega_elastic ~ 1e-5 * 600, i.e. ~2e-7 rad, and a few times more
+    # at the grazing slack/taut bounces of the retrieval case.
+    s = tc.case(name)
+    orbits = 1.0
+    r = tc.simulate(s, orbits=orbits)
+    ref = tc.simulate(s, orbits=orbits, method="scipy")
+    assert ref.method == "scipy" and r.method == "compiled"
+    assert len(r.events) == len(ref.events) > 5
+    for a, b in zip(r.events, ref.events, strict=True):
+        assert (a["tether"], a["kind"]) == (b["tether"], b["kind"])
+        assert a["theta"] == pytest.approx(b["theta"], abs=5e-6)
+    assert np.max(np.abs(r.alpha_rad - ref.alpha_rad)) < 5e-7
+    if name == "paper-1km-two":
+        assert np.max(np.abs(r.tension_n - ref.tension_n)) < 1e-6 * np.max(r.tension_n)
+    else:
+        # retrieval snaps the tether taut with tension slopes of ~1e4 N/rad, so a 1e-6 rad shift
+        # of a grazing event moves single samples by ~1e-2 N; the sampled mean over 2000 samples
+        # then moves by ~1e-5 N of ~0.1 N
+        np.testing.assert_allclose(r.tension_n.mean(axis=0), ref.tension_n.mean(axis=0), rtol=1e-4)
+
+
+def test_events_are_located_on_the_transition(run_1km_two):
+    # At a located event the strain of that tether is zero; check from the dense output by
+    # re-simulating exactly up to each of the first events.
+    s = run_1km_two.system
+    for ev in run_1km_two.events[:4]:
+        th = ev["theta"]
+        r = tc.simulate(s, orbits=th / (2 * math.pi), points_per_orbit=50)
+        assert r.strain[-1, ev["tether"] - 1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_every_transition_in_the_output_is_an_event(run_1km_two):
+    # Sign changes of the sampled tension are each matched by a located event in between.
+    taut = run_1km_two.tension_n > 0
+    for j in range(taut.shape[1]):
+        changes = np.nonzero(taut[1:, j] != taut[:-1, j])[0]
+        ev = [e["theta"] for e in run_1km_two.events if e["tether"] == j + 1]
+        assert len(changes) <= len(ev)
+        for i in changes:
+            lo, hi = run_1km_two.theta[i], run_1km_two.theta[i + 1]
+            assert any(lo <= t <= hi for t in ev)
+
+
+def test_accuracy_against_tight_tolerance():
+    # The issue's accuracy target: pitch error <= 1e-6 rad at rtol 1e-9 against a tight solution.
+    s = tc.case("paper-1km-two")
+    r = tc.simulate(s, orbits=2.0)
+    tight = tc.simulate(s, orbits=2.0, rtol=1e-12, atol=1e-14)
+    assert np.max(np.abs(r.alpha_rad - tight.alpha_rad)) < 1e-6
+
+
+def test_chunked_integration_equals_single_pass():
+    # the progress bar splits the run into chunks; results must not depend on it
+    s = tc.case("paper-1km-two")
+    calls = []
+    a = tc.simulate(s, orbits=0.5)
+    b = tc.simulate(s, orbits=0.5, progress=calls.append)
+    assert calls[-1] == 1.0 and calls == sorted(calls) and len(calls) > 5
+    assert np.max(np.abs(a.alpha_rad - b.alpha_rad)) < 1e-8
+    assert len(a.events) == len(b.events)
+
+
+def test_plain_python_scipy_path_matches():
+    s = tc.case("paper-1km-two")
+    prob = build_problem(s)
+    r = tc.simulate(s, orbits=0.1)
+    Y, ev, nfev, _ = _run_scipy(prob, r.theta, 1e-9, 1e-11, None,
+                                rhs=dynamics.pure_python(dynamics.state_derivative),
+                                slack=dynamics.pure_python(dynamics.slack_functions))
+    alpha = np.unwrap(kinematics.angles(Y[:, :3])[0])
+    assert np.max(np.abs(alpha - r.alpha_rad)) < 1e-8
+    assert nfev > 1000

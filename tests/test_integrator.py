@@ -81,14 +81,16 @@ def test_accuracy_against_tight_tolerance():
 
 
 def test_chunked_integration_equals_single_pass():
-    # the progress bar splits the run into chunks; results must not depend on it
+    # the progress bar pauses the run; pausing must not change a single step
     s = tc.case("paper-1km-two")
     calls = []
     a = tc.simulate(s, orbits=0.5)
     b = tc.simulate(s, orbits=0.5, progress=calls.append)
     assert calls[-1] == 1.0 and calls == sorted(calls) and len(calls) > 5
-    assert np.max(np.abs(a.alpha_rad - b.alpha_rad)) < 1e-8
-    assert len(a.events) == len(b.events)
+    assert np.array_equal(a.state, b.state)
+    assert a.events == b.events
+    # each resume re-evaluates the right-hand side once at the resume point
+    assert 0 < b.nfev - a.nfev < len(calls)
 
 
 def test_plain_python_scipy_path_matches():

@@ -34,8 +34,6 @@ class _Progress:
         if not self.enabled:
             return
         elapsed = time.perf_counter() - self.start
-        if elapsed < 1.0 and fraction < 1.0:
-            return
         if elapsed < 1.0 and not self.shown:
             return
         width = 30
@@ -79,7 +77,7 @@ def _cmd_simulate(args) -> int:
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress(show, f"simulate {system.name}")
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
-                      points_per_orbit=args.points_per_orbit, progress=progress if show else None)
+                      points_per_orbit=args.points_per_orbit, progress=progress)
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / "history.csv")
     summary = result.summary()

@@ -164,19 +164,25 @@ def _dense_eval(t, t_old, h, y_old, F, out):
 
 
 @njit(cache=True, error_model="numpy")
-def integrate(y0, t0, t1, h_abs, t_eval, rtol, atol, max_steps, P, delta, eta, kreel, ureel):
-    """Integrate the model from ``t0`` to ``t1`` with event location.
+def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
+              P, delta, eta, kreel, ureel):
+    """Integrate the model from ``t0`` towards ``t1`` with event location.
 
     Parameters
     ----------
     y0 : ndarray
         Initial state (see :mod:`tethercontrol.dynamics`).
     t0, t1 : float
-        Interval of orbit angle, ``t1 > t0``.
+        Interval of orbit angle, ``t1 > t0``; steps are clipped to end exactly at ``t1``.
+    t_pause : float
+        Return after the first accepted step that reaches ``t_pause`` (not clipped there), so that
+        calling again from the returned ``t, y, h_abs, side`` continues exactly as one call would.
     h_abs : float
         First step to try; ``<= 0`` selects it automatically.
+    side : ndarray, shape (N,)
+        In/out: +1 where a tether is taut, -1 where slack; 0 entries are set from the state.
     t_eval : ndarray
-        Increasing output points inside ``[t0, t1]``.
+        Increasing output points from ``t0`` on; those up to where the call stops are filled.
     rtol, atol : float
         Tolerances as in ``solve_ivp``.
     max_steps : int
@@ -186,9 +192,10 @@ def integrate(y0, t0, t1, h_abs, t_eval, rtol, atol, max_steps, P, delta, eta, k
 
     Returns
     -------
-    status, t, y, h_abs, y_eval, ev_theta, ev_tether, ev_direction, nfev, nsteps
+    status, t, y, h_abs, y_eval, n_eval, ev_theta, ev_tether, ev_direction, nfev, nsteps
         ``t``/``y`` are where the integration stopped, ``h_abs`` the next step size to try,
-        ``ev_direction`` +1 for slack -> taut, -1 for taut -> slack.
+        ``y_eval[:n_eval]`` the filled outputs, ``ev_direction`` +1 for slack -> taut, -1 for
+        taut -> slack.
     """
     n = y0.size
     n_t = P.shape[0]
@@ -212,13 +219,18 @@ def integrate(y0, t0, t1, h_abs, t_eval, rtol, atol, max_steps, P, delta, eta, k
     nfev = 1
     for i in range(n):
         if not math.isfinite(f[i]):
-            return (STATUS_NOT_FINITE, t, y, h_abs, y_eval, np.array(ev_theta),
+            return (STATUS_NOT_FINITE, t, y, h_abs, y_eval, 0, np.array(ev_theta),
                     np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
                     nfev, 0)
     if h_abs <= 0.0:
         h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, ureel)
         nfev += 1
+    # the side of each transition: the caller's record wins over the sign of a round-off value
+    # at a restart point
     slack_functions(y, g_old, P, eta, kreel, ureel)
+    for j in range(n_t):
+        if side[j] != 0.0:
+            g_old[j] = side[j]
 
     i_eval = 0
     while i_eval < t_eval.size and t_eval[i_eval] <= t0:
@@ -227,7 +239,7 @@ def integrate(y0, t0, t1, h_abs, t_eval, rtol, atol, max_steps, P, delta, eta, k
 
     status = STATUS_OK
     nsteps = 0
-    while t < t1:
+    while t < t1 and t < t_pause:
         if nsteps >= max_steps:
             status = STATUS_MAX_STEPS
             break
@@ -331,6 +343,8 @@ def integrate(y0, t0, t1, h_abs, t_eval, rtol, atol, max_steps, P, delta, eta, k
             f[:] = K[_NS]
             g_old[:] = g_new
 
-    return (status, t, y, h_abs, y_eval, np.array(ev_theta, dtype=np.float64),
+    for j in range(n_t):
+        side[j] = 1.0 if g_old[j] > 0.0 else -1.0
+    return (status, t, y, h_abs, y_eval, i_eval, np.array(ev_theta, dtype=np.float64),
             np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
             nfev, nsteps)

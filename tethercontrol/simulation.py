@@ -369,22 +369,25 @@ def simulate(
 
 
 def _run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
+    """The compiled integrator over ``t_eval``; with ``progress``, paused ``n_chunks`` times to
+    report (pausing does not change a single step: the integrator resumes where it stopped)."""
     theta_end = t_eval[-1]
     if n_chunks is None:
         n_chunks = 50 if progress is not None else 1
-    bounds = np.linspace(0.0, theta_end, n_chunks + 1)
+    pauses = np.linspace(0.0, theta_end, n_chunks + 1)[1:]
     y = prob.y0.copy()
+    t = 0.0
     h = 0.0
+    side = np.zeros(prob.n_tethers)
     Ys = []
     ev_t, ev_j, ev_d = [], [], []
     nfev = nsteps = 0
-    for k in range(n_chunks):
-        t0, t1 = bounds[k], bounds[k + 1]
-        lo = np.searchsorted(t_eval, t0, side="left" if k == 0 else "right")
-        hi = np.searchsorted(t_eval, t1, side="right") if k < n_chunks - 1 else t_eval.size
-        te = t_eval[lo:hi]
-        status, t, y, h, ye, et, ej, ed, nf, ns = integrator.integrate(
-            y, t0, t1, h, te, rtol, atol, max_steps - nsteps,
+    i_done = 0
+    for t_pause in pauses:
+        if t >= t_pause:
+            continue
+        status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
+            y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
             prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel,
         )
         nfev += nf
@@ -394,14 +397,16 @@ def _run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
                 f"integration failed at theta={t:.6g} rad ({t / (2 * math.pi):.4g} orbits): "
                 f"{integrator.STATUS_MESSAGES[status]}"
             )
+        ye = ye[:n_filled]
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
+        i_done += n_filled
         Ys.append(ye)
         ev_t.append(et)
         ev_j.append(ej)
         ev_d.append(ed)
         if progress is not None:
-            progress((k + 1) / n_chunks)
+            progress(min(1.0, t / theta_end))
     events = (np.concatenate(ev_t), np.concatenate(ev_j), np.concatenate(ev_d))
     return np.concatenate(Ys), events, nfev, nsteps
 

@@ -5,7 +5,10 @@ with slack/taut event location, and the paper's cases as presets.
 """
 
 from .casefile import case, cases, load_case
+from .equilibrium import Equilibrium, equilibria, equilibrium
 from .errors import ConfigurationError, SimulationError
+from .linearization import linearize
+from .modes import Mode, modal_analysis, modes
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
 from .scaling import Scaling
 from .simulation import SimulationResult, equilibrium_length_m, simulate
@@ -14,6 +17,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigurationError",
+    "Equilibrium",
+    "Mode",
     "InitialState",
     "Orbit",
     "Reel",
@@ -25,7 +30,12 @@ __all__ = [
     "Tether",
     "case",
     "cases",
+    "equilibria",
+    "equilibrium",
     "equilibrium_length_m",
+    "linearize",
     "load_case",
+    "modal_analysis",
+    "modes",
     "simulate",
 ]

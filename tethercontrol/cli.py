@@ -98,6 +98,58 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def modes_report(system, which: str = "taut", inputs=None) -> dict:
+    """The ``modes --json`` object for ``system`` (also used by the HTML report)."""
+    from .equilibrium import equilibria
+    from .modes import modes
+
+    out = {"case": system.name, "inputs": inputs, "equilibria": []}
+    for eq in equilibria(system, which):
+        entry = {
+            "name": eq.name,
+            "exists": eq.exists,
+            "reason": eq.reason,
+            "tensions_n": list(eq.tensions_n) if eq.exists else None,
+            "length_m": eq.length_m if eq.exists else None,
+            "alpha_rad": eq.alpha_rad if eq.exists else None,
+            "residual": eq.residual if eq.exists else None,
+            "modes": [m.to_dict() for m in modes(system, eq, inputs=inputs)] if eq.exists else [],
+        }
+        out["equilibria"].append(entry)
+    return out
+
+
+def _cmd_modes(args) -> int:
+    from .casefile import load_case
+    from .equilibrium import mode_names
+    from .modes import Mode, mode_table
+
+    system = load_case(args.case, args.set)
+    allowed = mode_names(system) + ["all"]
+    if args.equilibrium not in allowed:
+        raise ConfigurationError(
+            f"--equilibrium must be one of {', '.join(allowed)} for this case, got {args.equilibrium!r}"
+        )
+    inputs = None if args.inputs == "none" else args.inputs
+    report = modes_report(system, args.equilibrium, inputs)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"{system.name}: modes about the vertical equilibria"
+          + (f", inputs: {inputs}" if inputs else "") + " (omega in orbital rates, "
+          f"Omega = {system.orbit.rate_rad_s:.6g} rad/s)")
+    for eq in report["equilibria"]:
+        print()
+        if not eq["exists"]:
+            print(f"{eq['name']}: does not exist: {eq['reason']}")
+            continue
+        tens = ", ".join(f"{t:.6g}" for t in eq["tensions_n"])
+        print(f"{eq['name']}: L = {eq['length_m']:.9g} m, pitch {math.degrees(eq['alpha_rad']):.4g} deg, "
+              f"tensions [{tens}] N")
+        print(mode_table([Mode.from_dict(m) for m in eq["modes"]]))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="tethercontrol", description="Tethered-subsatellite dynamics and control.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -116,6 +168,17 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--points-per-orbit", type=int, default=2000, help="output samples per orbit")
     s.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
     s.set_defaults(func=_cmd_simulate)
+
+    m = sub.add_parser("modes", help="equilibria and linear modes (pitch, roll, longitudinal)")
+    m.add_argument("case", help="preset name or path to a .toml case file")
+    m.add_argument("--equilibrium", default="taut", metavar="taut|slack-J|all",
+                   help="which equilibrium: taut (default), slack-J (only tether J taut), or all")
+    m.add_argument("--inputs", default="none", choices=("none", "tension", "reel-rate"),
+                   help="actuators of the linear model (default none)")
+    m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a case value")
+    m.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
+    m.set_defaults(func=_cmd_modes)
     return p
 
 
@@ -130,6 +193,9 @@ def main(argv=None) -> int:
     except SimulationError as exc:
         print(f"tethercontrol: simulation failed: {exc}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
+        sys.stderr.close()
+        return 0
     except OSError as exc:
         print(f"tethercontrol: error: {exc}", file=sys.stderr)
         return 2

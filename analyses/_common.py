@@ -87,16 +87,17 @@ def write_outputs(out: Path, stem: str, figures: dict, note: str) -> list[Path]:
     return paths
 
 
-def cli(run, note, stem, description, default_orbits):
-    """A ``main()`` for an analysis module: parse ``--out`` and ``--orbits``, run, write."""
+def cli(run, note, stem, description, default_orbits=None):
+    """A ``main()`` for an analysis module: parse ``--out`` (and ``--orbits``), run, write."""
 
     def main(argv=None):
         ap = argparse.ArgumentParser(description=description)
         ap.add_argument("--out", default="out", help="output folder (default out/)")
-        ap.add_argument("--orbits", type=float, default=default_orbits,
-                        help=f"duration in orbits (default {default_orbits})")
+        if default_orbits is not None:
+            ap.add_argument("--orbits", type=float, default=default_orbits,
+                            help=f"duration in orbits (default {default_orbits})")
         args = ap.parse_args(argv)
-        metrics, figures = run(orbits=args.orbits)
+        metrics, figures = run(orbits=args.orbits) if default_orbits is not None else run()
         paths = write_outputs(Path(args.out), stem, figures, note(metrics))
         for p in paths:
             print(f"wrote {p}")

@@ -18,8 +18,8 @@ from tethercontrol.plotting import plot_tension, steady_tension_n
 from ._common import cli, fmt, high_frequency_rms
 
 STEM = "fig2_tension_100km"
-#: window of the moving average that separates the elastic part (a few elastic periods, 0.15 rad,
-#: against an elastic period of about 0.1 rad at 100 km and a pitch period of 3.6 rad)
+#: window of the moving average that separates the elastic part: 0.5 rad is several elastic
+#: periods (0.1 rad at 100 km) and a seventh of a pitch period (3.6 rad)
 WINDOW_THETA = 0.5
 
 

@@ -91,10 +91,14 @@ attachment_m = [0.0, 1.0, 0.0]
 length_m = 500.0
 ea_n = 4.0e4
 """
+SECTIONS_TAIL = """
+[reel]
+[initial]
+"""
 
 
 def test_case_file_minimal_and_name(tmp_path):
-    s = load_case(_write(tmp_path, GOOD))
+    s = load_case(_write(tmp_path, GOOD + SECTIONS_TAIL))
     assert s.name == "case" and s.n_tethers == 1
     assert s.reel.program == "constant" and s.initial.length_m == "equilibrium"
 
@@ -102,10 +106,14 @@ def test_case_file_minimal_and_name(tmp_path):
 @pytest.mark.parametrize(
     "extra, fragment",
     [
-        ("[simulation]\norbits = 2\n", "unknown section or key 'simulation'"),
-        ("[reel]\nprogram = 'constant'\nspeed = 3\n", "unknown key reel.speed"),
-        ("[initial]\nalpha = 0.1\n", "unknown key initial.alpha"),
-        ("[reel]\nprogram = 'function'\n", "needs a Python callable"),
+        ("[simulation]\norbits = 2\n" + SECTIONS_TAIL, "unknown section or key 'simulation'"),
+        ("[reel]\nprogram = 'constant'\nspeed = 3\n[initial]\n", "unknown key reel.speed"),
+        ("[reel]\n[initial]\nalpha = 0.1\n", "unknown key initial.alpha"),
+        ("[reel]\nprogram = 'function'\n[initial]\n", "needs a Python callable"),
+        ("[initial]\n", r"no \[reel\] section"),
+        ("[reel]\n", r"no \[initial\] section"),
+        ("[reel]\n[initial]\nalpha_rad = true\n", "initial.alpha_rad must be a number, got True"),
+        ("[reel]\n[initial]\nalpha_rad = '0.1'\n", "initial.alpha_rad must be a number, got '0.1'"),
     ],
 )
 def test_case_file_unknown_keys(tmp_path, extra, fragment):
@@ -116,11 +124,31 @@ def test_case_file_unknown_keys(tmp_path, extra, fragment):
 def test_case_file_errors(tmp_path):
     with pytest.raises(ConfigurationError, match="not valid TOML"):
         load_case(_write(tmp_path, "[orbit\n"))
+    good = GOOD + SECTIONS_TAIL
     with pytest.raises(ConfigurationError, match="exactly one of rate_rad_s or altitude_m"):
-        load_case(_write(tmp_path, GOOD.replace("rate_rad_s = 1.1e-3", "")))
+        load_case(_write(tmp_path, good.replace("rate_rad_s = 1.1e-3", "")))
     with pytest.raises(ConfigurationError, match=r"no \[subsatellite\]"):
-        load_case(_write(tmp_path, GOOD.replace("[subsatellite]\nmass_kg = 100.0", "")))
+        load_case(_write(tmp_path, good.replace("[subsatellite]\nmass_kg = 100.0", "")))
+    (tmp_path / "folder.toml").mkdir()
+    with pytest.raises(ConfigurationError, match="is a directory"):
+        load_case(tmp_path / "folder.toml")
     with pytest.raises(ConfigurationError, match="does not exist"):
         load_case(tmp_path / "missing.toml")
     with pytest.raises(ConfigurationError, match="unknown case 'paper-2km'"):
         tc.case("paper-2km")
+
+
+def test_a_folder_named_like_a_preset_does_not_hide_it(tmp_path, monkeypatch):
+    (tmp_path / "paper-1km-two").mkdir()  # e.g. the output folder of an earlier run
+    monkeypatch.chdir(tmp_path)
+    assert load_case("paper-1km-two").name == "paper-1km-two"
+
+
+def test_summary_parameters_load_back_as_a_case():
+    from tethercontrol.casefile import system_from_dict
+
+    for name in ("paper-1km-two", "paper-retrieval-100km-single"):
+        s = tc.case(name)
+        assert system_from_dict(s.to_dict(), name=name) == s
+    s = load_case("paper-1km-two", ["orbit.altitude_m=220e3"])
+    assert system_from_dict(s.to_dict(), name="paper-1km-two") == s

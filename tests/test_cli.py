@@ -64,6 +64,10 @@ def test_quiet_prints_nothing(tmp_path, capsys):
         (["simulate", "missing.toml"], "does not exist"),
         (["simulate", "paper-1km-two", "--points-per-orbit", "0"], "points_per_orbit"),
         (["frobnicate"], "invalid choice"),
+        (["simulate", "paper-1km-two", "--orbits", "nan"], "--orbits: must be a number > 0"),
+        (["simulate", "paper-1km-two", "--orbits", "1e7"], "output samples; at most"),
+        (["simulate", "paper-1km-two", "--set", "initial.length_m=1e9"], "stretches tether 1"),
+        (["simulate", "paper-1km-two", "--set", "subsatellite.mass_kg=true"], "must be a number"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, fragment, capsys, tmp_path):
@@ -76,6 +80,16 @@ def test_bad_input_exits_2_with_one_line(argv, fragment, capsys, tmp_path):
     assert fragment in err
     assert len(err.strip().splitlines()) == 1
     assert "Traceback" not in err
+
+
+def test_malformed_case_file_and_directory(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[orbit\nrate_rad_s = 1\n")
+    assert main(["simulate", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "not valid TOML" in err and len(err.strip().splitlines()) == 1
+    assert main(["simulate", str(tmp_path), "--out", str(tmp_path / "o")]) == 2
+    assert "unknown case" in capsys.readouterr().err
 
 
 def test_console_script_is_installed(tmp_path):

@@ -38,6 +38,9 @@ def test_axial_stiffness_from_material():
         (dict(attachment_m=(0.0, 0.0, 2000.0)), "not less than the tether length_m"),
         (dict(attachment_m=(0.0, 1.0)), "attachment_m must be three numbers"),
         (dict(attachment_m=(0.0, "x", 1.0)), "attachment_m must be a number"),
+        (dict(attachment_m="123"), "attachment_m must be three numbers"),
+        (dict(length_m=True), "length_m must be a number, got True"),
+        (dict(length_m="1000"), "length_m must be a number, got '1000'"),
         (dict(ea_n=100.0), "either ea_n or youngs_modulus_pa"),
         (dict(youngs_modulus_pa=None), "stiffness missing"),
     ],
@@ -47,9 +50,11 @@ def test_tether_validation(kw, fragment):
         steel(**kw)
 
 
-def test_ea_stiffness_must_be_positive():
+def test_ea_stiffness_must_be_positive_and_not_scaled():
     with pytest.raises(ConfigurationError, match="ea_n must be > 0"):
         Tether(attachment_m=(0, 0, 0), length_m=10.0, ea_n=-1.0)
+    with pytest.raises(ConfigurationError, match="area_factor must be 1"):
+        Tether(attachment_m=(0, 0, 0), length_m=10.0, ea_n=100.0, area_factor=0.5)
 
 
 @pytest.mark.parametrize("mass", [0.0, -1.0, float("nan"), float("inf"), "heavy"])
@@ -63,6 +68,9 @@ def test_orbit_validation():
         Orbit(0.0)
     with pytest.raises(ConfigurationError, match="orbit.altitude_m must be > 0"):
         Orbit.from_altitude(-1.0)
+    with pytest.raises(ConfigurationError, match="does not match orbit.altitude_m"):
+        Orbit(rate_rad_s=1e-3, altitude_m=220e3)
+    assert Orbit(Orbit.from_altitude(220e3).rate_rad_s, 220e3).altitude_m == 220e3
 
 
 def test_reel_validation():
@@ -72,6 +80,8 @@ def test_reel_validation():
         Reel(program="constant", rate_constant=0.2)
     with pytest.raises(ConfigurationError, match="must be a callable"):
         Reel(program="function")
+    with pytest.raises(ConfigurationError, match="has no effect with program='function'"):
+        Reel(program="function", rate_constant=0.3, lengths_m=lambda th: [1.0])
     with pytest.raises(ConfigurationError, match="only used with program='function'"):
         Reel(program="exponential", rate_constant=0.2, lengths_m=lambda th: [1.0])
 

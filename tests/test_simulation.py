@@ -89,6 +89,19 @@ def test_bad_arguments(kw, fragment):
         tc.simulate(tc.case("paper-1km-two"), **args)
 
 
+def test_too_many_samples_and_absurd_initial_length():
+    with pytest.raises(ConfigurationError, match="output samples; at most"):
+        tc.simulate(tc.case("paper-1km-two"), orbits=1e7)
+    s = tc.load_case("paper-1km-two", ["initial.length_m=1e9"])
+    with pytest.raises(ConfigurationError, match="stretches tether 1 by strain"):
+        tc.simulate(s, orbits=0.1)
+
+
+def test_scipy_path_reports_no_step_count():
+    r = tc.simulate(tc.case("paper-1km-two"), orbits=0.05, method="scipy")
+    assert r.nsteps is None and r.summary()["nsteps"] is None
+
+
 def test_not_a_system():
     with pytest.raises(ConfigurationError, match="must be a tethercontrol.System"):
         tc.simulate("paper-1km-two")

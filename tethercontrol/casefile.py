@@ -11,8 +11,8 @@ A case file has exactly these sections (unknown sections and keys are errors)::
     [initial]       alpha_rad, gamma_rad, alpha_dtheta, gamma_dtheta,
                     length_m (number or "equilibrium"), length_rate_m_s
 
-``[orbit]``, ``[subsatellite]`` and at least one ``[[tether]]`` are required; ``[reel]`` defaults to
-constant lengths and ``[initial]`` to rest at the static equilibrium length.
+Every section is required (with at least one ``[[tether]]``); keys inside ``[reel]`` and
+``[initial]`` have defaults (constant lengths; rest at the static equilibrium length).
 """
 
 from __future__ import annotations
@@ -70,10 +70,10 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
                 f"unknown section or key {key!r}; allowed sections: {', '.join(SECTIONS)}"
                 f" (and top-level 'description')"
             )
-    for sec in ("orbit", "subsatellite", "tether"):
+    for sec in SECTIONS:
         if sec not in data:
             raise ConfigurationError(f"case {name!r} has no [{'[tether]' if sec == 'tether' else sec}] "
-                                     f"section; it is required")
+                                     f"section; all of {', '.join(SECTIONS)} are required")
     orbit = data["orbit"]
     _check_keys("orbit", orbit, KEYS["orbit"])
     if ("rate_rad_s" in orbit) == ("altitude_m" in orbit):
@@ -96,13 +96,13 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
             if req not in td:
                 raise ConfigurationError(f"tether.{j} needs {req}")
         tethers.append(Tether(**td, label=f"tether.{j}"))
-    reel = data.get("reel", {})
+    reel = data["reel"]
     _check_keys("reel", reel, KEYS["reel"])
     if reel.get("program") == "function":
         raise ConfigurationError(
             "reel.program='function' needs a Python callable; use the Python API (tethercontrol.Reel)"
         )
-    ini = data.get("initial", {})
+    ini = data["initial"]
     _check_keys("initial", ini, KEYS["initial"])
     return System(
         orbit=orbit_obj,
@@ -188,9 +188,12 @@ def apply_overrides(data: dict, overrides) -> dict:
 
 def read_case_data(name_or_path) -> tuple[dict, str]:
     """Parsed TOML of a preset name or a file path, and the case's name."""
-    text = None
     p = Path(str(name_or_path))
-    if p.suffix == ".toml" or p.exists():
+    # a path if it names a file or ends in .toml; otherwise a preset (a folder named like a
+    # preset, e.g. the output of an earlier run, does not hide it)
+    if p.suffix == ".toml" or p.is_file():
+        if p.is_dir():
+            raise ConfigurationError(f"case file {str(p)!r} is a directory, not a .toml file")
         if not p.is_file():
             raise ConfigurationError(f"case file {str(p)!r} does not exist")
         text = p.read_text()

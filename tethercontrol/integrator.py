@@ -11,7 +11,11 @@ Events: after every accepted step, the slack functions of all tethers are compar
 values at the start of the step. On a sign change the earliest root is bracketed and bisected on
 the dense-output polynomial, the state there becomes the new initial state and integration restarts
 from it. The kink of the unilateral tension law is thus never inside a step, and every transition
-is recorded (``theta``, tether, direction).
+is recorded (``theta``, tether, direction). Sign changes are looked for at step ends only: a tether
+that went slack and taut again within one step would be missed. The step size follows the elastic
+oscillation (tens of steps per period), so a slack interval shorter than a step would need a
+bounce much faster than the tether's own vibration; none is seen in the paper's cases, where the
+compiled events agree one for one with those solve_ivp finds.
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ vertical pointing away from the Earth, z0 the direction of flight. Attachment po
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -25,10 +26,10 @@ R_EARTH_M = 6378137.0
 
 
 def _check_finite(owner: str, name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"{owner}.{name} must be a number, got {value!r}") from None
+    # a bool or a string is not a number here, even where float() would take it
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigurationError(f"{owner}.{name} must be a number, got {value!r}")
+    v = float(value)
     if not math.isfinite(v):
         raise ConfigurationError(f"{owner}.{name} must be finite, got {value!r}")
     return v
@@ -58,7 +59,7 @@ class Orbit:
         Orbital angular rate ``Omega`` [rad/s]. Use :meth:`from_altitude` to derive it from an
         altitude over a spherical Earth.
     altitude_m : float or None
-        Altitude [m] the rate was derived from, kept for reports only.
+        Altitude [m] the rate was derived from (must agree with ``rate_rad_s``).
     """
 
     rate_rad_s: float
@@ -67,9 +68,14 @@ class Orbit:
     def __post_init__(self):
         object.__setattr__(self, "rate_rad_s", _check_positive("orbit", "rate_rad_s", self.rate_rad_s))
         if self.altitude_m is not None:
-            object.__setattr__(
-                self, "altitude_m", _check_positive("orbit", "altitude_m", self.altitude_m)
-            )
+            h = _check_positive("orbit", "altitude_m", self.altitude_m)
+            object.__setattr__(self, "altitude_m", h)
+            rate = math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3)
+            if abs(rate - self.rate_rad_s) > 1e-12 * rate:
+                raise ConfigurationError(
+                    f"orbit.rate_rad_s={self.rate_rad_s!r} does not match orbit.altitude_m={h!r} "
+                    f"(which gives {rate!r} rad/s); give one of them"
+                )
 
     @classmethod
     def from_altitude(cls, altitude_m: float) -> Orbit:
@@ -120,9 +126,9 @@ class Tether:
     youngs_modulus_pa, diameter_m : float or None
         Young's modulus [Pa] and diameter [m] (give both, or ``ea_n`` instead).
     area_factor : float
-        Multiplies the circular cross-section area (default 1).
+        Multiplies the circular cross-section area (default 1); only with the material.
     ea_n : float or None
-        Axial stiffness ``EA`` [N] given directly.
+        Axial stiffness ``EA`` [N] given directly (then ``area_factor`` must be 1).
     damping_s : float
         Kelvin-Voigt retardation time ``eta`` [s]: tension ``EA (eps + eta deps/dt)``, never
         negative; 0 (the paper's model) means purely elastic.
@@ -140,6 +146,8 @@ class Tether:
     def __post_init__(self):
         o = self.label
         try:
+            if isinstance(self.attachment_m, str):
+                raise TypeError
             p = tuple(self.attachment_m)
         except TypeError:
             raise ConfigurationError(
@@ -166,6 +174,11 @@ class Tether:
                     f"{o}: give either ea_n or youngs_modulus_pa with diameter_m, not both"
                 )
             object.__setattr__(self, "ea_n", _check_positive(o, "ea_n", self.ea_n))
+            if self.area_factor != 1.0:
+                raise ConfigurationError(
+                    f"{o}: area_factor={self.area_factor!r} scales a material cross-section; with "
+                    f"ea_n give the stiffness itself (area_factor must be 1)"
+                )
         else:
             if not all(material):
                 raise ConfigurationError(
@@ -183,7 +196,7 @@ class Tether:
     def axial_stiffness_n(self) -> float:
         """Axial stiffness ``EA`` [N]."""
         if self.ea_n is not None:
-            return self.ea_n * self.area_factor
+            return self.ea_n
         area = self.area_factor * math.pi * self.diameter_m**2 / 4.0
         return self.youngs_modulus_pa * area
 
@@ -222,9 +235,9 @@ class Reel:
             )
         k = _check_finite("reel", "rate_constant", self.rate_constant)
         object.__setattr__(self, "rate_constant", k)
-        if self.program == "constant" and k != 0.0:
+        if self.program != "exponential" and k != 0.0:
             raise ConfigurationError(
-                f"reel.rate_constant={k!r} has no effect with program='constant'; "
+                f"reel.rate_constant={k!r} has no effect with program={self.program!r}; "
                 "use program='exponential' or leave rate_constant at 0"
             )
         if self.program == "function":
@@ -325,10 +338,12 @@ class System:
         return replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """Parameters as a JSON-ready dict in SI (the same keys as a case file)."""
+        """Parameters as a JSON-ready dict in SI, in the case-file layout: it loads back with
+        :func:`tethercontrol.casefile.system_from_dict` (except a ``function`` reel program,
+        which is Python code)."""
         d = {
-            "name": self.name,
-            "orbit": {"rate_rad_s": self.orbit.rate_rad_s},
+            "orbit": ({"altitude_m": self.orbit.altitude_m} if self.orbit.altitude_m is not None
+                      else {"rate_rad_s": self.orbit.rate_rad_s}),
             "subsatellite": {"mass_kg": self.subsatellite.mass_kg},
             "tether": [],
             "reel": {"program": self.reel.program},
@@ -341,8 +356,6 @@ class System:
                 "length_rate_m_s": self.initial.length_rate_m_s,
             },
         }
-        if self.orbit.altitude_m is not None:
-            d["orbit"]["altitude_m"] = self.orbit.altitude_m
         if self.reel.program == "exponential":
             d["reel"]["rate_constant"] = self.reel.rate_constant
         for t in self.tethers:
@@ -352,8 +365,7 @@ class System:
             else:
                 td["youngs_modulus_pa"] = t.youngs_modulus_pa
                 td["diameter_m"] = t.diameter_m
-            td["area_factor"] = t.area_factor
+                td["area_factor"] = t.area_factor
             td["damping_s"] = t.damping_s
-            td["axial_stiffness_n"] = t.axial_stiffness_n
             d["tether"].append(td)
         return d

@@ -22,6 +22,11 @@ from .errors import ConfigurationError, SimulationError
 from .parameters import System
 from .scaling import Scaling
 
+#: largest number of output samples :func:`simulate` will allocate (about 1 GB for two tethers)
+MAX_SAMPLES = 10_000_000
+#: largest initial strain accepted: the model is linear elastic (steel yields near 0.2 %)
+MAX_INITIAL_STRAIN = 0.01
+
 
 @dataclass(frozen=True)
 class Problem:
@@ -118,9 +123,16 @@ def build_problem(system: System) -> Problem:
         sc.length_rate(ini.length_rate_m_s),
     )
     for j in range(n):
-        if np.linalg.norm(pos - P[j]) == 0.0:
+        dist = np.linalg.norm(pos - P[j])
+        if dist == 0.0:
             raise ConfigurationError(
                 f"initial state puts the subsatellite on the attachment point of tether {j + 1}"
+            )
+        if dist / l0[j] - 1.0 > MAX_INITIAL_STRAIN:
+            raise ConfigurationError(
+                f"initial.length_m={length_m:g} stretches tether {j + 1} by strain "
+                f"{dist / l0[j] - 1.0:.3g}; at most {MAX_INITIAL_STRAIN:g} is allowed (the tethers "
+                f"are linear elastic; L0 = {sc.length_m(l0[j]):g} m)"
             )
     y0 = np.concatenate([pos, vel, l0])
 
@@ -168,8 +180,10 @@ class SimulationResult:
     events : list of dict
         Every slack/taut transition: ``{"theta": ..., "time_s": ..., "tether": j (from 1),
         "kind": "slack" | "taut"}``.
-    nfev, nsteps : int
-        Right-hand-side evaluations and accepted steps.
+    nfev : int
+        Right-hand-side evaluations.
+    nsteps : int or None
+        Accepted steps (None with ``method="scipy"``: ``solve_ivp`` does not report them).
     wall_s : float
         Wall-clock time of the integration [s].
     success : bool
@@ -194,7 +208,7 @@ class SimulationResult:
     unstretched_length_m: np.ndarray
     events: list = field(default_factory=list)
     nfev: int = 0
-    nsteps: int = 0
+    nsteps: int | None = 0
     wall_s: float = 0.0
     success: bool = True
     message: str = ""
@@ -252,6 +266,7 @@ class SimulationResult:
         return {
             "case": self.system.name,
             "parameters": self.system.to_dict(),
+            "axial_stiffness_n": [t.axial_stiffness_n for t in self.system.tethers],
             "orbits": float(self.theta[-1] / (2 * math.pi)),
             "method": self.method,
             "rtol": self.rtol,
@@ -265,7 +280,7 @@ class SimulationResult:
             "max_length_m": float(self.length_m.max()),
             "event_counts": self.event_counts(),
             "nfev": int(self.nfev),
-            "nsteps": int(self.nsteps),
+            "nsteps": None if self.nsteps is None else int(self.nsteps),
             "wall_s": float(self.wall_s),
             "success": bool(self.success),
             "message": self.message,
@@ -354,9 +369,14 @@ def simulate(
     elif method == "auto":
         method = "compiled"
 
+    n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
+    if n_out > MAX_SAMPLES:
+        raise ConfigurationError(
+            f"orbits * points_per_orbit = {orbits:g} * {points_per_orbit} asks for {n_out} output "
+            f"samples; at most {MAX_SAMPLES:.0e} are allowed (lower points_per_orbit)"
+        )
     prob = build_problem(system)
     theta_end = 2.0 * math.pi * orbits
-    n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
     t_eval = np.linspace(0.0, theta_end, n_out)
 
     start = time.perf_counter()
@@ -471,7 +491,7 @@ def _run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None):
     y = prob.y0.copy()
     Ys = []
     ev_t, ev_j, ev_d = [], [], []
-    nfev = nsteps = 0
+    nfev = 0
     i_eval = 0
     # Which side of each transition the state is on. After a restart on an event the event
     # function is ~0 at the restart point; the side of the tether that switched is taken from the
@@ -511,9 +531,12 @@ def _run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None):
     if progress is not None:
         progress(1.0)
     Y = np.concatenate(Ys)
+    if not np.all(np.isfinite(Y)):
+        raise SimulationError("solve_ivp produced non-finite states")
     if prob.length_function is not None:
         Y[:, 6:] = np.array([prob.length_function(t) for t in t_eval])
-    return Y, (np.array(ev_t), np.array(ev_j, dtype=int), np.array(ev_d, dtype=int)), nfev, nsteps
+    # solve_ivp does not report its number of steps
+    return Y, (np.array(ev_t), np.array(ev_j, dtype=int), np.array(ev_d, dtype=int)), nfev, None
 
 
 def _make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol):
@@ -560,7 +583,7 @@ def _make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rt
         unstretched_length_m=sc.length_m(Y[:, 6:]),
         events=ev_list,
         nfev=int(nfev),
-        nsteps=int(nsteps),
+        nsteps=None if nsteps is None else int(nsteps),
         wall_s=wall,
         success=True,
         message=f"{integrator.STATUS_MESSAGES[integrator.STATUS_OK]} ({method} DOP853, "

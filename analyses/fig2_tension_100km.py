@@ -64,7 +64,8 @@ def run(orbits: float = 2.0, points_per_orbit: int = 2000):
     ax_a.set_title("a) single-tether system")
     ax_a.set_xlabel("")
     plot_tension(two, ax_b, tether=1, color="C0")
-    ax_b.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1", label="tether 2")
+    ax_b.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1", ls="--",
+              label="tether 2 (dashed)")
     ax_b.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     ax_b.set_title("b) two-tether system (per tether)")
     fig.suptitle(f"Fig. 2 reproduced: tension, L = 100 km, {orbits:g} orbits")

@@ -63,8 +63,11 @@ def elastic_amplitudes(result, tether: int, margin_theta: float = 2 * WINDOW_THE
     return out
 
 
-def run(orbits: float = 2.0, points_per_orbit: int = 4000):
-    """Simulate both 1 km cases; return ``(metrics, figures)``."""
+def run(orbits: float = 2.0, points_per_orbit: int = 20000):
+    """Simulate both 1 km cases; return ``(metrics, figures)``.
+
+    20000 samples per orbit put about 45 samples in each elastic period (0.0023 orbit at 1 km).
+    """
     single = simulate(case("paper-1km-single"), orbits=orbits, points_per_orbit=points_per_orbit)
     two = simulate(case("paper-1km-two"), orbits=orbits, points_per_orbit=points_per_orbit)
     transfers = load_transfers(two)
@@ -91,18 +94,34 @@ def run(orbits: float = 2.0, points_per_orbit: int = 4000):
         "single_slack_events": len(single.events),
     }
 
-    fig = Figure(figsize=(10, 10), layout="constrained")
-    ax_a, ax_b, ax_c = fig.subplots(3, 1, sharex=True)
+    fig = Figure(figsize=(10, 12), layout="constrained")
+    ax_a, ax_b, ax_z, ax_c = fig.subplots(4, 1)
+    ax_b.sharex(ax_a)
+    ax_c.sharex(ax_a)
     plot_tension(single, ax_a, color="k", label="single tether")
     ax_a.set_title("a) single-tether system")
     plot_tension(two, ax_b, tether=1, color="C0")
-    ax_b.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1", label="tether 2")
+    ax_b.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1", ls="--",
+              label="tether 2 (dashed)")
     ax_b.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     ax_b.set_title("b) two-tether system (per tether): the load moves wholly from one to the other")
+    # zoom: a few elastic periods in the middle of the run, where the bands above resolve
+    x = two.theta / (2 * math.pi)
+    mid = 0.5 * x[-1]
+    win = (x > mid) & (x < mid + 0.01)
+    ax_z.plot(x[win], single.tension_n[win].sum(axis=1), color="k", lw=0.9, label="single tether")
+    for j, (c, ls) in enumerate((("C0", "-"), ("C1", "--"))):
+        ax_z.plot(x[win], two.tension_n[win, j], color=c, ls=ls, lw=0.9,
+                  label=f"two tethers: tether {j + 1}")
+    ax_z.set_title("c) zoom on 0.01 orbit: the elastic vibration inside the bands")
+    ax_z.set_ylabel("tension [N]")
+    ax_z.set_xlabel("orbit angle θ / 2π [orbits]")
+    ax_z.grid(True, alpha=0.3)
+    ax_z.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     plot_pitch(single, ax_c, label="single tether", color="k", lw=0.8)
     plot_pitch(two, ax_c, label="two tethers", color="C3", lw=0.8)
     ax_c.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-    ax_c.set_title("c) pitch")
+    ax_c.set_title("d) pitch")
     for ax in (ax_a, ax_b):
         ax.set_xlabel("")
     fig.suptitle(f"Fig. 3 reproduced: tension, L = 1 km, {orbits:g} orbits")

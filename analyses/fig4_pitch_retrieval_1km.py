@@ -90,7 +90,13 @@ def note(m) -> str:
         )
     table = "\n".join(rows)
     higher = m["matched_two_pitch_omega"] > m["matched_single_pitch_omega"]
-    slower = m["matched_two_growth_rate"] < m["matched_single_growth_rate"]
+    g1, g2 = m["matched_single_growth_rate"], m["matched_two_growth_rate"]
+    # growth rates fitted to three or four cycles: differences below 3 % are not resolved
+    if abs(g2 - g1) < 0.03 * abs(g1):
+        growth = (f"at the same rate within the fit's resolution ({fmt(g2, 3)} against "
+                  f"{fmt(g1, 3)} per radian, a difference under 3 %)")
+    else:
+        growth = "more slowly" if g2 < g1 else "faster"
     return f"""# Fig. 4: pitch during exponential retrieval from 1 km (K = 0.2)
 
 Reproduced by `python -m analyses.fig4_pitch_retrieval_1km` ({m['orbits']:g} orbits; the unstretched
@@ -105,7 +111,7 @@ amplitude. Ours (single / two):
 {table}
 
 With the matched start the two-tether pitch frequency is {"higher" if higher else "not higher"} than the
-single-tether one, and its amplitude grows {"more slowly" if slower else "not more slowly"}.
+single-tether one, and its amplitude grows {growth}.
 
 Reading. Retrieval destabilizes pitch through the Coriolis term 2(α' + 1) l'/l of Eq. (11):
 with l'/l = -K it is a negative damping 2Kα' and a constant forcing 2K that shifts the centre of
@@ -122,13 +128,14 @@ event, and the pitch responds to it only through the Coriolis coupling. In both 
 go slack at times during retrieval (last column), because a negative pitch rate lowers the
 centrifugal part of the tension ((1 + α')² in Eq. 13) while the reel keeps pulling.
 
-Where we differ. The paper's qualitative result (higher frequency, slower growth for two tethers)
-is what the sentence above the Reading reports for our runs; the differences between single and two
-tethers are small at 1 km (a few per cent in frequency), as they must be for attachment points
-only 5 m off the centre of mass, and they grow as the length shrinks and 5 m becomes a larger
-fraction of it. Near the end of the run, where the libration turns into tumbling, the two-tether
-swing overtakes the single-tether one (the max-pitch column), which the paper's figure does not
-reach.
+Where we differ. We reproduce the higher two-tether pitch frequency. We do not resolve a slower
+growth of the two-tether amplitude: the sentence above the Reading gives what our runs show. The
+differences between single and two tethers are small at 1 km, as they must be for attachment
+points only 5 m off the centre of mass. Near the end of the run, where the libration turns into
+tumbling, the two-tether swing overtakes the single-tether one (the max-pitch column); the paper's
+figure does not go that far. The matched start has more slack/taut events than the preset start (last
+column); we have not traced why. In both, the events come in bursts where the tension dips to zero
+(the tethers bounce slack and taut in the elastic mode), so their count is a sensitive measure.
 """
 
 

@@ -61,7 +61,7 @@ def run(orbits: float = 1.5, points_per_orbit: int = 2000):
         ax = axes[row, 1]
         plot_tension(two, ax, tether=1, color="C0")
         ax.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1",
-                label="tether 2")
+                ls="--", label="tether 2 (dashed)")
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
         ax.set_title(f"{'bd'[row]}) two tethers, per tether ({start})")
     for ax in axes[0]:
@@ -83,6 +83,14 @@ def note(m) -> str:
             f"| {fmt(m[f'{tag}_two_first_slack_length_m'], 4)} m |"
         )
     table = "\n".join(rows)
+    e1, e2 = m["matched_early_two_per_tether_n"]
+    ratio = m["matched_early_single_n"] / ((e1 + e2) / 2)
+    twice = "carries twice" if abs(ratio - 2) < 0.05 else f"carries {fmt(ratio, 3)} times"
+    even = abs(e1 / e2 - 1) < 0.05
+    share = ("the two tethers share the load evenly at first" if even else
+             "the two tethers do not share the load evenly even at first")
+    later = ("and unevenly later, as the paper also notes ('differences appear')"
+             if abs(m["matched_two_share_ratio"] - 1) > 0.05 else "and over the whole run")
     return f"""# Fig. 5: tension during exponential retrieval from 100 km (K = 0.2)
 
 Reproduced by `python -m analyses.fig5_tension_retrieval_100km` ({m['orbits']:g} orbits; the
@@ -93,11 +101,11 @@ unstretched length falls from 100 km to {fmt(m['final_unstretched_length_m'], 4)
 |---|---|---|---|---|---|---|
 {table}
 
-Reading. As in the paper, the initial behaviour of the two systems is alike, with the single tether
-carrying twice the tension of each of the two tethers, and the two tethers share the load evenly
-(mean ratio near 1) as long as both are taut: at these lengths the 10 m between the attachment
-points changes the two tether lengths by only c α, a few metres against a static stretch of tens of
-metres. The tension falls with the length (3 m Ω² L) and swings with the pitch libration, which
+Reading (matched start). The initial behaviour of the two systems is alike: the single tether
+{twice} the tension of each of the two tethers, and {share} ({fmt(e1, 4)} and {fmt(e2, 4)} N),
+{later} (mean T1/T2 {fmt(m['matched_two_share_ratio'], 3)}). At these lengths the 10 m between the
+attachment points changes the two tether lengths by only c α, a few metres against a static stretch
+of tens of metres. The tension falls with the length (3 m Ω² L) and swings with the pitch libration, which
 retrieval makes grow (see Fig. 4).
 
 Where we differ. The paper finds the tethers going alternately slack and taut "for very small

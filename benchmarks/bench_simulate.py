@@ -8,8 +8,9 @@ Both run in this process on the same right-hand side: the baseline is the plain-
 ``dynamics.pure_python``) given to ``solve_ivp(method="DOP853")`` in one call, without event
 location (events would only slow the baseline down). The project's run is ``tethercontrol.simulate``
 after a warm-up call, with every slack/taut transition located and restarted from. Accuracy is the
-largest pitch difference, over the 4001 output samples, from a compiled run at rtol 1e-12,
-atol 1e-14. Timings are the best of ``--repeat`` runs.
+largest pitch difference, over the 4001 output samples, from a reference that shares no integrator
+code with the project: ``solve_ivp(DOP853)`` at rtol 1e-12, atol 1e-14, restarted at each event
+(``simulate(method="scipy")``). Timings are the best of ``--repeat`` runs.
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_simulate.py``.
 """
@@ -80,7 +81,7 @@ def main(argv=None):
     tc.simulate(system, orbits=0.01)  # warm-up: load (or compile) the cached core
     t_proj, res = best_of(args.repeat, lambda: tc.simulate(system, orbits=args.orbits,
                                                            rtol=rtol, atol=atol))
-    ref = tc.simulate(system, orbits=args.orbits, rtol=1e-12, atol=1e-14)
+    ref = tc.simulate(system, orbits=args.orbits, rtol=1e-12, atol=1e-14, method="scipy")
 
     prob = build_problem(system)
     fun = scipy_rhs(prob, dynamics.pure_python(dynamics.state_derivative))
@@ -101,7 +102,7 @@ def main(argv=None):
           f" pitch error {err_proj:.2e} rad, {len(res.events)} events located")
     print(f"speed-up: {t_base / t_proj:.0f}x")
     print(f"accuracy target (pitch error <= 1e-6 rad): {'met' if err_proj <= 1e-6 else 'NOT met'}; "
-          f"{'equal or better' if err_proj <= max(err_base, 1e-9) else 'worse'} than the baseline")
+          f"{'equal or better' if err_proj <= err_base else 'worse'} than the baseline")
     first, second = cli_seconds(), cli_seconds()
     print(f"CLI run in a fresh process (0.1 orbit): {first:.2f} s, again {second:.2f} s "
           f"(the compiled core is cached, not compiled again)")

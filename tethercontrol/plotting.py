@@ -107,6 +107,7 @@ def plot_result(result, kind: str = "overview") -> Figure:
         ax2.grid(True, alpha=0.3)
         ax2.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
         ax3.plot(x, result.length_m, lw=0.8, color="C2", label="distance L")
+        ax3.ticklabel_format(axis="y", useOffset=False)
         ax3.set_ylabel("L [m]")
         ax3.set_xlabel("orbit angle θ / 2π [orbits]")
         ax3.grid(True, alpha=0.3)

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter, ScalarFormatter
 
 from tethercontrol import equilibrium, load_case, modes
 
@@ -86,9 +87,11 @@ def run(lengths_m=LENGTHS_M, offsets_m=OFFSETS_M):
 
     fig = Figure(figsize=(11, 8.5), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1)
-    ax1.loglog(lengths_m, col("single", "pitch"), "k-", label="single tether: pitch")
+    # wide grey underneath: the one-slack curves (one full tether) lie on the single-tether ones
+    ax1.loglog(lengths_m, col("single", "pitch"), "-", color="0.7", lw=4, label="single tether: pitch")
     ax1.loglog(lengths_m, col("single", "roll"), "k--", label="single / two: roll")
-    ax1.loglog(lengths_m, col("single", "longitudinal"), "k:", label="single: longitudinal")
+    ax1.loglog(lengths_m, col("single", "longitudinal"), ":", color="0.6", lw=4,
+               label="single: longitudinal")
     ax1.loglog(lengths_m, taut_pitch, "C3-", lw=2, label="two, taut: pitch")
     ax1.loglog(lengths_m, estimate, "C3o", ms=3, label="two, taut: pitch estimate √(3 + 2EAc²/mΩ²L³)")
     ax1.loglog(lengths_m, col("taut", "longitudinal"), "C3:", label="two, taut: longitudinal")
@@ -107,6 +110,9 @@ def run(lengths_m=LENGTHS_M, offsets_m=OFFSETS_M):
     ax2.axhline(math.sqrt(3), color="k", ls="--", lw=0.8, label="√3")
     ax2.set_xlabel("attachment offset c (points at ±c along track) [m]")
     ax2.set_ylabel("pitch frequency [orbital rates]")
+    ax2.yaxis.set_major_formatter(ScalarFormatter())
+    ax2.yaxis.set_minor_formatter(NullFormatter())
+    ax2.set_yticks([1.7, 2, 3, 5, 10, 20, 50])
     ax2.set_title("b) taut two-tether pitch against offset at L = 1 km")
     ax2.grid(True, which="both", alpha=0.3)
     ax2.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")

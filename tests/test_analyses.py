@@ -62,16 +62,65 @@ def test_fig5_single_carries_twice_each_of_two():
 
 
 def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
-    # run_all runs each module's default duration; patch the runs short to keep the test quick
-    for mod in (fig2_tension_100km, fig3_tension_1km, fig4_pitch_retrieval_1km,
-                fig5_tension_retrieval_100km):
-        original = mod.run
-        monkeypatch.setattr(mod, "run", lambda original=original: original(
-            orbits=0.3, points_per_orbit=500))
+    import importlib
+
+    import numpy as np
+
+    # run_all runs each module's defaults; patch the runs small to keep the test quick
+    short = {"study_modes_vs_length": dict(lengths_m=np.array([1e3, 1e4]), offsets_m=np.array([5.0])),
+             "study_pitch_vs_amplitude": dict(orbits=1.0, rates=np.array([1e-3, 0.1])),
+             "study_retrieval_modes": dict(orbits=0.7, n_frozen=3)}
+    for name in run_all.MODULES:
+        mod = importlib.import_module(f"analyses.{name}")
+        kw = short.get(name, dict(orbits=0.3, points_per_orbit=500))
+        monkeypatch.setattr(mod, "run", lambda original=mod.run, kw=kw: original(**kw))
     run_all.main(["--out", str(tmp_path)])
     names = {p.name for p in tmp_path.iterdir()}
-    for stem in ("fig2_tension_100km", "fig3_tension_1km", "fig4_pitch_retrieval_1km",
-                 "fig5_tension_retrieval_100km"):
+    for stem in run_all.MODULES:
         assert f"{stem}.md" in names
         assert any(n.startswith(stem) and n.endswith(".png") for n in names)
     assert "index.md" in names
+
+
+def test_modes_vs_length_study():
+    import numpy as np
+
+    from analyses import study_modes_vs_length as st
+
+    m, figs = st.run(lengths_m=np.logspace(1, 5, 9), offsets_m=np.logspace(-1, 2, 5))
+    # single tether: sqrt(3) and 2 (classical), the taut two-tether pitch rises as L^-3/2 below
+    # the crossover length (our estimate omega^2 = 3 + 2 EA c^2 / (m Omega^2 L^3))
+    assert m["single_roll"] == pytest.approx([2.0] * 9, rel=1e-9)
+    assert m["single_pitch"][-1] == pytest.approx(math.sqrt(3), rel=2e-3)
+    assert m["taut_pitch"][0] > 100 and m["taut_pitch"][-1] == pytest.approx(math.sqrt(3), rel=2e-3)
+    assert m["max_estimate_error_rel"] < 0.01
+    assert 1000 < m["crossover_length_m"] < 2000
+    # one slack: a single full tether, so the same longitudinal mode as the single-tether case
+    assert m["one_slack_longitudinal"] == pytest.approx(m["single_longitudinal"], rel=1e-6)
+    assert "frequencies" in figs
+
+
+def test_pitch_vs_amplitude_study():
+    import numpy as np
+
+    from analyses import study_pitch_vs_amplitude as st
+
+    m, _ = st.run(orbits=2.0, rates=np.array([1e-6, 1e-3, 0.03, 0.3]))
+    # below alpha_c the taut linear frequency, above it towards the one-slack limit
+    assert m["amplitude_rad"][0] < m["alpha_c_rad"]
+    assert m["frequency"][0] == pytest.approx(m["taut_limit"], rel=1e-4)
+    assert m["frequency"][-1] < 1.05 * m["one_slack_limit"]
+    assert all(a > b for a, b in zip(m["frequency"][1:], m["frequency"][2:], strict=False))
+    assert m["frequency"] == pytest.approx(m["estimate"], rel=0.02)
+    # the paper's 1 km run: a few per cent above the one-slack limit ("slightly increases")
+    assert 1.0 < m["paper_frequency"] / m["one_slack_limit"] < 1.1
+
+
+def test_retrieval_modes_study():
+    from analyses import study_retrieval_modes as st
+
+    m, _ = st.run(orbits=1.0, n_frozen=5)
+    assert m["frozen_taut_pitch"][-1] > 3 * m["frozen_taut_pitch"][0]
+    assert m["frozen_single_pitch"] == pytest.approx([math.sqrt(3)] * 5, rel=2e-3)
+    # the nonlinear runs stay near sqrt(3), far below the frozen taut curve
+    assert max(m["nonlinear_two_omega"]) < 0.5 * m["frozen_taut_pitch"][-1]

@@ -1,4 +1,4 @@
-"""Command-line interface: ``tethercontrol cases | simulate``.
+"""Command-line interface: ``tethercontrol cases | simulate | modes | report``.
 
 Bad input (unknown case, bad number, unknown key, invalid value) prints one line on stderr and
 exits with status 2; nothing here prints a traceback for a user error.
@@ -98,31 +98,11 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def modes_report(system, which: str = "taut", inputs=None) -> dict:
-    """The ``modes --json`` object for ``system`` (also used by the HTML report)."""
-    from .equilibrium import equilibria
-    from .modes import modes
-
-    out = {"case": system.name, "inputs": inputs, "equilibria": []}
-    for eq in equilibria(system, which):
-        entry = {
-            "name": eq.name,
-            "exists": eq.exists,
-            "reason": eq.reason,
-            "tensions_n": list(eq.tensions_n) if eq.exists else None,
-            "length_m": eq.length_m if eq.exists else None,
-            "alpha_rad": eq.alpha_rad if eq.exists else None,
-            "residual": eq.residual if eq.exists else None,
-            "modes": [m.to_dict() for m in modes(system, eq, inputs=inputs)] if eq.exists else [],
-        }
-        out["equilibria"].append(entry)
-    return out
-
-
 def _cmd_modes(args) -> int:
     from .casefile import load_case
     from .equilibrium import mode_names
     from .modes import Mode, mode_table
+    from .reports import modes_report
 
     system = load_case(args.case, args.set)
     allowed = mode_names(system) + ["all"]
@@ -147,6 +127,18 @@ def _cmd_modes(args) -> int:
         print(f"{eq['name']}: L = {eq['length_m']:.9g} m, pitch {math.degrees(eq['alpha_rad']):.4g} deg, "
               f"tensions [{tens}] N")
         print(mode_table([Mode.from_dict(m) for m in eq["modes"]]))
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from .casefile import load_case
+    from .reports import write_report
+
+    system = load_case(args.case, args.set)
+    out = Path(args.out) if args.out else Path("out") / system.name
+    out.mkdir(parents=True, exist_ok=True)
+    write_report(system, out / "report.html", orbits=args.orbits)
+    print(f"wrote {out / 'report.html'}")
     return 0
 
 
@@ -179,6 +171,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a case value")
     m.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     m.set_defaults(func=_cmd_modes)
+
+    r = sub.add_parser("report", help="HTML report: parameters, equilibria, modes, eigenvalues, "
+                                      "Bode plots, time history")
+    r.add_argument("case", help="preset name or path to a .toml case file")
+    r.add_argument("--out", help="output folder (default out/CASE); writes report.html")
+    r.add_argument("--orbits", type=_positive_float, default=1.0,
+                   help="length of the time history in orbits (default 1)")
+    r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a case value")
+    r.set_defaults(func=_cmd_report)
     return p
 
 

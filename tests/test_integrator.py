@@ -18,8 +18,10 @@ def test_pure_python_rhs_equals_compiled():
     for _ in range(50):
         y = prob.y0 + rng.normal(scale=1e-3, size=prob.y0.size)
         a, b = np.empty_like(y), np.empty_like(y)
-        dynamics.state_derivative(0.3, y, a, prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel)
-        py(0.3, y, b, prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel)
+        act = dynamics.actuator_table(2, rng.normal(size=2))
+        act[:, dynamics.U_SLOPE] = rng.normal(size=2)
+        dynamics.state_derivative(0.3, y, a, prob.P, prob.delta, prob.eta, prob.kreel, act)
+        py(0.3, y, b, prob.P, prob.delta, prob.eta, prob.kreel, act)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
 
 

@@ -69,7 +69,8 @@ def cartesian_acceleration(y_pos, y_vel, l0, prob):
     y = np.concatenate([y_pos, y_vel, l0])
     out = np.empty_like(y)
     zeros = np.zeros(n)
-    dynamics.state_derivative(0.0, y, out, prob.P, prob.delta, zeros, zeros, zeros)
+    dynamics.state_derivative(0.0, y, out, prob.P, prob.delta, zeros, zeros,
+                              dynamics.actuator_table(zeros.size))
     return out[3:6]
 
 

@@ -17,9 +17,17 @@ tension is ``lambda_j = delta_j * max(0, eps_j + eta_j eps_j')`` for ``eps_j > 0
 (the paper's U(eps) unilateral law, plus optional Kelvin-Voigt damping), ``eps_j = l_j / l_j0 - 1``
 (Eq. 3) and ``delta_j = E_j A_j / (m Omega^2 L_ref)``. There is no singularity at gamma = +-90 deg.
 
-The unstretched lengths are states as well, with ``l_j0' = -k_j l_j0 + u_j``: ``k = u = 0`` is a
-constant length, ``k = K`` the paper's exponential retrieval (Eq. 17), and ``u`` a reel-rate input
-held constant between controller samples.
+The unstretched lengths are states as well, with ``l_j0' = -k_j l_j0 + u_j(theta)``: ``k = u = 0``
+is a constant length, ``k = K`` the paper's exponential retrieval (Eq. 17), and ``u`` a reel-rate
+input, linear in theta within a controller sample (a ramp under an acceleration limit, then held).
+
+A tether can instead hang on an ideal *tension actuator* (a reel servo that delivers a commanded
+tension whatever the strain, through an optional first-order lag): its force is then
+``-lambda_j(theta) e_j`` with ``lambda_j = target + (start - target) exp(-(theta - theta_ref) / tau)``
+and it has no slack events; its unstretched-length state is not used.
+
+The actuator table ``act`` (shape (N, 7), built by :func:`actuator_table`) holds per tether
+``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau]``.
 
 State vector ``y = [x, y, z, x', y', z', l_10, ..., l_N0]``.
 
@@ -34,9 +42,36 @@ import math
 import numpy as np
 from numba import njit
 
+#: columns of the actuator table
+U_REF, U_SLOPE, THETA_REF, TENSION_MODE, LAM_TARGET, LAM_START, TAU = range(7)
+N_ACT = 7
+
+
+def actuator_table(n_tethers: int, reel_rate=None) -> np.ndarray:
+    """An actuator table: every tether elastic, with constant reel rates ``reel_rate`` (default 0)."""
+    act = np.zeros((n_tethers, N_ACT))
+    if reel_rate is not None:
+        act[:, U_REF] = reel_rate
+    return act
+
 
 @njit(cache=True, error_model="numpy")
-def tether_strain(y, j, P, eta, kreel, ureel, n_tethers):
+def reel_rate(theta, j, y, kreel, act):
+    """``dl_j0/dtheta`` at ``theta``: exponential program plus the (ramped) reel-rate input."""
+    return -kreel[j] * y[6 + j] + act[j, 0] + act[j, 1] * (theta - act[j, 2])
+
+
+@njit(cache=True, error_model="numpy")
+def actuator_tension(theta, j, act):
+    """Delivered tension of a tension-actuated tether (first-order lag towards the command)."""
+    tau = act[j, 6]
+    if tau > 0.0:
+        return act[j, 4] + (act[j, 5] - act[j, 4]) * math.exp(-(theta - act[j, 2]) / tau)
+    return act[j, 4]
+
+
+@njit(cache=True, error_model="numpy")
+def tether_strain(theta, y, j, P, eta, kreel, act):
     """Strain, strain rate and length of tether ``j`` at state ``y``.
 
     Returns ``(eps, eps_dot, l_j, dx, dy, dz)`` with ``(dx, dy, dz) = r - p_j``.
@@ -49,7 +84,7 @@ def tether_strain(y, j, P, eta, kreel, ureel, n_tethers):
     eps = lj / l0 - 1.0
     if eta[j] > 0.0:
         ljdot = (dx * y[3] + dy * y[4] + dz * y[5]) / lj
-        l0dot = -kreel[j] * l0 + ureel[j]
+        l0dot = reel_rate(theta, j, y, kreel, act)
         epsdot = ljdot / l0 - lj * l0dot / (l0 * l0)
     else:
         epsdot = 0.0
@@ -78,21 +113,31 @@ def slack_function(eps, epsdot, eta_j):
 
 
 @njit(cache=True, error_model="numpy")
-def state_derivative(theta, y, out, P, delta, eta, kreel, ureel):
+def tether_tension(theta, y, j, P, delta, eta, kreel, act):
+    """Nondimensional tension of tether ``j``, its strain, length and ``r - p_j``."""
+    eps, epsdot, lj, dx, dy, dz = tether_strain(theta, y, j, P, eta, kreel, act)
+    if act[j, 3] != 0.0:
+        lam = actuator_tension(theta, j, act)
+    else:
+        lam = tension_law(eps, epsdot, delta[j], eta[j])
+    return lam, eps, lj, dx, dy, dz
+
+
+@njit(cache=True, error_model="numpy")
+def state_derivative(theta, y, out, P, delta, eta, kreel, act):
     """Right-hand side ``y' = f(theta, y)``, written into ``out``."""
     n_tethers = P.shape[0]
     fx = 0.0
     fy = 0.0
     fz = 0.0
     for j in range(n_tethers):
-        eps, epsdot, lj, dx, dy, dz = tether_strain(y, j, P, eta, kreel, ureel, n_tethers)
-        lam = tension_law(eps, epsdot, delta[j], eta[j])
+        lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, P, delta, eta, kreel, act)
         if lam != 0.0:
             s = lam / lj
             fx -= s * dx
             fy -= s * dy
             fz -= s * dz
-        out[6 + j] = -kreel[j] * y[6 + j] + ureel[j]
+        out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, kreel, act)
     out[0] = y[3]
     out[1] = y[4]
     out[2] = y[5]
@@ -102,25 +147,29 @@ def state_derivative(theta, y, out, P, delta, eta, kreel, ureel):
 
 
 @njit(cache=True, error_model="numpy")
-def slack_functions(y, g, P, eta, kreel, ureel):
-    """Event functions of all tethers at state ``y``, written into ``g``."""
+def slack_functions(theta, y, g, P, eta, kreel, act):
+    """Event functions of all tethers at state ``y``, written into ``g`` (+1 for a tension
+    actuator: it has no slack/taut transitions)."""
     n_tethers = P.shape[0]
     for j in range(n_tethers):
-        eps, epsdot, lj, dx, dy, dz = tether_strain(y, j, P, eta, kreel, ureel, n_tethers)
+        if act[j, 3] != 0.0:
+            g[j] = 1.0
+            continue
+        eps, epsdot, lj, dx, dy, dz = tether_strain(theta, y, j, P, eta, kreel, act)
         g[j] = slack_function(eps, epsdot, eta[j])
 
 
 @njit(cache=True, error_model="numpy")
-def tensions_and_strains(Y, P, delta, eta, kreel, ureel):
-    """Nondimensional tensions and strains along a trajectory ``Y`` of shape (n, 6 + N)."""
+def tensions_and_strains(theta, Y, P, delta, eta, kreel, act):
+    """Nondimensional tensions and strains along a trajectory ``Y`` (n, 6 + N) at ``theta`` (n,)."""
     n = Y.shape[0]
     n_tethers = P.shape[0]
     lam = np.empty((n, n_tethers))
     strain = np.empty((n, n_tethers))
     for i in range(n):
         for j in range(n_tethers):
-            eps, epsdot, lj, dx, dy, dz = tether_strain(Y[i], j, P, eta, kreel, ureel, n_tethers)
-            lam[i, j] = tension_law(eps, epsdot, delta[j], eta[j])
+            la, eps, lj, dx, dy, dz = tether_tension(theta[i], Y[i], j, P, delta, eta, kreel, act)
+            lam[i, j] = la
             strain[i, j] = eps
     return lam, strain
 

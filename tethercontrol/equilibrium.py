@@ -141,7 +141,8 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
             break
     residual = float(np.max(np.abs(static_branch_acceleration(y[:3], taut, P, delta, l0))))
 
-    lam, strain = dynamics.tensions_and_strains(y[None, :], P, delta, eta, zeros, zeros)
+    lam, strain = dynamics.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta, zeros,
+                                                dynamics.actuator_table(n))
     strain = strain[0]
     alpha, gamma, ell = kinematics.angles(y[:3])
     sc = prob.scaling

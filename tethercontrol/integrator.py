@@ -66,7 +66,7 @@ def _rms(v, scale):
 
 
 @njit(cache=True, error_model="numpy")
-def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, ureel):
+def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, act):
     n = y0.size
     scale = atol + np.abs(y0) * rtol
     d0 = _rms(y0, scale)
@@ -79,7 +79,7 @@ def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, ureel):
     h0 = min(h0, interval)
     y1 = y0 + h0 * f0
     f1 = np.empty(n)
-    state_derivative(t0 + h0, y1, f1, P, delta, eta, kreel, ureel)
+    state_derivative(t0 + h0, y1, f1, P, delta, eta, kreel, act)
     d2 = _rms(f1 - f0, scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
@@ -102,15 +102,15 @@ def _combine(y, h, K, coeffs, s, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, ureel):
+def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
     n = y.size
     for i in range(n):
         K[0, i] = f[i]
     for s in range(1, _NS):
         _combine(y, h, K, _A[s], s, ytmp)
-        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, ureel)
+        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
     _combine(y, h, K, _B, _NS, ynew)
-    state_derivative(t + h, ynew, K[_NS], P, delta, eta, kreel, ureel)
+    state_derivative(t + h, ynew, K[_NS], P, delta, eta, kreel, act)
 
 
 @njit(cache=True, error_model="numpy")
@@ -135,11 +135,11 @@ def _error_norm(K, h, y, ynew, rtol, atol):
 
 
 @njit(cache=True, error_model="numpy")
-def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, kreel, ureel):
+def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, kreel, act):
     n = y_old.size
     for s in range(_NS + 1, 16):
         _combine(y_old, h, K, _A[s], s, ytmp)
-        state_derivative(t_old + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, ureel)
+        state_derivative(t_old + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
     for i in range(n):
         dy = y_new[i] - y_old[i]
         F[0, i] = dy
@@ -169,7 +169,7 @@ def _dense_eval(t, t_old, h, y_old, F, out):
 
 @njit(cache=True, error_model="numpy")
 def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
-              P, delta, eta, kreel, ureel):
+              P, delta, eta, kreel, act):
     """Integrate the model from ``t0`` towards ``t1`` with event location.
 
     Parameters
@@ -191,7 +191,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         Tolerances as in ``solve_ivp``.
     max_steps : int
         Budget of accepted steps.
-    P, delta, eta, kreel, ureel : ndarray
+    P, delta, eta, kreel, act : ndarray
         Model parameters (:func:`tethercontrol.dynamics.state_derivative`).
 
     Returns
@@ -219,7 +219,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     ev_direction = []
 
     t = t0
-    state_derivative(t, y, f, P, delta, eta, kreel, ureel)
+    state_derivative(t, y, f, P, delta, eta, kreel, act)
     nfev = 1
     for i in range(n):
         if not math.isfinite(f[i]):
@@ -227,11 +227,11 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                     np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
                     nfev, 0)
     if h_abs <= 0.0:
-        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, ureel)
+        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, act)
         nfev += 1
     # the side of each transition: the caller's record wins over the sign of a round-off value
     # at a restart point
-    slack_functions(y, g_old, P, eta, kreel, ureel)
+    slack_functions(t, y, g_old, P, eta, kreel, act)
     for j in range(n_t):
         if side[j] != 0.0:
             g_old[j] = side[j]
@@ -263,7 +263,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                 t_new = t1
             h = t_new - t
             h_abs = h
-            _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, ureel)
+            _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act)
             nfev += _NS
             err = _error_norm(K, h, y, ynew, rtol, atol)
             if err < 1.0:
@@ -286,7 +286,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             break
         nsteps += 1
 
-        slack_functions(ynew, g_new, P, eta, kreel, ureel)
+        slack_functions(t_new, ynew, g_new, P, eta, kreel, act)
         have_dense = False
         j_event = -1
         t_event = t_new
@@ -294,7 +294,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             if (g_old[j] > 0.0) != (g_new[j] > 0.0):
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, kreel, ureel)
+                                        P, delta, eta, kreel, act)
                     nfev += 3
                     have_dense = True
                 # bisection on the interpolant; keep the end on the new side of the transition
@@ -306,7 +306,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                     if m <= a or m >= b:
                         break
                     _dense_eval(m, t, h, y, F, ytmp)
-                    slack_functions(ytmp, g_tmp, P, eta, kreel, ureel)
+                    slack_functions(m, ytmp, g_tmp, P, eta, kreel, act)
                     if (g_tmp[j] > 0.0) == new_side:
                         b = m
                     else:
@@ -323,7 +323,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             else:
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, kreel, ureel)
+                                        P, delta, eta, kreel, act)
                     nfev += 3
                     have_dense = True
                 _dense_eval(te, t, h, y, F, y_eval[i_eval])
@@ -336,9 +336,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             ev_direction.append(1 if g_new[j_event] > 0.0 else -1)
             t = t_event
             y[:] = yev
-            state_derivative(t, y, f, P, delta, eta, kreel, ureel)
+            state_derivative(t, y, f, P, delta, eta, kreel, act)
             nfev += 1
-            slack_functions(y, g_old, P, eta, kreel, ureel)
+            slack_functions(t, y, g_old, P, eta, kreel, act)
             # the bisection kept the new side; make it exact against round-off in the restart
             g_old[j_event] = 1.0 if g_new[j_event] > 0.0 else -1.0
         else:

@@ -37,7 +37,7 @@ class Problem:
     delta: np.ndarray  # (N,) EA / (m Omega^2 L_ref)
     eta: np.ndarray  # (N,) damping retardation time * Omega
     kreel: np.ndarray  # (N,) exponential reel constant K
-    ureel: np.ndarray  # (N,) reel-rate input dl0/dtheta
+    act: np.ndarray  # (N, 7) actuator table (dynamics.actuator_table): reel rates, tension servos
     y0: np.ndarray  # (6 + N,)
     length_function: Callable | None = None  # theta -> l0 (nondimensional), program "function"
     rate_function: Callable | None = None
@@ -108,7 +108,7 @@ def build_problem(system: System) -> Problem:
     eta = np.array([t.damping_s for t in tethers], float) * sc.orbital_rate_rad_s
     reel = system.reel
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
-    ureel = np.zeros(n)
+    act = dynamics.actuator_table(n)
     l0 = np.array([t.length_m for t in tethers], float) / sc.length_ref_m
 
     ini = system.initial
@@ -154,7 +154,7 @@ def build_problem(system: System) -> Problem:
         length_function = lambda th: np.asarray(lf(th), float) / sc.length_ref_m  # noqa: E731
         if rf is not None:
             rate_function = lambda th: np.asarray(rf(th), float) / sc.length_ref_m  # noqa: E731
-    return Problem(sc, P, delta, eta, kreel, ureel, y0, length_function, rate_function)
+    return Problem(sc, P, delta, eta, kreel, act, y0, length_function, rate_function)
 
 
 @dataclass
@@ -408,7 +408,7 @@ def _run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
             continue
         status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
             y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
-            prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel,
+            prob.P, prob.delta, prob.eta, prob.kreel, prob.act,
         )
         nfev += nf
         nsteps += ns
@@ -439,13 +439,13 @@ def scipy_rhs(prob: Problem, rhs=None):
     lengths come from the function and their states are ignored.
     """
     rhs = rhs or dynamics.state_derivative
-    P, delta, eta, kreel, ureel = prob.P, prob.delta, prob.eta, prob.kreel, prob.ureel
+    P, delta, eta, kreel, act = prob.P, prob.delta, prob.eta, prob.kreel, prob.act
     n = prob.y0.size
-    lf, rf = prob.length_function, prob.rate_function
+    lf = prob.length_function
     if lf is None:
         def fun(t, y):
             out = np.empty(n)
-            rhs(t, y, out, P, delta, eta, kreel, ureel)
+            rhs(t, y, out, P, delta, eta, kreel, act)
             return out
     else:
         zeros = np.zeros(prob.n_tethers)
@@ -453,29 +453,33 @@ def scipy_rhs(prob: Problem, rhs=None):
         def fun(t, y):
             yy = y.copy()
             yy[6:] = lf(t)
-            u = rf(t) if rf is not None else zeros
             out = np.empty(n)
-            rhs(t, yy, out, P, delta, eta, zeros, u)
-            out[6:] = u
+            rhs(t, yy, out, P, delta, eta, zeros, _function_actuators(prob, t))
             return out
     return fun
 
 
+def _function_actuators(prob: Problem, theta: float) -> np.ndarray:
+    """Actuator table of a user-function reel program at ``theta`` (its rates, if given)."""
+    rf = prob.rate_function
+    return dynamics.actuator_table(prob.n_tethers, None if rf is None else rf(theta))
+
+
 def _scipy_events(prob: Problem, slack=None):
     slack = slack or dynamics.slack_functions
-    P, eta, kreel, ureel = prob.P, prob.eta, prob.kreel, prob.ureel
-    lf, rf = prob.length_function, prob.rate_function
+    P, eta, kreel, act = prob.P, prob.eta, prob.kreel, prob.act
+    lf = prob.length_function
     zeros = np.zeros(prob.n_tethers)
 
     def make(j):
         def ev(t, y):
             g = np.empty(prob.n_tethers)
             if lf is None:
-                slack(y, g, P, eta, kreel, ureel)
+                slack(t, y, g, P, eta, kreel, act)
             else:
                 yy = y.copy()
                 yy[6:] = lf(t)
-                slack(yy, g, P, eta, zeros, rf(t) if rf is not None else zeros)
+                slack(t, yy, g, P, eta, zeros, _function_actuators(prob, t))
             return g[j]
         return ev
 
@@ -546,16 +550,16 @@ def _make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rt
             f"internal error: {Y.shape[0]} output samples for {t_eval.size} requested times"
         )
     if prob.length_function is None:
-        kreel, ureel = prob.kreel, prob.ureel
-        lam, strain = dynamics.tensions_and_strains(Y, prob.P, prob.delta, prob.eta, kreel, ureel)
+        lam, strain = dynamics.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
+                                                    prob.kreel, prob.act)
     else:
         n = prob.n_tethers
         lam = np.empty((Y.shape[0], n))
         strain = np.empty_like(lam)
         zeros = np.zeros(n)
         for i, t in enumerate(t_eval):
-            u = prob.rate_function(t) if prob.rate_function is not None else zeros
-            li, si = dynamics.tensions_and_strains(Y[i:i + 1], prob.P, prob.delta, prob.eta, zeros, u)
+            li, si = dynamics.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
+                                                   prob.eta, zeros, _function_actuators(prob, t))
             lam[i], strain[i] = li[0], si[0]
     alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
     ev_t, ev_j, ev_d = events

@@ -129,7 +129,7 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
         else:
             kind = "growth" if lam.real > 0 else "decay"
         vec = V[:, k]
-        name, shape, phase = _name_and_shape(vec, length_eq, n_extra)
+        name, shape, phase = _name_and_shape(vec, length_eq, n_extra, kind == "zero")
         mag = abs(lam)
         if kind != "zero" and abs(lam.real) <= MARGINAL_TOL * mag:
             lam = complex(0.0, lam.imag) if kind == "oscillatory" else lam
@@ -160,13 +160,13 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
     return named
 
 
-def _name_and_shape(vec, length_eq, n_extra):
+def _name_and_shape(vec, length_eq, n_extra, zero=False):
     q = np.array([vec[0], vec[1], vec[2] / length_eq])
-    extra = np.abs(vec[6:6 + n_extra])
+    extra = np.abs(vec[6:6 + n_extra]) / length_eq
     mags = np.abs(q)
-    # the reel states do not oscillate (l0' = u): a mode that moves them is a reel mode, whatever
-    # the (unit-dependent) size of the position change it causes
-    if extra.size and extra.max() > 1e-9 * np.abs(vec).max():
+    # open loop, the reel states do not oscillate (l0' = u): a zero mode that moves them is a reel
+    # mode whatever the position change it causes; otherwise the relative length changes compete
+    if extra.size and ((zero and extra.max() > 1e-9 * np.abs(vec).max()) or extra.max() > mags.max()):
         name = "reel"
     else:
         name = ("pitch", "roll", "longitudinal")[int(np.argmax(mags))]

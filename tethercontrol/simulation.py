@@ -192,6 +192,11 @@ class SimulationResult:
         How the integration ended and with which method.
     state : ndarray, shape (n, 6 + N)
         Nondimensional Cartesian states (see :mod:`tethercontrol.dynamics`).
+    extra : dict of ndarray
+        Further named columns of a closed-loop run (commanded and delivered actuator values,
+        the controller's switching state), written to the CSV after the others.
+    controller : dict or None
+        For a closed-loop run: the design's name, law, actuator, switch count and reel travel.
     """
 
     system: System
@@ -216,6 +221,8 @@ class SimulationResult:
     rtol: float = 0.0
     atol: float = 0.0
     state: np.ndarray | None = field(default=None, repr=False)
+    extra: dict = field(default_factory=dict)
+    controller: dict | None = None
 
     @property
     def n_tethers(self) -> int:
@@ -239,6 +246,7 @@ class SimulationResult:
         ):
             for j in range(self.n_tethers):
                 cols[f"{prefix}_{j + 1}{suffix}"] = arr[:, j]
+        cols.update(self.extra)
         return cols
 
     def to_csv(self, path) -> None:
@@ -284,6 +292,8 @@ class SimulationResult:
             "wall_s": float(self.wall_s),
             "success": bool(self.success),
             "message": self.message,
+            "min_tension_n": self.tension_n.min(axis=0).tolist(),
+            "controller": self.controller,
         }
 
     def plot(self, kind: str = "overview"):
@@ -313,8 +323,9 @@ def simulate(
     method: str = "auto",
     max_steps: int = 50_000_000,
     progress: Callable[[float], None] | None = None,
+    controller=None,
 ) -> SimulationResult:
-    """Simulate the nonlinear system for ``orbits`` orbits.
+    """Simulate the nonlinear system for ``orbits`` orbits, open loop or in closed loop.
 
     Parameters
     ----------
@@ -335,6 +346,10 @@ def simulate(
         Budget of accepted steps (compiled method).
     progress : callable or None
         Called with the completed fraction in [0, 1] during the run.
+    controller : Design, str or None
+        A feedback law (a :class:`tethercontrol.laws.Design`, a shipped design name such as
+        ``"onoff"``, or a design file path): the run is then the sampled-data closed loop of
+        :func:`tethercontrol.closedloop.simulate_closed_loop` (compiled method only).
 
     Returns
     -------
@@ -359,6 +374,14 @@ def simulate(
         raise ConfigurationError(f"points_per_orbit must be an integer >= 1, got {points_per_orbit!r}")
     if method not in ("auto", "compiled", "scipy"):
         raise ConfigurationError(f"method must be 'auto', 'compiled' or 'scipy', got {method!r}")
+    if controller is not None:
+        if method == "scipy":
+            raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
+        from .closedloop import simulate_closed_loop  # imports python-control: only when asked
+
+        return simulate_closed_loop(system, controller, orbits, rtol=rtol, atol=atol,
+                                    points_per_orbit=points_per_orbit, max_steps=max_steps,
+                                    progress=progress)
     if system.reel.program == "function":
         if method == "compiled":
             raise ConfigurationError(
@@ -385,7 +408,7 @@ def simulate(
     else:
         Y, events, nfev, nsteps = _run_scipy(prob, t_eval, rtol, atol, progress)
     wall = time.perf_counter() - start
-    return _make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol)
+    return make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol)
 
 
 def _run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
@@ -543,16 +566,19 @@ def _run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None):
     return Y, (np.array(ev_t), np.array(ev_j, dtype=int), np.array(ev_d, dtype=int)), nfev, None
 
 
-def _make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol):
+def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,
+                lam=None, strain=None):
+    """Assemble a :class:`SimulationResult` from nondimensional states (and, if the caller has
+    them, tensions and strains: the closed loop changes its actuators from sample to sample)."""
     sc = prob.scaling
     if Y.shape[0] != t_eval.size:
         raise SimulationError(
             f"internal error: {Y.shape[0]} output samples for {t_eval.size} requested times"
         )
-    if prob.length_function is None:
+    if lam is None and prob.length_function is None:
         lam, strain = dynamics.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
                                                     prob.kreel, prob.act)
-    else:
+    elif lam is None:
         n = prob.n_tethers
         lam = np.empty((Y.shape[0], n))
         strain = np.empty_like(lam)

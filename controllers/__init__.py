@@ -1,0 +1,1 @@
+"""Shipped controller and estimator designs (TOML), installed as ``tethercontrol.controllers``."""

@@ -1,4 +1,4 @@
-"""Command-line interface: ``tethercontrol cases | simulate | modes | report``.
+"""Command-line interface: ``tethercontrol cases | simulate | modes | design | report``.
 
 Bad input (unknown case, bad number, unknown key, invalid value) prints one line on stderr and
 exits with status 2; nothing here prints a traceback for a user error.
@@ -73,16 +73,24 @@ def _cmd_simulate(args) -> int:
     from .simulation import simulate
 
     system = load_case(args.case, args.set)
-    out = Path(args.out) if args.out else Path("out") / system.name
+    controller = None
+    if args.controller:
+        from .laws import load_design
+
+        controller = load_design(args.controller)
+    default = system.name + (f"-{controller.name}" if controller else "")
+    out = Path(args.out) if args.out else Path("out") / default
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress(show, f"simulate {system.name}")
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
-                      points_per_orbit=args.points_per_orbit, progress=progress)
+                      points_per_orbit=args.points_per_orbit, progress=progress if show else None,
+                      controller=controller)
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / "history.csv")
     summary = result.summary()
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    for kind in ("tension", "pitch", "overview"):
+    kinds = ("tension", "pitch", "overview") + (("actuators",) if result.controller else ())
+    for kind in kinds:
         fig = result.plot(kind)
         fig.savefig(out / f"{kind}.png", dpi=120)
     if not args.quiet:
@@ -94,7 +102,11 @@ def _cmd_simulate(args) -> int:
         print(f"  max |pitch| {math.degrees(summary['max_abs_alpha_rad']):.3g} deg, "
               f"max |roll| {math.degrees(summary['max_abs_gamma_rad']):.3g} deg")
         print(f"  slack events per tether {counts['slack']}, taut events {counts['taut']}")
-        print(f"  wrote {out}/history.csv, summary.json, tension.png, pitch.png, overview.png")
+        if result.controller:
+            c = result.controller
+            print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "
+                  f"reel travel " + ", ".join(f"{v:.4g}" for v in c["reel_travel_m"]) + " m")
+        print(f"  wrote {out}/history.csv, summary.json, " + ", ".join(f"{k}.png" for k in kinds))
     return 0
 
 
@@ -130,6 +142,55 @@ def _cmd_modes(args) -> int:
     return 0
 
 
+def _cmd_design(args) -> int:
+    from .casefile import load_case
+    from .laws import design_report, load_design
+    from .modes import Mode, mode_table
+    from .reports import loop_bode_figure
+
+    system = load_case(args.case, args.set)
+    design = load_design(args.controller)
+    report = design_report(design, system)
+    out = Path(args.out) if args.out else Path("out") / f"design-{design.name}-{system.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    loop_bode_figure(design, system).savefig(out / "loop_bode.png", dpi=110)
+    report["loop_bode_png"] = str(out / "loop_bode.png")
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"{design.name} ({design.law}, {design.actuator.kind} actuators, sample period "
+          f"{design.sample_period_s:g} s) on {system.name}")
+    for note in report["notes"]:
+        print(f"  note: {note}")
+    gain = report["gain"]
+    if "matrix" in gain:
+        print("gain K (u = u_eq - K (x - x_eq), nondimensional):")
+        print("  " + " " * 16 + "".join(f"{s_:>14}" for s_ in gain["states"]))
+        for name, row in zip(gain["inputs"], gain["matrix"], strict=True):
+            print(f"  {name:<16}" + "".join(f"{v:>14.5g}" for v in row))
+    else:
+        print("parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in gain.items()))
+    print("\nopen loop:")
+    print(mode_table([Mode.from_dict(m) for m in report["open_loop"]["modes"]]))
+    if report["uncontrollable"]:
+        print("uncontrollable: " + ", ".join(f"{u['name']} (omega {u['omega']:.4g})"
+                                             for u in report["uncontrollable"])
+              + ": designed on the controllable modes only")
+    if report["closed_loop"]:
+        cl = report["closed_loop"]
+        print(f"\nclosed loop (continuous equivalent; stable except the uncontrollable modes: "
+              f"{cl['stable_except_uncontrollable']}):")
+        print(mode_table([Mode.from_dict(m) for m in cl["modes"]]))
+    if report["margins"]:
+        print("\nloop-at-a-time margins at the plant inputs:")
+        for m in report["margins"]:
+            gm = "inf" if m["gain_margin"] is None else f"{m['gain_margin']:.4g}"
+            pm = "inf" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:.1f} deg"
+            print(f"  {m['input']:<18} gain margin {gm}, phase margin {pm}")
+    print(f"\nwrote {out / 'loop_bode.png'}")
+    return 0
+
+
 def _cmd_report(args) -> int:
     from .casefile import load_case
     from .reports import write_report
@@ -158,6 +219,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rtol", type=_positive_float, default=1e-9, help="relative tolerance (1e-9)")
     s.add_argument("--atol", type=_positive_float, default=1e-11, help="absolute tolerance (1e-11)")
     s.add_argument("--points-per-orbit", type=int, default=2000, help="output samples per orbit")
+    s.add_argument("--controller", metavar="NAME|FILE.toml",
+                   help="run in closed loop with a controller design (see `tethercontrol design`)")
     s.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
     s.set_defaults(func=_cmd_simulate)
 
@@ -171,6 +234,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a case value")
     m.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     m.set_defaults(func=_cmd_modes)
+
+    d = sub.add_parser("design", help="linear design of a controller: gains, modes, margins, Bode")
+    d.add_argument("controller", metavar="NAME|FILE.toml", help="shipped design name or a design file")
+    d.add_argument("--case", required=True, help="preset name or case file to design for")
+    d.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a case value")
+    d.add_argument("--json", action="store_true", help="print one JSON object")
+    d.add_argument("--out", help="folder for loop_bode.png (default out/design-NAME-CASE)")
+    d.set_defaults(func=_cmd_design)
 
     r = sub.add_parser("report", help="HTML report: parameters, equilibria, modes, eigenvalues, "
                                       "Bode plots, time history")

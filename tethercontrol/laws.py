@@ -464,8 +464,31 @@ _CLASSES = {"onoff": OnOff, "rate-damping": RateDamping, "lqr-tension": LQRTensi
 
 
 def make_controller(design: Design, system: System) -> Controller:
-    """Bind ``design`` to ``system`` (computes the equilibrium, the linear model and the gains)."""
-    return _CLASSES[design.law](design, system)
+    """Bind ``design`` to ``system`` (computes the equilibrium, the linear model and the gains).
+
+    A linear law whose closed loop is unstable on the controllable modes is refused.
+    """
+    ctrl = _CLASSES[design.law](design, system)
+    if isinstance(ctrl, LinearFeedback):
+        A, B = np.asarray(ctrl.plant.A), np.asarray(ctrl.plant.B)
+        Ac, Bc, Tc, _, _, _ = controllable_part(A, B)
+        Kc = np.real(ctrl.gain @ Tc)
+        if ctrl.period > 0:
+            d = control.c2d(control.ss(Ac, Bc, np.eye(Ac.shape[0]), 0), ctrl.period, "zoh")
+            z = np.linalg.eigvals(np.asarray(d.A) - np.asarray(d.B) @ Kc)
+            worst = float(np.max(np.abs(z)))
+            bad = worst >= 1.0
+            what = f"|z| = {worst:.6g} >= 1 (sampled at {design.sample_period_s:g} s)"
+        else:
+            ev = np.linalg.eigvals(Ac - Bc @ Kc)
+            worst = float(np.max(ev.real))
+            bad = worst >= 0.0
+            what = f"Re(lambda) = {worst:.6g} >= 0"
+        if bad:
+            raise ConfigurationError(
+                f"design {design.name!r} gives an unstable closed loop on {system.name!r}: "
+                f"{what}; change its [parameters] or sample_period_s")
+    return ctrl
 
 
 # --------------------------------------------------------------------------- design analysis

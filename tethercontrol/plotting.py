@@ -82,9 +82,10 @@ def plot_result(result, kind: str = "overview") -> Figure:
 
     Parameters
     ----------
-    kind : {"overview", "tension", "pitch"}
+    kind : {"overview", "tension", "pitch", "actuators"}
         ``overview``: tensions, pitch and roll, and distance ``L``, stacked. ``tension``: the
-        tensions alone. ``pitch``: pitch alone.
+        tensions alone. ``pitch``: pitch alone. ``actuators``: commanded against delivered
+        actuator values of a closed-loop run.
     """
     n = result.n_tethers
     tension_rows = 1 + (n if n > 1 else 0)
@@ -114,7 +115,29 @@ def plot_result(result, kind: str = "overview") -> Figure:
         ax3.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
         for ax in axes[:-1]:
             ax.set_xlabel("")
+    elif kind == "actuators":
+        if not result.extra:
+            raise ConfigurationError("kind='actuators' needs a closed-loop result (no actuator columns)")
+        fig = Figure(figsize=(9, 2.6 * n + 0.6), layout="constrained")
+        axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
+        x = _orbits(result)
+        for j, ax in enumerate(axes, start=1):
+            if f"tension_cmd_{j}_n" in result.extra:
+                ax.plot(x, result.extra[f"tension_cmd_{j}_n"], lw=0.6, color="0.6",
+                        label="commanded (before limits)")
+                ax.plot(x, result.tension_n[:, j - 1], lw=0.8, color=f"C{j - 1}", label="delivered")
+                ax.set_ylabel(f"tension {j} [N]")
+            else:
+                ax.plot(x, result.extra[f"reel_rate_cmd_{j}_m_s"], lw=0.6, color="0.6",
+                        label="commanded (before limits)")
+                ax.plot(x, result.extra[f"reel_rate_{j}_m_s"], lw=0.8, color=f"C{j - 1}",
+                        label="delivered")
+                ax.set_ylabel(f"reel rate {j} [m/s]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+        axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
     else:
-        raise ConfigurationError(f"kind must be 'overview', 'tension' or 'pitch', got {kind!r}")
+        raise ConfigurationError(
+            f"kind must be 'overview', 'tension', 'pitch' or 'actuators', got {kind!r}")
     fig.suptitle(f"{result.system.name}: {result.theta[-1] / (2 * math.pi):.3g} orbits")
     return fig

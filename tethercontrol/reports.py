@@ -212,3 +212,46 @@ def write_report(system: System, path, orbits: float = 1.0) -> dict:
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(doc)
     return data
+
+
+def loop_bode_figure(design, system) -> Figure:
+    """Bode plot of each loop transfer broken at the plant input (the others closed), with the
+    gain and phase crossovers marked. Frequencies in rad/s."""
+    from .laws import LinearFeedback, loop_margins, loop_transfers, make_controller
+
+    ctrl = make_controller(design, system)
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    ax_m, ax_p = fig.subplots(2, 1, sharex=True)
+    if not isinstance(ctrl, LinearFeedback):
+        ax_m.text(0.5, 0.5, f"{design.law}: a switching law has no linear loop transfer",
+                  ha="center", va="center", transform=ax_m.transAxes)
+        ax_m.set_axis_off()
+        ax_p.set_axis_off()
+        return fig
+    loops, omega = loop_transfers(ctrl)
+    margins, _ = loop_margins(ctrl)
+    W = system.orbit.rate_rad_s
+    for j, (Lj, m) in enumerate(zip(loops, margins, strict=True)):
+        resp = np.asarray(control.frequency_response(Lj, omega).complex).ravel()
+        pm = m["phase_margin_deg"]
+        label = (f"loop {j + 1} ({m['input']}): PM {pm:.0f}°" if pm is not None
+                 else f"loop {j + 1} ({m['input']})")
+        if m["gain_margin_db"] is not None:
+            label += f", GM {m['gain_margin_db']:.1f} dB"
+        ls = "-" if j % 2 == 0 else "--"  # symmetric loops overlap
+        ax_m.loglog(omega * W, np.abs(resp), color=f"C{j}", ls=ls, lw=1.0, label=label)
+        ax_p.semilogx(omega * W, np.degrees(np.angle(resp)), color=f"C{j}", ls=ls, lw=1.0)
+        if m["gain_crossover_rad_s"]:
+            ax_m.axvline(m["gain_crossover_rad_s"], color=f"C{j}", ls=":", lw=0.8)
+    ax_m.axhline(1.0, color="k", lw=0.6)
+    ax_p.axhline(-180.0, color="k", lw=0.6)
+    ax_p.axhline(180.0, color="k", lw=0.6)
+    ax_m.set_ylabel("|L(jω)| [-]")
+    ax_p.set_ylabel("phase of L [deg]")
+    ax_p.set_yticks([-180, -90, 0, 90, 180])
+    ax_p.set_xlabel("frequency ω [rad/s]" + (" (up to the Nyquist frequency)" if ctrl.period else ""))
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_m.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    fig.suptitle(f"{design.name} on {system.name}: loop transfers broken at the plant inputs")
+    return fig

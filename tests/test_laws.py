@@ -1,0 +1,195 @@
+"""Feedback laws: design files, linear designs, and the nonlinear sampled-data closed loop."""
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol import ConfigurationError
+from tethercontrol.cli import main
+from tethercontrol.laws import design_report, designs, load_design, make_controller
+
+LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
+# Pitch amplitude reduction at 1 km claimed in the README: first orbit's max |alpha| over the
+# third orbit's, in the nonlinear closed loop from the paper's initial state.
+CLAIMED_FACTOR = {"onoff": 5.0, "rate-damping": 20.0, "lqr-tension": 20.0, "lqr-reel-rate": 20.0}
+
+warnings.filterwarnings("ignore", message="stability_margins")
+
+
+@pytest.fixture(scope="module")
+def runs_1km():
+    return {law: tc.simulate(tc.case("paper-1km-two"), orbits=3.0, controller=law) for law in LAWS}
+
+
+def amplitude_per_orbit(r):
+    o = r.theta / (2 * math.pi)
+    return [float(np.max(np.abs(r.alpha_rad[(o >= k) & (o < k + 1)]))) for k in range(int(o[-1]))]
+
+
+def test_shipped_designs_are_found_by_name():
+    assert sorted(designs()) == sorted(LAWS)
+    for name in LAWS:
+        d = load_design(name)
+        assert d.law == name and d.sample_period_s == 1.0
+
+
+@pytest.mark.parametrize("law", ["rate-damping", "lqr-tension", "lqr-reel-rate"])
+@pytest.mark.parametrize("case", ["paper-1km-two", "paper-100km-two"])
+def test_linear_designs_are_stable_and_report_uncontrollable_roll(law, case):
+    r = design_report(load_design(law), tc.case(case))
+    cl = r["closed_loop"]
+    assert cl["stable_except_uncontrollable"] is True
+    assert cl["max_abs_discrete_eigenvalue_controllable"] < 1.0
+    # in-plane attachment points: tether forces have no out-of-plane part at the vertical
+    assert [u["name"] for u in r["uncontrollable"]] == ["roll"]
+    assert all(m["phase_margin_deg"] is None or m["phase_margin_deg"] > 0 for m in r["margins"])
+    assert len(r["margins"]) == 2 and r["gain"]["matrix"]
+
+
+def test_reel_rate_lqr_damps_the_longitudinal_mode():
+    # the paper's open problem: "some sort of vibration control may be necessary"
+    r = design_report(load_design("lqr-reel-rate"), tc.case("paper-100km-two"))
+    lon = [m for m in r["closed_loop"]["modes"] if m["name"] == "longitudinal"]
+    assert lon and lon[0]["damping_ratio"] > 0.2
+    open_lon = [m for m in r["open_loop"]["modes"] if m["name"] == "longitudinal"]
+    assert open_lon[0]["damping_ratio"] == 0.0
+
+
+def test_roll_is_controllable_with_out_of_plane_offsets():
+    s = tc.load_case("paper-100km-two", ["tether.1.attachment_m=[3.0, 0.0, 5.0]",
+                                         "tether.2.attachment_m=[-3.0, 0.0, -5.0]"])
+    r = design_report(load_design("lqr-tension"), s)
+    assert r["uncontrollable"] == []
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_nonlinear_closed_loop_damps_pitch_at_1km(law, runs_1km):
+    amp = amplitude_per_orbit(runs_1km[law])
+    assert amp[0] / amp[2] >= CLAIMED_FACTOR[law]
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_actuator_limits_are_respected(law, runs_1km):
+    r = runs_1km[law]
+    act = load_design(law).actuator
+    if act.kind == "tension":
+        assert r.tension_n.min() >= 0.0 and r.tension_n.max() <= act.tension_max_n
+        assert len(r.events) == 0  # a tension servo never goes slack
+    else:
+        for j in (1, 2):
+            rate = r.extra[f"reel_rate_{j}_m_s"]
+            assert np.max(np.abs(rate)) <= act.reel_rate_max_m_s * (1 + 1e-12)
+            accel = np.abs(np.diff(rate)) / np.diff(r.time_s)
+            assert np.max(accel) <= act.reel_accel_max_m_s2 * (1 + 1e-9)
+        assert r.tension_n.min() >= 0.0
+
+
+def test_onoff_switching_is_bounded_and_follows_eq18(runs_1km):
+    r = runs_1km["onoff"]
+    n_orbits = 3.0
+    # with the hysteresis band and the dwell time: no more than 4 switches per pitch period
+    # (two at each reversal of alpha' while it sits at the band), far below one per sample
+    assert 0 < r.controller["switches"] <= 4 * 1.8 * n_orbits
+    state = r.extra["switch_state"]
+    t1, t2 = r.tension_n[:, 0], r.tension_n[:, 1]
+    # Eq. (18): the loaded tether carries everything, the other nothing
+    assert np.all(t2[state == 1] == 0.0) and np.all(t1[state == 2] == 0.0)
+    # and the loaded one is tether 1 while alpha' is clearly positive
+    clear = np.abs(r.alpha_dtheta) > 2 * 0.002
+    assert np.all(state[clear & (r.alpha_dtheta > 0)] == 1)
+
+
+def test_history_columns_of_a_closed_loop_run(runs_1km, tmp_path):
+    r = runs_1km["lqr-reel-rate"]
+    cols = list(r.columns())
+    for name in ("reel_rate_cmd_1_m_s", "reel_rate_1_m_s", "reel_rate_cmd_2_m_s", "reel_rate_2_m_s"):
+        assert name in cols
+    assert "tension_cmd_1_n" in runs_1km["onoff"].columns()
+    assert "switch_state" in runs_1km["onoff"].columns()
+    s = r.summary()
+    assert s["controller"]["law"] == "lqr-reel-rate" and len(s["controller"]["reel_travel_m"]) == 2
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "d.toml"
+    p.write_text(text)
+    return p
+
+
+GOOD = """
+law = "onoff"
+sample_period_s = 1.0
+[actuator]
+kind = "tension"
+tension_max_n = 10.0
+lag_s = 0.0
+[parameters]
+hysteresis_dtheta = 0.002
+min_dwell_s = 10.0
+length_frequency = 3.0
+length_damping_ratio = 0.7
+"""
+
+
+@pytest.mark.parametrize(
+    "old, new, fragment",
+    [
+        ("lag_s = 0.0", "lag_s = 0.0\ncolour = 1", "unknown key actuator.colour"),
+        ("tension_max_n = 10.0", "tension_max_n = -10.0", "actuator.tension_max_n must be > 0"),
+        ("lag_s = 0.0", "lag_s = -1.0", "actuator.lag_s must be >= 0"),
+        ('law = "onoff"', 'law = "bang"', "law must be one of"),
+        ('kind = "tension"', 'kind = "reel-rate"', "drives tension actuators"),
+        ("min_dwell_s = 10.0\n", "", "needs parameters.min_dwell_s"),
+        ("min_dwell_s = 10.0", "min_dwell_s = true", "must be a finite number"),
+        ("sample_period_s = 1.0", "sample_period_s = 0.0", "sample_period_s must be > 0"),
+        ("hysteresis_dtheta = 0.002", "hysteresis = 0.002", "unknown key parameters.hysteresis"),
+        ('law = "onoff"', 'law = "onoff"\ngain = 3', "unknown key 'gain'"),
+    ],
+)
+def test_bad_design_files_are_refused(tmp_path, old, new, fragment):
+    with pytest.raises(ConfigurationError, match=fragment):
+        load_design(_write(tmp_path, GOOD.replace(old, new)))
+
+
+def test_unstable_gain_is_refused(tmp_path):
+    text = (GOOD.replace('law = "onoff"', 'law = "rate-damping"')
+            .replace("hysteresis_dtheta = 0.002\nmin_dwell_s = 10.0\n", "pitch_damping_ratio = 500.0\n"))
+    d = load_design(_write(tmp_path, text))
+    with pytest.raises(ConfigurationError, match="unstable closed loop"):
+        make_controller(d, tc.case("paper-1km-two"))
+
+
+def test_controllers_need_a_constant_length_case():
+    with pytest.raises(ConfigurationError, match="fixed-length equilibrium"):
+        make_controller(load_design("onoff"), tc.case("paper-retrieval-1km-two"))
+
+
+def test_cli_design_json(capsys, tmp_path):
+    assert main(["design", "lqr-tension", "--case", "paper-1km-two", "--json",
+                 "--out", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("controller", "case", "gain", "open_loop", "closed_loop", "uncontrollable", "margins"):
+        assert key in data
+    for loop in ("open_loop", "closed_loop"):
+        assert all(len(e) == 2 for e in data[loop]["eigenvalues"])
+        assert {"name", "omega", "damping_ratio", "shape"} <= set(data[loop]["modes"][0])
+    assert (tmp_path / "loop_bode.png").stat().st_size > 10_000
+
+
+def test_cli_design_table_and_simulate_closed_loop(capsys, tmp_path):
+    assert main(["design", "onoff", "--case", "paper-1km-two", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "uncontrollable: roll" in out and "nonlinear switching law" in out
+    assert main(["simulate", "paper-1km-two", "--controller", "onoff", "--orbits", "0.3",
+                 "--out", str(tmp_path / "cl")]) == 0
+    out = capsys.readouterr().out
+    assert "controller onoff" in out
+    header = (tmp_path / "cl" / "history.csv").read_text().splitlines()[0].split(",")
+    assert "tension_cmd_1_n" in header and "switch_state" in header
+    assert (tmp_path / "cl" / "actuators.png").exists()
+    assert main(["simulate", "paper-1km-two", "--controller", "nope"]) == 2
+    assert "unknown controller 'nope'" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""``make demo``: reproduce the paper's uncontrolled figures (Figs. 2-5) and the modal studies.
+"""``make demo``: reproduce the paper's figures (Figs. 2-6) and run the modal and controller studies.
 
 Usage: ``python -m analyses.run_all [--out out]``. Each figure's script writes its PNG and a
 Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
@@ -18,9 +18,11 @@ MODULES = (
     "fig3_tension_1km",
     "fig4_pitch_retrieval_1km",
     "fig5_tension_retrieval_100km",
+    "fig6_onoff_1km",
     "study_modes_vs_length",
     "study_pitch_vs_amplitude",
     "study_retrieval_modes",
+    "study_controllers",
 )
 
 
@@ -29,7 +31,7 @@ def main(argv=None):
     ap.add_argument("--out", default="out", help="output folder (default out/)")
     args = ap.parse_args(argv)
     out = Path(args.out)
-    lines = ["# tethercontrol: the paper's uncontrolled figures reproduced, and modal studies", ""]
+    lines = ["# tethercontrol: the paper's figures reproduced, and the modal and controller studies", ""]
     for name in MODULES:
         mod = importlib.import_module(f"analyses.{name}")
         start = time.perf_counter()

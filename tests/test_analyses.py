@@ -69,7 +69,10 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
     # run_all runs each module's defaults; patch the runs small to keep the test quick
     short = {"study_modes_vs_length": dict(lengths_m=np.array([1e3, 1e4]), offsets_m=np.array([5.0])),
              "study_pitch_vs_amplitude": dict(orbits=1.0, rates=np.array([1e-3, 0.1])),
-             "study_retrieval_modes": dict(orbits=0.7, n_frozen=3)}
+             "study_retrieval_modes": dict(orbits=0.7, n_frozen=3),
+             "study_controllers": dict(orbits=1.0, points_per_orbit=500, laws=("onoff",),
+                                       cases=("paper-1km-two",)),
+             "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500)}
     for name in run_all.MODULES:
         mod = importlib.import_module(f"analyses.{name}")
         kw = short.get(name, dict(orbits=0.3, points_per_orbit=500))
@@ -124,3 +127,29 @@ def test_retrieval_modes_study():
     assert m["frozen_single_pitch"] == pytest.approx([math.sqrt(3)] * 5, rel=2e-3)
     # the nonlinear runs stay near sqrt(3), far below the frozen taut curve
     assert max(m["nonlinear_two_omega"]) < 0.5 * m["frozen_taut_pitch"][-1]
+
+
+def test_fig6_onoff_damps_pitch():
+    from analyses import fig6_onoff_1km as st
+
+    m, _ = st.run(orbits=3.0, points_per_orbit=1000)
+    # Paper, Fig. 6: "can be damped quite effectively"; uncontrolled, the swing stays (no damping)
+    assert m["uncontrolled_amplitude_rad"][2] == pytest.approx(m["uncontrolled_amplitude_rad"][0],
+                                                               rel=0.02)
+    assert m["reduction_after_one_orbit"] > 10
+    # it ends near hanging below one attachment point: asin(5 m / 1 km)
+    assert 0 < m["last_orbit_mean_pitch_rad"] < 1.1 * m["hanging_below_one_tether_rad"]
+
+
+def test_controller_study_table():
+    from analyses import study_controllers as st
+
+    m, figs = st.run(orbits=4.0, points_per_orbit=2000, laws=("lqr-reel-rate",),
+                     cases=("paper-100km-two",))
+    free = m["table"]["paper-100km-two/uncontrolled"]
+    ctl = m["table"]["paper-100km-two/lqr-reel-rate"]
+    assert ctl["orbits_to_10pct"] is not None and free["orbits_to_10pct"] is None
+    # the reel-rate LQR damps the elastic vibration (the paper's open problem)
+    assert ctl["residual_vibration_m"] < 0.1 * free["residual_vibration_m"]
+    assert min(ctl["min_tension_n"]) > 0 and ctl["slack_events"] == 0
+    assert set(figs) == {"load_transfers", "pitch"}

@@ -145,7 +145,7 @@ length_damping_ratio = 0.7
         ('kind = "tension"', 'kind = "reel-rate"', "drives tension actuators"),
         ("min_dwell_s = 10.0\n", "", "needs parameters.min_dwell_s"),
         ("min_dwell_s = 10.0", "min_dwell_s = true", "must be a finite number"),
-        ("sample_period_s = 1.0", "sample_period_s = 0.0", "sample_period_s must be > 0"),
+        ("sample_period_s = 1.0", "sample_period_s = -1.0", "sample_period_s must be >= 0"),
         ("hysteresis_dtheta = 0.002", "hysteresis = 0.002", "unknown key parameters.hysteresis"),
         ('law = "onoff"', 'law = "onoff"\ngain = 3', "unknown key 'gain'"),
     ],
@@ -193,3 +193,39 @@ def test_cli_design_table_and_simulate_closed_loop(capsys, tmp_path):
     assert (tmp_path / "cl" / "actuators.png").exists()
     assert main(["simulate", "paper-1km-two", "--controller", "nope"]) == 2
     assert "unknown controller 'nope'" in capsys.readouterr().err
+
+
+CONTINUOUS = """
+law = "lqr-tension"
+sample_period_s = 0.0
+[actuator]
+kind = "tension"
+tension_max_n = 150.0
+lag_s = 0.0
+[parameters]
+max_alpha_rad = 0.02
+max_gamma_rad = 0.02
+max_length_fraction = 0.01
+max_alpha_dtheta = 0.02
+max_gamma_dtheta = 0.02
+max_length_rate_fraction = 0.01
+max_tension_fraction = 0.5
+"""
+
+
+def test_continuous_time_law_matches_the_fast_sampled_one(tmp_path, runs_1km):
+    # a continuous LQR (control.lqr, evaluated in the right-hand side) against the 1 Hz dlqr:
+    # 1 s is 1/170 of the closed-loop pitch period, so the two must nearly coincide
+    r = tc.simulate(tc.case("paper-1km-two"), orbits=3.0, controller=_write(tmp_path, CONTINUOUS))
+    assert r.controller["sample_period_s"] == 0.0 and r.method == "scipy"
+    a_c, a_d = amplitude_per_orbit(r), amplitude_per_orbit(runs_1km["lqr-tension"])
+    assert a_c[0] / a_c[2] >= CLAIMED_FACTOR["lqr-tension"]
+    assert a_c[2] == pytest.approx(a_d[2], rel=0.2)
+    assert r.tension_n.min() >= 0.0
+
+
+def test_continuous_time_refusals(tmp_path):
+    with pytest.raises(ConfigurationError, match="cannot model an actuator lag"):
+        load_design(_write(tmp_path, CONTINUOUS.replace("lag_s = 0.0", "lag_s = 2.0")))
+    with pytest.raises(ConfigurationError, match="needs sample_period_s > 0"):
+        load_design(_write(tmp_path, GOOD.replace("sample_period_s = 1.0", "sample_period_s = 0.0")))

@@ -25,7 +25,7 @@ from . import dynamics, integrator
 from .errors import ConfigurationError, SimulationError
 from .laws import Design, load_design, make_controller, measure
 from .parameters import System
-from .simulation import MAX_SAMPLES, SimulationResult, build_problem, make_result
+from .simulation import MAX_SAMPLES, SimulationResult, _run_scipy, build_problem, make_result
 
 
 def _segments_reel(t0, t1, u_cur, u_cmd, a_max):
@@ -82,6 +82,8 @@ def simulate_closed_loop(
         raise ConfigurationError(f"{n_out} output samples requested; at most {MAX_SAMPLES:.0e}")
     t_eval = np.linspace(0.0, theta_end, n_out)
     period = ctrl.period
+    if period == 0.0:
+        return _continuous(system, design, ctrl, prob, t_eval, rtol, atol, progress)
     if theta_end / period > 5e7:
         raise ConfigurationError(f"{theta_end / period:.3g} controller samples requested; at most 5e7")
     kind = design.actuator.kind
@@ -208,4 +210,67 @@ def simulate_closed_loop(
         "reel_travel_m": (travel * L).tolist(),
     }
     result.message += f"; closed loop with {design.name!r} ({k} samples)"
+    return result
+
+
+def _continuous(system, design, ctrl, prob, t_eval, rtol, atol, progress):
+    """A continuous-time law (``sample_period_s = 0``): the command is evaluated inside the
+    right-hand side at every stage, on the ``solve_ivp`` path (the law is Python code). Actuator
+    limits are applied as saturation; no lag or acceleration limit (refused by the design)."""
+    sc = prob.scaling
+    n = prob.n_tethers
+    kind = design.actuator.kind
+    L, W, F = sc.length_ref_m, sc.orbital_rate_rad_s, sc.force_ref_n
+    nan = np.full(n, np.nan)  # a continuous law cannot read the tensions it sets
+
+    def actuators(t, y):
+        cmd = np.asarray(ctrl.command(measure(t, y, nan)), float)
+        act = dynamics.actuator_table(n)
+        if kind == "tension":
+            act[:, dynamics.TENSION_MODE] = 1.0
+            act[:, dynamics.LAM_TARGET] = np.clip(cmd, 0.0, design.actuator.tension_max_n / F)
+        else:
+            u_max = design.actuator.reel_rate_max_m_s / (L * W)
+            act[:, dynamics.U_REF] = np.clip(cmd, -u_max, u_max)
+        act[:, dynamics.THETA_REF] = t
+        return cmd, act
+
+    def rhs(t, y, out, P, delta, eta, kreel, _act):
+        dynamics.state_derivative(t, y, out, P, delta, eta, kreel, actuators(t, y)[1])
+
+    def slack(t, y, g, P, eta, kreel, _act):
+        dynamics.slack_functions(t, y, g, P, eta, kreel, actuators(t, y)[1])
+
+    start = time.perf_counter()
+    Y, events, nfev, nsteps = _run_scipy(prob, t_eval, rtol, atol, progress, rhs=rhs, slack=slack)
+    wall = time.perf_counter() - start
+    lam = np.empty((t_eval.size, n))
+    strain = np.empty_like(lam)
+    cmds = np.empty_like(lam)
+    for i, t in enumerate(t_eval):
+        cmd, act = actuators(t, Y[i])
+        li, si = dynamics.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
+                                               prob.eta, prob.kreel, act)
+        lam[i], strain[i], cmds[i] = li[0], si[0], cmd
+        if kind == "tension":
+            strain[i] = lam[i] / prob.delta
+            dist = np.linalg.norm(Y[i, :3][None] - prob.P, axis=-1)
+            Y[i, 6:] = dist / (1.0 + strain[i])
+        else:
+            cmds[i] = cmd
+    result = make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, "scipy", rtol, atol,
+                         lam=lam, strain=strain)
+    if kind == "tension":
+        for j in range(n):
+            result.extra[f"tension_cmd_{j + 1}_n"] = cmds[:, j] * F
+    else:
+        u_max = design.actuator.reel_rate_max_m_s / (L * W)
+        for j in range(n):
+            result.extra[f"reel_rate_cmd_{j + 1}_m_s"] = cmds[:, j] * L * W
+            result.extra[f"reel_rate_{j + 1}_m_s"] = np.clip(cmds[:, j], -u_max, u_max) * L * W
+    travel = np.sum(np.abs(np.diff(Y[:, 6:], axis=0)), axis=0) * L
+    result.controller = {"name": design.name, "law": design.law, "actuator": kind,
+                         "sample_period_s": 0.0, "samples": None, "switches": 0,
+                         "reel_travel_m": travel.tolist()}
+    result.message += f"; continuous-time closed loop with {design.name!r}"
     return result

@@ -4,7 +4,7 @@ A design is a TOML file (the shipped ones are in ``controllers/``, found by name
 
     description = "one line"
     law = "onoff" | "rate-damping" | "lqr-tension" | "lqr-reel-rate"
-    sample_period_s = 1.0            # zero-order hold; > 0
+    sample_period_s = 1.0            # zero-order hold; 0: continuous-time law (see closedloop)
     [actuator]
     kind = "tension" | "reel-rate"
     tension_max_n = 150.0            # tension servo: delivered tension in [0, tension_max_n]
@@ -175,7 +175,7 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
     law = data["law"]
     if law not in LAWS:
         raise ConfigurationError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
-    period = _number("design", "sample_period_s", data["sample_period_s"], 0.0, strict=True)
+    period = _number("design", "sample_period_s", data["sample_period_s"], 0.0)
     act = data["actuator"]
     if not isinstance(act, dict) or "kind" not in act:
         raise ConfigurationError("[actuator] needs kind = \"tension\" or \"reel-rate\"")
@@ -196,10 +196,23 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
                                                         act["tension_max_n"], 0.0, strict=True),
                             lag_s=_number("actuator", "lag_s", act["lag_s"], 0.0))
     else:
+        accel = act["reel_accel_max_m_s2"]
+        if isinstance(accel, float) and math.isinf(accel) and accel > 0:
+            accel_v = math.inf  # no acceleration limit (needed for a continuous-time law)
+        else:
+            accel_v = _number("actuator", "reel_accel_max_m_s2", accel, 0.0, True)
         actuator = Actuator(kind, reel_rate_max_m_s=_number("actuator", "reel_rate_max_m_s",
                                                             act["reel_rate_max_m_s"], 0.0, True),
-                            reel_accel_max_m_s2=_number("actuator", "reel_accel_max_m_s2",
-                                                        act["reel_accel_max_m_s2"], 0.0, True))
+                            reel_accel_max_m_s2=accel_v)
+    if period == 0.0:
+        # a continuous-time law is evaluated inside the right-hand side: no actuator state
+        if law == "onoff":
+            raise ConfigurationError("law 'onoff' needs sample_period_s > 0: its hysteresis and "
+                                     "dwell are a switching state between samples")
+        if actuator.lag_s > 0 or math.isfinite(actuator.reel_accel_max_m_s2):
+            raise ConfigurationError(
+                "a continuous-time law (sample_period_s = 0) cannot model an actuator lag or an "
+                "acceleration limit: set lag_s = 0 or reel_accel_max_m_s2 = inf")
     params = data["parameters"]
     if not isinstance(params, dict):
         raise ConfigurationError("[parameters] must be a table")

@@ -223,6 +223,8 @@ class SimulationResult:
     state: np.ndarray | None = field(default=None, repr=False)
     extra: dict = field(default_factory=dict)
     controller: dict | None = None
+    estimator: dict | None = None
+    estimator_trace: dict | None = field(default=None, repr=False)
 
     @property
     def n_tethers(self) -> int:
@@ -294,6 +296,7 @@ class SimulationResult:
             "message": self.message,
             "min_tension_n": self.tension_n.min(axis=0).tolist(),
             "controller": self.controller,
+            "estimator": self.estimator,
         }
 
     def plot(self, kind: str = "overview"):
@@ -324,6 +327,8 @@ def simulate(
     max_steps: int = 50_000_000,
     progress: Callable[[float], None] | None = None,
     controller=None,
+    estimator=None,
+    seed: int = 0,
 ) -> SimulationResult:
     """Simulate the nonlinear system for ``orbits`` orbits, open loop or in closed loop.
 
@@ -350,6 +355,11 @@ def simulate(
         A feedback law (a :class:`tethercontrol.laws.Design`, a shipped design name such as
         ``"onoff"``, or a design file path): the run is then the sampled-data closed loop of
         :func:`tethercontrol.closedloop.simulate_closed_loop` (compiled method only).
+    estimator : EstimatorDesign, str or None
+        An EKF design (``"ekf"`` or a file): sensors and the filter run in the loop, and the
+        controller, if any, acts on the estimate.
+    seed : int
+        Seed of the sensor noise.
 
     Returns
     -------
@@ -374,14 +384,14 @@ def simulate(
         raise ConfigurationError(f"points_per_orbit must be an integer >= 1, got {points_per_orbit!r}")
     if method not in ("auto", "compiled", "scipy"):
         raise ConfigurationError(f"method must be 'auto', 'compiled' or 'scipy', got {method!r}")
-    if controller is not None:
+    if controller is not None or estimator is not None:
         if method == "scipy":
             raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
         from .closedloop import simulate_closed_loop  # imports python-control: only when asked
 
-        return simulate_closed_loop(system, controller, orbits, rtol=rtol, atol=atol,
-                                    points_per_orbit=points_per_orbit, max_steps=max_steps,
-                                    progress=progress)
+        return simulate_closed_loop(system, controller, orbits, estimator=estimator, seed=seed,
+                                    rtol=rtol, atol=atol, points_per_orbit=points_per_orbit,
+                                    max_steps=max_steps, progress=progress)
     if system.reel.program == "function":
         if method == "compiled":
             raise ConfigurationError(

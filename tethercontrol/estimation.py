@@ -1,0 +1,481 @@
+"""Tension sensors and an extended Kalman filter (filterpy) estimating pitch and pitch rate.
+
+Sensors (per tether, sampled every ``1 / rate_hz`` s): the tension with Gaussian noise
+``tension_sigma_n``, an optional constant bias ``tension_bias_n`` and an optional quantization step
+``quantization_n``; a slack tether reads zero plus noise. Optional reel-length encoders
+(``encoder_sigma_m``): they tell the estimator the length of a tether held by a tension servo (its
+reel pays out whatever the geometry needs), and are ignored for elastic tethers, whose reel lengths
+the estimator already knows from the reel commands.
+
+Estimator: :class:`filterpy.kalman.ExtendedKalmanFilter` on the nondimensional state
+``[alpha, gamma, l, alpha', gamma', l']`` (``state = "spherical"``, the default) or the Cartesian
+``[x, y, z, x', y', z']`` (``state = "cartesian"``), optionally with one constant bias per tension
+sensor (``"...+bias"``). The spherical choice matters: the tethers are stiff along their length, so
+a pitch error that is a pure rotation in (alpha, l) is, in Cartesian coordinates, a chord with a
+radial part (l alpha^2 / 2) that the tether stiffness turns into a large spurious tension; a
+Cartesian EKF started 0.02 rad off at 100 km is led astray by it, the spherical one is not.
+filterpy's own ``predict`` is linear, so prediction is done here: the mean by integrating the
+nonlinear model over the sample with the compiled core (with the same known actuator inputs as the
+plant), the covariance by ``P = Phi P Phi^T + Q`` with the flow's transition matrix
+``Phi = S(t + T) expm(J T) T(t)`` from the exact branch Jacobian ``J`` of
+:mod:`tethercontrol.jacobians` at the estimate (``T``, ``S``: the exact Jacobians between the
+spherical and Cartesian coordinates, :func:`cartesian_jacobian`).
+The update is filterpy's ``update`` with the tension measurement model on its unilateral branch: a
+tether that is slack at the estimate predicts zero tension with zero slope (nothing divides by its
+strain). A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
+of chi-square (1 degree of freedom) is rejected for that update and counted. A
+moving average of the joint NIS above its 99.9 % bound over ``divergence_window`` samples is
+reported as divergence.
+
+Design file (``controllers/ekf.toml``)::
+
+    description = "..."
+    estimator = "ekf"
+    state = "spherical"            # or "spherical+bias", "cartesian", "cartesian+bias"
+    [sensors]
+    rate_hz = 1.0
+    tension_sigma_n = 0.01
+    tension_bias_n = 0.0
+    quantization_n = 0.0
+    encoders = false
+    encoder_sigma_m = 0.001
+    [noise]
+    process_accel_psd = 1e-12      # (m/s^2)^2 / Hz: unmodelled acceleration, per axis
+    bias_walk_psd = 1e-10          # N^2 / s, for the bias states
+    [initial]                      # 1-sigma of the initial estimate; the error it starts with
+    alpha_sigma_rad = 0.02
+    alpha_dtheta_sigma = 0.05
+    gamma_sigma_rad = 0.02
+    gamma_dtheta_sigma = 0.05
+    length_sigma_m = 1.0
+    length_rate_sigma_m_s = 0.01
+    bias_sigma_n = 0.01
+    alpha_error_rad = 0.02         # the estimate starts this far from the truth
+    alpha_dtheta_error = 0.05
+    [gating]
+    gate_probability = 0.9999
+    divergence_window = 60
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+from filterpy.kalman import ExtendedKalmanFilter
+from scipy.stats import chi2
+
+from . import dynamics, kinematics
+from .errors import ConfigurationError
+from .jacobians import branch_jacobians, tension_actuator_jacobians
+
+_SECTIONS = {
+    "sensors": ("rate_hz", "tension_sigma_n", "tension_bias_n", "quantization_n", "encoders",
+                "encoder_sigma_m"),
+    "noise": ("process_accel_psd", "bias_walk_psd"),
+    "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
+                "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
+                "alpha_dtheta_error"),
+    "gating": ("gate_probability", "divergence_window"),
+}
+STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
+
+
+@dataclass(frozen=True)
+class EstimatorDesign:
+    """An estimator design as read from its TOML file (validated), SI."""
+
+    name: str
+    state: str
+    sensors: dict
+    noise: dict
+    initial: dict
+    gating: dict
+    description: str = ""
+
+    @property
+    def sensor_period_s(self) -> float:
+        return 1.0 / self.sensors["rate_hz"]
+
+
+def _number(where, key, value, minimum=0.0, strict=False, maximum=None):
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigurationError(f"{where}.{key} must be a finite number, got {value!r}")
+    v = float(value)
+    if v < minimum or (strict and v == minimum):
+        raise ConfigurationError(f"{where}.{key} must be {'>' if strict else '>='} {minimum:g}, got {v!r}")
+    if maximum is not None and v >= maximum:
+        raise ConfigurationError(f"{where}.{key} must be < {maximum:g}, got {v!r}")
+    return v
+
+
+def estimator_designs() -> dict[str, str]:
+    out = {}
+    for entry in sorted(resources.files("tethercontrol.controllers").iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text())
+            if "estimator" in data:
+                out[entry.name[:-5]] = data.get("description", "")
+    return out
+
+
+def load_estimator(name_or_path) -> EstimatorDesign:
+    """A shipped estimator design by name (``ekf``) or a file by path."""
+    p = Path(str(name_or_path))
+    if p.suffix == ".toml" or p.is_file():
+        if not p.is_file():
+            raise ConfigurationError(f"estimator file {str(p)!r} does not exist")
+        text, name = p.read_text(), p.stem
+    else:
+        entry = resources.files("tethercontrol.controllers") / f"{name_or_path}.toml"
+        if not entry.is_file() or "estimator" not in tomllib.loads(entry.read_text()):
+            raise ConfigurationError(f"unknown estimator {name_or_path!r}; shipped: "
+                                     f"{', '.join(estimator_designs())} (or a path to a .toml file)")
+        text, name = entry.read_text(), str(name_or_path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigurationError(f"estimator {name!r} is not valid TOML: {exc}") from None
+    return estimator_from_dict(data, name)
+
+
+def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
+    top = ("description", "estimator", "state", *_SECTIONS)
+    for key in data:
+        if key not in top:
+            raise ConfigurationError(f"unknown key {key!r} in estimator {name!r}; allowed: {', '.join(top)}")
+    if data.get("estimator") != "ekf":
+        raise ConfigurationError(f"estimator must be 'ekf', got {data.get('estimator')!r}")
+    state = data.get("state", "spherical")
+    if state not in STATES:
+        raise ConfigurationError(f"state must be one of {', '.join(STATES)}, got {state!r}")
+    clean = {}
+    for sec, keys in _SECTIONS.items():
+        table = data.get(sec)
+        if not isinstance(table, dict):
+            raise ConfigurationError(f"estimator {name!r} needs a [{sec}] table")
+        for key in table:
+            if key not in keys:
+                raise ConfigurationError(f"unknown key {sec}.{key}; allowed: {', '.join(keys)}")
+        missing = [k for k in keys if k not in table]
+        if missing:
+            raise ConfigurationError(f"estimator {name!r} needs {sec}.{', '.join(missing)}")
+        vals = {}
+        for key, value in table.items():
+            if key == "encoders":
+                if not isinstance(value, bool):
+                    raise ConfigurationError(f"sensors.encoders must be true or false, got {value!r}")
+                vals[key] = value
+            elif key == "rate_hz":
+                vals[key] = _number(sec, key, value, 0.0, strict=True)
+            elif key in ("tension_sigma_n", "encoder_sigma_m"):
+                vals[key] = _number(sec, key, value, 0.0, strict=True)
+            elif key == "gate_probability":
+                vals[key] = _number(sec, key, value, 0.0, strict=True, maximum=1.0)
+            elif key == "divergence_window":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+                    raise ConfigurationError(f"gating.divergence_window must be an integer >= 2, "
+                                             f"got {value!r}")
+                vals[key] = int(value)
+            elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error"):
+                vals[key] = _number(sec, key, value, -math.inf)
+            elif key.endswith("_sigma_rad") or key.endswith("_sigma") or key.endswith("_sigma_m") \
+                    or key.endswith("_sigma_m_s") or key.endswith("_sigma_n"):
+                vals[key] = _number(sec, key, value, 0.0, strict=True)
+            else:
+                vals[key] = _number(sec, key, value, 0.0)
+        clean[sec] = vals
+    return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
+                           initial=clean["initial"], gating=clean["gating"],
+                           description=str(data.get("description", "")))
+
+
+class TensionSensors:
+    """Tension sensors (and optional reel encoders) with seeded noise, bias and quantization."""
+
+    def __init__(self, design: EstimatorDesign, scaling, n_tethers: int, rng: np.random.Generator):
+        s = design.sensors
+        self.sigma = s["tension_sigma_n"] / scaling.force_ref_n
+        self.bias = s["tension_bias_n"] / scaling.force_ref_n
+        self.quant = s["quantization_n"] / scaling.force_ref_n
+        self.encoders = s["encoders"]
+        self.enc_sigma = s["encoder_sigma_m"] / scaling.length_ref_m
+        self.n = n_tethers
+        self.rng = rng
+
+    def measure(self, lam_true, reel_true=None):
+        """Nondimensional readings: tensions (slack reads zero plus noise), then encoders."""
+        z = lam_true + self.bias + self.sigma * self.rng.standard_normal(self.n)
+        if self.quant > 0:
+            z = self.quant * np.round(z / self.quant)
+        if self.encoders and reel_true is not None:
+            z = np.concatenate([z, reel_true + self.enc_sigma * self.rng.standard_normal(self.n)])
+        return z
+
+    @property
+    def tension_variance(self):
+        # quantization adds a uniform error of variance q^2 / 12
+        return self.sigma**2 + (self.quant**2 / 12.0 if self.quant > 0 else 0.0)
+
+
+def cartesian_jacobian(q):
+    """d(x, y, z, x', y', z')/d(alpha, gamma, l, alpha', gamma', l') (exact, from the kinematics).
+
+    ``r = l u(alpha, gamma)`` gives the position block ``J``; ``v = J q'`` gives ``J`` again for
+    the rates and the derivative of ``J q'`` with respect to the angles and length.
+    """
+    a, g, ell, da, dg, dl = q
+    sa, ca, sg, cg = math.sin(a), math.cos(a), math.sin(g), math.cos(g)
+    J = np.array([
+        [0.0, ell * cg, sg],
+        [ell * sa * cg, ell * ca * sg, -ca * cg],
+        [-ell * ca * cg, ell * sa * sg, -sa * cg],
+    ])
+    dv = np.array([
+        [0.0, dl * cg - ell * sg * dg, cg * dg],
+        [dl * sa * cg + ell * ca * cg * da - ell * sa * sg * dg,
+         dl * ca * sg - ell * sa * sg * da + ell * ca * cg * dg,
+         sa * cg * da + ca * sg * dg],
+        [-dl * ca * cg + ell * sa * cg * da + ell * ca * sg * dg,
+         dl * sa * sg + ell * ca * sg * da + ell * sa * cg * dg,
+         -ca * cg * da + sa * sg * dg],
+    ])
+    T = np.zeros((6, 6))
+    T[:3, :3] = J
+    T[3:, :3] = dv
+    T[3:, 3:] = J
+    return T
+
+
+def spherical_jacobian(y6):
+    """d(alpha, gamma, l, alpha', gamma', l')/d(Cartesian state): the inverse of
+    :func:`cartesian_jacobian` at the state's own angles."""
+    q = kinematics.angles(y6[:3], y6[3:6])
+    return np.linalg.inv(cartesian_jacobian([float(v) for v in q]))
+
+
+class TetherEKF(ExtendedKalmanFilter):
+    """filterpy's EKF with a nonlinear prediction supplied by the closed loop."""
+
+    def predict_nonlinear(self, x_pred, Phi, Q):
+        """Set the prior from an externally propagated mean and transition matrix."""
+        self.x = np.asarray(x_pred, float).copy()
+        self.P = Phi @ self.P @ Phi.T + Q
+        self.P = 0.5 * (self.P + self.P.T)
+        self.x_prior = self.x.copy()
+        self.P_prior = self.P.copy()
+
+
+class Estimator:
+    """The EKF bound to a problem (nondimensional) and its sensors."""
+
+    def __init__(self, design: EstimatorDesign, prob, tension_mode: bool, rng, x0_true6, period):
+        self.design = design
+        self.prob = prob
+        self.sc = prob.scaling
+        self.n = prob.n_tethers
+        self.tension_mode = tension_mode
+        self.period = period
+        self.sensors = TensionSensors(design, self.sc, self.n, rng)
+        self.spherical = design.state.startswith("spherical")
+        self.bias_states = design.state.endswith("+bias")
+        self.nx = 6 + (self.n if self.bias_states else 0)
+        self.use_enc = design.sensors["encoders"] and tension_mode
+        self.nz = self.n * (2 if self.use_enc else 1)
+        ekf = TetherEKF(dim_x=self.nx, dim_z=self.nz)
+        ekf.R = np.diag([self.sensors.tension_variance] * self.n
+                        + ([self.sensors.enc_sigma**2] * self.n if self.use_enc else []))
+        self.ekf = ekf
+        # initial estimate: the truth moved by the design's initial error (in alpha, alpha')
+        ini = design.initial
+        q = np.array([float(v) for v in kinematics.angles(x0_true6[:3], x0_true6[3:6])])
+        q[0] += ini["alpha_error_rad"]
+        q[3] += ini["alpha_dtheta_error"]
+        x = np.zeros(self.nx)
+        x[:6] = q if self.spherical else self.to_cartesian(q)
+        ekf.x = x
+        ekf.P = self.initial_covariance(q)
+        self.gate1 = chi2.ppf(design.gating["gate_probability"], 1)  # per reading
+        w = design.gating["divergence_window"]
+        self.div_window = w
+        self.div_bound = chi2.ppf(0.999, w * self.nz) / w
+        self.nis_hist = []
+        self.gated = 0
+        self.diverged_theta = None
+
+    # ---------------------------------------------------------------- coordinates
+
+    @staticmethod
+    def to_cartesian(q):
+        pos = kinematics.position(q[0], q[1], q[2])
+        vel = kinematics.velocity(q[0], q[1], q[2], q[3], q[4], q[5])
+        return np.concatenate([pos, vel])
+
+    @staticmethod
+    def to_spherical(y6):
+        return np.array([float(v) for v in kinematics.angles(y6[:3], y6[3:6])])
+
+    def cartesian(self, x):
+        """The Cartesian position and velocity of a filter state."""
+        return self.to_cartesian(x[:6]) if self.spherical else np.asarray(x[:6], float)
+
+    def state_of(self, y6):
+        """A filter state's first six entries from a Cartesian state."""
+        return self.to_spherical(y6) if self.spherical else np.asarray(y6[:6], float)
+
+    def _T(self, x):
+        """d(Cartesian)/d(filter state) (identity for the Cartesian filter)."""
+        return cartesian_jacobian(x[:6]) if self.spherical else np.eye(6)
+
+    def _S(self, y6):
+        """d(filter state)/d(Cartesian) at a Cartesian state."""
+        return spherical_jacobian(y6) if self.spherical else np.eye(6)
+
+    def initial_covariance(self, q):
+        """P0 from 1-sigma values of (alpha, gamma, l, rates) (mapped for the Cartesian filter)."""
+        ini, sc = self.design.initial, self.sc
+        sig = np.array([ini["alpha_sigma_rad"], ini["gamma_sigma_rad"],
+                        ini["length_sigma_m"] / sc.length_ref_m, ini["alpha_dtheta_sigma"],
+                        ini["gamma_dtheta_sigma"], sc.length_rate(ini["length_rate_sigma_m_s"])])
+        P6 = np.diag(sig**2)
+        if not self.spherical:
+            T = cartesian_jacobian(q)
+            P6 = T @ P6 @ T.T
+        P = np.zeros((self.nx, self.nx))
+        P[:6, :6] = 0.5 * (P6 + P6.T)
+        if self.bias_states:
+            P[6:, 6:] = np.eye(self.n) * (ini["bias_sigma_n"] / sc.force_ref_n) ** 2
+        return P
+
+    def process_noise(self, T, y6):
+        """Discrete process noise over ``T`` (theta): white Cartesian acceleration (mapped into
+        the filter's coordinates), plus the bias walks."""
+        sc = self.sc
+        q = self.design.noise["process_accel_psd"] / (sc.length_ref_m**2 * sc.orbital_rate_rad_s**3)
+        Qc = np.zeros((6, 6))
+        for k in range(3):
+            Qc[k, k] = q * T**3 / 3
+            Qc[k, 3 + k] = Qc[3 + k, k] = q * T**2 / 2
+            Qc[3 + k, 3 + k] = q * T
+        S = self._S(y6)
+        Q = np.zeros((self.nx, self.nx))
+        Q[:6, :6] = S @ Qc @ S.T
+        if self.bias_states:
+            qb = self.design.noise["bias_walk_psd"] / (sc.force_ref_n**2 * sc.orbital_rate_rad_s)
+            Q[6:, 6:] = np.eye(self.n) * qb * T
+        return Q
+
+    # ---------------------------------------------------------------- model pieces
+
+    def cartesian_jacobian_of_flow(self, y6, l0, act):
+        """d(y')/dy (6 x 6, Cartesian) on the branch the state is on."""
+        P, delta, eta, kreel = self.prob.P, self.prob.delta, self.prob.eta, self.prob.kreel
+        y = np.concatenate([y6, l0])
+        if self.tension_mode:
+            A6, _ = tension_actuator_jacobians(y, act[:, dynamics.LAM_TARGET], P)
+            return A6
+        g = np.empty(self.n)
+        dynamics.slack_functions(act[0, dynamics.THETA_REF], y, g, P, eta, kreel, act)
+        A, *_ = branch_jacobians(y, tuple(g > 0), P, delta, eta, kreel, act[:, dynamics.U_REF])
+        return A[:6, :6]
+
+    def hx(self, x, theta, l0, act):
+        P = self.prob
+        y = np.concatenate([self.cartesian(x), l0])
+        lam, _ = dynamics.tensions_and_strains(np.array([theta]), y[None], P.P, P.delta, P.eta,
+                                               P.kreel, act)
+        z = lam[0].copy()
+        if self.bias_states:
+            z += x[6:]
+        if self.use_enc:
+            dist = np.linalg.norm(y[:3][None] - P.P, axis=1)
+            z = np.concatenate([z, dist / (1.0 + act[:, dynamics.LAM_TARGET] / P.delta)])
+        return z
+
+    def H(self, x, theta, l0, act):
+        P = self.prob
+        y = np.concatenate([self.cartesian(x), l0])
+        Hc = np.zeros((self.nz, 6))
+        if not self.tension_mode:
+            g = np.empty(self.n)
+            dynamics.slack_functions(theta, y, g, P.P, P.eta, P.kreel, act)
+            _, _, Ct, _ = branch_jacobians(y, tuple(g > 0), P.P, P.delta, P.eta, P.kreel,
+                                           act[:, dynamics.U_REF])
+            Hc[: self.n] = Ct[:, :6]  # slack tethers: zero rows, no division by their strain
+        if self.use_enc:
+            for j in range(self.n):
+                d = y[:3] - P.P[j]
+                Hc[self.n + j, :3] = d / np.linalg.norm(d) / (1.0 + act[j, dynamics.LAM_TARGET] / P.delta[j])
+        Hm = np.zeros((self.nz, self.nx))
+        Hm[:, :6] = Hc @ self._T(x)
+        if self.bias_states:
+            Hm[: self.n, 6:] = np.eye(self.n)
+        return Hm
+
+    # ---------------------------------------------------------------- filter steps
+
+    def update(self, z, theta, l0, act):
+        """Gate per reading, then filterpy's ``update``. Returns the joint NIS before the update
+        and whether any reading was used.
+
+        Gating is per reading: a tether that is slack at the estimate predicts zero tension with
+        zero slope, so a positive reading from it is an innovation the filter cannot use (its
+        variance is R alone). Such a reading is given an effectively infinite variance in that
+        update (the gain for it vanishes) while the other readings still correct the state, until
+        the estimate is back on the tether's true branch.
+        """
+        ekf = self.ekf
+        Hm = self.H(ekf.x, theta, l0, act)
+        hx = self.hx(ekf.x, theta, l0, act)
+        y = z - hx
+        S = Hm @ ekf.P @ Hm.T + ekf.R
+        nis = float(y @ np.linalg.solve(S, y))
+        self.nis_hist.append(nis)
+        if len(self.nis_hist) >= self.div_window and self.diverged_theta is None:
+            if np.mean(self.nis_hist[-self.div_window:]) > self.div_bound:
+                self.diverged_theta = theta
+        reject = y * y / np.diag(S) > self.gate1
+        self.gated += int(reject.sum())
+        if reject.all():
+            return nis, False
+        R = ekf.R.copy()
+        R[reject, reject] *= 1e16
+        ekf.update(z, lambda x: Hm, lambda x: hx, R=R)
+        ekf.P = 0.5 * (ekf.P + ekf.P.T)
+        return nis, True
+
+    def predict(self, y_start6, y_end6, J_cart, T):
+        """Prior at the next sample from the propagated Cartesian mean ``y_end6`` and the flow's
+        Jacobian ``J_cart`` at the start ``y_start6``."""
+        Phi_c = scipy.linalg.expm(J_cart * T)
+        Phi = np.eye(self.nx)
+        Phi[:6, :6] = self._S(y_end6) @ Phi_c @ self._T(self.state_of(y_start6))
+        x_pred = self.ekf.x.copy()
+        x_pred[:6] = self.state_of(y_end6)
+        if self.spherical:
+            # keep alpha continuous across the +-pi cut of atan2
+            x_pred[0] = self.ekf.x[0] + np.angle(np.exp(1j * (x_pred[0] - self.ekf.x[0])))
+        self.ekf.predict_nonlinear(x_pred, Phi, self.process_noise(T, y_end6))
+
+    def error(self, y_true6):
+        """Filter state minus the truth (alpha wrapped), in the filter's coordinates."""
+        e = self.ekf.x[:6] - self.state_of(y_true6)
+        if self.spherical:
+            e[0] = np.angle(np.exp(1j * e[0]))
+        return e
+
+    def pitch(self):
+        """Estimated alpha, alpha' and their 1-sigma."""
+        x = self.ekf.x[:6]
+        if self.spherical:
+            P = self.ekf.P
+            return float(x[0]), float(x[3]), math.sqrt(max(P[0, 0], 0.0)), math.sqrt(max(P[3, 3], 0.0))
+        a, g, ell, da, dg, dl = kinematics.angles(x[:3], x[3:6])
+        J = spherical_jacobian(x)
+        C = J @ self.ekf.P[:6, :6] @ J.T
+        return float(a), float(da), math.sqrt(max(C[0, 0], 0.0)), math.sqrt(max(C[3, 3], 0.0))

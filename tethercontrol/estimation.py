@@ -23,9 +23,14 @@ spherical and Cartesian coordinates, :func:`cartesian_jacobian`).
 The update is filterpy's ``update`` with the tension measurement model on its unilateral branch: a
 tether that is slack at the estimate predicts zero tension with zero slope (nothing divides by its
 strain). A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
-of chi-square (1 degree of freedom) is rejected for that update and counted. A
-moving average of the joint NIS above its 99.9 % bound over ``divergence_window`` samples is
-reported as divergence.
+of chi-square (1 degree of freedom) is rejected for that update and counted. The joint NIS is
+averaged over consecutive blocks of ``divergence_window`` samples; three blocks in a row above the
+99.9 % chi-square bound of a block mean are reported as divergence.
+
+Roll: with attachment points in the orbital plane the tensions do not see roll at first order,
+and at second order only its energy (``gamma'^2 + 4 gamma^2``, blind to the phase). An EKF given
+a loose roll prior "explains" tension noise with roll and loses consistency; the shipped design
+therefore takes roll as known from its start (1e-4 rad and 1e-4 priors).
 
 Design file (``controllers/ekf.toml``)::
 
@@ -305,6 +310,7 @@ class Estimator:
         self.div_window = w
         self.div_bound = chi2.ppf(0.999, w * self.nz) / w
         self.nis_hist = []
+        self._high = 0
         self.gated = 0
         self.diverged_theta = None
 
@@ -436,8 +442,13 @@ class Estimator:
         S = Hm @ ekf.P @ Hm.T + ekf.R
         nis = float(y @ np.linalg.solve(S, y))
         self.nis_hist.append(nis)
-        if len(self.nis_hist) >= self.div_window and self.diverged_theta is None:
-            if np.mean(self.nis_hist[-self.div_window:]) > self.div_bound:
+        w = self.div_window
+        if len(self.nis_hist) % w == 0 and self.diverged_theta is None:
+            # consecutive blocks of w samples: three in a row above the 99.9 % bound of a block
+            # mean is divergence (a single block would fire by chance once in a thousand)
+            block = np.mean(self.nis_hist[-w:])
+            self._high = self._high + 1 if block > self.div_bound else 0
+            if self._high >= 3:
                 self.diverged_theta = theta
         reject = y * y / np.diag(S) > self.gate1
         self.gated += int(reject.sum())

@@ -1,4 +1,4 @@
-"""Command-line interface: ``tethercontrol cases | simulate | modes | design | report``.
+"""Command-line interface: ``tethercontrol cases | simulate | modes | design | montecarlo | report``.
 
 Bad input (unknown case, bad number, unknown key, invalid value) prints one line on stderr and
 exits with status 2; nothing here prints a traceback for a user error.
@@ -73,23 +73,29 @@ def _cmd_simulate(args) -> int:
     from .simulation import simulate
 
     system = load_case(args.case, args.set)
-    controller = None
+    controller = estimator = None
     if args.controller:
         from .laws import load_design
 
         controller = load_design(args.controller)
-    default = system.name + (f"-{controller.name}" if controller else "")
+    if args.estimator:
+        from .estimation import load_estimator
+
+        estimator = load_estimator(args.estimator)
+    default = (system.name + (f"-{controller.name}" if controller else "")
+               + (f"-{estimator.name}" if estimator else ""))
     out = Path(args.out) if args.out else Path("out") / default
     show = not args.quiet and sys.stderr.isatty()
     progress = _Progress(show, f"simulate {system.name}")
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
                       points_per_orbit=args.points_per_orbit, progress=progress if show else None,
-                      controller=controller)
+                      controller=controller, estimator=estimator, seed=args.seed)
     out.mkdir(parents=True, exist_ok=True)
     result.to_csv(out / "history.csv")
     summary = result.summary()
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    kinds = ("tension", "pitch", "overview") + (("actuators",) if result.controller else ())
+    kinds = (("tension", "pitch", "overview") + (("actuators",) if result.controller else ())
+             + (("estimate",) if result.estimator else ()))
     for kind in kinds:
         fig = result.plot(kind)
         fig.savefig(out / f"{kind}.png", dpi=120)
@@ -106,6 +112,12 @@ def _cmd_simulate(args) -> int:
             c = result.controller
             print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "
                   f"reel travel " + ", ".join(f"{v:.4g}" for v in c["reel_travel_m"]) + " m")
+        if result.estimator:
+            e = result.estimator
+            print(f"  estimator {e['name']} (seed {e['seed']}): RMS pitch error "
+                  f"{e['rms_alpha_error_rad']:.3g} rad, mean NEES {e['mean_nees']:.3g} (dim 6), "
+                  f"mean NIS {e['mean_nis']:.3g} (dim {e['nis_dimension']}), {e['gated']} readings "
+                  f"gated, {'DIVERGED at theta=' + format(e['diverged_theta'], '.4g') if e['diverged'] else 'not diverged'}")
         print(f"  wrote {out}/history.csv, summary.json, " + ", ".join(f"{k}.png" for k in kinds))
     return 0
 
@@ -191,6 +203,38 @@ def _cmd_design(args) -> int:
     return 0
 
 
+def _cmd_montecarlo(args) -> int:
+    from .montecarlo import figures, run_montecarlo
+
+    if args.runs < 2:
+        raise ConfigurationError(f"--runs must be >= 2, got {args.runs}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigurationError(f"--workers must be >= 1, got {args.workers}")
+    if args.seed < 0:
+        raise ConfigurationError(f"--seed must be >= 0, got {args.seed}")
+    summary, _ = run_montecarlo(args.case, args.controller, args.estimator, runs=args.runs,
+                                orbits=args.orbits, seed=args.seed, workers=args.workers,
+                                scheduler=args.scheduler, overrides=args.set)
+    name = f"montecarlo-{Path(args.case).stem}-{args.controller or 'open'}-{args.estimator}"
+    out = Path(args.out) if args.out else Path("out") / name
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "montecarlo.json").write_text(json.dumps(summary) + "\n")
+    figures(summary).savefig(out / "montecarlo.png", dpi=110)
+    ne, ni = summary["nees"], summary["nis"]
+    print(f"{summary['runs']} runs of {summary['case']} ({summary['executor']}), "
+          f"{summary['orbits']:g} orbits each")
+    print(f"  average NEES {ne['average']:.3g} (dim {ne['dimension']}; 95 % bounds "
+          f"{ne['bounds_95'][0]:.3g}..{ne['bounds_95'][1]:.3g}; inside at "
+          f"{100 * ne['fraction_of_times_inside']:.0f} % of times)")
+    print(f"  average NIS  {ni['average']:.3g} (dim {ni['dimension']}; 95 % bounds "
+          f"{ni['bounds_95'][0]:.3g}..{ni['bounds_95'][1]:.3g}; inside at "
+          f"{100 * ni['fraction_of_times_inside']:.0f} % of times)")
+    print(f"  RMS pitch error {summary['rms_alpha_error_rad']:.3g} rad, pitch rate "
+          f"{summary['rms_alpha_dtheta_error']:.3g}; diverged runs {summary['diverged_runs']}")
+    print(f"  wrote {out}/montecarlo.json, montecarlo.png")
+    return 0
+
+
 def _cmd_report(args) -> int:
     from .casefile import load_case
     from .reports import write_report
@@ -221,6 +265,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--points-per-orbit", type=int, default=2000, help="output samples per orbit")
     s.add_argument("--controller", metavar="NAME|FILE.toml",
                    help="run in closed loop with a controller design (see `tethercontrol design`)")
+    s.add_argument("--estimator", metavar="NAME|FILE.toml",
+                   help="run tension sensors and an EKF in the loop (e.g. ekf); the controller "
+                        "then acts on the estimate")
+    s.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     s.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
     s.set_defaults(func=_cmd_simulate)
 
@@ -243,6 +291,22 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--json", action="store_true", help="print one JSON object")
     d.add_argument("--out", help="folder for loop_bode.png (default out/design-NAME-CASE)")
     d.set_defaults(func=_cmd_design)
+
+    mc = sub.add_parser("montecarlo", help="seeded closed-loop runs: NEES, NIS, errors, amplitudes")
+    mc.add_argument("case", help="preset name or path to a .toml case file")
+    mc.add_argument("--controller", metavar="NAME|FILE.toml", help="controller design (optional)")
+    mc.add_argument("--estimator", metavar="NAME|FILE.toml", default="ekf",
+                    help="estimator design (default ekf)")
+    mc.add_argument("--runs", type=int, default=20, help="number of runs (default 20)")
+    mc.add_argument("--orbits", type=_positive_float, default=1.0, help="orbits per run (default 1)")
+    mc.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    mc.add_argument("--workers", type=int, help="local processes (default: all cores)")
+    mc.add_argument("--scheduler", metavar="ADDRESS",
+                    help="Dask distributed scheduler address (needs tethercontrol[dask])")
+    mc.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="override a case value")
+    mc.add_argument("--out", help="output folder (default out/montecarlo-CASE-CONTROLLER-ESTIMATOR)")
+    mc.set_defaults(func=_cmd_montecarlo)
 
     r = sub.add_parser("report", help="HTML report: parameters, equilibria, modes, eigenvalues, "
                                       "Bode plots, time history")

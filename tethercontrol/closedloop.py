@@ -61,6 +61,7 @@ def simulate_closed_loop(
     *,
     estimator=None,
     seed: int = 0,
+    estimate0=None,
     rtol: float = 1e-9,
     atol: float = 1e-11,
     points_per_orbit: int = 2000,
@@ -79,6 +80,9 @@ def simulate_closed_loop(
         the estimate only (certainty equivalence) and the truth is logged beside it.
     seed : int
         Seed of the sensor noise: a run repeats bit for bit.
+    estimate0 : array_like or None
+        The filter's initial state (alpha, gamma, l, alpha', gamma', l'), nondimensional; by
+        default the truth moved by the design's initial error in alpha and alpha'.
 
     Returns
     -------
@@ -150,7 +154,7 @@ def simulate_closed_loop(
     est = None
     if est_design is not None:
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-        est = Estimator(est_design, prob, kind == "tension", rng, prob.y0[:6], base)
+        est = Estimator(est_design, prob, kind == "tension", rng, prob.y0[:6], base, estimate0)
     y = prob.y0.copy()
     t = 0.0
     h = h_est = 0.0

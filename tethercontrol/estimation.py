@@ -44,7 +44,8 @@ Design file (``controllers/ekf.toml``)::
     quantization_n = 0.0
     encoders = false
     encoder_sigma_m = 0.001
-    [noise]
+    [noise]                        # what the filter assumes
+    measurement_sigma_n = 0.01     # tension reading noise (R); may differ from the sensors' own
     process_accel_psd = 1e-12      # (m/s^2)^2 / Hz: unmodelled acceleration, per axis
     bias_walk_psd = 1e-10          # N^2 / s, for the bias states
     [initial]                      # 1-sigma of the initial estimate; the error it starts with
@@ -82,7 +83,7 @@ from .jacobians import branch_jacobians, tension_actuator_jacobians
 _SECTIONS = {
     "sensors": ("rate_hz", "tension_sigma_n", "tension_bias_n", "quantization_n", "encoders",
                 "encoder_sigma_m"),
-    "noise": ("process_accel_psd", "bias_walk_psd"),
+    "noise": ("measurement_sigma_n", "process_accel_psd", "bias_walk_psd"),
     "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
                 "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
                 "alpha_dtheta_error"),
@@ -178,8 +179,10 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                 vals[key] = value
             elif key == "rate_hz":
                 vals[key] = _number(sec, key, value, 0.0, strict=True)
-            elif key in ("tension_sigma_n", "encoder_sigma_m"):
+            elif key in ("encoder_sigma_m", "measurement_sigma_n"):
                 vals[key] = _number(sec, key, value, 0.0, strict=True)
+            elif key == "tension_sigma_n":
+                vals[key] = _number(sec, key, value, 0.0)  # 0: noiseless sensors
             elif key == "gate_probability":
                 vals[key] = _number(sec, key, value, 0.0, strict=True, maximum=1.0)
             elif key == "divergence_window":
@@ -222,10 +225,10 @@ class TensionSensors:
             z = np.concatenate([z, reel_true + self.enc_sigma * self.rng.standard_normal(self.n)])
         return z
 
-    @property
-    def tension_variance(self):
-        # quantization adds a uniform error of variance q^2 / 12
-        return self.sigma**2 + (self.quant**2 / 12.0 if self.quant > 0 else 0.0)
+    def assumed_variance(self, design, scaling):
+        """The filter's tension variance: its assumed noise plus the quantization's q^2 / 12."""
+        s = design.noise["measurement_sigma_n"] / scaling.force_ref_n
+        return s**2 + (self.quant**2 / 12.0 if self.quant > 0 else 0.0)
 
 
 def cartesian_jacobian(q):
@@ -279,7 +282,8 @@ class TetherEKF(ExtendedKalmanFilter):
 class Estimator:
     """The EKF bound to a problem (nondimensional) and its sensors."""
 
-    def __init__(self, design: EstimatorDesign, prob, tension_mode: bool, rng, x0_true6, period):
+    def __init__(self, design: EstimatorDesign, prob, tension_mode: bool, rng, x0_true6, period,
+                 estimate0=None):
         self.design = design
         self.prob = prob
         self.sc = prob.scaling
@@ -293,14 +297,19 @@ class Estimator:
         self.use_enc = design.sensors["encoders"] and tension_mode
         self.nz = self.n * (2 if self.use_enc else 1)
         ekf = TetherEKF(dim_x=self.nx, dim_z=self.nz)
-        ekf.R = np.diag([self.sensors.tension_variance] * self.n
+        ekf.R = np.diag([self.sensors.assumed_variance(design, self.sc)] * self.n
                         + ([self.sensors.enc_sigma**2] * self.n if self.use_enc else []))
         self.ekf = ekf
         # initial estimate: the truth moved by the design's initial error (in alpha, alpha')
         ini = design.initial
-        q = np.array([float(v) for v in kinematics.angles(x0_true6[:3], x0_true6[3:6])])
-        q[0] += ini["alpha_error_rad"]
-        q[3] += ini["alpha_dtheta_error"]
+        if estimate0 is None:
+            q = np.array([float(v) for v in kinematics.angles(x0_true6[:3], x0_true6[3:6])])
+            q[0] += ini["alpha_error_rad"]
+            q[3] += ini["alpha_dtheta_error"]
+        else:
+            q = np.asarray(estimate0, float).copy()
+            if q.shape != (6,):
+                raise ConfigurationError(f"estimate0 must hold 6 values, got shape {q.shape}")
         x = np.zeros(self.nx)
         x[:6] = q if self.spherical else self.to_cartesian(q)
         ekf.x = x
@@ -431,9 +440,8 @@ class Estimator:
 
         Gating is per reading: a tether that is slack at the estimate predicts zero tension with
         zero slope, so a positive reading from it is an innovation the filter cannot use (its
-        variance is R alone). Such a reading is given an effectively infinite variance in that
-        update (the gain for it vanishes) while the other readings still correct the state, until
-        the estimate is back on the tether's true branch.
+        variance is R alone). Such a reading is left out of that update while the other readings
+        still correct the state, until the estimate is back on the tether's true branch.
         """
         ekf = self.ekf
         Hm = self.H(ekf.x, theta, l0, act)
@@ -454,9 +462,8 @@ class Estimator:
         self.gated += int(reject.sum())
         if reject.all():
             return nis, False
-        R = ekf.R.copy()
-        R[reject, reject] *= 1e16
-        ekf.update(z, lambda x: Hm, lambda x: hx, R=R)
+        keep = ~reject
+        ekf.update(z[keep], lambda x: Hm[keep], lambda x: hx[keep], R=ekf.R[np.ix_(keep, keep)])
         ekf.P = 0.5 * (ekf.P + ekf.P.T)
         return nis, True
 

@@ -115,6 +115,31 @@ def plot_result(result, kind: str = "overview") -> Figure:
         ax3.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
         for ax in axes[:-1]:
             ax.set_xlabel("")
+    elif kind == "estimate":
+        if "alpha_est_rad" not in result.extra:
+            raise ConfigurationError("kind='estimate' needs a run with an estimator")
+        fig = Figure(figsize=(9, 8), layout="constrained")
+        a1, a2, a3 = fig.subplots(3, 1, sharex=True)
+        x = _orbits(result)
+        e = result.extra
+        a1.plot(x, np.degrees(result.alpha_rad), color="k", lw=0.9, label="truth")
+        a1.plot(x, np.degrees(e["alpha_est_rad"]), color="C3", lw=0.7, ls="--", label="EKF estimate")
+        a1.set_ylabel("pitch α [deg]")
+        err = e["alpha_est_rad"] - result.alpha_rad
+        a2.plot(x, np.degrees(err), color="C3", lw=0.6, label="estimate - truth")
+        a2.fill_between(x, -np.degrees(e["alpha_std_rad"]), np.degrees(e["alpha_std_rad"]),
+                        color="0.8", label="±1σ")
+        a2.set_ylabel("pitch error [deg]")
+        a2.set_yscale("symlog", linthresh=max(1e-4, float(np.degrees(np.median(e["alpha_std_rad"])))))
+        errd = e["alpha_dtheta_est"] - result.alpha_dtheta
+        a3.plot(x, errd, color="C0", lw=0.6, label="estimate - truth")
+        a3.fill_between(x, -e["alpha_dtheta_std"], e["alpha_dtheta_std"], color="0.8", label="±1σ")
+        a3.set_ylabel("pitch-rate error [orbital rates]")
+        a3.set_yscale("symlog", linthresh=max(1e-6, float(np.median(e["alpha_dtheta_std"]))))
+        a3.set_xlabel("orbit angle θ / 2π [orbits]")
+        for ax in (a1, a2, a3):
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     elif kind == "actuators":
         if not result.extra:
             raise ConfigurationError("kind='actuators' needs a closed-loop result (no actuator columns)")
@@ -138,6 +163,6 @@ def plot_result(result, kind: str = "overview") -> Figure:
         axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
     else:
         raise ConfigurationError(
-            f"kind must be 'overview', 'tension', 'pitch' or 'actuators', got {kind!r}")
+            f"kind must be 'overview', 'tension', 'pitch', 'actuators' or 'estimate', got {kind!r}")
     fig.suptitle(f"{result.system.name}: {result.theta[-1] / (2 * math.pi):.3g} orbits")
     return fig

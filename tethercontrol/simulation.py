@@ -329,6 +329,7 @@ def simulate(
     controller=None,
     estimator=None,
     seed: int = 0,
+    estimate0=None,
 ) -> SimulationResult:
     """Simulate the nonlinear system for ``orbits`` orbits, open loop or in closed loop.
 
@@ -390,6 +391,7 @@ def simulate(
         from .closedloop import simulate_closed_loop  # imports python-control: only when asked
 
         return simulate_closed_loop(system, controller, orbits, estimator=estimator, seed=seed,
+                                    estimate0=estimate0,
                                     rtol=rtol, atol=atol, points_per_orbit=points_per_orbit,
                                     max_steps=max_steps, progress=progress)
     if system.reel.program == "function":

@@ -1,0 +1,208 @@
+"""Sensors and the EKF: design files, Jacobians, convergence, seeds, consistency, Monte Carlo."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol import ConfigurationError, dynamics
+from tethercontrol.cli import main
+from tethercontrol.estimation import Estimator, cartesian_jacobian, load_estimator, spherical_jacobian
+from tethercontrol.montecarlo import run_montecarlo
+from tethercontrol.simulation import build_problem
+
+EKF = load_estimator("ekf")
+
+
+def with_(design, section, **kw):
+    return dataclasses.replace(design, **{section: {**getattr(design, section), **kw}})
+
+
+def _estimator(case, state="spherical"):
+    prob = build_problem(tc.case(case))
+    d = dataclasses.replace(EKF, state=state)
+    return Estimator(d, prob, False, np.random.default_rng(0), prob.y0[:6], 1.18e-3), prob
+
+
+def test_coordinate_jacobians_are_inverse_and_exact():
+    q = np.array([0.3, -0.2, 1.1, 0.05, -0.1, 0.02])
+    T = cartesian_jacobian(q)
+    est, _ = _estimator("paper-100km-two")
+    y = est.to_cartesian(q)
+    np.testing.assert_allclose(spherical_jacobian(y) @ T, np.eye(6), atol=1e-12)
+    for k in range(6):
+        dq = np.zeros(6)
+        dq[k] = 1e-6
+        fd = (est.to_cartesian(q + dq) - est.to_cartesian(q - dq)) / 2e-6
+        np.testing.assert_allclose(T[:, k], fd, rtol=1e-7, atol=1e-9)
+
+
+@pytest.mark.parametrize("state", ["spherical", "cartesian"])
+@pytest.mark.parametrize("branch", ["taut", "one-slack"])
+def test_measurement_jacobian_matches_central_differences(state, branch):
+    est, prob = _estimator("paper-1km-two", state)
+    q = est.to_spherical(prob.y0[:6])
+    q[3] = 0.02
+    if branch == "one-slack":
+        q[0] = 0.01  # 5 m x 0.01 = 5 cm of pitch: tether 2 slack (static stretch 8 mm)
+    x = est.state_of(est.to_cartesian(q))
+    act = prob.act
+    l0 = prob.y0[6:]
+    z = est.hx(x, 0.0, l0, act)
+    assert (z[1] == 0.0) == (branch == "one-slack")
+    H = est.H(x, 0.0, l0, act)
+    for k in range(6):
+        h = 1e-6 * max(abs(x[k]), 1e-3)
+        e = np.zeros(6)
+        e[k] = h
+        fd = (est.hx(x + e, 0.0, l0, act) - est.hx(x - e, 0.0, l0, act)) / (2 * h)
+        np.testing.assert_allclose(H[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())
+    if branch == "one-slack":
+        assert not H[1].any()  # a slack tether: no slope, nothing divided by its strain
+
+
+def test_zero_noise_converges_to_the_truth():
+    # noiseless sensors (the filter still assumes 0.01 N) from the design's wrong start
+    d = with_(EKF, "sensors", tension_sigma_n=0.0)
+    r = tc.simulate(tc.case("paper-100km-two"), orbits=0.5, estimator=d, seed=0)
+    tr = r.estimator_trace
+    assert abs(tr["alpha_err"][0]) > 0.01 or abs(tr["alpha_err"][0]) < 1e-3
+    assert abs(tr["alpha_err"][-1]) < 1e-5 and abs(tr["alpha_dtheta_err"][-1]) < 1e-5
+    assert not r.estimator["diverged"]
+
+
+@pytest.mark.parametrize("case", ["paper-100km-two", "paper-1km-two"])
+def test_converges_from_a_wrong_initial_estimate(case):
+    # the design starts 0.02 rad and 0.05 orbital rates off (the issue's figures)
+    assert EKF.initial["alpha_error_rad"] == 0.02 and EKF.initial["alpha_dtheta_error"] == 0.05
+    r = tc.simulate(tc.case(case), orbits=0.5, estimator="ekf", seed=4)
+    tr = r.estimator_trace
+    late = slice(len(tr["alpha_err"]) // 2, None)
+    assert np.max(np.abs(tr["alpha_err"][late])) < 1e-3
+    assert np.max(np.abs(tr["alpha_dtheta_err"][late])) < 5e-3
+    assert not r.estimator["diverged"]
+
+
+def test_divergence_is_reported():
+    # a filter that believes the readings are 1000 times better than they are
+    d = with_(EKF, "noise", measurement_sigma_n=1e-5)
+    r = tc.simulate(tc.case("paper-100km-two"), orbits=0.2, estimator=d, seed=1)
+    assert r.estimator["diverged"] and r.estimator["mean_nis"] > 100
+
+
+def test_seeded_runs_repeat_exactly():
+    a = tc.simulate(tc.case("paper-1km-two"), orbits=0.1, estimator="ekf", seed=7)
+    b = tc.simulate(tc.case("paper-1km-two"), orbits=0.1, estimator="ekf", seed=7)
+    c = tc.simulate(tc.case("paper-1km-two"), orbits=0.1, estimator="ekf", seed=8)
+    assert np.array_equal(a.extra["tension_meas_1_n"], b.extra["tension_meas_1_n"])
+    assert np.array_equal(a.extra["alpha_est_rad"], b.extra["alpha_est_rad"])
+    assert not np.array_equal(a.extra["tension_meas_1_n"], c.extra["tension_meas_1_n"])
+
+
+def test_sensor_model_slack_bias_quantization():
+    d = with_(EKF, "sensors", tension_bias_n=0.05, quantization_n=0.02)
+    prob = build_problem(tc.case("paper-1km-two"))
+    est = Estimator(d, prob, False, np.random.default_rng(1), prob.y0[:6], 1.18e-3)
+    F = prob.scaling.force_ref_n
+    z = np.array([est.sensors.measure(np.array([0.0, 1.0 / F])) for _ in range(2000)]) * F
+    # a slack tether reads zero plus noise (here plus the bias), on the quantization grid
+    assert np.mean(z[:, 0]) == pytest.approx(0.05, abs=0.002)
+    np.testing.assert_allclose(z / 0.02, np.round(z / 0.02), atol=1e-9)
+    assert np.std(z[:, 0]) == pytest.approx(math.sqrt(0.01**2 + 0.02**2 / 12), rel=0.1)
+
+
+def test_history_columns_and_estimate_plot(tmp_path, capsys):
+    assert main(["simulate", "paper-100km-two", "--controller", "lqr-reel-rate", "--estimator",
+                 "ekf", "--seed", "3", "--orbits", "0.05", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "estimator ekf (seed 3)" in out
+    header = (tmp_path / "history.csv").read_text().splitlines()[0].split(",")
+    for col in ("alpha_est_rad", "alpha_dtheta_est", "alpha_std_rad", "alpha_dtheta_std",
+                "tension_meas_1_n", "tension_meas_2_n", "reel_rate_cmd_1_m_s"):
+        assert col in header
+    assert (tmp_path / "estimate.png").stat().st_size > 10_000
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["estimator"]["seed"] == 3 and summary["controller"]["acts_on"] == "estimate"
+
+
+@pytest.mark.parametrize("case", ["paper-1km-two", "paper-100km-two"])
+def test_estimate_fed_controller_still_damps_pitch(case):
+    r = tc.simulate(tc.case(case), orbits=3.0, controller="lqr-reel-rate", estimator="ekf", seed=5)
+    o = r.theta / (2 * math.pi)
+    swing = [0.5 * np.ptp(r.alpha_rad[(o >= k) & (o < k + 1)]) for k in range(3)]
+    assert swing[2] < 0.1 * swing[0]
+
+
+def test_monte_carlo_nees_consistent_at_100km():
+    # Bar-Shalom et al. (2001), Sec. 5.4: N * average NEES ~ chi-square(N n)
+    summary, runs = run_montecarlo("paper-100km-two", "lqr-reel-rate", "ekf", runs=4, orbits=0.25,
+                                   seed=11, workers=2)
+    lo, hi = summary["nees"]["bounds_95"]
+    assert lo <= summary["nees"]["average"] <= hi
+    assert summary["nis"]["bounds_95"][0] <= summary["nis"]["average"] <= summary["nis"]["bounds_95"][1]
+    assert summary["diverged_runs"] == 0 and len(runs) == 4
+
+
+def test_dask_gives_the_same_numbers_as_the_local_pool():
+    distributed = pytest.importorskip("distributed")
+    local, runs_local = run_montecarlo("paper-1km-two", None, "ekf", runs=2, orbits=0.05, seed=3,
+                                       workers=1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        remote, runs_remote = run_montecarlo("paper-1km-two", None, "ekf", runs=2, orbits=0.05,
+                                             seed=3, scheduler=client)
+    assert remote["executor"].startswith("dask")
+    for a, b in zip(runs_local, runs_remote, strict=True):
+        assert np.array_equal(a["nees"], b["nees"]) and np.array_equal(a["nis"], b["nis"])
+    assert local["nees"]["average"] == remote["nees"]["average"]
+
+
+BAD = [
+    ("rate_hz = 1.0", "rate_hz = 0.0", "sensors.rate_hz must be > 0"),
+    ("tension_sigma_n = 0.01", "tension_sigma_n = -0.01", "sensors.tension_sigma_n must be >= 0"),
+    ("measurement_sigma_n = 0.01", "measurement_sigma_n = 0.0", "noise.measurement_sigma_n must be > 0"),
+    ("gate_probability = 0.9999", "gate_probability = 1.5", "gating.gate_probability must be < 1"),
+    ('state = "spherical"', 'state = "polar"', "state must be one of"),
+    ("encoders = true", "encoders = 1", "sensors.encoders must be true or false"),
+    ("divergence_window = 60", "divergence_window = 1", "divergence_window must be an integer >= 2"),
+    ("[gating]", "[gating]\ncolour = 3", "unknown key gating.colour"),
+]
+
+
+@pytest.mark.parametrize("old, new, fragment", BAD)
+def test_bad_estimator_files_are_refused(tmp_path, old, new, fragment):
+    from importlib import resources
+
+    text = (resources.files("tethercontrol.controllers") / "ekf.toml").read_text()
+    assert old in text
+    p = tmp_path / "bad.toml"
+    p.write_text(text.replace(old, new))
+    with pytest.raises(ConfigurationError, match=fragment):
+        load_estimator(p)
+
+
+def test_cli_montecarlo_and_bad_input(tmp_path, capsys):
+    assert main(["montecarlo", "paper-100km-two", "--runs", "2", "--orbits", "0.05", "--workers",
+                 "1", "--out", str(tmp_path)]) == 0
+    assert "average NEES" in capsys.readouterr().out
+    data = json.loads((tmp_path / "montecarlo.json").read_text())
+    assert data["runs"] == 2 and "bounds_95" in data["nees"]
+    assert (tmp_path / "montecarlo.png").exists()
+    for argv, frag in ((["--runs", "1"], "--runs must be >= 2"), (["--workers", "0"], "--workers"),
+                       (["--estimator", "nope"], "unknown estimator")):
+        assert main(["montecarlo", "paper-100km-two", *argv, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert frag in err and len(err.strip().splitlines()) == 1
+
+
+def test_actuator_table_unused_by_estimator_is_the_plants():
+    # the estimator's measurement model and the plant share one tension law
+    prob = build_problem(tc.case("paper-100km-two"))
+    est = Estimator(EKF, prob, False, np.random.default_rng(0), prob.y0[:6], 1.18e-3)
+    lam, _ = dynamics.tensions_and_strains(np.zeros(1), prob.y0[None], prob.P, prob.delta,
+                                           prob.eta, prob.kreel, prob.act)
+    np.testing.assert_allclose(est.hx(est.state_of(prob.y0[:6]), 0.0, prob.y0[6:], prob.act),
+                               lam[0], rtol=1e-12)

@@ -1,0 +1,200 @@
+"""Monte Carlo of the estimator (and controller) in closed loop: NEES, NIS, errors, amplitudes.
+
+Run ``i`` of ``N`` draws its seed from ``numpy.random.SeedSequence(seed).spawn(N)[i]``: the true
+initial state is the case's own plus a draw from the estimator's initial covariance (in alpha,
+gamma, l and their rates), the filter starts from the case's state (so its initial error is
+exactly that draw), and the sensor noise is seeded from the same sequence. A run is therefore a
+pure function of ``(case, designs, orbits, seed, i)`` and gives the same numbers in any process:
+runs go to a local process pool (``workers``) or to a Dask distributed cluster (``scheduler``).
+
+Consistency (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and
+Navigation*, 2001, Sec. 5.4): the NEES of an n-state filter averaged over N runs, times N, is
+chi-square with N n degrees of freedom; its two-sided 95 % interval divided by N bounds the average
+NEES at each time. The same for the NIS with the m readings.
+"""
+
+from __future__ import annotations
+
+import math
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from scipy.stats import chi2
+
+from . import kinematics
+from .casefile import load_case
+from .errors import ConfigurationError
+from .estimation import load_estimator
+from .parameters import InitialState
+from .simulation import build_problem, simulate
+
+
+def _draw_initial(system, est_design, rng):
+    """True initial state: the case's plus a draw from the estimator's prior; and the estimate."""
+    prob = build_problem(system)
+    sc = prob.scaling
+    q0 = np.array([float(v) for v in kinematics.angles(prob.y0[:3], prob.y0[3:6])])
+    ini = est_design.initial
+    sig = np.array([ini["alpha_sigma_rad"], ini["gamma_sigma_rad"],
+                    ini["length_sigma_m"] / sc.length_ref_m, ini["alpha_dtheta_sigma"],
+                    ini["gamma_dtheta_sigma"], sc.length_rate(ini["length_rate_sigma_m_s"])])
+    dq = sig * rng.standard_normal(6)
+    q = q0 + dq
+    truth = InitialState(alpha_rad=float(q[0]), gamma_rad=float(q[1]), alpha_dtheta=float(q[3]),
+                         gamma_dtheta=float(q[4]), length_m=float(sc.length_m(q[2])),
+                         length_rate_m_s=float(sc.length_rate_m_s(q[5])))
+    return system.replace(initial=truth), q0
+
+
+def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
+    """One Monte Carlo run (a pure function of its arguments); returns its traces and figures."""
+    ss = np.random.SeedSequence(seed).spawn(runs)[index]
+    rng = np.random.default_rng(ss)
+    system = load_case(case, overrides)
+    est_design = load_estimator(estimator)
+    truth, estimate0 = _draw_initial(system, est_design, rng)
+    noise_seed = int(ss.generate_state(1)[0])
+    r = simulate(truth, orbits=orbits, controller=controller, estimator=est_design,
+                 seed=noise_seed, estimate0=estimate0, points_per_orbit=200)
+    tr = r.estimator_trace
+    last = r.theta >= r.theta[-1] - min(2 * math.pi, r.theta[-1])
+    return {
+        "index": index,
+        "theta": tr["theta"],
+        "nees": tr["nees"],
+        "nis": tr["nis"],
+        "alpha_err": tr["alpha_err"],
+        "alpha_dtheta_err": tr["alpha_dtheta_err"],
+        "final_swing_rad": float(0.5 * np.ptp(r.alpha_rad[last])),
+        "diverged": r.estimator["diverged"],
+        "gated": r.estimator["gated"],
+        "nis_dimension": r.estimator["nis_dimension"],
+    }
+
+
+def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, seed=0,
+                   workers=None, scheduler=None, overrides=()):
+    """Run ``runs`` seeded closed-loop runs and summarize their consistency.
+
+    Parameters
+    ----------
+    case : str
+        Preset or case file.
+    controller, estimator : str or None
+        Design names or files (the estimator is required).
+    runs : int
+        Number of runs, >= 2.
+    orbits : float
+        Length of each run.
+    seed : int
+        Base seed (see the module docstring).
+    workers : int or None
+        Local processes (default: the number of cores); 1 runs in this process.
+    scheduler : str or None
+        Address of a Dask distributed scheduler (``tcp://host:8786``), or a
+        ``distributed.Client``; then the runs go there instead.
+
+    Returns
+    -------
+    (summary, runs) : dict, list of dict
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
+        raise ConfigurationError(f"runs must be an integer >= 2, got {runs!r}")
+    if estimator is None:
+        raise ConfigurationError("a Monte Carlo needs an estimator (--estimator ekf)")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
+    # validate everything once here, so that errors come back as one line, not from a worker
+    system = load_case(case, overrides)
+    load_estimator(estimator)
+    if controller is not None:
+        from .laws import load_design, make_controller
+
+        make_controller(load_design(controller), system)
+    args = [(case, tuple(overrides), controller, estimator, orbits, seed, i, runs) for i in range(runs)]
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigurationError("--scheduler needs Dask: pip install 'tethercontrol[dask]'") from None
+        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        futures = client.map(run_one, *zip(*args, strict=True), pure=False)
+        results = client.gather(futures)
+        executor = f"dask ({client.scheduler.address})"
+    elif workers == 1:
+        results = [run_one(*a) for a in args]
+        executor = "this process"
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(run_one, *zip(*args, strict=True)))
+        executor = f"{workers or 'all'} local processes"
+    results = sorted(results, key=lambda d: d["index"])
+    return summarize(results, case, controller, estimator, orbits, seed, executor), results
+
+
+def summarize(results, case, controller, estimator, orbits, seed, executor):
+    n_runs = len(results)
+    k = min(len(r["nees"]) for r in results)
+    nees = np.array([r["nees"][:k] for r in results])
+    nis = np.array([r["nis"][:k] for r in results])
+    ae = np.array([r["alpha_err"][:k] for r in results])
+    ade = np.array([r["alpha_dtheta_err"][:k] for r in results])
+    n, m = 6, results[0]["nis_dimension"]
+    anees, anis = nees.mean(axis=0), nis.mean(axis=0)
+    nees_lo, nees_hi = chi2.ppf([0.025, 0.975], n_runs * n) / n_runs
+    nis_lo, nis_hi = chi2.ppf([0.025, 0.975], n_runs * m) / n_runs
+    # the whole run: average over runs and time; N K n degrees of freedom if samples were
+    # independent (they are not, so also the fraction of times inside the per-time interval)
+    overall_nees = float(anees.mean())
+    overall_nis = float(anis.mean())
+    return {
+        "case": case, "controller": controller, "estimator": estimator, "orbits": orbits,
+        "seed": seed, "runs": n_runs, "executor": executor, "samples_per_run": int(k),
+        "nees": {"dimension": n, "average": overall_nees, "bounds_95": [float(nees_lo), float(nees_hi)],
+                 "fraction_of_times_inside": float(np.mean((anees >= nees_lo) & (anees <= nees_hi))),
+                 "consistent": bool(nees_lo <= overall_nees <= nees_hi)},
+        "nis": {"dimension": m, "average": overall_nis, "bounds_95": [float(nis_lo), float(nis_hi)],
+                "fraction_of_times_inside": float(np.mean((anis >= nis_lo) & (anis <= nis_hi))),
+                "consistent": bool(nis_lo <= overall_nis <= nis_hi)},
+        "rms_alpha_error_rad": float(np.sqrt(np.mean(ae**2))),
+        "rms_alpha_dtheta_error": float(np.sqrt(np.mean(ade**2))),
+        "rms_alpha_error_last_orbit_rad": float(np.sqrt(np.mean(ae[:, -k // max(int(orbits), 1):] ** 2))),
+        "final_swing_rad": [r["final_swing_rad"] for r in results],
+        "diverged_runs": int(sum(r["diverged"] for r in results)),
+        "gated_readings": int(sum(r["gated"] for r in results)),
+        "time_theta": list(map(float, results[0]["theta"][:k])),
+        "average_nees": anees.tolist(),
+        "average_nis": anis.tolist(),
+        "rms_alpha_error_by_time": np.sqrt(np.mean(ae**2, axis=0)).tolist(),
+    }
+
+
+def figures(summary):
+    """NEES and NIS with their 95 % bounds, the RMS pitch error, and the final swings."""
+    from matplotlib.figure import Figure
+
+    x = np.array(summary["time_theta"]) / (2 * math.pi)
+    fig = Figure(figsize=(10, 10), layout="constrained")
+    a1, a2, a3, a4 = fig.subplots(4, 1)
+    for ax, key, label in ((a1, "nees", "average NEES"), (a2, "nis", "average NIS")):
+        ax.plot(x, summary[f"average_{key}"], lw=0.7, label=f"{label} over {summary['runs']} runs")
+        lo, hi = summary[key]["bounds_95"]
+        ax.axhline(lo, color="k", ls=":", label="95 % chi-square bounds")
+        ax.axhline(hi, color="k", ls=":")
+        ax.axhline(summary[key]["dimension"], color="0.5", lw=0.8, label="expected value")
+        ax.set_yscale("log")
+        ax.set_ylabel(f"{label} [-]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    a3.semilogy(x, summary["rms_alpha_error_by_time"], lw=0.8, label="RMS over runs")
+    a3.set_ylabel("pitch error α̂ - α [rad]")
+    a3.set_xlabel("orbit angle θ / 2π [orbits]")
+    a3.grid(True, which="both", alpha=0.3)
+    a3.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    a4.hist(np.degrees(summary["final_swing_rad"]), bins=max(5, summary["runs"] // 3))
+    a4.set_xlabel("pitch swing in the last orbit (half peak-to-peak) [deg]")
+    a4.set_ylabel("runs")
+    a4.grid(True, alpha=0.3)
+    fig.suptitle(f"Monte Carlo: {summary['case']}, controller {summary['controller']}, "
+                 f"estimator {summary['estimator']}, {summary['runs']} runs")
+    return fig

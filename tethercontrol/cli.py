@@ -114,10 +114,12 @@ def _cmd_simulate(args) -> int:
                   f"reel travel " + ", ".join(f"{v:.4g}" for v in c["reel_travel_m"]) + " m")
         if result.estimator:
             e = result.estimator
+            state = (f"DIVERGED at theta={e['diverged_theta']:.4g}" if e["diverged"]
+                     else "not diverged")
             print(f"  estimator {e['name']} (seed {e['seed']}): RMS pitch error "
                   f"{e['rms_alpha_error_rad']:.3g} rad, mean NEES {e['mean_nees']:.3g} (dim 6), "
                   f"mean NIS {e['mean_nis']:.3g} (dim {e['nis_dimension']}), {e['gated']} readings "
-                  f"gated, {'DIVERGED at theta=' + format(e['diverged_theta'], '.4g') if e['diverged'] else 'not diverged'}")
+                  f"gated, {state}")
         print(f"  wrote {out}/history.csv, summary.json, " + ", ".join(f"{k}.png" for k in kinds))
     return 0
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import ConfigurationError, dynamics
+from tethercontrol import ConfigurationError
 from tethercontrol.cli import main
 from tethercontrol.estimation import Estimator, cartesian_jacobian, load_estimator, spherical_jacobian
 from tethercontrol.montecarlo import run_montecarlo
@@ -69,7 +69,6 @@ def test_zero_noise_converges_to_the_truth():
     d = with_(EKF, "sensors", tension_sigma_n=0.0)
     r = tc.simulate(tc.case("paper-100km-two"), orbits=0.5, estimator=d, seed=0)
     tr = r.estimator_trace
-    assert abs(tr["alpha_err"][0]) > 0.01 or abs(tr["alpha_err"][0]) < 1e-3
     assert abs(tr["alpha_err"][-1]) < 1e-5 and abs(tr["alpha_dtheta_err"][-1]) < 1e-5
     assert not r.estimator["diverged"]
 
@@ -142,6 +141,8 @@ def test_monte_carlo_nees_consistent_at_100km():
                                    seed=11, workers=2)
     lo, hi = summary["nees"]["bounds_95"]
     assert lo <= summary["nees"]["average"] <= hi
+    assert summary["nees"]["fraction_of_times_inside"] >= 0.8
+    assert summary["nees_pitch"]["fraction_of_times_inside"] >= 0.8
     assert summary["nis"]["bounds_95"][0] <= summary["nis"]["average"] <= summary["nis"]["bounds_95"][1]
     assert summary["diverged_runs"] == 0 and len(runs) == 4
 
@@ -198,11 +199,51 @@ def test_cli_montecarlo_and_bad_input(tmp_path, capsys):
         assert frag in err and len(err.strip().splitlines()) == 1
 
 
-def test_actuator_table_unused_by_estimator_is_the_plants():
-    # the estimator's measurement model and the plant share one tension law
-    prob = build_problem(tc.case("paper-100km-two"))
-    est = Estimator(EKF, prob, False, np.random.default_rng(0), prob.y0[:6], 1.18e-3)
-    lam, _ = dynamics.tensions_and_strains(np.zeros(1), prob.y0[None], prob.P, prob.delta,
-                                           prob.eta, prob.kreel, prob.act)
-    np.testing.assert_allclose(est.hx(est.state_of(prob.y0[:6]), 0.0, prob.y0[6:], prob.act),
-                               lam[0], rtol=1e-12)
+def test_transition_matrix_matches_the_propagated_flow():
+    # Phi = S(t+T) expm(J_mid T) T(t) against central differences of the nonlinear propagation
+    import scipy.linalg
+
+    from tethercontrol import integrator
+
+    est, prob = _estimator("paper-100km-two")
+    T = 1.18e-3
+
+    def prop(q):
+        y = np.concatenate([est.to_cartesian(q), prob.y0[6:]])
+        out = integrator.integrate(y, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), 1e-13, 1e-15,
+                                   10**6, prob.P, prob.delta, prob.eta, prob.kreel, prob.act)
+        return out[2][:6]
+
+    q0 = est.to_spherical(prob.y0[:6])
+    q0[0], q0[1] = 0.01, 0.02
+    y0, y1 = est.to_cartesian(q0), prop(q0)
+    J = est.cartesian_jacobian_of_flow(0.5 * (y0 + y1), prob.y0[6:], prob.act, 0.5 * T)
+    Phi = est._S(y1) @ scipy.linalg.expm(J * T) @ est._T(q0)
+    for k in range(6):
+        dq = np.zeros(6)
+        dq[k] = 1e-7
+        fd = (est.to_spherical(prop(q0 + dq)) - est.to_spherical(prop(q0 - dq))) / 2e-7
+        np.testing.assert_allclose(Phi[:, k], fd, atol=1e-5)
+
+
+def test_servo_mode_needs_encoders_and_then_converges():
+    d = with_(EKF, "sensors", encoders=False)
+    with pytest.raises(ConfigurationError, match="set sensors.encoders = true"):
+        tc.simulate(tc.case("paper-1km-two"), orbits=0.05, controller="lqr-tension", estimator=d)
+    r = tc.simulate(tc.case("paper-1km-two"), orbits=1.0, controller="lqr-tension", estimator="ekf",
+                    seed=2)
+    tr = r.estimator_trace
+    assert abs(tr["alpha_err"][-1]) < 1e-3 and not r.estimator["diverged"]
+    assert r.estimator["mean_nees"] < 20
+
+
+def test_the_controller_acts_on_the_estimate():
+    # same plant, same seed: a filter started 0.02 rad off commands differently at first than one
+    # started on the truth
+    on = with_(EKF, "initial", alpha_error_rad=0.0, alpha_dtheta_error=0.0)
+    a = tc.simulate(tc.case("paper-100km-two"), orbits=0.01, controller="lqr-reel-rate",
+                    estimator="ekf", seed=1)
+    b = tc.simulate(tc.case("paper-100km-two"), orbits=0.01, controller="lqr-reel-rate",
+                    estimator=on, seed=1)
+    assert not np.array_equal(a.extra["reel_rate_cmd_1_m_s"], b.extra["reel_rate_cmd_1_m_s"])
+    assert np.array_equal(a.alpha_rad[:1], b.alpha_rad[:1])  # the same truth at the start

@@ -54,6 +54,18 @@ def _segments_reel(t0, t1, u_cur, u_cmd, a_max):
     return segs, u_end
 
 
+def _travel(u0, slope, dt):
+    """Reel travel |dL0| over a segment with rate ``u0 + slope s``, ``0 <= s <= dt``: split where
+    the rate crosses zero."""
+    out = np.abs(u0 * dt + 0.5 * slope * dt * dt)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s0 = np.where(slope != 0, -u0 / slope, -1.0)
+    cross = (s0 > 0) & (s0 < dt)
+    part1 = np.abs(u0 * s0 + 0.5 * slope * s0 * s0)
+    part2 = np.abs(0.5 * slope * (dt - s0) ** 2)
+    return np.where(cross, part1 + part2, out)
+
+
 def simulate_closed_loop(
     system: System,
     controller=None,
@@ -162,7 +174,7 @@ def simulate_closed_loop(
     side_est = np.zeros(n)
     Ys, lams, strains = [], [], []
     cmd_log, del_log, sw_log, est_log, meas_log = [], [], [], [], []
-    trace = {"theta": [], "nis": [], "nees": [], "alpha_err": [], "alpha_dtheta_err": [],
+    trace = {"theta": [], "nis": [], "nees": [], "nees_pitch": [], "alpha_err": [], "alpha_dtheta_err": [],
              "alpha_std": [], "alpha_dtheta_std": [], "used": []}
     ev_t, ev_j, ev_d = [], [], []
     nfev = nsteps = 0
@@ -176,12 +188,13 @@ def simulate_closed_loop(
     while t < theta_end:
         t_next = min((k + 1) * base, theta_end)
         if est is not None:
-            lam_true = (lam_del if kind == "tension" else dynamics.tensions_and_strains(
-                np.array([t]), y[None], prob.P, prob.delta, prob.eta, prob.kreel, act)[0][0])
+            # the true tensions now (a servo's through its lag), not at the end of the hold
+            lam_true = dynamics.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
+                                                     prob.eta, prob.kreel, act)[0][0]
             reel_true = None
             if kind == "tension":
                 dist = np.linalg.norm(y[:3][None] - prob.P, axis=1)
-                reel_true = dist / (1.0 + lam_del / prob.delta)
+                reel_true = dist / (1.0 + lam_true / prob.delta)
             z = est.sensors.measure(lam_true, reel_true)
             nis, used = est.update(z, t, y[6:], act)
             a_h, da_h, sa_h, sda_h = est.pitch()
@@ -189,6 +202,8 @@ def simulate_closed_loop(
             trace["theta"].append(t)
             trace["nis"].append(nis)
             trace["nees"].append(float(err @ np.linalg.solve(est.ekf.P[:6, :6], err)))
+            trace["nees_pitch"].append(est.pitch_nees(y[:6]))
+            side_est[:] = 0.0  # the update may have moved the estimate across a slack boundary
             a_t, _, _, da_t, _, _ = kinematics.angles(y[:3], y[3:6])
             trace["alpha_err"].append(float(np.angle(np.exp(1j * (a_h - a_t)))))
             trace["alpha_dtheta_err"].append(float(da_h - da_t))
@@ -232,7 +247,7 @@ def simulate_closed_loop(
                 act[:, dynamics.U_REF] = u_a + slope * (a - seg0)
                 act[:, dynamics.U_SLOPE] = slope
                 act[:, dynamics.THETA_REF] = a
-                travel += np.abs(act[:, dynamics.U_REF] * (b - a) + 0.5 * slope * (b - a) ** 2)
+                travel += _travel(act[:, dynamics.U_REF], slope, b - a)
             status, t_stop, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
                 y, a, b, b, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
                 prob.P, prob.delta, prob.eta, prob.kreel, act)
@@ -286,7 +301,7 @@ def simulate_closed_loop(
             # the flow's Jacobian at the midpoint of the estimate's step: second-order accurate
             # (the frozen start-point Jacobian is 2000 times less so over a 1 s sample at 100 km)
             J_est = est.cartesian_jacobian_of_flow(0.5 * (y0_est + y_start_est[:6]),
-                                                   0.5 * (l0_start + y[6:]), act)
+                                                   0.5 * (l0_start + y[6:]), act, 0.5 * (t + t_next))
             est.predict(y0_est, y_start_est[:6], J_est, t_next - t)
         t = t_next
         k += 1
@@ -325,9 +340,9 @@ def simulate_closed_loop(
     if est is not None:
         e = np.concatenate(est_log)
         unwrapped = np.unwrap(e[:, 0])
-        result.extra["alpha_est_rad"] = unwrapped + (result.alpha_rad[0] - unwrapped[0]
-                                                     if abs(result.alpha_rad[0] - unwrapped[0]) > math.pi
-                                                     else 0.0)
+        # on the truth's branch of the angle: shift by whole turns only
+        turns = np.round((result.alpha_rad[0] - unwrapped[0]) / (2 * math.pi))
+        result.extra["alpha_est_rad"] = unwrapped + 2 * math.pi * turns
         result.extra["alpha_dtheta_est"] = e[:, 1]
         result.extra["alpha_std_rad"] = e[:, 2]
         result.extra["alpha_dtheta_std"] = e[:, 3]
@@ -348,6 +363,7 @@ def simulate_closed_loop(
             "nis_dimension": est.nz,
             "mean_nees": float(np.mean(trace["nees"])),
             "nees_dimension": 6,
+            "mean_nees_pitch": float(np.mean(trace["nees_pitch"])),
             "rms_alpha_error_rad": float(np.sqrt(np.mean(np.square(trace["alpha_err"])))),
             "rms_alpha_dtheta_error": float(np.sqrt(np.mean(np.square(trace["alpha_dtheta_err"])))),
         }

@@ -294,6 +294,11 @@ class Estimator:
         self.spherical = design.state.startswith("spherical")
         self.bias_states = design.state.endswith("+bias")
         self.nx = 6 + (self.n if self.bias_states else 0)
+        if tension_mode and not design.sensors["encoders"]:
+            raise ConfigurationError(
+                f"estimator {design.name!r}: with tension servos a tension reading is the commanded "
+                "tension and tells nothing about the state; set sensors.encoders = true (the reel "
+                "lengths then carry the geometry)")
         self.use_enc = design.sensors["encoders"] and tension_mode
         self.nz = self.n * (2 if self.use_enc else 1)
         ekf = TetherEKF(dim_x=self.nx, dim_z=self.nz)
@@ -387,16 +392,25 @@ class Estimator:
 
     # ---------------------------------------------------------------- model pieces
 
-    def cartesian_jacobian_of_flow(self, y6, l0, act):
-        """d(y')/dy (6 x 6, Cartesian) on the branch the state is on."""
+    def _delivered(self, theta, act):
+        """Tensions of the servo-held tethers at ``theta`` (through their lag)."""
+        return np.array([dynamics.actuator_tension(theta, j, act) for j in range(self.n)])
+
+    @staticmethod
+    def _reel_rate(theta, act):
+        """The (ramped) reel-rate inputs at ``theta``."""
+        return act[:, dynamics.U_REF] + act[:, dynamics.U_SLOPE] * (theta - act[:, dynamics.THETA_REF])
+
+    def cartesian_jacobian_of_flow(self, y6, l0, act, theta):
+        """d(y')/dy (6 x 6, Cartesian) at ``theta`` on the branch the state is on."""
         P, delta, eta, kreel = self.prob.P, self.prob.delta, self.prob.eta, self.prob.kreel
         y = np.concatenate([y6, l0])
         if self.tension_mode:
-            A6, _ = tension_actuator_jacobians(y, act[:, dynamics.LAM_TARGET], P)
+            A6, _ = tension_actuator_jacobians(y, self._delivered(theta, act), P)
             return A6
         g = np.empty(self.n)
-        dynamics.slack_functions(act[0, dynamics.THETA_REF], y, g, P, eta, kreel, act)
-        A, *_ = branch_jacobians(y, tuple(g > 0), P, delta, eta, kreel, act[:, dynamics.U_REF])
+        dynamics.slack_functions(theta, y, g, P, eta, kreel, act)
+        A, *_ = branch_jacobians(y, tuple(g > 0), P, delta, eta, kreel, self._reel_rate(theta, act))
         return A[:6, :6]
 
     def hx(self, x, theta, l0, act):
@@ -409,7 +423,7 @@ class Estimator:
             z += x[6:]
         if self.use_enc:
             dist = np.linalg.norm(y[:3][None] - P.P, axis=1)
-            z = np.concatenate([z, dist / (1.0 + act[:, dynamics.LAM_TARGET] / P.delta)])
+            z = np.concatenate([z, dist / (1.0 + self._delivered(theta, act) / P.delta)])
         return z
 
     def H(self, x, theta, l0, act):
@@ -420,12 +434,13 @@ class Estimator:
             g = np.empty(self.n)
             dynamics.slack_functions(theta, y, g, P.P, P.eta, P.kreel, act)
             _, _, Ct, _ = branch_jacobians(y, tuple(g > 0), P.P, P.delta, P.eta, P.kreel,
-                                           act[:, dynamics.U_REF])
+                                           self._reel_rate(theta, act))
             Hc[: self.n] = Ct[:, :6]  # slack tethers: zero rows, no division by their strain
         if self.use_enc:
+            lam = self._delivered(theta, act)
             for j in range(self.n):
                 d = y[:3] - P.P[j]
-                Hc[self.n + j, :3] = d / np.linalg.norm(d) / (1.0 + act[j, dynamics.LAM_TARGET] / P.delta[j])
+                Hc[self.n + j, :3] = d / np.linalg.norm(d) / (1.0 + lam[j] / P.delta[j])
         Hm = np.zeros((self.nz, self.nx))
         Hm[:, :6] = Hc @ self._T(x)
         if self.bias_states:
@@ -486,6 +501,19 @@ class Estimator:
         if self.spherical:
             e[0] = np.angle(np.exp(1j * e[0]))
         return e
+
+    def pitch_nees(self, y_true6):
+        """NEES of (alpha, alpha') alone (2 degrees of freedom)."""
+        if self.spherical:
+            e = self.error(y_true6)[[0, 3]]
+            C = self.ekf.P[np.ix_([0, 3], [0, 3])]
+        else:
+            S = spherical_jacobian(self.ekf.x[:6])
+            C = (S @ self.ekf.P[:6, :6] @ S.T)[np.ix_([0, 3], [0, 3])]
+            q_t = self.to_spherical(y_true6)
+            q_h = self.to_spherical(self.ekf.x[:6])
+            e = np.array([np.angle(np.exp(1j * (q_h[0] - q_t[0]))), q_h[3] - q_t[3]])
+        return float(e @ np.linalg.solve(C, e))
 
     def pitch(self):
         """Estimated alpha, alpha' and their 1-sigma."""

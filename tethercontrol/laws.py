@@ -139,7 +139,9 @@ def designs() -> dict[str, str]:
     out = {}
     for entry in sorted(_designs_dir().iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".toml"):
-            out[entry.name[:-5]] = tomllib.loads(entry.read_text()).get("description", "")
+            data = tomllib.loads(entry.read_text())
+            if "law" in data:  # estimator designs live in the same folder
+                out[entry.name[:-5]] = data.get("description", "")
     return out
 
 
@@ -152,7 +154,7 @@ def load_design(name_or_path) -> Design:
         text, name = p.read_text(), p.stem
     else:
         entry = _designs_dir() / f"{name_or_path}.toml"
-        if not entry.is_file():
+        if not entry.is_file() or str(name_or_path) not in designs():
             raise ConfigurationError(f"unknown controller {name_or_path!r}; shipped designs: "
                                      f"{', '.join(designs())} (or a path to a .toml file)")
         text, name = entry.read_text(), str(name_or_path)
@@ -482,6 +484,14 @@ def make_controller(design: Design, system: System) -> Controller:
     A linear law whose closed loop is unstable on the controllable modes is refused.
     """
     ctrl = _CLASSES[design.law](design, system)
+    if design.actuator.kind == "tension":
+        need = (float(np.sum(ctrl.eq.tensions_n)) if design.law == "onoff"
+                else float(np.max(ctrl.eq.tensions_n)))
+        if need > design.actuator.tension_max_n:
+            raise ConfigurationError(
+                f"actuator.tension_max_n = {design.actuator.tension_max_n:g} N is below the "
+                f"{need:.4g} N that {system.name!r} needs at rest"
+                + (" on the loaded tether (Eq. 18)" if design.law == "onoff" else ""))
     if isinstance(ctrl, LinearFeedback):
         A, B = np.asarray(ctrl.plant.A), np.asarray(ctrl.plant.B)
         Ac, Bc, Tc, _, _, _ = controllable_part(A, B)
@@ -563,7 +573,10 @@ def loop_margins(ctrl: LinearFeedback):
     scale = ctrl.scaling.orbital_rate_rad_s  # loop frequencies from orbital rates to rad/s
     out = []
     for j, Lj in enumerate(loops):
-        gm, pm, sm, wpc, wgc, _ = control.stability_margins(control.frd(Lj, omega))
+        frd = control.frd(Lj, omega)
+        gm, pm, _, wpc, wgc, _ = control.stability_margins(frd)
+        # the stability margin min |1 + L| on the grid (the distance of the Nyquist curve from -1)
+        sm = float(np.min(np.abs(1.0 + np.asarray(frd.frdata).ravel())))
 
         def fin(v, k=1.0):
             return float(v) * k if np.isfinite(v) else None
@@ -572,8 +585,10 @@ def loop_margins(ctrl: LinearFeedback):
             "input": ctrl.plant.input_labels[j],
             "gain_margin": fin(gm),
             "gain_margin_db": float(20 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else None,
-            # angular distance of L(gain crossover) from -180 deg, in [0, 180]
-            "phase_margin_deg": abs(((float(pm) + 180.0) % 360.0) - 180.0) if np.isfinite(pm) else None,
+            # python-control's phase margin, and the angular distance of L at the gain crossover
+            # from -180 deg; the stability margin min |1 + L| is the robust measure of both
+            "phase_margin_deg": fin(pm),
+            "phase_distance_deg": abs(((float(pm) + 180.0) % 360.0) - 180.0) if np.isfinite(pm) else None,
             "stability_margin": fin(sm),
             "phase_crossover_rad_s": fin(wpc, scale),
             "gain_crossover_rad_s": fin(wgc, scale),

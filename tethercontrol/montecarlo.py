@@ -10,7 +10,9 @@ runs go to a local process pool (``workers``) or to a Dask distributed cluster (
 Consistency (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and
 Navigation*, 2001, Sec. 5.4): the NEES of an n-state filter averaged over N runs, times N, is
 chi-square with N n degrees of freedom; its two-sided 95 % interval divided by N bounds the average
-NEES at each time. The same for the NIS with the m readings.
+NEES at each time. The same for the NIS with the m readings. The summary calls the filter
+consistent when the average over time is inside that interval and at least 90 % of the times
+are (95 % expected); ``nees_pitch`` is the same for (alpha, alpha') alone.
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
         "index": index,
         "theta": tr["theta"],
         "nees": tr["nees"],
+        "nees_pitch": tr["nees_pitch"],
         "nis": tr["nis"],
         "alpha_err": tr["alpha_err"],
         "alpha_dtheta_err": tr["alpha_dtheta_err"],
@@ -117,10 +120,15 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
             from distributed import Client
         except ImportError:
             raise ConfigurationError("--scheduler needs Dask: pip install 'tethercontrol[dask]'") from None
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
-        futures = client.map(run_one, *zip(*args, strict=True), pure=False)
-        results = client.gather(futures)
-        executor = f"dask ({client.scheduler.address})"
+        own = not isinstance(scheduler, Client)
+        client = Client(scheduler) if own else scheduler
+        try:
+            futures = client.map(run_one, *zip(*args, strict=True), pure=False)
+            results = client.gather(futures)
+            executor = f"dask ({client.scheduler.address})"
+        finally:
+            if own:
+                client.close()
     elif workers == 1:
         results = [run_one(*a) for a in args]
         executor = "this process"
@@ -137,28 +145,34 @@ def summarize(results, case, controller, estimator, orbits, seed, executor):
     k = min(len(r["nees"]) for r in results)
     nees = np.array([r["nees"][:k] for r in results])
     nis = np.array([r["nis"][:k] for r in results])
+    neesp = np.array([r["nees_pitch"][:k] for r in results])
+    theta = np.asarray(results[0]["theta"][:k])
     ae = np.array([r["alpha_err"][:k] for r in results])
     ade = np.array([r["alpha_dtheta_err"][:k] for r in results])
     n, m = 6, results[0]["nis_dimension"]
-    anees, anis = nees.mean(axis=0), nis.mean(axis=0)
+    anees, anis, aneesp = nees.mean(axis=0), nis.mean(axis=0), neesp.mean(axis=0)
     nees_lo, nees_hi = chi2.ppf([0.025, 0.975], n_runs * n) / n_runs
     nis_lo, nis_hi = chi2.ppf([0.025, 0.975], n_runs * m) / n_runs
-    # the whole run: average over runs and time; N K n degrees of freedom if samples were
-    # independent (they are not, so also the fraction of times inside the per-time interval)
-    overall_nees = float(anees.mean())
-    overall_nis = float(anis.mean())
+    p_lo, p_hi = chi2.ppf([0.025, 0.975], n_runs * 2) / n_runs
+
+    def block(avg, lo, hi, dim):
+        inside = float(np.mean((avg >= lo) & (avg <= hi)))
+        mean = float(avg.mean())
+        # per-time 95 % bounds: about 95 % of the times should lie inside
+        return {"dimension": dim, "average": mean, "bounds_95": [float(lo), float(hi)],
+                "fraction_of_times_inside": inside,
+                "consistent": bool(lo <= mean <= hi and inside >= 0.9)}
+
+    last = theta >= theta[-1] - 2 * math.pi
     return {
         "case": case, "controller": controller, "estimator": estimator, "orbits": orbits,
         "seed": seed, "runs": n_runs, "executor": executor, "samples_per_run": int(k),
-        "nees": {"dimension": n, "average": overall_nees, "bounds_95": [float(nees_lo), float(nees_hi)],
-                 "fraction_of_times_inside": float(np.mean((anees >= nees_lo) & (anees <= nees_hi))),
-                 "consistent": bool(nees_lo <= overall_nees <= nees_hi)},
-        "nis": {"dimension": m, "average": overall_nis, "bounds_95": [float(nis_lo), float(nis_hi)],
-                "fraction_of_times_inside": float(np.mean((anis >= nis_lo) & (anis <= nis_hi))),
-                "consistent": bool(nis_lo <= overall_nis <= nis_hi)},
+        "nees": block(anees, nees_lo, nees_hi, n),
+        "nees_pitch": block(aneesp, p_lo, p_hi, 2),
+        "nis": block(anis, nis_lo, nis_hi, m),
         "rms_alpha_error_rad": float(np.sqrt(np.mean(ae**2))),
         "rms_alpha_dtheta_error": float(np.sqrt(np.mean(ade**2))),
-        "rms_alpha_error_last_orbit_rad": float(np.sqrt(np.mean(ae[:, -k // max(int(orbits), 1):] ** 2))),
+        "rms_alpha_error_last_orbit_rad": float(np.sqrt(np.mean(ae[:, last] ** 2))),
         "final_swing_rad": [r["final_swing_rad"] for r in results],
         "diverged_runs": int(sum(r["diverged"] for r in results)),
         "gated_readings": int(sum(r["gated"] for r in results)),

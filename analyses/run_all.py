@@ -23,6 +23,7 @@ MODULES = (
     "study_pitch_vs_amplitude",
     "study_retrieval_modes",
     "study_controllers",
+    "study_estimation",
 )
 
 

@@ -72,7 +72,8 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
              "study_retrieval_modes": dict(orbits=0.7, n_frozen=3),
              "study_controllers": dict(orbits=1.0, points_per_orbit=500, laws=("onoff",),
                                        cases=("paper-1km-two",)),
-             "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500)}
+             "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500),
+             "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",))}
     for name in run_all.MODULES:
         mod = importlib.import_module(f"analyses.{name}")
         kw = short.get(name, dict(orbits=0.3, points_per_orbit=500))
@@ -153,3 +154,13 @@ def test_controller_study_table():
     assert ctl["residual_vibration_m"] < 0.1 * free["residual_vibration_m"]
     assert min(ctl["min_tension_n"]) > 0 and ctl["slack_events"] == 0
     assert set(figs) == {"load_transfers", "pitch"}
+
+
+def test_estimation_study_estimate_fed_matches_truth_fed():
+    from analyses import study_estimation as st
+
+    m, _ = st.run(orbits=1.0, laws=("lqr-reel-rate",), cases=("paper-100km-two",))
+    key = "paper-100km-two/lqr-reel-rate"
+    t, e = m["table"][f"{key}/truth"], m["table"][f"{key}/estimate"]
+    assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
+    assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3

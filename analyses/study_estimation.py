@@ -1,0 +1,103 @@
+"""Study: truth-fed against estimate-fed closed loops (EKF on tension readings), 1 km and 100 km.
+
+Each law runs twice from the paper's initial state: once reading the true state, once reading the
+EKF's estimate (``controllers/ekf.toml``: tension readings at 1 Hz with 0.01 N noise, encoders for
+the tension-servo laws, the estimate starting 0.02 rad and 0.05 orbital rates off).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from tethercontrol import case, simulate
+
+from ._common import cli, fmt
+
+STEM = "study_estimation"
+LAWS = ("onoff", "lqr-tension", "lqr-reel-rate")
+CASES = ("paper-1km-two", "paper-100km-two")
+
+
+def swings(r):
+    o = r.theta / (2 * math.pi)
+    return [float(0.5 * np.ptp(r.alpha_rad[(o >= k) & (o < k + 1)])) for k in range(int(round(o[-1])))]
+
+
+def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_orbit: int = 500):
+    table, runs = {}, {}
+    for c in cases:
+        for law in laws:
+            for fed in ("truth", "estimate"):
+                r = simulate(case(c), orbits=orbits, controller=law, seed=seed,
+                             estimator="ekf" if fed == "estimate" else None,
+                             points_per_orbit=points_per_orbit)
+                runs[c, law, fed] = r
+                sw = swings(r)
+                row = {"first_swing_rad": sw[0], "last_swing_rad": sw[-1],
+                       "reduction": sw[0] / sw[-1], "wall_s": r.wall_s}
+                if r.estimator:
+                    e = r.estimator
+                    row.update(rms_alpha_error_rad=e["rms_alpha_error_rad"],
+                               mean_nees=e["mean_nees"], mean_nees_pitch=e["mean_nees_pitch"],
+                               diverged=e["diverged"], gated=e["gated"])
+                table[f"{c}/{law}/{fed}"] = row
+    fig = Figure(figsize=(11, 3.2 * len(cases) + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(cases), 1))
+    for ax, c in zip(axes, cases, strict=True):
+        for k, law in enumerate(laws):
+            for fed, ls in (("truth", "-"), ("estimate", "--")):
+                r = runs[c, law, fed]
+                ax.plot(r.theta / (2 * math.pi), np.degrees(r.alpha_rad), color=f"C{k}", ls=ls,
+                        lw=0.9, label=f"{law}, {fed}-fed")
+        ax.set_title(c)
+        ax.set_ylabel("pitch α [deg]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
+    fig.suptitle("Truth-fed (solid) against estimate-fed (dashed) closed loops")
+    return {"orbits": orbits, "seed": seed, "table": table}, {"pitch": fig}
+
+
+def note(m) -> str:
+    rows = []
+    for key, t in m["table"].items():
+        c, law, fed = key.split("/")
+        est = (f"{fmt(t['rms_alpha_error_rad'], 3)} | {fmt(t['mean_nees'], 3)} | "
+               f"{fmt(t['mean_nees_pitch'], 3)} | {'yes' if t['diverged'] else 'no'}"
+               if "mean_nees" in t else "– | – | – | –")
+        rows.append(f"| {c} | {law} | {fed} | {fmt(math.degrees(t['first_swing_rad']), 3)} | "
+                    f"{fmt(math.degrees(t['last_swing_rad']), 3)} | {fmt(t['reduction'], 3)} | {est} |")
+    table = "\n".join(rows)
+    return f"""# Study: truth-fed against estimate-fed closed loops
+
+`python -m analyses.study_estimation` ({m['orbits']:g} orbits, sensor seed {m['seed']}). Figure:
+`{STEM}_pitch.png`.
+
+| case | law | fed | swing, orbit 1 [deg] | swing, last orbit [deg] | reduction | RMS pitch error [rad] | mean NEES (6) | mean NEES (α, α': 2) | diverged |
+|---|---|---|---|---|---|---|---|---|---|
+{table}
+
+Swing: half the peak-to-peak pitch in an orbit. The EKF reads the two tensions at 1 Hz (0.01 N);
+with tension servos (onoff, lqr-tension) a tension reading only repeats the command, so the
+filter uses the reel encoders (1 mm) instead. The estimate starts 0.02 rad and 0.05 orbital rates
+off, and roll is taken as known (the tensions see it only at second order).
+
+Reading. Fed with the estimate, every law damps the pitch as it does fed with the truth (compare the
+reduction column): the estimate is good to microradians within a fraction of an orbit. The
+estimation columns of the two tension-servo laws coincide: the error of an estimator that knows the
+inputs does not depend on them (the separation principle; the same sensor seed gives the same
+noise), so both see the same error history. With encoders the filter is conservative (mean NEES
+about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
+better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
+NEES is close to its expected value at both lengths in these runs; the Monte Carlo in the README
+gives the distribution.
+"""
+
+
+main = cli(run, note, STEM, "Truth-fed against estimate-fed closed loops.", 3.0)
+
+if __name__ == "__main__":
+    main()

@@ -67,6 +67,17 @@ def taut_intervals(result, tether):
     return list(zip(starts, ends, strict=True))
 
 
+def plot_both_tethers(ax, result, title):
+    """Tether 1 solid and tether 2 dashed (they overlap when the load is shared), on ``ax``."""
+    from tethercontrol.plotting import plot_tension
+
+    plot_tension(result, ax, tether=1, color="C0")
+    ax.plot(orbits(result.theta), result.tension_n[:, 1], lw=0.6, color="C1", ls="--",
+            label="tether 2 (dashed)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    ax.set_title(title)
+
+
 def fmt(v, digits=3):
     if isinstance(v, float) and not math.isfinite(v):
         return "n/a"

@@ -8,14 +8,12 @@ is ``3 m Omega^2 L``, about 63 N (31.5 N per tether).
 
 from __future__ import annotations
 
-import math
-
 from matplotlib.figure import Figure
 
 from tethercontrol import case, equilibrium_length_m, load_case, simulate
 from tethercontrol.plotting import plot_tension, steady_tension_n
 
-from ._common import cli, fmt, high_frequency_rms
+from ._common import cli, fmt, high_frequency_rms, plot_both_tethers
 
 STEM = "fig2_tension_100km"
 #: window of the moving average that separates the elastic part: 0.5 rad is several elastic
@@ -63,11 +61,7 @@ def run(orbits: float = 2.0, points_per_orbit: int = 2000):
     plot_tension(single, ax_a, color="k", label="single tether")
     ax_a.set_title("a) single-tether system")
     ax_a.set_xlabel("")
-    plot_tension(two, ax_b, tether=1, color="C0")
-    ax_b.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1", ls="--",
-              label="tether 2 (dashed)")
-    ax_b.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-    ax_b.set_title("b) two-tether system (per tether)")
+    plot_both_tethers(ax_b, two, "b) two-tether system (per tether)")
     fig.suptitle(f"Fig. 2 reproduced: tension, L = 100 km, {orbits:g} orbits")
     return m, {"tension": fig}
 

@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from tethercontrol import case, simulate
 from tethercontrol.plotting import plot_pitch, plot_tension, steady_tension_n
 
-from ._common import cli, fmt, mean_frequency, smooth, taut_intervals
+from ._common import cli, fmt, mean_frequency, plot_both_tethers, smooth, taut_intervals
 
 STEM = "fig3_tension_1km"
 #: moving-average window separating the elastic part: ~7 elastic periods (0.0145 rad at 1 km),
@@ -100,11 +100,7 @@ def run(orbits: float = 2.0, points_per_orbit: int = 20000):
     ax_c.sharex(ax_a)
     plot_tension(single, ax_a, color="k", label="single tether")
     ax_a.set_title("a) single-tether system")
-    plot_tension(two, ax_b, tether=1, color="C0")
-    ax_b.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1", ls="--",
-              label="tether 2 (dashed)")
-    ax_b.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-    ax_b.set_title("b) two-tether system (per tether): the load moves wholly from one to the other")
+    plot_both_tethers(ax_b, two, "b) two-tether system (per tether): the load moves wholly from one to the other")
     # zoom: a few elastic periods in the middle of the run, where the bands above resolve
     x = two.theta / (2 * math.pi)
     mid = 0.5 * x[-1]

@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 
 from tethercontrol.plotting import plot_tension
 
-from ._common import cli, fmt
+from ._common import cli, fmt, plot_both_tethers
 from ._retrieval import run_pair
 
 STEM = "fig5_tension_retrieval_100km"
@@ -57,13 +57,8 @@ def run(orbits: float = 1.5, points_per_orbit: int = 2000):
                                         ("matched", "matched start, dL/dt = -K Ω L"))):
         plot_tension(runs[tag, "single"], axes[row, 0], color="k", label="single tether")
         axes[row, 0].set_title(f"{'ac'[row]}) single tether ({start})")
-        two = runs[tag, "two"]
-        ax = axes[row, 1]
-        plot_tension(two, ax, tether=1, color="C0")
-        ax.plot(two.theta / (2 * math.pi), two.tension_n[:, 1], lw=0.6, color="C1",
-                ls="--", label="tether 2 (dashed)")
-        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-        ax.set_title(f"{'bd'[row]}) two tethers, per tether ({start})")
+        plot_both_tethers(axes[row, 1], runs[tag, "two"],
+                          f"{'bd'[row]}) two tethers, per tether ({start})")
     for ax in axes[0]:
         ax.set_xlabel("")
     fig.suptitle(f"Fig. 5 reproduced: tension during exponential retrieval from 100 km (K = 0.2), "

@@ -186,31 +186,36 @@ def apply_overrides(data: dict, overrides) -> dict:
     return data
 
 
-def read_case_data(name_or_path) -> tuple[dict, str]:
-    """Parsed TOML of a preset name or a file path, and the case's name."""
+def read_named_toml(name_or_path, folder, shipped: dict, kind: str) -> tuple[dict, str]:
+    """Parsed TOML of a shipped file by name (in ``folder``, one of ``shipped``) or of a path.
+
+    The argument is a path if it names a file or ends in ``.toml``; otherwise a shipped name (so a
+    folder named like a preset, e.g. the output of an earlier run, does not hide it). Returns the
+    data and the name (the file's stem for a path). ``kind`` names the thing in messages.
+    """
     p = Path(str(name_or_path))
-    # a path if it names a file or ends in .toml; otherwise a preset (a folder named like a
-    # preset, e.g. the output of an earlier run, does not hide it)
     if p.suffix == ".toml" or p.is_file():
         if p.is_dir():
-            raise ConfigurationError(f"case file {str(p)!r} is a directory, not a .toml file")
+            raise ConfigurationError(f"{kind} file {str(p)!r} is a directory, not a .toml file")
         if not p.is_file():
-            raise ConfigurationError(f"case file {str(p)!r} does not exist")
-        text = p.read_text()
-        name = p.stem
+            raise ConfigurationError(f"{kind} file {str(p)!r} does not exist")
+        text, name = p.read_text(), p.stem
     else:
-        entry = _presets_dir() / f"{name_or_path}.toml"
-        if not entry.is_file():
+        if str(name_or_path) not in shipped:
             raise ConfigurationError(
-                f"unknown case {name_or_path!r}; presets: {', '.join(cases())} (or a path to a .toml file)"
-            )
-        text = entry.read_text()
-        name = str(name_or_path)
+                f"unknown {kind} {name_or_path!r}; shipped: {', '.join(shipped)} (or a path to a "
+                f".toml file)")
+        text, name = (folder / f"{name_or_path}.toml").read_text(), str(name_or_path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError(f"case {name!r} is not valid TOML: {exc}") from None
+        raise ConfigurationError(f"{kind} {name!r} is not valid TOML: {exc}") from None
     return data, name
+
+
+def read_case_data(name_or_path) -> tuple[dict, str]:
+    """Parsed TOML of a preset name or a file path, and the case's name."""
+    return read_named_toml(name_or_path, _presets_dir(), cases(), "case")
 
 
 def load_case(name_or_path, overrides=()) -> System:

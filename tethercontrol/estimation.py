@@ -69,7 +69,6 @@ import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
-from pathlib import Path
 
 import numpy as np
 import scipy.linalg
@@ -77,6 +76,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
 from . import dynamics, kinematics
+from .casefile import read_named_toml
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians, tension_actuator_jacobians
 
@@ -132,21 +132,8 @@ def estimator_designs() -> dict[str, str]:
 
 def load_estimator(name_or_path) -> EstimatorDesign:
     """A shipped estimator design by name (``ekf``) or a file by path."""
-    p = Path(str(name_or_path))
-    if p.suffix == ".toml" or p.is_file():
-        if not p.is_file():
-            raise ConfigurationError(f"estimator file {str(p)!r} does not exist")
-        text, name = p.read_text(), p.stem
-    else:
-        entry = resources.files("tethercontrol.controllers") / f"{name_or_path}.toml"
-        if not entry.is_file() or "estimator" not in tomllib.loads(entry.read_text()):
-            raise ConfigurationError(f"unknown estimator {name_or_path!r}; shipped: "
-                                     f"{', '.join(estimator_designs())} (or a path to a .toml file)")
-        text, name = entry.read_text(), str(name_or_path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError(f"estimator {name!r} is not valid TOML: {exc}") from None
+    data, name = read_named_toml(name_or_path, resources.files("tethercontrol.controllers"),
+                                 estimator_designs(), "estimator")
     return estimator_from_dict(data, name)
 
 

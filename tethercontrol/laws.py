@@ -60,13 +60,13 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
-from pathlib import Path
 
 import control
 import numpy as np
 import scipy.linalg
 
 from . import kinematics
+from .casefile import read_named_toml
 from .equilibrium import Equilibrium, equilibrium
 from .errors import ConfigurationError
 from .linearization import linearize
@@ -147,21 +147,7 @@ def designs() -> dict[str, str]:
 
 def load_design(name_or_path) -> Design:
     """A shipped design by name (``onoff``, ...) or a design file by path."""
-    p = Path(str(name_or_path))
-    if p.suffix == ".toml" or p.is_file():
-        if not p.is_file():
-            raise ConfigurationError(f"design file {str(p)!r} does not exist")
-        text, name = p.read_text(), p.stem
-    else:
-        entry = _designs_dir() / f"{name_or_path}.toml"
-        if not entry.is_file() or str(name_or_path) not in designs():
-            raise ConfigurationError(f"unknown controller {name_or_path!r}; shipped designs: "
-                                     f"{', '.join(designs())} (or a path to a .toml file)")
-        text, name = entry.read_text(), str(name_or_path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigurationError(f"design {name!r} is not valid TOML: {exc}") from None
+    data, name = read_named_toml(name_or_path, _designs_dir(), designs(), "controller")
     return design_from_dict(data, name)
 
 

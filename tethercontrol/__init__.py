@@ -7,13 +7,21 @@ with slack/taut event location, and the paper's cases as presets.
 from .casefile import case, cases, load_case
 from .equilibrium import Equilibrium, equilibria, equilibrium
 from .errors import ConfigurationError, SimulationError
-from .linearization import linearize
 from .modes import Mode, modal_analysis, modes
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
 from .scaling import Scaling
 from .simulation import SimulationResult, equilibrium_length_m, simulate
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name):
+    # linearize needs python-control, whose import costs about a second: load it when asked
+    if name == "linearize":
+        from .linearization import linearize
+
+        return linearize
+    raise AttributeError(f"module 'tethercontrol' has no attribute {name!r}")
 
 __all__ = [
     "ConfigurationError",

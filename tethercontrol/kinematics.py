@@ -4,7 +4,8 @@ The subsatellite's position relative to the orbiter's centre of mass is (DESIGN.
 
     r = l * (sin(gamma), -cos(alpha) cos(gamma), -sin(alpha) cos(gamma))
 
-and the distance to an attachment point ``P_j = (a_j, b_j, c_j)`` is the paper's Eq. (2).
+(the distance to an attachment point, the paper's Eq. 2, is ``|r - P_j|`` in the Cartesian core and
+is written out in the paper's form in :mod:`tethercontrol.spherical`).
 All functions work on nondimensional or SI lengths alike and broadcast over leading axes.
 """
 
@@ -64,36 +65,3 @@ def angles(pos, vel=None):
     rho_rate = (y * vy + z * vz) / rho
     gamma_rate = (vx * rho - x * rho_rate) / (length * length)
     return alpha, gamma, length, alpha_rate, gamma_rate, length_rate
-
-
-def tether_lengths(alpha, gamma, length, attachments):
-    """Distances from each attachment point to the subsatellite, the paper's Eq. (2).
-
-    Parameters
-    ----------
-    alpha, gamma : array_like
-        Pitch and roll [rad].
-    length : array_like
-        Distance ``L`` from the orbiter's centre of mass.
-    attachments : array_like, shape (N, 3)
-        Attachment points ``(a_j, b_j, c_j)`` in the same length unit.
-
-    Returns
-    -------
-    ndarray, shape (..., N)
-    """
-    p = np.asarray(attachments, float)
-    a, b, c = p[:, 0], p[:, 1], p[:, 2]
-    al = np.asarray(alpha, float)[..., None]
-    ga = np.asarray(gamma, float)[..., None]
-    ell = np.asarray(length, float)[..., None]
-    sq = (
-        ell**2
-        + a**2
-        + b**2
-        + c**2
-        - 2 * a * ell * np.sin(ga)
-        + 2 * b * ell * np.cos(al) * np.cos(ga)
-        + 2 * c * ell * np.sin(al) * np.cos(ga)
-    )
-    return np.sqrt(sq)

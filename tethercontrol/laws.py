@@ -503,10 +503,6 @@ def make_controller(design: Design, system: System) -> Controller:
 # --------------------------------------------------------------------------- design analysis
 
 
-def _discrete(sys, period):
-    return control.c2d(sys, period, "zoh") if period > 0 else sys
-
-
 def closed_loop_matrices(ctrl: LinearFeedback):
     """Closed loop ``(Acl, Bd, Ad, continuous_equivalent)`` of a linear law on its plant."""
     sys = ctrl.plant

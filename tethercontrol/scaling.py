@@ -35,16 +35,6 @@ class Scaling:
         """Force unit ``m Omega^2 L_ref`` [N]."""
         return self.mass_kg * self.orbital_rate_rad_s**2 * self.length_ref_m
 
-    @property
-    def time_ref_s(self) -> float:
-        """Time unit ``1 / Omega`` [s] (one radian of orbit angle)."""
-        return 1.0 / self.orbital_rate_rad_s
-
-    @property
-    def energy_ref_j(self) -> float:
-        """Energy unit ``m Omega^2 L_ref^2`` [J]."""
-        return self.force_ref_n * self.length_ref_m
-
     # SI -> nondimensional
     def length(self, length_m):
         return length_m / self.length_ref_m

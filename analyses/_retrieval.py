@@ -21,6 +21,17 @@ def matched_start_overrides(name: str) -> list[str]:
     return [f"initial.length_rate_m_s={rate!r}"]
 
 
-def run_pair(name: str, orbits: float, points_per_orbit: int, matched: bool):
-    system = load_case(name, matched_start_overrides(name)) if matched else case(name)
-    return simulate(system, orbits=orbits, points_per_orbit=points_per_orbit)
+STARTS = ("preset", "matched")
+KINDS = ("single", "two")
+
+
+def run_starts(length: str, orbits: float, points_per_orbit: int) -> dict:
+    """``{(start, kind): result}`` for the single- and two-tether retrieval presets from
+    ``length`` ("1km" or "100km"), each as specified ("preset") and with a matched start."""
+    runs = {}
+    for start in STARTS:
+        for kind in KINDS:
+            name = f"paper-retrieval-{length}-{kind}"
+            system = load_case(name, matched_start_overrides(name)) if start == "matched" else case(name)
+            runs[start, kind] = simulate(system, orbits=orbits, points_per_orbit=points_per_orbit)
+    return runs

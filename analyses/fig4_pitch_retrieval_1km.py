@@ -14,7 +14,7 @@ from matplotlib.figure import Figure
 from tethercontrol.plotting import plot_pitch
 
 from ._common import cli, fmt, mean_frequency, peaks
-from ._retrieval import run_pair
+from ._retrieval import run_starts
 
 STEM = "fig4_pitch_retrieval_1km"
 
@@ -47,19 +47,15 @@ def libration(result):
 def run(orbits: float = 1.5, points_per_orbit: int = 2000):
     """Simulate both retrieval cases from 1 km, as specified and with a matched start."""
     m = {"orbits": orbits}
-    runs = {}
-    for matched in (False, True):
-        tag = "matched" if matched else "preset"
-        for kind in ("single", "two"):
-            r = run_pair(f"paper-retrieval-1km-{kind}", orbits, points_per_orbit, matched)
-            runs[tag, kind] = r
-            w, rate, amps = libration(r)
-            m[f"{tag}_{kind}_pitch_omega"] = w
-            m[f"{tag}_{kind}_growth_rate"] = rate
-            m[f"{tag}_{kind}_amplitudes_rad"] = amps
-            m[f"{tag}_{kind}_max_abs_pitch_rad"] = float(np.max(np.abs(r.alpha_rad)))
-            m[f"{tag}_{kind}_slack_events"] = len(r.events)
-            m["final_unstretched_length_m"] = float(r.unstretched_length_m[-1, 0])
+    runs = run_starts("1km", orbits, points_per_orbit)
+    for (tag, kind), r in runs.items():
+        w, rate, amps = libration(r)
+        m[f"{tag}_{kind}_pitch_omega"] = w
+        m[f"{tag}_{kind}_growth_rate"] = rate
+        m[f"{tag}_{kind}_amplitudes_rad"] = amps
+        m[f"{tag}_{kind}_max_abs_pitch_rad"] = float(np.max(np.abs(r.alpha_rad)))
+        m[f"{tag}_{kind}_slack_events"] = len(r.events)
+        m["final_unstretched_length_m"] = float(r.unstretched_length_m[-1, 0])
 
     fig = Figure(figsize=(10, 7.5), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)

@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from tethercontrol.plotting import plot_tension
 
 from ._common import cli, fmt, plot_both_tethers
-from ._retrieval import run_pair
+from ._retrieval import STARTS, run_starts
 
 STEM = "fig5_tension_retrieval_100km"
 #: "initial behaviour": the first tenth of an orbit
@@ -25,12 +25,8 @@ EARLY_ORBITS = 0.1
 def run(orbits: float = 1.5, points_per_orbit: int = 2000):
     """Simulate both retrieval cases from 100 km, as specified and with a matched start."""
     m = {"orbits": orbits}
-    runs = {}
-    for matched in (False, True):
-        tag = "matched" if matched else "preset"
-        for kind in ("single", "two"):
-            r = run_pair(f"paper-retrieval-100km-{kind}", orbits, points_per_orbit, matched)
-            runs[tag, kind] = r
+    runs = run_starts("100km", orbits, points_per_orbit)
+    for tag in STARTS:
         single, two = runs[tag, "single"], runs[tag, "two"]
         early = single.theta <= 2 * math.pi * EARLY_ORBITS
         m[f"{tag}_early_single_n"] = float(single.tension_n[early].sum(axis=1).mean())

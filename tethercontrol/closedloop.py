@@ -25,7 +25,7 @@ from . import dynamics, integrator, kinematics
 from .errors import ConfigurationError, SimulationError
 from .laws import Design, load_design, make_controller, measure
 from .parameters import System
-from .simulation import MAX_SAMPLES, SimulationResult, _run_scipy, build_problem, make_result
+from .simulation import SimulationResult, _run_scipy, build_problem, make_result, output_grid
 
 
 def _segments_reel(t0, t1, u_cur, u_cmd, a_max):
@@ -123,10 +123,7 @@ def simulate_closed_loop(
     n = prob.n_tethers
     W, L, F = sc.orbital_rate_rad_s, sc.length_ref_m, sc.force_ref_n
     theta_end = 2.0 * math.pi * orbits
-    n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
-    if n_out > MAX_SAMPLES:
-        raise ConfigurationError(f"{n_out} output samples requested; at most {MAX_SAMPLES:.0e}")
-    t_eval = np.linspace(0.0, theta_end, n_out)
+    t_eval = output_grid(orbits, points_per_orbit)
     if ctrl is not None and ctrl.period == 0.0:
         if est_design is not None:
             raise ConfigurationError("a continuous-time law cannot run on a sampled estimator; "
@@ -193,8 +190,7 @@ def simulate_closed_loop(
                                                      prob.eta, prob.kreel, act)[0][0]
             reel_true = None
             if kind == "tension":
-                dist = np.linalg.norm(y[:3][None] - prob.P, axis=1)
-                reel_true = dist / (1.0 + lam_true / prob.delta)
+                reel_true = dynamics.servo_reel_lengths(y[:3], prob.P, lam_true, prob.delta)
             z = est.sensors.measure(lam_true, reel_true)
             nis, used = est.update(z, t, y[6:], act)
             a_h, da_h, sa_h, sda_h = est.pitch()
@@ -272,9 +268,8 @@ def simulate_closed_loop(
                                                             prob.kreel, act)
                 if kind == "tension":
                     strain = lam / prob.delta
-                    dist = np.linalg.norm(ye[:, None, :3] - prob.P[None], axis=-1)
                     ye = ye.copy()
-                    ye[:, 6:] = dist / (1.0 + strain)
+                    ye[:, 6:] = dynamics.servo_reel_lengths(ye[:, :3], prob.P, lam, prob.delta)
                     cmd_log.append(np.broadcast_to(cmd * F, lam.shape).copy())
                     del_log.append(lam * F)
                 elif kind == "reel-rate":
@@ -412,10 +407,7 @@ def _continuous(system, design, ctrl, prob, t_eval, rtol, atol, progress):
         lam[i], strain[i], cmds[i] = li[0], si[0], cmd
         if kind == "tension":
             strain[i] = lam[i] / prob.delta
-            dist = np.linalg.norm(Y[i, :3][None] - prob.P, axis=-1)
-            Y[i, 6:] = dist / (1.0 + strain[i])
-        else:
-            cmds[i] = cmd
+            Y[i, 6:] = dynamics.servo_reel_lengths(Y[i, :3], prob.P, lam[i], prob.delta)
     result = make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, "scipy", rtol, atol,
                          lam=lam, strain=strain)
     if kind == "tension":

@@ -174,6 +174,15 @@ def tensions_and_strains(theta, Y, P, delta, eta, kreel, act):
     return lam, strain
 
 
+def servo_reel_lengths(pos, P, lam, delta):
+    """Unstretched lengths of servo-held tethers: the reel length that carries tension ``lam``.
+
+    ``L0 = |r - p_j| / (1 + lambda_j / delta_j)``; ``pos`` has shape (..., 3), ``lam`` (..., N).
+    """
+    dist = np.linalg.norm(np.asarray(pos)[..., None, :] - np.asarray(P), axis=-1)
+    return dist / (1.0 + np.asarray(lam) / np.asarray(delta))
+
+
 def jacobi_integral(Y, P, delta):
     """Jacobi-type integral per unit ``m Omega^2 L_ref^2`` along a trajectory (elastic tethers).
 

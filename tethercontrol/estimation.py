@@ -409,8 +409,8 @@ class Estimator:
         if self.bias_states:
             z += x[6:]
         if self.use_enc:
-            dist = np.linalg.norm(y[:3][None] - P.P, axis=1)
-            z = np.concatenate([z, dist / (1.0 + self._delivered(theta, act) / P.delta)])
+            reel = dynamics.servo_reel_lengths(y[:3], P.P, self._delivered(theta, act), P.delta)
+            z = np.concatenate([z, reel])
         return z
 
     def H(self, x, theta, l0, act):

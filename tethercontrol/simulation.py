@@ -404,15 +404,8 @@ def simulate(
     elif method == "auto":
         method = "compiled"
 
-    n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
-    if n_out > MAX_SAMPLES:
-        raise ConfigurationError(
-            f"orbits * points_per_orbit = {orbits:g} * {points_per_orbit} asks for {n_out} output "
-            f"samples; at most {MAX_SAMPLES:.0e} are allowed (lower points_per_orbit)"
-        )
+    t_eval = output_grid(orbits, points_per_orbit)
     prob = build_problem(system)
-    theta_end = 2.0 * math.pi * orbits
-    t_eval = np.linspace(0.0, theta_end, n_out)
 
     start = time.perf_counter()
     if method == "compiled":
@@ -421,6 +414,17 @@ def simulate(
         Y, events, nfev, nsteps = _run_scipy(prob, t_eval, rtol, atol, progress)
     wall = time.perf_counter() - start
     return make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol)
+
+
+def output_grid(orbits: float, points_per_orbit: int) -> np.ndarray:
+    """The output orbit angles ``theta`` of a run: ``points_per_orbit`` per orbit, both ends in."""
+    n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
+    if n_out > MAX_SAMPLES:
+        raise ConfigurationError(
+            f"orbits * points_per_orbit = {orbits:g} * {points_per_orbit} asks for {n_out} output "
+            f"samples; at most {MAX_SAMPLES:.0e} are allowed (lower points_per_orbit)"
+        )
+    return np.linspace(0.0, 2.0 * math.pi * orbits, n_out)
 
 
 def _run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):

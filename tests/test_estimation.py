@@ -24,7 +24,7 @@ def with_(design, section, **kw):
 def _estimator(case, state="spherical"):
     prob = build_problem(tc.case(case))
     d = dataclasses.replace(EKF, state=state)
-    return Estimator(d, prob, False, np.random.default_rng(0), prob.y0[:6], 1.18e-3), prob
+    return Estimator(d, prob, False, np.random.default_rng(0), prob.y0[:6]), prob
 
 
 def test_coordinate_jacobians_are_inverse_and_exact():
@@ -104,7 +104,7 @@ def test_seeded_runs_repeat_exactly():
 def test_sensor_model_slack_bias_quantization():
     d = with_(EKF, "sensors", tension_bias_n=0.05, quantization_n=0.02)
     prob = build_problem(tc.case("paper-1km-two"))
-    est = Estimator(d, prob, False, np.random.default_rng(1), prob.y0[:6], 1.18e-3)
+    est = Estimator(d, prob, False, np.random.default_rng(1), prob.y0[:6])
     F = prob.scaling.force_ref_n
     z = np.array([est.sensors.measure(np.array([0.0, 1.0 / F])) for _ in range(2000)]) * F
     # a slack tether reads zero plus noise (here plus the bias), on the quantization grid

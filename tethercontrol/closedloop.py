@@ -163,7 +163,7 @@ def simulate_closed_loop(
     est = None
     if est_design is not None:
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed)))
-        est = Estimator(est_design, prob, kind == "tension", rng, prob.y0[:6], base, estimate0)
+        est = Estimator(est_design, prob, kind == "tension", rng, prob.y0[:6], estimate0)
     y = prob.y0.copy()
     t = 0.0
     h = h_est = 0.0

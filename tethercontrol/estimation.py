@@ -269,14 +269,13 @@ class TetherEKF(ExtendedKalmanFilter):
 class Estimator:
     """The EKF bound to a problem (nondimensional) and its sensors."""
 
-    def __init__(self, design: EstimatorDesign, prob, tension_mode: bool, rng, x0_true6, period,
+    def __init__(self, design: EstimatorDesign, prob, tension_mode: bool, rng, x0_true6,
                  estimate0=None):
         self.design = design
         self.prob = prob
         self.sc = prob.scaling
         self.n = prob.n_tethers
         self.tension_mode = tension_mode
-        self.period = period
         self.sensors = TensionSensors(design, self.sc, self.n, rng)
         self.spherical = design.state.startswith("spherical")
         self.bias_states = design.state.endswith("+bias")

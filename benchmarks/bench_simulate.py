@@ -32,7 +32,8 @@ from scipy.integrate import solve_ivp
 
 import tethercontrol as tc
 from tethercontrol import dynamics, kinematics
-from tethercontrol.simulation import build_problem, scipy_rhs
+from tethercontrol.problem import build_problem
+from tethercontrol.runner import scipy_rhs
 
 
 def best_of(n, fn):

@@ -12,7 +12,7 @@ from tethercontrol import ConfigurationError
 from tethercontrol.cli import main
 from tethercontrol.estimation import Estimator, cartesian_jacobian, load_estimator, spherical_jacobian
 from tethercontrol.montecarlo import run_montecarlo
-from tethercontrol.simulation import build_problem
+from tethercontrol.problem import build_problem
 
 EKF = load_estimator("ekf")
 

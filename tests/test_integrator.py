@@ -7,7 +7,8 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import dynamics, kinematics
-from tethercontrol.simulation import _run_scipy, build_problem
+from tethercontrol.problem import build_problem
+from tethercontrol.runner import run_scipy
 
 
 def test_pure_python_rhs_equals_compiled():
@@ -99,7 +100,7 @@ def test_plain_python_scipy_path_matches():
     s = tc.case("paper-1km-two")
     prob = build_problem(s)
     r = tc.simulate(s, orbits=0.1)
-    Y, ev, nfev, _ = _run_scipy(prob, r.theta, 1e-9, 1e-11, None,
+    Y, ev, nfev, _ = run_scipy(prob, r.theta, 1e-9, 1e-11, None,
                                 rhs=dynamics.pure_python(dynamics.state_derivative),
                                 slack=dynamics.pure_python(dynamics.slack_functions))
     alpha = np.unwrap(kinematics.angles(Y[:, :3])[0])

@@ -6,10 +6,10 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import ConfigurationError, dynamics
-from tethercontrol.equilibrium import equilibrium
 from tethercontrol.jacobians import branch_jacobians, tension_actuator_jacobians
 from tethercontrol.linearization import linearize
-from tethercontrol.simulation import build_problem
+from tethercontrol.problem import build_problem
+from tethercontrol.statics import equilibrium
 
 
 def central_jacobian(f, x, h):

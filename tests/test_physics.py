@@ -7,7 +7,7 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import dynamics
-from tethercontrol.simulation import build_problem
+from tethercontrol.problem import build_problem
 
 
 def zero_crossing_frequency(theta, x):

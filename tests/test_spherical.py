@@ -22,7 +22,7 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import dynamics, kinematics
-from tethercontrol.simulation import build_problem, equilibrium_length_m
+from tethercontrol.problem import build_problem, equilibrium_length_m
 from tethercontrol.spherical import (
     cartesian_acceleration_from_spherical,
     spherical_derivative,

@@ -5,12 +5,14 @@ with slack/taut event location, and the paper's cases as presets.
 """
 
 from .casefile import case, cases, load_case
-from .equilibrium import Equilibrium, equilibria, equilibrium
 from .errors import ConfigurationError, SimulationError
-from .modes import Mode, modal_analysis, modes
+from .modal import Mode, modal_analysis, modes
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
+from .problem import equilibrium_length_m
+from .results import SimulationResult
 from .scaling import Scaling
-from .simulation import SimulationResult, equilibrium_length_m, simulate
+from .simulation import simulate
+from .statics import Equilibrium, equilibria, equilibrium
 
 __version__ = "0.1.0"
 

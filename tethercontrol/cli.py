@@ -126,9 +126,9 @@ def _cmd_simulate(args) -> int:
 
 def _cmd_modes(args) -> int:
     from .casefile import load_case
-    from .equilibrium import mode_names
-    from .modes import Mode, mode_table
+    from .modal import Mode, mode_table
     from .reports import modes_report
+    from .statics import mode_names
 
     system = load_case(args.case, args.set)
     allowed = mode_names(system) + ["all"]
@@ -159,7 +159,7 @@ def _cmd_modes(args) -> int:
 def _cmd_design(args) -> int:
     from .casefile import load_case
     from .laws import design_report, load_design
-    from .modes import Mode, mode_table
+    from .modal import Mode, mode_table
     from .reports import loop_bode_figure
 
     system = load_case(args.case, args.set)

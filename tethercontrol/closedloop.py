@@ -25,7 +25,9 @@ from . import dynamics, integrator, kinematics
 from .errors import ConfigurationError, SimulationError
 from .laws import Design, load_design, make_controller, measure
 from .parameters import System
-from .simulation import SimulationResult, _run_scipy, build_problem, make_result, output_grid
+from .problem import build_problem, output_grid
+from .results import SimulationResult, make_result
+from .runner import run_scipy
 
 
 def _segments_reel(t0, t1, u_cur, u_cmd, a_max):
@@ -395,7 +397,7 @@ def _continuous(system, design, ctrl, prob, t_eval, rtol, atol, progress):
         dynamics.slack_functions(t, y, g, P, eta, kreel, actuators(t, y)[1])
 
     start = time.perf_counter()
-    Y, events, nfev, nsteps = _run_scipy(prob, t_eval, rtol, atol, progress, rhs=rhs, slack=slack)
+    Y, events, nfev, nsteps = run_scipy(prob, t_eval, rtol, atol, progress, rhs=rhs, slack=slack)
     wall = time.perf_counter() - start
     lam = np.empty((t_eval.size, n))
     strain = np.empty_like(lam)

@@ -1,7 +1,7 @@
 """Compiled Dormand-Prince 8(5,3) integrator with slack/taut event location.
 
 This is scipy's ``solve_ivp(method="DOP853")`` algorithm, step for step: the same Butcher tableau
-(imported from ``scipy.integrate._ivp.dop853_coefficients``), the same error norm, step-size
+(the project's own copy in :mod:`tethercontrol.dop853`), the same error norm, step-size
 controller (safety 0.9, factors 0.2..10, exponent -1/8) and initial-step heuristic (Hairer,
 Norsett & Wanner, Sec. II.4), and the same 7th-order dense output. It is rewritten here only so
 that the whole loop runs compiled (numba) around the model's right-hand side; the tests compare
@@ -21,11 +21,12 @@ compiled events agree one for one with those solve_ivp finds.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
-from scipy.integrate._ivp import dop853_coefficients as _dop
 
+from . import dop853 as _dop
 from .dynamics import slack_functions, state_derivative
 
 _NS = _dop.N_STAGES  # 12
@@ -54,6 +55,13 @@ STATUS_MESSAGES = {
     "singular, e.g. the subsatellite reached an attachment point)",
     STATUS_NOT_FINITE: "the right-hand side was not finite at the initial state",
 }
+
+
+#: What :func:`integrate` returns. ``t``/``y`` are where the integration stopped, ``h_abs`` the
+#: next step size to try, ``y_eval[:n_eval]`` the filled outputs; events are listed by orbit angle,
+#: tether (from 0) and direction (+1 slack -> taut, -1 taut -> slack).
+Integration = namedtuple("Integration", ["status", "t", "y", "h_abs", "y_eval", "n_eval", "ev_theta",
+                                         "ev_tether", "ev_direction", "nfev", "nsteps"])
 
 
 @njit(cache=True, error_model="numpy")
@@ -196,10 +204,8 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
 
     Returns
     -------
-    status, t, y, h_abs, y_eval, n_eval, ev_theta, ev_tether, ev_direction, nfev, nsteps
-        ``t``/``y`` are where the integration stopped, ``h_abs`` the next step size to try,
-        ``y_eval[:n_eval]`` the filled outputs, ``ev_direction`` +1 for slack -> taut, -1 for
-        taut -> slack.
+    Integration
+        A named tuple (see :data:`Integration`).
     """
     n = y0.size
     n_t = P.shape[0]
@@ -223,9 +229,10 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     nfev = 1
     for i in range(n):
         if not math.isfinite(f[i]):
-            return (STATUS_NOT_FINITE, t, y, h_abs, y_eval, 0, np.array(ev_theta),
-                    np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
-                    nfev, 0)
+            return Integration(STATUS_NOT_FINITE, t, y, h_abs, y_eval, 0,
+                               np.array(ev_theta, dtype=np.float64),
+                               np.array(ev_tether, dtype=np.int64),
+                               np.array(ev_direction, dtype=np.int64), nfev, 0)
     if h_abs <= 0.0:
         h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, act)
         nfev += 1
@@ -349,6 +356,6 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
 
     for j in range(n_t):
         side[j] = 1.0 if g_old[j] > 0.0 else -1.0
-    return (status, t, y, h_abs, y_eval, i_eval, np.array(ev_theta, dtype=np.float64),
-            np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
-            nfev, nsteps)
+    return Integration(status, t, y, h_abs, y_eval, i_eval, np.array(ev_theta, dtype=np.float64),
+                       np.array(ev_tether, dtype=np.int64), np.array(ev_direction, dtype=np.int64),
+                       nfev, nsteps)

@@ -67,11 +67,11 @@ import scipy.linalg
 
 from . import kinematics
 from .casefile import read_named_toml
-from .equilibrium import Equilibrium, equilibrium
 from .errors import ConfigurationError
 from .linearization import linearize
-from .modes import modal_analysis
+from .modal import modal_analysis
 from .parameters import System
+from .statics import Equilibrium, equilibrium
 
 LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")
 ACTUATORS = ("tension", "reel-rate")

@@ -29,11 +29,11 @@ import control
 import numpy as np
 
 from . import kinematics
-from .equilibrium import Equilibrium
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians, tension_actuator_jacobians
 from .parameters import System
-from .simulation import build_problem
+from .problem import build_problem
+from .statics import Equilibrium
 
 INPUTS = (None, "tension", "reel-rate")
 UNITS = ("nondimensional", "si")

@@ -28,7 +28,8 @@ from .casefile import load_case
 from .errors import ConfigurationError
 from .estimation import load_estimator
 from .parameters import InitialState
-from .simulation import build_problem, simulate
+from .problem import build_problem
+from .simulation import simulate
 
 
 def _draw_initial(system, est_design, rng):

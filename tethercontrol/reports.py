@@ -16,11 +16,11 @@ import control
 import numpy as np
 from matplotlib.figure import Figure
 
-from .equilibrium import equilibria
 from .linearization import linearize
-from .modes import modes
+from .modal import modes
 from .parameters import System
 from .simulation import simulate
+from .statics import equilibria
 
 #: marker per equilibrium name in the eigenvalue map (filled: exists; hollow: branch only)
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")

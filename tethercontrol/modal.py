@@ -209,7 +209,7 @@ def modes(system, equilibrium="taut", inputs=None, *, branch_only: bool = False)
     ----------
     system : System
     equilibrium : str or Equilibrium
-        ``"taut"``, ``"slack-j"``, or an :class:`~tethercontrol.equilibrium.Equilibrium`.
+        ``"taut"``, ``"slack-j"``, or an :class:`~tethercontrol.statics.Equilibrium`.
     inputs : {None, "tension", "reel-rate"}
         As in :func:`~tethercontrol.linearization.linearize` (inputs change the states: tension
         actuators remove the elastic stiffness, reel-rate inputs add the unstretched lengths).
@@ -220,9 +220,9 @@ def modes(system, equilibrium="taut", inputs=None, *, branch_only: bool = False)
     -------
     list of Mode
     """
-    from .equilibrium import Equilibrium
-    from .equilibrium import equilibrium as solve
     from .linearization import linearize
+    from .statics import Equilibrium
+    from .statics import equilibrium as solve
 
     eq = equilibrium if isinstance(equilibrium, Equilibrium) else solve(system, equilibrium)
     sys = linearize(system, eq, inputs=inputs, branch_only=branch_only)

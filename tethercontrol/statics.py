@@ -26,7 +26,7 @@ from . import dynamics, kinematics
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians, static_branch_acceleration
 from .parameters import System
-from .simulation import build_problem
+from .problem import build_problem
 
 
 @dataclass(frozen=True)

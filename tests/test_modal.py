@@ -8,9 +8,9 @@ from test_physics import single_tether_frequencies, zero_crossing_frequency
 
 import tethercontrol as tc
 from tethercontrol.cli import main
-from tethercontrol.equilibrium import equilibrium
 from tethercontrol.linearization import linearize
-from tethercontrol.modes import Mode, modal_analysis, mode_table, modes
+from tethercontrol.modal import Mode, modal_analysis, mode_table, modes
+from tethercontrol.statics import equilibrium
 
 
 def by_name(mode_list):

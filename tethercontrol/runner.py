@@ -1,0 +1,168 @@
+"""The runner: integrates a :class:`~tethercontrol.problem.Problem` over an output grid.
+
+Open loop, with the compiled integrator (:func:`run_compiled`) or with
+:func:`scipy.integrate.solve_ivp` (:func:`run_scipy`, the reference, restarted at every located
+slack/taut event). The closed-loop paths are in :mod:`tethercontrol.sampledloop`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import dynamics, integrator
+from .errors import SimulationError
+from .problem import Problem, function_actuators
+
+
+def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
+    """The compiled integrator over ``t_eval``; with ``progress``, paused ``n_chunks`` times to
+    report (pausing does not change a single step: the integrator resumes where it stopped)."""
+    theta_end = t_eval[-1]
+    if n_chunks is None:
+        n_chunks = 50 if progress is not None else 1
+    pauses = np.linspace(0.0, theta_end, n_chunks + 1)[1:]
+    y = prob.y0.copy()
+    t = 0.0
+    h = 0.0
+    side = np.zeros(prob.n_tethers)
+    Ys = []
+    ev_t, ev_j, ev_d = [], [], []
+    nfev = nsteps = 0
+    i_done = 0
+    for t_pause in pauses:
+        if t >= t_pause:
+            continue
+        status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
+            y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
+            prob.P, prob.delta, prob.eta, prob.kreel, prob.act,
+        )
+        nfev += nf
+        nsteps += ns
+        if status != integrator.STATUS_OK:
+            raise SimulationError(
+                f"integration failed at theta={t:.6g} rad ({t / (2 * math.pi):.4g} orbits): "
+                f"{integrator.STATUS_MESSAGES[status]}"
+            )
+        ye = ye[:n_filled]
+        if not np.all(np.isfinite(ye)):
+            raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
+        i_done += n_filled
+        Ys.append(ye)
+        ev_t.append(et)
+        ev_j.append(ej)
+        ev_d.append(ed)
+        if progress is not None:
+            progress(min(1.0, t / theta_end))
+    events = (np.concatenate(ev_t), np.concatenate(ev_j), np.concatenate(ev_d))
+    return np.concatenate(Ys), events, nfev, nsteps
+
+
+def scipy_rhs(prob: Problem, rhs=None):
+    """The right-hand side as a ``fun(theta, y)`` for :func:`scipy.integrate.solve_ivp`.
+
+    ``rhs`` defaults to the compiled :func:`tethercontrol.dynamics.state_derivative`; pass its
+    ``.py_func`` for the plain-Python version. For a user-function reel program the unstretched
+    lengths come from the function and their states are ignored.
+    """
+    rhs = rhs or dynamics.state_derivative
+    P, delta, eta, kreel, act = prob.P, prob.delta, prob.eta, prob.kreel, prob.act
+    n = prob.y0.size
+    lf = prob.length_function
+    if lf is None:
+        def fun(t, y):
+            out = np.empty(n)
+            rhs(t, y, out, P, delta, eta, kreel, act)
+            return out
+    else:
+        zeros = np.zeros(prob.n_tethers)
+
+        def fun(t, y):
+            yy = y.copy()
+            yy[6:] = lf(t)
+            out = np.empty(n)
+            rhs(t, yy, out, P, delta, eta, zeros, function_actuators(prob, t))
+            return out
+    return fun
+
+
+def scipy_events(prob: Problem, slack=None):
+    slack = slack or dynamics.slack_functions
+    P, eta, kreel, act = prob.P, prob.eta, prob.kreel, prob.act
+    lf = prob.length_function
+    zeros = np.zeros(prob.n_tethers)
+
+    def make(j):
+        def ev(t, y):
+            g = np.empty(prob.n_tethers)
+            if lf is None:
+                slack(t, y, g, P, eta, kreel, act)
+            else:
+                yy = y.copy()
+                yy[6:] = lf(t)
+                slack(t, yy, g, P, eta, zeros, function_actuators(prob, t))
+            return g[j]
+        return ev
+
+    return [make(j) for j in range(prob.n_tethers)]
+
+
+def run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None):
+    """solve_ivp(DOP853), restarted from each located slack/taut event."""
+    fun = scipy_rhs(prob, rhs)
+    evs = scipy_events(prob, slack)
+    theta_end = t_eval[-1]
+    t = 0.0
+    y = prob.y0.copy()
+    Ys = []
+    ev_t, ev_j, ev_d = [], [], []
+    nfev = 0
+    i_eval = 0
+    # Which side of each transition the state is on. After a restart on an event the event
+    # function is ~0 at the restart point; the side of the tether that switched is taken from the
+    # event, not from the sign of that round-off value.
+    side = np.array([1.0 if e(t, y) > 0 else -1.0 for e in evs])
+    while True:
+        terminal = []
+        for j, e in enumerate(evs):
+            def wrapped(tt, yy, e=e, s=side[j], t_start=t):
+                return s if tt == t_start else e(tt, yy)
+            wrapped.terminal = True
+            terminal.append(wrapped)
+        te = t_eval[i_eval:]
+        sol = solve_ivp(fun, (t, theta_end), y, method="DOP853", t_eval=te, rtol=rtol, atol=atol,
+                        events=terminal)
+        nfev += sol.nfev
+        if sol.status == -1:
+            where = sol.t[-1] if np.asarray(sol.t).size else t
+            raise SimulationError(f"solve_ivp failed at theta={where:.6g} rad: {sol.message}")
+        n_new = np.asarray(sol.t).size
+        if n_new:
+            Ys.append(np.asarray(sol.y).T)
+        i_eval += n_new
+        if sol.status != 1:
+            break
+        hits = [(float(tk[0]), k) for k, tk in enumerate(sol.t_events) if tk.size]
+        j = min(hits)[1]
+        t = float(sol.t_events[j][0])
+        y = sol.y_events[j][0].copy()
+        ev_t.append(t)
+        ev_j.append(j)
+        ev_d.append(-int(side[j]))
+        side = np.array([1.0 if e(t, y) > 0 else -1.0 for e in evs])
+        side[j] = float(ev_d[-1])
+        if progress is not None:
+            progress(t / theta_end)
+    if progress is not None:
+        progress(1.0)
+    Y = np.concatenate(Ys)
+    if not np.all(np.isfinite(Y)):
+        raise SimulationError("solve_ivp produced non-finite states")
+    if prob.length_function is not None:
+        Y[:, 6:] = np.array([prob.length_function(t) for t in t_eval])
+    # solve_ivp does not report its number of steps
+    return Y, (np.array(ev_t), np.array(ev_j, dtype=int), np.array(ev_d, dtype=int)), nfev, None
+
+

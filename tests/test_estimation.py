@@ -10,7 +10,9 @@ import pytest
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
 from tethercontrol.cli import main
-from tethercontrol.estimation import Estimator, cartesian_jacobian, load_estimator, spherical_jacobian
+from tethercontrol.designfiles import load_estimator
+from tethercontrol.estimators import Estimator, cartesian_jacobian, spherical_jacobian
+from tethercontrol.sensors import TensionSensors
 from tethercontrol.montecarlo import run_montecarlo
 from tethercontrol.problem import build_problem
 
@@ -24,7 +26,8 @@ def with_(design, section, **kw):
 def _estimator(case, state="spherical"):
     prob = build_problem(tc.case(case))
     d = dataclasses.replace(EKF, state=state)
-    return Estimator(d, prob, False, np.random.default_rng(0), prob.y0[:6]), prob
+    sensors = TensionSensors(d, prob.scaling, prob.n_tethers, np.random.default_rng(0))
+    return Estimator(d, prob, False, sensors, prob.y0[:6]), prob
 
 
 def test_coordinate_jacobians_are_inverse_and_exact():
@@ -104,9 +107,9 @@ def test_seeded_runs_repeat_exactly():
 def test_sensor_model_slack_bias_quantization():
     d = with_(EKF, "sensors", tension_bias_n=0.05, quantization_n=0.02)
     prob = build_problem(tc.case("paper-1km-two"))
-    est = Estimator(d, prob, False, np.random.default_rng(1), prob.y0[:6])
+    sensors = TensionSensors(d, prob.scaling, prob.n_tethers, np.random.default_rng(1))
     F = prob.scaling.force_ref_n
-    z = np.array([est.sensors.measure(np.array([0.0, 1.0 / F])) for _ in range(2000)]) * F
+    z = np.array([sensors.measure(np.array([0.0, 1.0 / F])) for _ in range(2000)]) * F
     # a slack tether reads zero plus noise (here plus the bias), on the quantization grid
     assert np.mean(z[:, 0]) == pytest.approx(0.05, abs=0.002)
     np.testing.assert_allclose(z / 0.02, np.round(z / 0.02), atol=1e-9)
@@ -212,7 +215,7 @@ def test_transition_matrix_matches_the_propagated_flow():
         y = np.concatenate([est.to_cartesian(q), prob.y0[6:]])
         out = integrator.integrate(y, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), 1e-13, 1e-15,
                                    10**6, prob.P, prob.delta, prob.eta, prob.kreel, prob.act)
-        return out[2][:6]
+        return out.y[:6]
 
     q0 = est.to_spherical(prob.y0[:6])
     q0[0], q0[1] = 0.01, 0.02

@@ -10,7 +10,9 @@ import pytest
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
 from tethercontrol.cli import main
-from tethercontrol.laws import design_report, designs, load_design, make_controller
+from tethercontrol.designfiles import designs, load_design
+from tethercontrol.laws import bind_design
+from tethercontrol.loopanalysis import design_report
 
 LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
 # Pitch amplitude reduction at 1 km claimed in the README: first orbit's max |alpha| over the
@@ -165,19 +167,19 @@ def test_unstable_gain_is_refused(tmp_path):
             .replace("hysteresis_dtheta = 0.002\nmin_dwell_s = 10.0\n", "pitch_damping_ratio = 500.0\n"))
     d = load_design(_write(tmp_path, text))
     with pytest.raises(ConfigurationError, match="unstable closed loop"):
-        make_controller(d, tc.case("paper-1km-two"))
+        bind_design(d, tc.case("paper-1km-two"))
 
 
 def test_tension_limit_below_the_static_tension_is_refused(tmp_path):
     d = load_design(_write(tmp_path, GOOD))  # tension_max_n = 10 N
-    make_controller(d, tc.case("paper-1km-two"))  # 0.63 N: fine
+    bind_design(d, tc.case("paper-1km-two"))  # 0.63 N: fine
     with pytest.raises(ConfigurationError, match="below the 62.7. N"):
-        make_controller(d, tc.case("paper-100km-two"))
+        bind_design(d, tc.case("paper-100km-two"))
 
 
 def test_controllers_need_a_constant_length_case():
     with pytest.raises(ConfigurationError, match="fixed-length equilibrium"):
-        make_controller(load_design("onoff"), tc.case("paper-retrieval-1km-two"))
+        bind_design(load_design("onoff"), tc.case("paper-retrieval-1km-two"))
 
 
 def test_cli_design_json(capsys, tmp_path):

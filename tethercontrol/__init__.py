@@ -17,16 +17,37 @@ from .statics import Equilibrium, equilibria, equilibrium
 __version__ = "0.1.0"
 
 
-def __getattr__(name):
-    # linearize needs python-control, whose import costs about a second: load it when asked
-    if name == "linearize":
-        from .linearization import linearize
+# these need python-control or filterpy, whose imports cost about a second: loaded when first used
+_LAZY = {
+    "linearize": "linearization",
+    "design_lqr": "lqr",
+    "LQRDesign": "lqr",
+    "bind_design": "laws",
+    "load_design": "designfiles",
+    "load_estimator": "designfiles",
+    "designs": "designfiles",
+    "estimator_designs": "designfiles",
+    "design_report": "loopanalysis",
+}
 
-        return linearize
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'tethercontrol' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "ConfigurationError",
+    "LQRDesign",
     "Equilibrium",
     "Mode",
     "InitialState",
@@ -39,12 +60,19 @@ __all__ = [
     "System",
     "Tether",
     "case",
+    "bind_design",
     "cases",
+    "design_lqr",
+    "design_report",
+    "designs",
     "equilibria",
     "equilibrium",
     "equilibrium_length_m",
+    "estimator_designs",
     "linearize",
     "load_case",
+    "load_design",
+    "load_estimator",
     "modal_analysis",
     "modes",
     "simulate",

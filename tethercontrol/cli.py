@@ -75,11 +75,11 @@ def _cmd_simulate(args) -> int:
     system = load_case(args.case, args.set)
     controller = estimator = None
     if args.controller:
-        from .laws import load_design
+        from .designfiles import load_design
 
         controller = load_design(args.controller)
     if args.estimator:
-        from .estimation import load_estimator
+        from .designfiles import load_estimator
 
         estimator = load_estimator(args.estimator)
     default = (system.name + (f"-{controller.name}" if controller else "")
@@ -158,7 +158,8 @@ def _cmd_modes(args) -> int:
 
 def _cmd_design(args) -> int:
     from .casefile import load_case
-    from .laws import design_report, load_design
+    from .designfiles import load_design
+    from .loopanalysis import design_report
     from .modal import Mode, mode_table
     from .reports import loop_bode_figure
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from . import kinematics
+from . import kinematics, signals
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians, tension_actuator_jacobians
 from .parameters import System
@@ -141,19 +141,9 @@ def linearize(
 
 
 def _labels(n, inputs, m_extra, units):
-    if units == "si":
-        states = ["alpha_rad", "gamma_rad", "length_m", "alpha_rate_rad_s", "gamma_rate_rad_s",
-                  "length_rate_m_s"] + [f"unstretched_{j}_m" for j in range(1, m_extra + 1)]
-        outputs = ["alpha_rad", "gamma_rad", "length_m"] + [f"tension_{j}_n" for j in range(1, n + 1)]
-        ins = {"tension": [f"tension_cmd_{j}_n" for j in range(1, n + 1)],
-               "reel-rate": [f"reel_rate_{j}_m_s" for j in range(1, n + 1)], None: []}[inputs]
-    else:
-        states = ["alpha", "gamma", "l", "alpha_dtheta", "gamma_dtheta", "l_dtheta"] + [
-            f"l0_{j}" for j in range(1, m_extra + 1)]
-        outputs = ["alpha", "gamma", "l"] + [f"tension_{j}" for j in range(1, n + 1)]
-        ins = {"tension": [f"tension_cmd_{j}" for j in range(1, n + 1)],
-               "reel-rate": [f"reel_rate_{j}" for j in range(1, n + 1)], None: []}[inputs]
-    return states, ins, outputs
+    key = "si" if units == "si" else "nd"
+    return (signals.state_labels(m_extra, key), signals.command_labels(inputs, n, key),
+            signals.output_labels(n, key))
 
 
 def _to_si(A, B, C, D, sc, n, inputs, m_extra):

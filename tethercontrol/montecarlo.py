@@ -25,8 +25,8 @@ from scipy.stats import chi2
 
 from . import kinematics
 from .casefile import load_case
+from .designfiles import load_estimator
 from .errors import ConfigurationError
-from .estimation import load_estimator
 from .parameters import InitialState
 from .problem import build_problem
 from .simulation import simulate
@@ -112,9 +112,10 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
     system = load_case(case, overrides)
     load_estimator(estimator)
     if controller is not None:
-        from .laws import load_design, make_controller
+        from .designfiles import load_design
+        from .laws import bind_design
 
-        make_controller(load_design(controller), system)
+        bind_design(load_design(controller), system)
     args = [(case, tuple(overrides), controller, estimator, orbits, seed, i, runs) for i in range(runs)]
     if scheduler is not None:
         try:

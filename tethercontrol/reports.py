@@ -16,7 +16,9 @@ import control
 import numpy as np
 from matplotlib.figure import Figure
 
+from .laws import bind_design
 from .linearization import linearize
+from .loopanalysis import loop_margins, loop_transfers
 from .modal import modes
 from .parameters import System
 from .simulation import simulate
@@ -217,12 +219,10 @@ def write_report(system: System, path, orbits: float = 1.0) -> dict:
 def loop_bode_figure(design, system) -> Figure:
     """Bode plot of each loop transfer broken at the plant input (the others closed), with the
     gain and phase crossovers marked. Frequencies in rad/s."""
-    from .laws import LinearFeedback, loop_margins, loop_transfers, make_controller
-
-    ctrl = make_controller(design, system)
+    ctrl = bind_design(design, system)
     fig = Figure(figsize=(10, 6.5), layout="constrained")
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
-    if not isinstance(ctrl, LinearFeedback):
+    if not ctrl.linear:
         ax_m.text(0.5, 0.5, f"{design.law}: a switching law has no linear loop transfer",
                   ha="center", va="center", transform=ax_m.transAxes)
         ax_m.set_axis_off()

@@ -60,16 +60,17 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     return np.concatenate(Ys), events, nfev, nsteps
 
 
-def scipy_rhs(prob: Problem, rhs=None):
+def scipy_rhs(prob: Problem, rhs=None, size=None):
     """The right-hand side as a ``fun(theta, y)`` for :func:`scipy.integrate.solve_ivp`.
 
     ``rhs`` defaults to the compiled :func:`tethercontrol.dynamics.state_derivative`; pass its
     ``.py_func`` for the plain-Python version. For a user-function reel program the unstretched
-    lengths come from the function and their states are ignored.
+    lengths come from the function and their states are ignored. ``size``: the length of the
+    state if it carries more than the plant's (a continuous controller's states).
     """
     rhs = rhs or dynamics.state_derivative
     P, delta, eta, kreel, act = prob.P, prob.delta, prob.eta, prob.kreel, prob.act
-    n = prob.y0.size
+    n = prob.y0.size if size is None else size
     lf = prob.length_function
     if lf is None:
         def fun(t, y):
@@ -109,13 +110,14 @@ def scipy_events(prob: Problem, slack=None):
     return [make(j) for j in range(prob.n_tethers)]
 
 
-def run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None):
-    """solve_ivp(DOP853), restarted from each located slack/taut event."""
-    fun = scipy_rhs(prob, rhs)
+def run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None, y0=None):
+    """solve_ivp(DOP853), restarted from each located slack/taut event. ``y0`` overrides the
+    initial state (longer than the plant's for a continuous controller's states)."""
+    y = prob.y0.copy() if y0 is None else np.asarray(y0, float).copy()
+    fun = scipy_rhs(prob, rhs, y.size)
     evs = scipy_events(prob, slack)
     theta_end = t_eval[-1]
     t = 0.0
-    y = prob.y0.copy()
     Ys = []
     ev_t, ev_j, ev_d = [], [], []
     nfev = 0

@@ -49,6 +49,10 @@ class Scaling:
         """Length rate [m/s] -> d(l)/d(theta)."""
         return rate_m_s / (self.length_ref_m * self.orbital_rate_rad_s)
 
+    def length_accel(self, accel_m_s2):
+        """Length acceleration [m/s^2] -> d2(l)/d(theta)^2."""
+        return accel_m_s2 / (self.length_ref_m * self.orbital_rate_rad_s**2)
+
     # nondimensional -> SI
     def length_m(self, length):
         return length * self.length_ref_m

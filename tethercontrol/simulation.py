@@ -1,8 +1,18 @@
 """Nonlinear simulation: :func:`simulate`, the one entry point for open and closed loop.
 
 The public API speaks SI; the integration runs in the nondimensional Cartesian formulation of
-:mod:`tethercontrol.dynamics` with the compiled integrator of :mod:`tethercontrol.integrator`
-(or, with ``method="scipy"``, with :func:`scipy.integrate.solve_ivp`).
+:mod:`tethercontrol.dynamics`. :func:`simulate` validates its arguments, turns what the user
+passed (a design name, a python-control system, a gain, an object, an estimator design) into the
+loop parts (:mod:`tethercontrol.loopassembly`), and hands them to one of the runner's paths:
+
+==========================================  =============================================
+open loop                                   :func:`tethercontrol.runner.run_compiled` or
+                                            :func:`~tethercontrol.runner.run_scipy`
+a linear controller, no estimator           :func:`tethercontrol.sampledloop.run_linear_compiled`
+                                            (the whole loop compiled)
+any other controller, or an estimator       :func:`tethercontrol.sampledloop.run_sampled`
+a continuous-time controller                :func:`tethercontrol.sampledloop.run_continuous`
+==========================================  =============================================
 """
 
 from __future__ import annotations
@@ -19,12 +29,13 @@ from .problem import build_problem, output_grid
 from .results import SimulationResult, make_result
 from .runner import run_compiled, run_scipy
 
+LOOPS = ("auto", "compiled", "python")
+
 
 def _check_positive_number(name, value, allow_zero=False):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"{name} must be a number, got {value!r}") from None
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ConfigurationError(f"{name} must be a number, got {value!r}")
+    v = float(value)
     if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
         raise ConfigurationError(f"{name} must be {'>= 0' if allow_zero else '> 0'}, got {value!r}")
     return v
@@ -44,6 +55,11 @@ def simulate(
     estimator=None,
     seed: int = 0,
     estimate0=None,
+    inputs: str | None = None,
+    units: str = "si",
+    actuator: dict | None = None,
+    sample_period_s: float | None = None,
+    loop: str = "auto",
 ) -> SimulationResult:
     """Simulate the nonlinear system for ``orbits`` orbits, open loop or in closed loop.
 
@@ -59,22 +75,37 @@ def simulate(
     points_per_orbit : int
         Output samples per orbit (the integrator's steps are independent of it).
     method : {"auto", "compiled", "scipy"}
-        ``compiled``: the numba DOP853 with event restarts. ``scipy``: ``solve_ivp(DOP853)``
-        restarted at every located event (the reference). ``auto``: compiled, except for a
-        user-function reel program, which needs ``scipy`` because the callable is Python code.
+        Open loop: ``compiled`` is the numba DOP853 with event restarts, ``scipy``
+        ``solve_ivp(DOP853)`` restarted at every located event (the reference), ``auto`` compiled
+        except for a user-function reel program. Closed loops run on the compiled core (a
+        continuous-time controller on ``solve_ivp``).
     max_steps : int
         Budget of accepted steps (compiled method).
     progress : callable or None
         Called with the completed fraction in [0, 1] during the run.
-    controller : Design, str or None
-        A feedback law (a :class:`tethercontrol.laws.Design`, a shipped design name such as
-        ``"onoff"``, or a design file path): the run is then the sampled-data closed loop of
-        :func:`tethercontrol.closedloop.simulate_closed_loop` (compiled method only).
+    controller : optional
+        A shipped design name (``"lqr-reel-rate"``), a design file path or
+        :class:`~tethercontrol.designfiles.Design`; a python-control LTI system; a numpy gain (with
+        ``inputs`` and ``units``); a :func:`~tethercontrol.design_lqr` result; or an object with
+        the controller interface. See :mod:`tethercontrol.loopassembly` and the README.
     estimator : EstimatorDesign, str or None
         An EKF design (``"ekf"`` or a file): sensors and the filter run in the loop, and the
-        controller, if any, acts on the estimate.
+        controller, if any, acts on the estimate (and on the sensor readings).
     seed : int
         Seed of the sensor noise.
+    estimate0 : array_like or None
+        The filter's initial state (alpha, gamma, l, alpha', gamma', l'), nondimensional; by
+        default the truth moved by the design's initial error in alpha and alpha'.
+    inputs, units : str
+        For a numpy gain: the actuator kind (``"tension"``, ``"reel-rate"``) and the units of the
+        gain (``"si"``, ``"nondimensional"``).
+    actuator : dict or None
+        Actuator limits of a user controller (the keys of a design file's ``[actuator]``).
+    sample_period_s : float or None
+        Sample period of a user controller: a continuous LTI system is discretized (ZOH) at it.
+    loop : {"auto", "compiled", "python"}
+        How a linear controller's loop runs: ``compiled`` (no Python per sample; the default for
+        linear controllers without an estimator) or ``python`` (the per-sample reference).
 
     Returns
     -------
@@ -99,15 +130,20 @@ def simulate(
         raise ConfigurationError(f"points_per_orbit must be an integer >= 1, got {points_per_orbit!r}")
     if method not in ("auto", "compiled", "scipy"):
         raise ConfigurationError(f"method must be 'auto', 'compiled' or 'scipy', got {method!r}")
+    if loop not in LOOPS:
+        raise ConfigurationError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ConfigurationError(f"seed must be an integer >= 0, got {seed!r}")
+    t_eval = output_grid(orbits, points_per_orbit)
     if controller is not None or estimator is not None:
         if method == "scipy":
             raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
-        from .closedloop import simulate_closed_loop  # imports python-control: only when asked
-
-        return simulate_closed_loop(system, controller, orbits, estimator=estimator, seed=seed,
-                                    estimate0=estimate0,
-                                    rtol=rtol, atol=atol, points_per_orbit=points_per_orbit,
-                                    max_steps=max_steps, progress=progress)
+        return _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol,
+                            max_steps, progress, loop,
+                            dict(inputs=inputs, units=units, actuator=actuator,
+                                 sample_period_s=sample_period_s))
+    if any(v is not None for v in (inputs, actuator, sample_period_s)):
+        raise ConfigurationError("inputs=, actuator= and sample_period_s= need a controller")
     if system.reel.program == "function":
         if method == "compiled":
             raise ConfigurationError(
@@ -117,10 +153,7 @@ def simulate(
         method = "scipy"
     elif method == "auto":
         method = "compiled"
-
-    t_eval = output_grid(orbits, points_per_orbit)
     prob = build_problem(system)
-
     start = time.perf_counter()
     if method == "compiled":
         Y, events, nfev, nsteps = run_compiled(prob, t_eval, rtol, atol, max_steps, progress)
@@ -130,3 +163,101 @@ def simulate(
     return make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol)
 
 
+def _estimator_parts(estimator, prob, kind, seed, estimate0):
+    from .designfiles import EstimatorDesign, load_estimator
+    from .estimators import Estimator
+    from .sensors import TensionSensors
+
+    design = estimator if isinstance(estimator, EstimatorDesign) else load_estimator(estimator)
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed))))
+    sensors = TensionSensors(design, prob.scaling, prob.n_tethers, rng)
+    return design, sensors, Estimator(design, prob, kind == "tension", sensors, prob.y0[:6],
+                                      estimate0)
+
+
+def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol, max_steps,
+                 progress, loop, user):
+    # the loop parts import python-control and filterpy (about a second): only when asked
+    from .loopassembly import assemble_controller
+    from .sampledloop import run_continuous, run_linear_compiled, run_sampled
+
+    ctrl, act, info = assemble_controller(controller, system, **user)
+    if ctrl is None and estimator is None:  # pragma: no cover - guarded by the caller
+        raise ConfigurationError("a closed-loop run needs a controller or an estimator")
+    prob = build_problem(system)
+    if ctrl is not None and system.reel.program != "constant":
+        raise ConfigurationError(
+            f"controllers are designed about a fixed-length equilibrium; case {system.name!r} "
+            f"has reel.program={system.reel.program!r} (use a constant-length case)")
+    est_design = sensors = est = None
+    if estimator is not None:
+        est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,
+                                                    seed, estimate0)
+    linear = ctrl is not None and ctrl.linear_form() is not None
+    if loop == "compiled" and (not linear or est is not None):
+        raise ConfigurationError("loop='compiled' needs a linear controller and no estimator")
+    start = time.perf_counter()
+    if ctrl is not None and ctrl.period == 0.0:
+        if est is not None:
+            raise ConfigurationError("a continuous-time law cannot run on a sampled estimator; "
+                                     "give the design a sample_period_s > 0")
+        path = "continuous"
+        out = run_continuous(prob, t_eval, ctrl, act, rtol, atol, progress)
+    elif linear and est is None and loop != "python":
+        path = "compiled"
+        out = run_linear_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress)
+    else:
+        path = "python"
+        if ctrl is not None:
+            samples = t_eval[-1] / ctrl.period
+        else:
+            samples = t_eval[-1] / prob.scaling.theta(est_design.sensor_period_s)
+        if samples > 5e7:
+            raise ConfigurationError(f"{samples:.3g} samples requested; at most 5e7")
+        out = run_sampled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress, est, sensors,
+                          est_design)
+    wall = time.perf_counter() - start
+    result = make_result(system, prob, t_eval, out.Y, out.events, out.nfev, out.nsteps, wall,
+                         out.method, rtol, atol, lam=out.lam, strain=out.strain)
+    result.extra.update(out.extra)
+    if ctrl is not None:
+        result.controller = {**info, "samples": out.samples or None,
+                             "switches": int(ctrl.switches),
+                             "reel_travel_m": prob.scaling.length_m(out.travel).tolist(),
+                             "acts_on": "estimate" if est is not None else "truth",
+                             "loop": path}
+        result.message += f"; closed loop with {info['name']!r}"
+    if est is not None:
+        _estimator_results(result, out, est, est_design, seed)
+    return result
+
+
+def _estimator_results(result, out, est, est_design, seed):
+    e = out.estimate
+    unwrapped = np.unwrap(e[:, 0])
+    # on the truth's branch of the angle: shift by whole turns only
+    turns = np.round((result.alpha_rad[0] - unwrapped[0]) / (2 * math.pi))
+    result.extra["alpha_est_rad"] = unwrapped + 2 * math.pi * turns
+    result.extra["alpha_dtheta_est"] = e[:, 1]
+    result.extra["alpha_std_rad"] = e[:, 2]
+    result.extra["alpha_dtheta_std"] = e[:, 3]
+    trace = out.trace
+    result.estimator_trace = trace
+    nis = trace["nis"]
+    result.estimator = {
+        "name": est_design.name,
+        "state": est_design.state,
+        "seed": int(seed),
+        "samples": len(nis),
+        "gated": int(est.gated),
+        "diverged": est.diverged_theta is not None,
+        "diverged_theta": est.diverged_theta,
+        "mean_nis": float(np.mean(nis)),
+        "nis_dimension": est.nz,
+        "mean_nees": float(np.mean(trace["nees"])),
+        "nees_dimension": 6,
+        "mean_nees_pitch": float(np.mean(trace["nees_pitch"])),
+        "rms_alpha_error_rad": float(np.sqrt(np.mean(np.square(trace["alpha_err"])))),
+        "rms_alpha_dtheta_error": float(np.sqrt(np.mean(np.square(trace["alpha_dtheta_err"])))),
+    }
+    result.message += f"; {est_design.name} estimator, seed {seed}"

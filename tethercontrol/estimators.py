@@ -1,11 +1,7 @@
-"""Tension sensors and an extended Kalman filter (filterpy) estimating pitch and pitch rate.
+"""Estimators, the loop part that turns sensor readings into a state estimate: an EKF (filterpy).
 
-Sensors (per tether, sampled every ``1 / rate_hz`` s): the tension with Gaussian noise
-``tension_sigma_n``, an optional constant bias ``tension_bias_n`` and an optional quantization step
-``quantization_n``; a slack tether reads zero plus noise. Optional reel-length encoders
-(``encoder_sigma_m``): they tell the estimator the length of a tether held by a tension servo (its
-reel pays out whatever the geometry needs), and are ignored for elastic tethers, whose reel lengths
-the estimator already knows from the reel commands.
+The readings come from :mod:`tethercontrol.sensors`; the design file format is in
+:mod:`tethercontrol.designfiles`.
 
 Estimator: :class:`filterpy.kalman.ExtendedKalmanFilter` on the nondimensional state
 ``[alpha, gamma, l, alpha', gamma', l']`` (``state = "spherical"``, the default) or the Cartesian
@@ -31,44 +27,11 @@ Roll: with attachment points in the orbital plane the tensions do not see roll a
 and at second order only its energy (``gamma'^2 + 4 gamma^2``, blind to the phase). An EKF given
 a loose roll prior "explains" tension noise with roll and loses consistency; the shipped design
 therefore takes roll as known from its start (1e-4 rad and 1e-4 priors).
-
-Design file (``controllers/ekf.toml``)::
-
-    description = "..."
-    estimator = "ekf"
-    state = "spherical"            # or "spherical+bias", "cartesian", "cartesian+bias"
-    [sensors]
-    rate_hz = 1.0
-    tension_sigma_n = 0.01
-    tension_bias_n = 0.0
-    quantization_n = 0.0
-    encoders = false
-    encoder_sigma_m = 0.001
-    [noise]                        # what the filter assumes
-    measurement_sigma_n = 0.01     # tension reading noise (R); may differ from the sensors' own
-    process_accel_psd = 1e-12      # (m/s^2)^2 / Hz: unmodelled acceleration, per axis
-    bias_walk_psd = 1e-10          # N^2 / s, for the bias states
-    [initial]                      # 1-sigma of the initial estimate; the error it starts with
-    alpha_sigma_rad = 0.02
-    alpha_dtheta_sigma = 0.05
-    gamma_sigma_rad = 0.02
-    gamma_dtheta_sigma = 0.05
-    length_sigma_m = 1.0
-    length_rate_sigma_m_s = 0.01
-    bias_sigma_n = 0.01
-    alpha_error_rad = 0.02         # the estimate starts this far from the truth
-    alpha_dtheta_error = 0.05
-    [gating]
-    gate_probability = 0.9999
-    divergence_window = 60
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass
-from importlib import resources
 
 import numpy as np
 import scipy.linalg
@@ -76,146 +39,8 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
 from . import dynamics, kinematics
-from .casefile import read_named_toml
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians, tension_actuator_jacobians
-
-_SECTIONS = {
-    "sensors": ("rate_hz", "tension_sigma_n", "tension_bias_n", "quantization_n", "encoders",
-                "encoder_sigma_m"),
-    "noise": ("measurement_sigma_n", "process_accel_psd", "bias_walk_psd"),
-    "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
-                "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
-                "alpha_dtheta_error"),
-    "gating": ("gate_probability", "divergence_window"),
-}
-STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
-
-
-@dataclass(frozen=True)
-class EstimatorDesign:
-    """An estimator design as read from its TOML file (validated), SI."""
-
-    name: str
-    state: str
-    sensors: dict
-    noise: dict
-    initial: dict
-    gating: dict
-    description: str = ""
-
-    @property
-    def sensor_period_s(self) -> float:
-        return 1.0 / self.sensors["rate_hz"]
-
-
-def _number(where, key, value, minimum=0.0, strict=False, maximum=None):
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ConfigurationError(f"{where}.{key} must be a finite number, got {value!r}")
-    v = float(value)
-    if v < minimum or (strict and v == minimum):
-        raise ConfigurationError(f"{where}.{key} must be {'>' if strict else '>='} {minimum:g}, got {v!r}")
-    if maximum is not None and v >= maximum:
-        raise ConfigurationError(f"{where}.{key} must be < {maximum:g}, got {v!r}")
-    return v
-
-
-def estimator_designs() -> dict[str, str]:
-    out = {}
-    for entry in sorted(resources.files("tethercontrol.controllers").iterdir(), key=lambda p: p.name):
-        if entry.name.endswith(".toml"):
-            data = tomllib.loads(entry.read_text())
-            if "estimator" in data:
-                out[entry.name[:-5]] = data.get("description", "")
-    return out
-
-
-def load_estimator(name_or_path) -> EstimatorDesign:
-    """A shipped estimator design by name (``ekf``) or a file by path."""
-    data, name = read_named_toml(name_or_path, resources.files("tethercontrol.controllers"),
-                                 estimator_designs(), "estimator")
-    return estimator_from_dict(data, name)
-
-
-def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
-    top = ("description", "estimator", "state", *_SECTIONS)
-    for key in data:
-        if key not in top:
-            raise ConfigurationError(f"unknown key {key!r} in estimator {name!r}; allowed: {', '.join(top)}")
-    if data.get("estimator") != "ekf":
-        raise ConfigurationError(f"estimator must be 'ekf', got {data.get('estimator')!r}")
-    state = data.get("state", "spherical")
-    if state not in STATES:
-        raise ConfigurationError(f"state must be one of {', '.join(STATES)}, got {state!r}")
-    clean = {}
-    for sec, keys in _SECTIONS.items():
-        table = data.get(sec)
-        if not isinstance(table, dict):
-            raise ConfigurationError(f"estimator {name!r} needs a [{sec}] table")
-        for key in table:
-            if key not in keys:
-                raise ConfigurationError(f"unknown key {sec}.{key}; allowed: {', '.join(keys)}")
-        missing = [k for k in keys if k not in table]
-        if missing:
-            raise ConfigurationError(f"estimator {name!r} needs {sec}.{', '.join(missing)}")
-        vals = {}
-        for key, value in table.items():
-            if key == "encoders":
-                if not isinstance(value, bool):
-                    raise ConfigurationError(f"sensors.encoders must be true or false, got {value!r}")
-                vals[key] = value
-            elif key == "rate_hz":
-                vals[key] = _number(sec, key, value, 0.0, strict=True)
-            elif key in ("encoder_sigma_m", "measurement_sigma_n"):
-                vals[key] = _number(sec, key, value, 0.0, strict=True)
-            elif key == "tension_sigma_n":
-                vals[key] = _number(sec, key, value, 0.0)  # 0: noiseless sensors
-            elif key == "gate_probability":
-                vals[key] = _number(sec, key, value, 0.0, strict=True, maximum=1.0)
-            elif key == "divergence_window":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-                    raise ConfigurationError(f"gating.divergence_window must be an integer >= 2, "
-                                             f"got {value!r}")
-                vals[key] = int(value)
-            elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error"):
-                vals[key] = _number(sec, key, value, -math.inf)
-            elif key.endswith("_sigma_rad") or key.endswith("_sigma") or key.endswith("_sigma_m") \
-                    or key.endswith("_sigma_m_s") or key.endswith("_sigma_n"):
-                vals[key] = _number(sec, key, value, 0.0, strict=True)
-            else:
-                vals[key] = _number(sec, key, value, 0.0)
-        clean[sec] = vals
-    return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
-                           initial=clean["initial"], gating=clean["gating"],
-                           description=str(data.get("description", "")))
-
-
-class TensionSensors:
-    """Tension sensors (and optional reel encoders) with seeded noise, bias and quantization."""
-
-    def __init__(self, design: EstimatorDesign, scaling, n_tethers: int, rng: np.random.Generator):
-        s = design.sensors
-        self.sigma = s["tension_sigma_n"] / scaling.force_ref_n
-        self.bias = s["tension_bias_n"] / scaling.force_ref_n
-        self.quant = s["quantization_n"] / scaling.force_ref_n
-        self.encoders = s["encoders"]
-        self.enc_sigma = s["encoder_sigma_m"] / scaling.length_ref_m
-        self.n = n_tethers
-        self.rng = rng
-
-    def measure(self, lam_true, reel_true=None):
-        """Nondimensional readings: tensions (slack reads zero plus noise), then encoders."""
-        z = lam_true + self.bias + self.sigma * self.rng.standard_normal(self.n)
-        if self.quant > 0:
-            z = self.quant * np.round(z / self.quant)
-        if self.encoders and reel_true is not None:
-            z = np.concatenate([z, reel_true + self.enc_sigma * self.rng.standard_normal(self.n)])
-        return z
-
-    def assumed_variance(self, design, scaling):
-        """The filter's tension variance: its assumed noise plus the quantization's q^2 / 12."""
-        s = design.noise["measurement_sigma_n"] / scaling.force_ref_n
-        return s**2 + (self.quant**2 / 12.0 if self.quant > 0 else 0.0)
 
 
 def cartesian_jacobian(q):
@@ -269,14 +94,16 @@ class TetherEKF(ExtendedKalmanFilter):
 class Estimator:
     """The EKF bound to a problem (nondimensional) and its sensors."""
 
-    def __init__(self, design: EstimatorDesign, prob, tension_mode: bool, rng, x0_true6,
-                 estimate0=None):
+    def __init__(self, design, prob, tension_mode: bool, sensors, x0_true6, estimate0=None):
+        """``design``: an :class:`~tethercontrol.designfiles.EstimatorDesign`; ``prob``: the
+        :class:`~tethercontrol.problem.Problem`; ``sensors``: the
+        :class:`~tethercontrol.sensors.TensionSensors` whose readings it will get."""
         self.design = design
         self.prob = prob
         self.sc = prob.scaling
         self.n = prob.n_tethers
         self.tension_mode = tension_mode
-        self.sensors = TensionSensors(design, self.sc, self.n, rng)
+        self.sensors = sensors
         self.spherical = design.state.startswith("spherical")
         self.bias_states = design.state.endswith("+bias")
         self.nx = 6 + (self.n if self.bias_states else 0)

@@ -1,0 +1,72 @@
+"""Benchmark: the compiled closed loop against the open loop and the per-sample Python loop.
+
+Issue 8's target: 4 orbits of ``paper-1km-two`` with ``lqr-reel-rate`` at 1 Hz within 20x of the
+uncontrolled 4-orbit run, measured in one process. Three runs of the same case, same tolerances
+(rtol 1e-9, atol 1e-11) and output grid (2000 points per orbit):
+
+* baseline: ``tc.simulate(s, 4)``, the uncontrolled run (compiled integrator);
+* project: ``tc.simulate(s, 4, controller="lqr-reel-rate")``, the sampled loop compiled
+  (``loop="compiled"``, no Python per sample);
+* reference: the same with ``loop="python"`` (Python at every sample, as before issue 8).
+
+Each is warmed up once (numba's compilation is cached across processes) and timed as the best of
+``--repeat`` runs. The printed ratios are project / baseline and reference / project; the largest
+pitch difference between the compiled and the Python loop shows they compute the same run.
+
+Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_closed_loop.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import numpy as np
+
+import tethercontrol as tc
+
+
+def best_of(n, fn):
+    best, out = float("inf"), None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", default="paper-1km-two")
+    ap.add_argument("--controller", default="lqr-reel-rate")
+    ap.add_argument("--orbits", type=float, default=4.0)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args(argv)
+    s = tc.case(args.case)
+
+    def run(**kw):
+        return tc.simulate(s, args.orbits, **kw)
+
+    for kw in ({}, {"controller": args.controller}, {"controller": args.controller, "loop": "python"}):
+        run(**kw)  # warm-up: numba cache load, equilibrium and design
+    t_open, _ = best_of(args.repeat, run)
+    t_comp, r_comp = best_of(args.repeat, lambda: run(controller=args.controller))
+    t_py, r_py = best_of(max(1, args.repeat // 2), lambda: run(controller=args.controller,
+                                                               loop="python"))
+    diff = float(np.max(np.abs(r_comp.alpha_rad - r_py.alpha_rad)))
+    print(f"{args.case}, {args.orbits:g} orbits, controller {args.controller} "
+          f"({r_comp.controller['samples']} samples)")
+    print(f"  machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print(f"  open loop (baseline)        {t_open:8.3f} s")
+    print(f"  closed loop, compiled       {t_comp:8.3f} s   {t_comp / t_open:6.1f}x the open loop "
+          f"(target <= 20x)")
+    print(f"  closed loop, Python loop    {t_py:8.3f} s   {t_py / t_open:6.1f}x the open loop; "
+          f"{t_py / t_comp:.1f}x the compiled loop")
+    print(f"  largest pitch difference compiled - Python: {diff:.2e} rad")
+
+
+if __name__ == "__main__":
+    main()

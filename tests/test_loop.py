@@ -1,0 +1,208 @@
+"""The closed loop: compiled against per-sample Python, and the user's own controllers."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol import ConfigurationError, SimulationError
+
+S1 = tc.case("paper-1km-two")
+
+
+def amplitudes(r):
+    o = r.theta / (2 * math.pi)
+    return [float(np.max(np.abs(r.alpha_rad[(o >= k) & (o < k + 1)]))) for k in range(int(o[-1]))]
+
+
+@pytest.mark.parametrize("law", ["lqr-reel-rate", "lqr-tension", "rate-damping"])
+def test_compiled_loop_equals_the_python_loop(law):
+    # the same sampled-data loop, once inside the compiled core and once with Python at every
+    # sample: equal to the integrator tolerance (both integrate the same pieces with the same
+    # steps; only the order of floating-point operations in the law differs)
+    a = tc.simulate(S1, 0.5, controller=law)
+    b = tc.simulate(S1, 0.5, controller=law, loop="python")
+    assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
+    assert a.controller["samples"] == b.controller["samples"]
+    np.testing.assert_allclose(a.alpha_rad, b.alpha_rad, rtol=0, atol=1e-9)
+    # tensions are EA (39 kN per tether) times the strain: a state difference of 1e-12 (L_ref
+    # units) is a few 1e-8 N
+    np.testing.assert_allclose(a.tension_n, b.tension_n, rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(a.state, b.state, rtol=0, atol=1e-9)
+    for key in a.extra:
+        np.testing.assert_allclose(a.extra[key], b.extra[key], rtol=1e-7, atol=1e-7)
+    assert len(a.events) == len(b.events)
+    np.testing.assert_allclose(a.controller["reel_travel_m"], b.controller["reel_travel_m"],
+                               rtol=1e-7, atol=1e-9)
+
+
+def _lqr_si():
+    """An LQR on reel rates designed in SI (Bryson's rule, the shipped lqr-reel-rate's sizes at
+    1 km: 0.02 rad, 0.02 orbital rates, 50 m, 0.0118 m/s, and 30 % of each static tension)."""
+    W = S1.orbit.rate_rad_s
+    eq = tc.equilibrium(S1)
+    plant = tc.linearize(S1, eq, inputs="reel-rate", units="si")
+    Ct = np.asarray(plant.C)[3:5]  # tension_1_n, tension_2_n
+    Q = np.diag([1 / 0.02**2, 1 / 0.02**2, 1 / 50**2, 1 / (0.02 * W)**2, 1 / (0.02 * W)**2,
+                 1 / 0.0118**2, 1 / 50**2, 1 / 50**2])
+    Q = Q + Ct.T @ np.diag([1 / (0.3 * t)**2 for t in eq.tensions_n]) @ Ct
+    return tc.design_lqr(S1, Q, np.diag([1 / 0.0118**2] * 2), inputs="reel-rate", units="si",
+                         sample_period_s=1.0)
+
+
+def test_design_lqr_result_runs_and_damps_pitch():
+    d = _lqr_si()
+    assert d.K.shape == (2, 8) and d.plant.input_labels == ["reel_rate_1_m_s", "reel_rate_2_m_s"]
+    # roll is uncontrollable with attachments in the orbital plane: reported, left undamped
+    assert d.uncontrollable.size == 2 and np.allclose(np.abs(d.uncontrollable.imag),
+                                                      2 * S1.orbit.rate_rad_s, rtol=1e-6)
+    r = tc.simulate(S1, 3, controller=d)
+    amp = amplitudes(r)
+    assert r.controller["loop"] == "compiled"
+    assert amp[2] < 0.1 * amp[0]
+
+
+def test_user_static_gain_statespace_damps_pitch():
+    # a python-control static gain on the state labels of linearize(units="si"): the same law as
+    # the design_lqr gain, given as control.ss([], [], [], D, dt=T)
+    d = _lqr_si()
+    gain = control.ss([], [], [], -d.K_si, dt=1.0, inputs=d.plant.state_labels,
+                      outputs=d.plant.input_labels)
+    r_user = tc.simulate(S1, 1, controller=gain)
+    r_ref = tc.simulate(S1, 1, controller=d)
+    np.testing.assert_allclose(r_user.alpha_rad, r_ref.alpha_rad, rtol=0, atol=1e-9)
+
+
+def test_numpy_gain_in_si_and_nondimensional_units():
+    d = _lqr_si()
+    a = tc.simulate(S1, 1, controller=d.K_si, inputs="reel-rate", units="si", sample_period_s=1.0)
+    b = tc.simulate(S1, 1, controller=d.K_nondimensional, inputs="reel-rate",
+                    units="nondimensional", sample_period_s=1.0)
+    np.testing.assert_allclose(a.alpha_rad, b.alpha_rad, rtol=0, atol=1e-9)
+    r = tc.simulate(S1, 3, controller=d.K_si, inputs="reel-rate", sample_period_s=1.0)
+    amp = amplitudes(r)
+    assert amp[2] < 0.1 * amp[0]
+
+
+def _lqg():
+    """A discrete LQG on tension readings (the README example), roll left out of the model."""
+    P = tc.linearize(S1, tc.equilibrium(S1), inputs="reel-rate", units="si")
+    keep = [0, 2, 3, 5, 6, 7]  # without gamma and its rate: uncontrollable and unobservable
+    ny = [3, 4]  # tension_1_n, tension_2_n
+    Pd = control.c2d(control.ss(P.A[np.ix_(keep, keep)], P.B[keep], P.C[np.ix_(ny, keep)],
+                                P.D[ny]), 1.0)
+    K, _, _ = control.dlqr(Pd.A, Pd.B, np.diag([1 / 0.02**2, 1 / 50**2, 1 / (0.02 * 1.18e-3)**2,
+                                                1 / 0.01**2, 1 / 50**2, 1 / 50**2]),
+                           np.diag([1 / 0.01**2] * 2))
+    L, _, _ = control.dlqe(Pd.A, np.eye(6), Pd.C,
+                           np.diag([1e-8, 1e-2, 1e-12, 1e-6, 1e-4, 1e-4]), np.diag([1e-4] * 2))
+    A = Pd.A - Pd.B @ K - L @ Pd.C + L @ Pd.D @ K
+    return control.ss(A, L, -K, 0, 1.0, inputs=["tension_1_n", "tension_2_n"],
+                      outputs=["reel_rate_1_m_s", "reel_rate_2_m_s"], name="lqg")
+
+
+@pytest.mark.slow
+def test_lqg_on_tension_readings_damps_pitch():
+    r = tc.simulate(S1, 4, controller=_lqg())
+    amp = amplitudes(r)
+    assert r.controller["loop"] == "compiled" and r.controller["name"] == "lqg"
+    assert amp[3] < 0.1 * amp[0]
+    assert r.tension_n.min() >= 0.0
+
+
+def test_transfer_function_controller_and_continuous_discretization():
+    # the SI LQR gain with a first-order roll-off (0.5 s) on every channel: a continuous MIMO
+    # transfer function, discretized (ZOH) at sample_period_s
+    d = _lqr_si()
+    K = np.where(np.abs(d.K_si) > 1e-9 * np.abs(d.K_si).max(), d.K_si, 0.0)  # roll: round-off
+    tf = control.tf([[[-K[i, j]] for j in range(K.shape[1])] for i in range(2)],
+                    [[[0.5, 1.0]] * K.shape[1]] * 2, inputs=d.plant.state_labels,
+                    outputs=d.plant.input_labels)
+    r = tc.simulate(S1, 3, controller=tf, sample_period_s=1.0)
+    assert r.controller["sample_period_s"] == 1.0 and r.controller["loop"] == "compiled"
+    amp = amplitudes(r)
+    assert amp[2] < 0.1 * amp[0]
+    assert r.tension_n.min() >= 0.0
+
+
+class PitchRateLaw:
+    """A user's nonlinear law in SI: a radial PD on the total tension and the whole differential
+    tension on the tether that opposes the pitch rate, with a dead band (a softened Eq. 18)."""
+
+    inputs = ["length_m", "length_rate_m_s", "alpha_rate_rad_s"]
+    outputs = ["tension_cmd_1_n", "tension_cmd_2_n"]
+    sample_period_s = 1.0
+
+    def __init__(self):
+        self.calls = 0
+        eq = tc.equilibrium(S1)
+        self.total, self.length = sum(eq.tensions_n), eq.length_m
+        W = S1.orbit.rate_rad_s
+        # radial PD of frequency 3 Omega and damping 0.7: k_p = (3 + 9) m Omega^2, k_d = 4.2 m Omega
+        m = S1.subsatellite.mass_kg
+        self.kp, self.kd = 12.0 * m * W**2, 4.2 * m * W
+
+    def reset(self):
+        self.calls = 0
+
+    def __call__(self, time_s, values):
+        self.calls += 1
+        length, length_rate, rate = values
+        assert 900 < length < 1100  # absolute SI values, not deviations
+        total = max(self.total + self.kp * (length - self.length) + self.kd * length_rate, 0.0)
+        share = float(np.clip(0.5 + rate / 2e-4, 0.0, 1.0))  # all on tether 1 above 1e-4 rad/s
+        return [total * share, total * (1 - share)]
+
+
+def test_callable_controller_runs_per_sample_and_damps_pitch():
+    law = PitchRateLaw()
+    r = tc.simulate(S1, 3, controller=law)
+    assert r.controller["loop"] == "python"
+    assert law.calls == r.controller["samples"] == math.ceil(3 * 2 * math.pi
+                                                             / S1.orbit.rate_rad_s)
+    amp = amplitudes(r)
+    assert amp[2] < 0.3 * amp[0]
+
+
+def test_actuator_argument_sets_the_limits():
+    d = _lqr_si()
+    r = tc.simulate(S1, 0.3, controller=d, actuator={"reel_rate_max_m_s": 1e-4,
+                                                     "reel_accel_max_m_s2": 1e-5})
+    assert np.max(np.abs(r.extra["reel_rate_1_m_s"])) <= 1e-4 * (1 + 1e-12)
+    assert np.max(np.abs(np.diff(r.extra["reel_rate_1_m_s"]) / np.diff(r.time_s))) <= 1e-5 * 1.0001
+
+
+@pytest.mark.parametrize("kw, fragment", [
+    (dict(controller=control.ss([], [], [], [[1.0]], dt=1.0, inputs=["pitch"],
+                                outputs=["reel_rate_1_m_s"])), "unknown controller input label 'pitch'"),
+    (dict(controller=control.ss([], [], [], [[1.0]], dt=1.0, inputs=["alpha_rad"],
+                                outputs=["winch_1"])), "unknown controller output label 'winch_1'"),
+    (dict(controller=control.ss([], [], [], [[1.0], [1.0]], dt=1.0, inputs=["alpha_rad"],
+                                outputs=["reel_rate_1_m_s", "tension_cmd_2_n"])), "mix tension"),
+    (dict(controller=control.ss([], [], [], [[1.0]], dt=1.0)), "unknown controller input label"),
+    (dict(controller=np.zeros((2, 8))), "inputs='tension' or 'reel-rate'"),
+    (dict(controller=np.zeros((2, 7)), inputs="reel-rate", sample_period_s=1.0), "shape (2, 8)"),
+    (dict(controller=np.zeros((2, 8)), inputs="reel-rate"), "needs sample_period_s"),
+    (dict(controller="lqr-tension", actuator={"tension_max_n": 5.0}), "brings its own"),
+    (dict(controller=np.zeros((2, 6)), inputs="tension", sample_period_s=1.0,
+          actuator={"reel_rate_max_m_s": 1.0}), "unknown key actuator.reel_rate_max_m_s"),
+    (dict(controller=object()), "controller must be"),
+    (dict(loop="fast"), "loop must be one of"),
+    (dict(controller="onoff", loop="compiled"), "needs a linear controller"),
+])
+def test_bad_controllers_are_refused(kw, fragment):
+    with pytest.raises(ConfigurationError, match=fragment.replace("(", r"\(").replace(")", r"\)")):
+        tc.simulate(S1, 0.1, **kw)
+
+
+def test_a_controller_returning_nan_stops_the_run():
+    class Bad(PitchRateLaw):
+        def __call__(self, time_s, values):
+            return [float("nan"), 0.0]
+
+    with pytest.raises(SimulationError, match="expected 2 finite commands"):
+        tc.simulate(S1, 0.1, controller=Bad())

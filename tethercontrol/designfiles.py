@@ -1,0 +1,319 @@
+"""Design files: the one reader and validator of controller and estimator designs (TOML).
+
+The shipped designs are in the top-level ``controllers/`` folder (installed as
+``tethercontrol.controllers``) and are found by name; any other file by its path. Unknown keys,
+missing keys and out-of-range values are :class:`~tethercontrol.errors.ConfigurationError` s that
+name the key, the value and what is allowed.
+
+Controller designs
+------------------
+A controller design::
+
+    description = "one line"
+    law = "onoff" | "rate-damping" | "lqr-tension" | "lqr-reel-rate"
+    sample_period_s = 1.0            # zero-order hold; 0: continuous-time law (see simulation)
+    [actuator]
+    kind = "tension" | "reel-rate"
+    tension_max_n = 150.0            # tension servo: delivered tension in [0, tension_max_n]
+    lag_s = 0.0                      # tension servo: first-order lag
+    reel_rate_max_m_s = 1.0          # reel: |dL0/dt| limit
+    reel_accel_max_m_s2 = 0.05       # reel: |d2L0/dt2| limit
+    [parameters]                     # the law's own parameters (below)
+
+The laws and their ``[parameters]`` are described in :mod:`tethercontrol.laws`.
+
+Estimator designs
+-----------------
+An estimator design (``controllers/ekf.toml``)::
+
+    description = "..."
+    estimator = "ekf"
+    state = "spherical"            # or "spherical+bias", "cartesian", "cartesian+bias"
+    [sensors]
+    rate_hz = 1.0
+    tension_sigma_n = 0.01
+    tension_bias_n = 0.0
+    quantization_n = 0.0
+    encoders = false
+    encoder_sigma_m = 0.001
+    [noise]                        # what the filter assumes
+    measurement_sigma_n = 0.01     # tension reading noise (R); may differ from the sensors' own
+    process_accel_psd = 1e-12      # (m/s^2)^2 / Hz: unmodelled acceleration, per axis
+    bias_walk_psd = 1e-10          # N^2 / s, for the bias states
+    [initial]                      # 1-sigma of the initial estimate; the error it starts with
+    alpha_sigma_rad = 0.02
+    alpha_dtheta_sigma = 0.05
+    gamma_sigma_rad = 0.02
+    gamma_dtheta_sigma = 0.05
+    length_sigma_m = 1.0
+    length_rate_sigma_m_s = 0.01
+    bias_sigma_n = 0.01
+    alpha_error_rad = 0.02         # the estimate starts this far from the truth
+    alpha_dtheta_error = 0.05
+    [gating]
+    gate_probability = 0.9999
+    divergence_window = 60
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+
+from .casefile import read_named_toml
+from .errors import ConfigurationError
+
+LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")
+ACTUATORS = ("tension", "reel-rate")
+_ACT_KEYS = {"tension": ("kind", "tension_max_n", "lag_s"),
+             "reel-rate": ("kind", "reel_rate_max_m_s", "reel_accel_max_m_s2")}
+_LAW_KEYS = {
+    "onoff": ("hysteresis_dtheta", "min_dwell_s", "length_frequency", "length_damping_ratio"),
+    "rate-damping": ("pitch_damping_ratio", "length_frequency", "length_damping_ratio"),
+    "lqr-tension": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
+                    "max_gamma_dtheta", "max_length_rate_fraction", "max_tension_fraction"),
+    "lqr-reel-rate": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
+                      "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
+                      "max_tension_fraction", "max_reel_rate_fraction"),
+}
+_LAW_ACTUATOR = {"onoff": "tension", "rate-damping": "tension", "lqr-tension": "tension",
+                 "lqr-reel-rate": "reel-rate"}
+
+def number(where, key, value, minimum=None, strict=False, maximum=None):
+    """``value`` as a float, checked: a finite number (not a bool), ``>= minimum`` (``>`` if
+    ``strict``) and ``< maximum`` where given. The error names ``where.key`` and the value."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigurationError(f"{where}.{key} must be a finite number, got {value!r}")
+    v = float(value)
+    if minimum is not None and (v < minimum or (strict and v == minimum)):
+        raise ConfigurationError(f"{where}.{key} must be {'>' if strict else '>='} {minimum:g}, "
+                                 f"got {v!r}")
+    if maximum is not None and v >= maximum:
+        raise ConfigurationError(f"{where}.{key} must be < {maximum:g}, got {v!r}")
+    return v
+
+
+def _shipped(kind_key):
+    """Shipped designs holding ``kind_key`` (``law`` or ``estimator``): ``{name: description}``."""
+    out = {}
+    for entry in sorted(_designs_dir().iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text(encoding="utf-8"))
+            if kind_key in data:
+                out[entry.name[:-5]] = data.get("description", "")
+    return out
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """Actuator limits of a design, SI.
+
+    ``kind="tension"``: ideal tension servo, delivered tension in ``[0, tension_max_n]`` through a
+    first-order lag ``lag_s`` (0: none). ``kind="reel-rate"``: commanded ``dL0/dt`` limited to
+    ``+-reel_rate_max_m_s`` and reached at no more than ``reel_accel_max_m_s2``.
+    """
+
+    kind: str
+    tension_max_n: float = math.inf
+    lag_s: float = 0.0
+    reel_rate_max_m_s: float = math.inf
+    reel_accel_max_m_s2: float = math.inf
+
+
+@dataclass(frozen=True)
+class Design:
+    """A controller design as read from its TOML file (validated)."""
+
+    name: str
+    law: str
+    sample_period_s: float
+    actuator: Actuator
+    params: dict = field(default_factory=dict)
+    description: str = ""
+
+
+def _designs_dir():
+    return resources.files("tethercontrol.controllers")
+
+
+def designs() -> dict[str, str]:
+    """The shipped controller designs: ``{name: description}``."""
+    return _shipped("law")
+
+
+def load_design(name_or_path) -> Design:
+    """A shipped design by name (``onoff``, ...) or a design file by path."""
+    data, name = read_named_toml(name_or_path, _designs_dir(), designs(), "controller")
+    return design_from_dict(data, name)
+
+
+def actuator_from_dict(act) -> Actuator:
+    """Validate an ``[actuator]`` table (a design file's, or ``simulate(actuator=...)``)."""
+    if not isinstance(act, dict) or "kind" not in act:
+        raise ConfigurationError("[actuator] needs kind = \"tension\" or \"reel-rate\"")
+    kind = act["kind"]
+    if kind not in ACTUATORS:
+        raise ConfigurationError(f"actuator.kind must be 'tension' or 'reel-rate', got {kind!r}")
+    for key in act:
+        if key not in _ACT_KEYS[kind]:
+            raise ConfigurationError(f"unknown key actuator.{key} for a {kind} actuator; allowed: "
+                                     f"{', '.join(_ACT_KEYS[kind])}")
+    for key in _ACT_KEYS[kind][1:]:
+        if key not in act:
+            raise ConfigurationError(f"actuator.{key} is required for a {kind} actuator")
+    if kind == "tension":
+        return Actuator(kind, tension_max_n=number("actuator", "tension_max_n",
+                                                    act["tension_max_n"], 0.0, strict=True),
+                        lag_s=number("actuator", "lag_s", act["lag_s"], 0.0))
+    accel = act["reel_accel_max_m_s2"]
+    if isinstance(accel, float) and math.isinf(accel) and accel > 0:
+        accel_v = math.inf  # no acceleration limit (needed for a continuous-time law)
+    else:
+        accel_v = number("actuator", "reel_accel_max_m_s2", accel, 0.0, True)
+    return Actuator(kind, reel_rate_max_m_s=number("actuator", "reel_rate_max_m_s",
+                                                    act["reel_rate_max_m_s"], 0.0, True),
+                    reel_accel_max_m_s2=accel_v)
+
+
+def design_from_dict(data: dict, name: str = "custom") -> Design:
+    """Validate parsed design data; unknown keys, bad values and missing keys are errors."""
+    top = ("description", "law", "sample_period_s", "actuator", "parameters")
+    for key in data:
+        if key not in top:
+            raise ConfigurationError(f"unknown key {key!r} in design {name!r}; allowed: {', '.join(top)}")
+    for key in ("law", "sample_period_s", "actuator", "parameters"):
+        if key not in data:
+            raise ConfigurationError(f"design {name!r} needs {key!r}")
+    law = data["law"]
+    if law not in LAWS:
+        raise ConfigurationError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
+    period = number("design", "sample_period_s", data["sample_period_s"], 0.0)
+    act = data["actuator"]
+    if isinstance(act, dict) and act.get("kind") in ACTUATORS and act["kind"] != _LAW_ACTUATOR[law]:
+        raise ConfigurationError(f"law {law!r} drives {_LAW_ACTUATOR[law]} actuators, not "
+                                 f"{act['kind']!r}")
+    actuator = actuator_from_dict(act)
+    if period == 0.0:
+        # a continuous-time law is evaluated inside the right-hand side: no actuator state
+        if law == "onoff":
+            raise ConfigurationError("law 'onoff' needs sample_period_s > 0: its hysteresis and "
+                                     "dwell are a switching state between samples")
+        if actuator.lag_s > 0 or math.isfinite(actuator.reel_accel_max_m_s2):
+            raise ConfigurationError(
+                "a continuous-time law (sample_period_s = 0) cannot model an actuator lag or an "
+                "acceleration limit: set lag_s = 0 or reel_accel_max_m_s2 = inf")
+    params = data["parameters"]
+    if not isinstance(params, dict):
+        raise ConfigurationError("[parameters] must be a table")
+    for key in params:
+        if key not in _LAW_KEYS[law]:
+            raise ConfigurationError(f"unknown key parameters.{key} for law {law!r}; allowed: "
+                                     f"{', '.join(_LAW_KEYS[law])}")
+    missing = [k for k in _LAW_KEYS[law] if k not in params]
+    if missing:
+        raise ConfigurationError(f"law {law!r} needs parameters.{', parameters.'.join(missing)}")
+    clean = {}
+    for key, value in params.items():
+        nonneg = key in ("hysteresis_dtheta", "min_dwell_s")
+        clean[key] = number("parameters", key, value, 0.0, strict=not nonneg)
+    desc = data.get("description", "")
+    return Design(name=name, law=law, sample_period_s=period, actuator=actuator, params=clean,
+                  description=str(desc))
+
+
+_SECTIONS = {
+    "sensors": ("rate_hz", "tension_sigma_n", "tension_bias_n", "quantization_n", "encoders",
+                "encoder_sigma_m"),
+    "noise": ("measurement_sigma_n", "process_accel_psd", "bias_walk_psd"),
+    "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
+                "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
+                "alpha_dtheta_error"),
+    "gating": ("gate_probability", "divergence_window"),
+}
+STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
+
+
+@dataclass(frozen=True)
+class EstimatorDesign:
+    """An estimator design as read from its TOML file (validated), SI."""
+
+    name: str
+    state: str
+    sensors: dict
+    noise: dict
+    initial: dict
+    gating: dict
+    description: str = ""
+
+    @property
+    def sensor_period_s(self) -> float:
+        return 1.0 / self.sensors["rate_hz"]
+
+
+def estimator_designs() -> dict[str, str]:
+    """The shipped estimator designs: ``{name: description}``."""
+    return _shipped("estimator")
+
+
+def load_estimator(name_or_path) -> EstimatorDesign:
+    """A shipped estimator design by name (``ekf``) or a file by path."""
+    data, name = read_named_toml(name_or_path, _designs_dir(),
+                                 estimator_designs(), "estimator")
+    return estimator_from_dict(data, name)
+
+
+def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
+    top = ("description", "estimator", "state", *_SECTIONS)
+    for key in data:
+        if key not in top:
+            raise ConfigurationError(f"unknown key {key!r} in estimator {name!r}; allowed: {', '.join(top)}")
+    if data.get("estimator") != "ekf":
+        raise ConfigurationError(f"estimator must be 'ekf', got {data.get('estimator')!r}")
+    state = data.get("state", "spherical")
+    if state not in STATES:
+        raise ConfigurationError(f"state must be one of {', '.join(STATES)}, got {state!r}")
+    clean = {}
+    for sec, keys in _SECTIONS.items():
+        table = data.get(sec)
+        if not isinstance(table, dict):
+            raise ConfigurationError(f"estimator {name!r} needs a [{sec}] table")
+        for key in table:
+            if key not in keys:
+                raise ConfigurationError(f"unknown key {sec}.{key}; allowed: {', '.join(keys)}")
+        missing = [k for k in keys if k not in table]
+        if missing:
+            raise ConfigurationError(f"estimator {name!r} needs {sec}.{', '.join(missing)}")
+        vals = {}
+        for key, value in table.items():
+            if key == "encoders":
+                if not isinstance(value, bool):
+                    raise ConfigurationError(f"sensors.encoders must be true or false, got {value!r}")
+                vals[key] = value
+            elif key == "rate_hz":
+                vals[key] = number(sec, key, value, 0.0, strict=True)
+            elif key in ("encoder_sigma_m", "measurement_sigma_n"):
+                vals[key] = number(sec, key, value, 0.0, strict=True)
+            elif key == "tension_sigma_n":
+                vals[key] = number(sec, key, value, 0.0)  # 0: noiseless sensors
+            elif key == "gate_probability":
+                vals[key] = number(sec, key, value, 0.0, strict=True, maximum=1.0)
+            elif key == "divergence_window":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+                    raise ConfigurationError(f"gating.divergence_window must be an integer >= 2, "
+                                             f"got {value!r}")
+                vals[key] = int(value)
+            elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error"):
+                vals[key] = number(sec, key, value, -math.inf)
+            elif key.endswith("_sigma_rad") or key.endswith("_sigma") or key.endswith("_sigma_m") \
+                    or key.endswith("_sigma_m_s") or key.endswith("_sigma_n"):
+                vals[key] = number(sec, key, value, 0.0, strict=True)
+            else:
+                vals[key] = number(sec, key, value, 0.0)
+        clean[sec] = vals
+    return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
+                           initial=clean["initial"], gating=clean["gating"],
+                           description=str(data.get("description", "")))
+
+

@@ -1,0 +1,400 @@
+"""Analysis of a linear law on its linear model: closed loop, loop transfers, margins, report.
+
+Everything here is about a :class:`~tethercontrol.laws.Law` with a gain (``u = u_eq - K (x -
+x_eq)``), discretized with the one zero-order-hold helper :func:`tethercontrol.lqr.zoh` when the
+law is sampled. :func:`design_report` is the object behind ``tethercontrol design --json``; it
+holds no infinite or NaN number (those are ``None``), so it is strict JSON.
+
+Margins (:func:`loop_margins`) are python-control's, ``control.stability_margins``, on each loop
+transfer itself, with one exception that we make on purpose: **a sampled loop is analysed on its
+exact w-plane equivalent** (:func:`w_plane`), the continuous system whose response on the
+imaginary axis is the sampled loop's on the unit circle. The reason: python-control's polynomial
+method for discrete-time systems works with polynomials in z, and at a 1 s sample period all the
+loop's poles and zeros lie within about 2e-3 of z = 1 (the orbital rate is 1.2e-3 rad/s), where
+those polynomials lose every digit. On the shipped ``lqr-tension`` loop at 1 km,
+``control.stability_margins(loop)`` reports gain crossovers at 13.5, 13.7 and 18.9 orbital rates
+where ``|L|`` is far from 1; the loop crosses ``|L| = 1`` at 0.934 and 23.6 (python-control issue
+#523 describes the same failure; its fallback to a frequency grid, for a different symptom, does not
+catch this case). In the w-plane the same polynomial method is accurate (every crossing it finds is
+checked in ``tests/test_loopanalysis.py`` against the sampled loop evaluated at ``exp(j omega T)``).
+Frequencies are mapped back with ``omega = (2 / T) atan(nu T / 2)``, margins are unchanged (the
+two responses are the same complex numbers).
+
+Reading the numbers (python-control's conventions, kept as they are):
+
+- ``phase_margin_deg`` is ``angle(L(j w_gc)) + 180`` wrapped into [-180, 180), at the gain crossover
+  with the smallest ``|PM|``. A positive value is the phase *lag* that would put ``L`` on -1 there;
+  a negative value is a phase *lead* that would (the loop may well be stable: ``|PM|`` is then
+  the distance in phase, reached by a lead). It is not, on its own, a stability verdict: that is
+  the closed-loop eigenvalues'.
+- ``gain_margin`` is ``1 / |L|`` at the phase crossover (``L`` real and negative) nearest to 1 in
+  log scale. Above 1 the loop goes unstable if its gain rises by that factor; **below 1 it is a
+  gain-reduction margin**: the loop goes unstable if its gain falls to that fraction (typical when
+  the loop stabilizes an unstable open loop). ``stable_gain_range`` gives both ends from all the
+  phase crossovers.
+- ``stability_margin`` is ``min |1 + L|`` over the whole frequency axis (python-control's interior
+  minima and the two ends, 0 and the Nyquist frequency): the distance of the Nyquist curve from -1,
+  the one robust number of the three (``1 / stability_margin`` is the peak sensitivity).
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import scipy.linalg
+
+from .controllability import controllability, controllable_part
+from .designfiles import Design
+from .errors import ConfigurationError
+from .laws import Law, bind_design
+from .linearization import linearize
+from .lqr import zoh
+from .modal import MARGINAL_TOL, modal_analysis
+from .parameters import System
+
+#: a crossing found by python-control is accepted if ``||L| - 1|`` (gain crossover) or the phase
+#: distance from 180 deg in radians (phase crossover) there is below this
+CROSSING_TOL = 1e-6
+
+
+def closed_loop_matrices(ctrl: Law):
+    """Closed loop of a linear law on its plant.
+
+    Returns
+    -------
+    Acl : ndarray
+        ``Ad - Bd K`` (sampled law, one sample period) or ``A - B K`` (continuous).
+    Bd, Ad : ndarray
+        The zero-order-hold input and state matrices (``B``, ``A`` for a continuous law).
+    continuous : ndarray
+        The continuous equivalent ``logm(Acl) / T`` (nondimensional time theta), or ``A - B K``.
+    """
+    sys = ctrl.plant
+    A, B = np.asarray(sys.A), np.asarray(sys.B)
+    K = ctrl.gain
+    if ctrl.period > 0:
+        Ad, Bd = zoh(A, B, ctrl.period)
+        Acl = Ad - Bd @ K
+        cont = np.real(scipy.linalg.logm(Acl)) / ctrl.period
+        return Acl, Bd, Ad, cont
+    return A - B @ K, B, A, A - B @ K
+
+
+def loop_transfers(ctrl: Law) -> list:
+    """Loop transfers ``L_j`` broken at each plant input, the other loops closed.
+
+    Built on the controllable modes only: the uncontrollable roll sits on the imaginary axis (unit
+    circle) and would put a pole on the frequency axis without changing any loop. ``L_j`` is
+    ``K_j (zI - A_j)^-1 B_j`` (sampled, ``dt`` = the sample period in orbit angle) or its
+    continuous counterpart; the loop is closed by negative feedback, ``1 + L_j``. Frequencies are
+    in orbital rates (time is theta).
+
+    Returns
+    -------
+    list of control.StateSpace
+        One SISO loop per plant input, named after it.
+    """
+    A, B = np.asarray(ctrl.plant.A), np.asarray(ctrl.plant.B)
+    Ac, Bc, Tc, _, _, _ = controllable_part(A, B)
+    Kc = np.real(ctrl.gain @ Tc)
+    dt = ctrl.period if ctrl.period > 0 else 0
+    if dt:
+        Ac, Bc = zoh(Ac, Bc, dt)
+    loops = []
+    for j, label in enumerate(ctrl.plant.input_labels):
+        others = [k for k in range(Bc.shape[1]) if k != j]
+        Aj = Ac - Bc[:, others] @ Kc[others]
+        loops.append(control.ss(Aj, Bc[:, [j]], Kc[[j]], 0, dt, inputs=[label], outputs=[label],
+                                name=f"L_{label}"))
+    return loops
+
+
+def w_plane(loop) -> control.StateSpace:
+    """The exact w-plane (bilinear) equivalent of a sampled SISO loop.
+
+    ``z = (1 + s T/2) / (1 - s T/2)`` maps the imaginary axis onto the unit circle, so the returned
+    continuous system ``G`` has ``G(j nu) = L(exp(j omega T))`` with ``nu = (2/T) tan(omega T/2)``
+    (Franklin, Powell and Workman, *Digital Control of Dynamic Systems*, the w-plane). Its
+    realization: ``A_w = (2/T) (I + A)^-1 (A - I)``, ``B_w = (I + A)^-1 B``,
+    ``C_w = (4/T) C (I + A)^-1``, ``D_w = D - C (I + A)^-1 B``.
+
+    Parameters
+    ----------
+    loop : control.StateSpace
+        Discrete-time, ``dt = T`` > 0 (any time unit; ``nu`` is in its inverse).
+    """
+    T = float(loop.dt)
+    A, B, C, D = (np.asarray(m, float) for m in (loop.A, loop.B, loop.C, loop.D))
+    eye = np.eye(A.shape[0])
+    if np.linalg.cond(eye + A) > 1e12:
+        raise ConfigurationError(f"loop {loop.name!r} has a pole at z = -1 (the Nyquist frequency); "
+                                 "it has no w-plane equivalent: choose another sample_period_s")
+    M = np.linalg.inv(eye + A)
+    return control.ss((2.0 / T) * M @ (A - eye), M @ B, (4.0 / T) * C @ M, D - C @ M @ B)
+
+
+def _response(loop, omega):
+    """``L`` at real frequencies ``omega`` (``exp(j omega T)`` for a sampled loop), complex array."""
+    w = np.atleast_1d(np.asarray(omega, float))
+    x = np.exp(1j * w * loop.dt) if loop.dt else 1j * w
+    with np.errstate(all="ignore"):
+        return np.array([complex(loop(xi, warn_infinite=False)) for xi in x])
+
+
+def _ends(loop):
+    """The two ends of the frequency axis: ``[(omega, L(omega))]`` at 0 and Nyquist (or infinity)."""
+    with np.errstate(all="ignore"):
+        if loop.dt:
+            top = math.pi / loop.dt
+            return [(0.0, complex(loop(1.0 + 0j, warn_infinite=False))),
+                    (top, complex(loop(-1.0 + 0j, warn_infinite=False)))]
+        return [(0.0, complex(loop(0j, warn_infinite=False))),
+                (math.inf, complex(np.asarray(loop.D).ravel()[0]))]
+
+
+def _margins_of(loop):
+    """python-control's margins of one loop: ``(default, all)``, frequencies in the loop's own
+    ``omega`` (w-plane results mapped back for a sampled loop)."""
+    T = loop.dt
+    target = w_plane(loop) if T else loop
+    default = control.stability_margins(target)
+    every = control.stability_margins(target, returnall=True)
+    if not T:
+        return list(default), [np.atleast_1d(np.asarray(v, float)) for v in every]
+
+    def back(nu):
+        return (2.0 / T) * np.arctan(np.asarray(nu, float) * T / 2.0)
+
+    default = list(default)
+    for k in (3, 4, 5):  # wpc, wgc, wms
+        default[k] = float(back(default[k]))
+    every = [np.atleast_1d(np.asarray(v, float)) for v in every]
+    for k in (3, 4, 5):
+        every[k] = back(every[k])
+    return default, every
+
+
+def _fin(v, k=1.0):
+    return float(v) * k if v is not None and np.isfinite(v) else None
+
+
+def loop_margin(loop, orbital_rate_rad_s: float) -> dict:
+    """Margins of one loop transfer (see the module docstring for how to read them).
+
+    Parameters
+    ----------
+    loop : control.StateSpace
+        SISO loop transfer from :func:`loop_transfers` (time in orbit angle theta).
+    orbital_rate_rad_s : float
+        ``Omega`` [rad/s], to give every frequency also in rad/s.
+
+    Returns
+    -------
+    dict
+        ``gain_margin`` (with ``gain_margin_db`` and ``gain_margin_kind``: ``"increase"`` or
+        ``"reduction"``), ``phase_margin_deg`` (with ``phase_margin_kind``: ``"lag"`` or
+        ``"lead"``, and ``phase_at_gain_crossover_deg``), their crossover frequencies
+        (``*_omega`` in orbital rates, ``*_rad_s``), ``stability_margin`` = min |1 + L| with its
+        frequency and ``peak_sensitivity`` = 1 / it, ``stable_gain_range`` [lower, upper] (a
+        factor on the loop gain; ``None`` for no upper limit), the ``all_*`` lists of every
+        crossing python-control found, and ``crossings_verified``. Undefined values are ``None``.
+    """
+    (gm, pm, _, wpc, wgc, _), (gms, pms, sms, wpcs, wgcs, wmss) = _margins_of(loop)
+    ends = _ends(loop)
+    # min |1 + L| over the whole axis: python-control's interior minima, and the two ends
+    cands = [(float(s), float(w)) for s, w in zip(sms, wmss, strict=True) if np.isfinite(s)]
+    cands += [(abs(1.0 + v), w) for w, v in ends if np.isfinite(v)]
+    sm, w_sm = min(cands) if cands else (math.inf, math.nan)
+    crossings = [(float(g), float(w)) for g, w in zip(gms, wpcs, strict=True)]
+    top_w, top_l = ends[1]
+    if loop.dt and np.isfinite(top_l) and top_l.real < 0 and abs(top_l) > 0:
+        crossings.append((1.0 / abs(top_l), top_w))  # L real and negative at z = -1
+    lower = max((g for g, _ in crossings if g < 1.0), default=0.0)
+    upper = min((g for g, _ in crossings if 1.0 < g), default=math.inf)
+    resid = [abs(abs(v) - 1.0) for v in _response(loop, wgcs)]
+    resid += [abs(np.angle(-v)) for v in _response(loop, wpcs) if np.isfinite(v)]
+    W = orbital_rate_rad_s
+    return {
+        "input": loop.input_labels[0],
+        "gain_margin": _fin(gm),
+        "gain_margin_db": float(20.0 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else None,
+        "gain_margin_kind": (None if not np.isfinite(gm) else
+                             "reduction" if gm < 1.0 else "increase"),
+        "phase_crossover_omega": _fin(wpc),
+        "phase_crossover_rad_s": _fin(wpc, W),
+        "phase_margin_deg": _fin(pm),
+        "phase_margin_kind": None if not np.isfinite(pm) else ("lead" if pm < 0 else "lag"),
+        "phase_at_gain_crossover_deg": _fin(pm - 180.0 if pm > 0 else pm + 180.0),
+        "gain_crossover_omega": _fin(wgc),
+        "gain_crossover_rad_s": _fin(wgc, W),
+        "stability_margin": _fin(sm),
+        "stability_margin_omega": _fin(w_sm),
+        "stability_margin_rad_s": _fin(w_sm, W),
+        "peak_sensitivity": _fin(1.0 / sm) if sm > 0 else None,
+        "stable_gain_range": [float(lower), _fin(upper)],
+        "all_gain_margins": [_fin(g) for g in gms],
+        "all_phase_crossovers_omega": [_fin(w) for w in wpcs],
+        "all_phase_margins_deg": [_fin(p) for p in pms],
+        "all_gain_crossovers_omega": [_fin(w) for w in wgcs],
+        "crossings_verified": bool(max(resid, default=0.0) <= CROSSING_TOL),
+        "method": ("control.stability_margins on the exact w-plane equivalent of the sampled loop"
+                   if loop.dt else "control.stability_margins on the loop"),
+    }
+
+
+def loop_margins(ctrl: Law, loops=None):
+    """Margins (:func:`loop_margin`) of each loop broken at a plant input, the others closed.
+
+    Returns
+    -------
+    margins : list of dict
+    loops : list of control.StateSpace
+        The loop transfers (:func:`loop_transfers`) they were computed on.
+    """
+    loops = loop_transfers(ctrl) if loops is None else loops
+    return [loop_margin(L, ctrl.scaling.orbital_rate_rad_s) for L in loops], loops
+
+
+def frequency_grid(loops, extra=(), per_decade: int = 40, per_peak: int = 41) -> np.ndarray:
+    """Frequencies [orbital rates] for Bode plots of ``loops``, placed around their modes.
+
+    A log-spaced base grid (``per_decade`` points a decade) from a twentieth of the slowest
+    feature to the Nyquist frequency (sampled loops) or a hundred times the fastest one, plus, for
+    every pole and zero with damping ratio below 0.3 (continuous equivalents, ``log(z) / T``),
+    ``per_peak`` points ``omega_n (1 + zeta tan(phi))`` that are densest at the peak (spacing
+    ``0.08 zeta omega_n`` there) and reach 40 half-bandwidths either side, plus ``extra``
+    (crossover frequencies, so the curves pass through them).
+    """
+    dt = loops[0].dt
+    feats = []
+    for L in loops:
+        for r in np.concatenate([L.poles(), L.zeros()]):
+            s = np.log(complex(r)) / dt if dt else complex(r)
+            if abs(s) > 1e-6:
+                feats.append(s)
+    extra = [float(w) for w in extra if w is not None and np.isfinite(w) and w > 0]
+    mags = [abs(s) for s in feats] + extra or [1.0]
+    lo = 0.05 * min(mags)
+    hi = math.pi / dt if dt else 100.0 * max(mags)
+    grid = [np.logspace(np.log10(lo), np.log10(hi), int(per_decade * np.log10(hi / lo)) + 2)]
+    phi = np.linspace(-1.545, 1.545, per_peak)  # tan(1.545) = 38.8
+    for s in feats:
+        wn, zeta = abs(s), abs(s.real) / abs(s)
+        if abs(s.imag) > 1e-9 * wn and zeta < 0.3:
+            grid.append(wn * (1.0 + max(zeta, 1e-7) * np.tan(phi)))
+    grid.append(np.asarray(extra))
+    omega = np.unique(np.concatenate(grid))
+    return omega[(omega >= lo) & (omega <= hi)]
+
+
+def _eig_pairs(w):
+    return [[float(v.real), float(v.imag)] for v in sorted(w, key=lambda z: (abs(z), z.imag))]
+
+
+def _same(z, u, rel):
+    return abs(z - u) < rel * max(1.0, abs(u)) or abs(np.conj(z) - u) < rel * max(1.0, abs(u))
+
+
+def _closed_loop(ctrl: Law, unc, l_eq: float) -> dict:
+    """The report's ``closed_loop`` block: eigenvalues, stability, modes (continuous equivalent)."""
+    sc = ctrl.scaling
+    Acl, _, _, cont = closed_loop_matrices(ctrl)
+    wcl = np.linalg.eigvals(Acl)
+    labels = list(ctrl.plant.state_labels)
+    cl_sys = control.ss(cont, np.zeros((cont.shape[0], 0)), np.eye(3, cont.shape[0]),
+                        np.zeros((3, 0)), states=labels)
+    wc = np.log(wcl.astype(complex)) / ctrl.period if ctrl.period > 0 else wcl
+    # the uncontrollable modes keep their open-loop eigenvalues; judge stability on the rest too
+    keep = [k for k, z in enumerate(wc) if not any(_same(z, u, 1e-6) for u in unc)]
+    sampled = ctrl.period > 0
+
+    def stable(idx):
+        # as modal.py: |Re| below MARGINAL_TOL |lambda| is an undamped mode's round-off
+        # (|z| = 1 - 2e-16 for the uncontrollable roll), marginal, not stable
+        return bool(idx) and all(wc[k].real < -MARGINAL_TOL * abs(wc[k]) for k in idx)
+
+    return {
+        "eigenvalues": _eig_pairs(wc),
+        "discrete_eigenvalues": _eig_pairs(wcl) if sampled else None,
+        "max_real_part_controllable": float(np.max(wc[keep].real)) if keep else None,
+        "max_abs_discrete_eigenvalue_controllable": (float(np.max(np.abs(wcl[keep])))
+                                                     if sampled and keep else None),
+        # every mode asymptotically stable (False while an undamped mode is uncontrollable)
+        "stable": stable(list(range(wc.size))),
+        "stable_except_uncontrollable": stable(keep),
+        "modes": [m.to_dict() for m in modal_analysis(cl_sys, sc.orbital_rate_rad_s, l_eq)],
+    }
+
+
+def strict(obj):
+    """``obj`` with every infinite or NaN float replaced by ``None`` (strict JSON), numpy scalars
+    and arrays as Python numbers and lists."""
+    if isinstance(obj, dict):
+        return {k: strict(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple | np.ndarray):
+        return [strict(v) for v in obj]
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
+
+
+def design_report(design: Design, system: System, law: Law | None = None) -> dict:
+    """The ``design --json`` object: gains, open/closed loop, uncontrollable modes, margins.
+
+    Parameters
+    ----------
+    design : Design
+    system : System
+    law : Law, optional
+        ``bind_design(design, system)`` if already bound (it is computed otherwise).
+
+    Returns
+    -------
+    dict
+        Strict JSON (no infinite or NaN values: ``None``). ``closed_loop`` has ``stable`` (every
+        mode) and ``stable_except_uncontrollable`` (the controllable ones); ``margins`` one entry
+        per plant input (:func:`loop_margin`); both ``None`` for a nonlinear law.
+    """
+    ctrl = bind_design(design, system) if law is None else law
+    sc = system.scaling
+    l_eq = sc.length(ctrl.eq.length_m)
+    plant = linearize(system, ctrl.eq, inputs="tension" if design.actuator.kind == "tension"
+                      else "reel-rate")
+    w, flags, _ = controllability(np.asarray(plant.A), np.asarray(plant.B))
+    open_modes = modal_analysis(plant, sc.orbital_rate_rad_s, l_eq)
+    unc = [wi for wi, f in zip(w, flags, strict=True) if not f]
+    report = {
+        "controller": design.name, "law": design.law, "case": system.name,
+        "sample_period_s": design.sample_period_s, "actuator": dict(design.actuator.__dict__),
+        "equilibrium": ctrl.eq.to_dict(), "gain": None,
+        "open_loop": {"eigenvalues": _eig_pairs(w), "modes": [m.to_dict() for m in open_modes]},
+        "closed_loop": None,
+        "uncontrollable": [{"name": m.name, "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
+                            "omega": m.omega}
+                           for m in open_modes if any(_same(m.eigenvalue, u, 1e-9) for u in unc)],
+        "margins": None, "notes": [],
+    }
+    if not ctrl.linear:
+        report["notes"].append(
+            "nonlinear switching law (Eq. 18): no linear closed loop or margins; its radial PD "
+            f"(k_p = {ctrl.params['length_stiffness_kp']:.4g}, "
+            f"k_d = {ctrl.params['length_damping_kd']:.4g}) keeps the distance L bounded")
+        report["gain"] = dict(ctrl.params)
+        return strict(report)
+    report["gain"] = {"matrix": ctrl.gain.tolist(), "inputs": list(plant.input_labels),
+                      "states": list(plant.state_labels),
+                      "law": "u = u_eq - K (x - x_eq), nondimensional (see README)"}
+    report["closed_loop"] = _closed_loop(ctrl, unc, l_eq)
+    report["margins"], _ = loop_margins(ctrl)
+    bad = [m["input"] for m in report["margins"] if not m["crossings_verified"]]
+    if bad:
+        report["notes"].append("python-control's crossover frequencies for " + ", ".join(bad)
+                               + " do not check out on the loop (|L| or its phase is off there): "
+                               "read the Bode plot")
+    return strict(report)

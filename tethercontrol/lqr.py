@@ -1,0 +1,230 @@
+"""LQR design on the linear model: :func:`design_lqr`.
+
+``design_lqr(system, Q, R, inputs="reel-rate", units="si", sample_period_s=1.0)`` linearizes the
+system about an equilibrium (:func:`tethercontrol.linearize`), keeps its controllable modes
+(:func:`tethercontrol.controllability.controllable_part`), solves the Riccati equation there with
+python-control (``control.dlqr`` on the zero-order-hold model, or ``control.lqr`` for
+``sample_period_s = 0``) and maps the gain back: ``u = u_eq - K (x - x_eq)``.
+
+Why not ``control.lqr`` on the whole model: with attachment points in the orbital plane the roll
+pair is uncontrollable and undamped (on the imaginary axis, or the unit circle), and the Riccati
+solvers then return a gain without complaint whose Riccati residual is large (1.2e4 for the
+reel-rate model at 1 km). Here uncontrollable modes are reported in the result instead, and the
+residual of the reduced Riccati equation is checked. Where every mode is controllable the result
+is python-control's own, to round-off (``tests/test_lqr.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from . import kinematics, signals, statics
+from .controllability import controllable_part
+from .feedback import LinearController
+from .errors import ConfigurationError
+from .linearization import linearize
+from .parameters import System
+from .statics import Equilibrium
+
+#: largest accepted relative residual of the reduced Riccati equation
+RICCATI_TOL = 1e-6
+
+
+@dataclass
+class LQRDesign:
+    """The result of :func:`design_lqr`.
+
+    Attributes
+    ----------
+    K : ndarray
+        Gain in the units asked for: ``u = u_eq - K (x - x_eq)`` on the states of ``plant``.
+    K_nondimensional, K_si : ndarray
+        The same gain in nondimensional and in SI units.
+    plant : control.StateSpace
+        The continuous linear model designed on (in the units asked for).
+    closed_loop : control.StateSpace
+        ``x+ = (Ad - Bd K) x`` (discrete, ``dt = sample_period_s``) or ``A - B K`` (continuous),
+        with the plant's state labels and outputs.
+    eigenvalues : ndarray
+        Closed-loop eigenvalues (z-plane when discrete), uncontrollable ones included unchanged.
+    uncontrollable : ndarray
+        Open-loop eigenvalues of the modes the inputs cannot move (continuous, in the units
+        asked for).
+    riccati_residual : float
+        Relative residual of the reduced Riccati equation.
+    controller : LinearController
+        The loop part that :func:`tethercontrol.simulate` runs (compiled).
+    equilibrium : Equilibrium
+    inputs, units : str
+    sample_period_s : float
+    """
+
+    K: np.ndarray
+    K_nondimensional: np.ndarray
+    K_si: np.ndarray
+    plant: control.StateSpace
+    closed_loop: control.StateSpace
+    eigenvalues: np.ndarray
+    uncontrollable: np.ndarray
+    riccati_residual: float
+    controller: LinearController
+    equilibrium: Equilibrium
+    inputs: str
+    units: str
+    sample_period_s: float
+
+
+def _weights(M, n, what):
+    M = np.atleast_2d(np.asarray(M, dtype=float))
+    if M.shape == (1, n) and n > 1:
+        M = np.diag(M[0])
+    if M.shape == (1, 1) and n > 1:
+        raise ConfigurationError(f"{what} must be {n} x {n} (or {n} diagonal entries), got a scalar")
+    if M.shape != (n, n):
+        raise ConfigurationError(f"{what} must be {n} x {n} (or {n} diagonal entries), got shape "
+                                 f"{M.shape}")
+    if not np.all(np.isfinite(M)):
+        raise ConfigurationError(f"{what} has non-finite entries")
+    M = 0.5 * (M + M.T)
+    ev = np.linalg.eigvalsh(M)
+    return M, ev
+
+
+def _scales(plant_nd, sc, n, inputs):
+    """``x_si = sx x_nd`` and ``u_si = su u_nd`` for the plant's states and inputs."""
+    sx = signals.signal_scales(sc, n)[: plant_nd.nstates]
+    su = np.full(n, signals.command_scale(sc, inputs))
+    return sx, su
+
+
+def _riccati_residual(Ad, Bd, Q, R, S, discrete):
+    if discrete:
+        G = R + Bd.T @ S @ Bd
+        res = Ad.T @ S @ Ad - S - Ad.T @ S @ Bd @ np.linalg.solve(G, Bd.T @ S @ Ad) + Q
+    else:
+        res = Ad.T @ S + S @ Ad - S @ Bd @ np.linalg.solve(R, Bd.T @ S) + Q
+    return float(np.linalg.norm(res) / max(np.linalg.norm(Q), np.linalg.norm(S), 1e-300))
+
+
+def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si",
+               sample_period_s: float = 1.0, equilibrium: str | Equilibrium = "taut") -> LQRDesign:
+    """LQR gain for tension or reel-rate inputs about an equilibrium (see the module docstring).
+
+    Parameters
+    ----------
+    system : System
+    Q, R : array_like
+        State and input weights, in the units of ``units`` (``Q`` on the states of
+        ``linearize(system, eq, inputs, units)``, ``R`` on its inputs); a 1-D array is a diagonal.
+        ``Q`` must be positive semidefinite, ``R`` positive definite.
+    inputs : {"reel-rate", "tension"}
+    units : {"si", "nondimensional"}
+    sample_period_s : float
+        Zero-order-hold sample period [s] of the discrete design (``control.dlqr``); 0 for the
+        continuous design (``control.lqr``).
+    equilibrium : str or Equilibrium
+        ``"taut"`` (default) or an :class:`~tethercontrol.statics.Equilibrium`.
+    """
+    if inputs not in ("reel-rate", "tension"):
+        raise ConfigurationError(f"inputs must be 'reel-rate' or 'tension', got {inputs!r}")
+    if units not in ("si", "nondimensional"):
+        raise ConfigurationError(f"units must be 'si' or 'nondimensional', got {units!r}")
+    if isinstance(sample_period_s, bool) or not isinstance(sample_period_s, int | float) \
+            or not np.isfinite(sample_period_s) or sample_period_s < 0:
+        raise ConfigurationError(f"sample_period_s must be a number >= 0, got {sample_period_s!r}")
+    eq = equilibrium if isinstance(equilibrium, Equilibrium) else statics.equilibrium(system, equilibrium)
+    if not eq.exists:
+        raise ConfigurationError(f"equilibrium {eq.name!r} of {system.name!r} does not exist: {eq.reason}")
+    sc = system.scaling
+    n = system.n_tethers
+    plant_nd = linearize(system, eq, inputs=inputs)
+    plant = plant_nd if units == "nondimensional" else linearize(system, eq, inputs=inputs, units="si")
+    Q, q_ev = _weights(Q, plant.nstates, "Q")
+    R, r_ev = _weights(R, plant.ninputs, "R")
+    if q_ev.min() < -1e-12 * max(q_ev.max(), 1e-300):
+        raise ConfigurationError(f"Q must be positive semidefinite; its smallest eigenvalue is "
+                                 f"{q_ev.min():.3g}")
+    if r_ev.min() <= 0:
+        raise ConfigurationError(f"R must be positive definite; its smallest eigenvalue is "
+                                 f"{r_ev.min():.3g}")
+    sx, su = _scales(plant_nd, sc, n, inputs)
+    # design in nondimensional units (better conditioned); the weights follow the units
+    if units == "si":
+        Q = np.diag(sx) @ Q @ np.diag(sx)
+        R = np.diag(su) @ R @ np.diag(su)
+    period = sc.theta(float(sample_period_s))
+    A, B = np.asarray(plant_nd.A), np.asarray(plant_nd.B)
+    K, residual, w, flags = _reduced_lqr(A, B, Q, R, period)
+    if residual > RICCATI_TOL:
+        raise ConfigurationError(
+            f"the Riccati equation is solved only to a relative residual {residual:.3g} (> "
+            f"{RICCATI_TOL:g}); the weights Q, R are too far apart in scale")
+    K_si = np.diag(su) @ K @ np.diag(1.0 / sx)
+    K_user = K_si if units == "si" else K
+    cl = _closed_loop(plant, K_user, float(sample_period_s))
+    unc = w[~flags] * (sc.orbital_rate_rad_s if units == "si" else 1.0)
+    return LQRDesign(K=K_user, K_nondimensional=K, K_si=K_si, plant=plant, closed_loop=cl,
+                     eigenvalues=np.linalg.eigvals(np.asarray(cl.A)), uncontrollable=unc,
+                     riccati_residual=residual,
+                     controller=gain_controller(K, eq, inputs, period, name="design_lqr"),
+                     equilibrium=eq, inputs=inputs, units=units,
+                     sample_period_s=float(sample_period_s))
+
+
+def zoh(A, B, period):
+    """Zero-order-hold discretization ``(Ad, Bd)`` of ``x' = A x + B u`` over ``period``
+    (python-control's ``c2d``), the one used by every design and analysis here."""
+    d = control.c2d(control.ss(A, B, np.eye(A.shape[0]), 0), period, "zoh")
+    return np.asarray(d.A), np.asarray(d.B)
+
+
+def _reduced_lqr(A, B, Q, R, period):
+    """LQR on the controllable modes; returns ``(K, residual, eigenvalues, controllable flags)``."""
+    Ac, Bc, Tc, Pc, w, flags = controllable_part(A, B)
+    Qc = Tc.T @ Q @ Tc
+    Qc = 0.5 * (Qc + Qc.T)  # symmetric to the last bit, as the Riccati solvers require
+    if period > 0:
+        Ad, Bd = zoh(Ac, Bc, period)
+        Kc, S, _ = control.dlqr(Ad, Bd, Qc, R)
+        residual = _riccati_residual(Ad, Bd, Qc, R, np.asarray(S), True)
+    else:
+        Kc, S, _ = control.lqr(Ac, Bc, Qc, R)
+        residual = _riccati_residual(Ac, Bc, Qc, R, np.asarray(S), False)
+    return np.real(np.asarray(Kc) @ Pc), residual, w, flags
+
+
+def _closed_loop(plant, K, dt):
+    A, B = np.asarray(plant.A), np.asarray(plant.B)
+    if dt > 0:
+        Ad, Bd = zoh(A, B, dt)
+        Acl = Ad - Bd @ K
+    else:
+        Acl = A - B @ K
+    C, D = np.asarray(plant.C), np.asarray(plant.D)
+    return control.ss(Acl, np.zeros((A.shape[0], 0)), C - D @ K, np.zeros((C.shape[0], 0)), dt,
+                      states=list(plant.state_labels), outputs=list(plant.output_labels),
+                      name=f"{plant.name}:lqr")
+
+
+def gain_controller(K, eq, inputs, period, name="gain", split=False):
+    """The loop part of ``u = u_eq - K (x - x_eq)`` with a nondimensional gain ``K`` on the first
+    ``K.shape[1]`` entries of the signal vector (the linear model's states)."""
+    n = len(eq.tensions_n)
+    sc = eq.system.scaling
+    s_eq = equilibrium_signals(eq)
+    nx = K.shape[1]
+    u_eq = np.array([sc.force(t) for t in eq.tensions_n]) if inputs == "tension" else np.zeros(n)
+    return LinearController(inputs, period, np.zeros((0, 0)), np.zeros((0, nx)), np.zeros((n, 0)),
+                            -np.asarray(K, float), np.eye(nx, s_eq.size), s_eq, u_eq, split=split,
+                            name=name)
+
+
+def equilibrium_signals(eq: Equilibrium) -> np.ndarray:
+    """The signal vector (:mod:`tethercontrol.signals`) at an equilibrium, nondimensional."""
+    sc = eq.system.scaling
+    a, g, ell = kinematics.angles(eq.state[:3])
+    lam = [sc.force(t) for t in eq.tensions_n]
+    return np.concatenate([[a, g, ell, 0.0, 0.0, 0.0], eq.state[6:], lam])

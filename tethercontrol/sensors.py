@@ -1,0 +1,40 @@
+"""Sensors, the loop part that reads the plant: tether tensions and reel-length encoders.
+
+Per tether, sampled every ``1 / rate_hz`` s: the tension with Gaussian noise ``tension_sigma_n``,
+an optional constant bias ``tension_bias_n`` and an optional quantization step ``quantization_n``;
+a slack tether reads zero plus noise. Optional reel-length encoders (``encoder_sigma_m``): they
+tell the estimator the length of a tether held by a tension servo (its reel pays out whatever the
+geometry needs). The noise is drawn from a seeded generator, so a run repeats bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class TensionSensors:
+    """Tension sensors (and optional reel encoders) with seeded noise, bias and quantization."""
+
+    def __init__(self, design, scaling, n_tethers: int, rng: np.random.Generator):
+        s = design.sensors
+        self.sigma = s["tension_sigma_n"] / scaling.force_ref_n
+        self.bias = s["tension_bias_n"] / scaling.force_ref_n
+        self.quant = s["quantization_n"] / scaling.force_ref_n
+        self.encoders = s["encoders"]
+        self.enc_sigma = s["encoder_sigma_m"] / scaling.length_ref_m
+        self.n = n_tethers
+        self.rng = rng
+
+    def measure(self, lam_true, reel_true=None):
+        """Nondimensional readings: tensions (slack reads zero plus noise), then encoders."""
+        z = lam_true + self.bias + self.sigma * self.rng.standard_normal(self.n)
+        if self.quant > 0:
+            z = self.quant * np.round(z / self.quant)
+        if self.encoders and reel_true is not None:
+            z = np.concatenate([z, reel_true + self.enc_sigma * self.rng.standard_normal(self.n)])
+        return z
+
+    def assumed_variance(self, design, scaling):
+        """The filter's tension variance: its assumed noise plus the quantization's q^2 / 12."""
+        s = design.noise["measurement_sigma_n"] / scaling.force_ref_n
+        return s**2 + (self.quant**2 / 12.0 if self.quant > 0 else 0.0)

@@ -12,9 +12,9 @@ from tethercontrol import ConfigurationError
 from tethercontrol.cli import main
 from tethercontrol.designfiles import load_estimator
 from tethercontrol.estimators import Estimator, cartesian_jacobian, spherical_jacobian
-from tethercontrol.sensors import TensionSensors
 from tethercontrol.montecarlo import run_montecarlo
 from tethercontrol.problem import build_problem
+from tethercontrol.sensors import TensionSensors
 
 EKF = load_estimator("ekf")
 

@@ -124,9 +124,13 @@ def test_si_model_is_the_scaled_nondimensional_one():
     nd = linearize(s, eq, inputs="reel-rate")
     si = linearize(s, eq, inputs="reel-rate", units="si")
     W = s.orbit.rate_rad_s
-    # eigenvalues scale with Omega (d/dt = Omega d/dtheta)
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(si.A)),
-                               np.sort_complex(W * np.linalg.eigvals(nd.A)), rtol=1e-9, atol=1e-14)
+    # eigenvalues scale with Omega (d/dt = Omega d/dtheta); sorted by frequency, as the real
+    # parts are round-off (1e-20) whose order means nothing
+    def by_frequency(ev):
+        return ev[np.lexsort((ev.real, ev.imag))]
+
+    np.testing.assert_allclose(by_frequency(np.linalg.eigvals(si.A)),
+                               by_frequency(W * np.linalg.eigvals(nd.A)), rtol=1e-9, atol=1e-14)
     # DC gains from reel rate to tension: N per (m/s) against nondimensional, via the scaling
     sc = s.scaling
     f_nd = np.asarray(control.evalfr(nd, 1j * 3.0))[3:, :]

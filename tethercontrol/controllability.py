@@ -7,7 +7,7 @@ instead of failing inside the Riccati solver.
 
 Why not ``control.ctrb``: in nondimensional units the controllability matrix of the reel-rate model
 spans many orders of magnitude (its columns are ``A^k B`` with ``|A|`` of the order of the elastic
-frequency squared), and its numerical rank is 2 of 8 where the SI model gives 6. The PBH test looks
+frequency squared), and at 1 km its numerical rank is 2 of 8 where the SI model gives 6. The PBH test looks
 at one mode at a time and does not suffer from it; use :func:`controllability`.
 """
 

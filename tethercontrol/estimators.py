@@ -173,7 +173,7 @@ class Estimator:
         """P0 from 1-sigma values of (alpha, gamma, l, rates) (mapped for the Cartesian filter)."""
         ini, sc = self.design.initial, self.sc
         sig = np.array([ini["alpha_sigma_rad"], ini["gamma_sigma_rad"],
-                        ini["length_sigma_m"] / sc.length_ref_m, ini["alpha_dtheta_sigma"],
+                        sc.length(ini["length_sigma_m"]), ini["alpha_dtheta_sigma"],
                         ini["gamma_dtheta_sigma"], sc.length_rate(ini["length_rate_sigma_m_s"])])
         P6 = np.diag(sig**2)
         if not self.spherical:
@@ -182,14 +182,14 @@ class Estimator:
         P = np.zeros((self.nx, self.nx))
         P[:6, :6] = 0.5 * (P6 + P6.T)
         if self.bias_states:
-            P[6:, 6:] = np.eye(self.n) * (ini["bias_sigma_n"] / sc.force_ref_n) ** 2
+            P[6:, 6:] = np.eye(self.n) * sc.force(ini["bias_sigma_n"]) ** 2
         return P
 
     def process_noise(self, T, y6):
         """Discrete process noise over ``T`` (theta): white Cartesian acceleration (mapped into
         the filter's coordinates), plus the bias walks."""
         sc = self.sc
-        q = self.design.noise["process_accel_psd"] / (sc.length_ref_m**2 * sc.orbital_rate_rad_s**3)
+        q = sc.accel_psd(self.design.noise["process_accel_psd"])
         Qc = np.zeros((6, 6))
         for k in range(3):
             Qc[k, k] = q * T**3 / 3
@@ -199,7 +199,7 @@ class Estimator:
         Q = np.zeros((self.nx, self.nx))
         Q[:6, :6] = S @ Qc @ S.T
         if self.bias_states:
-            qb = self.design.noise["bias_walk_psd"] / (sc.force_ref_n**2 * sc.orbital_rate_rad_s)
+            qb = sc.force_walk_psd(self.design.noise["bias_walk_psd"])
             Q[6:, 6:] = np.eye(self.n) * qb * T
         return Q
 

@@ -198,12 +198,12 @@ class UserController:
     ``u_eq``. An optional ``reset()`` is called before each run.
     """
 
-    def __init__(self, obj, kind, period, orbital_rate_rad_s, in_index, in_scale, out_index,
-                 out_scale, u_eq, name):
+    def __init__(self, obj, kind, period, scaling, in_index, in_scale, out_index, out_scale, u_eq,
+                 name):
         self.obj = obj
         self.kind = kind
         self.period = float(period)
-        self.orbital_rate = float(orbital_rate_rad_s)
+        self.scaling = scaling
         self.in_index, self.in_scale = in_index, in_scale
         self.out_index, self.out_scale = out_index, out_scale
         self.u_eq = np.asarray(u_eq, float)
@@ -221,7 +221,7 @@ class UserController:
 
     def command(self, meas):
         values = meas.signals[self.in_index] * self.in_scale
-        time_s = meas.theta / self.orbital_rate
+        time_s = self.scaling.time_s(meas.theta)
         out = np.asarray(self.obj(time_s, values), float).reshape(-1)
         if out.shape != self.out_index.shape or not np.all(np.isfinite(out)):
             raise SimulationError(

@@ -147,14 +147,14 @@ def _labels(n, inputs, m_extra, units):
 
 
 def _to_si(A, B, C, D, sc, n, inputs, m_extra):
-    L, W, F = sc.length_ref_m, sc.orbital_rate_rad_s, sc.force_ref_n
-    sx = np.array([1.0, 1.0, L, W, W, L * W] + [L] * m_extra)  # x_si = sx * x
-    sy = np.array([1.0, 1.0, L] + [F] * n)
-    su = {"tension": np.full(n, F), "reel-rate": np.full(n, L * W), None: np.zeros(0)}[inputs]
-    # d/dt = Omega d/dtheta; a reel rate in m/s is L_ref * Omega times dl0/dtheta
+    s = signals.signal_scales(sc, n)  # s_si = s * s_nd: states, reel lengths, tensions
+    sx = s[: 6 + m_extra]  # x_si = sx * x
+    sy = np.concatenate([s[:3], s[6 + n:]])
+    su = np.full(n, signals.command_scale(sc, inputs)) if inputs else np.zeros(0)
+    # d/dt = Omega d/dtheta
     Sx, Sxi = np.diag(sx), np.diag(1.0 / sx)
-    A_si = W * Sx @ A @ Sxi
-    B_si = W * Sx @ B @ np.diag(1.0 / su) if su.size else B
+    A_si = sc.angle_rate_rad_s(Sx @ A @ Sxi)
+    B_si = sc.angle_rate_rad_s(Sx @ B @ np.diag(1.0 / su)) if su.size else B
     C_si = np.diag(sy) @ C @ Sxi
     D_si = np.diag(sy) @ D @ np.diag(1.0 / su) if su.size else D
     return A_si, B_si, C_si, D_si

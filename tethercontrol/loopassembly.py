@@ -181,7 +181,7 @@ def _lti_part(sys, system, period_s):
         Bm = B
     else:  # continuous in s: d/dtheta = d/dt / Omega
         period = 0.0
-        A, Bm = A / sc.orbital_rate_rad_s, B / sc.orbital_rate_rad_s
+        A, Bm = sc.per_theta(A), sc.per_theta(B)
     return LinearController(kind, period, A, Bm, Sel @ C, Sel @ D, M, equilibrium_signals(eq), u_eq,
                             name=ss.name or "lti")
 
@@ -231,7 +231,7 @@ def _object_part(obj, system, period_s):
     kind, out_idx = signals.command_index(list(obj.outputs), n)
     eq = equilibrium(system, "taut")
     u_eq = np.array([sc.force(t) for t in eq.tensions_n]) if kind == "tension" else np.zeros(n)
-    return UserController(obj, kind, sc.theta(period_s), sc.orbital_rate_rad_s, in_idx,
+    return UserController(obj, kind, sc.theta(period_s), sc, in_idx,
                           signals.signal_scales(sc, n)[in_idx], out_idx,
                           signals.command_scale(sc, kind), u_eq,
                           getattr(obj, "name", type(obj).__name__))

@@ -7,10 +7,11 @@ python-control (``control.dlqr`` on the zero-order-hold model, or ``control.lqr`
 ``sample_period_s = 0``) and maps the gain back: ``u = u_eq - K (x - x_eq)``.
 
 Why not ``control.lqr`` on the whole model: with attachment points in the orbital plane the roll
-pair is uncontrollable and undamped (on the imaginary axis, or the unit circle), and the Riccati
-solvers then return a gain without complaint whose Riccati residual is large (1.2e4 for the
-reel-rate model at 1 km). Here uncontrollable modes are reported in the result instead, and the
-residual of the reduced Riccati equation is checked. Where every mode is controllable the result
+pair is uncontrollable and undamped (on the imaginary axis, or the unit circle): no stabilizing
+solution exists, and python-control's solvers return a gain without complaint from a Riccati
+equation that is not solved (``tests/test_lqr.py``: a residual of the order of ``Q`` itself, and a
+cost matrix 1e9 times larger). Here the uncontrollable modes are reported in the result instead,
+and the residual of the reduced Riccati equation is checked. Where every mode is controllable the result
 is python-control's own, to round-off (``tests/test_lqr.py``).
 """
 
@@ -46,8 +47,9 @@ class LQRDesign:
     plant : control.StateSpace
         The continuous linear model designed on (in the units asked for).
     closed_loop : control.StateSpace
-        ``x+ = (Ad - Bd K) x`` (discrete, ``dt = sample_period_s``) or ``A - B K`` (continuous),
-        with the plant's state labels and outputs.
+        ``x+ = (Ad - Bd K) x`` (discrete, ``dt`` the sample period in the plant's time unit:
+        seconds, or orbit angle for ``units="nondimensional"``) or ``A - B K`` (continuous), with
+        the plant's state labels and outputs.
     eigenvalues : ndarray
         Closed-loop eigenvalues (z-plane when discrete), uncontrollable ones included unchanged.
     uncontrollable : ndarray
@@ -164,8 +166,9 @@ def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si
             f"{RICCATI_TOL:g}); the weights Q, R are too far apart in scale")
     K_si = np.diag(su) @ K @ np.diag(1.0 / sx)
     K_user = K_si if units == "si" else K
-    cl = _closed_loop(plant, K_user, float(sample_period_s))
-    unc = w[~flags] * (sc.orbital_rate_rad_s if units == "si" else 1.0)
+    # the closed loop in the plant's own time unit: seconds, or radians of orbit angle
+    cl = _closed_loop(plant, K_user, float(sample_period_s) if units == "si" else period)
+    unc = sc.angle_rate_rad_s(w[~flags]) if units == "si" else w[~flags]
     return LQRDesign(K=K_user, K_nondimensional=K, K_si=K_si, plant=plant, closed_loop=cl,
                      eigenvalues=np.linalg.eigvals(np.asarray(cl.A)), uncontrollable=unc,
                      riccati_residual=residual,

@@ -39,7 +39,7 @@ def _draw_initial(system, est_design, rng):
     q0 = np.array([float(v) for v in kinematics.angles(prob.y0[:3], prob.y0[3:6])])
     ini = est_design.initial
     sig = np.array([ini["alpha_sigma_rad"], ini["gamma_sigma_rad"],
-                    ini["length_sigma_m"] / sc.length_ref_m, ini["alpha_dtheta_sigma"],
+                    sc.length(ini["length_sigma_m"]), ini["alpha_dtheta_sigma"],
                     ini["gamma_dtheta_sigma"], sc.length_rate(ini["length_rate_sigma_m_s"])])
     dq = sig * rng.standard_normal(6)
     q = q0 + dq

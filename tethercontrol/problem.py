@@ -62,9 +62,9 @@ def equilibrium_length_m(
     without exciting the longitudinal elastic mode.
     """
     sc = system.scaling
-    P = np.array([t.attachment_m for t in system.tethers]) / sc.length_ref_m
-    delta = np.array([t.axial_stiffness_n for t in system.tethers]) / sc.force_ref_n
-    l0 = np.array([t.length_m for t in system.tethers]) / sc.length_ref_m
+    P = sc.length(np.array([t.attachment_m for t in system.tethers]))
+    delta = sc.force(np.array([t.axial_stiffness_n for t in system.tethers]))
+    l0 = sc.length(np.array([t.length_m for t in system.tethers]))
     u = kinematics.position(alpha_rad, gamma_rad, 1.0)
     cg2 = math.cos(gamma_rad) ** 2
     field_coeff = ((1.0 + alpha_dtheta) ** 2 * cg2 + gamma_dtheta**2
@@ -92,7 +92,7 @@ def equilibrium_length_m(
     else:  # pragma: no cover - field_coeff > 0 guarantees a bracket
         raise ConfigurationError("no static length found: the tethers never balance the field")
     ell = brentq(residual, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500)
-    return float(ell * sc.length_ref_m)
+    return float(sc.length_m(ell))
 
 
 def build_problem(system: System) -> Problem:
@@ -100,13 +100,13 @@ def build_problem(system: System) -> Problem:
     sc = system.scaling
     tethers = system.tethers
     n = len(tethers)
-    P = np.array([t.attachment_m for t in tethers], float) / sc.length_ref_m
-    delta = np.array([t.axial_stiffness_n for t in tethers], float) / sc.force_ref_n
-    eta = np.array([t.damping_s for t in tethers], float) * sc.orbital_rate_rad_s
+    P = sc.length(np.array([t.attachment_m for t in tethers], float))
+    delta = sc.force(np.array([t.axial_stiffness_n for t in tethers], float))
+    eta = sc.theta(np.array([t.damping_s for t in tethers], float))
     reel = system.reel
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
     act = dynamics.actuator_table(n)
-    l0 = np.array([t.length_m for t in tethers], float) / sc.length_ref_m
+    l0 = sc.length(np.array([t.length_m for t in tethers], float))
 
     ini = system.initial
     if ini.length_m == "equilibrium":
@@ -148,9 +148,9 @@ def build_problem(system: System) -> Problem:
                 f"{expected.tolist()} m"
             )
         lf, rf = reel.lengths_m, reel.rates_m
-        length_function = lambda th: np.asarray(lf(th), float) / sc.length_ref_m  # noqa: E731
+        length_function = lambda th: sc.length(np.asarray(lf(th), float))  # noqa: E731
         if rf is not None:
-            rate_function = lambda th: np.asarray(rf(th), float) / sc.length_ref_m  # noqa: E731
+            rate_function = lambda th: sc.length(np.asarray(rf(th), float))  # noqa: E731
     return Problem(sc, P, delta, eta, kreel, act, y0, length_function, rate_function)
 
 

@@ -49,6 +49,18 @@ class Scaling:
         """Length rate [m/s] -> d(l)/d(theta)."""
         return rate_m_s / (self.length_ref_m * self.orbital_rate_rad_s)
 
+    def per_theta(self, value_per_s):
+        """A rate per second -> per radian of orbit angle (divides by Omega)."""
+        return value_per_s / self.orbital_rate_rad_s
+
+    def accel_psd(self, psd_m2_s3):
+        """Acceleration noise PSD [(m/s^2)^2/Hz = m^2/s^3] -> nondimensional (per theta)."""
+        return psd_m2_s3 / (self.length_ref_m**2 * self.orbital_rate_rad_s**3)
+
+    def force_walk_psd(self, psd_n2_s):
+        """Random-walk PSD of a force [N^2/s] -> nondimensional (per theta)."""
+        return psd_n2_s / (self.force_ref_n**2 * self.orbital_rate_rad_s)
+
     def length_accel(self, accel_m_s2):
         """Length acceleration [m/s^2] -> d2(l)/d(theta)^2."""
         return accel_m_s2 / (self.length_ref_m * self.orbital_rate_rad_s**2)
@@ -66,3 +78,7 @@ class Scaling:
     def length_rate_m_s(self, rate):
         """d(l)/d(theta) -> length rate [m/s]."""
         return rate * self.length_ref_m * self.orbital_rate_rad_s
+
+    def angle_rate_rad_s(self, rate):
+        """d(angle)/d(theta) -> [rad/s]."""
+        return rate * self.orbital_rate_rad_s

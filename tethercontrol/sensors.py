@@ -17,11 +17,11 @@ class TensionSensors:
 
     def __init__(self, design, scaling, n_tethers: int, rng: np.random.Generator):
         s = design.sensors
-        self.sigma = s["tension_sigma_n"] / scaling.force_ref_n
-        self.bias = s["tension_bias_n"] / scaling.force_ref_n
-        self.quant = s["quantization_n"] / scaling.force_ref_n
+        self.sigma = scaling.force(s["tension_sigma_n"])
+        self.bias = scaling.force(s["tension_bias_n"])
+        self.quant = scaling.force(s["quantization_n"])
         self.encoders = s["encoders"]
-        self.enc_sigma = s["encoder_sigma_m"] / scaling.length_ref_m
+        self.enc_sigma = scaling.length(s["encoder_sigma_m"])
         self.n = n_tethers
         self.rng = rng
 
@@ -36,5 +36,5 @@ class TensionSensors:
 
     def assumed_variance(self, design, scaling):
         """The filter's tension variance: its assumed noise plus the quantization's q^2 / 12."""
-        s = design.noise["measurement_sigma_n"] / scaling.force_ref_n
+        s = scaling.force(design.noise["measurement_sigma_n"])
         return s**2 + (self.quant**2 / 12.0 if self.quant > 0 else 0.0)

@@ -58,15 +58,16 @@ def signal_labels(n: int, units: str = "si") -> list[str]:
 
 def signal_scales(scaling: Scaling, n: int) -> np.ndarray:
     """SI value per nondimensional unit of each signal (``s_si = scale * s``)."""
-    L, W, F = scaling.length_ref_m, scaling.orbital_rate_rad_s, scaling.force_ref_n
-    return np.array([1.0, 1.0, L, W, W, L * W] + [L] * n + [F] * n)
+    L, LW, F = scaling.length_m(1.0), scaling.length_rate_m_s(1.0), scaling.force_n(1.0)
+    W = scaling.angle_rate_rad_s(1.0)
+    return np.array([1.0, 1.0, L, W, W, LW] + [L] * n + [F] * n)
 
 
 def command_scale(scaling: Scaling, kind: str) -> float:
     """SI value per nondimensional unit of a command of actuator ``kind``."""
     if kind == "tension":
-        return scaling.force_ref_n
-    return scaling.length_ref_m * scaling.orbital_rate_rad_s
+        return scaling.force_n(1.0)
+    return scaling.length_rate_m_s(1.0)
 
 
 def signal_index(labels, n: int, units: str = "si", what: str = "controller input") -> np.ndarray:

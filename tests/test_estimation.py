@@ -172,6 +172,7 @@ BAD = [
     ('state = "spherical"', 'state = "polar"', "state must be one of"),
     ("encoders = true", "encoders = 1", "sensors.encoders must be true or false"),
     ("divergence_window = 60", "divergence_window = 1", "divergence_window must be an integer >= 2"),
+    ("iterations = 5", "iterations = 0", "iterations must be an integer in"),
     ("[gating]", "[gating]\ncolour = 3", "unknown key gating.colour"),
 ]
 
@@ -200,33 +201,6 @@ def test_cli_montecarlo_and_bad_input(tmp_path, capsys):
         assert main(["montecarlo", "paper-100km-two", *argv, "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err
         assert frag in err and len(err.strip().splitlines()) == 1
-
-
-def test_transition_matrix_matches_the_propagated_flow():
-    # Phi = S(t+T) expm(J_mid T) T(t) against central differences of the nonlinear propagation
-    import scipy.linalg
-
-    from tethercontrol import integrator
-
-    est, prob = _estimator("paper-100km-two")
-    T = 1.18e-3
-
-    def prop(q):
-        y = np.concatenate([est.to_cartesian(q), prob.y0[6:]])
-        out = integrator.integrate(y, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), 1e-13, 1e-15,
-                                   10**6, prob.P, prob.delta, prob.eta, prob.kreel, prob.act)
-        return out.y[:6]
-
-    q0 = est.to_spherical(prob.y0[:6])
-    q0[0], q0[1] = 0.01, 0.02
-    y0, y1 = est.to_cartesian(q0), prop(q0)
-    J = est.cartesian_jacobian_of_flow(0.5 * (y0 + y1), prob.y0[6:], prob.act, 0.5 * T)
-    Phi = est._S(y1) @ scipy.linalg.expm(J * T) @ est._T(q0)
-    for k in range(6):
-        dq = np.zeros(6)
-        dq[k] = 1e-7
-        fd = (est.to_spherical(prop(q0 + dq)) - est.to_spherical(prop(q0 - dq))) / 2e-7
-        np.testing.assert_allclose(Phi[:, k], fd, atol=1e-5)
 
 
 def test_servo_mode_needs_encoders_and_then_converges():

@@ -53,6 +53,7 @@ An estimator design (``controllers/ekf.toml``)::
     [gating]
     gate_probability = 0.9999
     divergence_window = 60
+    iterations = 5                 # measurement updates per sample: 1 = EKF, > 1 = iterated EKF
 """
 
 from __future__ import annotations
@@ -230,7 +231,7 @@ _SECTIONS = {
     "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
                 "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
                 "alpha_dtheta_error"),
-    "gating": ("gate_probability", "divergence_window"),
+    "gating": ("gate_probability", "divergence_window", "iterations"),
 }
 STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
 
@@ -302,6 +303,11 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
             elif key == "divergence_window":
                 if isinstance(value, bool) or not isinstance(value, int) or value < 2:
                     raise ConfigurationError(f"gating.divergence_window must be an integer >= 2, "
+                                             f"got {value!r}")
+                vals[key] = int(value)
+            elif key == "iterations":
+                if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 50:
+                    raise ConfigurationError(f"gating.iterations must be an integer in [1, 50], "
                                              f"got {value!r}")
                 vals[key] = int(value)
             elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error"):

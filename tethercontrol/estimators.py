@@ -10,15 +10,19 @@ sensor (``"...+bias"``). The spherical choice matters: the tethers are stiff alo
 a pitch error that is a pure rotation in (alpha, l) is, in Cartesian coordinates, a chord with a
 radial part (l alpha^2 / 2) that the tether stiffness turns into a large spurious tension; a
 Cartesian EKF started 0.02 rad off at 100 km is led astray by it, the spherical one is not.
-filterpy's own ``predict`` is linear, so prediction is done here: the mean by integrating the
-nonlinear model over the sample with the compiled core (with the same known actuator inputs as the
-plant), the covariance by ``P = Phi P Phi^T + Q`` with the flow's transition matrix
-``Phi = S(t + T) expm(J T) T(t)`` from the exact branch Jacobian ``J`` of
-:mod:`tethercontrol.jacobians` at the estimate (``T``, ``S``: the exact Jacobians between the
-spherical and Cartesian coordinates, :func:`cartesian_jacobian`).
+Prediction is filterpy's ``predict`` with ``predict_x`` overridden, as filterpy documents for a
+nonlinear model: the mean is the nonlinear model integrated over the sample with the compiled core
+(with the same known actuator inputs as the plant), and ``F`` the flow's transition matrix
+``Phi = S(t + T) Phi_c T(t)``, where ``Phi_c`` comes from the variational equations integrated with
+the mean through every located slack/taut transition (:mod:`tethercontrol.variational`; exact
+across the kinks, where a Jacobian frozen at one point is not) and ``T``, ``S`` are the exact
+Jacobians between the spherical and Cartesian coordinates (:func:`cartesian_jacobian`).
 The update is filterpy's ``update`` with the tension measurement model on its unilateral branch: a
 tether that is slack at the estimate predicts zero tension with zero slope (nothing divides by its
-strain). A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
+strain). With ``gating.iterations > 1`` it is the iterated EKF: the model is relinearized at the
+updated estimate until the iterate settles, and filterpy's update is given the model about that
+point, so that a reading that moves the estimate across a slack/taut boundary is used on the branch
+the estimate ends on. A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
 of chi-square (1 degree of freedom) is rejected for that update and counted. The joint NIS is
 averaged over consecutive blocks of ``divergence_window`` samples; three blocks in a row above the
 99.9 % chi-square bound of a block mean are reported as divergence.
@@ -34,13 +38,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
 from . import dynamics, kinematics
 from .errors import ConfigurationError
-from .jacobians import branch_jacobians, tension_actuator_jacobians
+from .jacobians import branch_jacobians
 
 
 def cartesian_jacobian(q):
@@ -82,12 +85,15 @@ def spherical_jacobian(y6):
 class TetherEKF(ExtendedKalmanFilter):
     """filterpy's EKF with a nonlinear prediction supplied by the closed loop."""
 
-    def predict_nonlinear(self, x_pred, Phi, Q):
-        """Set the prior from an externally propagated mean and transition matrix."""
-        self.x = np.asarray(x_pred, float).copy()
-        self.P = Phi @ self.P @ Phi.T + Q
+    def predict_x(self, u=0):
+        """The mean's prediction, as filterpy documents it for a nonlinear model: ``u`` is the
+        mean already propagated through the nonlinear model (:meth:`Estimator.predict`), and
+        ``self.F`` the flow's transition matrix that ``predict`` then applies to ``P``."""
+        self.x = np.asarray(u, float).copy()
+
+    def predict(self, u=0):
+        super().predict(u)
         self.P = 0.5 * (self.P + self.P.T)
-        self.x_prior = self.x.copy()
         self.P_prior = self.P.copy()
 
 
@@ -137,6 +143,7 @@ class Estimator:
         self.div_window = w
         self.div_bound = chi2.ppf(0.999, w * self.nz) / w
         self.nis_hist = []
+        self.iterations = design.gating["iterations"]
         self._high = 0
         self.gated = 0
         self.diverged_theta = None
@@ -214,18 +221,6 @@ class Estimator:
         """The (ramped) reel-rate inputs at ``theta``."""
         return act[:, dynamics.U_REF] + act[:, dynamics.U_SLOPE] * (theta - act[:, dynamics.THETA_REF])
 
-    def cartesian_jacobian_of_flow(self, y6, l0, act, theta):
-        """d(y')/dy (6 x 6, Cartesian) at ``theta`` on the branch the state is on."""
-        P, delta, eta, kreel = self.prob.P, self.prob.delta, self.prob.eta, self.prob.kreel
-        y = np.concatenate([y6, l0])
-        if self.tension_mode:
-            A6, _ = tension_actuator_jacobians(y, self._delivered(theta, act), P)
-            return A6
-        g = np.empty(self.n)
-        dynamics.slack_functions(theta, y, g, P, eta, kreel, act)
-        A, *_ = branch_jacobians(y, tuple(g > 0), P, delta, eta, kreel, self._reel_rate(theta, act))
-        return A[:6, :6]
-
     def hx(self, x, theta, l0, act):
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
@@ -291,14 +286,37 @@ class Estimator:
         if reject.all():
             return nis, False
         keep = ~reject
+        Hm, hx = self._iterate(z, keep, Hm, hx, theta, l0, act)
         ekf.update(z[keep], lambda x: Hm[keep], lambda x: hx[keep], R=ekf.R[np.ix_(keep, keep)])
         ekf.P = 0.5 * (ekf.P + ekf.P.T)
         return nis, True
 
-    def predict(self, y_start6, y_end6, J_cart, T):
+    def _iterate(self, z, keep, Hm, hx, theta, l0, act):
+        """Iterated EKF (Gauss-Newton on the posterior mode, Bell & Cathey 1993): relinearize
+        the measurement at the updated estimate until it settles, and return the model to give
+        filterpy's ``update`` in the form ``h(x_i) + H_i (x - x_i)`` about the last iterate, so
+        that its update is the iterated one. One iteration is the plain EKF."""
+        n_iter = self.iterations
+        if n_iter <= 1:
+            return Hm, hx
+        x0, P0 = self.ekf.x.copy(), self.ekf.P
+        R = self.ekf.R[np.ix_(keep, keep)]
+        xi, Hi, hi = x0, Hm, hx
+        for _ in range(n_iter - 1):
+            H = Hi[keep]
+            r = z[keep] - hi[keep] - H @ (x0 - xi)
+            x_new = x0 + P0 @ H.T @ np.linalg.solve(H @ P0 @ H.T + R, r)
+            done = np.max(np.abs(x_new - xi)) <= 1e-12 * max(1.0, np.max(np.abs(x_new)))
+            xi = x_new
+            Hi, hi = self.H(xi, theta, l0, act), self.hx(xi, theta, l0, act)
+            if done:
+                break
+        return Hi, hi + Hi @ (x0 - xi)
+
+    def predict(self, y_start6, y_end6, Phi_c, T):
         """Prior at the next sample from the propagated Cartesian mean ``y_end6`` and the flow's
-        Jacobian ``J_cart`` at the start ``y_start6``."""
-        Phi_c = scipy.linalg.expm(J_cart * T)
+        Cartesian transition matrix ``Phi_c`` from ``y_start6`` (the variational equations,
+        integrated with the mean through every slack/taut transition)."""
         Phi = np.eye(self.nx)
         Phi[:6, :6] = self._S(y_end6) @ Phi_c @ self._T(self.state_of(y_start6))
         x_pred = self.ekf.x.copy()
@@ -306,7 +324,9 @@ class Estimator:
         if self.spherical:
             # keep alpha continuous across the +-pi cut of atan2
             x_pred[0] = self.ekf.x[0] + np.angle(np.exp(1j * (x_pred[0] - self.ekf.x[0])))
-        self.ekf.predict_nonlinear(x_pred, Phi, self.process_noise(T, y_end6))
+        self.ekf.F = Phi
+        self.ekf.Q = self.process_noise(T, y_end6)
+        self.ekf.predict(u=x_pred)
 
     def error(self, y_true6):
         """Filter state minus the truth (alpha wrapped), in the filter's coordinates."""

@@ -28,6 +28,7 @@ from numba import njit
 
 from . import dop853 as _dop
 from .dynamics import slack_functions, state_derivative
+from .variational import state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
 _A = np.ascontiguousarray(_dop.A)  # (16, 16), rows 13..15 are the dense-output stages
@@ -65,6 +66,15 @@ Integration = namedtuple("Integration", ["status", "t", "y", "h_abs", "y_eval", 
 
 
 @njit(cache=True, error_model="numpy")
+def _rhs(var, t, y, out, P, delta, eta, kreel, act):
+    """The model's right-hand side, with its variational equations if ``var``."""
+    if var:
+        state_derivative_var(t, y, out, P, delta, eta, kreel, act)
+    else:
+        state_derivative(t, y, out, P, delta, eta, kreel, act)
+
+
+@njit(cache=True, error_model="numpy")
 def _rms(v, scale):
     s = 0.0
     for i in range(v.size):
@@ -74,7 +84,7 @@ def _rms(v, scale):
 
 
 @njit(cache=True, error_model="numpy")
-def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, act):
+def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, act, var):
     n = y0.size
     scale = atol + np.abs(y0) * rtol
     d0 = _rms(y0, scale)
@@ -87,7 +97,7 @@ def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, act):
     h0 = min(h0, interval)
     y1 = y0 + h0 * f0
     f1 = np.empty(n)
-    state_derivative(t0 + h0, y1, f1, P, delta, eta, kreel, act)
+    _rhs(var, t0 + h0, y1, f1, P, delta, eta, kreel, act)
     d2 = _rms(f1 - f0, scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
@@ -110,15 +120,15 @@ def _combine(y, h, K, coeffs, s, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
+def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act, var):
     n = y.size
     for i in range(n):
         K[0, i] = f[i]
     for s in range(1, _NS):
         _combine(y, h, K, _A[s], s, ytmp)
-        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+        _rhs(var, t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
     _combine(y, h, K, _B, _NS, ynew)
-    state_derivative(t + h, ynew, K[_NS], P, delta, eta, kreel, act)
+    _rhs(var, t + h, ynew, K[_NS], P, delta, eta, kreel, act)
 
 
 @njit(cache=True, error_model="numpy")
@@ -143,11 +153,12 @@ def _error_norm(K, h, y, ynew, rtol, atol):
 
 
 @njit(cache=True, error_model="numpy")
-def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, kreel, act):
+def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, kreel, act,
+                        var):
     n = y_old.size
     for s in range(_NS + 1, 16):
         _combine(y_old, h, K, _A[s], s, ytmp)
-        state_derivative(t_old + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+        _rhs(var, t_old + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
     for i in range(n):
         dy = y_new[i] - y_old[i]
         F[0, i] = dy
@@ -177,7 +188,7 @@ def _dense_eval(t, t_old, h, y_old, F, out):
 
 @njit(cache=True, error_model="numpy")
 def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
-              P, delta, eta, kreel, act):
+              P, delta, eta, kreel, act, var=False):
     """Integrate the model from ``t0`` towards ``t1`` with event location.
 
     Parameters
@@ -201,6 +212,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         Budget of accepted steps.
     P, delta, eta, kreel, act : ndarray
         Model parameters (:func:`tethercontrol.dynamics.state_derivative`).
+    var : bool
+        Integrate the variational equations too (:mod:`tethercontrol.variational`): ``y0`` then
+        carries the 36 entries of the transition matrix after the model's state.
 
     Returns
     -------
@@ -225,7 +239,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     ev_direction = []
 
     t = t0
-    state_derivative(t, y, f, P, delta, eta, kreel, act)
+    _rhs(var, t, y, f, P, delta, eta, kreel, act)
     nfev = 1
     for i in range(n):
         if not math.isfinite(f[i]):
@@ -234,7 +248,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                                np.array(ev_tether, dtype=np.int64),
                                np.array(ev_direction, dtype=np.int64), nfev, 0)
     if h_abs <= 0.0:
-        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, act)
+        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, act, var)
         nfev += 1
     # the side of each transition: the caller's record wins over the sign of a round-off value
     # at a restart point
@@ -270,7 +284,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                 t_new = t1
             h = t_new - t
             h_abs = h
-            _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act)
+            _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act, var)
             nfev += _NS
             err = _error_norm(K, h, y, ynew, rtol, atol)
             if err < 1.0:
@@ -301,7 +315,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             if (g_old[j] > 0.0) != (g_new[j] > 0.0):
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, kreel, act)
+                                        P, delta, eta, kreel, act, var)
                     nfev += 3
                     have_dense = True
                 # bisection on the interpolant; keep the end on the new side of the transition
@@ -330,7 +344,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             else:
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, kreel, act)
+                                        P, delta, eta, kreel, act, var)
                     nfev += 3
                     have_dense = True
                 _dense_eval(te, t, h, y, F, y_eval[i_eval])
@@ -343,7 +357,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             ev_direction.append(1 if g_new[j_event] > 0.0 else -1)
             t = t_event
             y[:] = yev
-            state_derivative(t, y, f, P, delta, eta, kreel, act)
+            _rhs(var, t, y, f, P, delta, eta, kreel, act)
             nfev += 1
             slack_functions(t, y, g_old, P, eta, kreel, act)
             # the bisection kept the new side; make it exact against round-off in the restart

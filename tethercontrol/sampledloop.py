@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import dynamics, integrator, kinematics, loopcore
-from .feedback import measure
 from .errors import ConfigurationError, SimulationError
+from .feedback import measure
 from .runner import run_scipy
 
 
@@ -214,10 +214,11 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             samples += 1
         pieces = [(max(a, t), min(b, t_next), p) for p in plan for a, b in [p[:2]]
                   if min(b, t_next) > max(a, t)] or [(t, t_next, None)]
-        y_est = None if estimator is None else np.concatenate([estimator.cartesian(estimator.ekf.x),
-                                                               y[6:]])
-        y0_est = None if y_est is None else y_est[:6].copy()
-        l0_start = y[6:].copy()
+        y_est = None
+        if estimator is not None:
+            # the estimate's mean and its transition matrix (variational equations) over the sample
+            y_est = np.concatenate([estimator.cartesian(estimator.ekf.x), y[6:], np.eye(6).ravel()])
+            y0_est = y_est[:6].copy()
         for a, b, piece in pieces:
             if piece is not None:
                 actuator.apply(piece, a, b, act)
@@ -235,7 +236,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                 # the estimate follows the same known inputs (its own slack/taut branch)
                 r2 = integrator.integrate(y_est, a, b, b, h_est, side_est, t_eval[i_done:j_end],
                                           rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
-                                          prob.kreel, act)
+                                          prob.kreel, act, True)
                 if r2.status != integrator.STATUS_OK:
                     raise SimulationError(f"the estimate's propagation failed at theta={a:.6g} rad "
                                           f"(the estimate may have diverged)")
@@ -249,11 +250,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                 log.ev[q].append(arr)
         if estimator is not None:
             side_est[:] = 0.0  # the next update may move the estimate across a slack boundary
-            # the flow's Jacobian at the midpoint of the estimate's step: second-order accurate
-            J_est = estimator.cartesian_jacobian_of_flow(0.5 * (y0_est + y_est[:6]),
-                                                         0.5 * (l0_start + y[6:]), act,
-                                                         0.5 * (t + t_next))
-            estimator.predict(y0_est, y_est[:6], J_est, t_next - t)
+            m = 6 + n
+            estimator.predict(y0_est, y_est[:6], y_est[m:m + 36].reshape(6, 6), t_next - t)
         t = t_next
         k += 1
         if progress is not None and k % 200 == 0:

@@ -1,0 +1,46 @@
+"""The variational equations: the flow's transition matrix across a slack/taut transition."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import tethercontrol as tc
+from tethercontrol import integrator, jacobians, variational
+from tethercontrol.problem import build_problem
+
+PROB = build_problem(tc.case("paper-1km-two"))
+
+
+def _flow(y0, T, var=False):
+    return integrator.integrate(y0, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), 1e-12, 1e-14,
+                                10**7, PROB.P, PROB.delta, PROB.eta, PROB.kreel, PROB.act, var)
+
+
+def test_flow_jacobian_equals_the_branch_jacobian():
+    y = PROB.y0.copy()
+    y[0] += 1e-4
+    y[3] += 1e-3
+    J = np.empty((6, 6))
+    variational.flow_jacobian(0.0, y, J, PROB.P, PROB.delta, PROB.eta, PROB.kreel, PROB.act)
+    A, *_ = jacobians.branch_jacobians(y, (True, True), PROB.P, PROB.delta, PROB.eta, PROB.kreel,
+                                       np.zeros(2))
+    np.testing.assert_allclose(J, A[:6, :6], rtol=1e-12, atol=1e-9)
+
+
+def test_transition_matrix_across_an_event_matches_finite_differences():
+    # from the paper's initial state tether 2 goes slack at theta = 0.0175 (Fig. 3's first load
+    # transfer): integrate past it
+    T = 0.02
+    out = _flow(np.concatenate([PROB.y0, np.eye(6).ravel()]), T, var=True)
+    assert out.ev_theta.size == 1 and 0 < out.ev_theta[0] < T
+    Phi = out.y[8:].reshape(6, 6)
+    fd = np.zeros((6, 6))
+    h = 1e-8  # central differences straddling the kink err by O(h): 1e-8 balances round-off
+    for k in range(6):
+        dy = np.zeros(8)
+        dy[k] = h
+        fd[:, k] = (_flow(PROB.y0 + dy, T).y[:6] - _flow(PROB.y0 - dy, T).y[:6]) / (2 * h)
+    assert np.max(np.abs(Phi - fd)) <= 2e-6 * np.max(np.abs(fd))
+    # the mean is the same whether or not the variational equations ride along, to the tolerance
+    # (1e-12): the steps differ, as the error norm then includes the transition matrix
+    np.testing.assert_allclose(out.y[:8], _flow(PROB.y0, T).y, rtol=0, atol=1e-10)

@@ -1,0 +1,76 @@
+"""Variational equations of the Cartesian model: the flow's transition matrix, compiled.
+
+With ``y = [r, v, l0]`` and the position-velocity part ``x = [r, v]``, the transition matrix
+``Phi = dx(t) / dx(t0)`` (the unstretched lengths are known inputs, not estimated) obeys
+``Phi' = J(t, y) Phi`` with ``J = d[v, a]/d[r, v]`` on the slack/taut branch the state is on.
+:func:`flow_jacobian` is that Jacobian (the same formulas as :mod:`tethercontrol.jacobians`, see
+there, here for one state and compiled); :func:`state_derivative_var` is the right-hand side of the
+model extended by the 36 entries of ``Phi`` (row-major after the model's own ``6 + N``).
+
+Across a slack/taut transition the right-hand side is continuous (the tension goes to zero with
+the strain) while its Jacobian jumps, so the saltation matrix at the event is the identity: the
+integrator, which locates every transition and restarts there, integrates ``Phi`` exactly across
+it. The tests compare ``Phi`` with finite differences of the flow across an event.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from . import dynamics
+
+N_VAR = 36
+
+
+@njit(cache=True, error_model="numpy")
+def flow_jacobian(theta, y, J, P, delta, eta, kreel, act):
+    """``J = d[v, a]/d[r, v]`` (6 x 6) at state ``y`` on its branch, written into ``J``."""
+    for i in range(6):
+        for k in range(6):
+            J[i, k] = 0.0
+    for i in range(3):
+        J[i, 3 + i] = 1.0
+    J[3, 0] = -1.0
+    J[4, 1] = 3.0
+    J[4, 5] = 2.0
+    J[5, 4] = -2.0
+    for j in range(P.shape[0]):
+        lam, eps, lj, dx, dy, dz = dynamics.tether_tension(theta, y, j, P, delta, eta, kreel, act)
+        if lam == 0.0:
+            continue  # slack: no force and no slope
+        e0, e1, e2 = dx / lj, dy / lj, dz / lj
+        e = (e0, e1, e2)
+        # geometric stiffness -lambda (I - e e^T) / l, for elastic and servo-held tethers alike
+        for a in range(3):
+            for b in range(3):
+                proj = (1.0 if a == b else 0.0) - e[a] * e[b]
+                J[3 + a, b] -= lam * proj / lj
+        if act[j, dynamics.TENSION_MODE] != 0.0:
+            continue  # a servo delivers its tension whatever the strain
+        l0 = y[6 + j]
+        l0dot = dynamics.reel_rate(theta, j, y, kreel, act)
+        ev = e0 * y[3] + e1 * y[4] + e2 * y[5]
+        for b in range(3):
+            # d(lambda)/dr_b = delta (e_b / l0 + eta d(eps')/dr_b)
+            depsdot = (y[3 + b] - e[b] * ev) / (lj * l0) - e[b] * l0dot / (l0 * l0)
+            dlam_dr = delta[j] * (e[b] / l0 + eta[j] * depsdot)
+            dlam_dv = delta[j] * eta[j] * e[b] / l0
+            for a in range(3):
+                J[3 + a, b] -= e[a] * dlam_dr
+                J[3 + a, 3 + b] -= e[a] * dlam_dv
+
+
+@njit(cache=True, error_model="numpy")
+def state_derivative_var(theta, y, out, P, delta, eta, kreel, act):
+    """The model's right-hand side and ``Phi' = J Phi`` for ``y = [model state, Phi (row-major)]``."""
+    m = 6 + P.shape[0]
+    dynamics.state_derivative(theta, y, out, P, delta, eta, kreel, act)
+    J = np.empty((6, 6))
+    flow_jacobian(theta, y, J, P, delta, eta, kreel, act)
+    for i in range(6):
+        for k in range(6):
+            acc = 0.0
+            for q in range(6):
+                acc += J[i, q] * y[m + 6 * q + k]
+            out[m + 6 * i + k] = acc

@@ -32,7 +32,7 @@ def test_csv_and_summary(run_1km_two, tmp_path):
         rows = list(csv.reader(fh))
     assert rows[0] == [
         "theta_rad", "time_s", "alpha_rad", "gamma_rad", "length_m", "alpha_dtheta",
-        "gamma_dtheta", "tension_1_n", "tension_2_n", "strain_1", "strain_2",
+        "gamma_dtheta", "length_rate_m_s", "tension_1_n", "tension_2_n", "strain_1", "strain_2",
         "unstretched_1_m", "unstretched_2_m",
     ]
     assert len(rows) == 4002

@@ -1,4 +1,11 @@
-"""The result of a simulation: :class:`SimulationResult`, SI time histories with named columns."""
+"""The result of a simulation: :class:`SimulationResult`, SI time histories with named columns.
+
+Besides its own fields, a result converts to what users of the neighbouring libraries expect:
+:meth:`SimulationResult.to_timeresponse` gives a python-control ``TimeResponseData`` labelled as
+``tethercontrol.linearize(..., units="si")`` labels its model, :meth:`SimulationResult.to_pandas`
+a ``pandas.DataFrame`` of :meth:`SimulationResult.columns` (pandas is optional), and ``status``,
+``message`` and ``success`` read as in scipy's ``OdeResult``.
+"""
 
 from __future__ import annotations
 
@@ -8,10 +15,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics, integrator, kinematics
+from . import dynamics, integrator, kinematics, signals
 from .errors import SimulationError
 from .parameters import System
 from .problem import function_actuators
+
+#: The closed loop's columns (in ``extra``) of the commanded value to tether J, by actuator kind.
+#: The reel's column is not the command label of :mod:`tethercontrol.signals`: in ``extra``,
+#: ``reel_rate_J_m_s`` is the *delivered* rate, after the rate and acceleration limits.
+_COMMAND_COLUMNS = {"tension": "tension_cmd_{j}_n", "reel-rate": "reel_rate_cmd_{j}_m_s"}
 
 
 @dataclass
@@ -43,10 +55,17 @@ class SimulationResult:
         Accepted steps (None with ``method="scipy"``: ``solve_ivp`` does not report them).
     wall_s : float
         Wall-clock time of the integration [s].
+    status : int
+        How the integration ended, as in scipy's ``OdeResult``: 0 when it reached the end of the
+        interval, otherwise one of the integrator's codes ``STATUS_*`` of
+        :mod:`tethercontrol.integrator` (1 maximum number of steps, 2 step size below round-off,
+        3 right-hand side not finite). A failed integration raises :class:`SimulationError` before
+        a result exists, so every result that :func:`tethercontrol.simulate` returns has status 0;
+        a non-zero status is reserved for a partial result.
     success : bool
-        Always True for a returned result (a failed run raises :class:`SimulationError`).
+        ``status == 0`` (a read-only property).
     message : str
-        How the integration ended and with which method.
+        How the integration ended and with which method (and, in closed loop, with which design).
     state : ndarray, shape (n, 6 + N)
         Nondimensional Cartesian states (see :mod:`tethercontrol.dynamics`).
     extra : dict of ndarray
@@ -72,7 +91,7 @@ class SimulationResult:
     nfev: int = 0
     nsteps: int | None = 0
     wall_s: float = 0.0
-    success: bool = True
+    status: int = integrator.STATUS_OK
     message: str = ""
     method: str = "compiled"
     rtol: float = 0.0
@@ -85,10 +104,25 @@ class SimulationResult:
 
     @property
     def n_tethers(self) -> int:
+        """Number of tethers ``N``."""
         return self.tension_n.shape[1]
 
+    @property
+    def success(self) -> bool:
+        """True if the integration reached the end of the interval (``status == 0``)."""
+        return self.status == integrator.STATUS_OK
+
     def columns(self) -> dict[str, np.ndarray]:
-        """The history as named columns (the CSV layout)."""
+        """The history as named columns (the CSV layout), each of shape ``(n,)``.
+
+        Returns
+        -------
+        dict of str to ndarray
+            In this order: ``theta_rad`` [rad], ``time_s`` [s], ``alpha_rad``, ``gamma_rad``
+            [rad], ``length_m`` [m], ``alpha_dtheta``, ``gamma_dtheta`` [orbital rates],
+            ``length_rate_m_s`` [m/s], ``tension_J_n`` [N], ``strain_J`` [-],
+            ``unstretched_J_m`` [m] (J = 1 .. N), then the closed loop's ``extra`` columns.
+        """
         cols = {
             "theta_rad": self.theta,
             "time_s": self.time_s,
@@ -97,6 +131,7 @@ class SimulationResult:
             "length_m": self.length_m,
             "alpha_dtheta": self.alpha_dtheta,
             "gamma_dtheta": self.gamma_dtheta,
+            "length_rate_m_s": self.length_rate_m_s,
         }
         for prefix, arr, suffix in (
             ("tension", self.tension_n, "_n"),
@@ -109,7 +144,13 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path) -> None:
-        """Write the history to ``path`` as CSV with a header row (SI units in the names)."""
+        """Write :meth:`columns` to ``path`` as CSV with a header row (SI units in the names).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (overwritten).
+        """
         cols = self.columns()
         names = list(cols)
         data = np.column_stack([cols[k] for k in names])
@@ -118,6 +159,92 @@ class SimulationResult:
             w.writerow(names)
             for row in data:
                 w.writerow([repr(float(v)) for v in row])
+
+    def to_pandas(self):
+        """The history as a ``pandas.DataFrame`` indexed by time.
+
+        pandas is optional: it is imported here, and only here.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per output time, the index ``time_s`` [s] (so that ``df.plot()`` and
+            ``df.loc[t0:t1]`` work in seconds; ``df.reset_index()`` makes it a column again) and
+            the other :meth:`columns` in their order, ``theta_rad`` included.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed; the message says how to install it.
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError("SimulationResult.to_pandas() needs pandas, which is not installed: "
+                              "pip install pandas") from exc
+        cols = self.columns()
+        index = pd.Index(cols.pop("time_s"), name="time_s")
+        return pd.DataFrame(cols, index=index)
+
+    def _command_kind(self) -> str | None:
+        """The actuator kind whose commands ``extra`` holds: ``"tension"``, ``"reel-rate"`` or
+        None (an open-loop run, or an estimator without a controller)."""
+        for kind, column in _COMMAND_COLUMNS.items():
+            if all(column.format(j=j) in self.extra for j in range(1, self.n_tethers + 1)):
+                return kind
+        return None
+
+    def to_timeresponse(self):
+        """The history as a python-control ``TimeResponseData``, in SI, labelled as the states,
+        outputs and inputs of ``tethercontrol.linearize(..., units="si")``.
+
+        Returns
+        -------
+        control.TimeResponseData
+            ``time`` is ``time_s`` [s]. ``states`` (``6 + N`` rows): ``alpha_rad``, ``gamma_rad``
+            [rad], ``length_m`` [m], ``alpha_rate_rad_s``, ``gamma_rate_rad_s`` [rad/s: the
+            ``*_dtheta`` rates times the orbital rate], ``length_rate_m_s`` [m/s] and
+            ``unstretched_1_m .. unstretched_N_m`` [m]. ``outputs`` (``3 + N`` rows):
+            ``alpha_rad``, ``gamma_rad``, ``length_m`` and ``tension_1_n .. tension_N_n`` [N],
+            the true tensions. ``inputs``: for a closed-loop run, what the plant received, under
+            the linear model's input labels: the reel rates the reels delivered (after their
+            rate and acceleration limits; the ``extra`` column ``reel_rate_J_m_s``) [m/s], or the
+            tensions the servos delivered (after their limits and lag; ``tension_J_n``) as
+            ``tension_cmd_J_n`` [N], the input of the linear model's ideal servo. None for an
+            open-loop run. The controller's own commands (``*_cmd_*`` columns), estimates and
+            measurements stay in :meth:`columns` and :meth:`to_pandas`. ``success`` and ``message`` are the result's; ``sysname`` is the
+            case name. The response is never treated as SISO (``issiso=False``), so
+            ``resp.outputs`` has shape ``(3 + N, n)``; index a signal by its label, e.g.
+            ``resp.states["length_rate_m_s"]``. Values are absolute, not deviations from an
+            equilibrium.
+
+        Notes
+        -----
+        python-control is imported here, not when ``tethercontrol`` is imported.
+        """
+        import control
+
+        n = self.n_tethers
+        sc = self.system.scaling  # d/dt = Omega d/dtheta
+        states = np.vstack([self.alpha_rad, self.gamma_rad, self.length_m,
+                            sc.angle_rate_rad_s(self.alpha_dtheta), sc.angle_rate_rad_s(self.gamma_dtheta),
+                            self.length_rate_m_s, self.unstretched_length_m.T])
+        outputs = np.vstack([self.alpha_rad, self.gamma_rad, self.length_m, self.tension_n.T])
+        kind = self._command_kind()
+        inputs = input_labels = None
+        if kind is not None:
+            inputs = (self.tension_n.T.copy() if kind == "tension" else
+                      np.vstack([self.extra[f"reel_rate_{j}_m_s"] for j in range(1, n + 1)]))
+            input_labels = signals.command_labels(kind, n, "si")
+        title = f"{self.system.name}: nonlinear simulation"
+        if self.controller is not None:
+            title += f", closed loop with {self.controller.get('name', 'a controller')!r}"
+        return control.TimeResponseData(
+            self.time_s, outputs, states=states, inputs=inputs, issiso=False,
+            output_labels=signals.output_labels(n, "si"),
+            state_labels=signals.state_labels(n, "si"), input_labels=input_labels,
+            title=title, sysname=self.system.name, success=self.success, message=self.message,
+            plot_inputs=inputs is not None)
 
     def event_counts(self) -> dict[str, list[int]]:
         """Number of slack and taut transitions per tether."""
@@ -129,7 +256,8 @@ class SimulationResult:
         return {"slack": slack, "taut": taut}
 
     def summary(self) -> dict:
-        """JSON-ready summary: case, parameters, tension and angle extremes, events, cost."""
+        """JSON-ready summary: case, parameters, tension and angle extremes, events, cost, and
+        how the integration ended (``status``, ``success``, ``message``)."""
         return {
             "case": self.system.name,
             "parameters": self.system.to_dict(),
@@ -149,6 +277,7 @@ class SimulationResult:
             "nfev": int(self.nfev),
             "nsteps": None if self.nsteps is None else int(self.nsteps),
             "wall_s": float(self.wall_s),
+            "status": int(self.status),
             "success": bool(self.success),
             "message": self.message,
             "min_tension_n": self.tension_n.min(axis=0).tolist(),
@@ -164,9 +293,12 @@ class SimulationResult:
 
 
 def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,
-                lam=None, strain=None):
+                lam=None, strain=None, *, status=integrator.STATUS_OK):
     """Assemble a :class:`SimulationResult` from nondimensional states (and, if the caller has
-    them, tensions and strains: the closed loop changes its actuators from sample to sample)."""
+    them, tensions and strains: the closed loop changes its actuators from sample to sample).
+
+    ``status`` is the integrator's code (``integrator.STATUS_*``; 0, the default, for a run that
+    reached the end); the message starts with its description."""
     sc = prob.scaling
     if Y.shape[0] != t_eval.size:
         raise SimulationError(
@@ -212,9 +344,9 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         nfev=int(nfev),
         nsteps=None if nsteps is None else int(nsteps),
         wall_s=wall,
-        success=True,
-        message=f"{integrator.STATUS_MESSAGES[integrator.STATUS_OK]} ({method} DOP853, "
-        f"{len(ev_list)} slack/taut events located)",
+        status=int(status),
+        message=f"{integrator.STATUS_MESSAGES.get(status, f'integrator status {status}')} "
+        f"({method} DOP853, {len(ev_list)} slack/taut events located)",
         method=method,
         rtol=rtol,
         atol=atol,

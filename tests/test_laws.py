@@ -1,6 +1,5 @@
 """Feedback laws: design files, linear designs, and the nonlinear sampled-data closed loop."""
 
-import json
 import math
 import warnings
 
@@ -9,10 +8,8 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
-from tethercontrol.cli import main
 from tethercontrol.designfiles import designs, load_design
 from tethercontrol.laws import bind_design
-from tethercontrol.loopanalysis import design_report
 
 LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
 # Pitch amplitude reduction at 1 km claimed in the README: first orbit's max |alpha| over the
@@ -37,40 +34,6 @@ def test_shipped_designs_are_found_by_name():
     for name in LAWS:
         d = load_design(name)
         assert d.law == name and d.sample_period_s == 1.0
-
-
-@pytest.mark.parametrize("law", ["rate-damping", "lqr-tension", "lqr-reel-rate"])
-@pytest.mark.parametrize("case", ["paper-1km-two", "paper-100km-two"])
-def test_linear_designs_are_stable_and_report_uncontrollable_roll(law, case):
-    r = design_report(load_design(law), tc.case(case))
-    cl = r["closed_loop"]
-    assert cl["stable_except_uncontrollable"] is True
-    assert cl["max_abs_discrete_eigenvalue_controllable"] < 1.0
-    # in-plane attachment points: tether forces have no out-of-plane part at the vertical
-    assert [u["name"] for u in r["uncontrollable"]] == ["roll"]
-    assert len(r["margins"]) == 2 and r["gain"]["matrix"]
-    if law.startswith("lqr"):
-        # LQR loops keep their distance from -1 (the stability margin min |1 + L|)
-        assert all(m["stability_margin"] > 0.2 for m in r["margins"])
-    else:
-        # rate damping's gain grows as L^2 / c: at 100 km it is only nominally stable
-        assert all(m["stability_margin"] is not None for m in r["margins"])
-
-
-def test_reel_rate_lqr_damps_the_longitudinal_mode():
-    # the paper's open problem: "some sort of vibration control may be necessary"
-    r = design_report(load_design("lqr-reel-rate"), tc.case("paper-100km-two"))
-    lon = [m for m in r["closed_loop"]["modes"] if m["name"] == "longitudinal"]
-    assert lon and lon[0]["damping_ratio"] > 0.2
-    open_lon = [m for m in r["open_loop"]["modes"] if m["name"] == "longitudinal"]
-    assert open_lon[0]["damping_ratio"] == 0.0
-
-
-def test_roll_is_controllable_with_out_of_plane_offsets():
-    s = tc.load_case("paper-100km-two", ["tether.1.attachment_m=[3.0, 0.0, 5.0]",
-                                         "tether.2.attachment_m=[-3.0, 0.0, -5.0]"])
-    r = design_report(load_design("lqr-tension"), s)
-    assert r["uncontrollable"] == []
 
 
 @pytest.mark.parametrize("law", LAWS)
@@ -180,33 +143,6 @@ def test_tension_limit_below_the_static_tension_is_refused(tmp_path):
 def test_controllers_need_a_constant_length_case():
     with pytest.raises(ConfigurationError, match="fixed-length equilibrium"):
         bind_design(load_design("onoff"), tc.case("paper-retrieval-1km-two"))
-
-
-def test_cli_design_json(capsys, tmp_path):
-    assert main(["design", "lqr-tension", "--case", "paper-1km-two", "--json",
-                 "--out", str(tmp_path)]) == 0
-    data = json.loads(capsys.readouterr().out)
-    for key in ("controller", "case", "gain", "open_loop", "closed_loop", "uncontrollable", "margins"):
-        assert key in data
-    for loop in ("open_loop", "closed_loop"):
-        assert all(len(e) == 2 for e in data[loop]["eigenvalues"])
-        assert {"name", "omega", "damping_ratio", "shape"} <= set(data[loop]["modes"][0])
-    assert (tmp_path / "loop_bode.png").stat().st_size > 10_000
-
-
-def test_cli_design_table_and_simulate_closed_loop(capsys, tmp_path):
-    assert main(["design", "onoff", "--case", "paper-1km-two", "--out", str(tmp_path)]) == 0
-    out = capsys.readouterr().out
-    assert "uncontrollable: roll" in out and "nonlinear switching law" in out
-    assert main(["simulate", "paper-1km-two", "--controller", "onoff", "--orbits", "0.3",
-                 "--out", str(tmp_path / "cl")]) == 0
-    out = capsys.readouterr().out
-    assert "controller onoff" in out
-    header = (tmp_path / "cl" / "history.csv").read_text().splitlines()[0].split(",")
-    assert "tension_cmd_1_n" in header and "switch_state" in header
-    assert (tmp_path / "cl" / "actuators.png").exists()
-    assert main(["simulate", "paper-1km-two", "--controller", "nope"]) == 2
-    assert "unknown controller 'nope'" in capsys.readouterr().err
 
 
 CONTINUOUS = """

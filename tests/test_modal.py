@@ -148,3 +148,65 @@ def test_cli_modes_table_and_errors(capsys):
     assert main(["modes", "paper-100km-two", "--equilibrium", "slack-4"]) == 2
     err = capsys.readouterr().err
     assert "must be one of taut, slack-1, slack-2, all" in err and len(err.splitlines()) == 1
+
+
+def _strict_json(text):
+    def refuse(name):
+        raise ValueError(f"non-strict JSON constant {name}")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_mode_table_prints_five_significant_figures():
+    m = by_name(modes(tc.case("paper-1km-two")))
+    text = mode_table(list(m.values()))
+    row = next(line for line in text.splitlines() if line.startswith("pitch"))
+    omega, freq, period_s, period_orb, zeta = row.split()[2:7]
+    assert omega == f"{m['pitch'].omega:.5g}" == "3.5215"
+    assert float(freq) == pytest.approx(m["pitch"].frequency_hz, rel=5.01e-5)
+    assert float(period_s) == pytest.approx(m["pitch"].period_s, rel=5.01e-5)
+    assert float(period_orb) == pytest.approx(m["pitch"].period_orbits, rel=5.01e-5)
+    assert zeta == "0"
+    # real modes: the rate to 5 significant figures too
+    growth = next(x for x in modes(tc.case("paper-1km-two"), "taut", inputs="tension")
+                  if x.kind == "growth")
+    assert f"rate {growth.rate:.5g}" in mode_table([growth]) and f"{growth.rate:.5g}" == "1.2671"
+
+
+def test_cli_modes_branch_only_shows_the_one_slack_limit(capsys):
+    # equal tethers cannot rest with one slack: without the flag, say so and point to it
+    assert main(["modes", "paper-1km-two", "--equilibrium", "slack-1"]) == 0
+    out = capsys.readouterr().out
+    assert "does not exist" in out and "--branch-only shows the modes" in out
+    assert "branch only" not in out.replace("--branch-only", "")
+    assert main(["modes", "paper-1km-two", "--equilibrium", "slack-1", "--branch-only"]) == 0
+    out = capsys.readouterr().out
+    assert "slack-1, branch only (this branch alone" in out
+    pitch = next(line for line in out.splitlines() if line.startswith("pitch"))
+    # the one-slack pitch: the single-tether sqrt(3) (study_pitch_vs_amplitude: 1.7320)
+    assert float(pitch.split()[2]) == pytest.approx(math.sqrt(3), rel=1e-4)
+    # an existing equilibrium is printed as before, the flag changes nothing there
+    assert main(["modes", "paper-1km-two", "--branch-only"]) == 0
+    assert "branch only" not in capsys.readouterr().out.replace("--branch-only", "")
+
+
+def test_cli_modes_branch_only_json(capsys):
+    assert main(["modes", "paper-1km-two", "--equilibrium", "all", "--json", "--branch-only"]) == 0
+    data = _strict_json(capsys.readouterr().out)
+    taut, slack1, slack2 = data["equilibria"]
+    assert taut["branch_only_modes"] is None and taut["modes"]
+    for eq in (slack1, slack2):
+        assert eq["exists"] is False and eq["modes"] == []
+        pitch = next(m for m in eq["branch_only_modes"] if m["name"] == "pitch")
+        assert pitch["omega"] == pytest.approx(math.sqrt(3), rel=1e-4)
+        assert eq["branch_length_m"] == pytest.approx(1000.03, abs=0.01)
+    # without the flag the branch-only fields are there and empty
+    assert main(["modes", "paper-1km-two", "--equilibrium", "slack-2", "--json"]) == 0
+    (eq,) = _strict_json(capsys.readouterr().out)["equilibria"]
+    assert eq["branch_only_modes"] is None
+
+
+def test_cli_modes_help_explains_the_one_slack_limit(capsys):
+    with pytest.raises(SystemExit):
+        main(["modes", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--branch-only" in text and "pitch frequency drop at 1 km" in text

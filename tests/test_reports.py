@@ -2,9 +2,14 @@ import base64
 import json
 from html.parser import HTMLParser
 
+import numpy as np
 import pytest
 
+import tethercontrol as tc
 from tethercontrol.cli import main
+from tethercontrol.designfiles import load_design
+from tethercontrol.loopanalysis import design_report
+from tethercontrol.reports import eigenvalue_figure, eigenvalue_sets
 
 
 class _Collect(HTMLParser):
@@ -61,8 +66,32 @@ def test_every_section_and_figure_is_present(report):
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000  # embedded, not a link
 
 
+def _sig(text):
+    """Significant digits of a printed number."""
+    mant = text.strip().lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+    return len(mant)
+
+
+# a number printed to 5 significant figures is within half a unit of the 5th digit
+FIVE = dict(rel=5.01e-5, abs=1e-300)
+
+
+def _check_mode_rows(rows, mode_dicts):
+    assert [r[0] for r in rows] == [m["name"] for m in mode_dicts]
+    for r, m in zip(rows, mode_dicts, strict=True):
+        for cell, key in ((r[2], "omega"), (r[3], "frequency_hz"), (r[4], "period_s"),
+                          (r[6], "damping_ratio")):
+            if m[key] is None:
+                assert cell == "–"
+                continue
+            assert _sig(cell) <= 5
+            assert float(cell) == pytest.approx(m[key], **FIVE)
+        shape = [float(v) for v in r[8].split(",")]
+        assert shape == pytest.approx([m["shape"][k] for k in ("alpha", "gamma", "l")], **FIVE)
+
+
 def test_tables_equal_modes_json(report, capsys):
-    assert main(["modes", "paper-1km-two", "--equilibrium", "all", "--json"]) == 0
+    assert main(["modes", "paper-1km-two", "--equilibrium", "all", "--json", "--branch-only"]) == 0
     data = json.loads(capsys.readouterr().out)
     eq_rows = {r[0]: r for r in report.tables["equilibria-table"][1:]}
     for eq in data["equilibria"]:
@@ -71,19 +100,71 @@ def test_tables_equal_modes_json(report, capsys):
         if not eq["exists"]:
             assert row[5] == eq["reason"]
             assert f"modes-{eq['name']}" not in report.tables
+            # the branch alone, marked as such: the one-slack limit
+            _check_mode_rows(report.tables[f"modes-{eq['name']}-branch-only"][1:],
+                             eq["branch_only_modes"])
             continue
         tensions = [float(v) for v in row[4].split(",")]
         assert tensions == pytest.approx(eq["tensions_n"], rel=1e-11)
-        rows = report.tables[f"modes-{eq['name']}"][1:]
-        assert [r[0] for r in rows] == [m["name"] for m in eq["modes"]]
-        for r, m in zip(rows, eq["modes"], strict=True):
-            assert float(r[2]) == pytest.approx(m["omega"], rel=1e-11)
-            assert float(r[3]) == pytest.approx(m["frequency_hz"], rel=1e-11)
-            assert float(r[4]) == pytest.approx(m["period_s"], rel=1e-11)
-            assert float(r[6]) == pytest.approx(m["damping_ratio"], abs=1e-12)
-            shape = [float(v) for v in r[8].split(",")]
-            assert shape == pytest.approx([m["shape"][k] for k in ("alpha", "gamma", "l")],
-                                          rel=1e-11, abs=1e-300)
+        _check_mode_rows(report.tables[f"modes-{eq['name']}"][1:], eq["modes"])
+
+
+def _eigs(cell):
+    out = []
+    for item in cell.split("; "):
+        if "±" in item:
+            re_, im = item.split(" ± ")
+            out += [complex(float(re_), float(im.rstrip("j"))), complex(float(re_), -float(im.rstrip("j")))]
+        else:
+            out.append(complex(float(item), 0.0))
+    return np.array(out)
+
+
+def _same_set(printed, exact, tol=5.01e-5):
+    """Each exact eigenvalue has its printed one (5 significant figures per part; a round-off
+    real part of an undamped mode may print as 0)."""
+    printed = list(printed)
+    assert len(printed) == len(exact)
+    for y in exact:
+        k = int(np.argmin([abs(x - y) for x in printed]))
+        x = printed.pop(k)
+        assert abs(x.real - y.real) <= tol * abs(y.real) + 1e-12 * max(1.0, abs(y))
+        assert abs(x.imag - y.imag) <= tol * abs(y.imag) + 1e-12 * max(1.0, abs(y))
+
+
+def test_eigenvalue_map_holds_actuated_and_closed_loop_models(report):
+    s = tc.case("paper-1km-two")
+    rows = {r[0]: r for r in report.tables["eigenvalues-table"][1:]}
+    eq = tc.equilibrium(s, "taut")
+    # actuated open loops: the linear models with tension and with reel-rate inputs
+    for inputs, label in (("tension", "taut, tension inputs (open loop)"),
+                          ("reel-rate", "taut, reel-rate inputs (open loop: the free modes, a "
+                                        "zero per reel)")):
+        w = np.linalg.eigvals(np.asarray(tc.linearize(s, eq, inputs=inputs).A))
+        assert rows[label][1] == "open loop"
+        _same_set(_eigs(rows[label][2]), w)
+    # the shipped linear designs' closed loops: the eigenvalues `design --json` reports
+    for name in ("rate-damping", "lqr-tension", "lqr-reel-rate"):
+        cl = design_report(load_design(name), s)["closed_loop"]["eigenvalues"]
+        _same_set(_eigs(rows[f"{name}, closed loop"][2]), np.array([complex(*e) for e in cl]))
+    assert "onoff, closed loop" not in rows  # a switching law: no linear closed loop
+    free = rows["slack-1, no inputs (branch only: cannot rest)"]
+    assert free[1] == "free"
+    assert any(abs(z.imag - 1.7320) < 1e-3 for z in _eigs(free[2]))  # the one-slack pitch
+
+
+def test_eigenvalue_figure_draws_every_set_with_a_legend():
+    s = tc.case("paper-100km-two")
+    sets, notes = eigenvalue_sets(s)
+    assert [st["group"] for st in sets].count("closed loop") == 3
+    assert any("onoff" in n for n in notes)
+    fig = eigenvalue_figure(s, sets)
+    legend = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert legend == [st["label"] for st in sets]
+    ax_all = fig.axes[0]
+    for line, st in zip(ax_all.get_lines()[: len(sets)], sets, strict=True):
+        upper = [z for z in st["eigenvalues"] if z.imag >= -1e-12]
+        assert sorted(line.get_xdata()) == pytest.approx(sorted(z.real for z in upper))
 
 
 def test_parameters_table_lists_every_tether(report):

@@ -137,9 +137,9 @@ def _cmd_modes(args) -> int:
             f"--equilibrium must be one of {', '.join(allowed)} for this case, got {args.equilibrium!r}"
         )
     inputs = None if args.inputs == "none" else args.inputs
-    report = modes_report(system, args.equilibrium, inputs)
+    report = modes_report(system, args.equilibrium, inputs, branch_only=args.branch_only)
     if args.json:
-        print(json.dumps(report))
+        print(json.dumps(report, allow_nan=False))
         return 0
     print(f"{system.name}: modes about the vertical equilibria"
           + (f", inputs: {inputs}" if inputs else "") + " (omega in orbital rates, "
@@ -148,6 +148,13 @@ def _cmd_modes(args) -> int:
         print()
         if not eq["exists"]:
             print(f"{eq['name']}: does not exist: {eq['reason']}")
+            if eq["branch_only_modes"] is None:
+                print("  (--branch-only shows the modes of this branch alone, the one-slack limit)")
+                continue
+            print(f"{eq['name']}, branch only (this branch alone about its own rest position, "
+                  f"L = {eq['branch_length_m']:.9g} m, pitch "
+                  f"{math.degrees(eq['branch_alpha_rad']):.5g} deg; the other tethers slack):")
+            print(mode_table([Mode.from_dict(m) for m in eq["branch_only_modes"]]))
             continue
         tens = ", ".join(f"{t:.6g}" for t in eq["tensions_n"])
         print(f"{eq['name']}: L = {eq['length_m']:.9g} m, pitch {math.degrees(eq['alpha_rad']):.4g} deg, "
@@ -159,49 +166,22 @@ def _cmd_modes(args) -> int:
 def _cmd_design(args) -> int:
     from .casefile import load_case
     from .designfiles import load_design
+    from .laws import bind_design
     from .loopanalysis import design_report
-    from .modal import Mode, mode_table
-    from .reports import loop_bode_figure
+    from .reports import design_text, loop_bode_figure
 
     system = load_case(args.case, args.set)
     design = load_design(args.controller)
-    report = design_report(design, system)
+    law = bind_design(design, system)
+    report = design_report(design, system, law)
     out = Path(args.out) if args.out else Path("out") / f"design-{design.name}-{system.name}"
     out.mkdir(parents=True, exist_ok=True)
-    loop_bode_figure(design, system).savefig(out / "loop_bode.png", dpi=110)
+    loop_bode_figure(design, system, law).savefig(out / "loop_bode.png", dpi=110)
     report["loop_bode_png"] = str(out / "loop_bode.png")
     if args.json:
-        print(json.dumps(report))
+        print(json.dumps(report, allow_nan=False))
         return 0
-    print(f"{design.name} ({design.law}, {design.actuator.kind} actuators, sample period "
-          f"{design.sample_period_s:g} s) on {system.name}")
-    for note in report["notes"]:
-        print(f"  note: {note}")
-    gain = report["gain"]
-    if "matrix" in gain:
-        print("gain K (u = u_eq - K (x - x_eq), nondimensional):")
-        print("  " + " " * 16 + "".join(f"{s_:>14}" for s_ in gain["states"]))
-        for name, row in zip(gain["inputs"], gain["matrix"], strict=True):
-            print(f"  {name:<16}" + "".join(f"{v:>14.5g}" for v in row))
-    else:
-        print("parameters: " + ", ".join(f"{k} = {v:.4g}" for k, v in gain.items()))
-    print("\nopen loop:")
-    print(mode_table([Mode.from_dict(m) for m in report["open_loop"]["modes"]]))
-    if report["uncontrollable"]:
-        print("uncontrollable: " + ", ".join(f"{u['name']} (omega {u['omega']:.4g})"
-                                             for u in report["uncontrollable"])
-              + ": designed on the controllable modes only")
-    if report["closed_loop"]:
-        cl = report["closed_loop"]
-        print(f"\nclosed loop (continuous equivalent; stable except the uncontrollable modes: "
-              f"{cl['stable_except_uncontrollable']}):")
-        print(mode_table([Mode.from_dict(m) for m in cl["modes"]]))
-    if report["margins"]:
-        print("\nloop-at-a-time margins at the plant inputs:")
-        for m in report["margins"]:
-            gm = "inf" if m["gain_margin"] is None else f"{m['gain_margin']:.4g}"
-            pm = "inf" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:.1f} deg"
-            print(f"  {m['input']:<18} gain margin {gm}, phase margin {pm}")
+    print(design_text(report, design))
     print(f"\nwrote {out / 'loop_bode.png'}")
     return 0
 
@@ -283,6 +263,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="actuators of the linear model (default none)")
     m.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a case value")
+    m.add_argument("--branch-only", action="store_true",
+                   help="for a slack-J state that cannot rest (equal tethers: the other one would "
+                        "be stretched), also print the modes of that branch alone about its own "
+                        "rest position, marked 'branch only'. This one-slack limit (pitch about "
+                        "sqrt(3) orbital rates) is what explains the pitch frequency drop at 1 km: "
+                        "the taut two-tether pitch (3.52 there) holds only below a 1.6 mrad swing, "
+                        "and larger swings, which slacken one tether at a time, fall towards it")
     m.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     m.set_defaults(func=_cmd_modes)
 

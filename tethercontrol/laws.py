@@ -57,9 +57,9 @@ import numpy as np
 from . import kinematics
 from .actuators import Reel, TensionServo
 from .controllability import controllable_part
-from .feedback import OnOffController
 from .designfiles import Design
 from .errors import ConfigurationError
+from .feedback import OnOffController
 from .linearization import linearize
 from .lqr import design_lqr, gain_controller, zoh
 from .parameters import System

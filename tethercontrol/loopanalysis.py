@@ -11,14 +11,17 @@ exact w-plane equivalent** (:func:`w_plane`), the continuous system whose respon
 imaginary axis is the sampled loop's on the unit circle. The reason: python-control's polynomial
 method for discrete-time systems works with polynomials in z, and at a 1 s sample period all the
 loop's poles and zeros lie within about 2e-3 of z = 1 (the orbital rate is 1.2e-3 rad/s), where
-those polynomials lose every digit. On the shipped ``lqr-tension`` loop at 1 km,
-``control.stability_margins(loop)`` reports gain crossovers at 13.5, 13.7 and 18.9 orbital rates
-where ``|L|`` is far from 1; the loop crosses ``|L| = 1`` at 0.934 and 23.6 (python-control issue
-#523 describes the same failure; its fallback to a frequency grid, for a different symptom, does not
-catch this case). In the w-plane the same polynomial method is accurate (every crossing it finds is
-checked in ``tests/test_loopanalysis.py`` against the sampled loop evaluated at ``exp(j omega T)``).
-Frequencies are mapped back with ``omega = (2 / T) atan(nu T / 2)``, margins are unchanged (the
-two responses are the same complex numbers).
+those polynomials lose their digits. On the shipped ``lqr-tension`` loop at 1 km (input
+``tension_cmd_2``), ``control.stability_margins(loop)`` reports gain crossovers at 13.4, 13.6 and
+24.8 orbital rates (``|L|`` = 1.03, 1.03, 1.00 there) and a phase margin of 161 deg, while the loop
+crosses ``|L| = 1`` at 0.934 and 23.6 with a phase margin of -142 deg (python-control issue #523
+describes the same failure; the grid fallback added for it does not catch this case). In the
+w-plane the same polynomial method is accurate (every crossing it finds is checked in
+``tests/test_loopanalysis.py`` against the sampled loop evaluated at ``exp(j omega T)``).
+Frequencies are mapped back with ``omega = (2 / T) atan(nu T / 2)``; margins are unchanged (the
+two responses are the same complex numbers). Neither form looks at the Nyquist frequency itself
+(z = -1, where a sampled loop is real): ``stable_gain_range`` does, and for the sampled LQRs its
+upper end is there (17 for ``lqr-tension``, where python-control's gain margin is infinite).
 
 Reading the numbers (python-control's conventions, kept as they are):
 
@@ -198,8 +201,11 @@ def loop_margin(loop, orbital_rate_rad_s: float) -> dict:
         ``"lead"``, and ``phase_at_gain_crossover_deg``), their crossover frequencies
         (``*_omega`` in orbital rates, ``*_rad_s``), ``stability_margin`` = min |1 + L| with its
         frequency and ``peak_sensitivity`` = 1 / it, ``stable_gain_range`` [lower, upper] (a
-        factor on the loop gain; ``None`` for no upper limit), the ``all_*`` lists of every
-        crossing python-control found, and ``crossings_verified``. Undefined values are ``None``.
+        factor on the loop gain; ``None`` for no upper limit; from every phase crossover, the
+        Nyquist frequency included, where python-control's ``gain_margin`` does not look) and
+        ``stable_gain_range_omega`` (where each end is reached), the ``all_*`` lists of every
+        crossing python-control found, ``nyquist_omega`` (sampled loops) and
+        ``crossings_verified``. Undefined values are ``None``.
     """
     (gm, pm, _, wpc, wgc, _), (gms, pms, sms, wpcs, wgcs, wmss) = _margins_of(loop)
     ends = _ends(loop)
@@ -211,8 +217,8 @@ def loop_margin(loop, orbital_rate_rad_s: float) -> dict:
     top_w, top_l = ends[1]
     if loop.dt and np.isfinite(top_l) and top_l.real < 0 and abs(top_l) > 0:
         crossings.append((1.0 / abs(top_l), top_w))  # L real and negative at z = -1
-    lower = max((g for g, _ in crossings if g < 1.0), default=0.0)
-    upper = min((g for g, _ in crossings if 1.0 < g), default=math.inf)
+    lower = max((c for c in crossings if c[0] < 1.0), default=(0.0, None))
+    upper = min((c for c in crossings if 1.0 < c[0]), default=(math.inf, None))
     resid = [abs(abs(v) - 1.0) for v in _response(loop, wgcs)]
     resid += [abs(np.angle(-v)) for v in _response(loop, wpcs) if np.isfinite(v)]
     W = orbital_rate_rad_s
@@ -233,11 +239,13 @@ def loop_margin(loop, orbital_rate_rad_s: float) -> dict:
         "stability_margin_omega": _fin(w_sm),
         "stability_margin_rad_s": _fin(w_sm, W),
         "peak_sensitivity": _fin(1.0 / sm) if sm > 0 else None,
-        "stable_gain_range": [float(lower), _fin(upper)],
+        "stable_gain_range": [float(lower[0]), _fin(upper[0])],
+        "stable_gain_range_omega": [_fin(lower[1]), _fin(upper[1])],
         "all_gain_margins": [_fin(g) for g in gms],
         "all_phase_crossovers_omega": [_fin(w) for w in wpcs],
         "all_phase_margins_deg": [_fin(p) for p in pms],
         "all_gain_crossovers_omega": [_fin(w) for w in wgcs],
+        "nyquist_omega": _fin(math.pi / loop.dt) if loop.dt else None,
         "crossings_verified": bool(max(resid, default=0.0) <= CROSSING_TOL),
         "method": ("control.stability_margins on the exact w-plane equivalent of the sampled loop"
                    if loop.dt else "control.stability_margins on the loop"),

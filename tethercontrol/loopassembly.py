@@ -31,9 +31,9 @@ import math
 import numpy as np
 
 from . import signals
-from .feedback import LinearController, OnOffController, UserController
 from .designfiles import Design, actuator_from_dict, load_design, number
 from .errors import ConfigurationError
+from .feedback import LinearController, OnOffController, UserController
 from .laws import actuator_part, bind_design
 from .linearization import linearize
 from .lqr import LQRDesign, equilibrium_signals, gain_controller

@@ -24,8 +24,8 @@ import numpy as np
 
 from . import kinematics, signals, statics
 from .controllability import controllable_part
-from .feedback import LinearController
 from .errors import ConfigurationError
+from .feedback import LinearController
 from .linearization import linearize
 from .parameters import System
 from .statics import Equilibrium

@@ -181,20 +181,21 @@ def _name_and_shape(vec, length_eq, n_extra, zero=False):
 
 
 def mode_table(mode_list: list[Mode]) -> str:
-    """A fixed-width text table of modes, as ``tethercontrol modes`` prints it."""
+    """A fixed-width text table of modes, as ``tethercontrol modes`` prints it: every number to 5
+    significant figures (the JSON output carries them in full)."""
     head = (f"{'mode':<16}{'kind':<12}{'omega [Ω]':>12}{'freq [Hz]':>12}{'period [s]':>12}"
-            f"{'period [orb]':>13}{'damping':>10}   shape |α|, |γ|, |l/l_e| (∠ phase)")
+            f"{'period [orb]':>13}{'damping':>12}   shape |α|, |γ|, |l/l_e| (∠ phase)")
     lines = [head, "-" * len(head)]
     for m in mode_list:
         if m.kind == "oscillatory":
-            nums = (f"{m.omega:>12.6g}{m.frequency_hz:>12.4g}{m.period_s:>12.5g}"
-                    f"{m.period_orbits:>13.5g}{m.damping_ratio:>10.3g}")
+            nums = (f"{m.omega:>12.5g}{m.frequency_hz:>12.5g}{m.period_s:>12.5g}"
+                    f"{m.period_orbits:>13.5g}{m.damping_ratio:>12.5g}")
         else:
-            nums = f"{'rate ' + format(m.rate, '.4g'):>24}{'':>12}{'':>13}{'':>10}"
+            nums = f"{'rate ' + format(m.rate, '.5g'):>24}{'':>12}{'':>13}{'':>12}"
         s, ph = m.shape, m.shape_phase_deg
         cells = []
         for k in ("alpha", "gamma", "l"):
-            c = f"{s[k]:.3g}"
+            c = f"{s[k]:.5g}"
             if s[k] and abs(ph[k]) > 0.5:
                 c += f"∠{ph[k]:.0f}°"
             cells.append(c)

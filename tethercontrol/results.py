@@ -213,8 +213,8 @@ class SimulationResult:
             ``tension_cmd_J_n`` [N], the input of the linear model's ideal servo. None for an
             open-loop run. The controller's own commands (``*_cmd_*`` columns), estimates and
             measurements stay in :meth:`columns` and :meth:`to_pandas`. ``success`` and
-            ``message`` are the result's; ``sysname`` is the case name. The response is never treated as SISO (``issiso=False``), so
-            ``resp.outputs`` has shape ``(3 + N, n)``; index a signal by its label, e.g.
+            ``message`` are the result's; ``sysname`` is the case name. The response is never
+            treated as SISO (``issiso=False``), so ``resp.outputs`` has shape ``(3 + N, n)``; index a signal by its label, e.g.
             ``resp.states["length_rate_m_s"]``. Values are absolute, not deviations from an
             equilibrium.
 

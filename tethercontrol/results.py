@@ -215,8 +215,8 @@ class SimulationResult:
             measurements stay in :meth:`columns` and :meth:`to_pandas`. ``success`` and
             ``message`` are the result's; ``sysname`` is the case name. The response is never
             treated as SISO (``issiso=False``), so ``resp.outputs`` has shape ``(3 + N, n)``;
-            index a signal by its label, e.g. ``resp.states["length_rate_m_s"]``. Values are absolute, not deviations from an
-            equilibrium.
+            index a signal by its label, e.g. ``resp.states["length_rate_m_s"]``. Values are
+            absolute, not deviations from an equilibrium.
 
         Notes
         -----

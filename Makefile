@@ -20,6 +20,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_simulate.py
+	$(BIN)/python benchmarks/bench_closed_loop.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -30,6 +30,11 @@ from .results import SimulationResult, make_result
 from .runner import run_compiled, run_scipy
 
 LOOPS = ("auto", "compiled", "python")
+#: tolerances accepted by :func:`simulate`: below 100 eps the error estimate is round-off; above
+#: 1e-3 (rtol) or 1e-6 (atol, 1e-6 L_ref) the elastic vibration and the slack/taut events are no
+#: longer resolved and a run can "succeed" with a meaningless history
+RTOL_RANGE = (100 * np.finfo(float).eps, 1e-3)
+ATOL_RANGE = (1e-20, 1e-6)
 
 
 def _check_positive_number(name, value, allow_zero=False):
@@ -123,8 +128,12 @@ def simulate(
     orbits = _check_positive_number("orbits", orbits)
     rtol = _check_positive_number("rtol", rtol)
     atol = _check_positive_number("atol", atol)
-    if rtol < 100 * np.finfo(float).eps:
-        raise ConfigurationError(f"rtol must be >= {100 * np.finfo(float).eps:.3g}, got {rtol!r}")
+    if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:
+        raise ConfigurationError(f"rtol must be in [{RTOL_RANGE[0]:.3g}, {RTOL_RANGE[1]:g}] (the "
+                                 f"range in which the results keep their accuracy), got {rtol!r}")
+    if not ATOL_RANGE[0] <= atol <= ATOL_RANGE[1]:
+        raise ConfigurationError(f"atol must be in [{ATOL_RANGE[0]:g}, {ATOL_RANGE[1]:g}] "
+                                 f"(nondimensional states, lengths in L_ref), got {atol!r}")
     if isinstance(points_per_orbit, bool) or not isinstance(points_per_orbit, int | np.integer) \
             or points_per_orbit < 1:
         raise ConfigurationError(f"points_per_orbit must be an integer >= 1, got {points_per_orbit!r}")

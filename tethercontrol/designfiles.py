@@ -53,7 +53,8 @@ An estimator design (``controllers/ekf.toml``)::
     [gating]
     gate_probability = 0.9999
     divergence_window = 60
-    iterations = 5                 # measurement updates per sample: 1 = EKF, > 1 = iterated EKF
+    update = "censored"            # or "linearized" (filterpy's update), "iterated" (IEKF)
+    iterations = 5                 # relinearizations of the iterated update
 """
 
 from __future__ import annotations
@@ -231,9 +232,11 @@ _SECTIONS = {
     "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
                 "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
                 "alpha_dtheta_error"),
-    "gating": ("gate_probability", "divergence_window", "iterations"),
+    "gating": ("gate_probability", "divergence_window", "update", "iterations"),
 }
 STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
+#: measurement updates: linearized (filterpy's), iterated (IEKF), censored (Tobit, elastic tethers)
+UPDATES = ("linearized", "iterated", "censored")
 
 
 @dataclass(frozen=True)
@@ -305,6 +308,11 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                     raise ConfigurationError(f"gating.divergence_window must be an integer >= 2, "
                                              f"got {value!r}")
                 vals[key] = int(value)
+            elif key == "update":
+                if value not in UPDATES:
+                    raise ConfigurationError(f"gating.update must be one of {', '.join(UPDATES)}, "
+                                             f"got {value!r}")
+                vals[key] = value
             elif key == "iterations":
                 if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 50:
                     raise ConfigurationError(f"gating.iterations must be an integer in [1, 50], "

@@ -17,12 +17,22 @@ nonlinear model: the mean is the nonlinear model integrated over the sample with
 the mean through every located slack/taut transition (:mod:`tethercontrol.variational`; exact
 across the kinks, where a Jacobian frozen at one point is not) and ``T``, ``S`` are the exact
 Jacobians between the spherical and Cartesian coordinates (:func:`cartesian_jacobian`).
-The update is filterpy's ``update`` with the tension measurement model on its unilateral branch: a
-tether that is slack at the estimate predicts zero tension with zero slope (nothing divides by its
-strain). With ``gating.iterations > 1`` it is the iterated EKF: the model is relinearized at the
-updated estimate until the iterate settles, and filterpy's update is given the model about that
-point, so that a reading that moves the estimate across a slack/taut boundary is used on the branch
-the estimate ends on. A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
+Three updates (``gating.update``):
+
+``censored`` (shipped)
+    A tension reading is ``z = max(0, s) + v`` with ``s = delta (eps + eta eps')`` the tension
+    before the unilateral clip, smooth through zero strain (a Tobit model). Each reading updates
+    the state in turn along its regression on ``s``, with the exact posterior moments of ``s``
+    (:func:`censored_moments`): a zero reading says "slack, by some amount", a positive reading
+    from a tether the estimate holds slack still pulls the estimate back, and for clearly taut
+    tethers it is the Kalman update (tested against filterpy's ``update``). Servo-held tethers
+    and bias states use the linearized update.
+``linearized``
+    filterpy's ``update`` with the tension model on its unilateral branch: a tether that is slack
+    at the estimate predicts zero tension with zero slope (nothing divides by its strain).
+``iterated``
+    The iterated EKF: the model is relinearized at the updated estimate up to ``iterations``
+    times, and filterpy's update is given the model about the last iterate. A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
 of chi-square (1 degree of freedom) is rejected for that update and counted. The joint NIS is
 averaged over consecutive blocks of ``divergence_window`` samples; three blocks in a row above the
 99.9 % chi-square bound of a block mean are reported as divergence.
@@ -39,6 +49,7 @@ import math
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter
+from scipy.special import log_ndtr
 from scipy.stats import chi2
 
 from . import dynamics, kinematics
@@ -143,7 +154,11 @@ class Estimator:
         self.div_window = w
         self.div_bound = chi2.ppf(0.999, w * self.nz) / w
         self.nis_hist = []
-        self.iterations = design.gating["iterations"]
+        self.iterations = design.gating["iterations"] if design.gating["update"] == "iterated" else 1
+        # the censored update models elastic tethers' readings; servo-held tethers and bias
+        # states use the linearized (or iterated) update
+        self.censored = (design.gating["update"] == "censored" and not tension_mode
+                         and not self.bias_states)
         self._high = 0
         self.gated = 0
         self.diverged_theta = None
@@ -257,6 +272,55 @@ class Estimator:
 
     # ---------------------------------------------------------------- filter steps
 
+    def _stretch(self, x, theta, l0, act):
+        """Each tether's tension before the unilateral clip, ``s_j = delta (eps + eta eps')``
+        (negative when slack), and its slope with respect to the filter state."""
+        P = self.prob
+        y = np.concatenate([self.cartesian(x), l0])
+        _, _, Ct, _ = branch_jacobians(y, (True,) * self.n, P.P, P.delta, P.eta, P.kreel,
+                                       self._reel_rate(theta, act))
+        s = np.empty(self.n)
+        for j in range(self.n):
+            eps, epsdot, *_ = dynamics.tether_strain(theta, y, j, P.P, P.eta, P.kreel, act)
+            s[j] = P.delta[j] * (eps + P.eta[j] * epsdot)
+        Hs = np.zeros((self.n, self.nx))
+        Hs[:, :6] = Ct[:, :6] @ self._T(x)
+        return s, Hs
+
+    def update_censored(self, z, theta, l0, act):
+        """The Tobit (censored) update: each reading ``z_j = max(0, s_j) + v``, one at a time,
+        relinearized after each. The posterior of ``s_j`` is the exact two-piece mixture
+        (:func:`censored_moments`), and the state follows it along its regression on ``s_j``:
+        ``x += K (E[s|z] - s)``, ``P -= K (var_s - Var[s|z]) K^T``, ``K = P h^T / var_s``. A
+        zero reading thus says "slack, by any amount", not "exactly at zero strain", and a
+        positive reading from a tether the estimate holds slack still corrects it. For clearly
+        taut tethers it is the Kalman update (tested against filterpy's). The NIS is the sum of
+        the readings' squared standardized innovations under the censored predictive (its mean is
+        the number of readings, as the joint NIS's)."""
+        ekf = self.ekf
+        r = np.diag(ekf.R)[: self.n]
+        s, Hs = self._stretch(ekf.x, theta, l0, act)
+        pred = [censored_moments(s[j], max(float(Hs[j] @ ekf.P @ Hs[j]), 1e-300), z[j], r[j])
+                for j in range(self.n)]
+        nis_j = np.array([(z[j] - p[2]) ** 2 / p[3] for j, p in enumerate(pred)])
+        reject = nis_j > self.gate1
+        for j in range(self.n):
+            if reject[j]:
+                continue
+            if j:
+                s, Hs = self._stretch(ekf.x, theta, l0, act)
+            h = Hs[j]
+            var = float(h @ ekf.P @ h)
+            if var <= 0.0:
+                continue
+            mean, post_var, _, _ = censored_moments(s[j], var, z[j], r[j])
+            K = ekf.P @ h / var
+            ekf.x = ekf.x + K * (mean - s[j])
+            ekf.P = ekf.P - np.outer(K, K) * (var - post_var)
+            ekf.P = 0.5 * (ekf.P + ekf.P.T)
+        ekf.x_post, ekf.P_post = ekf.x.copy(), ekf.P.copy()
+        return float(nis_j.sum()), reject
+
     def update(self, z, theta, l0, act):
         """Gate per reading, then filterpy's ``update``. Returns the joint NIS before the update
         and whether any reading was used.
@@ -267,20 +331,17 @@ class Estimator:
         still correct the state, until the estimate is back on the tether's true branch.
         """
         ekf = self.ekf
+        if self.censored:
+            nis, reject = self.update_censored(z, theta, l0, act)
+            self._watch(nis, theta)
+            self.gated += int(reject.sum())
+            return nis, not reject.all()
         Hm = self.H(ekf.x, theta, l0, act)
         hx = self.hx(ekf.x, theta, l0, act)
         y = z - hx
         S = Hm @ ekf.P @ Hm.T + ekf.R
         nis = float(y @ np.linalg.solve(S, y))
-        self.nis_hist.append(nis)
-        w = self.div_window
-        if len(self.nis_hist) % w == 0 and self.diverged_theta is None:
-            # consecutive blocks of w samples: three in a row above the 99.9 % bound of a block
-            # mean is divergence (a single block would fire by chance once in a thousand)
-            block = np.mean(self.nis_hist[-w:])
-            self._high = self._high + 1 if block > self.div_bound else 0
-            if self._high >= 3:
-                self.diverged_theta = theta
+        self._watch(nis, theta)
         reject = y * y / np.diag(S) > self.gate1
         self.gated += int(reject.sum())
         if reject.all():
@@ -290,6 +351,18 @@ class Estimator:
         ekf.update(z[keep], lambda x: Hm[keep], lambda x: hx[keep], R=ekf.R[np.ix_(keep, keep)])
         ekf.P = 0.5 * (ekf.P + ekf.P.T)
         return nis, True
+
+    def _watch(self, nis, theta):
+        """The divergence test on the NIS: consecutive blocks of ``divergence_window`` samples;
+        three in a row above the 99.9 % bound of a block mean is divergence (a single block
+        would fire by chance once in a thousand)."""
+        self.nis_hist.append(nis)
+        w = self.div_window
+        if len(self.nis_hist) % w == 0 and self.diverged_theta is None:
+            block = np.mean(self.nis_hist[-w:])
+            self._high = self._high + 1 if block > self.div_bound else 0
+            if self._high >= 3:
+                self.diverged_theta = theta
 
     def _iterate(self, z, keep, Hm, hx, theta, l0, act):
         """Iterated EKF (Gauss-Newton on the posterior mode, Bell & Cathey 1993): relinearize
@@ -358,3 +431,48 @@ class Estimator:
         J = spherical_jacobian(x)
         C = J @ self.ekf.P[:6, :6] @ J.T
         return float(a), float(da), math.sqrt(max(C[0, 0], 0.0)), math.sqrt(max(C[3, 3], 0.0))
+
+
+def censored_moments(mu, var, z, r):
+    """Posterior mean and variance of a tension ``s ~ N(mu, var)`` read as ``z = max(0, s) + v``,
+    ``v ~ N(0, r)`` (a Tobit model), and the predictive mean and variance of ``z``.
+
+    The posterior is a two-piece mixture: ``s <= 0`` (the tether slack; the reading is noise around
+    zero) and ``s > 0`` (taut; the usual Gaussian product), each a truncated normal, with weights from
+    the reading's likelihood under each. Returns ``(E[s|z], Var[s|z], E[z], Var[z])``.
+    """
+    sd = math.sqrt(var)
+    # s <= 0: prior truncated above 0, likelihood N(z; 0, r)
+    a = -mu / sd
+    la = _norm_logpdf(z, 0.0, r) + log_ndtr(a)
+    ma_ratio = math.exp(_std_logpdf(a) - log_ndtr(a))  # phi(a) / Phi(a)
+    m_a = mu - sd * ma_ratio
+    v_a = var * max(1.0 - a * ma_ratio - ma_ratio**2, 0.0)
+    # s > 0: N(s; mu, var) N(z; s, r) = N(z; mu, var + r) N(s; m2, v2), truncated below 0
+    v2 = var * r / (var + r)
+    m2 = (mu * r + z * var) / (var + r)
+    sd2 = math.sqrt(v2)
+    b = -m2 / sd2
+    lb = _norm_logpdf(z, mu, var + r) + log_ndtr(-b)
+    mb_ratio = math.exp(_std_logpdf(b) - log_ndtr(-b))  # phi(b) / (1 - Phi(b))
+    m_b = m2 + sd2 * mb_ratio
+    v_b = v2 * max(1.0 + b * mb_ratio - mb_ratio**2, 0.0)
+    top = max(la, lb)
+    wa, wb = math.exp(la - top), math.exp(lb - top)
+    wa, wb = wa / (wa + wb), wb / (wa + wb)
+    mean = wa * m_a + wb * m_b
+    second = wa * (v_a + m_a**2) + wb * (v_b + m_b**2)
+    # predictive moments of z: those of max(0, s), plus the reading noise
+    c = mu / sd
+    p, f = math.exp(log_ndtr(c)), math.exp(_std_logpdf(c))
+    ez = mu * p + sd * f
+    ez2 = (mu * mu + var) * p + mu * sd * f
+    return mean, max(second - mean * mean, 0.0), ez, max(ez2 - ez * ez, 0.0) + r
+
+
+def _std_logpdf(u):
+    return -0.5 * u * u - 0.5 * math.log(2.0 * math.pi)
+
+
+def _norm_logpdf(z, mean, var):
+    return -0.5 * (z - mean) ** 2 / var - 0.5 * math.log(2.0 * math.pi * var)

@@ -1,7 +1,6 @@
 """Feedback laws: design files, linear designs, and the nonlinear sampled-data closed loop."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -16,7 +15,6 @@ LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
 # third orbit's, in the nonlinear closed loop from the paper's initial state.
 CLAIMED_FACTOR = {"onoff": 5.0, "rate-damping": 20.0, "lqr-tension": 20.0, "lqr-reel-rate": 20.0}
 
-warnings.filterwarnings("ignore", message="stability_margins")
 
 
 @pytest.fixture(scope="module")
@@ -145,28 +143,10 @@ def test_controllers_need_a_constant_length_case():
         bind_design(load_design("onoff"), tc.case("paper-retrieval-1km-two"))
 
 
-CONTINUOUS = """
-law = "lqr-tension"
-sample_period_s = 0.0
-[actuator]
-kind = "tension"
-tension_max_n = 150.0
-lag_s = 0.0
-[parameters]
-max_alpha_rad = 0.02
-max_gamma_rad = 0.02
-max_length_fraction = 0.01
-max_alpha_dtheta = 0.02
-max_gamma_dtheta = 0.02
-max_length_rate_fraction = 0.01
-max_tension_fraction = 0.5
-"""
-
-
-def test_continuous_time_law_matches_the_fast_sampled_one(tmp_path, runs_1km):
+def test_continuous_time_law_matches_the_fast_sampled_one(tmp_path, runs_1km, continuous_design_text):
     # a continuous LQR (control.lqr, evaluated in the right-hand side) against the 1 Hz dlqr:
     # 1 s is 1/170 of the closed-loop pitch period, so the two must nearly coincide
-    r = tc.simulate(tc.case("paper-1km-two"), orbits=3.0, controller=_write(tmp_path, CONTINUOUS))
+    r = tc.simulate(tc.case("paper-1km-two"), orbits=3.0, controller=_write(tmp_path, continuous_design_text))
     assert r.controller["sample_period_s"] == 0.0 and r.method == "scipy"
     a_c, a_d = amplitude_per_orbit(r), amplitude_per_orbit(runs_1km["lqr-tension"])
     assert a_c[0] / a_c[2] >= CLAIMED_FACTOR["lqr-tension"]
@@ -174,8 +154,8 @@ def test_continuous_time_law_matches_the_fast_sampled_one(tmp_path, runs_1km):
     assert r.tension_n.min() >= 0.0
 
 
-def test_continuous_time_refusals(tmp_path):
+def test_continuous_time_refusals(tmp_path, continuous_design_text):
     with pytest.raises(ConfigurationError, match="cannot model an actuator lag"):
-        load_design(_write(tmp_path, CONTINUOUS.replace("lag_s = 0.0", "lag_s = 2.0")))
+        load_design(_write(tmp_path, continuous_design_text.replace("lag_s = 0.0", "lag_s = 2.0")))
     with pytest.raises(ConfigurationError, match="needs sample_period_s > 0"):
         load_design(_write(tmp_path, GOOD.replace("sample_period_s = 1.0", "sample_period_s = 0.0")))

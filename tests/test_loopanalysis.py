@@ -25,24 +25,6 @@ from tethercontrol.lqr import zoh
 LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
 CASES = ["paper-1km-two", "paper-100km-two"]
 
-CONTINUOUS = """
-law = "lqr-tension"
-sample_period_s = 0.0
-[actuator]
-kind = "tension"
-tension_max_n = 150.0
-lag_s = 0.0
-[parameters]
-max_alpha_rad = 0.02
-max_gamma_rad = 0.02
-max_length_fraction = 0.01
-max_alpha_dtheta = 0.02
-max_gamma_dtheta = 0.02
-max_length_rate_fraction = 0.01
-max_tension_fraction = 0.5
-"""
-
-
 @pytest.fixture(scope="module")
 def laws():
     return {(law, case): bind_design(load_design(law), tc.case(case))
@@ -69,8 +51,8 @@ def _none_if_inf(v):
 # --- margins are python-control's ---------------------------------------------------------------
 
 @pytest.mark.parametrize("case", CASES)
-def test_continuous_margins_equal_control_stability_margins(case):
-    law = bind_design(design_from_dict(tomllib.loads(CONTINUOUS)), tc.case(case))
+def test_continuous_margins_equal_control_stability_margins(case, continuous_design_text):
+    law = bind_design(design_from_dict(tomllib.loads(continuous_design_text)), tc.case(case))
     for L in loop_transfers(law):
         assert L.dt == 0
         m = loop_margin(L, law.scaling.orbital_rate_rad_s)

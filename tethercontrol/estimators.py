@@ -32,8 +32,10 @@ Three updates (``gating.update``):
     at the estimate predicts zero tension with zero slope (nothing divides by its strain).
 ``iterated``
     The iterated EKF: the model is relinearized at the updated estimate up to ``iterations``
-    times, and filterpy's update is given the model about the last iterate. A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile
-of chi-square (1 degree of freedom) is rejected for that update and counted. The joint NIS is
+    times, and filterpy's update is given the model about the last iterate.
+
+A reading whose normalized innovation squared exceeds the ``gate_probability`` quantile of
+chi-square (1 degree of freedom) is rejected for that update and counted. The joint NIS is
 averaged over consecutive blocks of ``divergence_window`` samples; three blocks in a row above the
 99.9 % chi-square bound of a block mean are reported as divergence.
 

@@ -33,13 +33,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     out = Path(args.out)
     lines = ["# tethercontrol: the paper's figures reproduced, and the modal and controller studies", ""]
-    for name in MODULES:
+    for i, name in enumerate(MODULES, 1):
+        print(f"[{i}/{len(MODULES)}] {name} ...", flush=True)
         mod = importlib.import_module(f"analyses.{name}")
         start = time.perf_counter()
         metrics, figures = mod.run()
         paths = write_outputs(out, mod.STEM, figures, mod.note(metrics))
         took = time.perf_counter() - start
-        print(f"{name}: {took:.1f} s -> " + ", ".join(str(p) for p in paths))
+        print(f"[{i}/{len(MODULES)}] {name}: {took:.1f} s -> " + ", ".join(str(p) for p in paths),
+              flush=True)
         title = mod.note(metrics).splitlines()[0].lstrip("# ")
         pngs = ", ".join(f"[{p.name}]({p.name})" for p in paths if p.suffix == ".png")
         lines.append(f"- [{title}]({mod.STEM}.md); figure {pngs}")

@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -224,3 +225,17 @@ def test_the_controller_acts_on_the_estimate():
                     estimator=on, seed=1)
     assert not np.array_equal(a.extra["reel_rate_cmd_1_m_s"], b.extra["reel_rate_cmd_1_m_s"])
     assert np.array_equal(a.alpha_rad[:1], b.alpha_rad[:1])  # the same truth at the start
+
+
+def test_damped_tethers_are_refused_and_older_files_still_load(tmp_path):
+    damped = tc.load_case("paper-1km-two", ["tether.damping_s=0.5"])
+    with pytest.raises(ConfigurationError, match="needs undamped tethers"):
+        tc.simulate(damped, 0.01, estimator="ekf")
+    # a design file from before gating.update and gating.iterations: the linearized EKF
+    text = (resources.files("tethercontrol.controllers") / "ekf.toml").read_text()
+    old = "\n".join(line for line in text.splitlines()
+                    if not line.startswith(("update =", "iterations =")))
+    p = tmp_path / "old.toml"
+    p.write_text(old)
+    d = load_estimator(p)
+    assert d.gating["update"] == "linearized" and d.gating["iterations"] == 1

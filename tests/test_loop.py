@@ -206,3 +206,94 @@ def test_a_controller_returning_nan_stops_the_run():
 
     with pytest.raises(SimulationError, match="expected 2 finite commands"):
         tc.simulate(S1, 0.1, controller=Bad())
+
+
+def _one_tether_gain():
+    # the SI LQR's row for tether 1 alone: tether 2 holds its length (zero reel rate)
+    d = _lqr_si()
+    return control.ss([], [], [], -d.K_si[:1], dt=1.0, inputs=d.plant.state_labels,
+                      outputs=["reel_rate_1_m_s"])
+
+
+@pytest.mark.parametrize("make", [_lqg, _one_tether_gain], ids=["lqg-with-states", "one-tether"])
+def test_compiled_loop_equals_the_python_loop_for_user_controllers(make):
+    a = tc.simulate(S1, 0.3, controller=make())
+    b = tc.simulate(S1, 0.3, controller=make(), loop="python")
+    assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
+    np.testing.assert_allclose(a.state, b.state, rtol=0, atol=1e-9)
+    # the commands: gains (up to 1e3 m/s per unit state) times states equal to 1e-9
+    np.testing.assert_allclose(a.extra["reel_rate_cmd_1_m_s"], b.extra["reel_rate_cmd_1_m_s"],
+                               rtol=1e-7, atol=1e-9)
+    # an uncommanded tether holds its equilibrium command: zero reel rate
+    if make is _one_tether_gain:
+        assert np.all(a.extra["reel_rate_cmd_2_m_s"] == 0.0)
+
+
+def test_a_controller_object_used_twice_starts_afresh():
+    d = _lqg()
+    law = PitchRateLaw()
+    a, b = tc.simulate(S1, 0.2, controller=d), tc.simulate(S1, 0.2, controller=d, loop="python")
+    c = tc.simulate(S1, 0.2, controller=d, loop="python")
+    np.testing.assert_array_equal(b.alpha_rad, c.alpha_rad)  # the LQG's state was reset
+    np.testing.assert_allclose(a.alpha_rad, b.alpha_rad, rtol=0, atol=1e-9)
+    r1, r2 = tc.simulate(S1, 0.1, controller=law), tc.simulate(S1, 0.1, controller=law)
+    np.testing.assert_array_equal(r1.alpha_rad, r2.alpha_rad)
+    assert law.calls == r2.controller["samples"]  # reset() before each run
+
+
+def test_arguments_that_do_not_apply_are_refused():
+    d = _lqr_si()
+    with pytest.raises(ConfigurationError, match="cannot change a designed controller's sample"):
+        tc.simulate(S1, 0.1, controller=d, sample_period_s=7.0)
+    with pytest.raises(ConfigurationError, match="inputs= is for a numpy gain"):
+        tc.simulate(S1, 0.1, controller=_lqg(), inputs="tension")
+    with pytest.raises(ConfigurationError, match="units='nondimensional' is for a numpy gain"):
+        tc.simulate(S1, 0.1, controller=_lqg(), units="nondimensional")
+    with pytest.raises(ConfigurationError, match="disagree"):
+        tc.simulate(S1, 0.1, controller=PitchRateLaw(), sample_period_s=2.0)
+    # a design for another case: its gains and equilibrium are that case's
+    with pytest.raises(ConfigurationError, match="designed for case 'paper-1km-two'"):
+        tc.simulate(tc.case("paper-100km-two"), 0.1, controller=d)
+
+
+def test_user_tension_limit_below_the_rest_tension_is_refused():
+    heavy = tc.load_case("paper-1km-two", ["subsatellite.mass_kg=150000"])  # 316 N at rest
+    K = np.zeros((2, 6))
+    with pytest.raises(ConfigurationError, match="below the 315.8 N"):
+        tc.simulate(heavy, 0.1, controller=K, inputs="tension", sample_period_s=1.0)
+    r = tc.simulate(heavy, 0.01, controller=K, inputs="tension", sample_period_s=1.0,
+                    actuator={"tension_max_n": 400.0})
+    assert r.tension_n.max() > 150.0
+
+
+def test_continuous_controller_refusals():
+    W = S1.orbit.rate_rad_s
+    cont = control.ss([], [], [], [[1.0 / W]], inputs=["alpha_rate_rad_s"],
+                      outputs=["reel_rate_1_m_s"])
+    with pytest.raises(ConfigurationError, match="acceleration limit"):
+        tc.simulate(S1, 0.01, controller=cont)
+    with pytest.raises(ConfigurationError, match="loop='compiled' is for a sampled controller"):
+        tc.simulate(S1, 0.01, controller=cont, loop="compiled",
+                    actuator={"reel_accel_max_m_s2": float("inf")})
+    servo = control.ss([], [], [], [[1.0]], inputs=["unstretched_1_m"],
+                       outputs=["tension_cmd_1_n"])
+    with pytest.raises(ConfigurationError, match="cannot read the reel lengths"):
+        tc.simulate(S1, 0.01, controller=servo)
+
+
+def test_continuous_lti_controller_with_states_matches_a_fine_discretization():
+    # a continuous first-order lag on the SI LQR gain, run inside the right-hand side, against the
+    # same system discretized at 0.2 s (1/40 of the elastic period): nearly the same run
+    d = _lqr_si()
+    K = np.where(np.abs(d.K_si) > 1e-9 * np.abs(d.K_si).max(), d.K_si, 0.0)
+    tau = 2.0  # s
+    lag = control.ss(-np.eye(2) / tau, np.eye(2) / tau, np.eye(2), 0)
+    cont = control.series(control.ss([], [], [], -K), lag)  # u = lag(-K x): two states
+    cont = control.ss(cont.A, cont.B, cont.C, cont.D, inputs=d.plant.state_labels,
+                      outputs=d.plant.input_labels)
+    fast = {"reel_accel_max_m_s2": float("inf")}
+    a = tc.simulate(S1, 0.2, controller=cont, actuator=fast, points_per_orbit=400)
+    b = tc.simulate(S1, 0.2, controller=cont, actuator=fast, sample_period_s=0.2,
+                    points_per_orbit=400)
+    assert a.controller["loop"] == "continuous" and b.controller["loop"] == "compiled"
+    assert np.max(np.abs(a.alpha_rad - b.alpha_rad)) < 0.02 * np.max(np.abs(a.alpha_rad))

@@ -44,3 +44,33 @@ def test_transition_matrix_across_an_event_matches_finite_differences():
     # the mean is the same whether or not the variational equations ride along, to the tolerance
     # (1e-12): the steps differ, as the error norm then includes the transition matrix
     np.testing.assert_allclose(out.y[:8], _flow(PROB.y0, T).y, rtol=0, atol=1e-10)
+
+
+def test_the_filters_transition_matrix_is_the_spherical_flows():
+    # what Estimator.predict hands filterpy as F: S(end) Phi_c T(start), against central
+    # differences of the flow in the filter's own coordinates (alpha, gamma, l and rates), across
+    # the first slack event at 1 km
+    from tethercontrol.designfiles import load_estimator
+    from tethercontrol.estimators import Estimator
+    from tethercontrol.sensors import TensionSensors
+
+    d = load_estimator("ekf")
+    est = Estimator(d, PROB, False, TensionSensors(d, PROB.scaling, 2, np.random.default_rng(0)),
+                    PROB.y0[:6])
+    T = 0.02
+    q0 = est.to_spherical(PROB.y0[:6])
+    est.ekf.x = q0.copy()
+
+    def flow(q):
+        return est.to_spherical(_flow(np.concatenate([est.to_cartesian(q), PROB.y0[6:]]), T).y[:6])
+
+    out = _flow(np.concatenate([est.to_cartesian(q0), PROB.y0[6:], np.eye(6).ravel()]), T, var=True)
+    assert out.ev_theta.size == 1
+    est.predict(est.to_cartesian(q0), out.y[:6], out.y[8:].reshape(6, 6), T)
+    fd = np.zeros((6, 6))
+    for k in range(6):
+        dq = np.zeros(6)
+        dq[k] = 1e-8
+        fd[:, k] = (flow(q0 + dq) - flow(q0 - dq)) / 2e-8
+    assert np.max(np.abs(est.ekf.F - fd)) <= 2e-6 * np.max(np.abs(fd))
+    np.testing.assert_allclose(est.ekf.x, flow(q0), rtol=0, atol=1e-10)

@@ -53,8 +53,8 @@ An estimator design (``controllers/ekf.toml``)::
     [gating]
     gate_probability = 0.9999
     divergence_window = 60
-    update = "censored"            # or "linearized" (filterpy's update), "iterated" (IEKF)
-    iterations = 5                 # relinearizations of the iterated update
+    update = "censored"            # or "linearized" (filterpy's update, the default), "iterated"
+    iterations = 5                 # relinearizations of the iterated update (default 1)
 """
 
 from __future__ import annotations
@@ -237,6 +237,8 @@ _SECTIONS = {
 STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
 #: measurement updates: linearized (filterpy's), iterated (IEKF), censored (Tobit, elastic tethers)
 UPDATES = ("linearized", "iterated", "censored")
+#: estimator keys that may be left out, and their values then (files written before they existed)
+_OPTIONAL = {"gating": {"update": "linearized", "iterations": 1}}
 
 
 @dataclass(frozen=True)
@@ -286,6 +288,7 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
         for key in table:
             if key not in keys:
                 raise ConfigurationError(f"unknown key {sec}.{key}; allowed: {', '.join(keys)}")
+        table = {**_OPTIONAL.get(sec, {}), **table}
         missing = [k for k in keys if k not in table]
         if missing:
             raise ConfigurationError(f"estimator {name!r} needs {sec}.{', '.join(missing)}")

@@ -126,6 +126,11 @@ class Estimator:
         self.spherical = design.state.startswith("spherical")
         self.bias_states = design.state.endswith("+bias")
         self.nx = 6 + (self.n if self.bias_states else 0)
+        if np.any(prob.eta > 0):
+            raise ConfigurationError(
+                f"estimator {design.name!r} needs undamped tethers (tether.damping_s = 0): with "
+                "damping a slack tether's tension switches on with a jump when it turns taut, and "
+                "neither the transition matrix nor the censored tension model accounts for it yet")
         if tension_mode and not design.sensors["encoders"]:
             raise ConfigurationError(
                 f"estimator {design.name!r}: with tension servos a tension reading is the commanded "

@@ -95,8 +95,10 @@ class LinearController:
     switches = 0
     switch_state = 0
 
-    def __init__(self, kind, period, A, B, C, D, M, s_eq, u_eq, split=False, name="linear"):
+    def __init__(self, kind, period, A, B, C, D, M, s_eq, u_eq, split=False, name="linear",
+                 system=None):
         self.kind = kind
+        self.system = system  # the case it was designed for (its equilibrium and scaling), if known
         self.period = float(period)
         self.name = name
         arrays = [np.ascontiguousarray(np.asarray(v, float)) for v in (A, B, C, D, M, s_eq, u_eq)]

@@ -87,9 +87,20 @@ def assemble_controller(controller, system: System, *, inputs=None, units="si", 
         info = {"name": design.name, "law": design.law, "actuator": design.actuator.kind,
                 "sample_period_s": design.sample_period_s}
         return law.controller, actuator_part(design.actuator, system.n_tethers, system.scaling), info
+    _check_arguments(controller, inputs, units, sample_period_s)
     part, info = _user_part(controller, system, inputs, units, sample_period_s)
+    owner = getattr(part, "system", None)
+    if owner is not None and owner != system:
+        raise ConfigurationError(f"the controller was designed for case {owner.name!r}, not for "
+                                 f"{system.name!r} (its gains and equilibrium are that case's)")
     period_s = system.scaling.time_s(part.period)
     act = _actuator_design(part.kind, actuator)
+    if part.kind == "tension":
+        need = float(np.max(equilibrium(system, "taut").tensions_n))
+        if need > act.tension_max_n:
+            raise ConfigurationError(
+                f"actuator tension_max_n = {act.tension_max_n:g} N is below the {need:.4g} N that "
+                f"{system.name!r} needs at rest; pass actuator={{'tension_max_n': ...}}")
     if part.period == 0.0 and (act.lag_s > 0 or math.isfinite(act.reel_accel_max_m_s2)):
         raise ConfigurationError(
             "a continuous-time controller cannot model an actuator lag or an acceleration limit: "
@@ -97,6 +108,25 @@ def assemble_controller(controller, system: System, *, inputs=None, units="si", 
             "sample_period_s")
     info = {**info, "actuator": part.kind, "sample_period_s": period_s}
     return part, actuator_part(act, system.n_tethers, system.scaling), info
+
+
+def _check_arguments(controller, inputs, units, sample_period_s):
+    """Refuse the arguments that do not apply to this kind of controller (never ignore them)."""
+    gain = isinstance(controller, np.ndarray)
+    if inputs is not None and not gain:
+        raise ConfigurationError("inputs= is for a numpy gain; this controller names its own inputs")
+    if units != "si" and not gain:
+        raise ConfigurationError(f"units={units!r} is for a numpy gain; other controllers speak SI "
+                                 "(their labels are those of linearize(..., units='si'))")
+    fixed = isinstance(controller, LQRDesign | LinearController | OnOffController | UserController)
+    if sample_period_s is not None and fixed:
+        raise ConfigurationError("sample_period_s= cannot change a designed controller's sample "
+                                 "period; design it at the period you want")
+    own = getattr(controller, "sample_period_s", None) if not fixed and not gain else None
+    if sample_period_s is not None and own is not None and not isinstance(own, bool) \
+            and own != sample_period_s:
+        raise ConfigurationError(f"the controller object's sample_period_s = {own!r} and "
+                                 f"sample_period_s={sample_period_s!r} disagree; give one")
 
 
 def _user_part(controller, system, inputs, units, sample_period_s):
@@ -183,7 +213,7 @@ def _lti_part(sys, system, period_s):
         period = 0.0
         A, Bm = sc.per_theta(A), sc.per_theta(B)
     return LinearController(kind, period, A, Bm, Sel @ C, Sel @ D, M, equilibrium_signals(eq), u_eq,
-                            name=ss.name or "lti")
+                            name=ss.name or "lti", system=system)
 
 
 def as_statespace(sys):

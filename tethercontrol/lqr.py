@@ -222,7 +222,7 @@ def gain_controller(K, eq, inputs, period, name="gain", split=False):
     u_eq = np.array([sc.force(t) for t in eq.tensions_n]) if inputs == "tension" else np.zeros(n)
     return LinearController(inputs, period, np.zeros((0, 0)), np.zeros((0, nx)), np.zeros((n, 0)),
                             -np.asarray(K, float), np.eye(nx, s_eq.size), s_eq, u_eq, split=split,
-                            name=name)
+                            name=name, system=eq.system)
 
 
 def equilibrium_signals(eq: Equilibrium) -> np.ndarray:

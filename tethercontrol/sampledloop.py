@@ -337,6 +337,10 @@ def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None
     if np.any(reads >= 6 + n):
         raise ConfigurationError("a continuous-time controller cannot read the tensions (its "
                                  "commands set them within the same instant); sample it instead")
+    if kind == "tension" and np.any(reads >= 6):
+        raise ConfigurationError("a continuous-time controller on tension servos cannot read the "
+                                 "reel lengths (unstretched_J_m: the servo's own state); sample it "
+                                 "instead")
     nan = np.full(n, np.nan)
 
     def evaluate(t, yy):

@@ -205,6 +205,9 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
     linear = ctrl is not None and ctrl.linear_form() is not None
     if loop == "compiled" and (not linear or est is not None):
         raise ConfigurationError("loop='compiled' needs a linear controller and no estimator")
+    if loop != "auto" and ctrl is not None and ctrl.period == 0.0:
+        raise ConfigurationError(f"loop={loop!r} is for a sampled controller; a continuous-time one "
+                                 "runs inside the right-hand side on solve_ivp (leave loop='auto')")
     start = time.perf_counter()
     if ctrl is not None and ctrl.period == 0.0:
         if est is not None:

@@ -7,10 +7,14 @@ With ``y = [r, v, l0]`` and the position-velocity part ``x = [r, v]``, the trans
 there, here for one state and compiled); :func:`state_derivative_var` is the right-hand side of the
 model extended by the 36 entries of ``Phi`` (row-major after the model's own ``6 + N``).
 
-Across a slack/taut transition the right-hand side is continuous (the tension goes to zero with
-the strain) while its Jacobian jumps, so the saltation matrix at the event is the identity: the
-integrator, which locates every transition and restarts there, integrates ``Phi`` exactly across
-it. The tests compare ``Phi`` with finite differences of the flow across an event.
+For undamped tethers the right-hand side is continuous across a slack/taut transition (the tension
+goes to zero with the strain) while its Jacobian jumps, so the saltation matrix at the event is
+the identity: the integrator, which locates every transition and restarts there, integrates
+``Phi`` exactly across it (the tests compare ``Phi`` with finite differences of the flow across an
+event). With Kelvin-Voigt damping (``eta > 0``) a tether turning taut switches on the tension
+``delta eta eps'`` at once, the right-hand side jumps, and ``Phi`` would need the saltation matrix
+``I + (f+ - f-) grad(g)^T / (grad(g) . f-)`` there, which is not applied: the estimator, its one
+user, refuses damped tethers.
 """
 
 from __future__ import annotations

@@ -120,15 +120,31 @@ def _combine(y, h, K, coeffs, s, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act, var):
+def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
+    """One DOP853 step of the model (the hot path: the right-hand side called directly, so that
+    it is inlined into the stages)."""
     n = y.size
     for i in range(n):
         K[0, i] = f[i]
     for s in range(1, _NS):
         _combine(y, h, K, _A[s], s, ytmp)
-        _rhs(var, t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
     _combine(y, h, K, _B, _NS, ynew)
-    _rhs(var, t + h, ynew, K[_NS], P, delta, eta, kreel, act)
+    state_derivative(t + h, ynew, K[_NS], P, delta, eta, kreel, act)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
+    """:func:`_rk_step` with the variational equations (a copy: a run-time choice of right-hand
+    side inside the stages costs the plain model about twice its time, measured)."""
+    n = y.size
+    for i in range(n):
+        K[0, i] = f[i]
+    for s in range(1, _NS):
+        _combine(y, h, K, _A[s], s, ytmp)
+        state_derivative_var(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+    _combine(y, h, K, _B, _NS, ynew)
+    state_derivative_var(t + h, ynew, K[_NS], P, delta, eta, kreel, act)
 
 
 @njit(cache=True, error_model="numpy")
@@ -284,7 +300,10 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                 t_new = t1
             h = t_new - t
             h_abs = h
-            _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act, var)
+            if var:
+                _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act)
+            else:
+                _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act)
             nfev += _NS
             err = _error_norm(K, h, y, ynew, rtol, atol)
             if err < 1.0:

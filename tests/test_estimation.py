@@ -193,7 +193,10 @@ def test_bad_estimator_files_are_refused(tmp_path, old, new, fragment):
 def test_cli_montecarlo_and_bad_input(tmp_path, capsys):
     assert main(["montecarlo", "paper-100km-two", "--runs", "2", "--orbits", "0.05", "--workers",
                  "1", "--out", str(tmp_path)]) == 0
-    assert "average NEES" in capsys.readouterr().out
+    out = capsys.readouterr()
+    assert "average NEES" in out.out
+    # off a terminal, a line per completed run
+    assert out.err.splitlines() == ["montecarlo: 1/2 runs done", "montecarlo: 2/2 runs done"]
     data = json.loads((tmp_path / "montecarlo.json").read_text())
     assert data["runs"] == 2 and "bounds_95" in data["nees"]
     assert (tmp_path / "montecarlo.png").exists()
@@ -239,3 +242,10 @@ def test_damped_tethers_are_refused_and_older_files_still_load(tmp_path):
     p.write_text(old)
     d = load_estimator(p)
     assert d.gating["update"] == "linearized" and d.gating["iterations"] == 1
+
+
+def test_monte_carlo_reports_each_completed_run_on_a_pool():
+    seen = []
+    run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02, workers=2,
+                   progress=seen.append)
+    assert seen == [1 / 3, 2 / 3, 1.0]

@@ -48,6 +48,13 @@ class _Progress:
             sys.stderr.write("\n")
 
 
+def _print_runs(runs):
+    """Off a terminal: a line per completed run (as a log reads it), instead of a bar."""
+    def report(fraction):
+        print(f"montecarlo: {round(fraction * runs)}/{runs} runs done", file=sys.stderr, flush=True)
+    return report
+
+
 def _positive_float(text: str) -> float:
     try:
         v = float(text)
@@ -195,9 +202,12 @@ def _cmd_montecarlo(args) -> int:
         raise ConfigurationError(f"--workers must be >= 1, got {args.workers}")
     if args.seed < 0:
         raise ConfigurationError(f"--seed must be >= 0, got {args.seed}")
+    show = sys.stderr.isatty()
+    bar = _Progress(show, f"montecarlo {args.runs} runs")
     summary, _ = run_montecarlo(args.case, args.controller, args.estimator, runs=args.runs,
                                 orbits=args.orbits, seed=args.seed, workers=args.workers,
-                                scheduler=args.scheduler, overrides=args.set)
+                                scheduler=args.scheduler, overrides=args.set,
+                                progress=bar if show else _print_runs(args.runs))
     name = f"montecarlo-{Path(args.case).stem}-{args.controller or 'open'}-{args.estimator}"
     out = Path(args.out) if args.out else Path("out") / name
     out.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,7 @@ are (95 % expected); ``nees_pitch`` is the same for (alpha, alpha') alone.
 from __future__ import annotations
 
 import math
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
 from scipy.stats import chi2
@@ -77,7 +77,7 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
 
 
 def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, seed=0,
-                   workers=None, scheduler=None, overrides=()):
+                   workers=None, scheduler=None, overrides=(), progress=None):
     """Run ``runs`` seeded closed-loop runs and summarize their consistency.
 
     Parameters
@@ -97,6 +97,8 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
     scheduler : str or None
         Address of a Dask distributed scheduler (``tcp://host:8786``), or a
         ``distributed.Client``; then the runs go there instead.
+    progress : callable or None
+        Called with the fraction of completed runs after each run completes.
 
     Returns
     -------
@@ -117,6 +119,16 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
 
         bind_design(load_design(controller), system)
     args = [(case, tuple(overrides), controller, estimator, orbits, seed, i, runs) for i in range(runs)]
+    results, executor = _execute(args, workers, scheduler, progress or (lambda fraction: None))
+    results = sorted(results, key=lambda d: d["index"])
+    return summarize(results, case, controller, estimator, orbits, seed, executor), results
+
+
+def _execute(args, workers, scheduler, progress):
+    """Run ``run_one`` on every argument tuple (here, on a process pool or on Dask), reporting
+    each completed run; returns the results (in completion order) and a description."""
+    n = len(args)
+    results = []
     if scheduler is not None:
         try:
             from distributed import Client
@@ -125,21 +137,28 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
         own = not isinstance(scheduler, Client)
         client = Client(scheduler) if own else scheduler
         try:
+            from distributed import as_completed as dask_completed
+
             futures = client.map(run_one, *zip(*args, strict=True), pure=False)
-            results = client.gather(futures)
+            for fut in dask_completed(futures):
+                results.append(fut.result())
+                progress(len(results) / n)
             executor = f"dask ({client.scheduler.address})"
         finally:
             if own:
                 client.close()
     elif workers == 1:
-        results = [run_one(*a) for a in args]
+        for a in args:
+            results.append(run_one(*a))
+            progress(len(results) / n)
         executor = "this process"
     else:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            results = list(pool.map(run_one, *zip(*args, strict=True)))
+            for fut in as_completed([pool.submit(run_one, *a) for a in args]):
+                results.append(fut.result())
+                progress(len(results) / n)
         executor = f"{workers or 'all'} local processes"
-    results = sorted(results, key=lambda d: d["index"])
-    return summarize(results, case, controller, estimator, orbits, seed, executor), results
+    return results, executor
 
 
 def summarize(results, case, controller, estimator, orbits, seed, executor):

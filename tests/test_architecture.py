@@ -25,7 +25,7 @@ PACKAGE = Path(tc.__file__).parent
 #: (the shape of python-control's ``TimeResponseData.plot``) needs no upward import.
 LAYERS = [
     ("core", ["errors", "dop853", "kinematics", "dynamics", "variational", "integrator", "jacobians",
-              "loopcore", "spherical"]),
+              "coordinates", "loopcore", "spherical"]),
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["plotting", "results", "runner"]),
     ("loop parts", ["feedback", "actuators", "sensors", "estimators", "sampledloop"]),

@@ -54,45 +54,16 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.special import log_ndtr
 from scipy.stats import chi2
 
-from . import dynamics, kinematics
+from . import dynamics
+from .coordinates import (
+    cartesian_jacobian,
+    cartesian_state,
+    spherical_jacobian,
+    spherical_state,
+    unclipped_tensions,
+)
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians
-
-
-def cartesian_jacobian(q):
-    """d(x, y, z, x', y', z')/d(alpha, gamma, l, alpha', gamma', l') (exact, from the kinematics).
-
-    ``r = l u(alpha, gamma)`` gives the position block ``J``; ``v = J q'`` gives ``J`` again for
-    the rates and the derivative of ``J q'`` with respect to the angles and length.
-    """
-    a, g, ell, da, dg, dl = q
-    sa, ca, sg, cg = math.sin(a), math.cos(a), math.sin(g), math.cos(g)
-    J = np.array([
-        [0.0, ell * cg, sg],
-        [ell * sa * cg, ell * ca * sg, -ca * cg],
-        [-ell * ca * cg, ell * sa * sg, -sa * cg],
-    ])
-    dv = np.array([
-        [0.0, dl * cg - ell * sg * dg, cg * dg],
-        [dl * sa * cg + ell * ca * cg * da - ell * sa * sg * dg,
-         dl * ca * sg - ell * sa * sg * da + ell * ca * cg * dg,
-         sa * cg * da + ca * sg * dg],
-        [-dl * ca * cg + ell * sa * cg * da + ell * ca * sg * dg,
-         dl * sa * sg + ell * ca * sg * da + ell * sa * cg * dg,
-         -ca * cg * da + sa * sg * dg],
-    ])
-    T = np.zeros((6, 6))
-    T[:3, :3] = J
-    T[3:, :3] = dv
-    T[3:, 3:] = J
-    return T
-
-
-def spherical_jacobian(y6):
-    """d(alpha, gamma, l, alpha', gamma', l')/d(Cartesian state): the inverse of
-    :func:`cartesian_jacobian` at the state's own angles."""
-    q = kinematics.angles(y6[:3], y6[3:6])
-    return np.linalg.inv(cartesian_jacobian([float(v) for v in q]))
 
 
 class TetherEKF(ExtendedKalmanFilter):
@@ -145,7 +116,7 @@ class Estimator:
         # initial estimate: the truth moved by the design's initial error (in alpha, alpha')
         ini = design.initial
         if estimate0 is None:
-            q = np.array([float(v) for v in kinematics.angles(x0_true6[:3], x0_true6[3:6])])
+            q = spherical_state(np.asarray(x0_true6, float))
             q[0] += ini["alpha_error_rad"]
             q[3] += ini["alpha_dtheta_error"]
         else:
@@ -174,13 +145,11 @@ class Estimator:
 
     @staticmethod
     def to_cartesian(q):
-        pos = kinematics.position(q[0], q[1], q[2])
-        vel = kinematics.velocity(q[0], q[1], q[2], q[3], q[4], q[5])
-        return np.concatenate([pos, vel])
+        return cartesian_state(np.asarray(q, float))
 
     @staticmethod
     def to_spherical(y6):
-        return np.array([float(v) for v in kinematics.angles(y6[:3], y6[3:6])])
+        return spherical_state(np.ascontiguousarray(y6[:6], dtype=float))
 
     def cartesian(self, x):
         """The Cartesian position and velocity of a filter state."""
@@ -192,11 +161,11 @@ class Estimator:
 
     def _T(self, x):
         """d(Cartesian)/d(filter state) (identity for the Cartesian filter)."""
-        return cartesian_jacobian(x[:6]) if self.spherical else np.eye(6)
+        return cartesian_jacobian(np.ascontiguousarray(x[:6])) if self.spherical else np.eye(6)
 
     def _S(self, y6):
         """d(filter state)/d(Cartesian) at a Cartesian state."""
-        return spherical_jacobian(y6) if self.spherical else np.eye(6)
+        return spherical_jacobian(np.ascontiguousarray(y6[:6])) if self.spherical else np.eye(6)
 
     def initial_covariance(self, q):
         """P0 from 1-sigma values of (alpha, gamma, l, rates) (mapped for the Cartesian filter)."""
@@ -284,14 +253,9 @@ class Estimator:
         (negative when slack), and its slope with respect to the filter state."""
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        _, _, Ct, _ = branch_jacobians(y, (True,) * self.n, P.P, P.delta, P.eta, P.kreel,
-                                       self._reel_rate(theta, act))
-        s = np.empty(self.n)
-        for j in range(self.n):
-            eps, epsdot, *_ = dynamics.tether_strain(theta, y, j, P.P, P.eta, P.kreel, act)
-            s[j] = P.delta[j] * (eps + P.eta[j] * epsdot)
+        s, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.kreel, act)
         Hs = np.zeros((self.n, self.nx))
-        Hs[:, :6] = Ct[:, :6] @ self._T(x)
+        Hs[:, :6] = Ct @ self._T(x)
         return s, Hs
 
     def update_censored(self, z, theta, l0, act):
@@ -421,7 +385,7 @@ class Estimator:
             e = self.error(y_true6)[[0, 3]]
             C = self.ekf.P[np.ix_([0, 3], [0, 3])]
         else:
-            S = spherical_jacobian(self.ekf.x[:6])
+            S = spherical_jacobian(np.ascontiguousarray(self.ekf.x[:6]))
             C = (S @ self.ekf.P[:6, :6] @ S.T)[np.ix_([0, 3], [0, 3])]
             q_t = self.to_spherical(y_true6)
             q_h = self.to_spherical(self.ekf.x[:6])
@@ -434,8 +398,8 @@ class Estimator:
         if self.spherical:
             P = self.ekf.P
             return float(x[0]), float(x[3]), math.sqrt(max(P[0, 0], 0.0)), math.sqrt(max(P[3, 3], 0.0))
-        a, g, ell, da, dg, dl = kinematics.angles(x[:3], x[3:6])
-        J = spherical_jacobian(x)
+        a, g, ell, da, dg, dl = spherical_state(np.ascontiguousarray(x))
+        J = spherical_jacobian(np.ascontiguousarray(x))
         C = J @ self.ekf.P[:6, :6] @ J.T
         return float(a), float(da), math.sqrt(max(C[0, 0], 0.0)), math.sqrt(max(C[3, 3], 0.0))
 

@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from . import dynamics
+from .coordinates import spherical_state
 from .integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
 
 KIND_TENSION = 0
@@ -45,18 +46,10 @@ def signal_vector(theta, y, lam, servo, P, delta, out):
     """The signal vector of :mod:`tethercontrol.signals` at state ``y`` with tensions ``lam``,
     into ``out``. ``servo``: the tethers hang on tension servos (reel lengths from the tension)."""
     n = P.shape[0]
+    q = spherical_state(y[:6])
+    for i in range(6):
+        out[i] = q[i]
     x, yy, z = y[0], y[1], y[2]
-    vx, vy, vz = y[3], y[4], y[5]
-    rho2 = yy * yy + z * z
-    rho = math.sqrt(rho2)
-    ell = math.sqrt(rho2 + x * x)
-    out[0] = math.atan2(-z, -yy)
-    out[1] = math.atan2(x, rho)
-    out[2] = ell
-    out[3] = (yy * vz - z * vy) / rho2
-    rho_rate = (yy * vy + z * vz) / rho
-    out[4] = (vx * rho - x * rho_rate) / (ell * ell)
-    out[5] = (x * vx + yy * vy + z * vz) / ell
     for j in range(n):
         if servo:
             dx, dy, dz = x - P[j, 0], yy - P[j, 1], z - P[j, 2]

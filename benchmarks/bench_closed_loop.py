@@ -10,7 +10,8 @@ uncontrolled 4-orbit run, measured in one process. Three runs of the same case, 
 * reference: the same with ``loop="python"`` (Python at every sample, as before issue 8).
 
 Each is warmed up once (numba's compilation is cached across processes) and timed as the best of
-``--repeat`` runs. The printed ratios are project / baseline and reference / project; the largest
+``--repeat`` runs (the open loop, about 20 ms, as the best of at least 30: its spread on this
+machine is larger than that of the longer runs). The printed ratios are project / baseline and reference / project; the largest
 pitch difference between the compiled and the Python loop shows they compute the same run.
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_closed_loop.py``.
@@ -42,7 +43,7 @@ def main(argv=None):
 
     for kw in ({}, {"controller": args.controller}, {"controller": args.controller, "loop": "python"}):
         run(**kw)  # warm-up: numba cache load, equilibrium and design
-    t_open, _ = best_of(args.repeat, run)
+    t_open, _ = best_of(max(30, args.repeat), run)  # 20 ms: its spread needs more repeats
     t_comp, r_comp = best_of(args.repeat, lambda: run(controller=args.controller))
     t_py, r_py = best_of(max(1, args.repeat // 2), lambda: run(controller=args.controller,
                                                                loop="python"))

@@ -188,10 +188,12 @@ def test_actuator_argument_sets_the_limits():
     (dict(controller=np.zeros((2, 7)), inputs="reel-rate", sample_period_s=1.0), "shape (2, 8)"),
     (dict(controller=np.zeros((2, 8)), inputs="reel-rate"), "needs sample_period_s"),
     (dict(controller="lqr-tension", actuator={"tension_max_n": 5.0}), "brings its own"),
+    (dict(controller="lqr-tension", units="nondimensional"), "brings its own"),
     (dict(controller=np.zeros((2, 6)), inputs="tension", sample_period_s=1.0,
           actuator={"reel_rate_max_m_s": 1.0}), "unknown key actuator.reel_rate_max_m_s"),
     (dict(controller=object()), "controller must be"),
     (dict(loop="fast"), "loop must be one of"),
+    (dict(units="nondimensional"), "need a controller"),
     (dict(controller="onoff", loop="compiled"), "needs a linear controller"),
 ])
 def test_bad_controllers_are_refused(kw, fragment):

@@ -79,9 +79,11 @@ def assemble_controller(controller, system: System, *, inputs=None, units="si", 
             raise ConfigurationError("actuator= and inputs= need a controller")
         return None, None, None
     if isinstance(controller, Design) or isinstance(controller, str) or hasattr(controller, "__fspath__"):
-        if actuator is not None or inputs is not None or sample_period_s is not None:
+        if actuator is not None or inputs is not None or sample_period_s is not None \
+                or units != "si":
             raise ConfigurationError("a design file brings its own actuator and sample period; "
-                                     "actuator=, inputs= and sample_period_s= are for user controllers")
+                                     "actuator=, inputs=, units= and sample_period_s= are for "
+                                     "user controllers")
         design = controller if isinstance(controller, Design) else load_design(controller)
         law = bind_design(design, system)
         info = {"name": design.name, "law": design.law, "actuator": design.actuator.kind,

@@ -151,8 +151,8 @@ def simulate(
                             max_steps, progress, loop,
                             dict(inputs=inputs, units=units, actuator=actuator,
                                  sample_period_s=sample_period_s))
-    if any(v is not None for v in (inputs, actuator, sample_period_s)):
-        raise ConfigurationError("inputs=, actuator= and sample_period_s= need a controller")
+    if any(v is not None for v in (inputs, actuator, sample_period_s)) or units != "si":
+        raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     if system.reel.program == "function":
         if method == "compiled":
             raise ConfigurationError(

@@ -11,8 +11,9 @@ uncontrolled 4-orbit run, measured in one process. Three runs of the same case, 
 
 Each is warmed up once (numba's compilation is cached across processes) and timed as the best of
 ``--repeat`` runs (the open loop, about 20 ms, as the best of at least 30: its spread on this
-machine is larger than that of the longer runs). The printed ratios are project / baseline and reference / project; the largest
-pitch difference between the compiled and the Python loop shows they compute the same run.
+machine is larger than that of the longer runs). The printed ratios are project / baseline and
+reference / project; the largest pitch difference between the compiled and the Python loop shows
+they compute the same run.
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_closed_loop.py``.
 """

@@ -54,14 +54,13 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from . import kinematics
 from .actuators import Reel, TensionServo
 from .controllability import controllable_part
 from .designfiles import Design
 from .errors import ConfigurationError
 from .feedback import OnOffController
 from .linearization import linearize
-from .lqr import design_lqr, gain_controller, zoh
+from .lqr import design_lqr, equilibrium_signals, gain_controller, zoh
 from .parameters import System
 from .statics import Equilibrium, equilibrium
 
@@ -201,10 +200,10 @@ def bind_design(design: Design, system: System) -> Law:
     if not eq.exists:
         raise ConfigurationError(f"case {system.name!r} has no taut equilibrium to control "
                                  f"about: {eq.reason}")
-    sc = system.scaling
-    a, g, ell = kinematics.angles(eq.state[:3])
-    law = Law(design, system, eq, np.concatenate([[a, g, ell, 0.0, 0.0, 0.0], eq.state[6:]]),
-              np.array([sc.force(t) for t in eq.tensions_n]), sc.theta(design.sample_period_s))
+    s_eq = equilibrium_signals(eq)  # [x_eq (6 + N), tensions (N)]
+    n = system.n_tethers
+    law = Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
+              system.scaling.theta(design.sample_period_s))
     _BUILDERS[design.law](law)
     if design.actuator.kind == "tension":
         need = (float(np.sum(eq.tensions_n)) if design.law == "onoff"

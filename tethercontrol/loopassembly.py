@@ -36,7 +36,7 @@ from .errors import ConfigurationError
 from .feedback import LinearController, OnOffController, UserController
 from .laws import actuator_part, bind_design
 from .linearization import linearize
-from .lqr import LQRDesign, equilibrium_signals, gain_controller
+from .lqr import LQRDesign, equilibrium_commands, equilibrium_signals, gain_controller
 from .parameters import System
 from .statics import equilibrium
 
@@ -207,7 +207,7 @@ def _lti_part(sys, system, period_s):
     Sel = np.zeros((n, out_idx.size))
     Sel[out_idx, np.arange(out_idx.size)] = 1.0 / u_scale
     eq = equilibrium(system, "taut")
-    u_eq = np.array([sc.force(t) for t in eq.tensions_n]) if kind == "tension" else np.zeros(n)
+    u_eq = equilibrium_commands(eq, kind)
     if dt:
         period = sc.theta(dt)
         Bm = B
@@ -262,7 +262,7 @@ def _object_part(obj, system, period_s):
     in_idx = signals.signal_index(list(obj.inputs), n)
     kind, out_idx = signals.command_index(list(obj.outputs), n)
     eq = equilibrium(system, "taut")
-    u_eq = np.array([sc.force(t) for t in eq.tensions_n]) if kind == "tension" else np.zeros(n)
+    u_eq = equilibrium_commands(eq, kind)
     return UserController(obj, kind, sc.theta(period_s), sc, in_idx,
                           signals.signal_scales(sc, n)[in_idx], out_idx,
                           signals.command_scale(sc, kind), u_eq,

@@ -216,13 +216,12 @@ def gain_controller(K, eq, inputs, period, name="gain", split=False):
     """The loop part of ``u = u_eq - K (x - x_eq)`` with a nondimensional gain ``K`` on the first
     ``K.shape[1]`` entries of the signal vector (the linear model's states)."""
     n = len(eq.tensions_n)
-    sc = eq.system.scaling
     s_eq = equilibrium_signals(eq)
     nx = K.shape[1]
-    u_eq = np.array([sc.force(t) for t in eq.tensions_n]) if inputs == "tension" else np.zeros(n)
     return LinearController(inputs, period, np.zeros((0, 0)), np.zeros((0, nx)), np.zeros((n, 0)),
-                            -np.asarray(K, float), np.eye(nx, s_eq.size), s_eq, u_eq, split=split,
-                            name=name, system=eq.system)
+                            -np.asarray(K, float), np.eye(nx, s_eq.size), s_eq,
+                            equilibrium_commands(eq, inputs), split=split, name=name,
+                            system=eq.system)
 
 
 def equilibrium_signals(eq: Equilibrium) -> np.ndarray:
@@ -231,3 +230,11 @@ def equilibrium_signals(eq: Equilibrium) -> np.ndarray:
     a, g, ell = kinematics.angles(eq.state[:3])
     lam = [sc.force(t) for t in eq.tensions_n]
     return np.concatenate([[a, g, ell, 0.0, 0.0, 0.0], eq.state[6:], lam])
+
+
+def equilibrium_commands(eq: Equilibrium, kind: str) -> np.ndarray:
+    """The commands that hold an equilibrium, nondimensional: its tensions for tension servos,
+    zero reel rates for reels."""
+    if kind == "tension":
+        return np.array([eq.system.scaling.force(t) for t in eq.tensions_n])
+    return np.zeros(len(eq.tensions_n))

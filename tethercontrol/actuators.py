@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from . import dynamics
+from . import dynamics, loopcore
 
 
 class TensionServo:
@@ -68,41 +68,15 @@ class TensionServo:
 
 
 def reel_segments(t0, t1, u_cur, u_cmd, a_max):
-    """Split ``[t0, t1]`` where each tether's ramp towards ``u_cmd`` ends.
+    """Split ``[t0, t1]`` where each tether's ramp towards ``u_cmd`` ends
+    (:func:`tethercontrol.loopcore.reel_ramp`, the compiled loop's own).
 
     Returns ``[(a, b, (u_at_a, slope))]`` with per-tether arrays, and the rates at ``t1``.
     """
-    n = u_cur.size
-    delta = u_cmd - u_cur
-    reach = np.where(np.isfinite(a_max) & (a_max > 0), np.abs(delta) / a_max, 0.0)
-    cuts = sorted({t0, t1, *[t0 + r for r in reach if 0.0 < r < t1 - t0]})
-    segs = []
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        u_a = np.empty(n)
-        slope = np.zeros(n)
-        mid = 0.5 * (a + b) - t0  # decide at the midpoint: a cut lies exactly on a ramp's end
-        for j in range(n):
-            if reach[j] > mid:  # ramping throughout this segment
-                s = math.copysign(a_max[j], delta[j])
-                u_a[j] = u_cur[j] + s * (a - t0)
-                slope[j] = s
-            else:
-                u_a[j] = u_cmd[j]
-        segs.append((a, b, (u_a, slope)))
-    u_end = np.where(reach >= t1 - t0, u_cur + np.sign(delta) * a_max * (t1 - t0), u_cmd)
+    cuts, u_a, slope, u_end = loopcore.reel_ramp(float(t0), float(t1), np.asarray(u_cur, float),
+                                                 np.asarray(u_cmd, float), np.asarray(a_max, float))
+    segs = [(cuts[q], cuts[q + 1], (u_a[q], slope[q])) for q in range(cuts.size - 1)]
     return segs, u_end
-
-
-def reel_travel(u0, slope, dt):
-    """Reel travel ``|dL0|`` over a segment with rate ``u0 + slope s``, ``0 <= s <= dt``: split
-    where the rate crosses zero."""
-    out = np.abs(u0 * dt + 0.5 * slope * dt * dt)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s0 = np.where(slope != 0, -u0 / slope, -1.0)
-    cross = (s0 > 0) & (s0 < dt)
-    part1 = np.abs(u0 * s0 + 0.5 * slope * s0 * s0)
-    part2 = np.abs(0.5 * slope * (dt - s0) ** 2)
-    return np.where(cross, part1 + part2, out)
 
 
 class Reel:
@@ -132,7 +106,8 @@ class Reel:
         act[:, dynamics.U_REF] = u_a + slope * (a - seg0)
         act[:, dynamics.U_SLOPE] = slope
         act[:, dynamics.THETA_REF] = a
-        self.travel += reel_travel(act[:, dynamics.U_REF], slope, b - a)
+        for j in range(self.n):
+            self.travel[j] += loopcore.reel_travel(act[j, dynamics.U_REF], slope[j], b - a)
 
     def delivered(self, theta, lam, act):
         return act[:, dynamics.U_REF] + act[:, dynamics.U_SLOPE] * (

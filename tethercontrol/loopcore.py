@@ -104,8 +104,9 @@ def _law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u):
 
 
 @njit(cache=True, error_model="numpy")
-def _travel(u0, slope, dt):
-    """Reel travel over a segment with rate ``u0 + slope s`` (as :func:`actuators.reel_travel`)."""
+def reel_travel(u0, slope, dt):
+    """Reel travel ``|dL0|`` over a piece with rate ``u0 + slope s``, ``0 <= s <= dt``: split where
+    the rate crosses zero."""
     if slope != 0.0:
         s0 = -u0 / slope
         if 0.0 < s0 < dt:
@@ -155,12 +156,11 @@ def _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_o
 
 
 @njit(cache=True, error_model="numpy")
-def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out, strain_out,
-               cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta, kreel, act,
-               ev_t, ev_j, ev_d):
-    """Hold a reel command over ``[t, t1]``: ramps at ``a_max`` towards ``u``, split where each
-    ramp ends (as :func:`tethercontrol.actuators.reel_segments`)."""
-    n = P.shape[0]
+def reel_ramp(t, t1, rate, u, a_max):
+    """A reel hold over ``[t, t1]``: each rate ramps from ``rate`` towards ``u`` at ``a_max`` and is
+    then held. Returns the cuts (where a ramp ends), each piece's rates at its start and slopes
+    (pieces x N), and the rates at ``t1``; :class:`tethercontrol.actuators.Reel` uses it too."""
+    n = rate.size
     dt = t1 - t
     reach = np.zeros(n)
     cuts = np.empty(n + 2)
@@ -175,31 +175,42 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
             nc += 1
     cuts[nc] = t1
     nc += 1
-    cs = np.sort(cuts[:nc])
-    for q in range(nc - 1):
-        a, b = cs[q], cs[q + 1]
-        if b <= a:
-            continue
-        mid = 0.5 * (a + b) - t
+    cs = np.unique(cuts[:nc])  # sorted; a ramp ending exactly at another cut makes no empty piece
+    u_a = np.empty((cs.size - 1, n))
+    slope = np.zeros((cs.size - 1, n))
+    for q in range(cs.size - 1):
+        mid = 0.5 * (cs[q] + cs[q + 1]) - t  # decide at the midpoint: a cut lies on a ramp's end
         for j in range(n):
-            if reach[j] > mid:
+            if reach[j] > mid:  # ramping throughout this piece
                 s = math.copysign(a_max[j], u[j] - rate[j])
-                act[j, dynamics.U_REF] = rate[j] + s * (a - t)
-                act[j, dynamics.U_SLOPE] = s
+                u_a[q, j] = rate[j] + s * (cs[q] - t)
+                slope[q, j] = s
             else:
-                act[j, dynamics.U_REF] = u[j]
-                act[j, dynamics.U_SLOPE] = 0.0
+                u_a[q, j] = u[j]
+    end = np.empty(n)
+    for j in range(n):
+        end[j] = rate[j] + math.copysign(a_max[j], u[j] - rate[j]) * dt if reach[j] >= dt else u[j]
+    return cs, u_a, slope, end
+
+
+@njit(cache=True, error_model="numpy")
+def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out, strain_out,
+               cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta, kreel, act,
+               ev_t, ev_j, ev_d):
+    """Hold a reel command over ``[t, t1]`` (:func:`reel_ramp`), integrating piece by piece."""
+    cs, u_a, slope, end = reel_ramp(t, t1, rate, u, a_max)
+    for q in range(cs.size - 1):
+        a, b = cs[q], cs[q + 1]
+        for j in range(P.shape[0]):
+            act[j, dynamics.U_REF] = u_a[q, j]
+            act[j, dynamics.U_SLOPE] = slope[q, j]
             act[j, dynamics.THETA_REF] = a
-            travel[j] += _travel(act[j, dynamics.U_REF], act[j, dynamics.U_SLOPE], b - a)
+            travel[j] += reel_travel(u_a[q, j], slope[q, j], b - a)
         _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
                KIND_REEL, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d)
         if st[STATUS] != STATUS_OK:
             return
-    for j in range(n):
-        if reach[j] >= dt:
-            rate[j] = rate[j] + math.copysign(a_max[j], u[j] - rate[j]) * dt
-        else:
-            rate[j] = u[j]
+    rate[:] = end
 
 
 @njit(cache=True, error_model="numpy")

@@ -63,7 +63,6 @@ from .coordinates import (
     unclipped_tensions,
 )
 from .errors import ConfigurationError
-from .jacobians import branch_jacobians
 
 
 class TetherEKF(ExtendedKalmanFilter):
@@ -207,11 +206,6 @@ class Estimator:
         """Tensions of the servo-held tethers at ``theta`` (through their lag)."""
         return np.array([dynamics.actuator_tension(theta, j, act) for j in range(self.n)])
 
-    @staticmethod
-    def _reel_rate(theta, act):
-        """The (ramped) reel-rate inputs at ``theta``."""
-        return act[:, dynamics.U_REF] + act[:, dynamics.U_SLOPE] * (theta - act[:, dynamics.THETA_REF])
-
     def hx(self, x, theta, l0, act):
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
@@ -232,9 +226,8 @@ class Estimator:
         if not self.tension_mode:
             g = np.empty(self.n)
             dynamics.slack_functions(theta, y, g, P.P, P.eta, P.kreel, act)
-            _, _, Ct, _ = branch_jacobians(y, tuple(g > 0), P.P, P.delta, P.eta, P.kreel,
-                                           self._reel_rate(theta, act))
-            Hc[: self.n] = Ct[:, :6]  # slack tethers: zero rows, no division by their strain
+            _, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.kreel, act)
+            Hc[: self.n] = np.where((g > 0)[:, None], Ct, 0.0)  # slack tethers: zero rows
         if self.use_enc:
             lam = self._delivered(theta, act)
             for j in range(self.n):

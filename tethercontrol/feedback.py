@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kinematics
+from .coordinates import spherical_state
 from .errors import ConfigurationError, SimulationError
 
 #: The matrices of a linear controller for the compiled loop (nondimensional, discrete with the
@@ -66,9 +66,9 @@ class Measurement:
 def measure(theta, y, lam, l0=None) -> Measurement:
     """The Cartesian state ``y`` and tensions ``lam`` as a :class:`Measurement`; ``l0``
     overrides the unstretched lengths (the reel lengths of servo-held tethers)."""
-    a, g, ell, da, dg, dl = kinematics.angles(y[:3], y[3:6])
     reel = y[6:] if l0 is None else l0
-    return Measurement(theta, np.concatenate([[a, g, ell, da, dg, dl], reel]), np.asarray(lam, float))
+    q = spherical_state(np.ascontiguousarray(y[:6], dtype=float))
+    return Measurement(theta, np.concatenate([q, reel]), np.asarray(lam, float))
 
 
 def split_total(u):

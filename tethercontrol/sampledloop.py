@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import dynamics, integrator, kinematics, loopcore
+from .coordinates import spherical_state
 from .errors import ConfigurationError, SimulationError
 from .feedback import measure
 from .runner import run_scipy
@@ -155,7 +156,7 @@ def _sample_estimator(est, sensors, prob, t, y, act, kind, trace):
     nis, used = est.update(z, t, y[6:], act)
     a_h, da_h, sa_h, sda_h = est.pitch()
     err = est.error(y[:6])
-    a_t, _, _, da_t, _, _ = kinematics.angles(y[:3], y[3:6])
+    a_t, _, _, da_t, _, _ = spherical_state(y[:6])
     for key, v in (("theta", t), ("nis", nis),
                    ("nees", float(err @ np.linalg.solve(est.ekf.P[:6, :6], err))),
                    ("nees_pitch", est.pitch_nees(y[:6])),

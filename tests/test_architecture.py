@@ -29,7 +29,7 @@ LAYERS = [
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["plotting", "results", "runner"]),
     ("loop parts", ["feedback", "actuators", "sensors", "estimators", "sampledloop"]),
-    ("design", ["statics", "linearization", "modal", "controllability", "designfiles", "lqr",
+    ("design", ["statics", "linearization", "controllability", "modal", "designfiles", "lqr",
                 "laws", "loopanalysis", "loopassembly"]),
     ("front", ["simulation", "reports", "montecarlo", "cli"]),
 ]

@@ -8,11 +8,31 @@ PRESETS = [
     "paper-retrieval-1km-single", "paper-retrieval-1km-two", "paper-retrieval-100km-single",
     "paper-retrieval-100km-two",
 ]
+#: issue 10's multi-tether presets: name -> (length, attachment points)
+MULTI = {
+    "four-tether-1km": (1000.0, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0), (-5.0, 0.0, 0.0)]),
+    "four-tether-100km": (100e3, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0), (-5.0, 0.0, 0.0)]),
+    "three-tether-1km": (1000.0, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0)]),
+}
 
 
-def test_presets_are_exactly_the_papers_cases():
-    assert sorted(tc.cases()) == sorted(PRESETS)
+def test_presets_are_exactly_the_papers_and_issue_10s_cases():
+    assert sorted(tc.cases()) == sorted(PRESETS + list(MULTI))
     assert all(desc for desc in tc.cases().values())
+
+
+@pytest.mark.parametrize("name", sorted(MULTI))
+def test_multi_tether_presets(name):
+    # issue 10: the paper's steel tethers, 150 kg and initial rates, with attachments out of the
+    # orbital plane (a = attachment_m[0] along the orbit normal)
+    s = tc.case(name)
+    length, points = MULTI[name]
+    assert [t.attachment_m for t in s.tethers] == points
+    assert all(t.length_m == length and t.youngs_modulus_pa == 2e11 and t.diameter_m == 0.5e-3
+               and t.area_factor == 1.0 for t in s.tethers)
+    assert s.subsatellite.mass_kg == 150.0 and s.orbit.rate_rad_s == 1.18e-3
+    assert s.reel.program == "constant"
+    assert (s.initial.alpha_dtheta, s.initial.gamma_dtheta) == (0.1, 0.1)
 
 
 @pytest.mark.parametrize("name", PRESETS)

@@ -12,8 +12,11 @@ from tethercontrol.cli import main
 def test_cases_lists_every_preset(capsys):
     assert main(["cases"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert len(out) == 8
-    assert any(line.startswith("paper-1km-two ") for line in out)
+    # the paper's eight cases (README "Cases") and issue 10's three multi-tether ones
+    names = sorted(line.split()[0] for line in out)
+    assert names == sorted(
+        [f"paper-{r}{d}-{n}" for r in ("", "retrieval-") for d in ("1km", "100km")
+         for n in ("single", "two")] + ["four-tether-1km", "four-tether-100km", "three-tether-1km"])
 
 
 def test_simulate_end_to_end(tmp_path, capsys):

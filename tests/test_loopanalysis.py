@@ -14,6 +14,7 @@ from tethercontrol.cli import main
 from tethercontrol.designfiles import design_from_dict, load_design
 from tethercontrol.laws import bind_design
 from tethercontrol.loopanalysis import (
+    CROSSING_TOL,
     design_report,
     frequency_grid,
     loop_margin,
@@ -95,7 +96,11 @@ def test_reported_crossings_are_crossings_of_the_sampled_loop(laws, law, case):
         m = loop_margin(L, ctrl.scaling.orbital_rate_rad_s)
         assert m["all_gain_crossovers_omega"], "every shipped loop crosses |L| = 1"
         for w in m["all_gain_crossovers_omega"]:
-            assert abs(_at(L, w)[0]) == pytest.approx(1.0, abs=1e-8)
+            # python-control finds crossings as polynomial roots, whose accuracy follows their
+            # conditioning (1.3e-8 in |L| for the 100 km rate-damping loop, whose gain moved by
+            # 4e-16 when it was rewritten for N tethers): hold them to the bound that the
+            # product's own `crossings_verified` states
+            assert abs(_at(L, w)[0]) == pytest.approx(1.0, abs=CROSSING_TOL)
         phase = np.degrees(np.angle(_at(L, m["gain_crossover_omega"])[0]))
         assert (phase - m["phase_at_gain_crossover_deg"] + 180) % 360 - 180 == pytest.approx(0, abs=1e-6)
         assert (m["phase_margin_deg"] - phase - 180 + 180) % 360 - 180 == pytest.approx(0, abs=1e-6)

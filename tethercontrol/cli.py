@@ -165,9 +165,18 @@ def _cmd_modes(args) -> int:
             continue
         tens = ", ".join(f"{t:.6g}" for t in eq["tensions_n"])
         print(f"{eq['name']}: L = {eq['length_m']:.9g} m, pitch {math.degrees(eq['alpha_rad']):.4g} deg, "
-              f"tensions [{tens}] N")
+              f"roll {math.degrees(eq['gamma_rad']):.4g} deg, tensions [{tens}] N")
         print(mode_table([Mode.from_dict(m) for m in eq["modes"]]))
+        print(_controllability_line(eq["uncontrollable"]))
     return 0
+
+
+def _controllability_line(unc: dict) -> str:
+    """One line: which modes tension and reel-rate actuators cannot reach (PBH test)."""
+    if not any(unc.values()):
+        return "controllable: every mode, with tension and with reel-rate inputs"
+    return "uncontrollable: " + "; ".join(
+        f"{', '.join(names) or 'none'} with {kind} inputs" for kind, names in unc.items())
 
 
 def _cmd_design(args) -> int:

@@ -80,6 +80,8 @@ _LAW_KEYS = {
                       "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
                       "max_tension_fraction", "max_reel_rate_fraction"),
 }
+#: parameters that may be left out, and what they then take (the name of another parameter)
+_LAW_OPTIONAL = {"rate-damping": {"roll_damping_ratio": "pitch_damping_ratio"}}
 _LAW_ACTUATOR = {"onoff": "tension", "rate-damping": "tension", "lqr-tension": "tension",
                  "lqr-reel-rate": "reel-rate"}
 
@@ -209,10 +211,11 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
     params = data["parameters"]
     if not isinstance(params, dict):
         raise ConfigurationError("[parameters] must be a table")
+    optional = _LAW_OPTIONAL.get(law, {})
     for key in params:
-        if key not in _LAW_KEYS[law]:
+        if key not in _LAW_KEYS[law] and key not in optional:
             raise ConfigurationError(f"unknown key parameters.{key} for law {law!r}; allowed: "
-                                     f"{', '.join(_LAW_KEYS[law])}")
+                                     f"{', '.join(_LAW_KEYS[law] + tuple(optional))}")
     missing = [k for k in _LAW_KEYS[law] if k not in params]
     if missing:
         raise ConfigurationError(f"law {law!r} needs parameters.{', parameters.'.join(missing)}")
@@ -220,6 +223,8 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
     for key, value in params.items():
         nonneg = key in ("hysteresis_dtheta", "min_dwell_s")
         clean[key] = number("parameters", key, value, 0.0, strict=not nonneg)
+    for key, default in optional.items():
+        clean.setdefault(key, clean[default])
     desc = data.get("description", "")
     return Design(name=name, law=law, sample_period_s=period, actuator=actuator, params=clean,
                   description=str(desc))

@@ -142,25 +142,42 @@ class LinearController:
 
 
 class OnOffController:
-    """The paper's Eq. (18) with hysteresis, minimum dwell and a radial PD on the total tension.
+    """The paper's Eq. (18) for N tethers, with hysteresis, minimum dwell and a radial PD on the
+    total tension.
 
-    The whole tension goes to the forward tether (index ``forward``) while ``alpha' > band`` and to
-    the aft one while ``alpha' < -band``; between, the last choice holds. A switch needs ``dwell``
-    (theta) since the last. The total is ``lam_total + kp (l - l_eq) + kd l'``.
+    Tether j pulling with tension ``lambda_j`` removes pitch and roll energy at the rate
+    ``lambda_j (c_j alpha' - a_j gamma') l / l_j`` (its generalized forces are
+    ``Q_alpha = -lambda_j l c_j / l_j`` and ``Q_gamma = +lambda_j l a_j / l_j`` at the
+    vertical), so the whole tension goes to the tether whose lever ``w_j = c_j alpha' - a_j gamma'``
+    is largest: the one whose attachment opposes the rate, in both planes. With two tethers in
+    the orbital plane (c_1 > 0 > c_2) this is Eq. (18): tether 1 while ``alpha' > 0``.
+
+    A switch from the loaded tether k to j needs ``w_j - w_k > band * span`` (``span``: the
+    largest distance between two attachment points; for the paper's pair, ``alpha'`` beyond
+    ``+-band``) and ``dwell`` (theta) since the last switch. The total is
+    ``lam_total + kp (l - l_eq) + kd l'``.
+
+    Parameters
+    ----------
+    levers : array (N, 2)
+        ``(c_j, a_j)`` of each attachment point (nondimensional lengths).
     """
 
     kind = "tension"
-    switching = True  # its switch state is logged
+    switching = True  # its switch state is logged: 0 before the first sample, else the loaded tether
 
-    def __init__(self, period, n, forward, aft, lam_total, l_eq, kp, kd, band, dwell):
+    def __init__(self, period, levers, lam_total, l_eq, kp, kd, band, dwell):
         self.period = float(period)
-        self.n, self.forward, self.aft = n, forward, aft
+        self.levers = np.asarray(levers, float).reshape(-1, 2)
+        self.n = self.levers.shape[0]
+        diff = self.levers[:, None, :] - self.levers[None, :, :]
+        self.span = float(np.max(np.hypot(diff[..., 0], diff[..., 1])))
         self.lam_total, self.l_eq = float(lam_total), float(l_eq)
         self.kp, self.kd, self.band, self.dwell = float(kp), float(kd), float(band), float(dwell)
         self.reset()
 
     def reset(self):
-        self.switch_state = 0  # 0: not yet decided; 1: forward tether loaded; 2: aft tether
+        self.switch_state = 0  # 0: not yet decided; j: tether j (1-based) carries the load
         self.switches = 0
         self.last_switch = -math.inf
 
@@ -171,22 +188,16 @@ class OnOffController:
         return float(self.lam_total + self.kp * (meas.x[2] - self.l_eq) + self.kd * meas.x[5])
 
     def command(self, meas):
-        rate = meas.x[3]
-        want = self.switch_state
-        if rate > self.band:
-            want = 1
-        elif rate < -self.band:
-            want = 2
-        elif want == 0:
-            want = 1 if rate >= 0 else 2
-        if want != self.switch_state and (self.switch_state == 0
-                                          or meas.theta - self.last_switch >= self.dwell):
-            if self.switch_state != 0:
-                self.switches += 1
-            self.switch_state = want
-            self.last_switch = meas.theta
+        w = self.levers[:, 0] * meas.x[3] - self.levers[:, 1] * meas.x[4]
+        best = int(np.argmax(w))
+        if self.switch_state == 0:
+            self.switch_state, self.last_switch = best + 1, meas.theta
+        elif (w[best] - w[self.switch_state - 1] > self.band * self.span
+              and meas.theta - self.last_switch >= self.dwell):
+            self.switches += 1
+            self.switch_state, self.last_switch = best + 1, meas.theta
         lam = np.zeros(self.n)
-        lam[self.forward if self.switch_state == 1 else self.aft] = self.total(meas)
+        lam[self.switch_state - 1] = self.total(meas)
         return lam
 
 

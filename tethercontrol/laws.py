@@ -113,41 +113,63 @@ def _radial_pd(params):
     return 3.0 + wr * wr, 2.0 * zr * wr
 
 
-def _fore_aft(law: Law):
-    """Indices of the forward (c > 0) and aft (c < 0) tethers of a two-tether case."""
-    c = [t.attachment_m[2] for t in law.system.tethers]
-    if len(c) != 2 or not (c[0] > 0 > c[1]):
-        raise ConfigurationError(f"{law.design.law} needs two tethers, tether 1 forward (c > 0) "
-                                 "and tether 2 aft (c < 0)")
-    return 0, 1
+def _levers(law: Law) -> np.ndarray:
+    """``(c_j, a_j)`` of each attachment point (nondimensional): the lever arms of tether j's
+    tension on pitch and roll at the vertical. Refused unless some tension can damp pitch."""
+    lev = np.array([[law.scaling.length(t.attachment_m[2]), law.scaling.length(t.attachment_m[0])]
+                    for t in law.system.tethers])
+    if law.system.n_tethers < 2 or np.ptp(lev[:, 0]) == 0.0:
+        raise ConfigurationError(
+            f"{law.design.law} needs two or more tethers with attachment points at different "
+            f"along-track offsets c (attachment_m[2]); case {law.system.name!r} has "
+            f"c = {[t.attachment_m[2] for t in law.system.tethers]} m")
+    return lev
 
 
 def _onoff(law: Law):
     kp, kd = _radial_pd(law.design.params)
-    fwd, aft = _fore_aft(law)
     p = law.design.params
     law.params = {"length_stiffness_kp": kp, "length_damping_kd": kd,
                   "hysteresis_dtheta": p["hysteresis_dtheta"], "min_dwell_s": p["min_dwell_s"]}
-    law.controller = OnOffController(law.period, law.system.n_tethers, fwd, aft,
-                                     float(np.sum(law.lam_eq)), law.x_eq[2], kp, kd,
-                                     p["hysteresis_dtheta"],
+    law.controller = OnOffController(law.period, _levers(law), float(np.sum(law.lam_eq)),
+                                     law.x_eq[2], kp, kd, p["hysteresis_dtheta"],
                                      law.scaling.theta(p["min_dwell_s"]))
+
+
+def rate_damping_gain(levers, length, kp, kd, zeta_pitch, zeta_roll) -> np.ndarray:
+    """The gain ``K`` (N x 6, ``lambda = lambda_eq - K dx``) of ``rate-damping`` for N tethers.
+
+    The tension changes ``dlambda`` are the least-norm solution (``pinv``) of three wishes at
+    the vertical: the total is the radial PD, ``sum dlambda = kp dl + kd l'``; the pitch torque
+    ``-sum dlambda_j c_j`` is ``-2 zeta_p sqrt(3) l^2 alpha'``; the roll torque
+    ``+sum dlambda_j a_j`` is ``-2 zeta_r 2 l^2 gamma'`` (the generalized forces of a tension
+    ``lambda_j`` are ``Q_alpha = -lambda_j l c_j / l_j`` and ``Q_gamma = +lambda_j l a_j / l_j``,
+    in the equations ``l^2 alpha'' + ... = Q_alpha``; sqrt(3) and 2 are the pitch and roll
+    frequencies under tension control). With every ``a_j = 0`` the roll row is all zero and
+    drops out, and for the paper's pair this is ``lambda_1 - lambda_2 = 2 zeta_p sqrt(3) l^2 /
+    c alpha'`` with the PD shared equally.
+    """
+    lev = np.asarray(levers, float)
+    G = np.vstack([np.ones(lev.shape[0]), lev[:, 0], lev[:, 1]])
+    wish = np.zeros((3, 6))
+    wish[0, 2], wish[0, 5] = kp, kd
+    wish[1, 3] = 2.0 * zeta_pitch * math.sqrt(3.0) * length**2
+    wish[2, 4] = -2.0 * zeta_roll * 2.0 * length**2
+    return -np.linalg.pinv(G) @ wish
 
 
 def _rate_damping(law: Law):
     kp, kd = _radial_pd(law.design.params)
-    _fore_aft(law)
-    c = [law.scaling.length(t.attachment_m[2]) for t in law.system.tethers]
-    k = (2.0 * law.design.params["pitch_damping_ratio"] * math.sqrt(3.0) * law.x_eq[2] ** 2
-         / (0.5 * (c[0] - c[1])))
-    K = np.zeros((2, 6))
-    K[:, 2] = -kp / 2  # half the radial PD on each tether: pull harder when farther out
-    K[:, 5] = -kd / 2
-    K[0, 3] = -k / 2  # tether 1 pulls more while alpha' > 0
-    K[1, 3] = k / 2
+    p = law.design.params
+    lev = _levers(law)
+    K = rate_damping_gain(lev, law.x_eq[2], kp, kd, p["pitch_damping_ratio"],
+                          p["roll_damping_ratio"])
     law.plant = linearize(law.system, law.eq, inputs="tension")
     law.gain = K
-    law.params = {"length_stiffness_kp": kp, "length_damping_kd": kd, "rate_gain": k}
+    law.params = {"length_stiffness_kp": kp, "length_damping_kd": kd,
+                  "pitch_torque_gain": 2.0 * p["pitch_damping_ratio"] * math.sqrt(3.0) * law.x_eq[2] ** 2,
+                  "roll_torque_gain": (4.0 * p["roll_damping_ratio"] * law.x_eq[2] ** 2
+                                       if np.any(lev[:, 1]) else 0.0)}
     # saturated by shifting the radial PD's total between the tethers: neither tether pushes and
     # the total stays what the radial loop asks (Eq. 18 is the fully saturated case)
     law.controller = gain_controller(K, law.eq, "tension", law.period, law.design.name, split=True)

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .controllability import controllability
 from .errors import ConfigurationError
 
 #: eigenvalues with |lambda| below this (in orbital rates) count as zero
@@ -57,6 +58,10 @@ class Mode:
     shape_phase_deg : dict
         The phase of each entry relative to the largest [deg]: the Coriolis coupling puts length
         and pitch in quadrature (+-90 deg) in the gyroscopic modes.
+    controllable : bool or None
+        The PBH test (:func:`tethercontrol.controllability.controllability`) for a model with
+        inputs; ``None`` for one without. With every attachment in the orbital plane roll is
+        uncontrollable; an attachment out of it (``a_j != 0``) makes roll controllable.
     """
 
     name: str
@@ -71,6 +76,7 @@ class Mode:
     stability: str
     shape: dict
     shape_phase_deg: dict
+    controllable: bool | None = None
 
     @classmethod
     def from_dict(cls, d: dict) -> Mode:
@@ -113,9 +119,12 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
     """
     if time_unit not in ("theta", "s"):
         raise ConfigurationError(f"time_unit must be 'theta' or 's', got {time_unit!r}")
-    A = np.asarray(sys.A, float)
+    A, B = np.asarray(sys.A, float), np.asarray(sys.B, float)
     to_theta = 1.0 if time_unit == "theta" else 1.0 / orbital_rate_rad_s
-    w, V = np.linalg.eig(A)
+    if B.shape[1]:
+        w, flags, V = controllability(A, B)
+    else:
+        (w, V), flags = np.linalg.eig(A), None
     w = w * to_theta
     n_extra = A.shape[0] - 6
     out = []
@@ -147,7 +156,8 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
         out.append(Mode(name=name, kind=kind, eigenvalue=complex(lam), omega=omega,
                         frequency_hz=freq, period_s=period_s, period_orbits=period_orbits,
                         damping_ratio=zeta, rate=float(lam.real), stability=stability,
-                        shape=shape, shape_phase_deg=phase))
+                        shape=shape, shape_phase_deg=phase,
+                        controllable=None if flags is None else _pair_flag(w, flags, k)))
     order = {"oscillatory": 0, "growth": 1, "decay": 2, "zero": 3}
     out.sort(key=lambda m: (order[m.kind], m.omega if m.kind == "oscillatory" else -m.rate))
     counts: dict[str, int] = {}
@@ -158,6 +168,14 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
             m = Mode(**{**m.__dict__, "name": f"{m.name}-{counts[m.name]}"})
         named.append(m)
     return named
+
+
+def _pair_flag(w, flags, k) -> bool:
+    """PBH flag of eigenvalue ``k``; a complex pair is controllable if either member is."""
+    if w[k].imag == 0.0:
+        return bool(flags[k])
+    j = int(np.argmin(np.abs(w - np.conj(w[k])) + np.eye(w.size)[k] * 1e300))
+    return bool(flags[k] or flags[j])
 
 
 def _name_and_shape(vec, length_eq, n_extra, zero=False):
@@ -185,6 +203,9 @@ def mode_table(mode_list: list[Mode]) -> str:
     significant figures (the JSON output carries them in full)."""
     head = (f"{'mode':<16}{'kind':<12}{'omega [Ω]':>12}{'freq [Hz]':>12}{'period [s]':>12}"
             f"{'period [orb]':>13}{'damping':>12}   shape |α|, |γ|, |l/l_e| (∠ phase)")
+    flagged = any(m.controllable is not None for m in mode_list)
+    if flagged:
+        head += "   controllable"
     lines = [head, "-" * len(head)]
     for m in mode_list:
         if m.kind == "oscillatory":
@@ -199,7 +220,10 @@ def mode_table(mode_list: list[Mode]) -> str:
             if s[k] and abs(ph[k]) > 0.5:
                 c += f"∠{ph[k]:.0f}°"
             cells.append(c)
-        lines.append(f"{m.name:<16}{m.kind:<12}{nums}   ({', '.join(cells)})")
+        row = f"{m.name:<16}{m.kind:<12}{nums}   ({', '.join(cells)})"
+        if flagged:
+            row = f"{row:<{len(head) - 15}}   " + {True: "yes", False: "no", None: ""}[m.controllable]
+        lines.append(row)
     return "\n".join(lines)
 
 

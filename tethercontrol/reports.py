@@ -48,6 +48,9 @@ def modes_report(system: System, which: str = "all", inputs=None, branch_only: b
         the branch's own rest position (``branch_only_modes``, with that position's
         ``branch_length_m`` and ``branch_alpha_rad``); ``None`` otherwise.
 
+    Each existing equilibrium also lists its ``uncontrollable`` modes (PBH) with ``"tension"``
+    and with ``"reel-rate"`` inputs: roll, while every attachment is in the orbital plane.
+
     Returns
     -------
     dict
@@ -67,8 +70,11 @@ def modes_report(system: System, which: str = "all", inputs=None, branch_only: b
             "tensions_n": list(eq.tensions_n) if eq.exists else None,
             "length_m": eq.length_m if eq.exists else None,
             "alpha_rad": eq.alpha_rad if eq.exists else None,
+            "gamma_rad": eq.gamma_rad if eq.exists else None,
             "residual": eq.residual if eq.exists else None,
             "modes": [m.to_dict() for m in modes(system, eq, inputs=inputs)] if eq.exists else [],
+            "uncontrollable": ({k: [m.name for m in modes(system, eq, inputs=k) if not m.controllable]
+                                for k in ("tension", "reel-rate")} if eq.exists else None),
             **extra,
         })
     return out

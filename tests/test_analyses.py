@@ -9,6 +9,7 @@ from analyses import (
     fig3_tension_1km,
     fig4_pitch_retrieval_1km,
     fig5_tension_retrieval_100km,
+    fig7_pitch_roll_four_tethers,
     run_all,
 )
 
@@ -164,3 +165,16 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
     t, e = m["table"][f"{key}/truth"], m["table"][f"{key}/estimate"]
     assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
     assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
+
+
+def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():
+    # short: 2 orbits (the 4-orbit bounds of issue 10 are in tests/test_roll_control.py)
+    m, figs = fig7_pitch_roll_four_tethers.run(orbits=2.0, points_per_orbit=300)
+    assert m["roll_controllable_tension"] is True
+    for law in fig7_pitch_roll_four_tethers.LAWS:
+        assert m[law]["alpha_ratio"] < 0.5 and m[law]["gamma_ratio"] < 0.7, law
+        assert m[law]["min_tension_n"] >= 0.0
+    # uncontrolled, nothing decays
+    assert m["uncontrolled"]["gamma"][-1] > 0.8 * m["uncontrolled"]["gamma"][0]
+    assert set(figs) == {"pitch_roll"}
+    assert "| `onoff` |" in fig7_pitch_roll_four_tethers.note(m)

@@ -544,6 +544,8 @@ def design_text(report: dict, design) -> str:
     if unc:
         out.append("uncontrollable: " + ", ".join(f"{u['name']} (omega {u['omega']:.5g})" for u in unc)
                    + (": designed on the controllable modes only" if "matrix" in gain else ""))
+    else:
+        out.append("controllable: every mode (PBH test), roll included")
     cl = report["closed_loop"]
     if cl:
         verdict = (f"stable except the uncontrollable modes ({', '.join(u['name'] for u in unc)}): "

@@ -14,11 +14,22 @@ MULTI = {
     "four-tether-100km": (100e3, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0), (-5.0, 0.0, 0.0)]),
     "three-tether-1km": (1000.0, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0)]),
 }
+#: issue 10's deployment presets: the paper's two-tether case, Eq. (17) with K = -0.2
+DEPLOYMENT = {"deployment-300m-two": 300.0, "deployment-1km-two": 1000.0}
 
 
 def test_presets_are_exactly_the_papers_and_issue_10s_cases():
-    assert sorted(tc.cases()) == sorted(PRESETS + list(MULTI))
+    assert sorted(tc.cases()) == sorted(PRESETS + list(MULTI) + list(DEPLOYMENT))
     assert all(desc for desc in tc.cases().values())
+
+
+@pytest.mark.parametrize("name", sorted(DEPLOYMENT))
+def test_deployment_presets(name):
+    s = tc.case(name)
+    assert [t.attachment_m for t in s.tethers] == [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0)]
+    assert all(t.length_m == DEPLOYMENT[name] and t.youngs_modulus_pa == 2e11 for t in s.tethers)
+    assert s.reel.program == "exponential" and s.reel.rate_constant == -0.2
+    assert (s.initial.alpha_dtheta, s.initial.gamma_dtheta) == (0.1, 0.1)
 
 
 @pytest.mark.parametrize("name", sorted(MULTI))

@@ -12,11 +12,12 @@ from tethercontrol.cli import main
 def test_cases_lists_every_preset(capsys):
     assert main(["cases"]) == 0
     out = capsys.readouterr().out.splitlines()
-    # the paper's eight cases (README "Cases") and issue 10's three multi-tether ones
+    # the paper's eight cases (README "Cases") and issue 10's multi-tether and deployment ones
     names = sorted(line.split()[0] for line in out)
     assert names == sorted(
         [f"paper-{r}{d}-{n}" for r in ("", "retrieval-") for d in ("1km", "100km")
-         for n in ("single", "two")] + ["four-tether-1km", "four-tether-100km", "three-tether-1km"])
+         for n in ("single", "two")] + ["four-tether-1km", "four-tether-100km", "three-tether-1km",
+                                         "deployment-300m-two", "deployment-1km-two"])
 
 
 def test_simulate_end_to_end(tmp_path, capsys):

@@ -31,19 +31,41 @@ def _real_modal_basis(A, idx, w, V):
     return np.array(cols).T if cols else np.zeros((A.shape[0], 0))
 
 
+def _groups(w):
+    """Indices of (numerically) equal eigenvalues, grouped."""
+    left = list(range(w.size))
+    out = []
+    while left:
+        i = left.pop(0)
+        same = [j for j in left if abs(w[j] - w[i]) <= 1e-9 * max(1.0, abs(w[i]))]
+        for j in same:
+            left.remove(j)
+        out.append([i, *same])
+    return out
+
+
 def controllability(A, B):
-    """Per-eigenvalue PBH test: ``(eigenvalues, controllable flags)``.
+    """Per-eigenvalue PBH test: ``(eigenvalues, controllable flags, eigenvectors)``.
 
     Mode i is uncontrollable if its left eigenvector w_i has ``|w_i^H B| <= PBH_TOL |w_i| |B|``.
+    A repeated eigenvalue (two reels, or two tethers' zero modes) has no unique eigenvectors:
+    its eigenspace is rotated first so that its left vectors are the singular vectors of their
+    coupling ``W_g B`` (the combinations that the inputs reach, and those they do not, such as
+    the difference of two reels driven by one common rate), and each is tested on its own.
     """
     w, V = np.linalg.eig(A)
+    V = V.astype(complex)
     W = np.linalg.inv(V)
-    nb = np.linalg.norm(B)
-    flags = []
-    for i in range(w.size):
-        coupling = np.linalg.norm(W[i] @ B)
-        flags.append(bool(coupling > PBH_TOL * np.linalg.norm(W[i]) * max(nb, 1e-300)))
-    return w, np.array(flags), V
+    nb = max(np.linalg.norm(B), 1e-300)
+    flags = np.zeros(w.size, bool)
+    for g in _groups(w):
+        if len(g) > 1:
+            U, _, _ = np.linalg.svd(W[g] @ B)
+            W[g] = U.conj().T @ W[g]
+            V[:, g] = V[:, g] @ U
+        for i in g:
+            flags[i] = bool(np.linalg.norm(W[i] @ B) > PBH_TOL * np.linalg.norm(W[i]) * nb)
+    return w, flags, V
 
 
 def controllable_part(A, B):

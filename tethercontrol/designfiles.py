@@ -10,7 +10,7 @@ Controller designs
 A controller design::
 
     description = "one line"
-    law = "onoff" | "rate-damping" | "lqr-tension" | "lqr-reel-rate"
+    law = "onoff" | "rate-damping" | "lqr-tension" | "lqr-reel-rate" | "retrieval-lqr"
     sample_period_s = 1.0            # zero-order hold; 0: continuous-time law (see simulation)
     [actuator]
     kind = "tension" | "reel-rate"
@@ -67,7 +67,9 @@ from importlib import resources
 from .casefile import read_named_toml
 from .errors import ConfigurationError
 
-LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")
+LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate", "retrieval-lqr")
+#: laws that follow the case's reel program (the others hold a fixed-length equilibrium)
+PROGRAM_LAWS = ("retrieval-lqr",)
 ACTUATORS = ("tension", "reel-rate")
 _ACT_KEYS = {"tension": ("kind", "tension_max_n", "lag_s"),
              "reel-rate": ("kind", "reel_rate_max_m_s", "reel_accel_max_m_s2")}
@@ -79,11 +81,19 @@ _LAW_KEYS = {
     "lqr-reel-rate": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
                       "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
                       "max_tension_fraction", "max_reel_rate_fraction"),
+    "retrieval-lqr": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
+                      "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
+                      "max_tension_fraction", "max_reel_rate_fraction", "pitch_offset_rad",
+                      "deployment_pitch_offset_rad", "start_ramp_s", "sharing_time_s", "schedule_length_ratio",
+                      "schedule_points"),
 }
+#: upper bounds (exclusive) of the parameters that have one: a pitch offset balances the most
+#: Coriolis torque at pi/4
+_LAW_MAXIMA = {"pitch_offset_rad": math.pi / 4, "deployment_pitch_offset_rad": math.pi / 4}
 #: parameters that may be left out, and what they then take (the name of another parameter)
 _LAW_OPTIONAL = {"rate-damping": {"roll_damping_ratio": "pitch_damping_ratio"}}
 _LAW_ACTUATOR = {"onoff": "tension", "rate-damping": "tension", "lqr-tension": "tension",
-                 "lqr-reel-rate": "reel-rate"}
+                 "lqr-reel-rate": "reel-rate", "retrieval-lqr": "reel-rate"}
 
 def number(where, key, value, minimum=None, strict=False, maximum=None):
     """``value`` as a float, checked: a finite number (not a bool), ``>= minimum`` (``>`` if
@@ -181,6 +191,19 @@ def actuator_from_dict(act) -> Actuator:
                     reel_accel_max_m_s2=accel_v)
 
 
+def _check_schedule(params):
+    """``schedule_points`` a whole number in [2, 200], ``schedule_length_ratio`` > 1."""
+    pts = params["schedule_points"]
+    if pts != int(pts) or not 2 <= pts <= 200:
+        raise ConfigurationError(f"parameters.schedule_points must be a whole number from 2 to 200, "
+                                 f"got {pts!r}")
+    params["schedule_points"] = int(pts)
+    if not params["schedule_length_ratio"] > 1.0:
+        raise ConfigurationError("parameters.schedule_length_ratio must be > 1 (the schedule spans "
+                                 "the initial length divided or multiplied by it), got "
+                                 f"{params['schedule_length_ratio']!r}")
+
+
 def design_from_dict(data: dict, name: str = "custom") -> Design:
     """Validate parsed design data; unknown keys, bad values and missing keys are errors."""
     top = ("description", "law", "sample_period_s", "actuator", "parameters")
@@ -222,7 +245,10 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
     clean = {}
     for key, value in params.items():
         nonneg = key in ("hysteresis_dtheta", "min_dwell_s")
-        clean[key] = number("parameters", key, value, 0.0, strict=not nonneg)
+        clean[key] = number("parameters", key, value, 0.0, strict=not nonneg,
+                            maximum=_LAW_MAXIMA.get(key))
+    if law == "retrieval-lqr":
+        _check_schedule(clean)
     for key, default in optional.items():
         clean.setdefault(key, clean[default])
     desc = data.get("description", "")

@@ -201,6 +201,114 @@ class OnOffController:
         return lam
 
 
+class ScheduledReelController:
+    """A reel-rate law along a length program: a common reel rate with gains scheduled on the
+    distance, and a differential part that keeps every tether taut with its share (per sample).
+
+    At a sample with distance ``l`` the common gain ``k(l)`` (a row on the signal vector), the
+    rest strain of each tether (``s_j = l0_j / l_j``) and the rest roll ``gamma_ref(l)`` of the
+    frozen-length rest position are interpolated (linearly in ``log l``) from a table, and::
+
+        u_j = -k_eff l0_j - k(l) . (x - x_ref) - g (e_j - mean(e)),
+        x_ref = (alpha_ref, gamma_ref(l), l, 0, 0, -k_eff l, s_j l_j(alpha_ref, gamma_ref, l)),
+        e_j = l0_j - s_j l_j(alpha, gamma, l).
+
+    ``-k_eff l0_j`` is Eq. (17) at the rate ``k_eff`` (the case's ``K``, or less where pitch needs
+    it), and ``alpha_ref`` is the pitch at which the Coriolis torque of that rate is held,
+    ``3 sin(alpha) cos(alpha) = 2 k_eff``. Both start from 0 and reach their values along
+    ``(1 - cos(pi theta / ramp)) / 2`` over ``0 <= theta <= ramp``: a short tether is stretched
+    by a fraction of a millimetre, and a reel that starts paying out faster than the gravity
+    gradient can accelerate the subsatellite (``3 Omega^2 L``) leaves it slack. The reference follows the distance reached, not the
+    clock, so a law that has slowed down does not try to catch up later. The common rate moves
+    pitch through the Coriolis force; ``e_j`` is how far tether j's unstretched length is from the
+    one that gives it its rest strain where the subsatellite is now (tethers to forward
+    attachments are shorter when it pitches forward), and the differential part removes its
+    spread at the rate ``g``, so no tether goes slack and none takes the whole load.
+
+    Parameters
+    ----------
+    period : float
+        Sample period (theta).
+    log_l : array (M,)
+        ``log`` of the table's distances, increasing.
+    gains : array (M, 6 + N)
+        The common gain at each distance.
+    strain_ratio : array (M, N)
+        ``l0_j / l_j = 1 / (1 + strain_j)`` of the rest position at the table's distances
+        (interpolated as this, not as ``l0``, which is nearly ``l`` and curved in ``log l``).
+    gamma_ref : array (M,)
+    k_eff, alpha_ref : float
+    P : array (N, 3)
+        Attachment points (nondimensional).
+    sharing_rate : float
+        ``g`` (per theta).
+    ramp : float
+        Start-up time (theta) of the rate and the pitch reference.
+    """
+
+    kind = "reel-rate"
+    switching = False
+    follows_program = True
+
+    def __init__(self, period, log_l, gains, strain_ratio, gamma_ref, k_eff, alpha_ref, P,
+                 sharing_rate, ramp, name="scheduled"):
+        self.period = float(period)
+        self.log_l = np.asarray(log_l, float)
+        self.gains = np.asarray(gains, float)
+        self.gamma_ref = np.asarray(gamma_ref, float)
+        self.P = np.asarray(P, float)
+        self.k_eff, self.alpha_ref = float(k_eff), float(alpha_ref)
+        self.sharing_rate = float(sharing_rate)
+        self.ramp = float(ramp)
+        self.name = name
+        self.strain_ratio = np.asarray(strain_ratio, float)
+        self.reset()
+
+    def reset(self):
+        self.switch_state = 0
+        self.switches = 0
+
+    def linear_form(self):
+        return None
+
+    def _lengths(self, alpha, gamma, ell):
+        """Tether lengths ``|r - P_j|`` at pitch ``alpha``, roll ``gamma``, distance ``ell``."""
+        r = ell * np.array([math.sin(gamma), -math.cos(alpha) * math.cos(gamma),
+                            -math.sin(alpha) * math.cos(gamma)])
+        return np.linalg.norm(r[None, :] - self.P, axis=1)
+
+    def _at(self, ell):
+        """The table at distance ``ell``: ``(k, s, gamma_ref)``."""
+        x = math.log(ell)
+        lo, hi = self.log_l[0], self.log_l[-1]
+        if not lo - 1e-12 <= x <= hi + 1e-12:
+            raise SimulationError(
+                f"controller {self.name!r}: the distance left its gain schedule "
+                f"(l = {ell:.6g}, schedule {math.exp(lo):.6g} to {math.exp(hi):.6g} in units of the "
+                "case's length); widen parameters.schedule_length_ratio")
+        k = int(min(max(np.searchsorted(self.log_l, x) - 1, 0), self.log_l.size - 2))
+        w = (x - self.log_l[k]) / (self.log_l[k + 1] - self.log_l[k])
+        mix = lambda a: (1.0 - w) * a[k] + w * a[k + 1]  # noqa: E731
+        return mix(self.gains), mix(self.strain_ratio), float(mix(self.gamma_ref))
+
+    def reference_rate(self, theta):
+        """``(k, alpha_ref)`` at ``theta``, through the start-up ramp."""
+        f = 1.0 if theta >= self.ramp else 0.5 * (1.0 - math.cos(math.pi * theta / self.ramp))
+        k = f * self.k_eff
+        return k, math.copysign(0.5 * math.asin(min(1.0, abs(k) / 0.75)), self.k_eff)
+
+    def command(self, meas):
+        x = meas.x
+        alpha, gamma, ell = float(x[0]), float(x[1]), float(x[2])
+        k_now, a_ref = self.reference_rate(meas.theta)
+        k, s, g_ref = self._at(ell)
+        l0 = x[6:]
+        ref = np.concatenate([[a_ref, g_ref, ell, 0.0, 0.0, -k_now * ell],
+                              s * self._lengths(a_ref, g_ref, ell)])
+        e = l0 - s * self._lengths(alpha, gamma, ell)
+        return -k_now * l0 - float(k @ (x - ref)) - self.sharing_rate * (e - np.mean(e))
+
+
 class UserController:
     """A user's own law, in SI, run per sample.
 

@@ -49,18 +49,19 @@ no out-of-plane component at the vertical): see :mod:`tethercontrol.controllabil
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import control
 import numpy as np
 
 from .actuators import Reel, TensionServo
 from .controllability import controllable_part
-from .designfiles import Design
+from .designfiles import PROGRAM_LAWS, Design
 from .errors import ConfigurationError
-from .feedback import OnOffController
+from .feedback import OnOffController, ScheduledReelController
 from .linearization import linearize
-from .lqr import design_lqr, equilibrium_signals, gain_controller, zoh
+from .lqr import RICCATI_TOL, design_lqr, equilibrium_signals, gain_controller, reduced_lqr, zoh
+from .parameters import Reel as ReelProgram
 from .parameters import System
 from .statics import Equilibrium, equilibrium
 
@@ -85,7 +86,11 @@ class Law:
     gain : ndarray or None
         ``u = u_eq - K (x - x_eq)`` of a linear law (small-signal, before any saturation).
     params : dict
-        Derived parameters (radial PD gains, rate gain) for the report.
+        Derived parameters (radial PD gains, torque gains, retrieval rate) for the report.
+    schedule : dict or None
+        A scheduled law's table (:func:`_retrieval_lqr`): ``length_m``, ``gain`` (M, N, 6 + N,
+        nondimensional in the case's units), ``unstretched_m``, ``gamma_rad``, ``closed_loop``
+        (each frozen design's closed-loop modes), ``frozen`` (the frozen-length laws).
     """
 
     design: Design
@@ -98,6 +103,7 @@ class Law:
     plant: control.StateSpace | None = None
     gain: np.ndarray | None = None
     params: dict = field(default_factory=dict)
+    schedule: dict | None = None
 
     @property
     def scaling(self):
@@ -179,13 +185,13 @@ def _bryson(values):
     return np.diag([1.0 / v**2 for v in values])
 
 
-def _lqr(law: Law, inputs: str):
+def _lqr_weights(law: Law, inputs: str):
+    """Bryson's ``Q, R`` of the LQR laws (module docstring) on ``law.plant``."""
     p = law.design.params
     n = law.system.n_tethers
     ell = law.x_eq[2]  # nondimensional length: the fractions scale with it
     qs = [p["max_alpha_rad"], p["max_gamma_rad"], p["max_length_fraction"] * ell,
           p["max_alpha_dtheta"], p["max_gamma_dtheta"], p["max_length_rate_fraction"] * ell]
-    law.plant = linearize(law.system, law.eq, inputs=inputs)
     if inputs == "reel-rate":
         qs += [p["max_unstretched_fraction"] * ell] * n
         rs = [p["max_reel_rate_fraction"] * ell] * n
@@ -197,10 +203,57 @@ def _lqr(law: Law, inputs: str):
         # moves, and what a slack tether loses
         Ct = np.asarray(law.plant.C)[3:3 + n]
         Q = Q + Ct.T @ _bryson([p["max_tension_fraction"] * lam for lam in law.lam_eq]) @ Ct
+    return Q, R
+
+
+def _lqr(law: Law, inputs: str):
+    law.plant = linearize(law.system, law.eq, inputs=inputs)
+    Q, R = _lqr_weights(law, inputs)
     d = design_lqr(law.system, Q, R, inputs=inputs, units="nondimensional",
                    sample_period_s=law.design.sample_period_s, equilibrium=law.eq)
     law.gain = d.K_nondimensional
     law.controller = gain_controller(law.gain, law.eq, inputs, law.period, law.design.name)
+
+
+def retrieval_terms(ell, k, alpha_ref) -> np.ndarray:
+    """What a steady retrieval adds to the frozen-length model's ``A`` (6 x 6 block).
+
+    Linearized about ``alpha = alpha_ref``, ``gamma = 0``, ``l' = -k l`` (Eq. 11-13 of the
+    paper, corrected as in :mod:`tethercontrol.spherical`): the Coriolis anti-damping ``2 k`` of
+    pitch and roll (damping if ``k < 0``, deployment), ``d alpha''/dl = -2 k / l``, and the
+    gravity gradient's stiffness at ``alpha_ref`` (``-3 cos 2 alpha_ref`` on pitch,
+    ``-(1 + 3 cos^2 alpha_ref)`` on roll, ``-3 l sin 2 alpha_ref`` from pitch and
+    ``3 cos^2 alpha_ref`` from ``l`` into ``l''``), in place of its value at the vertical. The tensions' own terms are left at the vertical's.
+    """
+    dA = np.zeros((6, 6))
+    dA[3, 3] = dA[4, 4] = 2.0 * k
+    dA[3, 2] = -2.0 * k / ell
+    dA[3, 0] = -3.0 * (math.cos(2.0 * alpha_ref) - 1.0)
+    dA[4, 1] = -3.0 * (math.cos(alpha_ref) ** 2 - 1.0)
+    dA[5, 0] = -3.0 * ell * math.sin(2.0 * alpha_ref)
+    dA[5, 2] = -3.0 * math.sin(alpha_ref) ** 2
+    return dA
+
+
+def _lqr_along(law: Law, k: float, alpha_ref: float):
+    """The LQR of a common reel rate (every tether reeled alike) on the frozen-length model plus
+    :func:`retrieval_terms`: ``law.plant`` has the one input ``reel_rate_common``, ``law.gain``
+    is its row."""
+    plant = linearize(law.system, law.eq, inputs="reel-rate")
+    n = law.system.n_tethers
+    A = np.array(plant.A)
+    A[:6, :6] += retrieval_terms(law.x_eq[2], k, alpha_ref)
+    ones = np.ones((n, 1))
+    Bc = np.asarray(plant.B) @ ones
+    law.plant = control.ss(A, Bc, plant.C, np.asarray(plant.D) @ ones,
+                           states=list(plant.state_labels), inputs=["reel_rate_common"],
+                           outputs=list(plant.output_labels), name=f"{plant.name}-retrieving")
+    Q, R = _lqr_weights(law, "reel-rate")
+    law.gain, residual, _, _ = reduced_lqr(A, Bc, Q, ones.T @ R @ ones, law.period)
+    if residual > RICCATI_TOL:
+        raise ConfigurationError(f"the Riccati equation of {law.design.name!r} at "
+                                 f"{law.scaling.length_m(law.x_eq[2]):.6g} m is solved only to "
+                                 f"{residual:.3g}; change its [parameters]")
 
 
 _BUILDERS = {"onoff": _onoff, "rate-damping": _rate_damping,
@@ -208,16 +261,102 @@ _BUILDERS = {"onoff": _onoff, "rate-damping": _rate_damping,
              "lqr-reel-rate": lambda law: _lqr(law, "reel-rate")}
 
 
+def _frozen(system: System, factor: float) -> System:
+    """``system`` with every tether's length times ``factor`` and the reel held."""
+    return system.replace(tethers=tuple(replace(t, length_m=t.length_m * factor)
+                                        for t in system.tethers),
+                          reel=ReelProgram(), name=f"{system.name}-frozen-{factor:.4g}".replace(".", "p"))
+
+
+def _to_case_units(K, x_eq, r):
+    """A frozen design's nondimensional gain and rest state in the case's units, when the
+    frozen system's length unit is ``r`` times the case's: lengths (states 2, 5, 6.. and the reel
+    rates) scale by ``r``, so the angle columns of ``K`` do too and the length columns do not."""
+    K = np.array(K, float)
+    ang = [0, 1, 3, 4]
+    K[:, ang] *= r
+    x = np.array(x_eq, float)
+    x[[2, 5]] *= r
+    x[6:] *= r
+    return K, x
+
+
+def _frozen_law(design: Design, frozen: System, k: float, alpha_ref: float) -> Law:
+    """One point of the schedule: the LQR along the program at ``frozen``'s length."""
+    eq = equilibrium(frozen, "taut")
+    if not eq.exists:
+        raise ConfigurationError(f"{frozen.name!r} has no taut rest position: {eq.reason}")
+    n = frozen.n_tethers
+    s_eq = equilibrium_signals(eq)
+    law = Law(design, frozen, eq, s_eq[:6 + n], s_eq[6 + n:],
+              frozen.scaling.theta(design.sample_period_s))
+    _lqr_along(law, k, alpha_ref)
+    _check_stable(law)
+    return law
+
+
+def _retrieval_lqr(design: Design, system: System) -> Law:
+    """``retrieval-lqr``: LQRs on frozen-length linearizations along the program, scheduled on
+    the distance (see :class:`~tethercontrol.feedback.ScheduledReelController`)."""
+    p = design.params
+    K = system.reel.rate_constant
+    if system.reel.program != "exponential" or K == 0.0:
+        raise ConfigurationError(
+            f"law {design.law!r} follows an exponential reel program (Eq. 17, K != 0); case "
+            f"{system.name!r} has reel.program={system.reel.program!r}, "
+            f"rate_constant={K!r}")
+    # the Coriolis torque of a retrieval at rate k is held at 3 sin(a) cos(a) = 2 k
+    # retrieval anti-damps pitch, deployment damps it (Coriolis 2 K alpha'): a deployment can
+    # ride closer to its pitch limit
+    k_cap = 0.75 * math.sin(2.0 * p["pitch_offset_rad" if K > 0 else "deployment_pitch_offset_rad"])
+    k_eff = math.copysign(min(abs(K), k_cap), K)
+    alpha_ref = math.copysign(0.5 * math.asin(abs(k_eff) / 0.75), K)
+    ratio = p["schedule_length_ratio"]
+    lo, hi = (1.0 / ratio, 1.2) if K > 0 else (1.0 / 1.2, ratio)
+    rows = []
+    for f in np.geomspace(lo, hi, p["schedule_points"]):
+        law_f = _frozen_law(design, _frozen(system, float(f)), k_eff, alpha_ref)
+        r = law_f.scaling.length_ref_m / system.scaling.length_ref_m
+        Kc, xc = _to_case_units(law_f.gain, law_f.x_eq, r)
+        rows.append((xc[2], Kc[0], xc, law_f, 1.0 / (1.0 + np.asarray(law_f.eq.strains))))
+    rows.sort(key=lambda row: row[0])
+    ell = np.array([row[0] for row in rows])
+    gains = np.array([row[1] for row in rows])
+    x_ref = np.array([row[2] for row in rows])
+    at_start = _frozen_law(design, _frozen(system, 1.0), k_eff, alpha_ref)
+    law = Law(design, system, at_start.eq, at_start.x_eq, at_start.lam_eq,
+              system.scaling.theta(design.sample_period_s))
+    strain_ratio = np.array([row[4] for row in rows])
+    law.controller = ScheduledReelController(law.period, np.log(ell), gains, strain_ratio,
+                                             x_ref[:, 1], k_eff, alpha_ref,
+                                             system.scaling.length(np.array(
+                                                 [t.attachment_m for t in system.tethers])),
+                                             1.0 / system.scaling.theta(p["sharing_time_s"]),
+                                             system.scaling.theta(p["start_ramp_s"]), design.name)
+    law.params = {"program_rate_constant": K, "rate_constant": k_eff, "alpha_ref_rad": alpha_ref,
+                  "schedule_length_m": [float(ell[0] * system.scaling.length_ref_m),
+                                        float(ell[-1] * system.scaling.length_ref_m)],
+                  "schedule_points": int(ell.size)}
+    law.schedule = {"length_m": system.scaling.length_m(ell), "gain": gains,
+                    "unstretched_m": system.scaling.length_m(x_ref[:, 6:]),
+                    "gamma_rad": x_ref[:, 1], "frozen": [row[3] for row in rows]}
+    return law
+
+
 def bind_design(design: Design, system: System) -> Law:
     """Bind ``design`` to ``system``: equilibrium, linear model, gains and the loop part.
 
     A linear law whose closed loop is unstable on the controllable modes is refused, and so is a
-    tension limit below what the system needs at rest.
+    tension limit below what the system needs at rest. ``retrieval-lqr`` needs a case with an
+    exponential reel program; the other laws a constant-length one.
     """
+    if design.law in PROGRAM_LAWS:
+        return _retrieval_lqr(design, system)
     if system.reel.program != "constant":
         raise ConfigurationError(
-            f"controllers are designed about a fixed-length equilibrium; case {system.name!r} "
-            f"has reel.program={system.reel.program!r} (use a constant-length case)")
+            f"law {design.law!r} is designed about a fixed-length equilibrium; case "
+            f"{system.name!r} has reel.program={system.reel.program!r} (use a constant-length "
+            "case, or a law that follows the program: retrieval-lqr)")
     eq = equilibrium(system, "taut")
     if not eq.exists:
         raise ConfigurationError(f"case {system.name!r} has no taut equilibrium to control "

@@ -159,7 +159,7 @@ def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si
         R = np.diag(su) @ R @ np.diag(su)
     period = sc.theta(float(sample_period_s))
     A, B = np.asarray(plant_nd.A), np.asarray(plant_nd.B)
-    K, residual, w, flags = _reduced_lqr(A, B, Q, R, period)
+    K, residual, w, flags = reduced_lqr(A, B, Q, R, period)
     if residual > RICCATI_TOL:
         raise ConfigurationError(
             f"the Riccati equation is solved only to a relative residual {residual:.3g} (> "
@@ -184,7 +184,7 @@ def zoh(A, B, period):
     return np.asarray(d.A), np.asarray(d.B)
 
 
-def _reduced_lqr(A, B, Q, R, period):
+def reduced_lqr(A, B, Q, R, period):
     """LQR on the controllable modes; returns ``(K, residual, eigenvalues, controllable flags)``."""
     Ac, Bc, Tc, Pc, w, flags = controllable_part(A, B)
     Qc = Tc.T @ Q @ Tc

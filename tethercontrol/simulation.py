@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .errors import ConfigurationError
-from .parameters import System
+from .parameters import Reel, System
 from .problem import build_problem, output_grid
 from .results import SimulationResult, make_result
 from .runner import run_compiled, run_scipy
@@ -193,11 +193,16 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
     ctrl, act, info = assemble_controller(controller, system, **user)
     if ctrl is None and estimator is None:  # pragma: no cover - guarded by the caller
         raise ConfigurationError("a closed-loop run needs a controller or an estimator")
-    prob = build_problem(system)
-    if ctrl is not None and system.reel.program != "constant":
-        raise ConfigurationError(
-            f"controllers are designed about a fixed-length equilibrium; case {system.name!r} "
-            f"has reel.program={system.reel.program!r} (use a constant-length case)")
+    if getattr(ctrl, "follows_program", False):
+        # the law drives the reels along the case's program itself: the plant's reel is its
+        prob = build_problem(system.replace(reel=Reel()))
+    else:
+        if ctrl is not None and system.reel.program != "constant":
+            raise ConfigurationError(
+                f"controller {info['name']!r} is designed about a fixed-length equilibrium; case "
+                f"{system.name!r} has reel.program={system.reel.program!r} (use a constant-length "
+                "case, or a law that follows the program: retrieval-lqr)")
+        prob = build_problem(system)
     est_design = sensors = est = None
     if estimator is not None:
         est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,

@@ -1,0 +1,149 @@
+"""Retrieval and deployment under control (issue 10, part 3): ``retrieval-lqr``.
+
+Physics from the paper's Eqs. (11)-(13) (corrected, :mod:`tethercontrol.spherical`): at a constant
+retrieval rate K the Coriolis force holds pitch near 3 sin(alpha) cos(alpha) = 2 K and anti-damps
+pitch and roll by 2 K alpha' (issue 10, "Physics to respect"); uncontrolled, the 1 km retrieval
+tumbles within two orbits (the paper's Fig. 4).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol.controllability import controllability
+from tethercontrol.designfiles import design_from_dict, load_design
+from tethercontrol.errors import ConfigurationError, SimulationError
+from tethercontrol.laws import _frozen, _to_case_units, bind_design, retrieval_terms
+from tethercontrol.spherical import spherical_derivative
+
+
+def _jac(q, h=1e-7):
+    """Finite-difference Jacobian of the tension-free part of Eqs. (11)-(13) (tethers slack)."""
+    P, l0, delta = np.zeros((1, 3)), np.array([10.0]), np.array([1.0])
+    J = np.zeros((6, 6))
+    for i in range(6):
+        dq = np.zeros(6)
+        dq[i] = h
+        J[:, i] = (spherical_derivative(q + dq, l0, P, delta)
+                   - spherical_derivative(q - dq, l0, P, delta)) / (2 * h)
+    return J
+
+
+@pytest.mark.parametrize("k", [0.2, -0.2, 0.05])
+def test_retrieval_terms_are_the_linearization_about_the_retrieving_state(k):
+    # an independent formulation: the spherical equations, differentiated numerically at
+    # (alpha_ref, 0, l, 0, 0, -k l) against the vertical at rest
+    ell = 0.7
+    a_ref = math.copysign(0.5 * math.asin(abs(k) / 0.75), k)
+    moving = _jac(np.array([a_ref, 0.0, ell, 0.0, 0.0, -k * ell]))
+    rest = _jac(np.array([0.0, 0.0, ell, 0.0, 0.0, 0.0]))
+    np.testing.assert_allclose(moving - rest, retrieval_terms(ell, k, a_ref), atol=2e-6)
+    # and alpha_ref is where the Coriolis torque of the retrieval holds pitch
+    held = spherical_derivative(np.array([a_ref, 0.0, ell, 0.0, 0.0, -k * ell]), np.array([10.0]),
+                                np.zeros((1, 3)), np.array([1.0]))
+    assert held[3] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_common_reel_rate_cannot_reach_the_difference_of_two_reels():
+    # two reels driven alike: a repeated zero eigenvalue whose eigenvectors PBH must rotate
+    A = np.zeros((2, 2))
+    _, flags, _ = controllability(A, np.ones((2, 1)))
+    assert sorted(flags) == [False, True]
+
+
+def test_gains_in_the_case_units_act_as_the_frozen_ones_in_si():
+    # the same deviation in SI gives the same reel rate in SI from either set of units
+    system = tc.case("paper-retrieval-1km-two")
+    law = bind_design(load_design("retrieval-lqr"), system)
+    frozen = law.schedule["frozen"][3]
+    r = frozen.scaling.length_ref_m / system.scaling.length_ref_m
+    Kc, _ = _to_case_units(frozen.gain, frozen.x_eq, r)
+    dx_si = np.array([0.01, 0.002, 3.0, 0.01, 0.02, 0.5, 0.4, -0.2])  # rad, m, per theta
+    lengths = [2, 5, 6, 7]
+
+    def nd(dx, scaling):
+        out = dx.copy()
+        out[lengths] = scaling.length(dx[lengths])
+        return out
+
+    u_frozen = frozen.scaling.length_m(-(frozen.gain @ nd(dx_si, frozen.scaling)))
+    u_case = system.scaling.length_m(-(Kc @ nd(dx_si, system.scaling)))
+    np.testing.assert_allclose(u_case, u_frozen, rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def retrieval_1km():
+    return tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=1.0, controller="retrieval-lqr")
+
+
+def test_retrieval_lqr_keeps_pitch_bounded_from_1km(retrieval_1km):
+    r = retrieval_1km
+    free = tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=1.0)
+    # issue 10's bounds (its 2-orbit measure is in the README and fig8): |alpha| <= 0.15 rad,
+    # |gamma| <= 0.3 rad; uncontrolled the pitch has already passed them
+    assert np.max(np.abs(r.alpha_rad)) <= 0.15 < np.max(np.abs(free.alpha_rad))
+    assert np.max(np.abs(r.gamma_rad)) <= 0.3
+    assert r.tension_n.min() >= 0.0
+    act = load_design("retrieval-lqr").actuator
+    for j in (1, 2):
+        assert np.max(np.abs(r.extra[f"reel_rate_{j}_m_s"])) <= act.reel_rate_max_m_s
+    # it retrieves, more slowly than the program where pitch needs it
+    program = 1000.0 * math.exp(-0.2 * 2 * math.pi)
+    assert program < r.length_m[-1] < 0.8 * r.length_m[0]
+    assert r.controller["loop"] == "python"
+
+
+def test_retrieval_lqr_sets_its_rate_by_the_pitch_it_can_hold():
+    law = bind_design(load_design("retrieval-lqr"), tc.case("paper-retrieval-1km-two"))
+    p = law.design.params
+    assert law.params["rate_constant"] == pytest.approx(0.75 * math.sin(2 * p["pitch_offset_rad"]))
+    assert law.params["alpha_ref_rad"] == pytest.approx(p["pitch_offset_rad"])
+    slow = bind_design(load_design("retrieval-lqr"),
+                       tc.load_case("paper-retrieval-1km-two", ["reel.rate_constant=0.05"]))
+    # a slow program is followed at its own rate, at its own Coriolis pitch
+    assert slow.params["rate_constant"] == 0.05
+    assert 3 * math.sin(slow.params["alpha_ref_rad"]) * math.cos(slow.params["alpha_ref_rad"]) \
+        == pytest.approx(0.1)
+    dep = bind_design(load_design("retrieval-lqr"), tc.case("deployment-1km-two"))
+    assert dep.params["rate_constant"] == pytest.approx(
+        -0.75 * math.sin(2 * p["deployment_pitch_offset_rad"]))
+    assert dep.params["alpha_ref_rad"] < 0
+
+
+def test_retrieval_lqr_needs_a_program_and_fixed_laws_refuse_one():
+    with pytest.raises(ConfigurationError, match="exponential reel program"):
+        bind_design(load_design("retrieval-lqr"), tc.case("paper-1km-two"))
+    with pytest.raises(ConfigurationError, match="retrieval-lqr"):
+        tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=0.1, controller="lqr-reel-rate")
+
+
+def test_leaving_the_schedule_stops_the_run_with_a_message():
+    design = load_design("retrieval-lqr")
+    data = {"law": design.law, "sample_period_s": design.sample_period_s,
+            "actuator": {"kind": "reel-rate", "reel_rate_max_m_s": 40.0, "reel_accel_max_m_s2": 1.0},
+            "parameters": {**design.params, "schedule_length_ratio": 1.05}}
+    with pytest.raises(SimulationError, match="left its gain schedule"):
+        tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=0.5,
+                    controller=design_from_dict(data, "narrow"))
+
+
+@pytest.mark.parametrize("key,value,allowed", [
+    ("pitch_offset_rad", 1.0, "< 0.785"), ("schedule_points", 2.5, "whole number"),
+    ("schedule_length_ratio", 1.0, "> 1"), ("sharing_time_s", 0.0, "> 0"),
+])
+def test_bad_schedule_parameters_are_refused(key, value, allowed):
+    design = load_design("retrieval-lqr")
+    data = {"law": design.law, "sample_period_s": design.sample_period_s,
+            "actuator": {"kind": "reel-rate", "reel_rate_max_m_s": 40.0, "reel_accel_max_m_s2": 1.0},
+            "parameters": {**design.params, key: value}}
+    with pytest.raises(ConfigurationError, match=allowed):
+        design_from_dict(data, "bad")
+
+
+def test_frozen_systems_keep_the_attachments_and_hold_the_reel():
+    s = _frozen(tc.case("paper-retrieval-1km-two"), 0.25)
+    assert [t.length_m for t in s.tethers] == [250.0, 250.0]
+    assert [t.attachment_m for t in s.tethers] == [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0)]
+    assert s.reel.program == "constant"

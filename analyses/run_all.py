@@ -1,4 +1,4 @@
-"""``make demo``: reproduce the paper's figures (Figs. 2-6), Fig. 7 (beyond it), and the modal and controller studies.
+"""``make demo``: reproduce the paper's figures (Figs. 2-6), Figs. 7 and 8 (beyond it), and the modal and controller studies.
 
 Usage: ``python -m analyses.run_all [--out out]``. Each figure's script writes its PNG and a
 Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
@@ -20,6 +20,7 @@ MODULES = (
     "fig5_tension_retrieval_100km",
     "fig6_onoff_1km",
     "fig7_pitch_roll_four_tethers",
+    "fig8_controlled_retrieval",
     "study_modes_vs_length",
     "study_pitch_vs_amplitude",
     "study_retrieval_modes",

@@ -10,6 +10,7 @@ from analyses import (
     fig4_pitch_retrieval_1km,
     fig5_tension_retrieval_100km,
     fig7_pitch_roll_four_tethers,
+    fig8_controlled_retrieval,
     run_all,
 )
 
@@ -74,6 +75,7 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
              "study_controllers": dict(orbits=1.0, points_per_orbit=500, laws=("onoff",),
                                        cases=("paper-1km-two",)),
              "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500),
+             "fig8_controlled_retrieval": dict(orbits=0.2, points_per_orbit=500),
              "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",))}
     for name in run_all.MODULES:
         mod = importlib.import_module(f"analyses.{name}")
@@ -178,3 +180,15 @@ def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():
     assert m["uncontrolled"]["gamma"][-1] > 0.8 * m["uncontrolled"]["gamma"][0]
     assert set(figs) == {"pitch_roll"}
     assert "| `onoff` |" in fig7_pitch_roll_four_tethers.note(m)
+
+
+def test_fig8_retrieval_and_deployment_stay_inside_the_bounds_early():
+    # short: 0.5 orbit of each run (the 2-orbit table is in the README and the note)
+    m, figs = fig8_controlled_retrieval.run(orbits=0.5, points_per_orbit=300)
+    for name, d in m["runs"].items():
+        assert d["max_alpha_rad"] <= 0.15 and d["max_gamma_rad"] <= 0.3, name
+        assert d["min_tension_n"] >= 0.0 and d["max_reel_rate_m_s"] <= d["reel_rate_limit_m_s"]
+    # uncontrolled, the 1 km retrieval has left the bound within half an orbit
+    assert m["uncontrolled_1km"]["max_alpha_rad"] > 0.15
+    assert set(figs) == {"retrieval"}
+    assert "| `paper-retrieval-1km-two` |" in fig8_controlled_retrieval.note(m)

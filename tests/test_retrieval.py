@@ -147,3 +147,27 @@ def test_frozen_systems_keep_the_attachments_and_hold_the_reel():
     assert [t.length_m for t in s.tethers] == [250.0, 250.0]
     assert [t.attachment_m for t in s.tethers] == [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0)]
     assert s.reel.program == "constant"
+
+
+def test_design_prints_and_draws_the_schedule(tmp_path, capsys):
+    import json
+
+    from tethercontrol.cli import main
+
+    assert main(["design", "retrieval-lqr", "--case", "paper-retrieval-1km-two", "--json",
+                 "--out", str(tmp_path)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    pts = report["schedule"]
+    assert len(pts) == load_design("retrieval-lqr").params["schedule_points"]
+    lengths = [p["length_m"] for p in pts]
+    assert lengths == sorted(lengths) and lengths[-1] == pytest.approx(1200.0, rel=1e-3)
+    for p in pts:
+        assert len(p["gain_si"]) == 8 and p["closed_loop"]["stable_except_uncontrollable"]
+        # roll (anti-damped at the retrieval rate k) and the reels' difference are out of reach
+        assert max(u[0] for u in p["uncontrollable"]) == pytest.approx(
+            report["params"]["rate_constant"], rel=1e-6)
+    assert (tmp_path / "schedule_gains.png").stat().st_size > 10_000
+    assert main(["design", "retrieval-lqr", "--case", "paper-retrieval-1km-two",
+                 "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "followed at k = 0.1343" in text and "min|1+L|" in text

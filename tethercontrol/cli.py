@@ -192,6 +192,8 @@ def _cmd_design(args) -> int:
     report = design_report(design, system, law)
     out = Path(args.out) if args.out else Path("out") / f"design-{design.name}-{system.name}"
     out.mkdir(parents=True, exist_ok=True)
+    if law.schedule is not None:
+        return _print_schedule(report, out, args.json)
     loop_bode_figure(design, system, law).savefig(out / "loop_bode.png", dpi=110)
     report["loop_bode_png"] = str(out / "loop_bode.png")
     if args.json:
@@ -199,6 +201,20 @@ def _cmd_design(args) -> int:
         return 0
     print(design_text(report, design))
     print(f"\nwrote {out / 'loop_bode.png'}")
+    return 0
+
+
+def _print_schedule(report, out, as_json) -> int:
+    from .reports import schedule_figure, schedule_text
+
+    png = out / "schedule_gains.png"
+    schedule_figure(report).savefig(png, dpi=110)
+    report["schedule_gains_png"] = str(png)
+    if as_json:
+        print(json.dumps(report, allow_nan=False))
+        return 0
+    print(schedule_text(report))
+    print(f"\nwrote {png}")
     return 0
 
 

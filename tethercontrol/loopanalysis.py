@@ -370,6 +370,8 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
         per plant input (:func:`loop_margin`); both ``None`` for a nonlinear law.
     """
     ctrl = bind_design(design, system) if law is None else law
+    if ctrl.schedule is not None:
+        return schedule_report(ctrl)
     sc = system.scaling
     l_eq = sc.length(ctrl.eq.length_m)
     plant = linearize(system, ctrl.eq, inputs="tension" if design.actuator.kind == "tension"
@@ -406,3 +408,50 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
                                + " do not check out on the loop (|L| or its phase is off there): "
                                "read the Bode plot")
     return strict(report)
+
+
+def _si_gain(k, scaling, n):
+    """A common reel-rate gain row (case units) in SI: m/s per rad, m, rad/s and m/s."""
+    L, W = scaling.length_ref_m, scaling.orbital_rate_rad_s
+    per = np.array([L * W, L * W, W, L, L, 1.0] + [W] * n)  # d u_si / d x_si per state
+    return np.asarray(k, float) * per
+
+
+def schedule_report(law: Law) -> dict:
+    """The ``design --json`` object of a law scheduled along a reel program (``retrieval-lqr``).
+
+    Per scheduled length: the common reel-rate gain (nondimensional in the case's units, and SI:
+    ``reel_rate_m_s = -sum gain_si * (x - x_ref)``, states in rad, m, rad/s, m/s), the frozen
+    design's closed loop (continuous equivalent, the retrieving state's Coriolis terms included),
+    ``pitch_mode`` (its mode that moves pitch most: the closed loop mixes pitch with the distance),
+    the eigenvalues the common rate cannot reach (``uncontrollable``: roll, anti-damped at the
+    retrieval rate, and the reels' difference) and the margins of its one loop, the common reel
+    rate (:func:`loop_margin`).
+    """
+    sc = law.scaling
+    n = law.system.n_tethers
+    states = list(law.schedule["frozen"][0].plant.state_labels)
+    points = []
+    for ell_m, k, frozen in zip(law.schedule["length_m"], law.schedule["gain"],
+                                law.schedule["frozen"], strict=True):
+        A, B = np.asarray(frozen.plant.A), np.asarray(frozen.plant.B)
+        w, flags, _ = controllability(A, B)
+        cl = _closed_loop(frozen, [wi for wi, f in zip(w, flags, strict=True) if not f],
+                          frozen.x_eq[2])
+        margins, _ = loop_margins(frozen)
+        # the closed loop mixes pitch with the distance (Coriolis): the oscillation that moves it most
+        pitch = max((m for m in cl["modes"]
+                     if m["kind"] == "oscillatory" and not m["name"].startswith("roll")),
+                    key=lambda m: m["shape"]["alpha"], default=None)
+        points.append({"length_m": float(ell_m), "gain": list(k), "gain_si": list(_si_gain(k, sc, n)),
+                       "closed_loop": cl, "pitch_mode": pitch, "margins": margins[0],
+                       "uncontrollable": [[float(v.real), float(v.imag)]
+                                          for v, f in zip(w, flags, strict=True) if not f]})
+    return strict({
+        "controller": law.design.name, "law": law.design.law, "case": law.system.name,
+        "sample_period_s": law.design.sample_period_s,
+        "actuator": dict(law.design.actuator.__dict__), "params": dict(law.params),
+        "states": states, "input": "reel_rate_common", "schedule": points,
+        "law_form": ("u_j = -k l0_j - gain(l) . (x - x_ref(l)) - g (e_j - mean e), scheduled on "
+                     "the distance l (tethercontrol.feedback.ScheduledReelController)"),
+    })

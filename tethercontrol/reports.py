@@ -562,3 +562,91 @@ def design_text(report: dict, design) -> str:
         for m in report["margins"]:
             out += margin_lines(m, cl["stable_except_uncontrollable"])
     return "\n".join(out)
+
+
+def _fmt(v, digits=4):
+    return "n/a" if v is None else f"{v:.{digits}g}"
+
+
+def schedule_text(report: dict) -> str:
+    """What ``tethercontrol design`` prints for a scheduled law (:func:`schedule_report`)."""
+    p = report["params"]
+    lo, hi = p["schedule_length_m"]
+    out = [f"{report['controller']} ({report['law']}, reel-rate actuators, sample period "
+           f"{report['sample_period_s']:g} s) on {report['case']}",
+           f"  program K = {p['program_rate_constant']:g}; followed at k = "
+           f"{p['rate_constant']:.4g} (Eq. 17), pitch reference {p['alpha_ref_rad']:.4g} rad "
+           "(3 sin a cos a = 2k)",
+           f"  {report['law_form']}",
+           f"  gains scheduled on the distance: {p['schedule_points']} lengths from {lo:.5g} to "
+           f"{hi:.5g} m (design --json has every gain; schedule_gains.png draws them)",
+           "",
+           f"{'length [m]':>12}{'k_alpha':>13}{'k_alpha_dot':>15}{'k_l':>11}{'k_l_dot':>11}"
+           f"{'pitch mode':>24}{'gain margin':>13}{'phase margin':>14}{'min|1+L|':>10}",
+           f"{'':>12}{'[m/s/rad]':>13}{'[m/s/(rad/s)]':>15}{'[1/s]':>11}{'[-]':>11}"
+           f"{'omega [Ω], zeta':>24}{'':>13}{'[deg]':>14}{'':>10}"]
+    for pt in report["schedule"]:
+        g, m, pm = pt["gain_si"], pt["margins"], pt["pitch_mode"]
+        mode = "none" if pm is None else f"{pm['omega']:.4g}, {pm['damping_ratio']:.3g}"
+        out.append(f"{pt['length_m']:>12.5g}{g[0]:>13.4g}{g[3]:>15.4g}{g[2]:>11.4g}{g[5]:>11.4g}"
+                   f"{mode:>24}{_fmt(m['gain_margin']):>13}{_fmt(m['phase_margin_deg'], 3):>14}"
+                   f"{_fmt(m['stability_margin'], 3):>10}")
+    unc = report["schedule"][0]["uncontrollable"]
+    grow = max((u[0] for u in unc), default=0.0)
+    out += ["", "gains: reel_rate_m_s = -k . (x - x_ref) on the common rate, states in rad, m, rad/s, m/s",
+            f"out of the common rate's reach: {len(unc)} eigenvalues (roll, and the reels' "
+            f"difference, which the differential part holds); the largest real part, "
+            f"{grow:.4g} orbital rates, is roll's growth rate k under the Coriolis anti-damping "
+            "2k gamma' (amplitude ~ L0/L)",
+            "min|1+L| below 0.1 marks a fragile loop: short tethers, where pitch turns into a "
+            "tether-elastic mode"]
+    return "\n".join(out)
+
+
+def schedule_figure(report: dict) -> Figure:
+    """The scheduled gains against length, and each frozen design's pitch mode and margins."""
+    pts = report["schedule"]
+    ell = np.array([p["length_m"] for p in pts])
+    g = np.array([p["gain_si"] for p in pts])
+    fig = Figure(figsize=(11, 8), layout="constrained")
+    (a1, a2), (a3, a4) = fig.subplots(2, 2, sharex=True)
+    a1.plot(ell, g[:, 0], "o-", label="on pitch α [m/s per rad]")
+    a1.plot(ell, g[:, 3], "s-", label="on pitch rate α̇ [m/s per rad/s]")
+    a1.set_yscale("symlog", linthresh=1.0)
+    a1.set_title("a) common reel-rate gains on pitch")
+    n = len(g[0]) - 6
+    a2.plot(ell, g[:, 2], "o-", label="on distance l [1/s]")
+    a2.plot(ell, g[:, 5], "s-", label="on distance rate l̇ [-]")
+    for j in range(n):
+        a2.plot(ell, g[:, 6 + j], "^--", label=f"on unstretched length {j + 1} [1/s]")
+    a2.set_yscale("symlog", linthresh=0.1)
+    a2.set_title("b) common reel-rate gains on lengths")
+    pm = [p["pitch_mode"] or {} for p in pts]
+    a3.plot(ell, [m.get("omega", np.nan) for m in pm], "o-", color="C2", label="ω [orbital rates]")
+    a3.set_yscale("log")
+    a3b = a3.twinx()
+    a3b.plot(ell, [m.get("damping_ratio", np.nan) for m in pm], "s--", color="C3",
+             label="damping ratio ζ (right)")
+    a3b.set_ylabel("damping ratio ζ [-]")
+    a3b.legend(loc="upper right", fontsize="small")
+    a3.set_title("c) closed loop: the oscillation that moves pitch most")
+    gm = [p["margins"]["gain_margin"] for p in pts]
+    sm = [p["margins"]["stability_margin"] for p in pts]
+    a4.plot(ell, [np.nan if v is None else v for v in gm], "o-", label="gain margin [-]")
+    a4.plot(ell, [np.nan if v is None else v for v in sm], "s-", label="min|1+L| [-]")
+    a4.axhline(1.0, color="k", lw=0.6, ls=":")
+    a4.set_title("d) margins of the common reel-rate loop")
+    for ax in (a1, a2, a3, a4):
+        ax.set_xscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    a3.legend(loc="lower left", fontsize="small")  # clear of the twin axis's legend
+    for ax in (a3, a4):
+        ax.set_xlabel("distance L [m] (the schedule's lengths)")
+    a1.set_ylabel("gain")
+    a2.set_ylabel("gain")
+    a3.set_ylabel("ω [orbital rates]")
+    a4.set_ylabel("margin [-]")
+    fig.suptitle(f"{report['controller']} on {report['case']}: gains scheduled on the distance "
+                 f"(k = {report['params']['rate_constant']:.3g})")
+    return fig

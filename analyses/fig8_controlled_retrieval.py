@@ -32,7 +32,8 @@ def _measures(system, r, orbits):
     program = system.tethers[0].length_m * math.exp(-system.reel.rate_constant * 2 * math.pi * orbits)
     final = float(r.length_m[-1])
     act = load_design("retrieval-lqr").actuator
-    reel = max(float(np.max(np.abs(r.extra[f"reel_rate_{j}_m_s"])))
+    # the commands, before the actuator's limit (the delivered rates never exceed it)
+    reel = max(float(np.max(np.abs(r.extra[f"reel_rate_cmd_{j}_m_s"])))
                for j in range(1, system.n_tethers + 1))
     m = {"orbits": orbits, "max_alpha_rad": float(np.max(np.abs(r.alpha_rad))),
          "max_gamma_rad": float(np.max(np.abs(r.gamma_rad))),
@@ -42,7 +43,7 @@ def _measures(system, r, orbits):
          "length_factor": max(final / program, program / final),
          "slack_fraction": float(np.mean(r.tension_n == 0.0)), "wall_s": r.wall_s}
     m["met"] = bool(m["max_alpha_rad"] <= ALPHA_MAX and m["max_gamma_rad"] <= GAMMA_MAX
-                    and m["min_tension_n"] >= 0.0 and reel <= act.reel_rate_max_m_s
+                    and reel < act.reel_rate_max_m_s
                     and m["length_factor"] <= LENGTH_FACTOR)
     return m
 
@@ -117,13 +118,13 @@ Made by `python -m analyses.fig8_controlled_retrieval` (the shipped `retrieval-l
 from its preset's start). Figure: `{STEM}_retrieval.png`. Uncontrolled, the 1 km retrieval of
 Fig. 4 passes |α| = 0.5 rad {leaves} and reaches {fmt(u['max_alpha_rad'], 3)} rad: it tumbles.
 
-| case | orbits | max \\|α\\| [rad] | max \\|γ\\| [rad] | tensions [N] | max reel rate [m/s] | final L [m] | program's L [m] | factor | time a tether is slack | issue 10's bounds met |
+| case | orbits | max \\|α\\| [rad] | max \\|γ\\| [rad] | tensions [N] | max reel command [m/s] | final L [m] | program's L [m] | factor | time a tether is slack | issue 10's bounds met |
 |---|---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(rows)}
 
-Bounds: max |α| <= {ALPHA_MAX:g} rad, max |γ| <= {GAMMA_MAX:g} rad, tensions >= 0, reel rates
-within the actuator's {fmt(m['runs'][RUNS[0][0]]['reel_rate_limit_m_s'], 3)} m/s, final length within
-{LENGTH_FACTOR:g}x of the program's.
+Bounds: max |α| <= {ALPHA_MAX:g} rad, max |γ| <= {GAMMA_MAX:g} rad, reel commands inside the
+actuator's {fmt(m['runs'][RUNS[0][0]]['reel_rate_limit_m_s'], 3)} m/s (never clipped; tensions are
+>= 0 by the tether's nature), final length within {LENGTH_FACTOR:g}x of the program's.
 
 How it works, and what it gives up:
 

@@ -57,15 +57,15 @@ def test_with_both_tethers_taut_it_equals_filterpys_update():
     # linearization (the second reading is linearized after the first update)
     a, prob = _estimator("censored")
     b, _ = _estimator("linearized")
-    z = (b.hx(b.ekf.x, 0.0, prob.y0[6:], prob.act)
+    z = (b.hx(b.kf.x, 0.0, prob.y0[6:], prob.act)
          + np.array([0.02, -0.01]) / prob.scaling.force_ref_n)
-    x0, P0 = b.ekf.x.copy(), b.ekf.P.copy()
+    x0, P0 = b.kf.x.copy(), b.kf.P.copy()
     a.update(z, 0.0, prob.y0[6:], prob.act)
     b.update(z, 0.0, prob.y0[6:], prob.act)
-    step = np.abs(b.ekf.x - x0).max()
+    step = np.abs(b.kf.x - x0).max()
     assert step > 1e-3  # the update moves the estimate (it starts 0.02 rad off in pitch)
-    np.testing.assert_allclose(a.ekf.x, b.ekf.x, rtol=0, atol=1e-3 * step)
-    np.testing.assert_allclose(np.diag(a.ekf.P), np.diag(b.ekf.P), rtol=1e-3,
+    np.testing.assert_allclose(a.kf.x, b.kf.x, rtol=0, atol=1e-3 * step)
+    np.testing.assert_allclose(np.diag(a.kf.P), np.diag(b.kf.P), rtol=1e-3,
                                atol=1e-9 * np.abs(np.diag(P0)).max())
 
 
@@ -73,7 +73,7 @@ def test_stretch_slope_matches_central_differences_when_slack():
     # the unclipped tension s_j and its slope: continued through zero strain, so a slack
     # tether's reading still has a direction to correct the estimate along
     est, prob = _estimator("censored")
-    x = est.ekf.x.copy()
+    x = est.kf.x.copy()
     x[0] = 0.0
     l0 = prob.y0[6:] * np.array([1.0, 1.0 + 2e-3])  # tether 2 slack (static strain 8e-4)
     s, H = est._stretch(x, 0.0, l0, prob.act)

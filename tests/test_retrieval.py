@@ -85,10 +85,12 @@ def test_retrieval_lqr_keeps_pitch_bounded_from_1km(retrieval_1km):
     # |gamma| <= 0.3 rad; uncontrolled the pitch has already passed them
     assert np.max(np.abs(r.alpha_rad)) <= 0.15 < np.max(np.abs(free.alpha_rad))
     assert np.max(np.abs(r.gamma_rad)) <= 0.3
-    assert r.tension_n.min() >= 0.0
+    # both tethers stay taut but for moments (README: 0.6 % of the time over 2 orbits), and the
+    # reels never reach their rate limit (the actuator would clip the command silently)
+    assert np.mean(r.tension_n == 0.0) < 0.02
     act = load_design("retrieval-lqr").actuator
     for j in (1, 2):
-        assert np.max(np.abs(r.extra[f"reel_rate_{j}_m_s"])) <= act.reel_rate_max_m_s
+        assert np.max(np.abs(r.extra[f"reel_rate_cmd_{j}_m_s"])) < act.reel_rate_max_m_s
     # it retrieves, more slowly than the program where pitch needs it
     program = 1000.0 * math.exp(-0.2 * 2 * math.pi)
     assert program < r.length_m[-1] < 0.8 * r.length_m[0]
@@ -161,11 +163,21 @@ def test_design_prints_and_draws_the_schedule(tmp_path, capsys):
     assert len(pts) == load_design("retrieval-lqr").params["schedule_points"]
     lengths = [p["length_m"] for p in pts]
     assert lengths == sorted(lengths) and lengths[-1] == pytest.approx(1200.0, rel=1e-3)
+    k = report["params"]["rate_constant"]
     for p in pts:
-        assert len(p["gain_si"]) == 8 and p["closed_loop"]["stable_except_uncontrollable"]
-        # roll (anti-damped at the retrieval rate k) and the reels' difference are out of reach
-        assert max(u[0] for u in p["uncontrollable"]) == pytest.approx(
-            report["params"]["rate_constant"], rel=1e-6)
+        assert len(p["gain_si"]) == 8
+        # the loop that runs (linearized): roll anti-damped at the retrieval rate k, out of
+        # reach; the length follows the program at about -k; the rest decays
+        roll = p["roll_mode"]
+        assert roll["omega"] * roll["damping_ratio"] == pytest.approx(-k, rel=0.02)
+        if p["length_m"] > 200.0:  # shorter, the program's mode mixes with the tether's
+            assert p["program_rate"] == pytest.approx(-k, rel=0.5)
+        others = [e for e in p["closed_loop"]["eigenvalues"]
+                  if abs(complex(*e) - complex(*roll["eigenvalue"])) > 1e-6
+                  and abs(complex(*e) - complex(roll["eigenvalue"][0], -roll["eigenvalue"][1])) > 1e-6]
+        assert max(e[0] for e in others) < 1e-9
+        lo, hi = p["margins"]["stable_gain_range"]
+        assert lo < 1.0 < hi
     assert (tmp_path / "schedule_gains.png").stat().st_size > 10_000
     assert main(["design", "retrieval-lqr", "--case", "paper-retrieval-1km-two",
                  "--out", str(tmp_path)]) == 0

@@ -59,7 +59,7 @@ def test_the_filters_transition_matrix_is_the_spherical_flows():
                     PROB.y0[:6])
     T = 0.02
     q0 = est.to_spherical(PROB.y0[:6])
-    est.ekf.x = q0.copy()
+    est.kf.x = q0.copy()
 
     def flow(q):
         return est.to_spherical(_flow(np.concatenate([est.to_cartesian(q), PROB.y0[6:]]), T).y[:6])
@@ -72,5 +72,5 @@ def test_the_filters_transition_matrix_is_the_spherical_flows():
         dq = np.zeros(6)
         dq[k] = 1e-8
         fd[:, k] = (flow(q0 + dq) - flow(q0 - dq)) / 2e-8
-    assert np.max(np.abs(est.ekf.F - fd)) <= 2e-6 * np.max(np.abs(fd))
-    np.testing.assert_allclose(est.ekf.x, flow(q0), rtol=0, atol=1e-10)
+    assert np.max(np.abs(est.kf.F - fd)) <= 2e-6 * np.max(np.abs(fd))
+    np.testing.assert_allclose(est.kf.x, flow(q0), rtol=0, atol=1e-10)

@@ -84,7 +84,8 @@ _LAW_KEYS = {
     "retrieval-lqr": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
                       "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
                       "max_tension_fraction", "max_reel_rate_fraction", "pitch_offset_rad",
-                      "deployment_pitch_offset_rad", "start_ramp_s", "sharing_time_s", "schedule_length_ratio",
+                      "deployment_pitch_offset_rad", "start_ramp_s", "sharing_time_s",
+                      "schedule_length_ratio",
                       "schedule_points"),
 }
 #: upper bounds (exclusive) of the parameters that have one: a pitch offset balances the most
@@ -262,14 +263,20 @@ _SECTIONS = {
     "noise": ("measurement_sigma_n", "process_accel_psd", "bias_walk_psd"),
     "initial": ("alpha_sigma_rad", "alpha_dtheta_sigma", "gamma_sigma_rad", "gamma_dtheta_sigma",
                 "length_sigma_m", "length_rate_sigma_m_s", "bias_sigma_n", "alpha_error_rad",
-                "alpha_dtheta_error"),
+                "alpha_dtheta_error", "roll", "gamma_error_rad", "gamma_dtheta_error"),
     "gating": ("gate_probability", "divergence_window", "update", "iterations"),
 }
 STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
 #: measurement updates: linearized (filterpy's), iterated (IEKF), censored (Tobit, elastic tethers)
 UPDATES = ("linearized", "iterated", "censored")
 #: estimator keys that may be left out, and their values then (files written before they existed)
-_OPTIONAL = {"gating": {"update": "linearized", "iterations": 1}}
+_OPTIONAL = {"gating": {"update": "linearized", "iterations": 1},
+             "initial": {"roll": "known", "gamma_error_rad": 0.0, "gamma_dtheta_error": 0.0}}
+#: how roll enters the filter: taken as known from its start, estimated from its prior, or
+#: "auto": estimated when some attachment point is out of the orbital plane (roll observable)
+ROLL_MODES = ("auto", "known", "estimated")
+#: the estimators: filterpy's extended and unscented Kalman filters
+ESTIMATORS = ("ekf", "ukf")
 
 
 @dataclass(frozen=True)
@@ -283,6 +290,8 @@ class EstimatorDesign:
     initial: dict
     gating: dict
     description: str = ""
+    kind: str = "ekf"
+    sigma_points: dict | None = None
 
     @property
     def sensor_period_s(self) -> float:
@@ -302,12 +311,16 @@ def load_estimator(name_or_path) -> EstimatorDesign:
 
 
 def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
-    top = ("description", "estimator", "state", *_SECTIONS)
+    top = ("description", "estimator", "state", *_SECTIONS, "sigma_points")
     for key in data:
         if key not in top:
             raise ConfigurationError(f"unknown key {key!r} in estimator {name!r}; allowed: {', '.join(top)}")
-    if data.get("estimator") != "ekf":
-        raise ConfigurationError(f"estimator must be 'ekf', got {data.get('estimator')!r}")
+    kind = data.get("estimator")
+    if kind not in ESTIMATORS:
+        raise ConfigurationError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {kind!r}")
+    if kind == "ukf" and data.get("state", "spherical") != "spherical":
+        raise ConfigurationError("the ukf estimator runs on state = \"spherical\" only, got "
+                                 f"{data.get('state')!r}")
     state = data.get("state", "spherical")
     if state not in STATES:
         raise ConfigurationError(f"state must be one of {', '.join(STATES)}, got {state!r}")
@@ -352,7 +365,13 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                     raise ConfigurationError(f"gating.iterations must be an integer in [1, 50], "
                                              f"got {value!r}")
                 vals[key] = int(value)
-            elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error"):
+            elif key == "roll":
+                if value not in ROLL_MODES:
+                    raise ConfigurationError(f"initial.roll must be one of {', '.join(ROLL_MODES)}, "
+                                             f"got {value!r}")
+                vals[key] = value
+            elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error",
+                         "gamma_error_rad", "gamma_dtheta_error"):
                 vals[key] = number(sec, key, value, -math.inf)
             elif key.endswith("_sigma_rad") or key.endswith("_sigma") or key.endswith("_sigma_m") \
                     or key.endswith("_sigma_m_s") or key.endswith("_sigma_n"):
@@ -362,6 +381,25 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
         clean[sec] = vals
     return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
                            initial=clean["initial"], gating=clean["gating"],
-                           description=str(data.get("description", "")))
+                           description=str(data.get("description", "")), kind=kind,
+                           sigma_points=_sigma_points(data, kind))
+
+
+def _sigma_points(data, kind) -> dict | None:
+    """The ``[sigma_points]`` table of a ``ukf`` (Merwe's scaled points: ``alpha`` in (0, 1],
+    ``beta`` >= 0, ``kappa`` >= 0); ``None`` for the EKF, which must not have one."""
+    table = data.get("sigma_points")
+    if kind != "ukf":
+        if table is not None:
+            raise ConfigurationError("[sigma_points] is for estimator = \"ukf\" only")
+        return None
+    if not isinstance(table, dict) or sorted(table) != ["alpha", "beta", "kappa"]:
+        raise ConfigurationError("estimator \"ukf\" needs [sigma_points] with alpha, beta and "
+                                 "kappa, nothing else")
+    alpha = number("sigma_points", "alpha", table["alpha"], 0.0, strict=True)
+    if alpha > 1.0:
+        raise ConfigurationError(f"sigma_points.alpha must be in (0, 1], got {alpha!r}")
+    return {"alpha": alpha, "beta": number("sigma_points", "beta", table["beta"], 0.0),
+            "kappa": number("sigma_points", "kappa", table["kappa"], 0.0)}
 
 

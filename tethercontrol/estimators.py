@@ -80,6 +80,34 @@ class TetherEKF(ExtendedKalmanFilter):
         self.P_prior = self.P.copy()
 
 
+#: 1-sigma of roll and its rate [rad, orbital rates] when roll is taken as known from its start
+KNOWN_ROLL_SIGMA = 1e-4
+
+
+def roll_estimated(design, prob) -> bool:
+    """Whether the filter estimates roll (``[initial] roll``): ``"auto"`` does when an attachment
+    point is out of the orbital plane (``a_j != 0``), where the tensions see roll at first order;
+    with every attachment in the plane they see it only at second order, and only its energy
+    (``gamma'^2 + 4 gamma^2``, blind to the phase), so roll is taken as known."""
+    mode = design.initial["roll"]
+    if mode == "auto":
+        return bool(np.any(np.asarray(prob.P)[:, 0] != 0.0))
+    return mode == "estimated"
+
+
+def prior_sigmas(design, prob) -> np.ndarray:
+    """The prior's 1-sigma of (alpha, gamma, l, alpha', gamma', l') (nondimensional): the
+    design's, with roll at :data:`KNOWN_ROLL_SIGMA` where it is taken as known. The Monte Carlo
+    draws its true initial states from the same prior."""
+    ini, sc = design.initial, prob.scaling
+    known = not roll_estimated(design, prob)
+    return np.array([ini["alpha_sigma_rad"],
+                     KNOWN_ROLL_SIGMA if known else ini["gamma_sigma_rad"],
+                     sc.length(ini["length_sigma_m"]), ini["alpha_dtheta_sigma"],
+                     KNOWN_ROLL_SIGMA if known else ini["gamma_dtheta_sigma"],
+                     sc.length_rate(ini["length_rate_sigma_m_s"])])
+
+
 class Estimator:
     """The EKF bound to a problem (nondimensional) and its sensors."""
 
@@ -111,13 +139,17 @@ class Estimator:
         ekf = TetherEKF(dim_x=self.nx, dim_z=self.nz)
         ekf.R = np.diag([self.sensors.assumed_variance(design, self.sc)] * self.n
                         + ([self.sensors.enc_sigma**2] * self.n if self.use_enc else []))
-        self.ekf = ekf
+        self.kf = ekf
         # initial estimate: the truth moved by the design's initial error (in alpha, alpha')
         ini = design.initial
+        self.roll_estimated = roll_estimated(design, prob)
         if estimate0 is None:
             q = spherical_state(np.asarray(x0_true6, float))
             q[0] += ini["alpha_error_rad"]
             q[3] += ini["alpha_dtheta_error"]
+            if self.roll_estimated:
+                q[1] += ini["gamma_error_rad"]
+                q[4] += ini["gamma_dtheta_error"]
         else:
             q = np.asarray(estimate0, float).copy()
             if q.shape != (6,):
@@ -168,18 +200,14 @@ class Estimator:
 
     def initial_covariance(self, q):
         """P0 from 1-sigma values of (alpha, gamma, l, rates) (mapped for the Cartesian filter)."""
-        ini, sc = self.design.initial, self.sc
-        sig = np.array([ini["alpha_sigma_rad"], ini["gamma_sigma_rad"],
-                        sc.length(ini["length_sigma_m"]), ini["alpha_dtheta_sigma"],
-                        ini["gamma_dtheta_sigma"], sc.length_rate(ini["length_rate_sigma_m_s"])])
-        P6 = np.diag(sig**2)
+        P6 = np.diag(prior_sigmas(self.design, self.prob) ** 2)
         if not self.spherical:
             T = cartesian_jacobian(q)
             P6 = T @ P6 @ T.T
         P = np.zeros((self.nx, self.nx))
         P[:6, :6] = 0.5 * (P6 + P6.T)
         if self.bias_states:
-            P[6:, 6:] = np.eye(self.n) * sc.force(ini["bias_sigma_n"]) ** 2
+            P[6:, 6:] = np.eye(self.n) * self.sc.force(self.design.initial["bias_sigma_n"]) ** 2
         return P
 
     def process_noise(self, T, y6):
@@ -261,7 +289,7 @@ class Estimator:
         taut tethers it is the Kalman update (tested against filterpy's). The NIS is the sum of
         the readings' squared standardized innovations under the censored predictive (its mean is
         the number of readings, as the joint NIS's)."""
-        ekf = self.ekf
+        ekf = self.kf
         r = np.diag(ekf.R)[: self.n]
         s, Hs = self._stretch(ekf.x, theta, l0, act)
         pred = [censored_moments(s[j], max(float(Hs[j] @ ekf.P @ Hs[j]), 1e-300), z[j], r[j])
@@ -294,7 +322,7 @@ class Estimator:
         variance is R alone). Such a reading is left out of that update while the other readings
         still correct the state, until the estimate is back on the tether's true branch.
         """
-        ekf = self.ekf
+        ekf = self.kf
         if self.censored:
             nis, reject = self.update_censored(z, theta, l0, act)
             self._watch(nis, theta)
@@ -336,8 +364,8 @@ class Estimator:
         n_iter = self.iterations
         if n_iter <= 1:
             return Hm, hx
-        x0, P0 = self.ekf.x.copy(), self.ekf.P
-        R = self.ekf.R[np.ix_(keep, keep)]
+        x0, P0 = self.kf.x.copy(), self.kf.P
+        R = self.kf.R[np.ix_(keep, keep)]
         xi, Hi, hi = x0, Hm, hx
         for _ in range(n_iter - 1):
             H = Hi[keep]
@@ -350,24 +378,34 @@ class Estimator:
                 break
         return Hi, hi + Hi @ (x0 - xi)
 
+    def points(self, l0):
+        """What the loop propagates over a sample, and whether with the variational equations:
+        the mean with its transition matrix, ``[x, l0, I]``."""
+        return [np.concatenate([self.cartesian(self.kf.x), l0, np.eye(6).ravel()])], True
+
+    def predict_from(self, start, end, T):
+        """The prior from :meth:`points` propagated by ``T`` (theta): ``start``, ``end`` lists."""
+        m = 6 + self.n
+        self.predict(start[0][:6], end[0][:6], end[0][m:m + 36].reshape(6, 6), T)
+
     def predict(self, y_start6, y_end6, Phi_c, T):
         """Prior at the next sample from the propagated Cartesian mean ``y_end6`` and the flow's
         Cartesian transition matrix ``Phi_c`` from ``y_start6`` (the variational equations,
         integrated with the mean through every slack/taut transition)."""
         Phi = np.eye(self.nx)
         Phi[:6, :6] = self._S(y_end6) @ Phi_c @ self._T(self.state_of(y_start6))
-        x_pred = self.ekf.x.copy()
+        x_pred = self.kf.x.copy()
         x_pred[:6] = self.state_of(y_end6)
         if self.spherical:
             # keep alpha continuous across the +-pi cut of atan2
-            x_pred[0] = self.ekf.x[0] + np.angle(np.exp(1j * (x_pred[0] - self.ekf.x[0])))
-        self.ekf.F = Phi
-        self.ekf.Q = self.process_noise(T, y_end6)
-        self.ekf.predict(u=x_pred)
+            x_pred[0] = self.kf.x[0] + np.angle(np.exp(1j * (x_pred[0] - self.kf.x[0])))
+        self.kf.F = Phi
+        self.kf.Q = self.process_noise(T, y_end6)
+        self.kf.predict(u=x_pred)
 
     def error(self, y_true6):
         """Filter state minus the truth (alpha wrapped), in the filter's coordinates."""
-        e = self.ekf.x[:6] - self.state_of(y_true6)
+        e = self.kf.x[:6] - self.state_of(y_true6)
         if self.spherical:
             e[0] = np.angle(np.exp(1j * e[0]))
         return e
@@ -376,24 +414,24 @@ class Estimator:
         """NEES of (alpha, alpha') alone (2 degrees of freedom)."""
         if self.spherical:
             e = self.error(y_true6)[[0, 3]]
-            C = self.ekf.P[np.ix_([0, 3], [0, 3])]
+            C = self.kf.P[np.ix_([0, 3], [0, 3])]
         else:
-            S = spherical_jacobian(np.ascontiguousarray(self.ekf.x[:6]))
-            C = (S @ self.ekf.P[:6, :6] @ S.T)[np.ix_([0, 3], [0, 3])]
+            S = spherical_jacobian(np.ascontiguousarray(self.kf.x[:6]))
+            C = (S @ self.kf.P[:6, :6] @ S.T)[np.ix_([0, 3], [0, 3])]
             q_t = self.to_spherical(y_true6)
-            q_h = self.to_spherical(self.ekf.x[:6])
+            q_h = self.to_spherical(self.kf.x[:6])
             e = np.array([np.angle(np.exp(1j * (q_h[0] - q_t[0]))), q_h[3] - q_t[3]])
         return float(e @ np.linalg.solve(C, e))
 
     def pitch(self):
         """Estimated alpha, alpha' and their 1-sigma."""
-        x = self.ekf.x[:6]
+        x = self.kf.x[:6]
         if self.spherical:
-            P = self.ekf.P
+            P = self.kf.P
             return float(x[0]), float(x[3]), math.sqrt(max(P[0, 0], 0.0)), math.sqrt(max(P[3, 3], 0.0))
         a, g, ell, da, dg, dl = spherical_state(np.ascontiguousarray(x))
         J = spherical_jacobian(np.ascontiguousarray(x))
-        C = J @ self.ekf.P[:6, :6] @ J.T
+        C = J @ self.kf.P[:6, :6] @ J.T
         return float(a), float(da), math.sqrt(max(C[0, 0], 0.0)), math.sqrt(max(C[3, 3], 0.0))
 
 

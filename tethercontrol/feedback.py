@@ -218,10 +218,13 @@ class ScheduledReelController:
     ``3 sin(alpha) cos(alpha) = 2 k_eff``. Both start from 0 and reach their values along
     ``(1 - cos(pi theta / ramp)) / 2`` over ``0 <= theta <= ramp``: a short tether is stretched
     by a fraction of a millimetre, and a reel that starts paying out faster than the gravity
-    gradient can accelerate the subsatellite (``3 Omega^2 L``) leaves it slack. The reference follows the distance reached, not the
-    clock, so a law that has slowed down does not try to catch up later. The common rate moves
-    pitch through the Coriolis force; ``e_j`` is how far tether j's unstretched length is from the
-    one that gives it its rest strain where the subsatellite is now (tethers to forward
+    gradient can accelerate the subsatellite (``3 Omega^2 L``) leaves it slack. The gains are
+    designed at the full ``k_eff``; during the ramp they are used as they are. The reference
+    follows the distance reached, not the clock, so a law that has slowed down does not try to
+    catch up later (the distance itself is not fed back: ``x_ref`` holds the measured ``l``).
+    The common rate moves pitch through the Coriolis force; ``e_j`` is how far tether j's
+    unstretched length is from the one that gives it its rest strain where the subsatellite is
+    now (tethers to forward
     attachments are shorter when it pitches forward), and the differential part removes its
     spread at the rate ``g``, so no tether goes slack and none takes the whole load.
 

@@ -6,31 +6,46 @@ a :class:`Law`, whose ``controller`` is the loop part (:mod:`tethercontrol.feedb
 the linear laws (run inside the compiled core) and an
 :class:`~tethercontrol.feedback.OnOffController` for Eq. (18).
 
-Laws (all about the taut equilibrium of the case, constant tether lengths):
+Laws about the taut equilibrium of a constant-length case, for two or more tethers:
 
 ``onoff``
-    The paper's Eq. (18): the whole tension on tether 1 while alpha' > 0, on tether 2 while
-    alpha' < 0, with a hysteresis band ``hysteresis_dtheta`` on alpha' and a minimum dwell time
-    ``min_dwell_s`` so that it cannot chatter. *How "T1 = Te, T2 = 0" is realised:* both tethers
-    hang on tension servos; the unloaded tether's servo pays out so that it carries no load (it
-    stays slack by the amount the geometry needs), and the loaded one delivers the total tension.
+    The paper's Eq. (18) for N tethers: the whole tension on the tether whose attachment removes
+    the most pitch and roll energy, the largest lever ``c_j alpha' - a_j gamma'`` (for the
+    paper's pair: tether 1 while alpha' > 0, tether 2 while alpha' < 0), with a hysteresis band
+    ``hysteresis_dtheta`` and a minimum dwell time ``min_dwell_s`` so that it cannot chatter
+    (:class:`~tethercontrol.feedback.OnOffController`). *How "T1 = Te, T2 = 0" is realised:*
+    every tether hangs on a tension servo; the unloaded ones pay out so that they carry no
+    load, and the loaded one delivers the total tension.
     A constant total ``Te`` would leave the radial motion unstable (the gravity gradient
     ``3 Omega^2`` is not opposed by a tension that does not change with length: the tension
     linearization has a real eigenvalue > 0), so the total is ``Te`` plus a radial PD on the
     distance ``L``: ``lambda = lambda_e + k_p (l - l_e) + k_d l'`` with ``k_p = 3 + w_r^2``,
     ``k_d = 2 zeta_r w_r`` (``length_frequency`` w_r in orbital rates, ``length_damping_ratio``).
 ``rate-damping``
-    The same radial PD plus a differential tension ``lambda_1 - lambda_2 = k alpha'`` with
-    ``k = 2 zeta_p omega_p l^2 / c`` for a linear pitch damping ratio ``pitch_damping_ratio``
-    (the torque of a tension difference is ``(lambda_1 - lambda_2) c / l^2``), saturated so that
-    the difference never exceeds the PD's total: for large swings it is Eq. (18), for small ones
-    linear. ``k`` grows as ``L^2 / c``: at 100 km it saturates at any swing.
+    The same radial PD plus tension differences that give pitch and roll torques for linear
+    damping ratios ``pitch_damping_ratio`` and ``roll_damping_ratio`` (optional, defaults to
+    the pitch one): :func:`rate_damping_gain`. For the paper's pair it is
+    ``lambda_1 - lambda_2 = k alpha'``, ``k = 2 zeta_p sqrt(3) l^2 / c``. Saturated so that no
+    tether pushes (:func:`~tethercontrol.feedback.split_total`): for large swings it is Eq. (18),
+    for small ones linear. ``k`` grows as ``L^2 / c``: at 100 km it saturates at any swing.
 ``lqr-tension``
     LQR (:func:`tethercontrol.design_lqr`: ``control.lqr``/``control.dlqr`` on the controllable
     modes) on the taut linearization with tension inputs.
 ``lqr-reel-rate``
     LQR on the taut linearization with reel-rate inputs and the unstretched lengths as states;
     it damps the longitudinal (elastic) mode as well as pitch.
+
+And along an exponential reel program (Eq. 17; retrieval K > 0, deployment K < 0):
+
+``retrieval-lqr``
+    :func:`_retrieval_lqr`: LQRs of a common reel rate at ``schedule_points`` frozen lengths
+    along the program (``schedule_length_ratio``), on the frozen-length model plus the retrieving
+    state's terms (:func:`retrieval_terms`), scheduled on the distance
+    (:class:`~tethercontrol.feedback.ScheduledReelController`); the program's rate is capped by
+    the pitch at which its Coriolis torque is held (``pitch_offset_rad``,
+    ``deployment_pitch_offset_rad``), reached over ``start_ramp_s``, and a differential part
+    evens the tethers' strains in about ``sharing_time_s``. Its Bryson weights are those of
+    ``lqr-reel-rate``, at each frozen length.
 
 LQR weights follow Bryson's rule, ``Q = diag(1/max^2)``: ``[parameters]`` gives the largest
 acceptable excursion of each state and input, scaled by the case's own sizes so that one design
@@ -88,9 +103,9 @@ class Law:
     params : dict
         Derived parameters (radial PD gains, torque gains, retrieval rate) for the report.
     schedule : dict or None
-        A scheduled law's table (:func:`_retrieval_lqr`): ``length_m``, ``gain`` (M, N, 6 + N,
-        nondimensional in the case's units), ``unstretched_m``, ``gamma_rad``, ``closed_loop``
-        (each frozen design's closed-loop modes), ``frozen`` (the frozen-length laws).
+        A scheduled law's table (:func:`_retrieval_lqr`): ``length_m``, ``gain`` (M, 6 + N: the
+        common reel rate's row, nondimensional in the case's units), ``unstretched_m``,
+        ``gamma_rad``, ``frozen`` (the frozen-length laws, in their own units).
     """
 
     design: Design
@@ -145,23 +160,36 @@ def _onoff(law: Law):
 def rate_damping_gain(levers, length, kp, kd, zeta_pitch, zeta_roll) -> np.ndarray:
     """The gain ``K`` (N x 6, ``lambda = lambda_eq - K dx``) of ``rate-damping`` for N tethers.
 
-    The tension changes ``dlambda`` are the least-norm solution (``pinv``) of three wishes at
-    the vertical: the total is the radial PD, ``sum dlambda = kp dl + kd l'``; the pitch torque
-    ``-sum dlambda_j c_j`` is ``-2 zeta_p sqrt(3) l^2 alpha'``; the roll torque
+    Three wishes at the vertical: the total is the radial PD, ``sum dlambda = kp dl + kd l'``;
+    the pitch torque ``-sum dlambda_j c_j`` is ``-2 zeta_p sqrt(3) l^2 alpha'``; the roll torque
     ``+sum dlambda_j a_j`` is ``-2 zeta_r 2 l^2 gamma'`` (the generalized forces of a tension
     ``lambda_j`` are ``Q_alpha = -lambda_j l c_j / l_j`` and ``Q_gamma = +lambda_j l a_j / l_j``,
     in the equations ``l^2 alpha'' + ... = Q_alpha``; sqrt(3) and 2 are the pitch and roll
-    frequencies under tension control). With every ``a_j = 0`` the roll row is all zero and
-    drops out, and for the paper's pair this is ``lambda_1 - lambda_2 = 2 zeta_p sqrt(3) l^2 /
-    c alpha'`` with the PD shared equally.
+    frequencies under tension control). The total is met exactly (shared equally), and the
+    torques by the least-norm tension differences (``numpy.linalg.pinv`` on the differences,
+    which sum to zero): exactly where the tethers can (N >= 3 with an attachment out of the
+    plane), in the least-squares sense where they cannot (two tethers with one out of the plane:
+    see :func:`delivered_torques`). With every ``a_j = 0`` roll drops out, and for the paper's
+    pair this is ``lambda_1 - lambda_2 = 2 zeta_p sqrt(3) l^2 / c alpha'``.
     """
     lev = np.asarray(levers, float)
-    G = np.vstack([np.ones(lev.shape[0]), lev[:, 0], lev[:, 1]])
+    n = lev.shape[0]
+    Gt = lev.T  # rows: sum dlambda_j c_j, sum dlambda_j a_j
     wish = np.zeros((3, 6))
     wish[0, 2], wish[0, 5] = kp, kd
     wish[1, 3] = 2.0 * zeta_pitch * math.sqrt(3.0) * length**2
     wish[2, 4] = -2.0 * zeta_roll * 2.0 * length**2
-    return -np.linalg.pinv(G) @ wish
+    Z = np.linalg.svd(np.eye(n) - 1.0 / n)[0][:, : n - 1]  # the differences: sum zero
+    common = np.ones((n, 1)) @ wish[:1] / n
+    return -(common + Z @ np.linalg.pinv(Gt @ Z) @ (wish[1:] - Gt @ common))
+
+
+def delivered_torques(levers, K) -> np.ndarray:
+    """``d(pitch torque, roll torque) / d(alpha', gamma')`` of a ``rate-damping`` gain: the
+    ``(2, 2)`` block ``[[-sum dlambda c], [sum dlambda a]]`` per unit rate (wished: diagonal)."""
+    lev = np.asarray(levers, float)
+    dlam = -np.asarray(K)[:, [3, 4]]
+    return np.vstack([-(lev[:, 0] @ dlam), lev[:, 1] @ dlam])
 
 
 def _rate_damping(law: Law):
@@ -172,10 +200,12 @@ def _rate_damping(law: Law):
                           p["roll_damping_ratio"])
     law.plant = linearize(law.system, law.eq, inputs="tension")
     law.gain = K
+    torque = delivered_torques(lev, K)  # what the tethers give, against the wish
     law.params = {"length_stiffness_kp": kp, "length_damping_kd": kd,
-                  "pitch_torque_gain": 2.0 * p["pitch_damping_ratio"] * math.sqrt(3.0) * law.x_eq[2] ** 2,
-                  "roll_torque_gain": (4.0 * p["roll_damping_ratio"] * law.x_eq[2] ** 2
-                                       if np.any(lev[:, 1]) else 0.0)}
+                  "pitch_torque_per_pitch_rate": float(torque[0, 0]),
+                  "roll_torque_per_roll_rate": float(torque[1, 1]),
+                  "pitch_torque_per_roll_rate": float(torque[0, 1]),
+                  "roll_torque_per_pitch_rate": float(torque[1, 0])}
     # saturated by shifting the radial PD's total between the tethers: neither tether pushes and
     # the total stays what the radial loop asks (Eq. 18 is the fully saturated case)
     law.controller = gain_controller(K, law.eq, "tension", law.period, law.design.name, split=True)
@@ -223,7 +253,8 @@ def retrieval_terms(ell, k, alpha_ref) -> np.ndarray:
     pitch and roll (damping if ``k < 0``, deployment), ``d alpha''/dl = -2 k / l``, and the
     gravity gradient's stiffness at ``alpha_ref`` (``-3 cos 2 alpha_ref`` on pitch,
     ``-(1 + 3 cos^2 alpha_ref)`` on roll, ``-3 l sin 2 alpha_ref`` from pitch and
-    ``3 cos^2 alpha_ref`` from ``l`` into ``l''``), in place of its value at the vertical. The tensions' own terms are left at the vertical's.
+    ``3 cos^2 alpha_ref`` from ``l`` into ``l''``), in place of its value at the vertical. The
+    tensions' own terms are left at the vertical's (they vanish for symmetric tethers).
     """
     dA = np.zeros((6, 6))
     dA[3, 3] = dA[4, 4] = 2.0 * k
@@ -323,8 +354,10 @@ def _retrieval_lqr(design: Design, system: System) -> Law:
     ell = np.array([row[0] for row in rows])
     gains = np.array([row[1] for row in rows])
     x_ref = np.array([row[2] for row in rows])
-    at_start = _frozen_law(design, _frozen(system, 1.0), k_eff, alpha_ref)
-    law = Law(design, system, at_start.eq, at_start.x_eq, at_start.lam_eq,
+    eq = equilibrium(_frozen(system, 1.0), "taut")  # the rest position at the start
+    s_eq = equilibrium_signals(eq)
+    n = system.n_tethers
+    law = Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
               system.scaling.theta(design.sample_period_s))
     strain_ratio = np.array([row[4] for row in rows])
     law.controller = ScheduledReelController(law.period, np.log(ell), gains, strain_ratio,

@@ -411,47 +411,116 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
 
 
 def _si_gain(k, scaling, n):
-    """A common reel-rate gain row (case units) in SI: m/s per rad, m, rad/s and m/s."""
+    """A reel-rate gain row (case units) in SI: m/s per rad, m, rad/s and m/s."""
     L, W = scaling.length_ref_m, scaling.orbital_rate_rad_s
     per = np.array([L * W, L * W, W, L, L, 1.0] + [W] * n)  # d u_si / d x_si per state
     return np.asarray(k, float) * per
+
+
+def _controller_jacobian(ctrl, x, theta):
+    """``d command / d x`` of a per-sample controller at ``x`` (central differences)."""
+    from .feedback import Measurement
+
+    def u(at):
+        return ctrl.command(Measurement(theta, at, np.zeros(0)))
+
+    J = np.zeros((ctrl.P.shape[0], x.size))
+    for i in range(x.size):
+        h = 1e-7 * max(1.0, abs(x[i]))
+        dx = np.zeros(x.size)
+        dx[i] = h
+        if i == 2 and not ctrl.log_l[0] < math.log(x[2] - h) < math.log(x[2] + h) < ctrl.log_l[-1]:
+            # at an end of the schedule: a one-sided difference, inwards
+            inward = 1.0 if math.log(x[2] - h) < ctrl.log_l[0] else -1.0
+            J[:, i] = inward * (u(x + inward * dx) - u(x)) / h
+        else:
+            J[:, i] = (u(x + dx) - u(x - dx)) / (2.0 * h)
+    return J
+
+
+def _running_loop(law: Law, frozen: Law, k: float) -> Law:
+    """The loop that runs at one scheduled length, linearized: the retrieving model with one
+    input per reel (``frozen.plant``'s ``A``, the reel-rate ``B``) and the controller's Jacobian
+    there (the common LQR, the differential part and the program's ``-k l0``), as a
+    :class:`~tethercontrol.laws.Law` with ``gain = -J`` in the frozen system's units."""
+    ctrl = law.controller
+    r = frozen.scaling.length_ref_m / law.scaling.length_ref_m
+    lengths = np.r_[2, 5, 6:frozen.x_eq.size]
+    to_case = np.ones(frozen.x_eq.size)
+    to_case[lengths] = r
+    x = frozen.x_eq * to_case  # the rest state in the case's units, moving along the program
+    a_ref = ctrl.reference_rate(ctrl.ramp + 1.0)[1]
+    x[0] = a_ref
+    x[5] = -k * x[2]
+    x[6:] = ctrl._at(x[2])[1] * ctrl._lengths(a_ref, x[1], x[2])
+    J = _controller_jacobian(ctrl, x, ctrl.ramp + 1.0) * to_case[None, :] / r
+    full = linearize(frozen.system, frozen.eq, inputs="reel-rate")
+    plant = control.ss(np.asarray(frozen.plant.A), full.B, full.C, full.D,
+                       states=list(full.state_labels), inputs=list(full.input_labels),
+                       outputs=list(full.output_labels), name=f"{full.name}-running")
+    return Law(frozen.design, frozen.system, frozen.eq, frozen.x_eq, frozen.lam_eq, frozen.period,
+               plant=plant, gain=-J)
+
+
+def _common_loop(run: Law):
+    """The sampled loop broken at the common reel rate (every reel alike), the differential
+    part closed: ``L = -j_c (zI - Ad - Bd J_d)^-1 Bd 1`` on the modes the common rate reaches,
+    with ``j_c`` the rows' mean of ``J = -run.gain`` and ``J_d = J - 1 j_c``."""
+    J = -run.gain
+    n = J.shape[0]
+    jc = J.mean(axis=0, keepdims=True)
+    Ad, Bd = zoh(np.asarray(run.plant.A), np.asarray(run.plant.B), run.period)
+    ones = np.ones((n, 1))
+    Ac, Bc, Tc, _, _, _ = controllable_part(Ad + Bd @ (J - ones @ jc), Bd @ ones)
+    return control.ss(Ac, Bc, -jc @ Tc, 0, run.period, inputs=["reel_rate_common"],
+                      outputs=["reel_rate_common"], name="L_reel_rate_common")
 
 
 def schedule_report(law: Law) -> dict:
     """The ``design --json`` object of a law scheduled along a reel program (``retrieval-lqr``).
 
     Per scheduled length: the common reel-rate gain (nondimensional in the case's units, and SI:
-    ``reel_rate_m_s = -sum gain_si * (x - x_ref)``, states in rad, m, rad/s, m/s), the frozen
-    design's closed loop (continuous equivalent, the retrieving state's Coriolis terms included),
-    ``pitch_mode`` (its mode that moves pitch most: the closed loop mixes pitch with the distance),
-    the eigenvalues the common rate cannot reach (``uncontrollable``: roll, anti-damped at the
-    retrieval rate, and the reels' difference) and the margins of its one loop, the common reel
-    rate (:func:`loop_margin`).
+    ``reel_rate_m_s = -sum gain_si * (x - x_ref)``, states in rad, m, rad/s, m/s; its distance
+    column does not act, since ``x_ref`` holds the measured distance), and the loop that runs
+    there, linearized (:func:`_running_loop`: the LQR, the differential part and Eq. 17's
+    ``-k l0`` on the retrieving model with one input per reel): its closed loop (continuous
+    equivalent), ``pitch_mode`` (the oscillation that moves pitch most: the closed loop mixes
+    pitch with the distance), ``roll`` (the mode that moves roll most: out of reach with in-plane
+    attachments, anti-damped at rate k in retrieval, damped in deployment), ``program_rate``
+    (the real eigenvalue near ``-k``: the length following Eq. 17, growing in deployment) and
+    the margins (:func:`loop_margin`) of the loop broken at the common reel rate, the
+    differential part closed (:func:`_common_loop`).
     """
     sc = law.scaling
     n = law.system.n_tethers
-    states = list(law.schedule["frozen"][0].plant.state_labels)
+    k = law.params["rate_constant"]
     points = []
-    for ell_m, k, frozen in zip(law.schedule["length_m"], law.schedule["gain"],
-                                law.schedule["frozen"], strict=True):
-        A, B = np.asarray(frozen.plant.A), np.asarray(frozen.plant.B)
+    for ell_m, gain, frozen in zip(law.schedule["length_m"], law.schedule["gain"],
+                                   law.schedule["frozen"], strict=True):
+        run = _running_loop(law, frozen, k)
+        A, B = np.asarray(run.plant.A), np.asarray(run.plant.B)
         w, flags, _ = controllability(A, B)
-        cl = _closed_loop(frozen, [wi for wi, f in zip(w, flags, strict=True) if not f],
+        cl = _closed_loop(run, [wi for wi, f in zip(w, flags, strict=True) if not f],
                           frozen.x_eq[2])
-        margins, _ = loop_margins(frozen)
-        # the closed loop mixes pitch with the distance (Coriolis): the oscillation that moves it most
-        pitch = max((m for m in cl["modes"]
-                     if m["kind"] == "oscillatory" and not m["name"].startswith("roll")),
+        margin = loop_margin(_common_loop(run), sc.orbital_rate_rad_s)
+        osc = [m for m in cl["modes"] if m["kind"] == "oscillatory"]
+        pitch = max((m for m in osc if m["shape"]["alpha"] > m["shape"]["gamma"]),
                     key=lambda m: m["shape"]["alpha"], default=None)
-        points.append({"length_m": float(ell_m), "gain": list(k), "gain_si": list(_si_gain(k, sc, n)),
-                       "closed_loop": cl, "pitch_mode": pitch, "margins": margins[0],
-                       "uncontrollable": [[float(v.real), float(v.imag)]
-                                          for v, f in zip(w, flags, strict=True) if not f]})
+        roll = max((m for m in osc if m["shape"]["gamma"] > m["shape"]["alpha"]),
+                   key=lambda m: m["shape"]["gamma"], default=None)
+        reals = [complex(*e) for e in cl["eigenvalues"] if e[1] == 0.0]
+        program = min((z for z in reals if abs(z.real + k) < 0.5 * abs(k)),
+                      key=lambda z: abs(z.real + k), default=None)
+        points.append({"length_m": float(ell_m), "gain": list(gain),
+                       "gain_si": list(_si_gain(gain, sc, n)), "closed_loop": cl,
+                       "pitch_mode": pitch, "roll_mode": roll,
+                       "program_rate": None if program is None else program.real,
+                       "margins": margin})
     return strict({
         "controller": law.design.name, "law": law.design.law, "case": law.system.name,
         "sample_period_s": law.design.sample_period_s,
         "actuator": dict(law.design.actuator.__dict__), "params": dict(law.params),
-        "states": states, "input": "reel_rate_common", "schedule": points,
+        "states": list(law.schedule["frozen"][0].plant.state_labels), "schedule": points,
         "law_form": ("u_j = -k l0_j - gain(l) . (x - x_ref(l)) - g (e_j - mean e), scheduled on "
                      "the distance l (tethercontrol.feedback.ScheduledReelController)"),
     })

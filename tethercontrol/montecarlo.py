@@ -27,6 +27,7 @@ from . import kinematics
 from .casefile import load_case
 from .designfiles import load_estimator
 from .errors import ConfigurationError
+from .estimators import prior_sigmas
 from .parameters import InitialState
 from .problem import build_problem
 from .simulation import simulate
@@ -37,11 +38,7 @@ def _draw_initial(system, est_design, rng):
     prob = build_problem(system)
     sc = prob.scaling
     q0 = np.array([float(v) for v in kinematics.angles(prob.y0[:3], prob.y0[3:6])])
-    ini = est_design.initial
-    sig = np.array([ini["alpha_sigma_rad"], ini["gamma_sigma_rad"],
-                    sc.length(ini["length_sigma_m"]), ini["alpha_dtheta_sigma"],
-                    ini["gamma_dtheta_sigma"], sc.length_rate(ini["length_rate_sigma_m_s"])])
-    dq = sig * rng.standard_normal(6)
+    dq = prior_sigmas(est_design, prob) * rng.standard_normal(6)
     q = q0 + dq
     truth = InitialState(alpha_rad=float(q[0]), gamma_rad=float(q[1]), alpha_dtheta=float(q[3]),
                          gamma_dtheta=float(q[4]), length_m=float(sc.length_m(q[2])),

@@ -568,38 +568,58 @@ def _fmt(v, digits=4):
     return "n/a" if v is None else f"{v:.{digits}g}"
 
 
+def _gains(rng) -> str:
+    lo, hi = rng
+    return f"{lo:.3g} to {'inf' if hi is None else format(hi, '.3g')}"
+
+
 def schedule_text(report: dict) -> str:
     """What ``tethercontrol design`` prints for a scheduled law (:func:`schedule_report`)."""
     p = report["params"]
     lo, hi = p["schedule_length_m"]
+    k = p["rate_constant"]
     out = [f"{report['controller']} ({report['law']}, reel-rate actuators, sample period "
            f"{report['sample_period_s']:g} s) on {report['case']}",
-           f"  program K = {p['program_rate_constant']:g}; followed at k = "
-           f"{p['rate_constant']:.4g} (Eq. 17), pitch reference {p['alpha_ref_rad']:.4g} rad "
-           "(3 sin a cos a = 2k)",
+           f"  program K = {p['program_rate_constant']:g}; followed at k = {k:.4g} (Eq. 17), "
+           f"pitch reference {p['alpha_ref_rad']:.4g} rad (3 sin a cos a = 2k)",
            f"  {report['law_form']}",
            f"  gains scheduled on the distance: {p['schedule_points']} lengths from {lo:.5g} to "
            f"{hi:.5g} m (design --json has every gain; schedule_gains.png draws them)",
+           "  closed loop: the loop that runs, linearized at each length (LQR, differential part, "
+           "-k l0); margins: broken at the common reel rate, the differential part closed",
            "",
-           f"{'length [m]':>12}{'k_alpha':>13}{'k_alpha_dot':>15}{'k_l':>11}{'k_l_dot':>11}"
-           f"{'pitch mode':>24}{'gain margin':>13}{'phase margin':>14}{'min|1+L|':>10}",
+           f"{'length [m]':>12}{'k_alpha':>13}{'k_alpha_dot':>15}{'k_l0_1':>11}{'k_l_dot':>11}"
+           f"{'pitch mode':>22}{'roll mode':>20}{'stable gains':>18}{'min|1+L|':>10}",
            f"{'':>12}{'[m/s/rad]':>13}{'[m/s/(rad/s)]':>15}{'[1/s]':>11}{'[-]':>11}"
-           f"{'omega [Ω], zeta':>24}{'':>13}{'[deg]':>14}{'':>10}"]
+           f"{'omega [Ω], zeta':>22}{'omega [Ω], zeta':>20}{'[x nominal]':>18}{'':>10}"]
+
+    def mode(m):
+        return "overdamped" if m is None else f"{m['omega']:.4g}, {m['damping_ratio']:.3g}"
+
     for pt in report["schedule"]:
-        g, m, pm = pt["gain_si"], pt["margins"], pt["pitch_mode"]
-        mode = "none" if pm is None else f"{pm['omega']:.4g}, {pm['damping_ratio']:.3g}"
-        out.append(f"{pt['length_m']:>12.5g}{g[0]:>13.4g}{g[3]:>15.4g}{g[2]:>11.4g}{g[5]:>11.4g}"
-                   f"{mode:>24}{_fmt(m['gain_margin']):>13}{_fmt(m['phase_margin_deg'], 3):>14}"
-                   f"{_fmt(m['stability_margin'], 3):>10}")
-    unc = report["schedule"][0]["uncontrollable"]
-    grow = max((u[0] for u in unc), default=0.0)
-    out += ["", "gains: reel_rate_m_s = -k . (x - x_ref) on the common rate, states in rad, m, rad/s, m/s",
-            f"out of the common rate's reach: {len(unc)} eigenvalues (roll, and the reels' "
-            f"difference, which the differential part holds); the largest real part, "
-            f"{grow:.4g} orbital rates, is roll's growth rate k under the Coriolis anti-damping "
-            "2k gamma' (amplitude ~ L0/L)",
-            "min|1+L| below 0.1 marks a fragile loop: short tethers, where pitch turns into a "
-            "tether-elastic mode"]
+        g = pt["gain_si"]
+        out.append(f"{pt['length_m']:>12.5g}{g[0]:>13.4g}{g[3]:>15.4g}{g[6]:>11.4g}{g[5]:>11.4g}"
+                   f"{mode(pt['pitch_mode']):>22}{mode(pt['roll_mode']):>20}"
+                   f"{_gains(pt['margins']['stable_gain_range']):>18}"
+                   f"{_fmt(pt['margins']['stability_margin'], 3):>10}")
+    roll = report["schedule"][0]["roll_mode"]
+    rates = [pt["program_rate"] for pt in report["schedule"] if pt["program_rate"] is not None]
+    out += ["", "gains: reel_rate_m_s = -k . (x - x_ref) on the common rate, states in rad, m, "
+            "rad/s, m/s (the distance's own gain does not act: x_ref holds the measured distance)"]
+    if roll is not None:
+        out.append(f"roll: damping ratio {roll['damping_ratio']:.3g} "
+                   + ("(negative: the retrieval's Coriolis force anti-damps it at rate k; with "
+                      "in-plane attachments no reel rate reaches it, and its amplitude grows "
+                      "like L0/L)" if roll["damping_ratio"] < 0 else
+                      "(the deployment's Coriolis force damps it)"))
+    if rates:
+        out.append(f"the program's own mode: a real eigenvalue {min(rates):.4g} to "
+                   f"{max(rates):.4g} per radian (-k = {-k:.4g}: the length follows Eq. 17"
+                   + (", growing, as a deployment does)" if k < 0 else ")"))
+    out.append("stable gains: the factors on the common loop's gain that keep it stable (a lower "
+               "end above 0 in deployment: the program's growing mode is in the loop); min|1+L| "
+               "below 0.1 marks a fragile loop: short tethers, where pitch turns into a "
+               "tether-elastic mode")
     return "\n".join(out)
 
 
@@ -615,7 +635,6 @@ def schedule_figure(report: dict) -> Figure:
     a1.set_yscale("symlog", linthresh=1.0)
     a1.set_title("a) common reel-rate gains on pitch")
     n = len(g[0]) - 6
-    a2.plot(ell, g[:, 2], "o-", label="on distance l [1/s]")
     a2.plot(ell, g[:, 5], "s-", label="on distance rate l̇ [-]")
     for j in range(n):
         a2.plot(ell, g[:, 6 + j], "^--", label=f"on unstretched length {j + 1} [1/s]")
@@ -629,13 +648,13 @@ def schedule_figure(report: dict) -> Figure:
              label="damping ratio ζ (right)")
     a3b.set_ylabel("damping ratio ζ [-]")
     a3b.legend(loc="upper right", fontsize="small")
-    a3.set_title("c) closed loop: the oscillation that moves pitch most")
+    a3.set_title("c) running closed loop: the oscillation that moves pitch most")
     gm = [p["margins"]["gain_margin"] for p in pts]
     sm = [p["margins"]["stability_margin"] for p in pts]
     a4.plot(ell, [np.nan if v is None else v for v in gm], "o-", label="gain margin [-]")
     a4.plot(ell, [np.nan if v is None else v for v in sm], "s-", label="min|1+L| [-]")
     a4.axhline(1.0, color="k", lw=0.6, ls=":")
-    a4.set_title("d) margins of the common reel-rate loop")
+    a4.set_title("d) margins at the common reel rate")
     for ax in (a1, a2, a3, a4):
         ax.set_xscale("log")
         ax.grid(True, which="both", alpha=0.3)

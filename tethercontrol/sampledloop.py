@@ -158,7 +158,7 @@ def _sample_estimator(est, sensors, prob, t, y, act, kind, trace):
     err = est.error(y[:6])
     a_t, _, _, da_t, _, _ = spherical_state(y[:6])
     for key, v in (("theta", t), ("nis", nis),
-                   ("nees", float(err @ np.linalg.solve(est.ekf.P[:6, :6], err))),
+                   ("nees", float(err @ np.linalg.solve(est.kf.P[:6, :6], err))),
                    ("nees_pitch", est.pitch_nees(y[:6])),
                    ("alpha_err", float(np.angle(np.exp(1j * (a_h - a_t))))),
                    ("alpha_dtheta_err", float(da_h - da_t)), ("alpha_std", sa_h),
@@ -197,7 +197,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         controller.reset()
     y = prob.y0.copy()
     t, h, h_est = 0.0, 0.0, 0.0
-    side, side_est = np.zeros(n), np.zeros(n)
+    side = np.zeros(n)
     log = _Log()
     trace = {k: [] for k in ("theta", "nis", "nees", "nees_pitch", "alpha_err",
                              "alpha_dtheta_err", "alpha_std", "alpha_dtheta_std", "used")}
@@ -215,11 +215,14 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             samples += 1
         pieces = [(max(a, t), min(b, t_next), p) for p in plan for a, b in [p[:2]]
                   if min(b, t_next) > max(a, t)] or [(t, t_next, None)]
-        y_est = None
+        pts = None
         if estimator is not None:
-            # the estimate's mean and its transition matrix (variational equations) over the sample
-            y_est = np.concatenate([estimator.cartesian(estimator.ekf.x), y[6:], np.eye(6).ravel()])
-            y0_est = y_est[:6].copy()
+            # what the estimator propagates over the sample: the EKF its mean with the transition
+            # matrix (variational equations), the UKF its sigma points; the first is the mean
+            pts, with_var = estimator.points(y[6:])
+            pts0 = [p_.copy() for p_ in pts]
+            h_pts = [h_est] * len(pts)
+            sides = [np.zeros(n) for _ in pts]
         for a, b, piece in pieces:
             if piece is not None:
                 actuator.apply(piece, a, b, act)
@@ -235,13 +238,16 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             y, h = res.y, res.h_abs
             if estimator is not None:
                 # the estimate follows the same known inputs (its own slack/taut branch)
-                r2 = integrator.integrate(y_est, a, b, b, h_est, side_est, t_eval[i_done:j_end],
-                                          rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
-                                          prob.kreel, act, True)
-                if r2.status != integrator.STATUS_OK:
-                    raise SimulationError(f"the estimate's propagation failed at theta={a:.6g} rad "
-                                          f"(the estimate may have diverged)")
-                y_est, h_est = r2.y, r2.h_abs
+                for q_, p_ in enumerate(pts):
+                    r_q = integrator.integrate(p_, a, b, b, h_pts[q_], sides[q_], t_eval[i_done:j_end],
+                                               rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
+                                               prob.kreel, act, with_var)
+                    if r_q.status != integrator.STATUS_OK:
+                        raise SimulationError(f"the estimate's propagation failed at theta={a:.6g} "
+                                              "rad (the estimate may have diverged)")
+                    pts[q_], h_pts[q_] = r_q.y, r_q.h_abs
+                    if q_ == 0:
+                        r2 = r_q
             if res.n_eval:
                 _log_piece(log, prob, t_eval[i_done:i_done + res.n_eval], res.y_eval[:res.n_eval],
                            act, kind, actuator, cmd, controller, estimator,
@@ -250,9 +256,9 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             for q, arr in enumerate((res.ev_theta, res.ev_tether, res.ev_direction)):
                 log.ev[q].append(arr)
         if estimator is not None:
-            side_est[:] = 0.0  # the next update may move the estimate across a slack boundary
-            m = 6 + n
-            estimator.predict(y0_est, y_est[:6], y_est[m:m + 36].reshape(6, 6), t_next - t)
+            # (each point's slack/taut sides start afresh: the update may move it across a boundary)
+            h_est = h_pts[0]
+            estimator.predict_from(pts0, pts, t_next - t)
         t = t_next
         k += 1
         if progress is not None and k % 200 == 0:
@@ -267,7 +273,7 @@ def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator,
     """The controller's command at a sample and the actuator's plan for its hold."""
     n = prob.n_tethers
     if estimator is not None:
-        view = np.concatenate([estimator.cartesian(estimator.ekf.x), y[6:]])
+        view = np.concatenate([estimator.cartesian(estimator.kf.x), y[6:]])
         lam_view = z[:n]
     else:
         view = y

@@ -28,7 +28,7 @@ LAYERS = [
               "coordinates", "loopcore", "spherical"]),
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["plotting", "results", "runner"]),
-    ("loop parts", ["feedback", "actuators", "sensors", "estimators", "sampledloop"]),
+    ("loop parts", ["feedback", "actuators", "sensors", "estimators", "unscented", "sampledloop"]),
     ("design", ["statics", "linearization", "controllability", "modal", "designfiles", "lqr",
                 "laws", "loopanalysis", "loopassembly"]),
     ("front", ["simulation", "reports", "montecarlo", "cli"]),

@@ -176,12 +176,13 @@ def _estimator_parts(estimator, prob, kind, seed, estimate0):
     from .designfiles import EstimatorDesign, load_estimator
     from .estimators import Estimator
     from .sensors import TensionSensors
+    from .unscented import UnscentedEstimator
 
     design = estimator if isinstance(estimator, EstimatorDesign) else load_estimator(estimator)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed))))
     sensors = TensionSensors(design, prob.scaling, prob.n_tethers, rng)
-    return design, sensors, Estimator(design, prob, kind == "tension", sensors, prob.y0[:6],
-                                      estimate0)
+    cls = UnscentedEstimator if design.kind == "ukf" else Estimator
+    return design, sensors, cls(design, prob, kind == "tension", sensors, prob.y0[:6], estimate0)
 
 
 def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol, max_steps,

@@ -1,8 +1,11 @@
-"""Study: truth-fed against estimate-fed closed loops (EKF on tension readings), 1 km and 100 km.
+"""Study: truth-fed against estimate-fed closed loops (EKF and UKF on tension readings), 1 km and
+100 km.
 
-Each law runs twice from the paper's initial state: once reading the true state, once reading the
-EKF's estimate (``controllers/ekf.toml``: tension readings at 1 Hz with 0.01 N noise, encoders for
-the tension-servo laws, the estimate starting 0.02 rad and 0.05 orbital rates off).
+Each law runs from the paper's initial state reading the true state, and reading the EKF's
+estimate (``controllers/ekf.toml``: tension readings at 1 Hz with 0.01 N noise, encoders for the
+tension-servo laws, the estimate starting 0.02 rad and 0.05 orbital rates off); `lqr-reel-rate`,
+the law that acts on tension readings alone, also reads the UKF's (``controllers/ukf.toml``). The
+table gives consistency, error and the wall time per sample of each.
 """
 
 from __future__ import annotations
@@ -30,14 +33,15 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
     table, runs = {}, {}
     for c in cases:
         for law in laws:
-            for fed in ("truth", "estimate"):
+            for fed in ("truth", "ekf", "ukf") if law == "lqr-reel-rate" else ("truth", "ekf"):
                 r = simulate(case(c), orbits=orbits, controller=law, seed=seed,
-                             estimator="ekf" if fed == "estimate" else None,
+                             estimator=None if fed == "truth" else fed,
                              points_per_orbit=points_per_orbit)
                 runs[c, law, fed] = r
                 sw = swings(r)
                 row = {"first_swing_rad": sw[0], "last_swing_rad": sw[-1],
-                       "reduction": sw[0] / sw[-1], "wall_s": r.wall_s}
+                       "reduction": sw[0] / sw[-1], "wall_s": r.wall_s,
+                       "ms_per_sample": 1e3 * r.wall_s / r.controller["samples"]}
                 if r.estimator:
                     e = r.estimator
                     row.update(rms_alpha_error_rad=e["rms_alpha_error_rad"],
@@ -48,7 +52,9 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
     axes = np.atleast_1d(fig.subplots(len(cases), 1))
     for ax, c in zip(axes, cases, strict=True):
         for k, law in enumerate(laws):
-            for fed, ls in (("truth", "-"), ("estimate", "--")):
+            for fed, ls in (("truth", "-"), ("ekf", "--"), ("ukf", ":")):
+                if (c, law, fed) not in runs:
+                    continue
                 r = runs[c, law, fed]
                 ax.plot(r.theta / (2 * math.pi), np.degrees(r.alpha_rad), color=f"C{k}", ls=ls,
                         lw=0.9, label=f"{law}, {fed}-fed")
@@ -57,7 +63,7 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
-    fig.suptitle("Truth-fed (solid) against estimate-fed (dashed) closed loops")
+    fig.suptitle("Truth-fed (solid) against EKF-fed (dashed) and UKF-fed (dotted) closed loops")
     return {"orbits": orbits, "seed": seed, "table": table}, {"pitch": fig}
 
 
@@ -69,15 +75,16 @@ def note(m) -> str:
                f"{fmt(t['mean_nees_pitch'], 3)} | {'yes' if t['diverged'] else 'no'}"
                if "mean_nees" in t else "– | – | – | –")
         rows.append(f"| {c} | {law} | {fed} | {fmt(math.degrees(t['first_swing_rad']), 3)} | "
-                    f"{fmt(math.degrees(t['last_swing_rad']), 3)} | {fmt(t['reduction'], 3)} | {est} |")
+                    f"{fmt(math.degrees(t['last_swing_rad']), 3)} | {fmt(t['reduction'], 3)} | {est} | "
+                    f"{fmt(t['ms_per_sample'], 3)} |")
     table = "\n".join(rows)
     return f"""# Study: truth-fed against estimate-fed closed loops
 
 `python -m analyses.study_estimation` ({m['orbits']:g} orbits, sensor seed {m['seed']}). Figure:
 `{STEM}_pitch.png`.
 
-| case | law | fed | swing, orbit 1 [deg] | swing, last orbit [deg] | reduction | RMS pitch error [rad] | mean NEES (6) | mean NEES (α, α': 2) | diverged |
-|---|---|---|---|---|---|---|---|---|---|
+| case | law | fed | swing, orbit 1 [deg] | swing, last orbit [deg] | reduction | RMS pitch error [rad] | mean NEES (6) | mean NEES (α, α': 2) | diverged | wall time per sample [ms] |
+|---|---|---|---|---|---|---|---|---|---|---|
 {table}
 
 Swing: half the peak-to-peak pitch in an orbit. The EKF reads the two tensions at 1 Hz (0.01 N);
@@ -92,8 +99,10 @@ inputs does not depend on them (the separation principle; the same sensor seed g
 noise), so both see the same error history. With encoders the filter is conservative (mean NEES
 about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
 better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
-NEES is close to its expected value at both lengths in these runs; the Monte Carlo in the README
-gives the distribution.
+NEES is close to its expected value at both lengths in these runs, for the EKF and the UKF; the
+UKF costs about ten times more per sample (13 sigma points propagated, against one mean with its
+variational equations). The Monte Carlo in the README gives the distributions, where the two
+differ: from random initial states at 1 km.
 """
 
 

@@ -5,7 +5,8 @@ the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``
 
 * truth-fed, compiled loop (the default for a linear law without an estimator);
 * truth-fed, Python per sample (``loop="python"``): what the estimator's loop is built on;
-* EKF-fed: sensors and the shipped ``ekf`` in the loop, the controller acting on the estimate.
+* EKF-fed: sensors and the shipped ``ekf`` in the loop, the controller acting on the estimate;
+* UKF-fed: the same with the shipped ``ukf`` (13 sigma points propagated per sample).
 
 Each is warmed up once and timed as the best of ``--repeat`` runs.
 
@@ -35,11 +36,12 @@ def main(argv=None):
     def run(**kw):
         return tc.simulate(s, args.orbits, controller=args.controller, points_per_orbit=200, **kw)
 
-    for kw in ({}, {"loop": "python"}, {"estimator": "ekf"}):
+    for kw in ({}, {"loop": "python"}, {"estimator": "ekf"}, {"estimator": "ukf"}):
         tc.simulate(s, 0.01, controller=args.controller, **kw)  # warm-up
     t_comp, _ = best_of(args.repeat, run)
     t_py, _ = best_of(args.repeat, lambda: run(loop="python"))
     t_ekf, r = best_of(args.repeat, lambda: run(estimator="ekf"))
+    t_ukf, ru = best_of(args.repeat, lambda: run(estimator="ukf"))
     print(f"{args.case}, {args.orbits:g} orbits at 1 Hz ({r.estimator['samples']} samples), "
           f"controller {args.controller}")
     print(f"  machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -48,9 +50,12 @@ def main(argv=None):
     print(f"  truth-fed, Python loop      {t_py:8.3f} s   {t_py / t_comp:6.1f}x the compiled loop")
     print(f"  EKF-fed (shipped ekf)       {t_ekf:8.3f} s   {t_ekf / t_comp:6.1f}x the truth-fed "
           f"compiled loop (target <= 3x), {t_ekf / t_py:.1f}x the Python one")
-    print(f"  estimator: mean NEES {r.estimator['mean_nees']:.3g} (6 states), mean NIS "
-          f"{r.estimator['mean_nis']:.3g} ({r.estimator['nis_dimension']} readings), "
-          f"diverged {r.estimator['diverged']}")
+    print(f"  UKF-fed (shipped ukf)       {t_ukf:8.3f} s   {t_ukf / t_comp:6.1f}x the truth-fed "
+          f"compiled loop, {t_ukf / t_ekf:.1f}x the EKF-fed one")
+    for name, res in (("ekf", r), ("ukf", ru)):
+        print(f"  {name}: mean NEES {res.estimator['mean_nees']:.3g} (6 states), mean NIS "
+              f"{res.estimator['mean_nis']:.3g} ({res.estimator['nis_dimension']} readings), "
+              f"diverged {res.estimator['diverged']}")
 
 
 if __name__ == "__main__":

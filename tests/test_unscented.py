@@ -1,0 +1,90 @@
+"""The unscented estimator (``controllers/ukf.toml``) and roll estimation where roll is observable
+(issue 9, items 2 and 3).
+
+Consistency is judged as for the EKF: Bar-Shalom, Li and Kirubarajan (2001), Sec. 5.4, the
+average NEES of N runs times N is chi-square with N n degrees of freedom.
+"""
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol.designfiles import estimator_from_dict, load_estimator
+from tethercontrol.errors import ConfigurationError
+from tethercontrol.estimators import KNOWN_ROLL_SIGMA, prior_sigmas, roll_estimated
+from tethercontrol.problem import build_problem
+
+
+def _data(name):
+    with open(f"controllers/{name}.toml", "rb") as fh:
+        return tomllib.load(fh)
+
+
+def test_roll_is_estimated_where_an_attachment_is_out_of_the_plane():
+    ekf = load_estimator("ekf")
+    assert ekf.initial["roll"] == "auto"
+    flat, four = build_problem(tc.case("paper-1km-two")), build_problem(tc.case("four-tether-1km"))
+    assert not roll_estimated(ekf, flat) and roll_estimated(ekf, four)
+    # taken as known: the prior is KNOWN_ROLL_SIGMA whatever the file says
+    assert prior_sigmas(ekf, flat)[[1, 4]] == pytest.approx([KNOWN_ROLL_SIGMA] * 2)
+    assert prior_sigmas(ekf, four)[[1, 4]] == pytest.approx([0.02, 0.05])
+    data = _data("ekf")
+    data["initial"]["roll"] = "estimated"
+    assert roll_estimated(estimator_from_dict(data, "x"), flat)
+    data["initial"]["roll"] = "sometimes"
+    with pytest.raises(ConfigurationError, match="initial.roll must be one of auto, known"):
+        estimator_from_dict(data, "x")
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda d: d.pop("sigma_points"), "needs \\[sigma_points\\]"),
+    (lambda d: d["sigma_points"].update(alpha=1.5), "alpha must be in \\(0, 1\\]"),
+    (lambda d: d["sigma_points"].update(spread=1.0), "nothing else"),
+    (lambda d: d.update(state="cartesian"), "spherical"),
+])
+def test_bad_ukf_files_are_refused(edit, message):
+    data = _data("ukf")
+    edit(data)
+    with pytest.raises(ConfigurationError, match=message):
+        estimator_from_dict(data, "bad")
+
+
+def test_an_ekf_file_may_not_carry_sigma_points():
+    data = _data("ekf")
+    data["sigma_points"] = {"alpha": 0.5, "beta": 2.0, "kappa": 0.0}
+    with pytest.raises(ConfigurationError, match="is for estimator = \"ukf\" only"):
+        estimator_from_dict(data, "bad")
+
+
+def test_ukf_estimates_roll_consistently_on_four_tethers_at_100km():
+    # with roll estimated from its loose prior (0.02 rad, 0.05) and the estimate started 0.02 rad
+    # and 0.05 off in pitch and roll: NEES near its dimension (6), NIS near the readings' (4)
+    r = tc.simulate(tc.case("four-tether-100km"), orbits=0.3, controller="lqr-reel-rate",
+                    estimator="ukf", seed=3)
+    e = r.estimator
+    assert e["name"] == "ukf" and not e["diverged"]
+    assert 2.0 < e["mean_nees"] < 12.0
+    assert 2.5 < e["mean_nis"] < 6.0 and e["nis_dimension"] == 4
+    # the estimate's roll follows the truth (the history logs pitch; roll through the NEES)
+    assert e["rms_alpha_error_rad"] < 1e-3
+
+
+def test_the_ukf_propagates_its_sigma_points_the_mean_first():
+    from tethercontrol.sensors import TensionSensors
+    from tethercontrol.unscented import UnscentedEstimator
+
+    prob = build_problem(tc.case("paper-100km-two"))
+    d = load_estimator("ukf")
+    est = UnscentedEstimator(d, prob, False, TensionSensors(d, prob.scaling, 2,
+                                                            np.random.default_rng(0)), prob.y0[:6])
+    pts, with_var = est.points(prob.y0[6:])
+    assert len(pts) == 13 and not with_var
+    np.testing.assert_allclose(pts[0][:6], est.cartesian(est.kf.x), rtol=0, atol=1e-15)
+    # propagated by nothing (the same points back, T -> 0), predict keeps x and P
+    x, P = est.kf.x.copy(), est.kf.P.copy()
+    est.predict_from(pts, pts, 1e-12)
+    np.testing.assert_allclose(est.kf.x, x, atol=1e-12)
+    np.testing.assert_allclose(est.kf.P, P, atol=1e-12 * math.sqrt(np.max(np.diag(P))))

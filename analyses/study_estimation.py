@@ -100,8 +100,8 @@ noise), so both see the same error history. With encoders the filter is conserva
 about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
 better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
 NEES is close to its expected value at both lengths in these runs, for the EKF and the UKF; the
-UKF costs about ten times more per sample (13 sigma points propagated, against one mean with its
-variational equations). The Monte Carlo in the README gives the distributions, where the two
+UKF costs about twice as much per sample (13 sigma points propagated, against one mean with its
+variational equations; the last column). The Monte Carlo in the README gives the distributions, where the two
 differ: from random initial states at 1 km.
 """
 

@@ -25,25 +25,32 @@ STEM = "fig8_controlled_retrieval"
 #: tenfold (ln 10 / 0.2 rad = 1.83 orbits)
 RUNS = (("paper-retrieval-1km-two", 2.0), ("paper-retrieval-100km-two", 2.0),
         ("deployment-300m-two", 1.83), ("deployment-1km-two", 1.83))
+#: the classic baseline (Rupp's tension law on the program's distance, no pitch feedback)
+BASELINE = ("paper-retrieval-1km-two", 2.0, "rupp")
 ALPHA_MAX, GAMMA_MAX, LENGTH_FACTOR = 0.15, 0.3, 3.0
 
 
-def _measures(system, r, orbits):
+def _measures(system, r, orbits, law="retrieval-lqr"):
     program = system.tethers[0].length_m * math.exp(-system.reel.rate_constant * 2 * math.pi * orbits)
     final = float(r.length_m[-1])
-    act = load_design("retrieval-lqr").actuator
-    # the commands, before the actuator's limit (the delivered rates never exceed it)
-    reel = max(float(np.max(np.abs(r.extra[f"reel_rate_cmd_{j}_m_s"])))
-               for j in range(1, system.n_tethers + 1))
+    act = load_design(law).actuator
+    if act.kind == "reel-rate":
+        # the commands, before the actuator's limit (the delivered rates never exceed it)
+        reel = max(float(np.max(np.abs(r.extra[f"reel_rate_cmd_{j}_m_s"])))
+                   for j in range(1, system.n_tethers + 1))
+        inside = reel < act.reel_rate_max_m_s
+    else:  # tension servos: the commanded tensions inside [0, tension_max_n]
+        cmd = np.column_stack([r.extra[f"tension_cmd_{j}_n"] for j in range(1, system.n_tethers + 1)])
+        reel, inside = float("nan"), bool(np.all((cmd >= 0) & (cmd < act.tension_max_n)))
     m = {"orbits": orbits, "max_alpha_rad": float(np.max(np.abs(r.alpha_rad))),
          "max_gamma_rad": float(np.max(np.abs(r.gamma_rad))),
          "min_tension_n": float(r.tension_n.min()), "max_tension_n": float(r.tension_n.max()),
-         "max_reel_rate_m_s": reel, "reel_rate_limit_m_s": act.reel_rate_max_m_s,
+         "max_reel_rate_m_s": reel, "reel_rate_limit_m_s": act.reel_rate_max_m_s, "law": law,
          "final_length_m": final, "program_length_m": program,
          "length_factor": max(final / program, program / final),
          "slack_fraction": float(np.mean(r.tension_n == 0.0)), "wall_s": r.wall_s}
     m["met"] = bool(m["max_alpha_rad"] <= ALPHA_MAX and m["max_gamma_rad"] <= GAMMA_MAX
-                    and reel < act.reel_rate_max_m_s
+                    and inside
                     and m["length_factor"] <= LENGTH_FACTOR)
     return m
 
@@ -58,20 +65,27 @@ def run(orbits: float | None = None, points_per_orbit: int = 1000):
                      controller="retrieval-lqr")
         runs[name] = r
         m["runs"][name] = _measures(system, r, n_orb)
+    name, own, law = BASELINE
+    n_orb = own if orbits is None else min(own, orbits)
+    base = simulate(case(name), orbits=n_orb, points_per_orbit=points_per_orbit, controller=law)
+    m["baseline"] = {name: _measures(case(name), base, n_orb, law)}
     free_orb = RUNS[0][1] if orbits is None else min(RUNS[0][1], orbits)
     free = simulate(case(RUNS[0][0]), orbits=free_orb, points_per_orbit=points_per_orbit)
     big = np.nonzero(np.abs(free.alpha_rad) > 0.5)[0]
     m["uncontrolled_1km"] = {"max_alpha_rad": float(np.max(np.abs(free.alpha_rad))),
                              "leaves_half_radian_orbits": (float(free.theta[big[0]] / (2 * math.pi))
                                                            if big.size else None)}
-    return m, {"retrieval": _figure(runs, free)}
+    return m, {"retrieval": _figure(runs, free, base)}
 
 
-def _figure(runs, free):
+def _figure(runs, free, base):
     fig = Figure(figsize=(11, 10), layout="constrained")
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
     x = free.theta / (2 * math.pi)
     ax1.plot(x, free.alpha_rad, color="0.6", lw=0.9, label="1 km retrieval, uncontrolled (Fig. 4)")
+    xb = base.theta / (2 * math.pi)
+    ax1.plot(xb, base.alpha_rad, color="k", lw=0.9, ls=":", label="1 km retrieval, Rupp's tension law")
+    ax2.plot(xb, base.gamma_rad, color="k", lw=0.9, ls=":", label="1 km retrieval, Rupp's tension law")
     for k, (name, r) in enumerate(runs.items()):
         xo = r.theta / (2 * math.pi)
         style = dict(color=f"C{k}", lw=1.0, ls="-" if "retrieval" in name else "--")
@@ -102,8 +116,8 @@ def _figure(runs, free):
 
 def note(m) -> str:
     rows = []
-    for name, d in m["runs"].items():
-        rows.append(f"| `{name}` | {d['orbits']:g} | {fmt(d['max_alpha_rad'], 3)} | "
+    for name, d in [*m["runs"].items(), *m["baseline"].items()]:
+        rows.append(f"| `{name}` | `{d['law']}` | {d['orbits']:g} | {fmt(d['max_alpha_rad'], 3)} | "
                     f"{fmt(d['max_gamma_rad'], 3)} | {fmt(d['min_tension_n'], 3)} .. "
                     f"{fmt(d['max_tension_n'], 3)} | {fmt(d['max_reel_rate_m_s'], 3)} | "
                     f"{fmt(d['final_length_m'], 4)} | {fmt(d['program_length_m'], 4)} | "
@@ -118,8 +132,8 @@ Made by `python -m analyses.fig8_controlled_retrieval` (the shipped `retrieval-l
 from its preset's start). Figure: `{STEM}_retrieval.png`. Uncontrolled, the 1 km retrieval of
 Fig. 4 passes |α| = 0.5 rad {leaves} and reaches {fmt(u['max_alpha_rad'], 3)} rad: it tumbles.
 
-| case | orbits | max \\|α\\| [rad] | max \\|γ\\| [rad] | tensions [N] | max reel command [m/s] | final L [m] | program's L [m] | factor | time a tether is slack | issue 10's bounds met |
-|---|---|---|---|---|---|---|---|---|---|---|
+| case | law | orbits | max \\|α\\| [rad] | max \\|γ\\| [rad] | tensions [N] | max reel command [m/s] | final L [m] | program's L [m] | factor | time a tether is slack | issue 10's bounds met |
+|---|---|---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(rows)}
 
 Bounds: max |α| <= {ALPHA_MAX:g} rad, max |γ| <= {GAMMA_MAX:g} rad, reel commands inside the
@@ -142,6 +156,10 @@ How it works, and what it gives up:
   strain where the subsatellite is, so both stay taut.
 - Roll: with in-plane attachments it is out of reach of the linear law; at a constant rate its
   amplitude grows like L(0)/L, which is why the issue's roll bound is looser. Deployment damps it.
+- The baseline, Rupp's tension law (`controllers/rupp.toml`: the total tension tracks the
+  program's distance with a radial PD, no pitch feedback), follows the program but lets pitch
+  and roll grow past the bounds: a tension acts along the tether and cannot oppose the Coriolis
+  torque of the retrieval.
 - Where it fails: from 100 m the two tethers form a stiff triangle (pitch is then a tether-elastic
   mode at 127 orbital rates, the static stretch 0.08 mm against 0.9 m of differential geometry at
   0.09 rad), the differential part cannot keep both taut within a 0.25 s sample, and the law

@@ -28,8 +28,8 @@ def amplitude_per_orbit(r):
 
 
 def test_shipped_designs_are_found_by_name():
-    # the fixed-length laws, and retrieval-lqr (tests/test_retrieval.py), which follows a program
-    assert sorted(designs()) == sorted(LAWS + ["retrieval-lqr"])
+    # the fixed-length laws, and the two that follow a program (tests/test_retrieval.py)
+    assert sorted(designs()) == sorted(LAWS + ["retrieval-lqr", "rupp"])
     for name in LAWS:
         d = load_design(name)
         assert d.law == name and d.sample_period_s == 1.0

@@ -183,3 +183,16 @@ def test_design_prints_and_draws_the_schedule(tmp_path, capsys):
                  "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert "followed at k = 0.1343" in text and "min|1+L|" in text
+
+
+def test_rupps_tension_law_follows_the_program_and_lets_pitch_grow():
+    # the classic baseline: the total tension tracks the program's distance (Eq. 17), no pitch
+    # feedback, so the retrieval's Coriolis torque drives pitch past issue 10's bound
+    r = tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=1.0, controller="rupp")
+    program = 1000.0 * math.exp(-0.2 * 2 * math.pi)
+    assert r.length_m[-1] == pytest.approx(program, rel=0.2)
+    assert np.max(np.abs(r.alpha_rad)) > 0.15
+    # the servos share the tension equally
+    np.testing.assert_allclose(r.tension_n[:, 0], r.tension_n[:, 1], rtol=1e-9)
+    with pytest.raises(ConfigurationError, match="exponential reel program"):
+        bind_design(load_design("rupp"), tc.case("paper-1km-two"))

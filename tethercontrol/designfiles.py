@@ -10,7 +10,7 @@ Controller designs
 A controller design::
 
     description = "one line"
-    law = "onoff" | "rate-damping" | "lqr-tension" | "lqr-reel-rate" | "retrieval-lqr"
+    law = "onoff" | "rate-damping" | "lqr-tension" | "lqr-reel-rate" | "retrieval-lqr" | "rupp"
     sample_period_s = 1.0            # zero-order hold; 0: continuous-time law (see simulation)
     [actuator]
     kind = "tension" | "reel-rate"
@@ -67,9 +67,9 @@ from importlib import resources
 from .casefile import read_named_toml
 from .errors import ConfigurationError
 
-LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate", "retrieval-lqr")
+LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate", "retrieval-lqr", "rupp")
 #: laws that follow the case's reel program (the others hold a fixed-length equilibrium)
-PROGRAM_LAWS = ("retrieval-lqr",)
+PROGRAM_LAWS = ("retrieval-lqr", "rupp")
 ACTUATORS = ("tension", "reel-rate")
 _ACT_KEYS = {"tension": ("kind", "tension_max_n", "lag_s"),
              "reel-rate": ("kind", "reel_rate_max_m_s", "reel_accel_max_m_s2")}
@@ -81,6 +81,7 @@ _LAW_KEYS = {
     "lqr-reel-rate": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
                       "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
                       "max_tension_fraction", "max_reel_rate_fraction"),
+    "rupp": ("length_frequency", "length_damping_ratio"),
     "retrieval-lqr": ("max_alpha_rad", "max_gamma_rad", "max_length_fraction", "max_alpha_dtheta",
                       "max_gamma_dtheta", "max_length_rate_fraction", "max_unstretched_fraction",
                       "max_tension_fraction", "max_reel_rate_fraction", "pitch_offset_rad",
@@ -94,7 +95,7 @@ _LAW_MAXIMA = {"pitch_offset_rad": math.pi / 4, "deployment_pitch_offset_rad": m
 #: parameters that may be left out, and what they then take (the name of another parameter)
 _LAW_OPTIONAL = {"rate-damping": {"roll_damping_ratio": "pitch_damping_ratio"}}
 _LAW_ACTUATOR = {"onoff": "tension", "rate-damping": "tension", "lqr-tension": "tension",
-                 "lqr-reel-rate": "reel-rate", "retrieval-lqr": "reel-rate"}
+                 "lqr-reel-rate": "reel-rate", "retrieval-lqr": "reel-rate", "rupp": "tension"}
 
 def number(where, key, value, minimum=None, strict=False, maximum=None):
     """``value`` as a float, checked: a finite number (not a bool), ``>= minimum`` (``>`` if

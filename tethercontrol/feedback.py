@@ -312,6 +312,44 @@ class ScheduledReelController:
         return -k_now * l0 - float(k @ (x - ref)) - self.sharing_rate * (e - np.mean(e))
 
 
+class RuppController:
+    """Rupp's tension law along a length program (the classic single-tether baseline).
+
+    The total tension tracks a commanded distance ``l_c(theta) = l_c0 exp(-K theta)`` (Eq. 17)::
+
+        lambda = 3 l_c + k_p (l - l_c) + k_d (l' - l_c'),   l_c' = -K l_c,
+
+    shared equally by the N tethers' servos: ``3 l_c`` is the static tension (gravity gradient),
+    and the PD (``k_p = 3 + w_r^2``, ``k_d = 2 zeta_r w_r``) holds the distance on the program. It
+    has no pitch feedback, and a tension, which acts along the tether, cannot oppose the Coriolis
+    torque of the retrieval: it is the baseline against which ``retrieval-lqr`` is measured.
+    """
+
+    kind = "tension"
+    switching = False
+    follows_program = True
+
+    def __init__(self, period, n, rate_constant, l_c0, kp, kd, name="rupp"):
+        self.period = float(period)
+        self.n = int(n)
+        self.K, self.l_c0 = float(rate_constant), float(l_c0)
+        self.kp, self.kd = float(kp), float(kd)
+        self.name = name
+        self.reset()
+
+    def reset(self):
+        self.switch_state = 0
+        self.switches = 0
+
+    def linear_form(self):
+        return None
+
+    def command(self, meas):
+        l_c = self.l_c0 * math.exp(-self.K * meas.theta)
+        total = 3.0 * l_c + self.kp * (meas.x[2] - l_c) + self.kd * (meas.x[5] + self.K * l_c)
+        return np.full(self.n, total / self.n)
+
+
 class UserController:
     """A user's own law, in SI, run per sample.
 

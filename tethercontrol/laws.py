@@ -46,6 +46,11 @@ And along an exponential reel program (Eq. 17; retrieval K > 0, deployment K < 0
     ``deployment_pitch_offset_rad``), reached over ``start_ramp_s``, and a differential part
     evens the tethers' strains in about ``sharing_time_s``. Its Bryson weights are those of
     ``lqr-reel-rate``, at each frozen length.
+``rupp``
+    Rupp's tension law, the classic single-tether baseline: the total tension tracks the
+    program's distance with the radial PD of ``onoff``, ``lambda = 3 l_c + k_p (l - l_c) +
+    k_d (l' - l_c')``, shared equally, no pitch feedback
+    (:class:`~tethercontrol.feedback.RuppController`).
 
 LQR weights follow Bryson's rule, ``Q = diag(1/max^2)``: ``[parameters]`` gives the largest
 acceptable excursion of each state and input, scaled by the case's own sizes so that one design
@@ -73,7 +78,7 @@ from .actuators import Reel, TensionServo
 from .controllability import controllable_part
 from .designfiles import PROGRAM_LAWS, Design
 from .errors import ConfigurationError
-from .feedback import OnOffController, ScheduledReelController
+from .feedback import OnOffController, RuppController, ScheduledReelController
 from .linearization import linearize
 from .lqr import RICCATI_TOL, design_lqr, equilibrium_signals, gain_controller, reduced_lqr, zoh
 from .parameters import Reel as ReelProgram
@@ -376,6 +381,24 @@ def _retrieval_lqr(design: Design, system: System) -> Law:
     return law
 
 
+def _rupp(design: Design, system: System) -> Law:
+    """``rupp``: Rupp's tension law along the case's program (:class:`RuppController`)."""
+    K = system.reel.rate_constant
+    if system.reel.program != "exponential" or K == 0.0:
+        raise ConfigurationError(
+            f"law {design.law!r} follows an exponential reel program (Eq. 17, K != 0); case "
+            f"{system.name!r} has reel.program={system.reel.program!r}, rate_constant={K!r}")
+    eq = equilibrium(_frozen(system, 1.0), "taut")  # the rest position at the start
+    s_eq = equilibrium_signals(eq)
+    n = system.n_tethers
+    law = Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
+              system.scaling.theta(design.sample_period_s))
+    kp, kd = _radial_pd(design.params)
+    law.params = {"length_stiffness_kp": kp, "length_damping_kd": kd, "rate_constant": K}
+    law.controller = RuppController(law.period, n, K, law.x_eq[2], kp, kd, design.name)
+    return law
+
+
 def bind_design(design: Design, system: System) -> Law:
     """Bind ``design`` to ``system``: equilibrium, linear model, gains and the loop part.
 
@@ -384,7 +407,7 @@ def bind_design(design: Design, system: System) -> Law:
     exponential reel program; the other laws a constant-length one.
     """
     if design.law in PROGRAM_LAWS:
-        return _retrieval_lqr(design, system)
+        return _retrieval_lqr(design, system) if design.law == "retrieval-lqr" else _rupp(design, system)
     if system.reel.program != "constant":
         raise ConfigurationError(
             f"law {design.law!r} is designed about a fixed-length equilibrium; case "

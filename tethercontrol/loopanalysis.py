@@ -374,8 +374,9 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
         return schedule_report(ctrl)
     sc = system.scaling
     l_eq = sc.length(ctrl.eq.length_m)
-    plant = linearize(system, ctrl.eq, inputs="tension" if design.actuator.kind == "tension"
-                      else "reel-rate")
+    # about the law's rest position (for a law along a program: the start's, reel held)
+    plant = linearize(ctrl.eq.system, ctrl.eq,
+                      inputs="tension" if design.actuator.kind == "tension" else "reel-rate")
     w, flags, _ = controllability(np.asarray(plant.A), np.asarray(plant.B))
     open_modes = modal_analysis(plant, sc.orbital_rate_rad_s, l_eq)
     unc = [wi for wi, f in zip(w, flags, strict=True) if not f]
@@ -391,10 +392,13 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
         "margins": None, "notes": [],
     }
     if not ctrl.linear:
+        what = ("nonlinear switching law (Eq. 18): no linear closed loop or margins"
+                if design.law == "onoff" else
+                "tension law along the reel program (Rupp): its reference moves, so no fixed "
+                "linear closed loop or margins; it has no pitch feedback")
         report["notes"].append(
-            "nonlinear switching law (Eq. 18): no linear closed loop or margins; its radial PD "
-            f"(k_p = {ctrl.params['length_stiffness_kp']:.4g}, "
-            f"k_d = {ctrl.params['length_damping_kd']:.4g}) keeps the distance L bounded")
+            f"{what}; its radial PD (k_p = {ctrl.params['length_stiffness_kp']:.4g}, "
+            f"k_d = {ctrl.params['length_damping_kd']:.4g}) keeps the distance L on its reference")
         report["gain"] = dict(ctrl.params)
         return strict(report)
     report["gain"] = {"matrix": ctrl.gain.tolist(), "inputs": list(plant.input_labels),

@@ -24,26 +24,38 @@ def _data(name):
 
 
 def test_roll_is_estimated_where_an_attachment_is_out_of_the_plane():
-    ekf = load_estimator("ekf")
-    assert ekf.initial["roll"] == "auto"
+    ukf = load_estimator("ukf")
+    assert ukf.initial["roll"] == "auto"
     flat, four = build_problem(tc.case("paper-1km-two")), build_problem(tc.case("four-tether-1km"))
-    assert not roll_estimated(ekf, flat) and roll_estimated(ekf, four)
+    assert not roll_estimated(ukf, flat) and roll_estimated(ukf, four)
     # taken as known: the prior is KNOWN_ROLL_SIGMA whatever the file says
-    assert prior_sigmas(ekf, flat)[[1, 4]] == pytest.approx([KNOWN_ROLL_SIGMA] * 2)
-    assert prior_sigmas(ekf, four)[[1, 4]] == pytest.approx([0.02, 0.05])
+    assert prior_sigmas(ukf, flat)[[1, 4]] == pytest.approx([KNOWN_ROLL_SIGMA] * 2)
+    assert prior_sigmas(ukf, four)[[1, 4]] == pytest.approx([0.02, 0.05])
+    # the EKF ships with roll known (free, it is overconfident: README)
+    ekf = load_estimator("ekf")
+    assert ekf.initial["roll"] == "known" and not roll_estimated(ekf, four)
     data = _data("ekf")
     data["initial"]["roll"] = "estimated"
     assert roll_estimated(estimator_from_dict(data, "x"), flat)
+    # a file without the key does what it did before the key existed: its own roll prior
+    del data["initial"]["roll"]
+    old = estimator_from_dict(data, "x")
+    assert old.initial["roll"] == "estimated"
+    assert prior_sigmas(old, flat)[[1, 4]] == pytest.approx([0.02, 0.05])
     data["initial"]["roll"] = "sometimes"
     with pytest.raises(ConfigurationError, match="initial.roll must be one of auto, known"):
         estimator_from_dict(data, "x")
 
 
 @pytest.mark.parametrize("edit,message", [
-    (lambda d: d.pop("sigma_points"), "needs \\[sigma_points\\]"),
+    (lambda d: d.pop("sigma_points"), "needs a \\[sigma_points\\] table"),
     (lambda d: d["sigma_points"].update(alpha=1.5), "alpha must be in \\(0, 1\\]"),
-    (lambda d: d["sigma_points"].update(spread=1.0), "nothing else"),
+    (lambda d: d["sigma_points"].update(spread=1.0), "unknown: spread"),
+    (lambda d: d["sigma_points"].pop("beta"), "missing: beta"),
+    (lambda d: d["sigma_points"].update(kappa=-6.0), "kappa must be > -6"),
     (lambda d: d.update(state="cartesian"), "spherical"),
+    (lambda d: d.update(state="polar"), "state must be one of"),
+    (lambda d: d["gating"].update(gate_probability=0.99), "is for the ekf only"),
 ])
 def test_bad_ukf_files_are_refused(edit, message):
     data = _data("ukf")

@@ -272,9 +272,12 @@ STATES = ("spherical", "spherical+bias", "cartesian", "cartesian+bias")
 UPDATES = ("linearized", "iterated", "censored")
 #: estimator keys that may be left out, and their values then (files written before they existed)
 _OPTIONAL = {"gating": {"update": "linearized", "iterations": 1},
-             "initial": {"roll": "known", "gamma_error_rad": 0.0, "gamma_dtheta_error": 0.0}}
+             "initial": {"roll": "estimated", "gamma_error_rad": 0.0, "gamma_dtheta_error": 0.0}}
+#: gating keys of the EKF alone, and what the ukf's design holds for them internally (unused)
+_EKF_ONLY_GATING = {"gate_probability": 0.9999, "update": "linearized", "iterations": 1}
 #: how roll enters the filter: taken as known from its start, estimated from its prior, or
-#: "auto": estimated when some attachment point is out of the orbital plane (roll observable)
+#: "auto": estimated when some attachment point is out of the orbital plane (roll observable).
+#: Files without the key keep what they did before it existed: "estimated" from their priors
 ROLL_MODES = ("auto", "known", "estimated")
 #: the estimators: filterpy's extended and unscented Kalman filters
 ESTIMATORS = ("ekf", "ukf")
@@ -319,12 +322,18 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
     kind = data.get("estimator")
     if kind not in ESTIMATORS:
         raise ConfigurationError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {kind!r}")
-    if kind == "ukf" and data.get("state", "spherical") != "spherical":
-        raise ConfigurationError("the ukf estimator runs on state = \"spherical\" only, got "
-                                 f"{data.get('state')!r}")
     state = data.get("state", "spherical")
     if state not in STATES:
         raise ConfigurationError(f"state must be one of {', '.join(STATES)}, got {state!r}")
+    if kind == "ukf" and state != "spherical":
+        raise ConfigurationError(f"the ukf estimator runs on state = \"spherical\" only, got {state!r}")
+    if kind == "ukf" and isinstance(data.get("gating"), dict):
+        unused = [k for k in data["gating"] if k in _EKF_ONLY_GATING]
+        if unused:
+            raise ConfigurationError(f"gating.{', gating.'.join(unused)} is for the ekf only (the "
+                                     "ukf gates no reading and has one update); the ukf allows "
+                                     "gating.divergence_window")
+        data = {**data, "gating": {**_EKF_ONLY_GATING, **data["gating"]}}
     clean = {}
     for sec, keys in _SECTIONS.items():
         table = data.get(sec)
@@ -394,13 +403,22 @@ def _sigma_points(data, kind) -> dict | None:
         if table is not None:
             raise ConfigurationError("[sigma_points] is for estimator = \"ukf\" only")
         return None
-    if not isinstance(table, dict) or sorted(table) != ["alpha", "beta", "kappa"]:
-        raise ConfigurationError("estimator \"ukf\" needs [sigma_points] with alpha, beta and "
-                                 "kappa, nothing else")
+    if not isinstance(table, dict):
+        raise ConfigurationError("estimator \"ukf\" needs a [sigma_points] table with alpha, beta "
+                                 "and kappa")
+    keys = ("alpha", "beta", "kappa")
+    extra = [k for k in table if k not in keys]
+    missing = [k for k in keys if k not in table]
+    if extra or missing:
+        raise ConfigurationError(
+            "[sigma_points] holds alpha, beta and kappa, nothing else"
+            + (f"; unknown: {', '.join(extra)}" if extra else "")
+            + (f"; missing: {', '.join(missing)}" if missing else ""))
     alpha = number("sigma_points", "alpha", table["alpha"], 0.0, strict=True)
     if alpha > 1.0:
         raise ConfigurationError(f"sigma_points.alpha must be in (0, 1], got {alpha!r}")
+    # n + kappa > 0 (n = 6 states): Julier's kappa = 3 - n is allowed
     return {"alpha": alpha, "beta": number("sigma_points", "beta", table["beta"], 0.0),
-            "kappa": number("sigma_points", "kappa", table["kappa"], 0.0)}
+            "kappa": number("sigma_points", "kappa", table["kappa"], -6.0, strict=True)}
 
 

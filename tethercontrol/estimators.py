@@ -91,7 +91,9 @@ def roll_estimated(design, prob) -> bool:
     (``gamma'^2 + 4 gamma^2``, blind to the phase), so roll is taken as known."""
     mode = design.initial["roll"]
     if mode == "auto":
-        return bool(np.any(np.asarray(prob.P)[:, 0] != 0.0))
+        P = np.asarray(prob.P)
+        # out of the plane by more than round-off of the attachment scale
+        return bool(np.any(np.abs(P[:, 0]) > 1e-9 * max(float(np.max(np.abs(P))), 1e-300)))
     return mode == "estimated"
 
 

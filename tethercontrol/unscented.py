@@ -40,15 +40,18 @@ class UnscentedEstimator(Estimator):
         self._propagated = iter(())
         self._fresh = True  # no predict yet: the first update draws its own points
 
+    def _broken(self):
+        return SimulationError(
+            f"estimator {self.design.name!r}: its covariance is no longer positive definite (the "
+            "filter has diverged, or its sigma points' negative centre weights broke P: raise "
+            "sigma_points.alpha towards 1)")
+
     def points(self, l0):
         """The sigma points as Cartesian states with the reel lengths (no variational part)."""
         try:
             sig = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         except np.linalg.LinAlgError:
-            raise SimulationError(
-                f"estimator {self.design.name!r}: its covariance is no longer positive definite "
-                "(the filter has diverged or the sigma points' weights are negative: raise "
-                "sigma_points.alpha towards 1)") from None
+            raise self._broken() from None
         return [np.concatenate([self.cartesian(s), l0]) for s in sig], False
 
     def predict_from(self, start, end, T):
@@ -61,7 +64,10 @@ class UnscentedEstimator(Estimator):
             out.append(q)
         self._propagated = iter(out)
         self.kf.Q = self.process_noise(T, end[0][:6])
-        self.kf.predict(dt=T)
+        try:
+            self.kf.predict(dt=T)
+        except np.linalg.LinAlgError:
+            raise self._broken() from None
         self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
         self._fresh = False
 
@@ -72,9 +78,12 @@ class UnscentedEstimator(Estimator):
         """filterpy's ``update`` (the readings through ``hx`` at every sigma point); returns the
         NIS of the innovation under filterpy's ``S``, and True (no reading is gated)."""
         ukf = self.kf
-        if self._fresh:
-            ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
-        ukf.update(z, theta=theta, l0=l0, act=act)
+        try:
+            if self._fresh:
+                ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
+            ukf.update(z, theta=theta, l0=l0, act=act)
+        except np.linalg.LinAlgError:
+            raise self._broken() from None
         ukf.P = 0.5 * (ukf.P + ukf.P.T)
         self._fresh = True  # until the next predict, a further update draws afresh
         nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))

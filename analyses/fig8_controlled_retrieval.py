@@ -103,7 +103,7 @@ def _figure(runs, free, base):
     ax1.set_ylabel("pitch α [rad]")
     ax1.set_title("a) pitch (the uncontrolled 1 km retrieval leaves the axis and tumbles)")
     ax2.set_ylabel("roll γ [rad]")
-    ax2.set_title("b) roll (in-plane attachments reach it only through the common reel rate)")
+    ax2.set_title("b) roll (with in-plane attachments no reel rate reaches it linearly: it grows like L(0)/L)")
     ax3.set_yscale("log")
     ax3.set_ylabel("distance L / L(0)")
     ax3.set_xlabel("orbit angle θ / 2π [orbits]")

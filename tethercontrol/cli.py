@@ -314,7 +314,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a case value")
     d.add_argument("--json", action="store_true", help="print one JSON object")
-    d.add_argument("--out", help="folder for loop_bode.png (default out/design-NAME-CASE)")
+    d.add_argument("--out", help="folder for loop_bode.png, or schedule_gains.png for a law along a "
+                   "program (default out/design-NAME-CASE)")
     d.set_defaults(func=_cmd_design)
 
     mc = sub.add_parser("montecarlo", help="seeded closed-loop runs: NEES, NIS, errors, amplitudes")

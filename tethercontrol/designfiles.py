@@ -224,6 +224,9 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
         raise ConfigurationError(f"law {law!r} drives {_LAW_ACTUATOR[law]} actuators, not "
                                  f"{act['kind']!r}")
     actuator = actuator_from_dict(act)
+    if period == 0.0 and law in PROGRAM_LAWS:
+        raise ConfigurationError(f"law {law!r} needs sample_period_s > 0: it is a per-sample law "
+                                 "(its gains are looked up at each sample)")
     if period == 0.0:
         # a continuous-time law is evaluated inside the right-hand side: no actuator state
         if law == "onoff":

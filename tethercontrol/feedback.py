@@ -285,10 +285,14 @@ class ScheduledReelController:
         x = math.log(ell)
         lo, hi = self.log_l[0], self.log_l[-1]
         if not lo - 1e-12 <= x <= hi + 1e-12:
+            against = (x < lo) == (self.k_eff < 0)  # shorter in a deployment, longer in a retrieval
             raise SimulationError(
                 f"controller {self.name!r}: the distance left its gain schedule "
                 f"(l = {ell:.6g}, schedule {math.exp(lo):.6g} to {math.exp(hi):.6g} in units of the "
-                "case's length); widen parameters.schedule_length_ratio")
+                "case's length); "
+                + ("it moved against the program: the law has lost the subsatellite (short "
+                   "tethers: README, retrieval-lqr, 'Where it stops')" if against else
+                   "widen parameters.schedule_length_ratio"))
         k = int(min(max(np.searchsorted(self.log_l, x) - 1, 0), self.log_l.size - 2))
         w = (x - self.log_l[k]) / (self.log_l[k + 1] - self.log_l[k])
         mix = lambda a: (1.0 - w) * a[k] + w * a[k + 1]  # noqa: E731

@@ -339,8 +339,9 @@ def _retrieval_lqr(design: Design, system: System) -> Law:
     if system.reel.program != "exponential" or K == 0.0:
         raise ConfigurationError(
             f"law {design.law!r} follows an exponential reel program (Eq. 17, K != 0); case "
-            f"{system.name!r} has reel.program={system.reel.program!r}, "
-            f"rate_constant={K!r}")
+            f"{system.name!r} has reel.program={system.reel.program!r}, rate_constant={K!r} (use a "
+            "case with one, e.g. paper-retrieval-1km-two, or --set reel.program=exponential "
+            "--set reel.rate_constant=0.2)")
     # the Coriolis torque of a retrieval at rate k is held at 3 sin(a) cos(a) = 2 k
     # retrieval anti-damps pitch, deployment damps it (Coriolis 2 K alpha'): a deployment can
     # ride closer to its pitch limit

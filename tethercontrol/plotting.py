@@ -123,7 +123,9 @@ def plot_result(result, kind: str = "overview") -> Figure:
         x = _orbits(result)
         e = result.extra
         a1.plot(x, np.degrees(result.alpha_rad), color="k", lw=0.9, label="truth")
-        a1.plot(x, np.degrees(e["alpha_est_rad"]), color="C3", lw=0.7, ls="--", label="EKF estimate")
+        name = (result.estimator or {}).get("name", "filter")
+        a1.plot(x, np.degrees(e["alpha_est_rad"]), color="C3", lw=0.7, ls="--",
+                label=f"estimate ({name})")
         a1.set_ylabel("pitch α [deg]")
         err = e["alpha_est_rad"] - result.alpha_rad
         a2.plot(x, np.degrees(err), color="C3", lw=0.6, label="estimate - truth")

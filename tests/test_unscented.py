@@ -80,8 +80,15 @@ def test_ukf_estimates_roll_consistently_on_four_tethers_at_100km():
     assert e["name"] == "ukf" and not e["diverged"]
     assert 2.0 < e["mean_nees"] < 12.0
     assert 2.5 < e["mean_nis"] < 6.0 and e["nis_dimension"] == 4
-    # the estimate's roll follows the truth (the history logs pitch; roll through the NEES)
     assert e["rms_alpha_error_rad"] < 1e-3
+    # roll is estimated, and logged with its 1-sigma: in the second half, errors of about 1 sigma
+    g_err = r.extra["gamma_est_rad"] - r.gamma_rad
+    half = slice(g_err.size // 2, None)
+    assert np.sqrt(np.mean(g_err[half] ** 2)) < 3 * np.median(r.extra["gamma_std_rad"][half])
+    # where roll is taken as known it has no columns
+    flat = tc.simulate(tc.case("paper-100km-two"), orbits=0.02, controller="lqr-reel-rate",
+                       estimator="ukf", seed=3)
+    assert "gamma_est_rad" not in flat.extra
 
 
 def test_the_ukf_propagates_its_sigma_points_the_mean_first():

@@ -425,16 +425,25 @@ class Estimator:
             e = np.array([np.angle(np.exp(1j * (q_h[0] - q_t[0]))), q_h[3] - q_t[3]])
         return float(e @ np.linalg.solve(C, e))
 
-    def pitch(self):
-        """Estimated alpha, alpha' and their 1-sigma."""
+    def _angle(self, i):
+        """Estimated angle ``i`` (0: alpha, 1: gamma), its rate and their 1-sigma."""
         x = self.kf.x[:6]
         if self.spherical:
-            P = self.kf.P
-            return float(x[0]), float(x[3]), math.sqrt(max(P[0, 0], 0.0)), math.sqrt(max(P[3, 3], 0.0))
-        a, g, ell, da, dg, dl = spherical_state(np.ascontiguousarray(x))
-        J = spherical_jacobian(np.ascontiguousarray(x))
-        C = J @ self.kf.P[:6, :6] @ J.T
-        return float(a), float(da), math.sqrt(max(C[0, 0], 0.0)), math.sqrt(max(C[3, 3], 0.0))
+            q, C = x, self.kf.P
+        else:
+            q = spherical_state(np.ascontiguousarray(x))
+            J = spherical_jacobian(np.ascontiguousarray(x))
+            C = J @ self.kf.P[:6, :6] @ J.T
+        return (float(q[i]), float(q[i + 3]), math.sqrt(max(C[i, i], 0.0)),
+                math.sqrt(max(C[i + 3, i + 3], 0.0)))
+
+    def pitch(self):
+        """Estimated alpha, alpha' and their 1-sigma."""
+        return self._angle(0)
+
+    def roll(self):
+        """Estimated gamma, gamma' and their 1-sigma."""
+        return self._angle(1)
 
 
 def censored_moments(mu, var, z, r):

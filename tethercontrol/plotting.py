@@ -118,10 +118,12 @@ def plot_result(result, kind: str = "overview") -> Figure:
     elif kind == "estimate":
         if "alpha_est_rad" not in result.extra:
             raise ConfigurationError("kind='estimate' needs a run with an estimator")
-        fig = Figure(figsize=(9, 8), layout="constrained")
-        a1, a2, a3 = fig.subplots(3, 1, sharex=True)
-        x = _orbits(result)
         e = result.extra
+        roll = "gamma_est_rad" in e  # roll estimated (an attachment out of the plane)
+        fig = Figure(figsize=(9, 10.5 if roll else 8), layout="constrained")
+        axes = fig.subplots(4 if roll else 3, 1, sharex=True)
+        a1, a2, a3 = axes[:3]
+        x = _orbits(result)
         a1.plot(x, np.degrees(result.alpha_rad), color="k", lw=0.9, label="truth")
         name = (result.estimator or {}).get("name", "filter")
         a1.plot(x, np.degrees(e["alpha_est_rad"]), color="C3", lw=0.7, ls="--",
@@ -138,8 +140,16 @@ def plot_result(result, kind: str = "overview") -> Figure:
         a3.fill_between(x, -e["alpha_dtheta_std"], e["alpha_dtheta_std"], color="0.8", label="±1σ")
         a3.set_ylabel("pitch-rate error [orbital rates]")
         a3.set_yscale("symlog", linthresh=max(1e-6, float(np.median(e["alpha_dtheta_std"]))))
-        a3.set_xlabel("orbit angle θ / 2π [orbits]")
-        for ax in (a1, a2, a3):
+        if roll:
+            a4 = axes[3]
+            a4.plot(x, np.degrees(e["gamma_est_rad"] - result.gamma_rad), color="C2", lw=0.6,
+                    label="estimate - truth")
+            a4.fill_between(x, -np.degrees(e["gamma_std_rad"]), np.degrees(e["gamma_std_rad"]),
+                            color="0.8", label="±1σ")
+            a4.set_ylabel("roll error [deg]")
+            a4.set_yscale("symlog", linthresh=max(1e-4, float(np.degrees(np.median(e["gamma_std_rad"])))))
+        axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
+        for ax in axes:
             ax.grid(True, alpha=0.3)
             ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     elif kind == "actuators":

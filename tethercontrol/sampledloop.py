@@ -43,7 +43,8 @@ class LoopOutput:
     extra: dict = field(default_factory=dict)
     travel: np.ndarray | None = None
     trace: dict | None = None
-    estimate: np.ndarray | None = None  # (alpha, alpha', their 1-sigma) at the output points
+    #: (alpha, alpha', their 1-sigma, gamma, gamma', their 1-sigma) at the output points
+    estimate: np.ndarray | None = None
     method: str = "compiled"
 
 
@@ -301,9 +302,11 @@ def _log_piece(log, prob, te, ye, act, kind, actuator, cmd, controller, estimato
         log.add(cmd=np.broadcast_to(cmd, lam.shape).copy(), **{"del": actuator.delivered(te, lam, act)})
         log.add(sw=np.full(m, float(controller.switch_state if controller is not None else 0)))
     if estimator is not None:
-        a_e, _, _, da_e, _, _ = kinematics.angles(ye_est[:, :3], ye_est[:, 3:6])
+        a_e, g_e, _, da_e, dg_e, _ = kinematics.angles(ye_est[:, :3], ye_est[:, 3:6])
         _, _, s_a, s_da = estimator.pitch()
-        log.add(est=np.column_stack([a_e, da_e, np.full(m, s_a), np.full(m, s_da)]),
+        _, _, s_g, s_dg = estimator.roll()
+        log.add(est=np.column_stack([a_e, da_e, np.full(m, s_a), np.full(m, s_da),
+                                     g_e, dg_e, np.full(m, s_g), np.full(m, s_dg)]),
                 meas=np.broadcast_to(z[:n], (m, n)).copy())
 
 

@@ -259,6 +259,10 @@ def _estimator_results(result, out, est, est_design, seed):
     result.extra["alpha_dtheta_est"] = e[:, 1]
     result.extra["alpha_std_rad"] = e[:, 2]
     result.extra["alpha_dtheta_std"] = e[:, 3]
+    if est.roll_estimated:  # roll taken as known is the truth's, to 1e-4: not worth a column
+        for k, key in enumerate(("gamma_est_rad", "gamma_dtheta_est", "gamma_std_rad",
+                                 "gamma_dtheta_std"), 4):
+            result.extra[key] = e[:, k]
     trace = out.trace
     result.estimator_trace = trace
     nis = trace["nis"]

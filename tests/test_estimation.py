@@ -249,3 +249,31 @@ def test_monte_carlo_reports_each_completed_run_on_a_pool():
     run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02, workers=2,
                    progress=seen.append)
     assert seen == [1 / 3, 2 / 3, 1.0]
+
+
+def test_monte_carlo_refuses_more_workers_than_cores_and_runs_that_do_not_fit(tmp_path, capsys):
+    # issue 12: --workers 1e6 started thousands of processes, --runs 1e9 grew to 16 GB
+    import os
+
+    from tethercontrol.cli import main
+
+    cores = os.cpu_count() or 1
+    with pytest.raises(tc.ConfigurationError, match=f"at most {cores}"):
+        run_montecarlo("paper-1km-two", None, "ekf", runs=2, orbits=0.01, workers=cores + 1)
+    with pytest.raises(tc.ConfigurationError, match="GB of traces"):
+        run_montecarlo("paper-1km-two", None, "ekf", runs=10**9, orbits=2.0)
+    assert main(["montecarlo", "paper-1km-two", "--estimator", "ekf", "--runs", "4",
+                 "--workers", "1000000", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "workers must be at most" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
+    from tethercontrol.cli import main
+
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b'description = "caf\xe9"\n')
+    with pytest.raises(tc.ConfigurationError, match="not UTF-8 text"):
+        tc.load_case(str(bad))
+    assert main(["simulate", str(bad), "--orbits", "0.01", "--out", str(tmp_path / "o")]) == 2
+    assert "byte 0xe9" in capsys.readouterr().err

@@ -199,7 +199,12 @@ def read_named_toml(name_or_path, folder, shipped: dict, kind: str) -> tuple[dic
             raise ConfigurationError(f"{kind} file {str(p)!r} is a directory, not a .toml file")
         if not p.is_file():
             raise ConfigurationError(f"{kind} file {str(p)!r} does not exist")
-        text, name = p.read_text(), p.stem
+        try:
+            text, name = p.read_text(encoding="utf-8"), p.stem
+        except UnicodeDecodeError as err:
+            raise ConfigurationError(
+                f"{kind} file {str(p)!r} is not UTF-8 text (TOML files are UTF-8): byte "
+                f"0x{err.object[err.start]:02x} at position {err.start}") from None
     else:
         if str(name_or_path) not in shipped:
             raise ConfigurationError(

@@ -18,6 +18,7 @@ are (95 % expected); ``nees_pitch`` is the same for (alpha, alpha') alone.
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
@@ -44,6 +45,29 @@ def _draw_initial(system, est_design, rng):
                          gamma_dtheta=float(q[4]), length_m=float(sc.length_m(q[2])),
                          length_rate_m_s=float(sc.length_rate_m_s(q[5])))
     return system.replace(initial=truth), q0
+
+
+#: what one sample of one run keeps in memory (its traces: about 9 float64 values), and the
+#: share of the machine's memory a Monte Carlo may take
+_BYTES_PER_SAMPLE, _MEMORY_SHARE = 9 * 8, 0.5
+
+
+def _check_memory(system, est_design, runs, orbits):
+    """Refuse, before any run starts, a Monte Carlo whose traces would not fit in memory."""
+    if not (isinstance(orbits, int | float) and not isinstance(orbits, bool) and math.isfinite(orbits)
+            and orbits > 0):
+        raise ConfigurationError(f"orbits must be a finite number > 0, got {orbits!r}")
+    samples = orbits * system.orbit.period_s / est_design.sensor_period_s
+    need = runs * samples * _BYTES_PER_SAMPLE
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return
+    if need > _MEMORY_SHARE * total:
+        raise ConfigurationError(
+            f"{runs} runs of {orbits:g} orbits would keep about {need / 1e9:.3g} GB of traces "
+            f"({samples:.3g} samples a run), more than half this machine's {total / 1e9:.3g} GB: "
+            "use fewer runs or orbits")
 
 
 def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
@@ -107,6 +131,10 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
         raise ConfigurationError("a Monte Carlo needs an estimator (--estimator ekf)")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
+    cores = os.cpu_count() or 1
+    if workers is not None and scheduler is None and workers > cores:
+        raise ConfigurationError(f"workers must be at most {cores} (this machine's cores) without a "
+                                 f"scheduler, got {workers}")
     # validate everything once here, so that errors come back as one line, not from a worker
     system = load_case(case, overrides)
     load_estimator(estimator)
@@ -115,6 +143,7 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
         from .laws import bind_design
 
         bind_design(load_design(controller), system)
+    _check_memory(system, load_estimator(estimator), runs, orbits)
     args = [(case, tuple(overrides), controller, estimator, orbits, seed, i, runs) for i in range(runs)]
     results, executor = _execute(args, workers, scheduler, progress or (lambda fraction: None))
     results = sorted(results, key=lambda d: d["index"])

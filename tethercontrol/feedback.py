@@ -201,7 +201,21 @@ class OnOffController:
         return lam
 
 
-class ScheduledReelController:
+class _PerSampleLaw:
+    """Base of the per-sample laws without a discrete state: ``reset`` clears the counters, and
+    there is no linear form (the loop calls ``command`` at every sample)."""
+
+    switching = False
+
+    def reset(self):
+        self.switch_state = 0
+        self.switches = 0
+
+    def linear_form(self):
+        return None
+
+
+class ScheduledReelController(_PerSampleLaw):
     """A reel-rate law along a length program: a common reel rate with gains scheduled on the
     distance, and a differential part that keeps every tether taut with its share (per sample).
 
@@ -250,7 +264,6 @@ class ScheduledReelController:
     """
 
     kind = "reel-rate"
-    switching = False
     follows_program = True
 
     def __init__(self, period, log_l, gains, strain_ratio, gamma_ref, k_eff, alpha_ref, P,
@@ -266,13 +279,6 @@ class ScheduledReelController:
         self.name = name
         self.strain_ratio = np.asarray(strain_ratio, float)
         self.reset()
-
-    def reset(self):
-        self.switch_state = 0
-        self.switches = 0
-
-    def linear_form(self):
-        return None
 
     def _lengths(self, alpha, gamma, ell):
         """Tether lengths ``|r - P_j|`` at pitch ``alpha``, roll ``gamma``, distance ``ell``."""
@@ -316,7 +322,7 @@ class ScheduledReelController:
         return -k_now * l0 - float(k @ (x - ref)) - self.sharing_rate * (e - np.mean(e))
 
 
-class RuppController:
+class RuppController(_PerSampleLaw):
     """Rupp's tension law along a length program (the classic single-tether baseline).
 
     The total tension tracks a commanded distance ``l_c(theta) = l_c0 exp(-K theta)`` (Eq. 17)::
@@ -330,7 +336,6 @@ class RuppController:
     """
 
     kind = "tension"
-    switching = False
     follows_program = True
 
     def __init__(self, period, n, rate_constant, l_c0, kp, kd, name="rupp"):
@@ -340,13 +345,6 @@ class RuppController:
         self.kp, self.kd = float(kp), float(kd)
         self.name = name
         self.reset()
-
-    def reset(self):
-        self.switch_state = 0
-        self.switches = 0
-
-    def linear_form(self):
-        return None
 
     def command(self, meas):
         l_c = self.l_c0 * math.exp(-self.K * meas.theta)

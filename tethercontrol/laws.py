@@ -297,6 +297,27 @@ _BUILDERS = {"onoff": _onoff, "rate-damping": _rate_damping,
              "lqr-reel-rate": lambda law: _lqr(law, "reel-rate")}
 
 
+def _law_at(design: Design, system: System, eq: Equilibrium) -> Law:
+    """A :class:`Law` of ``design`` on ``system`` about its rest position ``eq`` (gains and loop
+    part still to be set)."""
+    s_eq = equilibrium_signals(eq)  # [x_eq (6 + N), tensions (N)]
+    n = system.n_tethers
+    return Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
+               system.scaling.theta(design.sample_period_s))
+
+
+def _program_rate(design: Design, system: System) -> float:
+    """The rate constant K of the case's exponential program, for a law that follows it."""
+    K = system.reel.rate_constant
+    if system.reel.program != "exponential" or K == 0.0:
+        raise ConfigurationError(
+            f"law {design.law!r} follows an exponential reel program (Eq. 17, K != 0); case "
+            f"{system.name!r} has reel.program={system.reel.program!r}, rate_constant={K!r} (use a "
+            "case with one, e.g. paper-retrieval-1km-two, or --set reel.program=exponential "
+            "--set reel.rate_constant=0.2)")
+    return K
+
+
 def _frozen(system: System, factor: float) -> System:
     """``system`` with every tether's length times ``factor`` and the reel held."""
     return system.replace(tethers=tuple(replace(t, length_m=t.length_m * factor)
@@ -322,10 +343,7 @@ def _frozen_law(design: Design, frozen: System, k: float, alpha_ref: float) -> L
     eq = equilibrium(frozen, "taut")
     if not eq.exists:
         raise ConfigurationError(f"{frozen.name!r} has no taut rest position: {eq.reason}")
-    n = frozen.n_tethers
-    s_eq = equilibrium_signals(eq)
-    law = Law(design, frozen, eq, s_eq[:6 + n], s_eq[6 + n:],
-              frozen.scaling.theta(design.sample_period_s))
+    law = _law_at(design, frozen, eq)
     _lqr_along(law, k, alpha_ref)
     _check_stable(law)
     return law
@@ -335,13 +353,7 @@ def _retrieval_lqr(design: Design, system: System) -> Law:
     """``retrieval-lqr``: LQRs on frozen-length linearizations along the program, scheduled on
     the distance (see :class:`~tethercontrol.feedback.ScheduledReelController`)."""
     p = design.params
-    K = system.reel.rate_constant
-    if system.reel.program != "exponential" or K == 0.0:
-        raise ConfigurationError(
-            f"law {design.law!r} follows an exponential reel program (Eq. 17, K != 0); case "
-            f"{system.name!r} has reel.program={system.reel.program!r}, rate_constant={K!r} (use a "
-            "case with one, e.g. paper-retrieval-1km-two, or --set reel.program=exponential "
-            "--set reel.rate_constant=0.2)")
+    K = _program_rate(design, system)
     # the Coriolis torque of a retrieval at rate k is held at 3 sin(a) cos(a) = 2 k
     # retrieval anti-damps pitch, deployment damps it (Coriolis 2 K alpha'): a deployment can
     # ride closer to its pitch limit
@@ -360,11 +372,7 @@ def _retrieval_lqr(design: Design, system: System) -> Law:
     ell = np.array([row[0] for row in rows])
     gains = np.array([row[1] for row in rows])
     x_ref = np.array([row[2] for row in rows])
-    eq = equilibrium(_frozen(system, 1.0), "taut")  # the rest position at the start
-    s_eq = equilibrium_signals(eq)
-    n = system.n_tethers
-    law = Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
-              system.scaling.theta(design.sample_period_s))
+    law = _law_at(design, system, equilibrium(_frozen(system, 1.0), "taut"))  # at the start
     strain_ratio = np.array([row[4] for row in rows])
     law.controller = ScheduledReelController(law.period, np.log(ell), gains, strain_ratio,
                                              x_ref[:, 1], k_eff, alpha_ref,
@@ -384,19 +392,12 @@ def _retrieval_lqr(design: Design, system: System) -> Law:
 
 def _rupp(design: Design, system: System) -> Law:
     """``rupp``: Rupp's tension law along the case's program (:class:`RuppController`)."""
-    K = system.reel.rate_constant
-    if system.reel.program != "exponential" or K == 0.0:
-        raise ConfigurationError(
-            f"law {design.law!r} follows an exponential reel program (Eq. 17, K != 0); case "
-            f"{system.name!r} has reel.program={system.reel.program!r}, rate_constant={K!r}")
-    eq = equilibrium(_frozen(system, 1.0), "taut")  # the rest position at the start
-    s_eq = equilibrium_signals(eq)
-    n = system.n_tethers
-    law = Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
-              system.scaling.theta(design.sample_period_s))
+    K = _program_rate(design, system)
+    law = _law_at(design, system, equilibrium(_frozen(system, 1.0), "taut"))  # at the start
     kp, kd = _radial_pd(design.params)
     law.params = {"length_stiffness_kp": kp, "length_damping_kd": kd, "rate_constant": K}
-    law.controller = RuppController(law.period, n, K, law.x_eq[2], kp, kd, design.name)
+    law.controller = RuppController(law.period, system.n_tethers, K, law.x_eq[2], kp, kd,
+                                    design.name)
     return law
 
 
@@ -418,10 +419,7 @@ def bind_design(design: Design, system: System) -> Law:
     if not eq.exists:
         raise ConfigurationError(f"case {system.name!r} has no taut equilibrium to control "
                                  f"about: {eq.reason}")
-    s_eq = equilibrium_signals(eq)  # [x_eq (6 + N), tensions (N)]
-    n = system.n_tethers
-    law = Law(design, system, eq, s_eq[:6 + n], s_eq[6 + n:],
-              system.scaling.theta(design.sample_period_s))
+    law = _law_at(design, system, eq)
     _BUILDERS[design.law](law)
     if design.actuator.kind == "tension":
         need = (float(np.sum(eq.tensions_n)) if design.law == "onoff"

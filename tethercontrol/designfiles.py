@@ -364,25 +364,13 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
             elif key == "gate_probability":
                 vals[key] = number(sec, key, value, 0.0, strict=True, maximum=1.0)
             elif key == "divergence_window":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-                    raise ConfigurationError(f"gating.divergence_window must be an integer >= 2, "
-                                             f"got {value!r}")
-                vals[key] = int(value)
+                vals[key] = _integer(sec, key, value, 2, None, "an integer >= 2")
             elif key == "update":
-                if value not in UPDATES:
-                    raise ConfigurationError(f"gating.update must be one of {', '.join(UPDATES)}, "
-                                             f"got {value!r}")
-                vals[key] = value
+                vals[key] = _choice(sec, key, value, UPDATES)
             elif key == "iterations":
-                if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 50:
-                    raise ConfigurationError(f"gating.iterations must be an integer in [1, 50], "
-                                             f"got {value!r}")
-                vals[key] = int(value)
+                vals[key] = _integer(sec, key, value, 1, 50, "an integer in [1, 50]")
             elif key == "roll":
-                if value not in ROLL_MODES:
-                    raise ConfigurationError(f"initial.roll must be one of {', '.join(ROLL_MODES)}, "
-                                             f"got {value!r}")
-                vals[key] = value
+                vals[key] = _choice(sec, key, value, ROLL_MODES)
             elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error",
                          "gamma_error_rad", "gamma_dtheta_error"):
                 vals[key] = number(sec, key, value, -math.inf)
@@ -396,6 +384,21 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                            initial=clean["initial"], gating=clean["gating"],
                            description=str(data.get("description", "")), kind=kind,
                            sigma_points=_sigma_points(data, kind))
+
+
+def _choice(sec, key, value, allowed):
+    """``value`` if it is one of ``allowed``; the error names ``sec.key``."""
+    if value not in allowed:
+        raise ConfigurationError(f"{sec}.{key} must be one of {', '.join(allowed)}, got {value!r}")
+    return value
+
+
+def _integer(sec, key, value, lo, hi, what):
+    """``value`` as an int in ``[lo, hi]`` (``hi`` None: no upper bound), not a bool."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo \
+            or (hi is not None and value > hi):
+        raise ConfigurationError(f"{sec}.{key} must be {what}, got {value!r}")
+    return int(value)
 
 
 def _sigma_points(data, kind) -> dict | None:

@@ -8,7 +8,7 @@ import pytest
 import tethercontrol as tc
 from tethercontrol import dynamics, kinematics
 from tethercontrol.problem import build_problem
-from tethercontrol.runner import run_scipy
+from tethercontrol.runner import run_compiled, run_scipy
 
 
 def test_pure_python_rhs_equals_compiled():
@@ -84,16 +84,22 @@ def test_accuracy_against_tight_tolerance():
 
 
 def test_chunked_integration_equals_single_pass():
-    # the progress bar pauses the run; pausing must not change a single step
+    # the run pauses (for progress and Ctrl-C) where the wall clock says; pausing must not change
+    # a single step, so the results cannot depend on the machine's speed
     s = tc.case("paper-1km-two")
+    prob = build_problem(s)
+    t_eval = tc.simulate(s, orbits=0.5).theta
+    one = run_compiled(prob, t_eval, 1e-9, 1e-11, 10**8, None, n_chunks=1)
+    many = run_compiled(prob, t_eval, 1e-9, 1e-11, 10**8, None, n_chunks=37)
     calls = []
-    a = tc.simulate(s, orbits=0.5)
-    b = tc.simulate(s, orbits=0.5, progress=calls.append)
-    assert calls[-1] == 1.0 and calls == sorted(calls) and len(calls) > 5
-    assert np.array_equal(a.state, b.state)
-    assert a.events == b.events
+    paced = run_compiled(prob, t_eval, 1e-9, 1e-11, 10**8, calls.append)
+    assert calls[-1] == 1.0 and calls == sorted(calls) and len(calls) >= 3
+    for other in (many, paced):
+        assert np.array_equal(one[0], other[0])
+        assert all(np.array_equal(a, b) for a, b in zip(one[1], other[1], strict=True))
+        assert one[3] == other[3]  # the same accepted steps
     # each resume re-evaluates the right-hand side once at the resume point
-    assert 0 < b.nfev - a.nfev < len(calls)
+    assert many[2] - one[2] == 36
 
 
 def test_plain_python_scipy_path_matches():

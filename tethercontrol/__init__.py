@@ -4,21 +4,21 @@ Nonlinear multi-tether model (Misra/Modi-style two-tether subsatellite), a fast 
 with slack/taut event location, and the paper's cases as presets.
 """
 
-from .casefile import case, cases, load_case
-from .errors import ConfigurationError, SimulationError
-from .modal import Mode, modal_analysis, modes
-from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
-from .problem import equilibrium_length_m
-from .results import SimulationResult
-from .scaling import Scaling
-from .simulation import simulate
-from .statics import Equilibrium, equilibria, equilibrium
-
 __version__ = "0.1.0"
 
-
-# these need python-control or filterpy, whose imports cost about a second: loaded when first used
+# Every name is loaded when first used, so that the command line starts (and takes a Ctrl-C)
+# before numpy, scipy and numba are imported; python-control and filterpy cost another second.
 _LAZY = {
+    "case": "casefile", "cases": "casefile", "load_case": "casefile",
+    "ConfigurationError": "errors", "SimulationError": "errors", "Interrupted": "errors",
+    "Mode": "modal", "modal_analysis": "modal", "modes": "modal",
+    "InitialState": "parameters", "Orbit": "parameters", "Reel": "parameters",
+    "Subsatellite": "parameters", "System": "parameters", "Tether": "parameters",
+    "equilibrium_length_m": "problem",
+    "SimulationResult": "results",
+    "Scaling": "scaling",
+    "simulate": "simulation",
+    "Equilibrium": "statics", "equilibria": "statics", "equilibrium": "statics",
     "linearize": "linearization",
     "design_lqr": "lqr",
     "LQRDesign": "lqr",
@@ -47,6 +47,7 @@ def __dir__():
 
 __all__ = [
     "ConfigurationError",
+    "Interrupted",
     "LQRDesign",
     "Equilibrium",
     "Mode",

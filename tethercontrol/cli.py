@@ -1,7 +1,9 @@
 """Command-line interface: ``tethercontrol cases | simulate | modes | design | montecarlo | report``.
 
 Bad input (unknown case, bad number, unknown key, invalid value) prints one line on stderr and
-exits with status 2; nothing here prints a traceback for a user error.
+exits with status 2; nothing here prints a traceback for a user error. Ctrl-C prints
+"interrupted at theta = ..." and exits with 130 (:mod:`tethercontrol.interrupts`); the output
+files of a command are committed together (:mod:`tethercontrol.outputs`), or not at all.
 """
 
 from __future__ import annotations
@@ -13,7 +15,12 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import ConfigurationError, SimulationError
+from . import interrupts
+from .errors import ConfigurationError, Interrupted, SimulationError
+from .outputs import OutputFolder, committed, save_figure
+
+#: every plot ``simulate`` may write (an old run's extra ones are removed with the rest)
+SIMULATE_PLOTS = ("tension", "pitch", "overview", "actuators", "estimate")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -97,15 +104,14 @@ def _cmd_simulate(args) -> int:
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
                       points_per_orbit=args.points_per_orbit, progress=progress if show else None,
                       controller=controller, estimator=estimator, seed=args.seed)
-    out.mkdir(parents=True, exist_ok=True)
-    result.to_csv(out / "history.csv")
     summary = result.summary()
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     kinds = (("tension", "pitch", "overview") + (("actuators",) if result.controller else ())
              + (("estimate",) if result.estimator else ()))
-    for kind in kinds:
-        fig = result.plot(kind)
-        fig.savefig(out / f"{kind}.png", dpi=120)
+    with OutputFolder(out, ["history.csv"] + [f"{k}.png" for k in SIMULATE_PLOTS]) as folder:
+        result.to_csv(folder.file("history.csv"))
+        for kind in kinds:
+            folder.savefig(f"{kind}.png", result.plot(kind), dpi=120)
+        folder.commit(summary, indent=2)
     if not args.quiet:
         counts = summary["event_counts"]
         print(f"{system.name}: {summary['orbits']:.3g} orbits in {result.wall_s:.3g} s "
@@ -194,7 +200,7 @@ def _cmd_design(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     if law.schedule is not None:
         return _print_schedule(report, out, args.json)
-    loop_bode_figure(design, system, law).savefig(out / "loop_bode.png", dpi=110)
+    save_figure(out / "loop_bode.png", loop_bode_figure(design, system, law), dpi=110)
     report["loop_bode_png"] = str(out / "loop_bode.png")
     if args.json:
         print(json.dumps(report, allow_nan=False))
@@ -208,7 +214,7 @@ def _print_schedule(report, out, as_json) -> int:
     from .reports import schedule_figure, schedule_text
 
     png = out / "schedule_gains.png"
-    schedule_figure(report).savefig(png, dpi=110)
+    save_figure(png, schedule_figure(report), dpi=110)
     report["schedule_gains_png"] = str(png)
     if as_json:
         print(json.dumps(report, allow_nan=False))
@@ -235,9 +241,9 @@ def _cmd_montecarlo(args) -> int:
                                 progress=bar if show else _print_runs(args.runs))
     name = f"montecarlo-{Path(args.case).stem}-{args.controller or 'open'}-{args.estimator}"
     out = Path(args.out) if args.out else Path("out") / name
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "montecarlo.json").write_text(json.dumps(summary) + "\n")
-    figures(summary).savefig(out / "montecarlo.png", dpi=110)
+    with OutputFolder(out, ["montecarlo.png"], summary="montecarlo.json") as folder:
+        folder.savefig("montecarlo.png", figures(summary), dpi=110)
+        folder.commit(summary)
     ne, ni = summary["nees"], summary["nis"]
     print(f"{summary['runs']} runs of {summary['case']} ({summary['executor']}), "
           f"{summary['orbits']:g} orbits each")
@@ -349,8 +355,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    done = len(committed)
     try:
-        return args.func(args)
+        with interrupts.deferred():  # Ctrl-C: taken at the next safe point, never inside numba
+            return args.func(args)
+    except KeyboardInterrupt as exc:
+        where = str(exc) if isinstance(exc, Interrupted) else "interrupted"
+        wrote = ("" if len(committed) > done
+                 else "; no output folder was changed" if args.command != "cases" else "")
+        print(f"tethercontrol: {where}{wrote}", file=sys.stderr)
+        return 130
     except ConfigurationError as exc:
         print(f"tethercontrol: error: {exc}", file=sys.stderr)
         return 2

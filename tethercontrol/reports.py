@@ -26,6 +26,7 @@ from .laws import bind_design
 from .linearization import linearize
 from .loopanalysis import closed_loop_matrices, frequency_grid, loop_margins
 from .modal import MARGINAL_TOL, Mode, mode_table, modes
+from .outputs import write_text
 from .parameters import System
 from .simulation import simulate
 from .statics import equilibria
@@ -366,8 +367,7 @@ def write_report(system: System, path, orbits: float = 1.0) -> dict:
     doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>tethercontrol: "
            f"{html.escape(system.name)}</title><style>{style}</style></head><body>"
            + "\n".join(parts) + "</body></html>\n")
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(doc)
+    write_text(path, doc)  # under a temporary name, renamed: never a half-written report
     return data
 
 

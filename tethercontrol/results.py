@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics, integrator, kinematics, signals
+from . import dynamics, integrator, interrupts, kinematics, signals
 from .errors import SimulationError
+from .outputs import atomic_write
 from .parameters import System
 from .problem import function_actuators
 
@@ -149,16 +150,23 @@ class SimulationResult:
         Parameters
         ----------
         path : str or path-like
-            The file to write (overwritten).
+            The file to write: written under a temporary name and renamed over any old one,
+            so that it is never left half-written.
         """
         cols = self.columns()
         names = list(cols)
         data = np.column_stack([cols[k] for k in names])
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(names)
-            for row in data:
-                w.writerow([repr(float(v)) for v in row])
+
+        def write(tmp):
+            with open(tmp, "w", newline="", encoding="utf-8") as fh:
+                w = csv.writer(fh)
+                w.writerow(names)
+                for i, row in enumerate(data):
+                    if i % 20000 == 0:
+                        interrupts.check(None)
+                    w.writerow([repr(float(v)) for v in row])
+
+        atomic_write(path, write)
 
     def to_pandas(self):
         """The history as a ``pandas.DataFrame`` indexed by time.

@@ -12,18 +12,19 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import dynamics, integrator
+from . import dynamics, integrator, interrupts
 from .errors import SimulationError
+from .interrupts import Pacer
 from .problem import Problem, function_actuators
 
 
 def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
-    """The compiled integrator over ``t_eval``; with ``progress``, paused ``n_chunks`` times to
-    report (pausing does not change a single step: the integrator resumes where it stopped)."""
+    """The compiled integrator over ``t_eval``, paused every ~0.1 s of wall time to report
+    ``progress`` and to take a Ctrl-C (within :func:`tethercontrol.interrupts.deferred`, which
+    :func:`~tethercontrol.simulate` sets up), or at ``n_chunks`` equal pieces if given.
+    Pausing does not change a single step: the integrator resumes where it stopped."""
     theta_end = t_eval[-1]
-    if n_chunks is None:
-        n_chunks = 50 if progress is not None else 1
-    pauses = np.linspace(0.0, theta_end, n_chunks + 1)[1:]
+    pacer = Pacer(theta_end) if n_chunks is None else None
     y = prob.y0.copy()
     t = 0.0
     h = 0.0
@@ -32,9 +33,10 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     ev_t, ev_j, ev_d = [], [], []
     nfev = nsteps = 0
     i_done = 0
-    for t_pause in pauses:
-        if t >= t_pause:
-            continue
+    k = 0
+    while t < theta_end:
+        k += 1
+        t_pause = pacer.next_pause(t) if pacer else theta_end * min(1.0, k / n_chunks)
         status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
             y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
             prob.P, prob.delta, prob.eta, prob.kreel, prob.act,
@@ -46,7 +48,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
                 f"integration failed at theta={t:.6g} rad ({t / (2 * math.pi):.4g} orbits): "
                 f"{integrator.STATUS_MESSAGES[status]}"
             )
-        ye = ye[:n_filled]
+        ye = ye[:n_filled].copy()  # (frees the rest of the call's output buffer)
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
         i_done += n_filled
@@ -56,6 +58,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
         ev_d.append(ed)
         if progress is not None:
             progress(min(1.0, t / theta_end))
+        interrupts.check(t)
     events = (np.concatenate(ev_t), np.concatenate(ev_j), np.concatenate(ev_d))
     return np.concatenate(Ys), events, nfev, nsteps
 
@@ -114,7 +117,12 @@ def run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None, y0=None)
     """solve_ivp(DOP853), restarted from each located slack/taut event. ``y0`` overrides the
     initial state (longer than the plant's for a continuous controller's states)."""
     y = prob.y0.copy() if y0 is None else np.asarray(y0, float).copy()
-    fun = scipy_rhs(prob, rhs, y.size)
+    rhs_fun = scipy_rhs(prob, rhs, y.size)
+
+    def fun(t, y):
+        interrupts.check(t)  # solve_ivp's loop is Python: a Ctrl-C stops it at the next stage
+        return rhs_fun(t, y)
+
     evs = scipy_events(prob, slack)
     theta_end = t_eval[-1]
     t = 0.0

@@ -22,10 +22,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics, integrator, kinematics, loopcore
+from . import dynamics, integrator, interrupts, kinematics, loopcore
 from .coordinates import spherical_state
 from .errors import ConfigurationError, SimulationError
 from .feedback import measure
+from .interrupts import Pacer
 from .runner import run_scipy
 
 
@@ -75,8 +76,9 @@ def _servo_outputs(prob, Y, lam):
 
 
 def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
-                        progress=None, n_chunks=50) -> LoopOutput:
-    """A linear controller's loop, compiled (see :mod:`tethercontrol.loopcore`)."""
+                        progress=None, n_chunks=None) -> LoopOutput:
+    """A linear controller's loop, compiled (see :mod:`tethercontrol.loopcore`), paused every
+    ~0.1 s of wall time for progress and Ctrl-C (or at ``n_chunks`` equal pieces)."""
     lf = controller.linear_form()
     n = prob.n_tethers
     act = prob.act.copy()
@@ -101,23 +103,19 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     Y, lam, strain = np.empty((m, 6 + n)), np.empty((m, n)), np.empty((m, n))
     cmd_out, del_out = np.empty((m, n)), np.empty((m, n))
     evs = []
-    pauses = np.linspace(0.0, theta_end, n_chunks + 1)[1:] if progress else [theta_end]
-    for t_pause in pauses:
-        ev = loopcore.run_linear_loop(
-            y, st, side, xc, rate, lam_del, travel, cmd, theta_end, t_pause, period,
-            t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
-            prob.P, prob.delta, prob.eta, prob.kreel, act,
-            lf.A, lf.B, lf.C, lf.D, lf.M, lf.s_eq, lf.u_eq, lf.split, kind, limit, tau, a_max)
-        evs.append(ev)
-        status = int(st[loopcore.STATUS])
-        if status == -1:
-            raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
-                                  f"at theta={st[loopcore.T]:.6g}")
-        if status != integrator.STATUS_OK:
-            raise SimulationError(f"closed-loop integration failed at theta={st[loopcore.T]:.6g} "
-                                  f"rad: {integrator.STATUS_MESSAGES[status]}")
+    pacer = Pacer(theta_end) if n_chunks is None else None
+    k = 0
+    while st[loopcore.T] < theta_end:
+        k += 1
+        t_pause = (pacer.next_pause(st[loopcore.T]) if pacer
+                   else theta_end * min(1.0, k / n_chunks))
+        evs.append(_linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel,
+                                 cmd, theta_end, t_pause, period, t_eval, Y, lam, strain,
+                                 cmd_out, del_out, rtol, atol, max_steps, act, kind, limit, tau,
+                                 a_max))
         if progress is not None:
             progress(min(1.0, st[loopcore.T] / theta_end))
+        interrupts.check(st[loopcore.T])
     if int(st[loopcore.I_EVAL]) != m:
         raise SimulationError(f"internal error: {int(st[loopcore.I_EVAL])} of {m} output samples")
     if tension:
@@ -128,6 +126,25 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     return LoopOutput(Y, lam, strain, events, int(st[loopcore.NFEV]), int(st[loopcore.NSTEPS]),
                       int(st[loopcore.K]), _actuator_columns(prob, actuator.kind, cmd_out, del_out),
                       travel)
+
+
+def _linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel, cmd, theta_end,
+                  t_pause, period, t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
+                  act, kind, limit, tau, a_max):
+    """One call of the compiled loop, up to ``t_pause``; its events, or a SimulationError."""
+    ev = loopcore.run_linear_loop(
+        y, st, side, xc, rate, lam_del, travel, cmd, theta_end, t_pause, period,
+        t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
+        prob.P, prob.delta, prob.eta, prob.kreel, act,
+        lf.A, lf.B, lf.C, lf.D, lf.M, lf.s_eq, lf.u_eq, lf.split, kind, limit, tau, a_max)
+    status = int(st[loopcore.STATUS])
+    if status == -1:
+        raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
+                              f"at theta={st[loopcore.T]:.6g}")
+    if status != integrator.STATUS_OK:
+        raise SimulationError(f"closed-loop integration failed at theta={st[loopcore.T]:.6g} "
+                              f"rad: {integrator.STATUS_MESSAGES[status]}")
+    return ev
 
 
 class _Log:
@@ -264,6 +281,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         k += 1
         if progress is not None and k % 200 == 0:
             progress(t / theta_end)
+        interrupts.check(t)
     if progress is not None:
         progress(1.0)
     return _finish(prob, log, kind, nfev, nsteps, samples, actuator, controller, trace,

@@ -23,6 +23,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from . import interrupts
 from .errors import ConfigurationError
 from .parameters import Reel, System
 from .problem import build_problem, output_grid
@@ -144,6 +145,15 @@ def simulate(
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigurationError(f"seed must be an integer >= 0, got {seed!r}")
     t_eval = output_grid(orbits, points_per_orbit)
+    with interrupts.deferred():  # Ctrl-C: Interrupted at the next pause, never inside numba
+        return _dispatch(system, t_eval, orbits, rtol, atol, method, max_steps, progress,
+                         controller, estimator, seed, estimate0, loop, inputs, units, actuator,
+                         sample_period_s)
+
+
+def _dispatch(system, t_eval, orbits, rtol, atol, method, max_steps, progress, controller,
+              estimator, seed, estimate0, loop, inputs, units, actuator, sample_period_s):
+    """The run itself, on the path that fits what was passed (the module's table)."""
     if controller is not None or estimator is not None:
         if method == "scipy":
             raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")

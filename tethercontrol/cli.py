@@ -29,19 +29,28 @@ class _Parser(argparse.ArgumentParser):
 
 
 class _Progress:
-    """A progress bar on stderr, shown once a run has taken more than a second."""
+    """Progress on stderr, once a run has taken more than a second: a bar on a terminal, and
+    otherwise (a log, a pipe) a line at every tenth of the run."""
 
-    def __init__(self, enabled: bool, label: str):
+    def __init__(self, enabled: bool, label: str, bar: bool | None = None):
         self.enabled = enabled
         self.label = label
+        self.bar = sys.stderr.isatty() if bar is None else bar
         self.start = time.perf_counter()
         self.shown = False
+        self.tenths = 0
 
     def __call__(self, fraction: float) -> None:
         if not self.enabled:
             return
         elapsed = time.perf_counter() - self.start
         if elapsed < 1.0 and not self.shown:
+            return
+        if not self.bar:
+            if int(10 * fraction) > self.tenths:
+                self.tenths = int(10 * fraction)
+                print(f"{self.label}: {10 * self.tenths}% in {elapsed:.1f} s", file=sys.stderr,
+                      flush=True)
             return
         width = 30
         filled = int(round(width * fraction))
@@ -99,7 +108,7 @@ def _cmd_simulate(args) -> int:
     default = (system.name + (f"-{controller.name}" if controller else "")
                + (f"-{estimator.name}" if estimator else ""))
     out = Path(args.out) if args.out else Path("out") / default
-    show = not args.quiet and sys.stderr.isatty()
+    show = not args.quiet
     progress = _Progress(show, f"simulate {system.name}")
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
                       points_per_orbit=args.points_per_orbit, progress=progress if show else None,

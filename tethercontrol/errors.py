@@ -19,10 +19,17 @@ class SimulationError(RuntimeError):
 
 
 class Interrupted(KeyboardInterrupt):
-    """Ctrl-C stopped a run at a safe point; ``theta`` is the orbit angle reached (or None)."""
+    """Ctrl-C stopped a run at a safe point; ``theta`` is the orbit angle reached (or None), and
+    ``detail`` says how far other work got (``"after 3 of 50 runs"``)."""
 
-    def __init__(self, theta=None):
+    def __init__(self, theta=None, detail=None):
         self.theta = theta
-        where = ("" if theta is None
-                 else f" at theta = {theta:.6g} rad ({theta / (2 * math.pi):.4g} orbits)")
+        self.detail = detail
+        if theta is not None:
+            where = f" at theta = {theta:.6g} rad ({theta / (2 * math.pi):.4g} orbits)"
+        else:
+            where = f" {detail}" if detail else ""
         super().__init__(f"interrupted{where}")
+
+    def __reduce__(self):  # a worker's Interrupted crosses to the parent by pickle
+        return (Interrupted, (self.theta, self.detail))

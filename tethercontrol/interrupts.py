@@ -21,7 +21,7 @@ from contextlib import contextmanager
 
 from .errors import Interrupted
 
-_state = {"depth": 0, "flag": False, "theta": None}
+_state = {"depth": 0, "flag": False, "theta": None, "event": None}
 
 
 def _handler(signum, frame):
@@ -52,12 +52,22 @@ def deferred():
         raise Interrupted(_state["theta"])
 
 
-def check(theta: float) -> None:
-    """Raise :class:`Interrupted` if Ctrl-C was pressed; ``theta`` is where the run is now."""
+def check(theta: float | None) -> None:
+    """Raise :class:`Interrupted` if Ctrl-C was pressed (or, in a worker, the parent asked the
+    runs to stop); ``theta`` is where the run is now."""
     _state["theta"] = theta
-    if _state["flag"]:
+    event = _state["event"]
+    if _state["flag"] or (event is not None and event.is_set()):
         _state["flag"] = False
         raise Interrupted(theta)
+
+
+def worker_init(event) -> None:
+    """Initializer of a worker process: it ignores SIGINT (which the terminal sends to the whole
+    process group; the parent takes it), and its runs stop at their next :func:`check` once
+    ``event`` (a ``multiprocessing.Event``) is set."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _state["event"] = event
 
 
 class Pacer:

@@ -18,16 +18,18 @@ are (95 % expected); ``nees_pitch`` is the same for (alpha, alpha') alone.
 from __future__ import annotations
 
 import math
+import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 import numpy as np
 from scipy.stats import chi2
 
-from . import kinematics
+from . import interrupts, kinematics
 from .casefile import load_case
 from .designfiles import load_estimator
-from .errors import ConfigurationError
+from .errors import ConfigurationError, Interrupted
 from .estimators import prior_sigmas
 from .parameters import InitialState
 from .problem import build_problem
@@ -116,7 +118,7 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
     workers : int or None
         Local processes (default: the number of cores); 1 runs in this process.
     scheduler : str or None
-        Address of a Dask distributed scheduler (``tcp://host:8786``), or a
+        Address of a Dask distributed scheduler (``tcp://SCHEDULER-HOST:8786``), or a
         ``distributed.Client``; then the runs go there instead.
     progress : callable or None
         Called with the fraction of completed runs after each run completes.
@@ -152,39 +154,136 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
 
 def _execute(args, workers, scheduler, progress):
     """Run ``run_one`` on every argument tuple (here, on a process pool or on Dask), reporting
-    each completed run; returns the results (in completion order) and a description."""
-    n = len(args)
-    results = []
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ConfigurationError("--scheduler needs Dask: pip install 'tethercontrol[dask]'") from None
-        own = not isinstance(scheduler, Client)
-        client = Client(scheduler) if own else scheduler
-        try:
-            from distributed import as_completed as dask_completed
+    each completed run; returns the results (in completion order) and a description.
 
-            futures = client.map(run_one, *zip(*args, strict=True), pure=False)
-            for fut in dask_completed(futures):
-                results.append(fut.result())
-                progress(len(results) / n)
-            executor = f"dask ({client.scheduler.address})"
-        finally:
-            if own:
-                client.close()
-    elif workers == 1:
-        for a in args:
-            results.append(run_one(*a))
-            progress(len(results) / n)
-        executor = "this process"
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for fut in as_completed([pool.submit(run_one, *a) for a in args]):
-                results.append(fut.result())
-                progress(len(results) / n)
-        executor = f"{workers or 'all'} local processes"
+    Ctrl-C (:mod:`tethercontrol.interrupts`) stops the runs in flight at their next pause,
+    cancels the others and raises :class:`~tethercontrol.errors.Interrupted` saying how many had
+    completed; no partial summary is returned."""
+    results = []
+    try:
+        with interrupts.deferred():
+            if scheduler is not None:
+                executor = _on_dask(args, scheduler, results, progress)
+            elif workers == 1:
+                for a in args:
+                    results.append(run_one(*a))
+                    progress(len(results) / len(args))
+                executor = "this process"
+            else:
+                executor = _on_pool(args, workers, results, progress)
+    except KeyboardInterrupt:
+        raise Interrupted(detail=f"after {len(results)} of {len(args)} runs") from None
     return results, executor
+
+
+#: how often (seconds) a waiting parent looks for completed runs and for Ctrl-C
+_POLL_S = 0.2
+
+
+def _on_pool(args, workers, results, progress):
+    stop = multiprocessing.get_context().Event()
+    with ProcessPoolExecutor(max_workers=workers, initializer=interrupts.worker_init,
+                             initargs=(stop,)) as pool:
+        pending = {pool.submit(run_one, *a) for a in args}
+        try:
+            while pending:
+                done, pending = wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    results.append(fut.result())
+                    progress(len(results) / len(args))
+                interrupts.check(None)
+        except BaseException:
+            stop.set()  # the runs in flight stop at their next pause (about 0.1 s)
+            for fut in pending:
+                fut.cancel()
+            raise
+    return f"{workers or 'all'} local processes"
+
+
+def _on_dask(args, scheduler, results, progress):
+    client, own = _dask_client(scheduler)
+    try:
+        pending = set(client.map(run_one, *zip(*args, strict=True), pure=False))
+        try:
+            while pending:
+                done = {f for f in pending if f.done()}
+                pending -= done
+                for fut in done:
+                    results.append(fut.result())
+                    progress(len(results) / len(args))
+                if not done:
+                    interrupts.check(None)
+                    time.sleep(_POLL_S)
+        except BaseException:
+            client.cancel(list(pending))
+            raise
+        return f"dask ({client.scheduler.address})"
+    finally:
+        if own:
+            client.close()
+
+
+#: how long to wait for a Dask scheduler to answer before saying it does not
+DASK_TIMEOUT_S = 10
+
+
+def _dask_client(scheduler):
+    """A connected ``distributed.Client`` (and whether it is ours to close), or one line saying
+    why there is none."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ConfigurationError("--scheduler needs Dask: pip install 'tethercontrol[dask]'") from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if not isinstance(scheduler, str):
+        raise ConfigurationError(f"scheduler must be an address such as 'tcp://SCHEDULER-HOST:8786' "
+                                 f"or a distributed.Client, got {type(scheduler).__name__}")
+    _probe_scheduler(scheduler)
+    try:
+        return Client(scheduler, timeout=f"{DASK_TIMEOUT_S}s", set_as_default=False), True
+    except Exception as exc:  # noqa: BLE001 - it answered the probe, then failed: say how, in a line
+        raise ConfigurationError(f"the Dask scheduler at {scheduler!r} refused a client "
+                                 f"({type(exc).__name__}: {_first_line(exc)})") from None
+
+
+def _first_line(exc) -> str:
+    return (str(exc).splitlines() or [type(exc).__name__])[0][:160]
+
+
+def _probe_scheduler(address: str) -> None:
+    """Ask ``address`` who it is (the scheduler's ``identity`` call) within
+    :data:`DASK_TIMEOUT_S`, in a thread of its own (a caller may be inside an event loop); one
+    line if nothing answers or what answers is not a Dask scheduler. A ``Client`` that fails to
+    connect takes 20 s more to give up and prints tracebacks as it goes; this does neither."""
+    import asyncio
+    from concurrent.futures import ThreadPoolExecutor
+
+    from distributed.comm import connect
+
+    async def ask():
+        comm = await connect(address, timeout=DASK_TIMEOUT_S)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    with ThreadPoolExecutor(1) as pool:
+        fut = pool.submit(asyncio.run, asyncio.wait_for(ask(), DASK_TIMEOUT_S))
+        try:
+            reply = fut.result(timeout=DASK_TIMEOUT_S + 5)
+        except (OSError, TimeoutError) as exc:  # refused, unreachable, or silent
+            raise ConfigurationError(f"no Dask scheduler answered at {address!r} within "
+                                     f"{DASK_TIMEOUT_S} s ({type(exc).__name__}: "
+                                     f"{_first_line(exc)})") from None
+        except Exception as exc:  # noqa: BLE001 - whatever went wrong, the answer is one line
+            raise ConfigurationError(f"what answered at {address!r} does not speak Dask's "
+                                     f"protocol, or the address is not one ({type(exc).__name__}: "
+                                     f"{_first_line(exc)[:80]})") from None
+    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        raise ConfigurationError(f"what answered at {address!r} is not a Dask scheduler "
+                                 f"(its identity: {str(reply)[:120]})")
 
 
 def summarize(results, case, controller, estimator, orbits, seed, executor):

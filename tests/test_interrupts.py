@@ -1,0 +1,182 @@
+"""Ctrl-C at several moments of a command, and the output folder afterwards (issue 12).
+
+Each test starts the CLI in a subprocess, sends SIGINT at a chosen moment and checks: the exit
+status is 130 with a one-line message (no traceback, no segmentation fault), the process stops
+long before the run would have ended, and the output folder holds either the previous run's
+files, byte for byte, or nothing: never a mix, never a staging folder.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol import interrupts
+from tethercontrol.errors import Interrupted
+from tethercontrol.outputs import OutputFolder
+
+CLI = [sys.executable, "-m", "tethercontrol.cli"]
+#: a run that takes about a minute here: far longer than any interrupt may take to act
+LONG = ["simulate", "paper-1km-two", "--orbits", "20000", "--points-per-orbit", "1"]
+
+
+def _start(args):
+    # SIGINT must reach the child as a terminal's Ctrl-C would (not ignored as in a background job)
+    return subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def _interrupt(proc, limit_s=15.0):
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    try:
+        out, err = proc.communicate(timeout=limit_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()  # (with its process group's workers: they share its command line)
+        subprocess.run(["pkill", "-9", "-f", " ".join(proc.args[1:])], check=False)
+        out, err = proc.communicate()
+        pytest.fail(f"still running {limit_s} s after Ctrl-C; stderr: {err[-2000:]}")
+    return proc.returncode, out, err, time.perf_counter() - t0
+
+
+def _snapshot(folder: Path):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.fixture(scope="module")
+def previous_run(tmp_path_factory):
+    """A folder holding a complete earlier run (with a controller: it has actuators.png)."""
+    out = tmp_path_factory.mktemp("previous")
+    subprocess.run(CLI + ["simulate", "paper-1km-two", "--orbits", "0.2", "--controller",
+                          "lqr-reel-rate", "--out", str(out), "--quiet"], check=True)
+    return out
+
+
+@pytest.mark.parametrize("delay_s", [0.05, 1.0, 2.5, 5.0])
+def test_ctrl_c_during_a_run_exits_130_and_leaves_the_old_folder(previous_run, tmp_path, delay_s):
+    # the moments: starting up, importing numpy/scipy/numba, loading the compiled core, running
+    out = tmp_path / "run"
+    out.mkdir()
+    for name, data in _snapshot(previous_run).items():
+        (out / name).write_bytes(data)
+    before = _snapshot(out)
+    proc = _start(LONG + ["--out", str(out)])
+    time.sleep(delay_s)
+    rc, _, err, took = _interrupt(proc)
+    assert rc == 130, err
+    assert "Traceback" not in err and "Segmentation" not in err
+    assert err.strip().splitlines()[-1].startswith("tethercontrol: interrupted")
+    assert "no output folder was changed" in err
+    assert took < 10.0  # the run itself would take about a minute
+    assert _snapshot(out) == before
+
+
+def test_ctrl_c_in_the_integration_names_the_orbit_angle(tmp_path):
+    proc = _start(["simulate", "paper-1km-two", "--orbits", "3000", "--points-per-orbit", "1",
+                   "--out", str(tmp_path / "x")])
+    while "simulate paper-1km-two: 10%" not in (line := proc.stderr.readline()):
+        assert line, "the run ended without reporting progress"
+    rc, _, err, _ = _interrupt(proc)
+    assert rc == 130
+    theta = float(err.split("theta = ")[1].split()[0])
+    assert 0.1 * 2 * np.pi * 3000 < theta < 2 * np.pi * 3000
+    assert not (tmp_path / "x" / "summary.json").exists()
+    assert not list((tmp_path / "x").glob(".tethercontrol-partial-*"))
+
+
+def test_ctrl_c_while_writing_keeps_the_old_files(previous_run, tmp_path):
+    # 10^6 rows of history take seconds to write: interrupt as soon as the staged CSV appears
+    out = tmp_path / "run"
+    out.mkdir()
+    for name, data in _snapshot(previous_run).items():
+        (out / name).write_bytes(data)
+    before = _snapshot(out)
+    proc = _start(["simulate", "paper-100km-two", "--orbits", "1", "--points-per-orbit",
+                   "1000000", "--out", str(out), "--quiet"])
+    deadline = time.perf_counter() + 120
+    while not list(out.glob(".tethercontrol-partial-*/.history.csv.tmp-*")):
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.perf_counter() < deadline
+        time.sleep(0.02)
+    rc, _, err, took = _interrupt(proc)
+    assert rc == 130, err
+    assert "Traceback" not in err
+    assert took < 10.0
+    assert _snapshot(out) == before  # the old run, whole; no staging folder, no new file
+
+
+def test_a_new_run_replaces_every_old_file(previous_run, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    for name, data in _snapshot(previous_run).items():
+        (out / name).write_bytes(data)
+    (out / "notes.txt").write_text("mine")  # not ours: kept
+    subprocess.run(CLI + ["simulate", "paper-1km-two", "--orbits", "0.1", "--out", str(out),
+                          "--quiet"], check=True)
+    names = sorted(p.name for p in out.iterdir())
+    # the open-loop run writes no actuators.png: the old one went with the rest
+    assert names == ["history.csv", "notes.txt", "overview.png", "pitch.png", "summary.json",
+                     "tension.png"]
+    import json
+
+    assert json.loads((out / "summary.json").read_text())["complete"] is True
+
+
+def test_ctrl_c_in_a_monte_carlo_stops_the_workers(tmp_path):
+    out = tmp_path / "mc"
+    proc = _start(["montecarlo", "paper-1km-two", "--controller", "lqr-reel-rate", "--runs", "8",
+                   "--orbits", "2", "--workers", "2", "--out", str(out)])
+    while "montecarlo: 1/8 runs done" not in (line := proc.stderr.readline()):
+        assert line, "the Monte Carlo ended without reporting a run"
+    rc, _, err, took = _interrupt(proc)
+    assert rc == 130, err
+    assert "interrupted after 1 of 8 runs" in err or "interrupted after 2 of 8 runs" in err
+    assert "Traceback" not in err
+    assert took < 10.0
+    assert not out.exists()
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True).stdout
+    assert left == "", f"worker processes left behind: {left}"
+
+
+def test_interrupted_is_a_keyboard_interrupt_raised_at_the_next_check():
+    # in the API (a notebook's Ctrl-C), the same deferral: the run stops with Interrupted
+    with pytest.raises(KeyboardInterrupt) as info, interrupts.deferred():
+        os.kill(os.getpid(), signal.SIGINT)  # taken by the deferred handler: only a flag
+        tc.simulate(tc.case("paper-1km-two"), orbits=50)
+    assert isinstance(info.value, Interrupted)
+    assert 0 < info.value.theta < 2 * np.pi * 50
+    assert "interrupted at theta = " in str(info.value)
+    # and outside it Python's own handler is back
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_an_interrupt_after_the_last_check_is_not_dropped():
+    with pytest.raises(Interrupted), interrupts.deferred():
+        os.kill(os.getpid(), signal.SIGINT)
+
+
+def test_an_output_folder_that_fails_leaves_nothing(tmp_path):
+    with pytest.raises(RuntimeError), OutputFolder(tmp_path / "o", ["a.txt"]) as folder:
+        folder.file("a.txt").write_text("new")
+        raise RuntimeError("a failure before the commit")
+    assert list((tmp_path / "o").iterdir()) == []
+    with pytest.raises(ValueError, match="not one of this folder's files"), \
+            OutputFolder(tmp_path / "o", ["a.txt"]) as folder:
+        folder.file("b.txt")
+
+
+def test_interrupted_survives_pickling_from_a_worker():
+    import pickle
+
+    for exc in (Interrupted(12.5), Interrupted(detail="after 3 of 8 runs"), Interrupted()):
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is Interrupted and str(back) == str(exc) and back.theta == exc.theta

@@ -69,7 +69,7 @@ def test_quiet_prints_nothing(tmp_path, capsys):
         (["simulate", "paper-1km-two", "--points-per-orbit", "0"], "points_per_orbit"),
         (["frobnicate"], "invalid choice"),
         (["simulate", "paper-1km-two", "--orbits", "nan"], "--orbits: must be a number > 0"),
-        (["simulate", "paper-1km-two", "--orbits", "1e7"], "output samples; at most"),
+        (["simulate", "paper-1km-two", "--orbits", "1e7"], "at most 1e+07 without force=True (--force)"),
         (["simulate", "paper-1km-two", "--set", "initial.length_m=1e9"], "stretches tether 1"),
         (["simulate", "paper-1km-two", "--set", "subsatellite.mass_kg=true"], "must be a number"),
     ],

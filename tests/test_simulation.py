@@ -92,11 +92,36 @@ def test_bad_arguments(kw, fragment):
 
 
 def test_too_many_samples_and_absurd_initial_length():
-    with pytest.raises(ConfigurationError, match="output samples; at most"):
+    with pytest.raises(ConfigurationError, match="at most 1e.07 without force=True"):
         tc.simulate(tc.case("paper-1km-two"), orbits=1e7)
+    # force lifts the cap, not the memory check (1e10 samples are terabytes)
+    with pytest.raises(ConfigurationError, match="more than half this machine's"):
+        tc.simulate(tc.case("paper-1km-two"), orbits=1e7, force=True)
     s = tc.load_case("paper-1km-two", ["initial.length_m=1e9"])
-    with pytest.raises(ConfigurationError, match="stretches tether 1 by strain"):
+    with pytest.raises(ConfigurationError, match="stretches tether 1 by strain .* beyond its "
+                                                 "breaking_strain 0.01"):
         tc.simulate(s, orbits=0.1)
+
+
+def test_a_tether_past_its_breaking_strain_stops_the_run():
+    # 1e6 m/s outwards (issue 12's example) stretches tether 1 past 1 % within the first sample
+    s = tc.load_case("paper-1km-two", ["initial.length_rate_m_s=1e6"])
+    with pytest.raises(tc.SimulationError, match=r"tether 1 exceeds its breaking strain 0.01 at "
+                                                 r"theta = "):
+        tc.simulate(s, orbits=1)
+    r = tc.simulate(s, orbits=0.01, check_strain=False)
+    assert r.summary()["max_strain_over_breaking"] > 100
+    # a closed loop stops likewise (the compiled loop checks each piece)
+    weak = tc.load_case("paper-1km-two", ["tether.breaking_strain=1e-5"])  # rest: 8e-6
+    with pytest.raises(tc.SimulationError, match="tether 1 exceeds its breaking strain 1e-05"):
+        tc.simulate(weak, orbits=0.2, controller="lqr-reel-rate")
+    # and the summary reports the margin of a normal run. At rest each 0.5 mm steel tether
+    # carries 0.31 N (3 m Omega^2 L shared by two), EA = 39.3 kN: strain 8e-6; the swing from
+    # the initial pitch doubles it on one tether
+    ok = tc.simulate(tc.case("paper-1km-two"), orbits=0.2).summary()
+    assert ok["breaking_strain"] == [0.01, 0.01]
+    assert 1.5e-5 < max(ok["max_strain"]) < 2e-5
+    assert ok["max_strain_over_breaking"] == pytest.approx(max(ok["max_strain"]) / 0.01)
 
 
 def test_scipy_path_reports_no_step_count():
@@ -119,6 +144,7 @@ def test_roll_through_90_degrees_is_not_singular():
     # cos gamma): a large out-of-plane kick swings the subsatellite over the orbit normal.
     s = tc.case("paper-100km-single").replace(
         initial=tc.InitialState(gamma_rad=1.3, gamma_dtheta=3.0, length_m=100e3))
-    r = tc.simulate(s, orbits=0.2, points_per_orbit=5000)
+    # (a numerical test: the kick stretches steel to 1 %, past its breaking strain)
+    r = tc.simulate(s, orbits=0.2, points_per_orbit=5000, check_strain=False)
     assert np.max(np.abs(r.gamma_rad)) > math.radians(88)
     assert np.all(np.isfinite(r.alpha_rad)) and np.all(np.isfinite(r.tension_n))

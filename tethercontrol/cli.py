@@ -112,7 +112,8 @@ def _cmd_simulate(args) -> int:
     progress = _Progress(show, f"simulate {system.name}")
     result = simulate(system, orbits=args.orbits, rtol=args.rtol, atol=args.atol,
                       points_per_orbit=args.points_per_orbit, progress=progress if show else None,
-                      controller=controller, estimator=estimator, seed=args.seed)
+                      controller=controller, estimator=estimator, seed=args.seed,
+                      check_strain=not args.no_strain_limit, force=args.force)
     summary = result.summary()
     kinds = (("tension", "pitch", "overview") + (("actuators",) if result.controller else ())
              + (("estimate",) if result.estimator else ()))
@@ -130,6 +131,8 @@ def _cmd_simulate(args) -> int:
         print(f"  max |pitch| {math.degrees(summary['max_abs_alpha_rad']):.3g} deg, "
               f"max |roll| {math.degrees(summary['max_abs_gamma_rad']):.3g} deg")
         print(f"  slack events per tether {counts['slack']}, taut events {counts['taut']}")
+        print("  largest strain " + ", ".join(f"{v:.3g}" for v in summary["max_strain"])
+              + f" ({100 * summary['max_strain_over_breaking']:.3g} % of the breaking strain)")
         if result.controller:
             c = result.controller
             print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "
@@ -303,6 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "then acts on the estimate")
     s.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     s.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
+    s.add_argument("--no-strain-limit", action="store_true",
+                   help="run on past a tether's breaking strain (tether.breaking_strain, default "
+                        "0.01 for steel) instead of stopping there")
+    s.add_argument("--force", action="store_true",
+                   help="allow more than 1e7 output samples (orbits x points per orbit), as long as "
+                        "they fit in half the memory")
     s.set_defaults(func=_cmd_simulate)
 
     m = sub.add_parser("modes", help="equilibria and linear modes (pitch, roll, longitudinal)")

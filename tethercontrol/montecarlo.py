@@ -32,7 +32,7 @@ from .designfiles import load_estimator
 from .errors import ConfigurationError, Interrupted
 from .estimators import prior_sigmas
 from .parameters import InitialState
-from .problem import build_problem
+from .problem import build_problem, physical_memory_bytes
 from .simulation import simulate
 
 
@@ -61,11 +61,8 @@ def _check_memory(system, est_design, runs, orbits):
         raise ConfigurationError(f"orbits must be a finite number > 0, got {orbits!r}")
     samples = orbits * system.orbit.period_s / est_design.sensor_period_s
     need = runs * samples * _BYTES_PER_SAMPLE
-    try:
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
-        return
-    if need > _MEMORY_SHARE * total:
+    total = physical_memory_bytes()
+    if total is not None and need > _MEMORY_SHARE * total:
         raise ConfigurationError(
             f"{runs} runs of {orbits:g} orbits would keep about {need / 1e9:.3g} GB of traces "
             f"({samples:.3g} samples a run), more than half this machine's {total / 1e9:.3g} GB: "

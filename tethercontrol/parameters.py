@@ -109,6 +109,11 @@ class Subsatellite:
         object.__setattr__(self, "mass_kg", _check_positive("subsatellite", "mass_kg", self.mass_kg))
 
 
+#: default :attr:`Tether.breaking_strain`: high-strength steel wire (ultimate strength about
+#: 2 GPa, E = 200 GPa; e.g. ASTM A228 music wire, 2.0-2.4 GPa below 1 mm)
+STEEL_BREAKING_STRAIN = 0.01
+
+
 @dataclass(frozen=True)
 class Tether:
     """One massless, extensible tether with uniform strain.
@@ -132,6 +137,11 @@ class Tether:
     damping_s : float
         Kelvin-Voigt retardation time ``eta`` [s]: tension ``EA (eps + eta deps/dt)``, never
         negative; 0 (the paper's model) means purely elastic.
+    breaking_strain : float
+        Strain at which the tether breaks (or yields), in (0, 1). The default,
+        :data:`STEEL_BREAKING_STRAIN` = 0.01, is high-strength steel wire: an ultimate strength of
+        about 2 GPa over E = 200 GPa. A run that exceeds it stops with a SimulationError
+        (``simulate(..., check_strain=False)`` runs on).
     """
 
     attachment_m: tuple[float, float, float]
@@ -141,6 +151,7 @@ class Tether:
     area_factor: float = 1.0
     ea_n: float | None = None
     damping_s: float = 0.0
+    breaking_strain: float = STEEL_BREAKING_STRAIN
     label: str = field(default="tether", compare=False)
 
     def __post_init__(self):
@@ -191,6 +202,11 @@ class Tether:
             object.__setattr__(self, "diameter_m", _check_positive(o, "diameter_m", self.diameter_m))
         object.__setattr__(self, "area_factor", _check_positive(o, "area_factor", self.area_factor))
         object.__setattr__(self, "damping_s", _check_nonnegative(o, "damping_s", self.damping_s))
+        eps = _check_positive(o, "breaking_strain", self.breaking_strain)
+        if eps >= 1.0:
+            raise ConfigurationError(f"{o}.breaking_strain must be in (0, 1) (a strain, not a "
+                                     f"percentage), got {eps!r}")
+        object.__setattr__(self, "breaking_strain", eps)
 
     @property
     def axial_stiffness_n(self) -> float:
@@ -367,5 +383,6 @@ class System:
                 td["diameter_m"] = t.diameter_m
                 td["area_factor"] = t.area_factor
             td["damping_s"] = t.damping_s
+            td["breaking_strain"] = t.breaking_strain
             d["tether"].append(td)
         return d

@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,10 +20,9 @@ from .errors import ConfigurationError
 from .parameters import System
 from .scaling import Scaling
 
-#: largest number of output samples :func:`simulate` will allocate (about 1 GB for two tethers)
+#: largest number of output samples :func:`simulate` allocates without ``force`` (about 3 GB in
+#: memory and 5 GB of CSV for two tethers)
 MAX_SAMPLES = 10_000_000
-#: largest initial strain accepted: the model is linear elastic (steel yields near 0.2 %)
-MAX_INITIAL_STRAIN = 0.01
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,7 @@ class Problem:
     y0: np.ndarray  # (6 + N,)
     length_function: Callable | None = None  # theta -> l0 (nondimensional), program "function"
     rate_function: Callable | None = None
+    strain_limit: np.ndarray | None = None  # (N,) breaking strains; None: not checked
 
     @property
     def n_tethers(self) -> int:
@@ -95,8 +96,10 @@ def equilibrium_length_m(
     return float(sc.length_m(ell))
 
 
-def build_problem(system: System) -> Problem:
-    """Nondimensional parameters and initial state of ``system``."""
+def build_problem(system: System, check_strain: bool = True) -> Problem:
+    """Nondimensional parameters and initial state of ``system``; with ``check_strain`` the
+    tethers' breaking strains are the problem's ``strain_limit`` (the initial state must be
+    inside them either way)."""
     sc = system.scaling
     tethers = system.tethers
     n = len(tethers)
@@ -125,11 +128,11 @@ def build_problem(system: System) -> Problem:
             raise ConfigurationError(
                 f"initial state puts the subsatellite on the attachment point of tether {j + 1}"
             )
-        if dist / l0[j] - 1.0 > MAX_INITIAL_STRAIN:
+        if dist / l0[j] - 1.0 >= tethers[j].breaking_strain:
             raise ConfigurationError(
                 f"initial.length_m={length_m:g} stretches tether {j + 1} by strain "
-                f"{dist / l0[j] - 1.0:.3g}; at most {MAX_INITIAL_STRAIN:g} is allowed (the tethers "
-                f"are linear elastic; L0 = {sc.length_m(l0[j]):g} m)"
+                f"{dist / l0[j] - 1.0:.3g}, beyond its breaking_strain "
+                f"{tethers[j].breaking_strain:g} (L0 = {sc.length_m(l0[j]):g} m)"
             )
     y0 = np.concatenate([pos, vel, l0])
 
@@ -151,18 +154,48 @@ def build_problem(system: System) -> Problem:
         length_function = lambda th: sc.length(np.asarray(lf(th), float))  # noqa: E731
         if rf is not None:
             rate_function = lambda th: sc.length(np.asarray(rf(th), float))  # noqa: E731
-    return Problem(sc, P, delta, eta, kreel, act, y0, length_function, rate_function)
+    limit = np.array([t.breaking_strain for t in tethers]) if check_strain else None
+    return Problem(sc, P, delta, eta, kreel, act, y0, length_function, rate_function, limit)
 
 
-def output_grid(orbits: float, points_per_orbit: int) -> np.ndarray:
-    """The output orbit angles ``theta`` of a run: ``points_per_orbit`` per orbit, both ends in."""
+def output_grid(orbits: float, points_per_orbit: int, n_tethers: int = 2,
+                force: bool = False) -> np.ndarray:
+    """The output orbit angles ``theta`` of a run: ``points_per_orbit`` per orbit, both ends in.
+
+    Refused before anything is allocated: more than :data:`MAX_SAMPLES` samples unless
+    ``force``, and, even so, more than half the machine's memory (:func:`output_bytes`)."""
     n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
-    if n_out > MAX_SAMPLES:
+    need = output_bytes(n_out, n_tethers)
+    if n_out > MAX_SAMPLES and not force:
+        csv = _CSV_BYTES_PER_VALUE * n_out * (10 + 6 * n_tethers)
         raise ConfigurationError(
-            f"orbits * points_per_orbit = {orbits:g} * {points_per_orbit} asks for {n_out} output "
-            f"samples; at most {MAX_SAMPLES:.0e} are allowed (lower points_per_orbit)"
-        )
+            f"orbits * points_per_orbit = {orbits:g} * {points_per_orbit} asks for {n_out:.4g} "
+            f"output samples (about {need / 1e9:.3g} GB in memory, {csv / 1e9:.3g} GB of CSV); at "
+            f"most {MAX_SAMPLES:.0e} without force=True (--force): lower points_per_orbit")
+    total = physical_memory_bytes()
+    if total is not None and need > 0.5 * total:
+        raise ConfigurationError(
+            f"{n_out:.4g} output samples would take about {need / 1e9:.3g} GB, more than half this "
+            f"machine's {total / 1e9:.3g} GB: lower points_per_orbit or orbits")
     return np.linspace(0.0, 2.0 * math.pi * orbits, n_out)
+
+
+#: bytes a run keeps per output sample and tether count: the state, tensions, strains and the
+#: result's SI copies (about 20 + 8 N float64 values), and a CSV value's typical size
+_BYTES_PER_VALUE, _CSV_BYTES_PER_VALUE = 8, 22
+
+
+def output_bytes(samples: int, n_tethers: int) -> float:
+    """Memory [bytes] a run with ``samples`` output samples keeps (an estimate, to refuse early)."""
+    return float(samples) * _BYTES_PER_VALUE * (20 + 8 * n_tethers)
+
+
+def physical_memory_bytes() -> float | None:
+    """This machine's memory [bytes], or None where the OS does not say."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
+        return None
 
 
 def function_actuators(prob: Problem, theta: float) -> np.ndarray:

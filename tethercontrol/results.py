@@ -289,6 +289,10 @@ class SimulationResult:
             "success": bool(self.success),
             "message": self.message,
             "min_tension_n": self.tension_n.min(axis=0).tolist(),
+            "max_strain": self.strain.max(axis=0).tolist(),
+            "breaking_strain": [t.breaking_strain for t in self.system.tethers],
+            "max_strain_over_breaking": float(np.max(
+                self.strain.max(axis=0) / np.array([t.breaking_strain for t in self.system.tethers]))),
             "controller": self.controller,
             "estimator": self.estimator,
         }
@@ -298,6 +302,21 @@ class SimulationResult:
         from .plotting import plot_result
 
         return plot_result(self, kind=kind)
+
+
+def check_strain(theta, strain, limit) -> None:
+    """Raise a SimulationError at the first sample where a tether's strain reaches its breaking
+    strain ``limit`` (``theta``: (M,) orbit angles, ``strain``: (M, N))."""
+    over = np.asarray(strain) >= np.asarray(limit)
+    if not over.any():
+        return
+    i = int(np.argmax(over.any(axis=1)))
+    j = int(np.argmax(over[i]))
+    t = float(np.asarray(theta)[i])
+    raise SimulationError(
+        f"tether {j + 1} exceeds its breaking strain {limit[j]:g} at theta = {t:.6g} rad "
+        f"({t / (2 * math.pi):.4g} orbits): strain {strain[i, j]:.4g} (tether.breaking_strain; "
+        "simulate(..., check_strain=False) or --no-strain-limit runs on)")
 
 
 def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,
@@ -324,6 +343,8 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
             li, si = dynamics.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
                                                    prob.eta, zeros, function_actuators(prob, t))
             lam[i], strain[i] = li[0], si[0]
+    if prob.strain_limit is not None:
+        check_strain(t_eval, strain, prob.strain_limit)
     alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
     ev_t, ev_j, ev_d = events
     ev_list = [

@@ -16,6 +16,7 @@ from . import dynamics, integrator, interrupts
 from .errors import SimulationError
 from .interrupts import Pacer
 from .problem import Problem, function_actuators
+from .results import check_strain
 
 
 def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
@@ -51,6 +52,10 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
         ye = ye[:n_filled].copy()  # (frees the rest of the call's output buffer)
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
+        if prob.strain_limit is not None and n_filled:  # a broken tether stops the run here
+            _, strain = dynamics.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye, prob.P,
+                                                      prob.delta, prob.eta, prob.kreel, prob.act)
+            check_strain(t_eval[i_done:i_done + n_filled], strain, prob.strain_limit)
         i_done += n_filled
         Ys.append(ye)
         ev_t.append(et)

@@ -27,6 +27,7 @@ from .coordinates import spherical_state
 from .errors import ConfigurationError, SimulationError
 from .feedback import measure
 from .interrupts import Pacer
+from .results import check_strain
 from .runner import run_scipy
 
 
@@ -104,7 +105,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     cmd_out, del_out = np.empty((m, n)), np.empty((m, n))
     evs = []
     pacer = Pacer(theta_end) if n_chunks is None else None
-    k = 0
+    k = i_prev = 0
     while st[loopcore.T] < theta_end:
         k += 1
         t_pause = (pacer.next_pause(st[loopcore.T]) if pacer
@@ -113,6 +114,10 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                                  cmd, theta_end, t_pause, period, t_eval, Y, lam, strain,
                                  cmd_out, del_out, rtol, atol, max_steps, act, kind, limit, tau,
                                  a_max))
+        done = int(st[loopcore.I_EVAL])
+        if prob.strain_limit is not None and not tension:  # (a servo's strain comes after)
+            check_strain(t_eval[i_prev:done], strain[i_prev:done], prob.strain_limit)
+        i_prev = done
         if progress is not None:
             progress(min(1.0, st[loopcore.T] / theta_end))
         interrupts.check(st[loopcore.T])

@@ -66,6 +66,8 @@ def simulate(
     actuator: dict | None = None,
     sample_period_s: float | None = None,
     loop: str = "auto",
+    check_strain: bool = True,
+    force: bool = False,
 ) -> SimulationResult:
     """Simulate the nonlinear system for ``orbits`` orbits, open loop or in closed loop.
 
@@ -112,6 +114,13 @@ def simulate(
     loop : {"auto", "compiled", "python"}
         How a linear controller's loop runs: ``compiled`` (no Python per sample; the default for
         linear controllers without an estimator) or ``python`` (the per-sample reference).
+    check_strain : bool
+        Stop with a SimulationError where a tether's strain reaches its
+        ``tether.breaking_strain`` (default True; checked at the output samples). False runs on,
+        for studies beyond the material's limit; the summary reports the largest strain either way.
+    force : bool
+        Allow more than :data:`~tethercontrol.problem.MAX_SAMPLES` output samples (still refused
+        if they would not fit in half the machine's memory).
 
     Returns
     -------
@@ -122,7 +131,10 @@ def simulate(
     ConfigurationError
         For invalid arguments.
     SimulationError
-        If the integration fails; the message gives the reason and the orbit angle.
+        If the integration fails, or a tether breaks; the message gives the reason and the
+        orbit angle.
+    Interrupted
+        On Ctrl-C (a ``KeyboardInterrupt``), at the next pause; it carries the orbit angle.
     """
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
@@ -144,23 +156,27 @@ def simulate(
         raise ConfigurationError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigurationError(f"seed must be an integer >= 0, got {seed!r}")
-    t_eval = output_grid(orbits, points_per_orbit)
+    if not isinstance(check_strain, bool) or not isinstance(force, bool):
+        raise ConfigurationError(f"check_strain and force must be True or False, got "
+                                 f"{check_strain!r} and {force!r}")
+    t_eval = output_grid(orbits, points_per_orbit, system.n_tethers, force)
     with interrupts.deferred():  # Ctrl-C: Interrupted at the next pause, never inside numba
-        return _dispatch(system, t_eval, orbits, rtol, atol, method, max_steps, progress,
-                         controller, estimator, seed, estimate0, loop, inputs, units, actuator,
-                         sample_period_s)
+        return _dispatch(system, t_eval, rtol, atol, method, max_steps, progress, controller,
+                         estimator, seed, estimate0, loop, check_strain,
+                         dict(inputs=inputs, units=units, actuator=actuator,
+                              sample_period_s=sample_period_s))
 
 
-def _dispatch(system, t_eval, orbits, rtol, atol, method, max_steps, progress, controller,
-              estimator, seed, estimate0, loop, inputs, units, actuator, sample_period_s):
+def _dispatch(system, t_eval, rtol, atol, method, max_steps, progress, controller, estimator,
+              seed, estimate0, loop, check_strain, user):
     """The run itself, on the path that fits what was passed (the module's table)."""
     if controller is not None or estimator is not None:
         if method == "scipy":
             raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
         return _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol,
-                            max_steps, progress, loop,
-                            dict(inputs=inputs, units=units, actuator=actuator,
-                                 sample_period_s=sample_period_s))
+                            max_steps, progress, loop, check_strain, user)
+    inputs, units, actuator, sample_period_s = (user[k] for k in ("inputs", "units", "actuator",
+                                                                  "sample_period_s"))
     if any(v is not None for v in (inputs, actuator, sample_period_s)) or units != "si":
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     if system.reel.program == "function":
@@ -172,7 +188,7 @@ def _dispatch(system, t_eval, orbits, rtol, atol, method, max_steps, progress, c
         method = "scipy"
     elif method == "auto":
         method = "compiled"
-    prob = build_problem(system)
+    prob = build_problem(system, check_strain)
     start = time.perf_counter()
     if method == "compiled":
         Y, events, nfev, nsteps = run_compiled(prob, t_eval, rtol, atol, max_steps, progress)
@@ -196,7 +212,7 @@ def _estimator_parts(estimator, prob, kind, seed, estimate0):
 
 
 def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol, max_steps,
-                 progress, loop, user):
+                 progress, loop, check_strain, user):
     # the loop parts import python-control and filterpy (about a second): only when asked
     from .loopassembly import assemble_controller
     from .sampledloop import run_continuous, run_linear_compiled, run_sampled
@@ -206,14 +222,14 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
         raise ConfigurationError("a closed-loop run needs a controller or an estimator")
     if getattr(ctrl, "follows_program", False):
         # the law drives the reels along the case's program itself: the plant's reel is its
-        prob = build_problem(system.replace(reel=Reel()))
+        prob = build_problem(system.replace(reel=Reel()), check_strain)
     else:
         if ctrl is not None and system.reel.program != "constant":
             raise ConfigurationError(
                 f"controller {info['name']!r} is designed about a fixed-length equilibrium; case "
                 f"{system.name!r} has reel.program={system.reel.program!r} (use a constant-length "
                 "case, or a law that follows the program: retrieval-lqr)")
-        prob = build_problem(system)
+        prob = build_problem(system, check_strain)
     est_design = sensors = est = None
     if estimator is not None:
         est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,

@@ -16,6 +16,29 @@ def _flow(y0, T, var=False):
                                 10**7, PROB.P, PROB.delta, PROB.eta, PROB.kreel, PROB.act, var)
 
 
+def _central(flow, x0, steps):
+    """Central differences of ``flow`` at ``x0``, column k with step ``steps[k]``.
+
+    Each step is where the difference is most accurate: its round-off is the integrator's
+    tolerance (1e-12) over h, and differencing across the kink of the tension law errs by O(h)
+    with a constant set by the direction. Along the stretch (the radial direction, the length)
+    the tension changes ~1e4 times faster than along the others, so that column takes a step
+    100 times smaller. The result is then good to about 1e-5 of each column (measured for steps
+    1e-9..1e-6: the error has a floor of 1e-6..1e-5 per column).
+    """
+    fd = np.zeros((6, 6))
+    for k, h in enumerate(steps):
+        dx = np.zeros(x0.size)
+        dx[k] = h
+        fd[:, k] = (flow(x0 + dx) - flow(x0 - dx)) / (2 * h)
+    return fd
+
+
+def _columns_agree(M, fd, rtol=3e-5):
+    for k in range(6):
+        assert np.max(np.abs(M[:, k] - fd[:, k])) <= rtol * np.max(np.abs(fd[:, k])), k
+
+
 def test_flow_jacobian_equals_the_branch_jacobian():
     y = PROB.y0.copy()
     y[0] += 1e-4
@@ -34,13 +57,9 @@ def test_transition_matrix_across_an_event_matches_finite_differences():
     out = _flow(np.concatenate([PROB.y0, np.eye(6).ravel()]), T, var=True)
     assert out.ev_theta.size == 1 and 0 < out.ev_theta[0] < T
     Phi = out.y[8:].reshape(6, 6)
-    fd = np.zeros((6, 6))
-    h = 1e-8  # central differences straddling the kink err by O(h): 1e-8 balances round-off
-    for k in range(6):
-        dy = np.zeros(8)
-        dy[k] = h
-        fd[:, k] = (_flow(PROB.y0 + dy, T).y[:6] - _flow(PROB.y0 - dy, T).y[:6]) / (2 * h)
-    assert np.max(np.abs(Phi - fd)) <= 2e-6 * np.max(np.abs(fd))
+    # (columns: x, y (radial), z and their rates)
+    fd = _central(lambda y: _flow(y, T).y[:6], PROB.y0, [1e-6, 1e-8, 1e-6, 1e-6, 1e-7, 1e-6])
+    _columns_agree(Phi, fd)
     # the mean is the same whether or not the variational equations ride along, to the tolerance
     # (1e-12): the steps differ, as the error norm then includes the transition matrix
     np.testing.assert_allclose(out.y[:8], _flow(PROB.y0, T).y, rtol=0, atol=1e-10)
@@ -67,10 +86,7 @@ def test_the_filters_transition_matrix_is_the_spherical_flows():
     out = _flow(np.concatenate([est.to_cartesian(q0), PROB.y0[6:], np.eye(6).ravel()]), T, var=True)
     assert out.ev_theta.size == 1
     est.predict(est.to_cartesian(q0), out.y[:6], out.y[8:].reshape(6, 6), T)
-    fd = np.zeros((6, 6))
-    for k in range(6):
-        dq = np.zeros(6)
-        dq[k] = 1e-8
-        fd[:, k] = (flow(q0 + dq) - flow(q0 - dq)) / 2e-8
-    assert np.max(np.abs(est.kf.F - fd)) <= 2e-6 * np.max(np.abs(fd))
+    # (columns: alpha, gamma, l, and their rates)
+    fd = _central(flow, q0, [1e-6, 1e-6, 1e-8, 1e-6, 1e-6, 1e-7])
+    _columns_agree(est.kf.F, fd)
     np.testing.assert_allclose(est.kf.x, flow(q0), rtol=0, atol=1e-10)

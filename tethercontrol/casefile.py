@@ -130,8 +130,11 @@ def apply_overrides(data: dict, overrides) -> dict:
     ``"equilibrium"``); a bare word is taken as a string.
     """
     data = copy.deepcopy(data)
+    if isinstance(overrides, str) or not isinstance(overrides, list | tuple | type(None)):
+        raise ConfigurationError(f"overrides must be a list of 'section.key=value' strings, got "
+                                 f"{type(overrides).__name__} {overrides!r}"[:200])
     for item in overrides or ():
-        if "=" not in item:
+        if not isinstance(item, str) or "=" not in item:
             raise ConfigurationError(f"--set expects section.key=value, got {item!r}")
         lhs, _, rhs = item.partition("=")
         parts = lhs.strip().split(".")

@@ -92,6 +92,12 @@ _LAW_KEYS = {
 #: upper bounds (exclusive) of the parameters that have one: a pitch offset balances the most
 #: Coriolis torque at pi/4
 _LAW_MAXIMA = {"pitch_offset_rad": math.pi / 4, "deployment_pitch_offset_rad": math.pi / 4}
+#: Bryson's-rule excursions (``max_*``, SI or fractions) accepted: their weights 1/max^2 then stay
+#: within 32 decades, where the Riccati solvers keep their digits; angles also at most pi
+BRYSON_RANGE = (1e-8, 1e8)
+#: a sampled law's period [s]: at least 1 ms, below a day (and, bound to a case, below a tenth
+#: of its orbital period: see :func:`tethercontrol.laws.bind_design`)
+SAMPLE_PERIOD_RANGE_S = (1e-3, 86400.0)
 #: parameters that may be left out, and what they then take (the name of another parameter)
 _LAW_OPTIONAL = {"rate-damping": {"roll_damping_ratio": "pitch_damping_ratio"}}
 _LAW_ACTUATOR = {"onoff": "tension", "rate-damping": "tension", "lqr-tension": "tension",
@@ -218,7 +224,11 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
     law = data["law"]
     if law not in LAWS:
         raise ConfigurationError(f"law must be one of {', '.join(LAWS)}, got {law!r}")
-    period = number("design", "sample_period_s", data["sample_period_s"], 0.0)
+    period = number("design", "sample_period_s", data["sample_period_s"], 0.0,
+                    maximum=SAMPLE_PERIOD_RANGE_S[1])
+    if 0.0 < period < SAMPLE_PERIOD_RANGE_S[0]:
+        raise ConfigurationError(f"design.sample_period_s must be 0 (a continuous-time law) or at "
+                                 f"least {SAMPLE_PERIOD_RANGE_S[0]:g} s, got {period!r}")
     act = data["actuator"]
     if isinstance(act, dict) and act.get("kind") in ACTUATORS and act["kind"] != _LAW_ACTUATOR[law]:
         raise ConfigurationError(f"law {law!r} drives {_LAW_ACTUATOR[law]} actuators, not "
@@ -250,8 +260,12 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
     clean = {}
     for key, value in params.items():
         nonneg = key in ("hysteresis_dtheta", "min_dwell_s")
-        clean[key] = number("parameters", key, value, 0.0, strict=not nonneg,
-                            maximum=_LAW_MAXIMA.get(key))
+        if key.startswith("max_"):  # Bryson's rule: weights 1/max^2 within 1e-16..1e16
+            clean[key] = number("parameters", key, value, BRYSON_RANGE[0],
+                                maximum=math.pi if key.endswith("_rad") else BRYSON_RANGE[1])
+        else:
+            clean[key] = number("parameters", key, value, 0.0, strict=not nonneg,
+                                maximum=_LAW_MAXIMA.get(key))
     if law == "retrieval-lqr":
         _check_schedule(clean)
     for key, default in optional.items():
@@ -284,6 +298,19 @@ _EKF_ONLY_GATING = {"gate_probability": 0.9999, "update": "linearized", "iterati
 ROLL_MODES = ("auto", "known", "estimated")
 #: the estimators: filterpy's extended and unscented Kalman filters
 ESTIMATORS = ("ekf", "ukf")
+#: ranges of the estimator's numbers beyond which a filter means nothing (a prior wider than the
+#: angle's whole range, a sensor noise of kilonewtons on tethers that carry newtons) or its
+#: covariance overflows; ``rate_hz`` within a reading per 1000 s and 1000 per second
+_ESTIMATOR_RANGES = {
+    "rate_hz": (1e-3, 1e3 * (1 + 1e-12)), "tension_sigma_n": (0.0, 1e3), "tension_bias_n": (-1e3, 1e3),
+    "quantization_n": (0.0, 1e3), "encoder_sigma_m": (0.0, 1e3), "measurement_sigma_n": (0.0, 1e3),
+    "process_accel_psd": (0.0, 1.0), "bias_walk_psd": (0.0, 1e3),
+    "alpha_sigma_rad": (0.0, math.pi), "gamma_sigma_rad": (0.0, math.pi / 2),
+    "alpha_dtheta_sigma": (0.0, 10.0), "gamma_dtheta_sigma": (0.0, 10.0),
+    "length_sigma_m": (0.0, 1e5), "length_rate_sigma_m_s": (0.0, 1e3), "bias_sigma_n": (0.0, 1e3),
+    "alpha_error_rad": (-math.pi, math.pi), "gamma_error_rad": (-math.pi / 2, math.pi / 2),
+    "alpha_dtheta_error": (-10.0, 10.0), "gamma_dtheta_error": (-10.0, 10.0),
+}
 
 
 @dataclass(frozen=True)
@@ -355,12 +382,9 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                 if not isinstance(value, bool):
                     raise ConfigurationError(f"sensors.encoders must be true or false, got {value!r}")
                 vals[key] = value
-            elif key == "rate_hz":
-                vals[key] = number(sec, key, value, 0.0, strict=True)
-            elif key in ("encoder_sigma_m", "measurement_sigma_n"):
-                vals[key] = number(sec, key, value, 0.0, strict=True)
-            elif key == "tension_sigma_n":
-                vals[key] = number(sec, key, value, 0.0)  # 0: noiseless sensors
+            elif key in ("rate_hz", "encoder_sigma_m", "measurement_sigma_n"):
+                vals[key] = number(sec, key, value, _ESTIMATOR_RANGES[key][0], strict=True,
+                                   maximum=_ESTIMATOR_RANGES[key][1])
             elif key == "gate_probability":
                 vals[key] = number(sec, key, value, 0.0, strict=True, maximum=1.0)
             elif key == "divergence_window":
@@ -371,14 +395,12 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                 vals[key] = _integer(sec, key, value, 1, 50, "an integer in [1, 50]")
             elif key == "roll":
                 vals[key] = _choice(sec, key, value, ROLL_MODES)
-            elif key in ("tension_bias_n", "alpha_error_rad", "alpha_dtheta_error",
-                         "gamma_error_rad", "gamma_dtheta_error"):
-                vals[key] = number(sec, key, value, -math.inf)
-            elif key.endswith("_sigma_rad") or key.endswith("_sigma") or key.endswith("_sigma_m") \
-                    or key.endswith("_sigma_m_s") or key.endswith("_sigma_n"):
-                vals[key] = number(sec, key, value, 0.0, strict=True)
             else:
-                vals[key] = number(sec, key, value, 0.0)
+                lo, hi = _ESTIMATOR_RANGES[key]
+                # a prior's 1-sigma must be > 0; a sensor's noise, bias or step may be 0
+                vals[key] = number(sec, key, value, lo, strict=key.endswith(("_sigma_rad", "_sigma",
+                                   "_sigma_m", "_sigma_m_s", "_sigma_n")) and sec == "initial",
+                                   maximum=hi)
         clean[sec] = vals
     return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
                            initial=clean["initial"], gating=clean["gating"],

@@ -405,9 +405,21 @@ def bind_design(design: Design, system: System) -> Law:
     """Bind ``design`` to ``system``: equilibrium, linear model, gains and the loop part.
 
     A linear law whose closed loop is unstable on the controllable modes is refused, and so is a
-    tension limit below what the system needs at rest. ``retrieval-lqr`` needs a case with an
-    exponential reel program; the other laws a constant-length one.
+    tension limit below what the system needs at rest, and a sample period longer than a tenth
+    of the case's orbital period (pitch swings at 1.7 to 3.5 orbital rates: a hold that slow
+    cannot follow it). ``retrieval-lqr`` needs a case with an exponential reel program; the other
+    laws a constant-length one.
     """
+    if not isinstance(design, Design):
+        raise ConfigurationError(f"design must be a Design (tethercontrol.load_design(name)), got "
+                                 f"{type(design).__name__}")
+    if not isinstance(system, System):
+        raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
+    if design.sample_period_s > 0.1 * system.orbit.period_s:
+        raise ConfigurationError(
+            f"design.sample_period_s = {design.sample_period_s:g} s is longer than a tenth of "
+            f"{system.name!r}'s orbital period ({0.1 * system.orbit.period_s:.4g} s): a hold that "
+            "slow cannot follow pitch")
     if design.law in PROGRAM_LAWS:
         return _retrieval_lqr(design, system) if design.law == "retrieval-lqr" else _rupp(design, system)
     if system.reel.program != "constant":

@@ -80,7 +80,11 @@ class LQRDesign:
 
 
 def _weights(M, n, what):
-    M = np.atleast_2d(np.asarray(M, dtype=float))
+    try:
+        M = np.atleast_2d(np.asarray(M, dtype=float))
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{what} must be a matrix of numbers ({n} x {n}, or {n} diagonal "
+                                 f"entries), got {type(M).__name__}") from None
     if M.shape == (1, n) and n > 1:
         M = np.diag(M[0])
     if M.shape == (1, 1) and n > 1:
@@ -137,6 +141,13 @@ def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si
     if isinstance(sample_period_s, bool) or not isinstance(sample_period_s, int | float) \
             or not np.isfinite(sample_period_s) or sample_period_s < 0:
         raise ConfigurationError(f"sample_period_s must be a number >= 0, got {sample_period_s!r}")
+    if not isinstance(system, System):
+        raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
+    if sample_period_s > 0.1 * system.orbit.period_s:
+        raise ConfigurationError(
+            f"sample_period_s = {sample_period_s:g} s is longer than a tenth of {system.name!r}'s "
+            f"orbital period ({0.1 * system.orbit.period_s:.4g} s): a hold that slow cannot follow "
+            "pitch")
     eq = equilibrium if isinstance(equilibrium, Equilibrium) else statics.equilibrium(system, equilibrium)
     if not eq.exists:
         raise ConfigurationError(f"equilibrium {eq.name!r} of {system.name!r} does not exist: {eq.reason}")
@@ -159,7 +170,11 @@ def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si
         R = np.diag(su) @ R @ np.diag(su)
     period = sc.theta(float(sample_period_s))
     A, B = np.asarray(plant_nd.A), np.asarray(plant_nd.B)
-    K, residual, w, flags = reduced_lqr(A, B, Q, R, period)
+    try:
+        K, residual, w, flags = reduced_lqr(A, B, Q, R, period)
+    except np.linalg.LinAlgError as exc:
+        raise ConfigurationError(f"the Riccati equation has no finite solution for these Q and R "
+                                 f"({exc}); bring their scales closer") from None
     if residual > RICCATI_TOL:
         raise ConfigurationError(
             f"the Riccati equation is solved only to a relative residual {residual:.3g} (> "

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 from .errors import ConfigurationError
 from .scaling import Scaling
@@ -49,6 +49,20 @@ def _check_nonnegative(owner: str, name: str, value) -> float:
     return v
 
 
+#: fastest orbit accepted [rad/s]: grazing the Earth is 1.24e-3 rad/s, a dense rocky body similar
+MAX_ORBITAL_RATE_RAD_S = 1e-2
+#: Earth's Hill sphere [m]: beyond it the Sun, not the Earth, holds an orbit
+HILL_SPHERE_M = 1.5e9
+
+
+def _check_altitude(value) -> float:
+    h = _check_positive("orbit", "altitude_m", value)
+    if h >= HILL_SPHERE_M:
+        raise ConfigurationError(f"orbit.altitude_m must be below {HILL_SPHERE_M:g} m (Earth's Hill "
+                                 f"sphere; farther out there is no Earth orbit), got {h!r}")
+    return h
+
+
 @dataclass(frozen=True)
 class Orbit:
     """Circular orbit of the main orbiter.
@@ -67,8 +81,12 @@ class Orbit:
 
     def __post_init__(self):
         object.__setattr__(self, "rate_rad_s", _check_positive("orbit", "rate_rad_s", self.rate_rad_s))
+        if self.rate_rad_s >= MAX_ORBITAL_RATE_RAD_S:
+            raise ConfigurationError(
+                f"orbit.rate_rad_s must be below {MAX_ORBITAL_RATE_RAD_S:g} rad/s (a circular orbit "
+                f"grazing the Earth has 1.24e-3 rad/s), got {self.rate_rad_s!r}")
         if self.altitude_m is not None:
-            h = _check_positive("orbit", "altitude_m", self.altitude_m)
+            h = _check_altitude(self.altitude_m)
             object.__setattr__(self, "altitude_m", h)
             rate = math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3)
             if abs(rate - self.rate_rad_s) > 1e-12 * rate:
@@ -84,7 +102,7 @@ class Orbit:
         ``Omega = sqrt(mu / (R_E + h)^3)`` with :data:`MU_EARTH_M3_S2` and :data:`R_EARTH_M`.
         The paper's 220 km gives 1.178e-3 rad/s (the paper rounds it to 1.18e-3).
         """
-        h = _check_positive("orbit", "altitude_m", altitude_m)
+        h = _check_altitude(altitude_m)
         return cls(rate_rad_s=math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3), altitude_m=h)
 
     @property
@@ -202,6 +220,10 @@ class Tether:
             object.__setattr__(self, "diameter_m", _check_positive(o, "diameter_m", self.diameter_m))
         object.__setattr__(self, "area_factor", _check_positive(o, "area_factor", self.area_factor))
         object.__setattr__(self, "damping_s", _check_nonnegative(o, "damping_s", self.damping_s))
+        if not math.isfinite(self.axial_stiffness_n):
+            raise ConfigurationError(f"{o}: youngs_modulus_pa * area = EA overflows (got "
+                                     f"youngs_modulus_pa={self.youngs_modulus_pa!r}, "
+                                     f"diameter_m={self.diameter_m!r})")
         eps = _check_positive(o, "breaking_strain", self.breaking_strain)
         if eps >= 1.0:
             raise ConfigurationError(f"{o}.breaking_strain must be in (0, 1) (a strain, not a "
@@ -213,8 +235,8 @@ class Tether:
         """Axial stiffness ``EA`` [N]."""
         if self.ea_n is not None:
             return self.ea_n
-        area = self.area_factor * math.pi * self.diameter_m**2 / 4.0
-        return self.youngs_modulus_pa * area
+        area = self.area_factor * math.pi * self.diameter_m * self.diameter_m / 4.0  # (inf, not
+        return self.youngs_modulus_pa * area  # OverflowError, for a huge diameter: refused)
 
 
 @dataclass(frozen=True)
@@ -296,6 +318,8 @@ class InitialState:
     def __post_init__(self):
         for name in ("alpha_rad", "gamma_rad", "alpha_dtheta", "gamma_dtheta", "length_rate_m_s"):
             object.__setattr__(self, name, _check_finite("initial", name, getattr(self, name)))
+        if abs(self.alpha_rad) > math.pi:
+            raise ConfigurationError(f"initial.alpha_rad must lie in [-pi, pi], got {self.alpha_rad!r}")
         if abs(self.gamma_rad) >= math.pi / 2:
             raise ConfigurationError(
                 f"initial.gamma_rad must lie in (-pi/2, pi/2), got {self.gamma_rad!r}"
@@ -351,6 +375,10 @@ class System:
 
     def replace(self, **changes) -> System:
         """A copy with fields replaced (validated again)."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise ConfigurationError(f"System has no field {', '.join(unknown)}; its fields: "
+                                     f"{', '.join(f.name for f in fields(self))}")
         return replace(self, **changes)
 
     def to_dict(self) -> dict:

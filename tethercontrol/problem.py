@@ -96,6 +96,50 @@ def equilibrium_length_m(
     return float(sc.length_m(ell))
 
 
+#: largest nondimensional stiffness EA / (m Omega^2 L): the elastic vibration is sqrt of it in
+#: orbital rates, and the explicit integrator takes tens of steps per vibration period
+MAX_STIFFNESS = 1e13
+
+
+def _check_scales(system: System, delta, eta) -> None:
+    """Refuse, with the fields to look at, parameters whose numbers the model cannot carry: a
+    tether too stiff to integrate, too soft to hold the subsatellite, a damping time beyond the
+    orbit's, or initial rates whose centrifugal load would break every tether."""
+    sc = system.scaling
+    where = ("tether.youngs_modulus_pa, tether.diameter_m (or tether.ea_n), subsatellite.mass_kg, "
+             "orbit")
+    for j, d in enumerate(delta):
+        if not (math.isfinite(d) and 0 < d <= MAX_STIFFNESS):
+            raise ConfigurationError(
+                f"tether {j + 1}: EA / (m Omega^2 L) = {d:.3g}, outside (0, {MAX_STIFFNESS:.0e}]: "
+                f"its elastic vibration would be {math.sqrt(max(d, 0)):.3g} times faster than the "
+                f"orbit, more than the integrator can follow (check {where})")
+    t = system.tethers
+    eps_b = np.array([x.breaking_strain for x in t])
+    if 3.0 / float(np.sum(delta)) >= float(np.min(eps_b)):
+        raise ConfigurationError(
+            f"the tethers are too soft for this load: holding the subsatellite at rest "
+            f"(3 m Omega^2 L = {sc.force_n(3.0):.3g} N) stretches them by about "
+            f"{3.0 / float(np.sum(delta)):.3g}, past their breaking strain (check tether.length_m, "
+            f"{where})")
+    for j, e in enumerate(eta):
+        if e > 1.0:
+            raise ConfigurationError(
+                f"tether {j + 1}: damping_s = {t[j].damping_s:g} s is longer than 1/Omega = "
+                f"{1 / system.orbit.rate_rad_s:.4g} s; a retardation time beyond the orbit's is not "
+                "a material's (and makes the equations stiff)")
+    ini = system.initial
+    # the radial balance (Eq. 13 at rest): l [(1 + a')^2 cos^2 g + g'^2 + 3 cos^2 a cos^2 g - 1]
+    # = sum lambda_j, at most (1 + a')^2 + g'^2 + 2 with l = 1 (lengths in L_ref)
+    spin = (1 + ini.alpha_dtheta) * (1 + ini.alpha_dtheta) + ini.gamma_dtheta * ini.gamma_dtheta + 2.0
+    if spin > float(np.sum(delta * eps_b)):
+        raise ConfigurationError(
+            f"initial.alpha_dtheta = {ini.alpha_dtheta:g} and initial.gamma_dtheta = "
+            f"{ini.gamma_dtheta:g} (orbital rates) need a tension of about {spin:.3g} m Omega^2 L "
+            f"to hold the subsatellite, more than the tethers' breaking load "
+            f"{float(np.sum(delta * eps_b)):.3g} m Omega^2 L")
+
+
 def build_problem(system: System, check_strain: bool = True) -> Problem:
     """Nondimensional parameters and initial state of ``system``; with ``check_strain`` the
     tethers' breaking strains are the problem's ``strain_limit`` (the initial state must be
@@ -110,6 +154,7 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
     act = dynamics.actuator_table(n)
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
+    _check_scales(system, delta, eta)
 
     ini = system.initial
     if ini.length_m == "equilibrium":

@@ -156,6 +156,11 @@ def simulate(
         raise ConfigurationError(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigurationError(f"seed must be an integer >= 0, got {seed!r}")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer) or max_steps < 1:
+        raise ConfigurationError(f"max_steps must be an integer >= 1, got {max_steps!r}")
+    if progress is not None and not callable(progress):
+        raise ConfigurationError(f"progress must be a callable taking the completed fraction, or "
+                                 f"None, got {type(progress).__name__}")
     if not isinstance(check_strain, bool) or not isinstance(force, bool):
         raise ConfigurationError(f"check_strain and force must be True or False, got "
                                  f"{check_strain!r} and {force!r}")

@@ -88,6 +88,11 @@ def mode_names(system: System) -> list[str]:
 
 
 def _branch(system: System, mode: str) -> tuple:
+    if not isinstance(system, System):
+        raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
+    if not isinstance(mode, str):
+        raise ConfigurationError(f"equilibrium mode must be one of {', '.join(mode_names(system))}, "
+                                 f"got {mode!r}")
     n = system.n_tethers
     if mode == "taut":
         return (True,) * n
@@ -196,6 +201,8 @@ def _names(taut) -> str:
 
 def equilibria(system: System, which: str = "all") -> list[Equilibrium]:
     """``which = "all"``: the taut and every one-slack equilibrium; otherwise the one named."""
+    if not isinstance(system, System):
+        raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
     if which == "all":
         return [equilibrium(system, m) for m in mode_names(system)]
     return [equilibrium(system, which)]

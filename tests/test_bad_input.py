@@ -17,6 +17,7 @@ import pytest
 import tethercontrol as tc
 from tethercontrol.cli import main
 from tethercontrol.errors import ConfigurationError
+from tethercontrol.montecarlo import run_montecarlo
 
 S = ["simulate", "paper-1km-two", "--orbits", "0.01"]
 SHIPPED = Path(__file__).resolve().parents[1] / "controllers"
@@ -220,6 +221,11 @@ API_CASES = [
      "sample_period_s"),
     (lambda: tc.design_lqr(_system(), Q=np.eye(8), R=np.eye(2), inputs="foo"), "inputs"),
     (lambda: tc.design_lqr(_system(), Q="eye", R=np.eye(2)), "Q"),
+    (lambda: run_montecarlo("paper-1km-two", runs="5"), "runs must be an integer"),
+    (lambda: run_montecarlo("paper-1km-two", runs=4, orbits=-1.0), "orbits"),
+    (lambda: run_montecarlo("paper-1km-two", runs=4, workers=0), "workers"),
+    (lambda: run_montecarlo("paper-1km-two", runs=4, orbits=0.01, scheduler=5), "scheduler"),
+    (lambda: run_montecarlo("paper-1km-two", runs=4, estimator=None), "needs an estimator"),
 ]
 
 
@@ -235,3 +241,50 @@ def test_api_refuses_with_a_configuration_error(call, fragment):
 def test_the_table_is_large():
     # issue 12 asks for at least 60 bad inputs across the CLI and the API
     assert len(CLI_CASES) + len(FILE_CASES) + len(API_CASES) >= 60
+
+
+def _garbage_server():
+    """A loopback server that answers every connection with bytes that are not Dask's."""
+    import socket
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            conn.sendall(b"HTTP/1.0 200 OK\r\n\r\nnot a scheduler\n" * 64)
+            conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv
+
+
+def test_a_dask_scheduler_that_is_wrong_or_silent_gives_one_line(monkeypatch):
+    import socket
+    import time
+
+    from tethercontrol import montecarlo
+
+    monkeypatch.setattr(montecarlo, "DASK_TIMEOUT_S", 2)
+    srv = _garbage_server()
+    closed = socket.socket()
+    closed.bind(("127.0.0.1", 0))  # bound, never listening: connections are refused
+    try:
+        for address, fragment in [(f"tcp://127.0.0.1:{srv.getsockname()[1]}", "does not speak Dask"),
+                                  (f"tcp://127.0.0.1:{closed.getsockname()[1]}", "no Dask scheduler "
+                                                                                   "answered"),
+                                  ("nonsense://x", "does not speak Dask")]:
+            t0 = time.perf_counter()
+            with pytest.raises(ConfigurationError, match=fragment) as info:
+                run_montecarlo("paper-1km-two", runs=2, orbits=0.01, scheduler=address)
+            assert len(str(info.value).splitlines()) == 1
+            assert time.perf_counter() - t0 < 30  # the issue's bound: one line within 30 s
+    finally:
+        srv.close()
+        closed.close()

@@ -13,7 +13,7 @@ from tethercontrol import ConfigurationError
 from tethercontrol.cli import main
 from tethercontrol.designfiles import load_estimator
 from tethercontrol.estimators import Estimator, cartesian_jacobian, spherical_jacobian
-from tethercontrol.montecarlo import run_montecarlo
+from tethercontrol.montecarlo import run_montecarlo, run_one
 from tethercontrol.problem import build_problem
 from tethercontrol.sensors import TensionSensors
 
@@ -277,3 +277,32 @@ def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
         tc.load_case(str(bad))
     assert main(["simulate", str(bad), "--orbits", "0.01", "--out", str(tmp_path / "o")]) == 2
     assert "byte 0xe9" in capsys.readouterr().err
+
+
+def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
+    # Open loop at 1 km with the EKF from its shipped prior, seed 0: every one of 4 runs loses its
+    # estimate between 0.25 and 0.74 orbits (it leaves the region the model integrates); in 0.4
+    # orbits run 1 does (at theta = 1.574), the others do not. `tethercontrol montecarlo
+    # paper-1km-two` used to stop there. It is a result of the Monte Carlo: the run counts as
+    # diverged and is listed, the averages are over the others, the filter is not called
+    # consistent; where every run fails, that is the error.
+    from tethercontrol.errors import EstimateDiverged, SimulationError
+
+    summary, runs = run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=0.4, seed=0,
+                                   workers=1)
+    failed = summary["failed_runs"]
+    assert [f["index"] for f in failed] == [1]
+    assert "estimate's propagation failed" in failed[0]["reason"]
+    assert summary["runs"] == 4 and summary["averaged_runs"] == 3
+    assert summary["diverged_runs"] >= 1
+    assert not summary["nees"]["consistent"] and not summary["nis"]["consistent"]
+    with pytest.raises(SimulationError, match="every one of the 4 runs failed"):
+        run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=1.0, seed=0, workers=1)
+    # the same run again fails at the same angle (a run is a pure function of its arguments),
+    # and the error crosses from a worker process intact
+    again = run_one("paper-1km-two", (), None, "ekf", 0.4, 0, 1, 4)
+    assert again["failed_theta"] == failed[0]["theta"]
+    import pickle
+
+    back = pickle.loads(pickle.dumps(EstimateDiverged(1.25)))
+    assert isinstance(back, EstimateDiverged) and back.theta == 1.25 and "1.25" in str(back)

@@ -107,3 +107,66 @@ def test_the_ukf_propagates_its_sigma_points_the_mean_first():
     est.predict_from(pts, pts, 1e-12)
     np.testing.assert_allclose(est.kf.x, x, atol=1e-12)
     np.testing.assert_allclose(est.kf.P, P, atol=1e-12 * math.sqrt(np.max(np.diag(P))))
+
+
+def _ukf(update, **state):
+    """An unscented estimator on paper-1km-two with ``gating.update = update``, its mean at the
+    rest state moved by ``state`` (index: offset)."""
+    from tethercontrol.sensors import TensionSensors
+    from tethercontrol.unscented import UnscentedEstimator
+
+    data = _data("ukf")
+    data["gating"]["update"] = update
+    design = estimator_from_dict(data, "test")
+    prob = build_problem(tc.case("paper-1km-two"))
+    est = UnscentedEstimator(design, prob, False, TensionSensors(design, prob.scaling, 2,
+                             np.random.default_rng(0)), prob.y0[:6], estimate0=None)
+    for k, dx in state.items():
+        est.kf.x[int(k[1:])] += dx
+    return est, prob
+
+
+def test_censored_ukf_reads_zero_from_slack_tethers_as_no_information():
+    # the mean at rest in pitch but 5 cm short of the distance at which the tethers are taut
+    # (the static stretch at 1 km is 8 mm), with a 1-sigma of 1 mm and 1e-4 rad: every sigma
+    # point holds both tethers slack, and readings of noise around zero leave the estimate
+    # exactly where it was
+    est, prob = _ukf("censored", x2=-0.05 / prob_length())
+    est.kf.x[[0, 3]] = 0.0
+    est.kf.P = np.diag(np.array([1e-4, 1e-4, 1e-6, 1e-3, 1e-3, 1e-5]) ** 2)
+    x0, P0 = est.kf.x.copy(), est.kf.P.copy()
+    s = np.array([est._stretch(p, 0.0, prob.y0[6:], prob.act)[0]
+                  for p in est.kf.points_fn.sigma_points(x0, P0)])
+    assert np.all(s < -10 * 0.01 / prob.scaling.force_ref_n)  # all slack, by far
+    f = prob.scaling.force_ref_n  # readings go to the filter nondimensional
+    nis, used = est.update(np.array([-0.03, 0.02]) / f, 0.0, prob.y0[6:], prob.act)
+    np.testing.assert_allclose(est.kf.x, x0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(est.kf.P, P0, rtol=1e-9, atol=1e-12 * P0.max())
+    assert nis == pytest.approx((0.03**2 + 0.02**2) / 0.01**2, rel=1e-6)  # the readings vs noise
+
+
+def test_censored_ukf_is_filterpys_update_where_the_tethers_are_clearly_taut():
+    # at rest both tethers carry 0.31 N, 30 sigma of the readings: the censored posterior of each
+    # tension is Gaussian and the update is the Kalman update on the sigma points' regression,
+    # which filterpy's (both readings at once, through hx) gives too, up to the points being
+    # drawn afresh between the two readings
+    a, prob = _ukf("censored")
+    b, _ = _ukf("unscented")
+    # a prior narrow enough for the tensions to be linear across the sigma points
+    for est in (a, b):
+        est.kf.x[[0, 3]] = 0.0
+        est.kf.P = np.diag(np.array([1e-5, 1e-5, 1e-7, 1e-4, 1e-4, 1e-6]) ** 2)
+    z = np.array([0.32, 0.30]) / prob.scaling.force_ref_n  # N, nondimensional
+    a.update(z, 0.0, prob.y0[6:], prob.act)
+    b.update(z, 0.0, prob.y0[6:], prob.act)
+    sd = np.sqrt(np.diag(b.kf.P))
+    assert np.max(np.abs(a.kf.x - b.kf.x) / sd) < 1e-2
+    np.testing.assert_allclose(np.diag(a.kf.P), np.diag(b.kf.P), rtol=2e-2)
+    data = _data("ukf")
+    data["gating"]["update"] = "linearized"
+    with pytest.raises(ConfigurationError, match="gating.update must be one of unscented, censored"):
+        estimator_from_dict(data, "bad")
+
+
+def prob_length():
+    return build_problem(tc.case("paper-1km-two")).scaling.length_ref_m

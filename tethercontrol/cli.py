@@ -267,6 +267,10 @@ def _cmd_montecarlo(args) -> int:
           f"{100 * ni['fraction_of_times_inside']:.0f} % of times)")
     print(f"  RMS pitch error {summary['rms_alpha_error_rad']:.3g} rad, pitch rate "
           f"{summary['rms_alpha_dtheta_error']:.3g}; diverged runs {summary['diverged_runs']}")
+    if summary["failed_runs"]:
+        print(f"  {len(summary['failed_runs'])} of them stopped where the estimate could no longer "
+              f"be propagated (run " + ", ".join(str(f["index"]) for f in summary["failed_runs"])
+              + f"); the averages are over the other {summary['averaged_runs']}")
     print(f"  wrote {out}/montecarlo.json, montecarlo.png")
     return 0
 

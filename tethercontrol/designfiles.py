@@ -291,7 +291,10 @@ UPDATES = ("linearized", "iterated", "censored")
 _OPTIONAL = {"gating": {"update": "linearized", "iterations": 1},
              "initial": {"roll": "estimated", "gamma_error_rad": 0.0, "gamma_dtheta_error": 0.0}}
 #: gating keys of the EKF alone, and what the ukf's design holds for them internally (unused)
-_EKF_ONLY_GATING = {"gate_probability": 0.9999, "update": "linearized", "iterations": 1}
+_EKF_ONLY_GATING = {"gate_probability": 0.9999, "iterations": 1}
+#: the ukf's updates: filterpy's (the readings through hx at the sigma points), or the censored
+#: (Tobit) one on the sigma points' unclipped tensions; files without the key keep filterpy's
+UKF_UPDATES = ("unscented", "censored")
 #: how roll enters the filter: taken as known from its start, estimated from its prior, or
 #: "auto": estimated when some attachment point is out of the orbital plane (roll observable).
 #: Files without the key keep what they did before it existed: "estimated" from their priors
@@ -361,9 +364,9 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
         unused = [k for k in data["gating"] if k in _EKF_ONLY_GATING]
         if unused:
             raise ConfigurationError(f"gating.{', gating.'.join(unused)} is for the ekf only (the "
-                                     "ukf gates no reading and has one update); the ukf allows "
-                                     "gating.divergence_window")
-        data = {**data, "gating": {**_EKF_ONLY_GATING, **data["gating"]}}
+                                     "ukf gates no reading); the ukf allows "
+                                     "gating.divergence_window and gating.update")
+        data = {**data, "gating": {**_EKF_ONLY_GATING, "update": "unscented", **data["gating"]}}
     clean = {}
     for sec, keys in _SECTIONS.items():
         table = data.get(sec)
@@ -390,7 +393,7 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
             elif key == "divergence_window":
                 vals[key] = _integer(sec, key, value, 2, None, "an integer >= 2")
             elif key == "update":
-                vals[key] = _choice(sec, key, value, UPDATES)
+                vals[key] = _choice(sec, key, value, UKF_UPDATES if kind == "ukf" else UPDATES)
             elif key == "iterations":
                 vals[key] = _integer(sec, key, value, 1, 50, "an integer in [1, 50]")
             elif key == "roll":

@@ -18,6 +18,20 @@ class SimulationError(RuntimeError):
     """A numerical integration failed; the message gives the reason and where it happened."""
 
 
+class EstimateDiverged(SimulationError):
+    """The estimator's own propagation failed (its estimate left the region where the model can
+    be integrated): the filter has diverged, while the true system may be fine. ``theta`` is
+    where."""
+
+    def __init__(self, theta):
+        self.theta = theta
+        super().__init__(f"the estimate's propagation failed at theta={theta:.6g} rad (the "
+                         "estimate has diverged)")
+
+    def __reduce__(self):  # crosses from a worker process by pickle
+        return (EstimateDiverged, (self.theta,))
+
+
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped a run at a safe point; ``theta`` is the orbit angle reached (or None), and
     ``detail`` says how far other work got (``"after 3 of 50 runs"``)."""

@@ -29,7 +29,7 @@ from scipy.stats import chi2
 from . import interrupts, kinematics
 from .casefile import load_case
 from .designfiles import load_estimator
-from .errors import ConfigurationError, Interrupted
+from .errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError
 from .estimators import prior_sigmas
 from .parameters import InitialState
 from .problem import build_problem, physical_memory_bytes
@@ -77,8 +77,11 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
     est_design = load_estimator(estimator)
     truth, estimate0 = _draw_initial(system, est_design, rng)
     noise_seed = int(ss.generate_state(1)[0])
-    r = simulate(truth, orbits=orbits, controller=controller, estimator=est_design,
-                 seed=noise_seed, estimate0=estimate0, points_per_orbit=200)
+    try:
+        r = simulate(truth, orbits=orbits, controller=controller, estimator=est_design,
+                     seed=noise_seed, estimate0=estimate0, points_per_orbit=200)
+    except EstimateDiverged as exc:  # a result of the Monte Carlo, not a failure of it
+        return {"index": index, "failed": str(exc), "failed_theta": exc.theta}
     tr = r.estimator_trace
     last = r.theta >= r.theta[-1] - min(2 * math.pi, r.theta[-1])
     return {
@@ -284,6 +287,15 @@ def _probe_scheduler(address: str) -> None:
 
 
 def summarize(results, case, controller, estimator, orbits, seed, executor):
+    """The consistency summary. Runs whose estimate could no longer be propagated (``failed``)
+    count as diverged and are listed; the averages are over the others, and a filter with a failed
+    run is not called consistent."""
+    failed = [{"index": r["index"], "theta": r["failed_theta"], "reason": r["failed"]}
+              for r in results if "failed" in r]
+    results = [r for r in results if "failed" not in r]
+    if not results:
+        raise SimulationError(f"every one of the {len(failed)} runs failed; the first: "
+                              f"{failed[0]['reason']}")
     n_runs = len(results)
     k = min(len(r["nees"]) for r in results)
     nees = np.array([r["nees"][:k] for r in results])
@@ -304,12 +316,13 @@ def summarize(results, case, controller, estimator, orbits, seed, executor):
         # per-time 95 % bounds: about 95 % of the times should lie inside
         return {"dimension": dim, "average": mean, "bounds_95": [float(lo), float(hi)],
                 "fraction_of_times_inside": inside,
-                "consistent": bool(lo <= mean <= hi and inside >= 0.9)}
+                "consistent": bool(lo <= mean <= hi and inside >= 0.9 and not failed)}
 
     last = theta >= theta[-1] - 2 * math.pi
     return {
         "case": case, "controller": controller, "estimator": estimator, "orbits": orbits,
-        "seed": seed, "runs": n_runs, "executor": executor, "samples_per_run": int(k),
+        "seed": seed, "runs": n_runs + len(failed), "averaged_runs": n_runs,
+        "failed_runs": failed, "executor": executor, "samples_per_run": int(k),
         "nees": block(anees, nees_lo, nees_hi, n),
         "nees_pitch": block(aneesp, p_lo, p_hi, 2),
         "nis": block(anis, nis_lo, nis_hi, m),
@@ -317,7 +330,7 @@ def summarize(results, case, controller, estimator, orbits, seed, executor):
         "rms_alpha_dtheta_error": float(np.sqrt(np.mean(ade**2))),
         "rms_alpha_error_last_orbit_rad": float(np.sqrt(np.mean(ae[:, last] ** 2))),
         "final_swing_rad": [r["final_swing_rad"] for r in results],
-        "diverged_runs": int(sum(r["diverged"] for r in results)),
+        "diverged_runs": int(sum(r["diverged"] for r in results)) + len(failed),
         "gated_readings": int(sum(r["gated"] for r in results)),
         "time_theta": list(map(float, results[0]["theta"][:k])),
         "average_nees": anees.tolist(),

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import dynamics, integrator, interrupts, kinematics, loopcore
 from .coordinates import spherical_state
-from .errors import ConfigurationError, SimulationError
+from .errors import ConfigurationError, EstimateDiverged, SimulationError
 from .feedback import measure
 from .interrupts import Pacer
 from .results import check_strain
@@ -266,8 +266,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                                                rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
                                                prob.kreel, act, with_var)
                     if r_q.status != integrator.STATUS_OK:
-                        raise SimulationError(f"the estimate's propagation failed at theta={a:.6g} "
-                                              "rad (the estimate may have diverged)")
+                        raise EstimateDiverged(a)
                     pts[q_], h_pts[q_] = r_q.y, r_q.h_abs
                     if q_ == 0:
                         r2 = r_q

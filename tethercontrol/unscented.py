@@ -20,7 +20,7 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
 from .errors import ConfigurationError, SimulationError
-from .estimators import Estimator
+from .estimators import Estimator, censored_moments
 
 
 class UnscentedEstimator(Estimator):
@@ -74,9 +74,52 @@ class UnscentedEstimator(Estimator):
     def _fx(self, x, dt):
         return next(self._propagated)
 
+    def update_censored(self, z, theta, l0, act):
+        """The Tobit update on the sigma points: each tension reading in turn, on points drawn
+        afresh from the current ``x, P``.
+
+        Each point's unclipped tension ``s_j`` (negative when slack) gives its unscented mean
+        ``mu``, variance ``var`` and cross-covariance ``P_xs`` with the state. The reading
+        ``z_j = max(0, s_j) + v`` then moves ``s_j`` to its exact censored posterior
+        (:func:`~tethercontrol.estimators.censored_moments`, as in the EKF's censored update)
+        and the state follows along its regression on ``s_j``: ``x += K (E[s|z] - mu)``,
+        ``P -= K K^T (var - Var[s|z])``, ``K = P_xs / var``. A reading at zero from a tether that
+        the points all hold slack thus says nothing (the posterior is the prior), where filterpy's
+        update, regressing the clipped tension, takes a noise reading of -0.05 N for information
+        and shrinks ``P`` (the overconfidence at 1 km when both tethers go slack). Returns the
+        sum of the readings' squared standardized innovations under the censored predictive."""
+        ukf = self.kf
+        r = np.diag(ukf.R)[: self.n]
+        nis = 0.0
+        for j in range(self.n):
+            try:
+                sig = ukf.points_fn.sigma_points(ukf.x, ukf.P)
+            except np.linalg.LinAlgError:
+                raise self._broken() from None
+            s = np.array([self._stretch(p, theta, l0, act)[0][j] for p in sig])
+            mu = float(ukf.Wm @ s)
+            ds = s - mu
+            var = float(ukf.Wc @ (ds * ds))
+            if var <= 0.0:
+                continue
+            mean, post_var, ez, vz = censored_moments(mu, var, z[j], r[j])
+            nis += (z[j] - ez) ** 2 / vz
+            K = (ukf.Wc * ds) @ (sig - ukf.x) / var
+            ukf.x = ukf.x + K * (mean - mu)
+            ukf.P = ukf.P - np.outer(K, K) * (var - post_var)
+            ukf.P = 0.5 * (ukf.P + ukf.P.T)
+        ukf.x_post, ukf.P_post = ukf.x.copy(), ukf.P.copy()
+        self._fresh = True
+        return float(nis)
+
     def update(self, z, theta, l0, act):
-        """filterpy's ``update`` (the readings through ``hx`` at every sigma point); returns the
-        NIS of the innovation under filterpy's ``S``, and True (no reading is gated)."""
+        """filterpy's ``update`` (the readings through ``hx`` at every sigma point), or with
+        ``gating.update = "censored"`` the Tobit update (:meth:`update_censored`); returns the
+        NIS and True (no reading is gated)."""
+        if self.censored:
+            nis = self.update_censored(z, theta, l0, act)
+            self._watch(nis, theta)
+            return nis, True
         ukf = self.kf
         try:
             if self._fresh:

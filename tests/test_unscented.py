@@ -170,3 +170,21 @@ def test_censored_ukf_is_filterpys_update_where_the_tethers_are_clearly_taut():
 
 def prob_length():
     return build_problem(tc.case("paper-1km-two")).scaling.length_ref_m
+
+
+def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
+    # Issue 9's 1 km Monte Carlo, short: 4 runs of 1 orbit, seed 0 (the default; not chosen), the
+    # truth drawn from the shipped prior (0.02 rad, 0.05) and lqr-reel-rate acting on the
+    # estimate. The NIS is consistent (Bar-Shalom et al. 2001, Sec. 5.4: its average inside the
+    # chi-square bounds of 4 x 2 degrees of freedom at >= 90 % of times), no run diverges, and
+    # the pitch error in the second half-orbit is microradians. The NEES is not tested: it is
+    # above its bounds in the first quarter orbit (README, "Estimation").
+    from tethercontrol.montecarlo import run_montecarlo
+
+    s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=1.0, seed=0,
+                          workers=2)
+    assert s["nis"]["consistent"], s["nis"]
+    assert s["diverged_runs"] == 0 and not s["failed_runs"]
+    theta = np.array(s["time_theta"])
+    late = theta > np.pi
+    assert np.sqrt(np.mean(np.array(s["rms_alpha_error_by_time"])[late] ** 2)) < 2e-4

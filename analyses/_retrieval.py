@@ -25,13 +25,15 @@ STARTS = ("preset", "matched")
 KINDS = ("single", "two")
 
 
-def run_starts(length: str, orbits: float, points_per_orbit: int) -> dict:
+def run_starts(length: str, orbits: float, points_per_orbit: int, check_strain: bool = True) -> dict:
     """``{(start, kind): result}`` for the single- and two-tether retrieval presets from
-    ``length`` ("1km" or "100km"), each as specified ("preset") and with a matched start."""
+    ``length`` ("1km" or "100km"), each as specified ("preset") and with a matched start.
+    ``check_strain=False`` runs past the tethers' breaking strain (the paper's model has none)."""
     runs = {}
     for start in STARTS:
         for kind in KINDS:
             name = f"paper-retrieval-{length}-{kind}"
             system = load_case(name, matched_start_overrides(name)) if start == "matched" else case(name)
-            runs[start, kind] = simulate(system, orbits=orbits, points_per_orbit=points_per_orbit)
+            runs[start, kind] = simulate(system, orbits=orbits, points_per_orbit=points_per_orbit,
+                                         check_strain=check_strain)
     return runs

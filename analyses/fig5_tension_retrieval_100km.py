@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 from tethercontrol.plotting import plot_tension
 
 from ._common import cli, fmt, plot_both_tethers
-from ._retrieval import STARTS, run_starts
+from ._retrieval import KINDS, STARTS, run_starts
 
 STEM = "fig5_tension_retrieval_100km"
 #: "initial behaviour": the first tenth of an orbit
@@ -25,7 +25,8 @@ EARLY_ORBITS = 0.1
 def run(orbits: float = 1.5, points_per_orbit: int = 2000):
     """Simulate both retrieval cases from 100 km, as specified and with a matched start."""
     m = {"orbits": orbits}
-    runs = run_starts("100km", orbits, points_per_orbit)
+    # the paper's model has no breaking strain; the preset start's jerk goes past steel's (note)
+    runs = run_starts("100km", orbits, points_per_orbit, check_strain=False)
     for tag in STARTS:
         single, two = runs[tag, "single"], runs[tag, "two"]
         early = single.theta <= 2 * math.pi * EARLY_ORBITS
@@ -46,6 +47,10 @@ def run(orbits: float = 1.5, points_per_orbit: int = 2000):
             else:
                 m[f"{tag}_{kind}_first_slack_length_m"] = float("nan")
         m["final_unstretched_length_m"] = float(two.unstretched_length_m[-1, 0])
+        for kind, r in (("single", single), ("two", two)):
+            s = r.summary()
+            m[f"{tag}_{kind}_max_strain"] = float(max(s["max_strain"]))
+            m[f"{tag}_{kind}_max_strain_over_breaking"] = s["max_strain_over_breaking"]
 
     fig = Figure(figsize=(14, 8), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
@@ -74,6 +79,16 @@ def note(m) -> str:
             f"| {fmt(m[f'{tag}_two_first_slack_length_m'], 4)} m |"
         )
     table = "\n".join(rows)
+    strain_rows = "\n".join(
+        f"| {tag} | {fmt(m[f'{tag}_single_max_strain'], 3)} | {fmt(m[f'{tag}_two_max_strain'], 3)} "
+        f"| {fmt(100 * m[f'{tag}_single_max_strain_over_breaking'], 3)} % / "
+        f"{fmt(100 * m[f'{tag}_two_max_strain_over_breaking'], 3)} % |" for tag in STARTS)
+    over = [f"{tag} {kind}" for tag in STARTS for kind in KINDS
+            if m[f"{tag}_{kind}_max_strain_over_breaking"] >= 1.0]
+    strain_reading = (f"Past the breaking strain: {', '.join(over)}. The preset start's jerk (the "
+                      "reel's 24 m/s taken up by the tether) would break a real steel tether; the "
+                      "matched start stays well inside."
+                      if over else "Every run stays below the breaking strain.")
     e1, e2 = m["matched_early_two_per_tether_n"]
     ratio = m["matched_early_single_n"] / ((e1 + e2) / 2)
     twice = "carries twice" if abs(ratio - 2) < 0.05 else f"carries {fmt(ratio, 3)} times"
@@ -111,6 +126,16 @@ static stretch is only about 80 m, so the tension spikes to several times its st
 subsatellite bounces between slack and taut for the rest of the run (panels a and b). The paper's
 smooth curves correspond to the matched start (panels c and d), which is the one to read against
 its Fig. 5.
+
+Strain against a steel tether's breaking strain (1 %, the package's default: an ultimate strength
+of about 2 GPa over E = 200 GPa). These runs go on past it (`check_strain=False`), as the paper's
+model has no breaking strain; a default run stops where a tether reaches it.
+
+| start | largest strain, single tether | two tethers | of the breaking strain (single / two) |
+|---|---|---|---|
+{strain_rows}
+
+{strain_reading}
 """
 
 

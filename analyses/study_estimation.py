@@ -78,6 +78,10 @@ def note(m) -> str:
                     f"{fmt(math.degrees(t['last_swing_rad']), 3)} | {fmt(t['reduction'], 3)} | {est} | "
                     f"{fmt(t['ms_per_sample'], 3)} |")
     table = "\n".join(rows)
+    t = m["table"]
+    cost = [t[k.replace("/ekf", "/ukf")]["ms_per_sample"] / t[k]["ms_per_sample"]
+            for k in t if k.endswith("lqr-reel-rate/ekf") and k.replace("/ekf", "/ukf") in t]
+    nees = [t[k]["mean_nees"] for k in t if "lqr-reel-rate/" in k and "mean_nees" in t[k]]
     return f"""# Study: truth-fed against estimate-fed closed loops
 
 `python -m analyses.study_estimation` ({m['orbits']:g} orbits, sensor seed {m['seed']}). Figure:
@@ -99,8 +103,10 @@ inputs does not depend on them (the separation principle; the same sensor seed g
 noise), so both see the same error history. With encoders the filter is conservative (mean NEES
 about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
 better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
-NEES is close to its expected value at both lengths in these runs, for the EKF and the UKF; the
-UKF costs about twice as much per sample (13 sigma points propagated, against one mean with its
+mean NEES is {fmt(min(nees), 2)} to {fmt(max(nees), 2)} at both lengths in these runs, for the EKF
+and the UKF: below its 6 degrees of freedom, as roll, taken as known, adds little to it. The UKF
+costs {fmt(min(cost), 2)} to {fmt(max(cost), 2)} times the EKF per sample (13 sigma points
+propagated, and its censored update draws them afresh for each reading, against one mean with its
 variational equations; the last column). The Monte Carlo in the README gives the distributions, where the two
 differ: from random initial states at 1 km.
 """

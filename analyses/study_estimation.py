@@ -103,13 +103,21 @@ inputs does not depend on them (the separation principle; the same sensor seed g
 noise), so both see the same error history. With encoders the filter is conservative (mean NEES
 about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
 better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
-mean NEES is {fmt(min(nees), 2)} to {fmt(max(nees), 2)} at both lengths in these runs, for the EKF
-and the UKF: below its 6 degrees of freedom, as roll, taken as known, adds little to it. The UKF
-costs {fmt(min(cost), 2)} to {fmt(max(cost), 2)} times the EKF per sample (13 sigma points
-propagated, and its censored update draws them afresh for each reading, against one mean with its
-variational equations; the last column). The Monte Carlo in the README gives the distributions, where the two
+{_reel_rate_reading(nees, cost)} The Monte Carlo in the README gives the distributions, where the two
 differ: from random initial states at 1 km.
 """
+
+
+def _reel_rate_reading(nees, cost) -> str:
+    if not nees:
+        return "lqr-reel-rate was not run."
+    text = (f"mean NEES is {fmt(min(nees), 2)} to {fmt(max(nees), 2)} in these runs: below its 6 "
+            "degrees of freedom, as roll, taken as known, adds little to it.")
+    if cost:
+        text += (f" The UKF costs {fmt(min(cost), 2)} to {fmt(max(cost), 2)} times the EKF per "
+                 "sample (13 sigma points propagated, and its censored update draws them afresh for "
+                 "each reading, against one mean with its variational equations; the last column).")
+    return text
 
 
 main = cli(run, note, STEM, "Truth-fed against estimate-fed closed loops.", 3.0)

@@ -51,6 +51,11 @@ def run(orbits: float = 1.5, points_per_orbit: int = 2000):
             s = r.summary()
             m[f"{tag}_{kind}_max_strain"] = float(max(s["max_strain"]))
             m[f"{tag}_{kind}_max_strain_over_breaking"] = s["max_strain_over_breaking"]
+            i = int(np.argmax(r.strain.max(axis=1)))
+            m[f"{tag}_{kind}_max_strain_orbits"] = float(r.theta[i] / (2 * math.pi))
+            m[f"{tag}_{kind}_max_strain_l0_m"] = float(r.unstretched_length_m[i].max())
+            early = r.theta <= 2 * math.pi * EARLY_ORBITS
+            m[f"{tag}_{kind}_early_max_strain"] = float(r.strain[early].max())
 
     fig = Figure(figsize=(14, 8), layout="constrained")
     axes = fig.subplots(2, 2, sharex=True)
@@ -83,12 +88,16 @@ def note(m) -> str:
         f"| {tag} | {fmt(m[f'{tag}_single_max_strain'], 3)} | {fmt(m[f'{tag}_two_max_strain'], 3)} "
         f"| {fmt(100 * m[f'{tag}_single_max_strain_over_breaking'], 3)} % / "
         f"{fmt(100 * m[f'{tag}_two_max_strain_over_breaking'], 3)} % |" for tag in STARTS)
-    over = [f"{tag} {kind}" for tag in STARTS for kind in KINDS
+    over = [(tag, kind) for tag in STARTS for kind in KINDS
             if m[f"{tag}_{kind}_max_strain_over_breaking"] >= 1.0]
-    strain_reading = (f"Past the breaking strain: {', '.join(over)}. The preset start's jerk (the "
-                      "reel's 24 m/s taken up by the tether) would break a real steel tether; the "
-                      "matched start stays well inside."
-                      if over else "Every run stays below the breaking strain.")
+    strain_reading = ("Past the breaking strain: " + "; ".join(
+        f"{tag} start, {kind} tether, strain {fmt(m[f'{tag}_{kind}_max_strain'], 3)} at "
+        f"{fmt(m[f'{tag}_{kind}_max_strain_orbits'], 3)} orbits (unstretched length "
+        f"{fmt(m[f'{tag}_{kind}_max_strain_l0_m'] / 1e3, 3)} km; in the first {EARLY_ORBITS:g} "
+        f"orbit, the start's jerk, {fmt(m[f'{tag}_{kind}_early_max_strain'], 3)})"
+        for tag, kind in over) + ". It is a snap: the tumbling subsatellite pulls the slack "
+        "tether taut. A real steel tether would break there; the paper's figure runs on."
+        if over else "Every run stays below the breaking strain.")
     e1, e2 = m["matched_early_two_per_tether_n"]
     ratio = m["matched_early_single_n"] / ((e1 + e2) / 2)
     twice = "carries twice" if abs(ratio - 2) < 0.05 else f"carries {fmt(ratio, 3)} times"

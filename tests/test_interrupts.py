@@ -60,9 +60,10 @@ def previous_run(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("delay_s", [0.05, 1.0, 2.5, 5.0])
+@pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5, 5.0])
 def test_ctrl_c_during_a_run_exits_130_and_leaves_the_old_folder(previous_run, tmp_path, delay_s):
-    # the moments: starting up, importing numpy/scipy/numba, loading the compiled core, running
+    # the moments: importing numpy/scipy/numba, loading the compiled core, running (before
+    # about 30 ms the command line itself is still loading: Python's own KeyboardInterrupt)
     out = tmp_path / "run"
     out.mkdir()
     for name, data in _snapshot(previous_run).items():
@@ -180,3 +181,25 @@ def test_interrupted_survives_pickling_from_a_worker():
     for exc in (Interrupted(12.5), Interrupted(detail="after 3 of 8 runs"), Interrupted()):
         back = pickle.loads(pickle.dumps(exc))
         assert type(back) is Interrupted and str(back) == str(exc) and back.theta == exc.theta
+
+
+def test_a_run_in_another_thread_leaves_the_main_threads_ctrl_c_alone():
+    # Python delivers SIGINT to the main thread: a run in a worker thread neither takes its
+    # flag nor switches off the main thread's deferral
+    import threading
+
+    done = {}
+
+    def work():
+        done["r"] = tc.simulate(tc.case("paper-1km-two"), orbits=300, points_per_orbit=1)
+
+    t = threading.Thread(target=work)
+    t.start()
+    try:
+        time.sleep(0.3)
+        with pytest.raises(Interrupted), interrupts.deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            interrupts.check(1.0)
+    finally:
+        t.join()
+    assert done["r"].success and done["r"].theta[-1] == pytest.approx(2 * np.pi * 300)

@@ -177,7 +177,8 @@ def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
     # truth drawn from the shipped prior (0.02 rad, 0.05) and lqr-reel-rate acting on the
     # estimate. The NIS is consistent (Bar-Shalom et al. 2001, Sec. 5.4: its average inside the
     # chi-square bounds of 4 x 2 degrees of freedom at >= 90 % of times), no run diverges, and
-    # the pitch error in the second half-orbit is microradians. The NEES is not tested: it is
+    # the RMS pitch error in the second half-orbit is within issue 9's 2e-4 rad (it is about
+    # 2e-5 rad: Monte Carlo in the README). The NEES is not tested: it is
     # above its bounds in the first quarter orbit (README, "Estimation").
     from tethercontrol.montecarlo import run_montecarlo
 

@@ -23,13 +23,15 @@ class EstimateDiverged(SimulationError):
     be integrated): the filter has diverged, while the true system may be fine. ``theta`` is
     where."""
 
-    def __init__(self, theta):
+    def __init__(self, theta=None, detail=None):
         self.theta = theta
-        super().__init__(f"the estimate's propagation failed at theta={theta:.6g} rad (the "
-                         "estimate has diverged)")
+        self.detail = detail
+        where = "" if theta is None else f" at theta={theta:.6g} rad"
+        super().__init__(detail or f"the estimate's propagation failed{where} (the estimate has "
+                         "diverged)")
 
     def __reduce__(self):  # crosses from a worker process by pickle
-        return (EstimateDiverged, (self.theta,))
+        return (EstimateDiverged, (self.theta, self.detail))
 
 
 class Interrupted(KeyboardInterrupt):

@@ -33,9 +33,13 @@ def deferred():
     """Within this block SIGINT sets a flag that :func:`check` turns into :class:`Interrupted`.
 
     Re-entrant. A Ctrl-C after the last check of a block is raised when the block ends, so that
-    an interrupt is never dropped.
+    an interrupt is never dropped. Only the main thread takes SIGINT (Python delivers it there):
+    in another thread this does nothing, and its runs stop only on a worker's event.
     """
-    install = (_state["depth"] == 0 and threading.current_thread() is threading.main_thread()
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    install = (_state["depth"] == 0
                and signal.getsignal(signal.SIGINT) is signal.default_int_handler)
     if install:
         _state.update(flag=False, theta=None)
@@ -55,9 +59,13 @@ def deferred():
 def check(theta: float | None) -> None:
     """Raise :class:`Interrupted` if Ctrl-C was pressed (or, in a worker, the parent asked the
     runs to stop); ``theta`` is where the run is now."""
-    _state["theta"] = theta
     event = _state["event"]
-    if _state["flag"] or (event is not None and event.is_set()):
+    if event is not None and event.is_set():
+        raise Interrupted(theta)
+    if threading.current_thread() is not threading.main_thread():
+        return  # the flag is the main thread's Ctrl-C: another thread's run does not take it
+    _state["theta"] = theta
+    if _state["flag"]:
         _state["flag"] = False
         raise Interrupted(theta)
 

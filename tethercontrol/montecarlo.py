@@ -239,7 +239,8 @@ def _dask_client(scheduler):
     if not isinstance(scheduler, str):
         raise ConfigurationError(f"scheduler must be an address such as 'tcp://SCHEDULER-HOST:8786' "
                                  f"or a distributed.Client, got {type(scheduler).__name__}")
-    _probe_scheduler(scheduler)
+    if not scheduler.startswith(("tls://", "wss://")):
+        _probe_scheduler(scheduler)  # (tls:// and wss:// need the client's security settings)
     try:
         return Client(scheduler, timeout=f"{DASK_TIMEOUT_S}s", set_as_default=False), True
     except Exception as exc:  # noqa: BLE001 - it answered the probe, then failed: say how, in a line

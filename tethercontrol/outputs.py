@@ -22,7 +22,10 @@ from pathlib import Path
 
 from . import interrupts
 
-#: folders committed by this process (the CLI says whether an interrupted command wrote anything)
+#: the staging folder's name, before the process id
+STAGING_PREFIX = ".tethercontrol-partial-"
+#: folders this process changed (committed, or a file replaced in them): the CLI says whether an
+#: interrupted command wrote anything
 committed: list[Path] = []
 
 
@@ -33,6 +36,8 @@ def atomic_write(path, write) -> None:
     try:
         write(tmp)
         os.replace(tmp, path)
+        if not path.parent.name.startswith(STAGING_PREFIX):  # (staged files are not in place yet)
+            committed.append(path.parent)
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -82,7 +87,7 @@ class OutputFolder:
         self.path = Path(path)
         self.names = set(names) | {summary}
         self.summary = summary
-        self.staging = self.path / f".tethercontrol-partial-{os.getpid()}"
+        self.staging = self.path / f"{STAGING_PREFIX}{os.getpid()}"
 
     def __enter__(self):
         if self.path.exists() and not self.path.is_dir():

@@ -101,10 +101,11 @@ def equilibrium_length_m(
 MAX_STIFFNESS = 1e13
 
 
-def _check_scales(system: System, delta, eta) -> None:
+def _check_scales(system: System, delta, eta, check_strain: bool = True) -> None:
     """Refuse, with the fields to look at, parameters whose numbers the model cannot carry: a
-    tether too stiff to integrate, too soft to hold the subsatellite, a damping time beyond the
-    orbit's, or initial rates whose centrifugal load would break every tether."""
+    tether too stiff to integrate, or a damping time beyond the orbit's; and, unless
+    ``check_strain`` is off, tethers too soft to hold the subsatellite or initial rates whose
+    centrifugal load would break every tether."""
     sc = system.scaling
     where = ("tether.youngs_modulus_pa, tether.diameter_m (or tether.ea_n), subsatellite.mass_kg, "
              "orbit")
@@ -115,6 +116,14 @@ def _check_scales(system: System, delta, eta) -> None:
                 f"its elastic vibration would be {math.sqrt(max(d, 0)):.3g} times faster than the "
                 f"orbit, more than the integrator can follow (check {where})")
     t = system.tethers
+    for j, e in enumerate(eta):
+        if e > 1.0:
+            raise ConfigurationError(
+                f"tether {j + 1}: damping_s = {t[j].damping_s:g} s is longer than 1/Omega = "
+                f"{1 / system.orbit.rate_rad_s:.4g} s; a retardation time beyond the orbit's is not "
+                "a material's (and makes the equations stiff)")
+    if not check_strain:
+        return
     eps_b = np.array([x.breaking_strain for x in t])
     if 3.0 / float(np.sum(delta)) >= float(np.min(eps_b)):
         raise ConfigurationError(
@@ -122,16 +131,13 @@ def _check_scales(system: System, delta, eta) -> None:
             f"(3 m Omega^2 L = {sc.force_n(3.0):.3g} N) stretches them by about "
             f"{3.0 / float(np.sum(delta)):.3g}, past their breaking strain (check tether.length_m, "
             f"{where})")
-    for j, e in enumerate(eta):
-        if e > 1.0:
-            raise ConfigurationError(
-                f"tether {j + 1}: damping_s = {t[j].damping_s:g} s is longer than 1/Omega = "
-                f"{1 / system.orbit.rate_rad_s:.4g} s; a retardation time beyond the orbit's is not "
-                "a material's (and makes the equations stiff)")
     ini = system.initial
-    # the radial balance (Eq. 13 at rest): l [(1 + a')^2 cos^2 g + g'^2 + 3 cos^2 a cos^2 g - 1]
-    # = sum lambda_j, at most (1 + a')^2 + g'^2 + 2 with l = 1 (lengths in L_ref)
-    spin = (1 + ini.alpha_dtheta) * (1 + ini.alpha_dtheta) + ini.gamma_dtheta * ini.gamma_dtheta + 2.0
+    # the radial balance (Eq. 13 with l'' = 0): sum lambda_j = l [(1 + a')^2 cos^2 g + g'^2
+    # + 3 cos^2 a cos^2 g - 1], at the initial angles and rates with l = 1 (lengths in L_ref:
+    # the tethers' own length, up to their stretch)
+    cg2, ca2 = math.cos(ini.gamma_rad) ** 2, math.cos(ini.alpha_rad) ** 2
+    spin = ((1 + ini.alpha_dtheta) * (1 + ini.alpha_dtheta) * cg2
+            + ini.gamma_dtheta * ini.gamma_dtheta + 3.0 * ca2 * cg2 - 1.0)
     if spin > float(np.sum(delta * eps_b)):
         raise ConfigurationError(
             f"initial.alpha_dtheta = {ini.alpha_dtheta:g} and initial.gamma_dtheta = "
@@ -154,7 +160,7 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
     act = dynamics.actuator_table(n)
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
-    _check_scales(system, delta, eta)
+    _check_scales(system, delta, eta, check_strain)
 
     ini = system.initial
     if ini.length_m == "equilibrium":
@@ -173,7 +179,7 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
             raise ConfigurationError(
                 f"initial state puts the subsatellite on the attachment point of tether {j + 1}"
             )
-        if dist / l0[j] - 1.0 >= tethers[j].breaking_strain:
+        if check_strain and dist / l0[j] - 1.0 >= tethers[j].breaking_strain:
             raise ConfigurationError(
                 f"initial.length_m={length_m:g} stretches tether {j + 1} by strain "
                 f"{dist / l0[j] - 1.0:.3g}, beyond its breaking_strain "

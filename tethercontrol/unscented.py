@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
-from .errors import ConfigurationError, SimulationError
+from .errors import ConfigurationError, EstimateDiverged
 from .estimators import Estimator, censored_moments
 
 
@@ -41,7 +41,7 @@ class UnscentedEstimator(Estimator):
         self._fresh = True  # no predict yet: the first update draws its own points
 
     def _broken(self):
-        return SimulationError(
+        return EstimateDiverged(detail=
             f"estimator {self.design.name!r}: its covariance is no longer positive definite (the "
             "filter has diverged, or its sigma points' negative centre weights broke P: raise "
             "sigma_points.alpha towards 1)")

@@ -112,3 +112,37 @@ def test_plain_python_scipy_path_matches():
     alpha = np.unwrap(kinematics.angles(Y[:, :3])[0])
     assert np.max(np.abs(alpha - r.alpha_rad)) < 1e-8
     assert nfev > 1000
+
+
+def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
+    from tethercontrol import integrator
+
+    s = tc.case("paper-1km-two")
+    prob = build_problem(s)
+    T = 2 * math.pi * 0.5
+    t_eval = np.linspace(0.0, T, 51)
+
+    def run(limit):
+        peak = np.vstack([np.full(2, -np.inf), np.full(2, np.nan), np.full(2, limit)])
+        res = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval, 1e-9, 1e-11,
+                                   10**7, prob.P, prob.delta, prob.eta, prob.kreel, prob.act,
+                                   False, peak)
+        return res, peak
+
+    res, peak = run(np.inf)  # watching only: the same run as without the watch
+    plain = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval, 1e-9, 1e-11,
+                                 10**7, prob.P, prob.delta, prob.eta, prob.kreel, prob.act)
+    assert res.status == integrator.STATUS_OK and np.array_equal(res.y_eval, plain.y_eval)
+    assert np.all(np.isnan(peak[1]))
+    # its largest strain is at least the output samples' (it sees every step end)
+    _, strain = dynamics.tensions_and_strains(t_eval, res.y_eval, prob.P, prob.delta, prob.eta,
+                                              prob.kreel, prob.act)
+    assert np.all(peak[0] >= strain.max(axis=0)) and np.all(peak[0] < 1.05 * strain.max(axis=0))
+    # a limit below that peak stops the call at the first step end past it, with that angle
+    limit = 0.5 * (strain[0].max() + peak[0].max())
+    res, peak = run(limit)
+    assert res.status == integrator.STATUS_BROKEN
+    j = int(np.nanargmin(peak[1]))
+    assert res.t == peak[1, j] and peak[0, j] >= limit
+    assert dynamics.tensions_and_strains(np.array([res.t]), res.y[None], prob.P, prob.delta,
+                                         prob.eta, prob.kreel, prob.act)[1][0, j] >= limit

@@ -111,10 +111,21 @@ def test_a_tether_past_its_breaking_strain_stops_the_run():
         tc.simulate(s, orbits=1)
     r = tc.simulate(s, orbits=0.01, check_strain=False)
     assert r.summary()["max_strain_over_breaking"] > 100
-    # a closed loop stops likewise (the compiled loop checks each piece)
+    # the check is at every accepted step, not at the output samples: the paper's 100 km
+    # single-tether retrieval (preset start) snaps taut past 1 % at 1.333 orbits, found at the
+    # same angle with 1 output sample per orbit as with 2000
+    breaks = set()
+    for ppo in (1, 2000):
+        with pytest.raises(tc.SimulationError, match="tether 1 exceeds its breaking strain") as e:
+            tc.simulate(tc.case("paper-retrieval-100km-single"), orbits=1.5, points_per_orbit=ppo)
+        breaks.add(str(e.value))
+    assert len(breaks) == 1 and "(1.333 orbits)" in breaks.pop()
+    # a closed loop stops likewise, compiled and with the estimator
     weak = tc.load_case("paper-1km-two", ["tether.breaking_strain=1e-5"])  # rest: 8e-6
     with pytest.raises(tc.SimulationError, match="tether 1 exceeds its breaking strain 1e-05"):
         tc.simulate(weak, orbits=0.2, controller="lqr-reel-rate")
+    with pytest.raises(tc.SimulationError, match="tether 1 exceeds its breaking strain 1e-05"):
+        tc.simulate(weak, orbits=0.2, controller="lqr-reel-rate", estimator="ekf")
     # and the summary reports the margin of a normal run. At rest each 0.5 mm steel tether
     # carries 0.31 N (3 m Omega^2 L shared by two), EA = 39.3 kN: strain 8e-6; the swing from
     # the initial pitch doubles it on one tether

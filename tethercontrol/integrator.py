@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from . import dop853 as _dop
-from .dynamics import slack_functions, state_derivative
+from .dynamics import slack_functions, state_derivative, tether_strain
 from .variational import state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
@@ -48,6 +48,7 @@ STATUS_OK = 0
 STATUS_MAX_STEPS = 1
 STATUS_STEP_TOO_SMALL = 2
 STATUS_NOT_FINITE = 3
+STATUS_BROKEN = 4
 
 STATUS_MESSAGES = {
     STATUS_OK: "the integration reached the end of the interval",
@@ -55,6 +56,7 @@ STATUS_MESSAGES = {
     STATUS_STEP_TOO_SMALL: "the required step size fell below round-off (the state may have become "
     "singular, e.g. the subsatellite reached an attachment point)",
     STATUS_NOT_FINITE: "the right-hand side was not finite at the initial state",
+    STATUS_BROKEN: "a tether reached its breaking strain",
 }
 
 
@@ -203,8 +205,26 @@ def _dense_eval(t, t_old, h, y_old, F, out):
 
 
 @njit(cache=True, error_model="numpy")
+def _watch_strain(t, y, peak, P, eta, kreel, act):
+    """Update the strain watch ``peak`` (see :func:`integrate`) at ``(t, y)``; True if a tether
+    reached its breaking strain (its first such angle is kept in row 1)."""
+    broken = False
+    for j in range(P.shape[0]):
+        if act[j, 3] != 0.0:  # a tension servo
+            continue
+        eps = tether_strain(t, y, j, P, eta, kreel, act)[0]
+        if eps > peak[0, j]:
+            peak[0, j] = eps
+        if eps >= peak[2, j]:
+            if math.isnan(peak[1, j]):  # the first crossing
+                peak[1, j] = t
+            broken = True
+    return broken
+
+
+@njit(cache=True, error_model="numpy")
 def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
-              P, delta, eta, kreel, act, var=False):
+              P, delta, eta, kreel, act, var=False, peak=None):
     """Integrate the model from ``t0`` towards ``t1`` with event location.
 
     Parameters
@@ -231,6 +251,12 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     var : bool
         Integrate the variational equations too (:mod:`tethercontrol.variational`): ``y0`` then
         carries the 36 entries of the transition matrix after the model's state.
+    peak : ndarray, shape (3, N), or None
+        In/out: the strain watch. Row 2 holds each tether's breaking strain (``inf``: none).
+        At the end of every accepted step (and at every event) row 0 takes the largest strain
+        so far; where a tether reaches row 2 its orbit angle goes into row 1 and the call
+        returns with :data:`STATUS_BROKEN` at that step's end. Tethers held by a tension servo
+        are skipped (their strain follows the servo, outside this integrator).
 
     Returns
     -------
@@ -386,6 +412,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             y[:] = ynew
             f[:] = K[_NS]
             g_old[:] = g_new
+        if peak is not None and _watch_strain(t, y, peak, P, eta, kreel, act):
+            status = STATUS_BROKEN
+            break
 
     for j in range(n_t):
         side[j] = 1.0 if g_old[j] > 0.0 else -1.0

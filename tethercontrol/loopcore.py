@@ -116,14 +116,14 @@ def reel_travel(u0, slope, dt):
 
 @njit(cache=True, error_model="numpy")
 def _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-           kind, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d):
+           kind, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d, peak):
     """Integrate ``[a, b]`` with the actuator table as set, fill the outputs inside it."""
     i0 = int(st[I_EVAL])
     i1 = i0
     while i1 < t_eval.size and t_eval[i1] <= b:
         i1 += 1
     res = integrate(y, a, b, b, st[H], side, t_eval[i0:i1], rtol, atol,
-                    int(max_steps - st[NSTEPS]), P, delta, eta, kreel, act)
+                    int(max_steps - st[NSTEPS]), P, delta, eta, kreel, act, False, peak)
     st[NFEV] += res.nfev
     st[NSTEPS] += res.nsteps
     if res.status != STATUS_OK:
@@ -196,7 +196,7 @@ def reel_ramp(t, t1, rate, u, a_max):
 @njit(cache=True, error_model="numpy")
 def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out, strain_out,
                cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta, kreel, act,
-               ev_t, ev_j, ev_d):
+               ev_t, ev_j, ev_d, peak):
     """Hold a reel command over ``[t, t1]`` (:func:`reel_ramp`), integrating piece by piece."""
     cs, u_a, slope, end = reel_ramp(t, t1, rate, u, a_max)
     for q in range(cs.size - 1):
@@ -207,7 +207,7 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
             act[j, dynamics.THETA_REF] = a
             travel[j] += reel_travel(u_a[q, j], slope[q, j], b - a)
         _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-               KIND_REEL, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d)
+               KIND_REEL, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d, peak)
         if st[STATUS] != STATUS_OK:
             return
     rate[:] = end
@@ -217,10 +217,11 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
 def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause, period,
                     t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
                     rtol, atol, max_steps, P, delta, eta, kreel, act,
-                    A, B, C, D, M, s_eq, u_eq, split, kind, limit, tau, a_max):
+                    A, B, C, D, M, s_eq, u_eq, split, kind, limit, tau, a_max, peak):
     """Run the sampled loop from ``st[T]`` until ``t_pause`` (a sample boundary at or after it)
     or ``t_end``. Updates ``y, st, side, xc, rate, lam_del, travel, cmd`` and the outputs in place;
-    returns the located events ``(theta, tether, direction)`` of this call."""
+    returns the located events ``(theta, tether, direction)`` of this call. ``peak``: the
+    integrator's strain watch, or None."""
     n = P.shape[0]
     ev_t = [0.0]
     ev_j = [0]
@@ -257,13 +258,14 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
                 act[j, dynamics.TAU] = tau
                 lam_del[j] = target + (lam_del[j] - target) * decay
             _piece(y, t, t1, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-                   KIND_TENSION, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d)
+                   KIND_TENSION, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d,
+                   peak)
         else:
             for j in range(n):
                 u[j] = min(max(u[j], -limit), limit)
             _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out,
                        strain_out, cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta,
-                       kreel, act, ev_t, ev_j, ev_d)
+                       kreel, act, ev_t, ev_j, ev_d, peak)
         if st[STATUS] != STATUS_OK:
             break
         if st[NSTEPS] >= max_steps:

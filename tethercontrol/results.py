@@ -304,6 +304,14 @@ class SimulationResult:
         return plot_result(self, kind=kind)
 
 
+def strain_error(j, theta, strain, limit) -> SimulationError:
+    """The error of tether ``j`` (from 0) reaching its breaking strain ``limit`` at ``theta``."""
+    return SimulationError(
+        f"tether {j + 1} exceeds its breaking strain {limit:g} at theta = {theta:.6g} rad "
+        f"({theta / (2 * math.pi):.4g} orbits): strain {strain:.4g} (tether.breaking_strain; "
+        "simulate(..., check_strain=False) or --no-strain-limit runs on)")
+
+
 def check_strain(theta, strain, limit) -> None:
     """Raise a SimulationError at the first sample where a tether's strain reaches its breaking
     strain ``limit`` (``theta``: (M,) orbit angles, ``strain``: (M, N))."""
@@ -312,11 +320,23 @@ def check_strain(theta, strain, limit) -> None:
         return
     i = int(np.argmax(over.any(axis=1)))
     j = int(np.argmax(over[i]))
-    t = float(np.asarray(theta)[i])
-    raise SimulationError(
-        f"tether {j + 1} exceeds its breaking strain {limit[j]:g} at theta = {t:.6g} rad "
-        f"({t / (2 * math.pi):.4g} orbits): strain {strain[i, j]:.4g} (tether.breaking_strain; "
-        "simulate(..., check_strain=False) or --no-strain-limit runs on)")
+    raise strain_error(j, float(np.asarray(theta)[i]), float(strain[i, j]), float(limit[j]))
+
+
+def strain_watch(prob):
+    """The compiled integrator's strain watch for ``prob`` (``peak`` of
+    :func:`tethercontrol.integrator.integrate`: largest strain, angle of the first breach,
+    breaking strain; per tether), or None where the strain is not checked."""
+    if prob.strain_limit is None:
+        return None
+    n = prob.n_tethers
+    return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float)])
+
+
+def broken_error(peak) -> SimulationError:
+    """The error for a strain watch that stopped the integrator: the first tether to break."""
+    j = int(np.nanargmin(peak[1]))
+    return strain_error(j, float(peak[1, j]), float(peak[0, j]), float(peak[2, j]))
 
 
 def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,

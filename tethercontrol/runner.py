@@ -16,7 +16,7 @@ from . import dynamics, integrator, interrupts
 from .errors import SimulationError
 from .interrupts import Pacer
 from .problem import Problem, function_actuators
-from .results import check_strain
+from .results import broken_error, strain_watch
 
 
 def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
@@ -35,15 +35,18 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     nfev = nsteps = 0
     i_done = 0
     k = 0
+    peak = strain_watch(prob)  # every accepted step is checked against the breaking strain
     while t < theta_end:
         k += 1
         t_pause = pacer.next_pause(t) if pacer else theta_end * min(1.0, k / n_chunks)
         status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
             y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
-            prob.P, prob.delta, prob.eta, prob.kreel, prob.act,
+            prob.P, prob.delta, prob.eta, prob.kreel, prob.act, False, peak,
         )
         nfev += nf
         nsteps += ns
+        if status == integrator.STATUS_BROKEN:
+            raise broken_error(peak)
         if status != integrator.STATUS_OK:
             raise SimulationError(
                 f"integration failed at theta={t:.6g} rad ({t / (2 * math.pi):.4g} orbits): "
@@ -52,10 +55,6 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
         ye = ye[:n_filled].copy()  # (frees the rest of the call's output buffer)
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
-        if prob.strain_limit is not None and n_filled:  # a broken tether stops the run here
-            _, strain = dynamics.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye, prob.P,
-                                                      prob.delta, prob.eta, prob.kreel, prob.act)
-            check_strain(t_eval[i_done:i_done + n_filled], strain, prob.strain_limit)
         i_done += n_filled
         Ys.append(ye)
         ev_t.append(et)

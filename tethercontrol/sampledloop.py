@@ -27,7 +27,7 @@ from .coordinates import spherical_state
 from .errors import ConfigurationError, EstimateDiverged, SimulationError
 from .feedback import measure
 from .interrupts import Pacer
-from .results import check_strain
+from .results import broken_error, strain_watch
 from .runner import run_scipy
 
 
@@ -105,7 +105,8 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     cmd_out, del_out = np.empty((m, n)), np.empty((m, n))
     evs = []
     pacer = Pacer(theta_end) if n_chunks is None else None
-    k = i_prev = 0
+    k = 0
+    peak = strain_watch(prob)  # every accepted step checked (a servo's strain: at the end)
     while st[loopcore.T] < theta_end:
         k += 1
         t_pause = (pacer.next_pause(st[loopcore.T]) if pacer
@@ -113,11 +114,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         evs.append(_linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel,
                                  cmd, theta_end, t_pause, period, t_eval, Y, lam, strain,
                                  cmd_out, del_out, rtol, atol, max_steps, act, kind, limit, tau,
-                                 a_max))
-        done = int(st[loopcore.I_EVAL])
-        if prob.strain_limit is not None and not tension:  # (a servo's strain comes after)
-            check_strain(t_eval[i_prev:done], strain[i_prev:done], prob.strain_limit)
-        i_prev = done
+                                 a_max, peak))
         if progress is not None:
             progress(min(1.0, st[loopcore.T] / theta_end))
         interrupts.check(st[loopcore.T])
@@ -135,14 +132,16 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
 
 def _linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel, cmd, theta_end,
                   t_pause, period, t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
-                  act, kind, limit, tau, a_max):
+                  act, kind, limit, tau, a_max, peak):
     """One call of the compiled loop, up to ``t_pause``; its events, or a SimulationError."""
     ev = loopcore.run_linear_loop(
         y, st, side, xc, rate, lam_del, travel, cmd, theta_end, t_pause, period,
         t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
         prob.P, prob.delta, prob.eta, prob.kreel, act,
-        lf.A, lf.B, lf.C, lf.D, lf.M, lf.s_eq, lf.u_eq, lf.split, kind, limit, tau, a_max)
+        lf.A, lf.B, lf.C, lf.D, lf.M, lf.s_eq, lf.u_eq, lf.split, kind, limit, tau, a_max, peak)
     status = int(st[loopcore.STATUS])
+    if status == integrator.STATUS_BROKEN:
+        raise broken_error(peak)
     if status == -1:
         raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
                               f"at theta={st[loopcore.T]:.6g}")
@@ -225,6 +224,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
     trace = {k: [] for k in ("theta", "nis", "nees", "nees_pitch", "alpha_err",
                              "alpha_dtheta_err", "alpha_std", "alpha_dtheta_std", "used")}
     nfev = nsteps = i_done = k = samples = 0
+    peak = strain_watch(prob)  # the truth's strain, checked at every accepted step
     cmd = np.zeros(n)
     plan = []
     z = np.full(n, np.nan)
@@ -252,9 +252,11 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             j_end = int(np.searchsorted(t_eval, b, side="right"))
             res = integrator.integrate(y, a, b, b, h, side, t_eval[i_done:j_end], rtol, atol,
                                        max_steps - nsteps, prob.P, prob.delta, prob.eta,
-                                       prob.kreel, act)
+                                       prob.kreel, act, False, peak)
             nfev += res.nfev
             nsteps += res.nsteps
+            if res.status == integrator.STATUS_BROKEN:
+                raise broken_error(peak)
             if res.status != integrator.STATUS_OK:
                 raise SimulationError(f"closed-loop integration failed at theta={res.t:.6g} rad: "
                                       f"{integrator.STATUS_MESSAGES[res.status]}")

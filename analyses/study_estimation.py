@@ -108,13 +108,18 @@ differ: from random initial states at 1 km.
 """
 
 
+def _span(values) -> str:
+    lo, hi = fmt(min(values), 2), fmt(max(values), 2)
+    return lo if lo == hi else f"{lo} to {hi}"
+
+
 def _reel_rate_reading(nees, cost) -> str:
     if not nees:
         return "lqr-reel-rate was not run."
-    text = (f"mean NEES is {fmt(min(nees), 2)} to {fmt(max(nees), 2)} in these runs: below its 6 "
-            "degrees of freedom, as roll, taken as known, adds little to it.")
+    text = (f"mean NEES is {_span(nees)} in these runs: below its 6 degrees of freedom, as roll, "
+            "taken as known, adds little to it.")
     if cost:
-        text += (f" The UKF costs {fmt(min(cost), 2)} to {fmt(max(cost), 2)} times the EKF per "
+        text += (f" The UKF costs {_span(cost)} times the EKF per "
                  "sample (13 sigma points propagated, and its censored update draws them afresh for "
                  "each reading, against one mean with its variational equations; the last column).")
     return text

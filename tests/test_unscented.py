@@ -135,7 +135,7 @@ def test_censored_ukf_reads_zero_from_slack_tethers_as_no_information():
     est.kf.x[[0, 3]] = 0.0
     est.kf.P = np.diag(np.array([1e-4, 1e-4, 1e-6, 1e-3, 1e-3, 1e-5]) ** 2)
     x0, P0 = est.kf.x.copy(), est.kf.P.copy()
-    s = np.array([est._stretch(p, 0.0, prob.y0[6:], prob.act)[0]
+    s = np.array([est.unclipped(p, 0.0, prob.y0[6:], prob.act)[0]
                   for p in est.kf.points_fn.sigma_points(x0, P0)])
     assert np.all(s < -10 * 0.01 / prob.scaling.force_ref_n)  # all slack, by far
     f = prob.scaling.force_ref_n  # readings go to the filter nondimensional

@@ -271,12 +271,16 @@ class Estimator:
 
     # ---------------------------------------------------------------- filter steps
 
-    def _stretch(self, x, theta, l0, act):
+    def unclipped(self, x, theta, l0, act):
         """Each tether's tension before the unilateral clip, ``s_j = delta (eps + eta eps')``
-        (negative when slack), and its slope with respect to the filter state."""
+        (negative when slack), and its slope with respect to the Cartesian state."""
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        s, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.kreel, act)
+        return unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.kreel, act)
+
+    def _stretch(self, x, theta, l0, act):
+        """:meth:`unclipped`, with the slope with respect to the filter state."""
+        s, Ct = self.unclipped(x, theta, l0, act)
         Hs = np.zeros((self.n, self.nx))
         Hs[:, :6] = Ct @ self._T(x)
         return s, Hs

@@ -32,7 +32,7 @@ from .designfiles import load_estimator
 from .errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError
 from .estimators import prior_sigmas
 from .parameters import InitialState
-from .problem import build_problem, physical_memory_bytes
+from .problem import MEMORY_SHARE, build_problem, physical_memory_bytes
 from .simulation import simulate
 
 
@@ -49,9 +49,8 @@ def _draw_initial(system, est_design, rng):
     return system.replace(initial=truth), q0
 
 
-#: what one sample of one run keeps in memory (its traces: about 9 float64 values), and the
-#: share of the machine's memory a Monte Carlo may take
-_BYTES_PER_SAMPLE, _MEMORY_SHARE = 9 * 8, 0.5
+#: what one sample of one run keeps in memory (its traces: about 9 float64 values)
+_BYTES_PER_SAMPLE = 9 * 8
 
 
 def _check_memory(system, est_design, runs, orbits):
@@ -62,7 +61,7 @@ def _check_memory(system, est_design, runs, orbits):
     samples = orbits * system.orbit.period_s / est_design.sensor_period_s
     need = runs * samples * _BYTES_PER_SAMPLE
     total = physical_memory_bytes()
-    if total is not None and need > _MEMORY_SHARE * total:
+    if total is not None and need > MEMORY_SHARE * total:
         raise ConfigurationError(
             f"{runs} runs of {orbits:g} orbits would keep about {need / 1e9:.3g} GB of traces "
             f"({samples:.3g} samples a run), more than half this machine's {total / 1e9:.3g} GB: "

@@ -224,7 +224,7 @@ def output_grid(orbits: float, points_per_orbit: int, n_tethers: int = 2,
             f"output samples (about {need / 1e9:.3g} GB in memory, {csv / 1e9:.3g} GB of CSV); at "
             f"most {MAX_SAMPLES:.0e} without force=True (--force): lower points_per_orbit")
     total = physical_memory_bytes()
-    if total is not None and need > 0.5 * total:
+    if total is not None and need > MEMORY_SHARE * total:
         raise ConfigurationError(
             f"{n_out:.4g} output samples would take about {need / 1e9:.3g} GB, more than half this "
             f"machine's {total / 1e9:.3g} GB: lower points_per_orbit or orbits")
@@ -239,6 +239,10 @@ _BYTES_PER_VALUE, _CSV_BYTES_PER_VALUE = 8, 22
 def output_bytes(samples: int, n_tethers: int) -> float:
     """Memory [bytes] a run with ``samples`` output samples keeps (an estimate, to refuse early)."""
     return float(samples) * _BYTES_PER_VALUE * (20 + 8 * n_tethers)
+
+
+#: the share of the machine's memory a run (or a Monte Carlo's traces) may take
+MEMORY_SHARE = 0.5
 
 
 def physical_memory_bytes() -> float | None:

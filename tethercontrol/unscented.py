@@ -96,7 +96,7 @@ class UnscentedEstimator(Estimator):
                 sig = ukf.points_fn.sigma_points(ukf.x, ukf.P)
             except np.linalg.LinAlgError:
                 raise self._broken() from None
-            s = np.array([self._stretch(p, theta, l0, act)[0][j] for p in sig])
+            s = np.array([self.unclipped(p, theta, l0, act)[0][j] for p in sig])
             mu = float(ukf.Wm @ s)
             ds = s - mu
             var = float(ukf.Wc @ (ds * ds))

@@ -24,13 +24,13 @@ PACKAGE = Path(tc.__file__).parent
 #: ``plotting`` draws a result and imports nothing above it, so that ``SimulationResult.plot()``
 #: (the shape of python-control's ``TimeResponseData.plot``) needs no upward import.
 LAYERS = [
-    ("core", ["errors", "interrupts", "dop853", "kinematics", "dynamics", "variational", "integrator",
-              "jacobians", "coordinates", "loopcore", "spherical"]),
+    ("core", ["errors", "interrupts", "dop853", "kinematics", "dynamics", "beads", "variational",
+              "integrator", "jacobians", "coordinates", "loopcore", "spherical"]),
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["outputs", "plotting", "results", "runner"]),
     ("loop parts", ["feedback", "actuators", "sensors", "estimators", "unscented", "sampledloop"]),
-    ("design", ["statics", "linearization", "controllability", "modal", "designfiles", "lqr",
-                "laws", "loopanalysis", "loopassembly"]),
+    ("design", ["statics", "linearization", "controllability", "beadmodes", "modal", "designfiles",
+                "lqr", "laws", "loopanalysis", "loopassembly"]),
     ("front", ["simulation", "reports", "montecarlo", "cli"]),
 ]
 ORDER = {m: i for i, m in enumerate(m for _, mods in LAYERS for m in mods)}

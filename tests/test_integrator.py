@@ -21,8 +21,8 @@ def test_pure_python_rhs_equals_compiled():
         a, b = np.empty_like(y), np.empty_like(y)
         act = dynamics.actuator_table(2, rng.normal(size=2))
         act[:, dynamics.U_SLOPE] = rng.normal(size=2)
-        dynamics.state_derivative(0.3, y, a, prob.P, prob.delta, prob.eta, prob.kreel, act)
-        py(0.3, y, b, prob.P, prob.delta, prob.eta, prob.kreel, act)
+        dynamics.state_derivative(0.3, y, a, prob.P, prob.delta, prob.eta, prob.tt, act)
+        py(0.3, y, b, prob.P, prob.delta, prob.eta, prob.tt, act)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
 
 
@@ -125,18 +125,18 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     def run(limit):
         peak = np.vstack([np.full(2, -np.inf), np.full(2, np.nan), np.full(2, limit)])
         res = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval, 1e-9, 1e-11,
-                                   10**7, prob.P, prob.delta, prob.eta, prob.kreel, prob.act,
+                                   10**7, prob.P, prob.delta, prob.eta, prob.tt, prob.act,
                                    False, peak)
         return res, peak
 
     res, peak = run(np.inf)  # watching only: the same run as without the watch
     plain = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval, 1e-9, 1e-11,
-                                 10**7, prob.P, prob.delta, prob.eta, prob.kreel, prob.act)
+                                 10**7, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
     assert res.status == integrator.STATUS_OK and np.array_equal(res.y_eval, plain.y_eval)
     assert np.all(np.isnan(peak[1]))
     # its largest strain is at least the output samples' (it sees every step end)
     _, strain = dynamics.tensions_and_strains(t_eval, res.y_eval, prob.P, prob.delta, prob.eta,
-                                              prob.kreel, prob.act)
+                                              prob.tt, prob.act)
     assert np.all(peak[0] >= strain.max(axis=0)) and np.all(peak[0] < 1.05 * strain.max(axis=0))
     # a limit below that peak stops the call at the first step end past it, with that angle
     limit = 0.5 * (strain[0].max() + peak[0].max())
@@ -145,4 +145,4 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     j = int(np.nanargmin(peak[1]))
     assert res.t == peak[1, j] and peak[0, j] >= limit
     assert dynamics.tensions_and_strains(np.array([res.t]), res.y[None], prob.P, prob.delta,
-                                         prob.eta, prob.kreel, prob.act)[1][0, j] >= limit
+                                         prob.eta, prob.tt, prob.act)[1][0, j] >= limit

@@ -52,19 +52,19 @@ def test_branch_jacobian_matches_central_differences(branch, with_damping):
             y[6:] *= 0.999
         out = np.empty_like(y)
         g = np.empty(2)
-        dynamics.slack_functions(0.0, y, g, prob.P, prob.eta, prob.kreel,
+        dynamics.slack_functions(0.0, y, g, prob.P, prob.eta, prob.tt,
                                  dynamics.actuator_table(2, u))
         taut = tuple(bool(v > 0) for v in g)
         assert taut == ((True, True) if branch == "taut" else (True, False))
 
         def f(yy, uu=u, out=out):
-            dynamics.state_derivative(0.0, yy, out, prob.P, prob.delta, prob.eta, prob.kreel,
+            dynamics.state_derivative(0.0, yy, out, prob.P, prob.delta, prob.eta, prob.tt,
                                       dynamics.actuator_table(2, uu))
             return out.copy()
 
         def lam(yy, uu=u):
             return dynamics.tensions_and_strains(np.zeros(1), yy[None], prob.P, prob.delta, prob.eta,
-                                                 prob.kreel, dynamics.actuator_table(2, uu))[0][0]
+                                                 prob.tt, dynamics.actuator_table(2, uu))[0][0]
 
         A, B, Ct, Dt = branch_jacobians(y, taut, prob.P, prob.delta, prob.eta, prob.kreel, u)
         # step: truncation error ~ h^2 d3f, round-off ~ delta eps_machine / h (delta ~ 2e5 here)

@@ -69,7 +69,7 @@ def cartesian_acceleration(y_pos, y_vel, l0, prob):
     y = np.concatenate([y_pos, y_vel, l0])
     out = np.empty_like(y)
     zeros = np.zeros(n)
-    dynamics.state_derivative(0.0, y, out, prob.P, prob.delta, zeros, zeros,
+    dynamics.state_derivative(0.0, y, out, prob.P, prob.delta, zeros, np.zeros((n, 4)),
                               dynamics.actuator_table(zeros.size))
     return out[3:6]
 

@@ -13,7 +13,7 @@ PROB = build_problem(tc.case("paper-1km-two"))
 
 def _flow(y0, T, var=False):
     return integrator.integrate(y0, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), 1e-12, 1e-14,
-                                10**7, PROB.P, PROB.delta, PROB.eta, PROB.kreel, PROB.act, var)
+                                10**7, PROB.P, PROB.delta, PROB.eta, PROB.tt, PROB.act, var)
 
 
 def _central(flow, x0, steps):
@@ -44,7 +44,7 @@ def test_flow_jacobian_equals_the_branch_jacobian():
     y[0] += 1e-4
     y[3] += 1e-3
     J = np.empty((6, 6))
-    variational.flow_jacobian(0.0, y, J, PROB.P, PROB.delta, PROB.eta, PROB.kreel, PROB.act)
+    variational.flow_jacobian(0.0, y, J, PROB.P, PROB.delta, PROB.eta, PROB.tt, PROB.act)
     A, *_ = jacobians.branch_jacobians(y, (True, True), PROB.P, PROB.delta, PROB.eta, PROB.kreel,
                                        np.zeros(2))
     np.testing.assert_allclose(J, A[:6, :6], rtol=1e-12, atol=1e-9)

@@ -7,7 +7,8 @@ A case file has exactly these sections (unknown sections and keys are errors)::
     [subsatellite]  mass_kg = ...
     [[tether]]      attachment_m = [a, b, c], length_m, youngs_modulus_pa + diameter_m (or ea_n),
                     area_factor (default 1), damping_s (default 0), breaking_strain
-                    (default 0.01, steel)                                -- one table per tether
+                    (default 0.01, steel), density_kg_m3 (default 0: massless), beads
+                    (default 8 with mass)                                -- one table per tether
     [reel]          program = "constant" | "exponential", rate_constant (K of Eq. 17)
     [initial]       alpha_rad, gamma_rad, alpha_dtheta, gamma_dtheta,
                     length_m (number or "equilibrium"), length_rate_m_s
@@ -31,7 +32,7 @@ KEYS = {
     "orbit": ("rate_rad_s", "altitude_m"),
     "subsatellite": ("mass_kg",),
     "tether": ("attachment_m", "length_m", "youngs_modulus_pa", "diameter_m", "area_factor",
-               "ea_n", "damping_s", "breaking_strain"),
+               "ea_n", "damping_s", "breaking_strain", "density_kg_m3", "beads"),
     "reel": ("program", "rate_constant"),
     "initial": ("alpha_rad", "gamma_rad", "alpha_dtheta", "gamma_dtheta", "length_m",
                 "length_rate_m_s"),

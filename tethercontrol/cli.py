@@ -185,7 +185,10 @@ def _cmd_modes(args) -> int:
         print(f"{eq['name']}: L = {eq['length_m']:.9g} m, pitch {math.degrees(eq['alpha_rad']):.4g} deg, "
               f"roll {math.degrees(eq['gamma_rad']):.4g} deg, tensions [{tens}] N")
         print(mode_table([Mode.from_dict(m) for m in eq["modes"]]))
-        print(_controllability_line(eq["uncontrollable"]))
+        if eq["uncontrollable"] is None:
+            print("controllability: not computed for tethers with mass (see beadmodes)")
+        else:
+            print(_controllability_line(eq["uncontrollable"]))
     return 0
 
 

@@ -88,3 +88,11 @@ def controllable_part(A, B):
     Ti = np.linalg.inv(T)
     Pc = Ti[: Tc.shape[1]]
     return Pc @ A @ Tc, Pc @ B, Tc, Pc, w, flags
+
+
+def pair_flag(w, flags, k) -> bool:
+    """PBH flag of eigenvalue ``k``; a complex pair is controllable if either member is."""
+    if w[k].imag == 0.0:
+        return bool(flags[k])
+    j = int(np.argmin(np.abs(w - np.conj(w[k])) + np.eye(w.size)[k] * 1e300))
+    return bool(flags[k] or flags[j])

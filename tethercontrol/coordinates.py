@@ -84,7 +84,7 @@ def spherical_jacobian(y6):
 
 
 @njit(cache=True, error_model="numpy")
-def unclipped_tensions(theta, y, P, delta, eta, kreel, act):
+def unclipped_tensions(theta, y, P, delta, eta, tt, act):
     """Each tether's tension before the unilateral clip, ``s_j = delta (eps + eta eps')``
     (negative when slack), and its slope ``d s_j / d(r, v)`` (N x 6), the taut branch's formula
     continued through zero strain (:mod:`tethercontrol.jacobians`)."""
@@ -92,11 +92,11 @@ def unclipped_tensions(theta, y, P, delta, eta, kreel, act):
     s = np.empty(n)
     C = np.zeros((n, 6))
     for j in range(n):
-        eps, epsdot, lj, dx, dy, dz = dynamics.tether_strain(theta, y, j, P, eta, kreel, act)
+        eps, epsdot, lj, dx, dy, dz = dynamics.tether_strain(theta, y, j, P, eta, tt, act)
         s[j] = delta[j] * (eps + eta[j] * epsdot)
         l0 = y[6 + j]
         e = (dx / lj, dy / lj, dz / lj)
-        l0dot = dynamics.reel_rate(theta, j, y, kreel, act)
+        l0dot = dynamics.reel_rate(theta, j, y, tt, act)
         ev = e[0] * y[3] + e[1] * y[4] + e[2] * y[5]
         for b in range(3):
             depsdot = (y[3 + b] - e[b] * ev) / (lj * l0) - e[b] * l0dot / (l0 * l0)

@@ -56,9 +56,9 @@ def actuator_table(n_tethers: int, reel_rate=None) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def reel_rate(theta, j, y, kreel, act):
+def reel_rate(theta, j, y, tt, act):
     """``dl_j0/dtheta`` at ``theta``: exponential program plus the (ramped) reel-rate input."""
-    return -kreel[j] * y[6 + j] + act[j, 0] + act[j, 1] * (theta - act[j, 2])
+    return -tt[j, 0] * y[6 + j] + act[j, 0] + act[j, 1] * (theta - act[j, 2])
 
 
 @njit(cache=True, error_model="numpy")
@@ -71,7 +71,7 @@ def actuator_tension(theta, j, act):
 
 
 @njit(cache=True, error_model="numpy")
-def tether_strain(theta, y, j, P, eta, kreel, act):
+def tether_strain(theta, y, j, P, eta, tt, act):
     """Strain, strain rate and length of tether ``j`` at state ``y``.
 
     Returns ``(eps, eps_dot, l_j, dx, dy, dz)`` with ``(dx, dy, dz) = r - p_j``.
@@ -84,7 +84,7 @@ def tether_strain(theta, y, j, P, eta, kreel, act):
     eps = lj / l0 - 1.0
     if eta[j] > 0.0:
         ljdot = (dx * y[3] + dy * y[4] + dz * y[5]) / lj
-        l0dot = reel_rate(theta, j, y, kreel, act)
+        l0dot = reel_rate(theta, j, y, tt, act)
         epsdot = ljdot / l0 - lj * l0dot / (l0 * l0)
     else:
         epsdot = 0.0
@@ -113,9 +113,9 @@ def slack_function(eps, epsdot, eta_j):
 
 
 @njit(cache=True, error_model="numpy")
-def tether_tension(theta, y, j, P, delta, eta, kreel, act):
+def tether_tension(theta, y, j, P, delta, eta, tt, act):
     """Nondimensional tension of tether ``j``, its strain, length and ``r - p_j``."""
-    eps, epsdot, lj, dx, dy, dz = tether_strain(theta, y, j, P, eta, kreel, act)
+    eps, epsdot, lj, dx, dy, dz = tether_strain(theta, y, j, P, eta, tt, act)
     if act[j, 3] != 0.0:
         lam = actuator_tension(theta, j, act)
     else:
@@ -124,20 +124,20 @@ def tether_tension(theta, y, j, P, delta, eta, kreel, act):
 
 
 @njit(cache=True, error_model="numpy")
-def state_derivative(theta, y, out, P, delta, eta, kreel, act):
+def state_derivative(theta, y, out, P, delta, eta, tt, act):
     """Right-hand side ``y' = f(theta, y)``, written into ``out``."""
     n_tethers = P.shape[0]
     fx = 0.0
     fy = 0.0
     fz = 0.0
     for j in range(n_tethers):
-        lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, P, delta, eta, kreel, act)
+        lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, P, delta, eta, tt, act)
         if lam != 0.0:
             s = lam / lj
             fx -= s * dx
             fy -= s * dy
             fz -= s * dz
-        out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, kreel, act)
+        out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, tt, act)
     out[0] = y[3]
     out[1] = y[4]
     out[2] = y[5]
@@ -147,7 +147,7 @@ def state_derivative(theta, y, out, P, delta, eta, kreel, act):
 
 
 @njit(cache=True, error_model="numpy")
-def slack_functions(theta, y, g, P, eta, kreel, act):
+def slack_functions(theta, y, g, P, eta, tt, act):
     """Event functions of all tethers at state ``y``, written into ``g`` (+1 for a tension
     actuator: it has no slack/taut transitions)."""
     n_tethers = P.shape[0]
@@ -155,12 +155,12 @@ def slack_functions(theta, y, g, P, eta, kreel, act):
         if act[j, 3] != 0.0:
             g[j] = 1.0
             continue
-        eps, epsdot, lj, dx, dy, dz = tether_strain(theta, y, j, P, eta, kreel, act)
+        eps, epsdot, lj, dx, dy, dz = tether_strain(theta, y, j, P, eta, tt, act)
         g[j] = slack_function(eps, epsdot, eta[j])
 
 
 @njit(cache=True, error_model="numpy")
-def tensions_and_strains(theta, Y, P, delta, eta, kreel, act):
+def tensions_and_strains(theta, Y, P, delta, eta, tt, act):
     """Nondimensional tensions and strains along a trajectory ``Y`` (n, 6 + N) at ``theta`` (n,)."""
     n = Y.shape[0]
     n_tethers = P.shape[0]
@@ -168,7 +168,7 @@ def tensions_and_strains(theta, Y, P, delta, eta, kreel, act):
     strain = np.empty((n, n_tethers))
     for i in range(n):
         for j in range(n_tethers):
-            la, eps, lj, dx, dy, dz = tether_tension(theta[i], Y[i], j, P, delta, eta, kreel, act)
+            la, eps, lj, dx, dy, dz = tether_tension(theta[i], Y[i], j, P, delta, eta, tt, act)
             lam[i, j] = la
             strain[i, j] = eps
     return lam, strain

@@ -240,7 +240,7 @@ class Estimator:
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
         lam, _ = dynamics.tensions_and_strains(np.array([theta]), y[None], P.P, P.delta, P.eta,
-                                               P.kreel, act)
+                                               P.tt, act)
         z = lam[0].copy()
         if self.bias_states:
             z += x[6:]
@@ -255,8 +255,8 @@ class Estimator:
         Hc = np.zeros((self.nz, 6))
         if not self.tension_mode:
             g = np.empty(self.n)
-            dynamics.slack_functions(theta, y, g, P.P, P.eta, P.kreel, act)
-            _, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.kreel, act)
+            dynamics.slack_functions(theta, y, g, P.P, P.eta, P.tt, act)
+            _, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.tt, act)
             Hc[: self.n] = np.where((g > 0)[:, None], Ct, 0.0)  # slack tethers: zero rows
         if self.use_enc:
             lam = self._delivered(theta, act)
@@ -276,7 +276,7 @@ class Estimator:
         (negative when slack), and its slope with respect to the Cartesian state."""
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        return unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.kreel, act)
+        return unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.tt, act)
 
     def _stretch(self, x, theta, l0, act):
         """:meth:`unclipped`, with the slope with respect to the filter state."""

@@ -65,10 +65,13 @@ class Measurement:
 
 def measure(theta, y, lam, l0=None) -> Measurement:
     """The Cartesian state ``y`` and tensions ``lam`` as a :class:`Measurement`; ``l0``
-    overrides the unstretched lengths (the reel lengths of servo-held tethers)."""
-    reel = y[6:] if l0 is None else l0
+    overrides the unstretched lengths (the reel lengths of servo-held tethers). A beaded
+    plant's state (:mod:`tethercontrol.beads`) is read up to its unstretched lengths: a law sees
+    what it would see of a massless tether."""
+    lam = np.asarray(lam, float)
+    reel = y[6:6 + lam.size] if l0 is None else l0
     q = spherical_state(np.ascontiguousarray(y[:6], dtype=float))
-    return Measurement(theta, np.concatenate([q, reel]), np.asarray(lam, float))
+    return Measurement(theta, np.concatenate([q, reel]), lam)
 
 
 def split_total(u):

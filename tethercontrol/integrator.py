@@ -27,7 +27,8 @@ import numpy as np
 from numba import njit
 
 from . import dop853 as _dop
-from .dynamics import slack_functions, state_derivative, tether_strain
+from .beads import bead_derivative, event_functions, has_beads, max_strain, plant_derivative
+from .dynamics import state_derivative
 from .variational import state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
@@ -68,12 +69,12 @@ Integration = namedtuple("Integration", ["status", "t", "y", "h_abs", "y_eval", 
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs(var, t, y, out, P, delta, eta, kreel, act):
+def _rhs(var, t, y, out, P, delta, eta, tt, act):
     """The model's right-hand side, with its variational equations if ``var``."""
     if var:
-        state_derivative_var(t, y, out, P, delta, eta, kreel, act)
+        state_derivative_var(t, y, out, P, delta, eta, tt, act)
     else:
-        state_derivative(t, y, out, P, delta, eta, kreel, act)
+        plant_derivative(t, y, out, P, delta, eta, tt, act)
 
 
 @njit(cache=True, error_model="numpy")
@@ -86,7 +87,7 @@ def _rms(v, scale):
 
 
 @njit(cache=True, error_model="numpy")
-def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, act, var):
+def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, tt, act, var):
     n = y0.size
     scale = atol + np.abs(y0) * rtol
     d0 = _rms(y0, scale)
@@ -99,7 +100,7 @@ def _initial_step(t0, y0, f0, t_bound, rtol, atol, P, delta, eta, kreel, act, va
     h0 = min(h0, interval)
     y1 = y0 + h0 * f0
     f1 = np.empty(n)
-    _rhs(var, t0 + h0, y1, f1, P, delta, eta, kreel, act)
+    _rhs(var, t0 + h0, y1, f1, P, delta, eta, tt, act)
     d2 = _rms(f1 - f0, scale) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
@@ -122,7 +123,7 @@ def _combine(y, h, K, coeffs, s, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
+def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, tt, act):
     """One DOP853 step of the model (the hot path: the right-hand side called directly, so that
     it is inlined into the stages)."""
     n = y.size
@@ -130,13 +131,13 @@ def _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
         K[0, i] = f[i]
     for s in range(1, _NS):
         _combine(y, h, K, _A[s], s, ytmp)
-        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+        state_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, tt, act)
     _combine(y, h, K, _B, _NS, ynew)
-    state_derivative(t + h, ynew, K[_NS], P, delta, eta, kreel, act)
+    state_derivative(t + h, ynew, K[_NS], P, delta, eta, tt, act)
 
 
 @njit(cache=True, error_model="numpy")
-def _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
+def _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, tt, act):
     """:func:`_rk_step` with the variational equations (a copy: a run-time choice of right-hand
     side inside the stages costs the plain model about twice its time, measured)."""
     n = y.size
@@ -144,9 +145,22 @@ def _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act):
         K[0, i] = f[i]
     for s in range(1, _NS):
         _combine(y, h, K, _A[s], s, ytmp)
-        state_derivative_var(t + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+        state_derivative_var(t + _C[s] * h, ytmp, K[s], P, delta, eta, tt, act)
     _combine(y, h, K, _B, _NS, ynew)
-    state_derivative_var(t + h, ynew, K[_NS], P, delta, eta, kreel, act)
+    state_derivative_var(t + h, ynew, K[_NS], P, delta, eta, tt, act)
+
+
+@njit(cache=True, error_model="numpy")
+def _rk_step_beads(t, y, f, h, K, ynew, ytmp, P, delta, eta, tt, act):
+    """:func:`_rk_step` of the beaded model (:mod:`tethercontrol.beads`)."""
+    n = y.size
+    for i in range(n):
+        K[0, i] = f[i]
+    for s in range(1, _NS):
+        _combine(y, h, K, _A[s], s, ytmp)
+        bead_derivative(t + _C[s] * h, ytmp, K[s], P, delta, eta, tt, act)
+    _combine(y, h, K, _B, _NS, ynew)
+    bead_derivative(t + h, ynew, K[_NS], P, delta, eta, tt, act)
 
 
 @njit(cache=True, error_model="numpy")
@@ -171,12 +185,12 @@ def _error_norm(K, h, y, ynew, rtol, atol):
 
 
 @njit(cache=True, error_model="numpy")
-def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, kreel, act,
+def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, tt, act,
                         var):
     n = y_old.size
     for s in range(_NS + 1, 16):
         _combine(y_old, h, K, _A[s], s, ytmp)
-        _rhs(var, t_old + _C[s] * h, ytmp, K[s], P, delta, eta, kreel, act)
+        _rhs(var, t_old + _C[s] * h, ytmp, K[s], P, delta, eta, tt, act)
     for i in range(n):
         dy = y_new[i] - y_old[i]
         F[0, i] = dy
@@ -205,14 +219,14 @@ def _dense_eval(t, t_old, h, y_old, F, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _watch_strain(t, y, peak, P, eta, kreel, act):
+def _watch_strain(t, y, peak, P, eta, tt, act):
     """Update the strain watch ``peak`` (see :func:`integrate`) at ``(t, y)``; True if a tether
     reached its breaking strain (its first such angle is kept in row 1)."""
     broken = False
     for j in range(P.shape[0]):
         if act[j, 3] != 0.0:  # a tension servo
             continue
-        eps = tether_strain(t, y, j, P, eta, kreel, act)[0]
+        eps = max_strain(t, y, j, P, eta, tt, act)
         if eps > peak[0, j]:
             peak[0, j] = eps
         if eps >= peak[2, j]:
@@ -224,7 +238,7 @@ def _watch_strain(t, y, peak, P, eta, kreel, act):
 
 @njit(cache=True, error_model="numpy")
 def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
-              P, delta, eta, kreel, act, var=False, peak=None):
+              P, delta, eta, tt, act, var=False, peak=None):
     """Integrate the model from ``t0`` towards ``t1`` with event location.
 
     Parameters
@@ -238,15 +252,16 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         calling again from the returned ``t, y, h_abs, side`` continues exactly as one call would.
     h_abs : float
         First step to try; ``<= 0`` selects it automatically.
-    side : ndarray, shape (N,)
-        In/out: +1 where a tether is taut, -1 where slack; 0 entries are set from the state.
+    side : ndarray, shape (N + B,)
+        In/out: +1 where a tether (or a bead model's segment, :mod:`tethercontrol.beads`) is
+        taut, -1 where slack; 0 entries are set from the state.
     t_eval : ndarray
         Increasing output points from ``t0`` on; those up to where the call stops are filled.
     rtol, atol : float
         Tolerances as in ``solve_ivp``.
     max_steps : int
         Budget of accepted steps.
-    P, delta, eta, kreel, act : ndarray
+    P, delta, eta, tt, act : ndarray
         Model parameters (:func:`tethercontrol.dynamics.state_derivative`).
     var : bool
         Integrate the variational equations too (:mod:`tethercontrol.variational`): ``y0`` then
@@ -264,7 +279,8 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         A named tuple (see :data:`Integration`).
     """
     n = y0.size
-    n_t = P.shape[0]
+    n_t = side.size  # event functions: one per tether, or per segment with beads
+    beaded = has_beads(tt)
     K = np.empty((16, n))
     F = np.empty((7, n))
     y = y0.copy()
@@ -281,7 +297,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     ev_direction = []
 
     t = t0
-    _rhs(var, t, y, f, P, delta, eta, kreel, act)
+    _rhs(var, t, y, f, P, delta, eta, tt, act)
     nfev = 1
     for i in range(n):
         if not math.isfinite(f[i]):
@@ -290,11 +306,11 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                                np.array(ev_tether, dtype=np.int64),
                                np.array(ev_direction, dtype=np.int64), nfev, 0)
     if h_abs <= 0.0:
-        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, kreel, act, var)
+        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, tt, act, var)
         nfev += 1
     # the side of each transition: the caller's record wins over the sign of a round-off value
     # at a restart point
-    slack_functions(t, y, g_old, P, eta, kreel, act)
+    event_functions(t, y, g_old, P, eta, tt, act)
     for j in range(n_t):
         if side[j] != 0.0:
             g_old[j] = side[j]
@@ -327,9 +343,11 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             h = t_new - t
             h_abs = h
             if var:
-                _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act)
+                _rk_step_var(t, y, f, h, K, ynew, ytmp, P, delta, eta, tt, act)
+            elif beaded:
+                _rk_step_beads(t, y, f, h, K, ynew, ytmp, P, delta, eta, tt, act)
             else:
-                _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, kreel, act)
+                _rk_step(t, y, f, h, K, ynew, ytmp, P, delta, eta, tt, act)
             nfev += _NS
             err = _error_norm(K, h, y, ynew, rtol, atol)
             if err < 1.0:
@@ -352,7 +370,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             break
         nsteps += 1
 
-        slack_functions(t_new, ynew, g_new, P, eta, kreel, act)
+        event_functions(t_new, ynew, g_new, P, eta, tt, act)
         have_dense = False
         j_event = -1
         t_event = t_new
@@ -360,7 +378,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             if (g_old[j] > 0.0) != (g_new[j] > 0.0):
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, kreel, act, var)
+                                        P, delta, eta, tt, act, var)
                     nfev += 3
                     have_dense = True
                 # bisection on the interpolant; keep the end on the new side of the transition
@@ -372,7 +390,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                     if m <= a or m >= b:
                         break
                     _dense_eval(m, t, h, y, F, ytmp)
-                    slack_functions(m, ytmp, g_tmp, P, eta, kreel, act)
+                    event_functions(m, ytmp, g_tmp, P, eta, tt, act)
                     if (g_tmp[j] > 0.0) == new_side:
                         b = m
                     else:
@@ -389,7 +407,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             else:
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, kreel, act, var)
+                                        P, delta, eta, tt, act, var)
                     nfev += 3
                     have_dense = True
                 _dense_eval(te, t, h, y, F, y_eval[i_eval])
@@ -402,9 +420,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             ev_direction.append(1 if g_new[j_event] > 0.0 else -1)
             t = t_event
             y[:] = yev
-            _rhs(var, t, y, f, P, delta, eta, kreel, act)
+            _rhs(var, t, y, f, P, delta, eta, tt, act)
             nfev += 1
-            slack_functions(t, y, g_old, P, eta, kreel, act)
+            event_functions(t, y, g_old, P, eta, tt, act)
             # the bisection kept the new side; make it exact against round-off in the restart
             g_old[j_event] = 1.0 if g_new[j_event] > 0.0 else -1.0
         else:
@@ -412,7 +430,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             y[:] = ynew
             f[:] = K[_NS]
             g_old[:] = g_new
-        if peak is not None and _watch_strain(t, y, peak, P, eta, kreel, act):
+        if peak is not None and _watch_strain(t, y, peak, P, eta, tt, act):
             status = STATUS_BROKEN
             break
 

@@ -434,8 +434,8 @@ def bind_design(design: Design, system: System) -> Law:
     law = _law_at(design, system, eq)
     _BUILDERS[design.law](law)
     if design.actuator.kind == "tension":
-        need = (float(np.sum(eq.tensions_n)) if design.law == "onoff"
-                else float(np.max(eq.tensions_n)))
+        rest = system.scaling.force_n(law.lam_eq)  # (with a tether's weight, if it has mass)
+        need = float(np.sum(rest)) if design.law == "onoff" else float(np.max(rest))
         if need > design.actuator.tension_max_n:
             raise ConfigurationError(
                 f"actuator.tension_max_n = {design.actuator.tension_max_n:g} N is below the "

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from . import dynamics
+from . import beads, dynamics
 from .coordinates import spherical_state
 from .integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
 
@@ -116,14 +116,14 @@ def reel_travel(u0, slope, dt):
 
 @njit(cache=True, error_model="numpy")
 def _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-           kind, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d, peak):
+           kind, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d, peak):
     """Integrate ``[a, b]`` with the actuator table as set, fill the outputs inside it."""
     i0 = int(st[I_EVAL])
     i1 = i0
     while i1 < t_eval.size and t_eval[i1] <= b:
         i1 += 1
     res = integrate(y, a, b, b, st[H], side, t_eval[i0:i1], rtol, atol,
-                    int(max_steps - st[NSTEPS]), P, delta, eta, kreel, act, False, peak)
+                    int(max_steps - st[NSTEPS]), P, delta, eta, tt, act, False, peak)
     st[NFEV] += res.nfev
     st[NSTEPS] += res.nsteps
     if res.status != STATUS_OK:
@@ -142,8 +142,8 @@ def _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_o
         te = t_eval[i]
         Y_out[i] = res.y_eval[q]
         for j in range(n):
-            lam, eps, lj, dx, dy, dz = dynamics.tether_tension(te, res.y_eval[q], j, P, delta, eta,
-                                                               kreel, act)
+            lam, eps, lj, dx, dy, dz = beads.attachment_tension(te, res.y_eval[q], j, P, delta, eta,
+                                                               tt, act)
             lam_out[i, j] = lam
             strain_out[i, j] = lam / delta[j] if kind == KIND_TENSION else eps
             cmd_out[i, j] = cmd[j]
@@ -195,7 +195,7 @@ def reel_ramp(t, t1, rate, u, a_max):
 
 @njit(cache=True, error_model="numpy")
 def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out, strain_out,
-               cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta, kreel, act,
+               cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta, tt, act,
                ev_t, ev_j, ev_d, peak):
     """Hold a reel command over ``[t, t1]`` (:func:`reel_ramp`), integrating piece by piece."""
     cs, u_a, slope, end = reel_ramp(t, t1, rate, u, a_max)
@@ -207,7 +207,7 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
             act[j, dynamics.THETA_REF] = a
             travel[j] += reel_travel(u_a[q, j], slope[q, j], b - a)
         _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-               KIND_REEL, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d, peak)
+               KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d, peak)
         if st[STATUS] != STATUS_OK:
             return
     rate[:] = end
@@ -216,7 +216,7 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
 @njit(cache=True, error_model="numpy")
 def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause, period,
                     t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
-                    rtol, atol, max_steps, P, delta, eta, kreel, act,
+                    rtol, atol, max_steps, P, delta, eta, tt, act,
                     A, B, C, D, M, s_eq, u_eq, split, kind, limit, tau, a_max, peak):
     """Run the sampled loop from ``st[T]`` until ``t_pause`` (a sample boundary at or after it)
     or ``t_end``. Updates ``y, st, side, xc, rate, lam_del, travel, cmd`` and the outputs in place;
@@ -240,7 +240,7 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
             lam[:] = lam_del
         else:
             for j in range(n):
-                lam[j] = dynamics.tether_tension(t, y, j, P, delta, eta, kreel, act)[0]
+                lam[j] = beads.attachment_tension(t, y, j, P, delta, eta, tt, act)[0]
         signal_vector(t, y, lam, kind == KIND_TENSION, P, delta, s)
         _law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
         for j in range(n):
@@ -258,14 +258,14 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
                 act[j, dynamics.TAU] = tau
                 lam_del[j] = target + (lam_del[j] - target) * decay
             _piece(y, t, t1, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-                   KIND_TENSION, rtol, atol, max_steps, P, delta, eta, kreel, act, ev_t, ev_j, ev_d,
+                   KIND_TENSION, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d,
                    peak)
         else:
             for j in range(n):
                 u[j] = min(max(u[j], -limit), limit)
             _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out,
                        strain_out, cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta,
-                       kreel, act, ev_t, ev_j, ev_d, peak)
+                       tt, act, ev_t, ev_j, ev_d, peak)
         if st[STATUS] != STATUS_OK:
             break
         if st[NSTEPS] >= max_steps:

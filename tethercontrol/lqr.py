@@ -240,7 +240,16 @@ def gain_controller(K, eq, inputs, period, name="gain", split=False):
 
 
 def equilibrium_signals(eq: Equilibrium) -> np.ndarray:
-    """The signal vector (:mod:`tethercontrol.signals`) at an equilibrium, nondimensional."""
+    """The signal vector (:mod:`tethercontrol.signals`) at an equilibrium, nondimensional.
+
+    For a case with mass (:mod:`tethercontrol.beads`) the taut equilibrium's signals are the
+    beaded plant's (:func:`tethercontrol.beadmodes.operating_point`): a law keeps the gains of
+    the massless model it was designed on and holds the plant where it rests, with the tether's
+    weight in the tensions."""
+    if eq.system.has_mass and eq.name == "taut":
+        from .beadmodes import operating_point
+
+        return operating_point(eq.system)
     sc = eq.system.scaling
     a, g, ell = kinematics.angles(eq.state[:3])
     lam = [sc.force(t) for t in eq.tensions_n]
@@ -251,5 +260,5 @@ def equilibrium_commands(eq: Equilibrium, kind: str) -> np.ndarray:
     """The commands that hold an equilibrium, nondimensional: its tensions for tension servos,
     zero reel rates for reels."""
     if kind == "tension":
-        return np.array([eq.system.scaling.force(t) for t in eq.tensions_n])
+        return equilibrium_signals(eq)[6 + len(eq.tensions_n):]
     return np.zeros(len(eq.tensions_n))

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .controllability import controllability
+from .controllability import controllability, pair_flag
 from .errors import ConfigurationError
 
 #: eigenvalues with |lambda| below this (in orbital rates) count as zero
@@ -137,45 +137,52 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
             kind = "zero"
         else:
             kind = "growth" if lam.real > 0 else "decay"
-        vec = V[:, k]
-        name, shape, phase = _name_and_shape(vec, length_eq, n_extra, kind == "zero")
-        mag = abs(lam)
-        if kind != "zero" and abs(lam.real) <= MARGINAL_TOL * mag:
-            lam = complex(0.0, lam.imag) if kind == "oscillatory" else lam
-        if kind == "zero" or lam.real == 0.0:
-            stability = "marginal"
-        else:
-            stability = "stable" if lam.real < 0 else "unstable"
-        if kind == "oscillatory":
-            omega = float(mag)
-            freq = omega * orbital_rate_rad_s / (2 * math.pi)
-            period_s, period_orbits = 1.0 / freq, 1.0 / omega
-            zeta = float(-lam.real / mag) + 0.0  # no -0.0
-        else:
-            omega, freq, period_s, period_orbits, zeta = 0.0, 0.0, math.inf, math.inf, math.nan
-        out.append(Mode(name=name, kind=kind, eigenvalue=complex(lam), omega=omega,
-                        frequency_hz=freq, period_s=period_s, period_orbits=period_orbits,
-                        damping_ratio=zeta, rate=float(lam.real), stability=stability,
-                        shape=shape, shape_phase_deg=phase,
-                        controllable=None if flags is None else _pair_flag(w, flags, k)))
+        name, shape, phase = _name_and_shape(V[:, k], length_eq, n_extra, kind == "zero")
+        out.append(make_mode(name, kind, lam, shape, phase,
+                             None if flags is None else pair_flag(w, flags, k),
+                             orbital_rate_rad_s))
+    return numbered(out)
+
+
+def make_mode(name, kind, lam, shape, phase, controllable, orbital_rate_rad_s,
+              marginal_tol=MARGINAL_TOL) -> Mode:
+    """A :class:`Mode` from its eigenvalue (orbital rates) and shape: frequency, period, damping
+    and stability; ``|Re| <= marginal_tol |lambda|`` is taken as round-off of an undamped mode."""
+    mag = abs(lam)
+    if kind != "zero" and abs(lam.real) <= marginal_tol * mag:
+        lam = complex(0.0, lam.imag) if kind == "oscillatory" else lam
+    if kind == "zero" or lam.real == 0.0:
+        stability = "marginal"
+    else:
+        stability = "stable" if lam.real < 0 else "unstable"
+    if kind == "oscillatory":
+        omega = float(mag)
+        freq = omega * orbital_rate_rad_s / (2 * math.pi)
+        period_s, period_orbits = 1.0 / freq, 1.0 / omega
+        zeta = float(-lam.real / mag) + 0.0  # no -0.0
+    else:
+        omega, freq, period_s, period_orbits, zeta = 0.0, 0.0, math.inf, math.inf, math.nan
+    return Mode(name=name, kind=kind, eigenvalue=complex(lam), omega=omega, frequency_hz=freq,
+                period_s=period_s, period_orbits=period_orbits, damping_ratio=zeta,
+                rate=float(lam.real), stability=stability, shape=shape, shape_phase_deg=phase,
+                controllable=controllable)
+
+
+def numbered(modes_: list[Mode], always=()) -> list[Mode]:
+    """Modes sorted (oscillatory by frequency, then real, then zero) with repeated names
+    suffixed (``pitch-2``); names starting with one of ``always`` are numbered from 1."""
     order = {"oscillatory": 0, "growth": 1, "decay": 2, "zero": 3}
-    out.sort(key=lambda m: (order[m.kind], m.omega if m.kind == "oscillatory" else -m.rate))
+    modes_ = sorted(modes_, key=lambda m: (order[m.kind],
+                                           m.omega if m.kind == "oscillatory" else -m.rate))
     counts: dict[str, int] = {}
     named = []
-    for m in out:
+    for m in modes_:
         counts[m.name] = counts.get(m.name, 0) + 1
-        if counts[m.name] > 1:
-            m = Mode(**{**m.__dict__, "name": f"{m.name}-{counts[m.name]}"})
+        c = counts[m.name]
+        if c > 1 or m.name.startswith(tuple(always)):
+            m = Mode(**{**m.__dict__, "name": f"{m.name}-{c}"})
         named.append(m)
     return named
-
-
-def _pair_flag(w, flags, k) -> bool:
-    """PBH flag of eigenvalue ``k``; a complex pair is controllable if either member is."""
-    if w[k].imag == 0.0:
-        return bool(flags[k])
-    j = int(np.argmin(np.abs(w - np.conj(w[k])) + np.eye(w.size)[k] * 1e300))
-    return bool(flags[k] or flags[j])
 
 
 def _name_and_shape(vec, length_eq, n_extra, zero=False):
@@ -201,7 +208,8 @@ def _name_and_shape(vec, length_eq, n_extra, zero=False):
 def mode_table(mode_list: list[Mode]) -> str:
     """A fixed-width text table of modes, as ``tethercontrol modes`` prints it: every number to 5
     significant figures (the JSON output carries them in full)."""
-    head = (f"{'mode':<16}{'kind':<12}{'omega [Ω]':>12}{'freq [Hz]':>12}{'period [s]':>12}"
+    w = max([16] + [len(m.name) + 2 for m in mode_list])
+    head = (f"{'mode':<{w}}{'kind':<12}{'omega [Ω]':>12}{'freq [Hz]':>12}{'period [s]':>12}"
             f"{'period [orb]':>13}{'damping':>12}   shape |α|, |γ|, |l/l_e| (∠ phase)")
     flagged = any(m.controllable is not None for m in mode_list)
     if flagged:
@@ -220,15 +228,36 @@ def mode_table(mode_list: list[Mode]) -> str:
             if s[k] and abs(ph[k]) > 0.5:
                 c += f"∠{ph[k]:.0f}°"
             cells.append(c)
-        row = f"{m.name:<16}{m.kind:<12}{nums}   ({', '.join(cells)})"
+        row = f"{m.name:<{w}}{m.kind:<12}{nums}   ({', '.join(cells)})"
         if flagged:
             row = f"{row:<{len(head) - 15}}   " + {True: "yes", False: "no", None: ""}[m.controllable]
         lines.append(row)
     return "\n".join(lines)
 
 
+def bead_modes(system, inputs=None) -> list[Mode]:
+    """The named modes of a case with mass: the bead model about its taut equilibrium
+    (:func:`tethercontrol.beadmodes.bead_mode_records`), with the string modes
+    ``string-inplane-k`` and ``string-outofplane-k`` numbered from 1."""
+    from .beadmodes import MARGINAL_TOL as BEAD_MARGINAL_TOL
+    from .beadmodes import bead_mode_records
+
+    keys = ("alpha", "gamma", "l")
+    out = []
+    for name, kind, lam, q, flag in bead_mode_records(system, inputs):
+        big = q[int(np.argmax(np.abs(q)))] if np.abs(q).max() > 0 else 1.0
+        sh = q / big
+        shape = {k: (float(abs(v)) if abs(v) > 1e-9 else 0.0) for k, v in zip(keys, sh, strict=True)}
+        phase = {k: (float(np.degrees(np.angle(v))) if abs(v) > 1e-9 else 0.0)
+                 for k, v in zip(keys, sh, strict=True)}
+        out.append(make_mode(name, kind, lam, shape, phase, flag, system.orbit.rate_rad_s,
+                             BEAD_MARGINAL_TOL))
+    return numbered(out, always=("string",))
+
+
 def modes(system, equilibrium="taut", inputs=None, *, branch_only: bool = False) -> list[Mode]:
-    """The modes of ``system`` linearized about an equilibrium.
+    """The modes of ``system`` linearized about an equilibrium (for tethers with mass, the bead
+    model's about its taut equilibrium: :func:`tethercontrol.beadmodes.bead_modes`).
 
     Parameters
     ----------
@@ -249,6 +278,12 @@ def modes(system, equilibrium="taut", inputs=None, *, branch_only: bool = False)
     from .statics import Equilibrium
     from .statics import equilibrium as solve
 
+    if system.has_mass:
+        if not (equilibrium == "taut" or getattr(equilibrium, "name", None) == "taut"):
+            raise ConfigurationError(
+                f"tethers with mass have the taut equilibrium only (a tether with mass hangs "
+                f"taut under its own weight), got {getattr(equilibrium, 'name', equilibrium)!r}")
+        return bead_modes(system, inputs)
     eq = equilibrium if isinstance(equilibrium, Equilibrium) else solve(system, equilibrium)
     sys = linearize(system, eq, inputs=inputs, branch_only=branch_only)
     sc = system.scaling

@@ -131,10 +131,16 @@ class Subsatellite:
 #: 2 GPa, E = 200 GPa; e.g. ASTM A228 music wire, 2.0-2.4 GPa below 1 mm)
 STEEL_BREAKING_STRAIN = 0.01
 
+#: beads of a tether with mass when ``beads`` is not given, and the most a tether may have: the
+#: lowest string frequencies are within 1 % of the continuous string's from 8 on
+#: (``analyses/study_bead_convergence.py``); the elastic segments stiffen as (beads + 1)^2
+DEFAULT_BEADS = 8
+MAX_BEADS = 100
+
 
 @dataclass(frozen=True)
 class Tether:
-    """One massless, extensible tether with uniform strain.
+    """One extensible tether: massless with uniform strain, or with mass as a chain of beads.
 
     The axial stiffness ``EA`` is either given directly (``ea_n``) or from the material:
     ``EA = youngs_modulus_pa * area_factor * pi * diameter_m^2 / 4``. ``area_factor`` scales the
@@ -160,6 +166,15 @@ class Tether:
         :data:`STEEL_BREAKING_STRAIN` = 0.01, is high-strength steel wire: an ultimate strength of
         about 2 GPa over E = 200 GPa. A run that exceeds it stops with a SimulationError
         (``simulate(..., check_strain=False)`` runs on).
+    density_kg_m3 : float
+        Density of the tether's material [kg/m^3] (steel: 7850). 0, the default, is the paper's
+        massless tether. With mass, the tether is ``beads`` point masses joined by ``beads + 1``
+        elastic segments (:mod:`tethercontrol.beads`); it needs the material cross-section
+        (``youngs_modulus_pa`` and ``diameter_m``, not ``ea_n``).
+    beads : int or None
+        Interior point masses of a tether with mass, 1 to :data:`MAX_BEADS`; None (the default)
+        takes :data:`DEFAULT_BEADS` where ``density_kg_m3 > 0``. A massless tether has none (a
+        number here with density 0 is refused, not ignored).
     """
 
     attachment_m: tuple[float, float, float]
@@ -170,6 +185,8 @@ class Tether:
     ea_n: float | None = None
     damping_s: float = 0.0
     breaking_strain: float = STEEL_BREAKING_STRAIN
+    density_kg_m3: float = 0.0
+    beads: int | None = None
     label: str = field(default="tether", compare=False)
 
     def __post_init__(self):
@@ -229,14 +246,52 @@ class Tether:
             raise ConfigurationError(f"{o}.breaking_strain must be in (0, 1) (a strain, not a "
                                      f"percentage), got {eps!r}")
         object.__setattr__(self, "breaking_strain", eps)
+        self._check_mass()
+
+    def _check_mass(self):
+        o = self.label
+        rho = _check_nonnegative(o, "density_kg_m3", self.density_kg_m3)
+        object.__setattr__(self, "density_kg_m3", rho)
+        n = self.beads
+        if rho == 0.0:
+            if n is not None and n != 0:
+                raise ConfigurationError(
+                    f"{o}.beads = {n!r} needs {o}.density_kg_m3 > 0: a massless tether has no "
+                    "beads (give the density, or leave beads out)")
+            object.__setattr__(self, "beads", 0)
+            return
+        if self.ea_n is not None:
+            raise ConfigurationError(
+                f"{o}.density_kg_m3 needs the cross-section: give youngs_modulus_pa and "
+                "diameter_m instead of ea_n")
+        if n is None:
+            n = DEFAULT_BEADS
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 1 <= n <= MAX_BEADS:
+            raise ConfigurationError(
+                f"{o}.beads must be a whole number from 1 to {MAX_BEADS}, got {n!r}")
+        object.__setattr__(self, "beads", int(n))
+
+    @property
+    def area_m2(self) -> float | None:
+        """Material cross-section [m^2] (None where only ``ea_n`` is given)."""
+        if self.ea_n is not None:
+            return None
+        return self.area_factor * math.pi * self.diameter_m * self.diameter_m / 4.0
+
+    @property
+    def mass_per_length_kg_m(self) -> float:
+        """Mass per unit unstretched length [kg/m] (0 for a massless tether)."""
+        if self.density_kg_m3 == 0.0:
+            return 0.0
+        return self.density_kg_m3 * self.area_m2
 
     @property
     def axial_stiffness_n(self) -> float:
         """Axial stiffness ``EA`` [N]."""
         if self.ea_n is not None:
             return self.ea_n
-        area = self.area_factor * math.pi * self.diameter_m * self.diameter_m / 4.0  # (inf, not
-        return self.youngs_modulus_pa * area  # OverflowError, for a huge diameter: refused)
+        return self.youngs_modulus_pa * self.area_m2  # (inf, not OverflowError, for a huge
+        # diameter: refused)
 
 
 @dataclass(frozen=True)
@@ -365,6 +420,11 @@ class System:
         return len(self.tethers)
 
     @property
+    def has_mass(self) -> bool:
+        """True if a tether has mass (the bead model, :mod:`tethercontrol.beads`)."""
+        return any(t.density_kg_m3 > 0.0 for t in self.tethers)
+
+    @property
     def scaling(self) -> Scaling:
         """The nondimensionalization of this system (see :mod:`tethercontrol.scaling`)."""
         return Scaling(
@@ -412,5 +472,8 @@ class System:
                 td["area_factor"] = t.area_factor
             td["damping_s"] = t.damping_s
             td["breaking_strain"] = t.breaking_strain
+            if t.density_kg_m3 > 0.0:
+                td["density_kg_m3"] = t.density_kg_m3
+                td["beads"] = t.beads
             d["tether"].append(td)
         return d

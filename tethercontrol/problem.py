@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from . import dynamics, kinematics
+from . import beads, dynamics, kinematics
 from .errors import ConfigurationError
 from .parameters import System
 from .scaling import Scaling
@@ -33,9 +33,9 @@ class Problem:
     P: np.ndarray  # (N, 3) attachment points / L_ref
     delta: np.ndarray  # (N,) EA / (m Omega^2 L_ref)
     eta: np.ndarray  # (N,) damping retardation time * Omega
-    kreel: np.ndarray  # (N,) exponential reel constant K
+    tt: np.ndarray  # (N, 4) tether table (beads.tether_table): reel constant K, beads, their mass
     act: np.ndarray  # (N, 7) actuator table (dynamics.actuator_table): reel rates, tension servos
-    y0: np.ndarray  # (6 + N,)
+    y0: np.ndarray  # (6 + N + 6 B,)
     length_function: Callable | None = None  # theta -> l0 (nondimensional), program "function"
     rate_function: Callable | None = None
     strain_limit: np.ndarray | None = None  # (N,) breaking strains; None: not checked
@@ -43,6 +43,34 @@ class Problem:
     @property
     def n_tethers(self) -> int:
         return self.P.shape[0]
+
+    @property
+    def kreel(self) -> np.ndarray:
+        """(N,) exponential reel constants ``K``."""
+        return self.tt[:, beads.T_KREEL]
+
+    @property
+    def n_beads(self) -> int:
+        """Beads in all tethers (0: the massless model)."""
+        return beads.n_beads(self.tt)
+
+    @property
+    def n_events(self) -> int:
+        """Slack functions the integrator watches: one per tether, or per segment with beads."""
+        return beads.n_events(self.tt)
+
+    def massless_table(self) -> np.ndarray:
+        """The tether table with the beads taken out: the massless model of the same tethers
+        (what the estimator and the designs are built on)."""
+        tt = self.tt.copy()
+        tt[:, beads.T_BEADS:] = 0.0
+        return tt
+
+    def fixed_table(self) -> np.ndarray:
+        """The tether table without the exponential program (for a user-function program)."""
+        tt = self.tt.copy()
+        tt[:, beads.T_KREEL] = 0.0
+        return tt
 
 
 def equilibrium_length_m(
@@ -158,6 +186,8 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     eta = sc.theta(np.array([t.damping_s for t in tethers], float))
     reel = system.reel
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
+    sigma = np.array([t.mass_per_length_kg_m for t in tethers]) * sc.length_ref_m / sc.mass_kg
+    tt = beads.tether_table(kreel, [t.beads for t in tethers], sigma)
     act = dynamics.actuator_table(n)
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
     _check_scales(system, delta, eta, check_strain)
@@ -186,6 +216,8 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
                 f"{tethers[j].breaking_strain:g} (L0 = {sc.length_m(l0[j]):g} m)"
             )
     y0 = np.concatenate([pos, vel, l0])
+    if beads.n_beads(tt):
+        y0 = initial_beads(y0, P, delta, eta, tt, act, equilibrium=ini.length_m == "equilibrium")
 
     length_function = rate_function = None
     if reel.program == "function":
@@ -206,7 +238,59 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
         if rf is not None:
             rate_function = lambda th: sc.length(np.asarray(rf(th), float))  # noqa: E731
     limit = np.array([t.breaking_strain for t in tethers]) if check_strain else None
-    return Problem(sc, P, delta, eta, kreel, act, y0, length_function, rate_function, limit)
+    return Problem(sc, P, delta, eta, tt, act, y0, length_function, rate_function, limit)
+
+
+def initial_beads(y0, P, delta, eta, tt, act, equilibrium: bool) -> np.ndarray:
+    """The massless initial state ``y0`` with the beads added (:mod:`tethercontrol.beads`).
+
+    Straight: each tether's beads evenly along the chord from its attachment to the subsatellite,
+    moving with it in proportion to their distance from the attachment. ``equilibrium``: the beads
+    at rest where their forces balance, and the subsatellite moved along its line of sight to
+    where its own radial force balances (with the tether's weight, the upper segments stretch
+    more than the massless tether): the static equilibrium at the initial attitude, solved with
+    :func:`scipy.optimize.root` on the compiled right-hand side."""
+    from scipy.optimize import root
+
+    n_t = P.shape[0]
+    pos, vel = beads.bead_slices(n_t, tt)
+    y = np.concatenate([y0, np.zeros(6 * beads.n_beads(tt))])
+    r, v = y0[:3], y0[3:6]
+    for j in range(n_t):
+        nj, first = int(tt[j, beads.T_BEADS]), int(tt[j, beads.T_FIRST])
+        f = (np.arange(1, nj + 1) / (nj + 1))[:, None]
+        y[pos[first:first + nj]] = P[j] + f * (r - P[j])
+        y[vel[first:first + nj]] = f * v
+    if not equilibrium:
+        return y
+    u = r / np.linalg.norm(r)
+    ell0 = float(np.linalg.norm(r))
+    mass = beads.bead_masses(y, tt)[3:]
+    y[3:6] = 0.0
+    y[vel.ravel()] = 0.0
+    out = np.empty_like(y)
+
+    def residual(x):
+        yy = y.copy()
+        yy[:3] = (ell0 + x[0]) * u
+        yy[pos.ravel()] = x[1:]
+        beads.bead_derivative(0.0, yy, out, P, delta, eta, tt, act)
+        return np.concatenate([[out[3:6] @ u], out[vel.ravel()] * mass])
+
+    x0 = np.concatenate([[0.0], y[pos.ravel()]])
+    sol = root(residual, x0, method="hybr", options={"xtol": 1e-13})
+    # (hybr may stop on "no further improvement" at round-off: the residual force decides)
+    if np.max(np.abs(residual(sol.x))) > 1e-10 * float(np.max(delta)):
+        raise ConfigurationError(
+            f"no static equilibrium of the beaded tethers found from the initial state "
+            f"({sol.message}); give initial.length_m as a number to start them straight")
+    y[:3] = (ell0 + sol.x[0]) * u
+    y[pos.ravel()] = sol.x[1:]
+    y[3:6] = v  # the initial rates, as in the massless start, the beads moving along
+    for j in range(n_t):
+        nj, first = int(tt[j, beads.T_BEADS]), int(tt[j, beads.T_FIRST])
+        y[vel[first:first + nj]] = (np.arange(1, nj + 1) / (nj + 1))[:, None] * v
+    return y
 
 
 def output_grid(orbits: float, points_per_orbit: int, n_tethers: int = 2,

@@ -58,6 +58,9 @@ def modes_report(system: System, which: str = "all", inputs=None, branch_only: b
         Strict JSON: infinite or undefined values are ``None``.
     """
     out = {"case": system.name, "inputs": inputs, "equilibria": []}
+    if system.has_mass:
+        out["equilibria"].append(_bead_equilibrium_entry(system, which, inputs))
+        return out
     for eq in equilibria(system, which):
         extra = {"branch_only_modes": None, "branch_length_m": None, "branch_alpha_rad": None}
         if branch_only and not eq.exists:
@@ -79,6 +82,35 @@ def modes_report(system: System, which: str = "all", inputs=None, branch_only: b
             **extra,
         })
     return out
+
+
+def _bead_equilibrium_entry(system: System, which: str, inputs) -> dict:
+    """The ``modes --json`` entry of the beaded model's one equilibrium, every segment taut: its
+    modes include the string modes ``string-inplane-k`` and ``string-outofplane-k``."""
+    from . import beads, kinematics
+    from .beadmodes import bead_equilibrium
+    from .modal import bead_modes
+
+    if which not in ("all", "taut"):
+        raise ConfigurationError(f"tethers with mass have the taut equilibrium only, got {which!r}")
+    prob, y = bead_equilibrium(system)
+    sc = system.scaling
+    lam = beads.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta, prob.eta, prob.tt,
+                                     prob.act)[0][0]
+    lam_end = beads.end_tensions(np.zeros(1), y[None], prob.P, prob.delta, prob.eta, prob.tt,
+                                 prob.act)[0]
+    alpha, gamma, ell = kinematics.angles(y[None, :3])[:3]
+    return {
+        "name": "taut", "exists": True, "reason": "",
+        "tensions_n": sc.force_n(lam).tolist(), "tensions_end_n": sc.force_n(lam_end).tolist(),
+        "length_m": float(sc.length_m(ell[0])), "alpha_rad": float(alpha[0]),
+        "gamma_rad": float(gamma[0]), "residual": None,
+        "modes": [m.to_dict() for m in bead_modes(system, inputs)],
+        # not computed: the in-plane and out-of-plane string modes come in pairs a few 1e-4
+        # apart, which the numerical PBH test of a central-difference model cannot separate
+        "uncontrollable": None,
+        "branch_only_modes": None, "branch_length_m": None, "branch_alpha_rad": None,
+    }
 
 
 def _png(fig) -> str:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics, integrator, interrupts, kinematics, signals
+from . import beads, integrator, interrupts, kinematics, signals
 from .errors import SimulationError
 from .outputs import atomic_write
 from .parameters import System
@@ -46,7 +46,11 @@ class SimulationResult:
     length_rate_m_s : ndarray
         dL/dt [m/s].
     tension_n, strain, unstretched_length_m : ndarray, shape (n, N)
-        Tether tensions [N], strains [-] and unstretched lengths [m].
+        Tether tensions at the orbiter's attachment, where the reel and the load cell are [N],
+        strains there [-] and unstretched lengths [m].
+    tension_end_n : ndarray, shape (n, N)
+        Tether tensions at the subsatellite [N]: the same as ``tension_n`` for a massless
+        tether; less by the tether's weight in the gravity gradient for one with mass.
     events : list of dict
         Every slack/taut transition: ``{"theta": ..., "time_s": ..., "tether": j (from 1),
         "kind": "slack" | "taut"}``.
@@ -67,8 +71,10 @@ class SimulationResult:
         ``status == 0`` (a read-only property).
     message : str
         How the integration ended and with which method (and, in closed loop, with which design).
-    state : ndarray, shape (n, 6 + N)
-        Nondimensional Cartesian states (see :mod:`tethercontrol.dynamics`).
+    state : ndarray, shape (n, 6 + N + 6 B)
+        Nondimensional Cartesian states (see :mod:`tethercontrol.dynamics`), with the ``B``
+        beads' positions and velocities of tethers with mass (:mod:`tethercontrol.beads`; read
+        them in metres with :meth:`bead_positions_m`).
     extra : dict of ndarray
         Further named columns of a closed-loop run (commanded and delivered actuator values,
         the controller's switching state), written to the CSV after the others.
@@ -102,6 +108,12 @@ class SimulationResult:
     controller: dict | None = None
     estimator: dict | None = None
     estimator_trace: dict | None = field(default=None, repr=False)
+    tension_end_n: np.ndarray | None = None
+    tether_table: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self.tension_end_n is None:
+            self.tension_end_n = self.tension_n
 
     @property
     def n_tethers(self) -> int:
@@ -121,7 +133,9 @@ class SimulationResult:
         dict of str to ndarray
             In this order: ``theta_rad`` [rad], ``time_s`` [s], ``alpha_rad``, ``gamma_rad``
             [rad], ``length_m`` [m], ``alpha_dtheta``, ``gamma_dtheta`` [orbital rates],
-            ``length_rate_m_s`` [m/s], ``tension_J_n`` [N], ``strain_J`` [-],
+            ``length_rate_m_s`` [m/s], ``tension_J_n`` [N] (at the orbiter),
+            ``tension_end_J_n`` [N] (at the subsatellite; only for tethers with mass),
+            ``strain_J`` [-],
             ``unstretched_J_m`` [m] (J = 1 .. N), then the closed loop's ``extra`` columns.
         """
         cols = {
@@ -134,8 +148,11 @@ class SimulationResult:
             "gamma_dtheta": self.gamma_dtheta,
             "length_rate_m_s": self.length_rate_m_s,
         }
+        groups = [("tension", self.tension_n, "_n")]
+        if self.system.has_mass:  # (a massless tether's tension is the same at both ends)
+            groups.append(("tension_end", self.tension_end_n, "_n"))
         for prefix, arr, suffix in (
-            ("tension", self.tension_n, "_n"),
+            *groups,
             ("strain", self.strain, ""),
             ("unstretched", self.unstretched_length_m, "_m"),
         ):
@@ -297,6 +314,24 @@ class SimulationResult:
             "estimator": self.estimator,
         }
 
+    def bead_positions_m(self, tether: int) -> np.ndarray:
+        """Positions [m] of tether ``tether``'s nodes (from 1), shape (n, beads + 2, 3): its
+        attachment point, its beads from the orbiter's end, and the subsatellite, in the orbital
+        frame (x0 orbit normal, y0 up, z0 along the flight) relative to the orbiter's centre of
+        mass. A massless tether has the two ends only (it is straight)."""
+        from . import beads as _beads
+
+        n = self.n_tethers
+        if not (isinstance(tether, int | np.integer) and 1 <= tether <= n):
+            from .errors import ConfigurationError
+
+            raise ConfigurationError(f"tether must be a number from 1 to {n}, got {tether!r}")
+        tt = self.tether_table if self.tether_table is not None else np.zeros((n, _beads.N_TT))
+        nodes = _beads.bead_positions(self.state, n, tt, tether - 1)
+        sc = self.system.scaling
+        nodes[:, 0] = sc.length(np.array(self.system.tethers[tether - 1].attachment_m))
+        return sc.length_m(nodes)
+
     def plot(self, kind: str = "overview"):
         """Plot the history; see :func:`tethercontrol.plotting.plot_result`. Returns the figure."""
         from .plotting import plot_result
@@ -352,19 +387,32 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
             f"internal error: {Y.shape[0]} output samples for {t_eval.size} requested times"
         )
     if lam is None and prob.length_function is None:
-        lam, strain = dynamics.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
-                                                    prob.kreel, prob.act)
+        lam, strain = beads.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
+                                                    prob.tt, prob.act)
     elif lam is None:
         n = prob.n_tethers
         lam = np.empty((Y.shape[0], n))
         strain = np.empty_like(lam)
-        zeros = np.zeros(n)
+        fixed = prob.fixed_table()
         for i, t in enumerate(t_eval):
-            li, si = dynamics.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
-                                                   prob.eta, zeros, function_actuators(prob, t))
+            li, si = beads.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
+                                                prob.eta, fixed, function_actuators(prob, t))
             lam[i], strain[i] = li[0], si[0]
     if prob.strain_limit is not None:
         check_strain(t_eval, strain, prob.strain_limit)
+    lam_end = lam
+    if prob.n_beads:
+        # (with damping, the strain rate's reel term is the open-loop program's: a closed
+        # loop's commanded reel rate is left out of this output, not of the dynamics)
+        if prob.length_function is None:
+            lam_end = beads.end_tensions(t_eval, Y, prob.P, prob.delta, prob.eta, prob.tt,
+                                         prob.act)
+        else:
+            lam_end = np.vstack([beads.end_tensions(
+                t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta, prob.eta, prob.fixed_table(),
+                function_actuators(prob, t))[0] for i, t in enumerate(t_eval)])
+        massless = prob.tt[:, beads.T_BEADS] == 0
+        lam_end[:, massless] = lam[:, massless]
     alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
     ev_t, ev_j, ev_d = events
     ev_list = [
@@ -388,7 +436,9 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         length_rate_m_s=sc.length_rate_m_s(dell),
         tension_n=sc.force_n(lam),
         strain=strain,
-        unstretched_length_m=sc.length_m(Y[:, 6:]),
+        unstretched_length_m=sc.length_m(Y[:, 6:6 + prob.n_tethers]),
+        tension_end_n=sc.force_n(lam_end),
+        tether_table=prob.tt,
         events=ev_list,
         nfev=int(nfev),
         nsteps=None if nsteps is None else int(nsteps),

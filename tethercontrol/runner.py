@@ -12,7 +12,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import dynamics, integrator, interrupts
+from . import beads, integrator, interrupts
 from .errors import SimulationError
 from .interrupts import Pacer
 from .problem import Problem, function_actuators
@@ -29,7 +29,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     y = prob.y0.copy()
     t = 0.0
     h = 0.0
-    side = np.zeros(prob.n_tethers)
+    side = np.zeros(prob.n_events)
     Ys = []
     ev_t, ev_j, ev_d = [], [], []
     nfev = nsteps = 0
@@ -41,7 +41,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
         t_pause = pacer.next_pause(t) if pacer else theta_end * min(1.0, k / n_chunks)
         status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
             y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
-            prob.P, prob.delta, prob.eta, prob.kreel, prob.act, False, peak,
+            prob.P, prob.delta, prob.eta, prob.tt, prob.act, False, peak,
         )
         nfev += nf
         nsteps += ns
@@ -70,51 +70,56 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
 def scipy_rhs(prob: Problem, rhs=None, size=None):
     """The right-hand side as a ``fun(theta, y)`` for :func:`scipy.integrate.solve_ivp`.
 
-    ``rhs`` defaults to the compiled :func:`tethercontrol.dynamics.state_derivative`; pass its
-    ``.py_func`` for the plain-Python version. For a user-function reel program the unstretched
-    lengths come from the function and their states are ignored. ``size``: the length of the
-    state if it carries more than the plant's (a continuous controller's states).
+    ``rhs`` defaults to the compiled plant (:func:`tethercontrol.beads.plant_derivative`: the
+    massless model or the beaded one); pass a plain-Python version
+    (:func:`tethercontrol.dynamics.pure_python`) for the baseline. For a user-function reel
+    program the unstretched lengths come from the function and their states are ignored.
+    ``size``: the length of the state if it carries more than the plant's (a continuous
+    controller's states).
     """
-    rhs = rhs or dynamics.state_derivative
-    P, delta, eta, kreel, act = prob.P, prob.delta, prob.eta, prob.kreel, prob.act
+    rhs = rhs or beads.plant_derivative
+    P, delta, eta, tt, act = prob.P, prob.delta, prob.eta, prob.tt, prob.act
+    n_t = prob.n_tethers
     n = prob.y0.size if size is None else size
     lf = prob.length_function
     if lf is None:
         def fun(t, y):
             out = np.empty(n)
-            rhs(t, y, out, P, delta, eta, kreel, act)
+            rhs(t, y, out, P, delta, eta, tt, act)
             return out
     else:
-        zeros = np.zeros(prob.n_tethers)
+        fixed = prob.fixed_table()
 
         def fun(t, y):
             yy = y.copy()
-            yy[6:] = lf(t)
+            yy[6:6 + n_t] = lf(t)
             out = np.empty(n)
-            rhs(t, yy, out, P, delta, eta, zeros, function_actuators(prob, t))
+            rhs(t, yy, out, P, delta, eta, fixed, function_actuators(prob, t))
             return out
     return fun
 
 
 def scipy_events(prob: Problem, slack=None):
-    slack = slack or dynamics.slack_functions
-    P, eta, kreel, act = prob.P, prob.eta, prob.kreel, prob.act
+    """One ``solve_ivp`` event per slack function (per tether, or per segment with beads)."""
+    slack = slack or beads.event_functions
+    P, eta, tt, act = prob.P, prob.eta, prob.tt, prob.act
     lf = prob.length_function
-    zeros = np.zeros(prob.n_tethers)
+    fixed = prob.fixed_table()
+    n_t = prob.n_tethers
 
     def make(j):
         def ev(t, y):
-            g = np.empty(prob.n_tethers)
+            g = np.empty(prob.n_events)
             if lf is None:
-                slack(t, y, g, P, eta, kreel, act)
+                slack(t, y, g, P, eta, tt, act)
             else:
                 yy = y.copy()
-                yy[6:] = lf(t)
-                slack(t, yy, g, P, eta, zeros, function_actuators(prob, t))
+                yy[6:6 + n_t] = lf(t)
+                slack(t, yy, g, P, eta, fixed, function_actuators(prob, t))
             return g[j]
         return ev
 
-    return [make(j) for j in range(prob.n_tethers)]
+    return [make(j) for j in range(prob.n_events)]
 
 
 def run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None, y0=None):
@@ -175,7 +180,7 @@ def run_scipy(prob, t_eval, rtol, atol, progress, rhs=None, slack=None, y0=None)
     if not np.all(np.isfinite(Y)):
         raise SimulationError("solve_ivp produced non-finite states")
     if prob.length_function is not None:
-        Y[:, 6:] = np.array([prob.length_function(t) for t in t_eval])
+        Y[:, 6:6 + prob.n_tethers] = np.array([prob.length_function(t) for t in t_eval])
     # solve_ivp does not report its number of steps
     return Y, (np.array(ev_t), np.array(ev_j, dtype=int), np.array(ev_d, dtype=int)), nfev, None
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import dynamics, integrator, interrupts, kinematics, loopcore
+from . import beads, dynamics, integrator, interrupts, kinematics, loopcore
 from .coordinates import spherical_state
 from .errors import ConfigurationError, EstimateDiverged, SimulationError
 from .feedback import measure
@@ -64,15 +64,16 @@ def _actuator_columns(prob, kind, cmd, delivered):
 
 
 def _initial_tensions(prob, act):
-    lam0, _ = dynamics.tensions_and_strains(np.zeros(1), prob.y0[None], prob.P, prob.delta,
-                                            prob.eta, prob.kreel, act)
+    lam0, _ = beads.tensions_and_strains(np.zeros(1), prob.y0[None], prob.P, prob.delta,
+                                            prob.eta, prob.tt, act)
     return lam0[0].copy()
 
 
 def _servo_outputs(prob, Y, lam):
     """Servo-held tethers: strain from the tension, reel length that carries it."""
     Y = Y.copy()
-    Y[:, 6:] = dynamics.servo_reel_lengths(Y[:, :3], prob.P, lam, prob.delta)
+    n = prob.n_tethers
+    Y[:, 6:6 + n] = dynamics.servo_reel_lengths(Y[:, :3], prob.P, lam, prob.delta)
     return Y, lam / prob.delta
 
 
@@ -94,14 +95,14 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     period = controller.period
     y = prob.y0.copy()
     st = np.zeros(loopcore.N_STATE)
-    side = np.zeros(n)
+    side = np.zeros(prob.n_events)
     xc = np.zeros(lf.A.shape[0])
     rate = np.zeros(n)
     lam_del = lam0.copy()
     travel = np.zeros(n)
     cmd = np.zeros(n)
     m = t_eval.size
-    Y, lam, strain = np.empty((m, 6 + n)), np.empty((m, n)), np.empty((m, n))
+    Y, lam, strain = np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n))
     cmd_out, del_out = np.empty((m, n)), np.empty((m, n))
     evs = []
     pacer = Pacer(theta_end) if n_chunks is None else None
@@ -122,7 +123,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         raise SimulationError(f"internal error: {int(st[loopcore.I_EVAL])} of {m} output samples")
     if tension:
         Y, strain = _servo_outputs(prob, Y, lam)
-        travel = np.sum(np.abs(np.diff(Y[:, 6:], axis=0)), axis=0)
+        travel = np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
     events = tuple(np.concatenate([e[q] for e in evs]) for q in range(3))
     events = (events[0], events[1].astype(np.int64), events[2].astype(np.int64))
     return LoopOutput(Y, lam, strain, events, int(st[loopcore.NFEV]), int(st[loopcore.NSTEPS]),
@@ -137,7 +138,7 @@ def _linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel, 
     ev = loopcore.run_linear_loop(
         y, st, side, xc, rate, lam_del, travel, cmd, theta_end, t_pause, period,
         t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
-        prob.P, prob.delta, prob.eta, prob.kreel, act,
+        prob.P, prob.delta, prob.eta, prob.tt, act,
         lf.A, lf.B, lf.C, lf.D, lf.M, lf.s_eq, lf.u_eq, lf.split, kind, limit, tau, a_max, peak)
     status = int(st[loopcore.STATUS])
     if status == integrator.STATUS_BROKEN:
@@ -169,13 +170,13 @@ class _Log:
 def _sample_estimator(est, sensors, prob, t, y, act, kind, trace):
     """Readings at ``theta = t`` and the filter's update; appends to ``trace``, returns the
     readings."""
-    lam_true = dynamics.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
-                                             prob.eta, prob.kreel, act)[0][0]
+    lam_true = beads.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
+                                             prob.eta, prob.tt, act)[0][0]
     reel_true = None
     if kind == "tension":
         reel_true = dynamics.servo_reel_lengths(y[:3], prob.P, lam_true, prob.delta)
     z = sensors.measure(lam_true, reel_true)
-    nis, used = est.update(z, t, y[6:], act)
+    nis, used = est.update(z, t, y[6:6 + prob.n_tethers], act)
     a_h, da_h, sa_h, sda_h = est.pitch()
     err = est.error(y[:6])
     a_t, _, _, da_t, _, _ = spherical_state(y[:6])
@@ -219,7 +220,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         controller.reset()
     y = prob.y0.copy()
     t, h, h_est = 0.0, 0.0, 0.0
-    side = np.zeros(n)
+    side = np.zeros(prob.n_events)
+    est_tt = prob.massless_table()  # the estimator's model: the massless tethers
     log = _Log()
     trace = {k: [] for k in ("theta", "nis", "nees", "nees_pitch", "alpha_err",
                              "alpha_dtheta_err", "alpha_std", "alpha_dtheta_std", "used")}
@@ -242,7 +244,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         if estimator is not None:
             # what the estimator propagates over the sample: the EKF its mean with the transition
             # matrix (variational equations), the UKF its sigma points; the first is the mean
-            pts, with_var = estimator.points(y[6:])
+            pts, with_var = estimator.points(y[6:6 + n])
             pts0 = [p_.copy() for p_ in pts]
             h_pts = [h_est] * len(pts)
             sides = [np.zeros(n) for _ in pts]
@@ -252,7 +254,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             j_end = int(np.searchsorted(t_eval, b, side="right"))
             res = integrator.integrate(y, a, b, b, h, side, t_eval[i_done:j_end], rtol, atol,
                                        max_steps - nsteps, prob.P, prob.delta, prob.eta,
-                                       prob.kreel, act, False, peak)
+                                       prob.tt, act, False, peak)
             nfev += res.nfev
             nsteps += res.nsteps
             if res.status == integrator.STATUS_BROKEN:
@@ -266,7 +268,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                 for q_, p_ in enumerate(pts):
                     r_q = integrator.integrate(p_, a, b, b, h_pts[q_], sides[q_], t_eval[i_done:j_end],
                                                rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
-                                               prob.kreel, act, with_var)
+                                               est_tt, act, with_var)
                     if r_q.status != integrator.STATUS_OK:
                         raise EstimateDiverged(a)
                     pts[q_], h_pts[q_] = r_q.y, r_q.h_abs
@@ -298,12 +300,12 @@ def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator,
     """The controller's command at a sample and the actuator's plan for its hold."""
     n = prob.n_tethers
     if estimator is not None:
-        view = np.concatenate([estimator.cartesian(estimator.kf.x), y[6:]])
+        view = np.concatenate([estimator.cartesian(estimator.kf.x), y[6:6 + n]])
         lam_view = z[:n]
     else:
         view = y
-        lam_view = dynamics.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
-                                                 prob.eta, prob.kreel, act)[0][0]
+        lam_view = beads.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
+                                                 prob.eta, prob.tt, act)[0][0]
     l0 = None
     if actuator.kind == "tension":
         l0 = dynamics.servo_reel_lengths(view[:3], prob.P, actuator.delivered_now, prob.delta)
@@ -318,7 +320,7 @@ def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator,
 
 
 def _log_piece(log, prob, te, ye, act, kind, actuator, cmd, controller, estimator, ye_est, z):
-    lam, strain = dynamics.tensions_and_strains(te, ye, prob.P, prob.delta, prob.eta, prob.kreel,
+    lam, strain = beads.tensions_and_strains(te, ye, prob.P, prob.delta, prob.eta, prob.tt,
                                                 act)
     m, n = te.size, prob.n_tethers
     log.add(Y=ye, lam=lam, strain=strain)
@@ -341,7 +343,7 @@ def _finish(prob, log, kind, nfev, nsteps, samples, actuator, controller, trace,
     if kind is not None:
         if kind == "tension":
             Y, strain = _servo_outputs(prob, Y, lam)
-            travel = np.sum(np.abs(np.diff(Y[:, 6:], axis=0)), axis=0)
+            travel = np.sum(np.abs(np.diff(Y[:, 6:6 + prob.n_tethers], axis=0)), axis=0)
         else:
             travel = actuator.travel.copy()
         extra = _actuator_columns(prob, kind, log.stack("cmd"), log.stack("del"))
@@ -365,6 +367,10 @@ def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None
     applied as saturation; a lag or an acceleration limit is refused before this is called.
     Controller states (of a continuous LTI controller) are integrated with the plant."""
     n = prob.n_tethers
+    if prob.n_beads:
+        raise ConfigurationError("a continuous-time law (period 0) runs on the massless model "
+                                 "only; give the design a sample period to run it on beaded "
+                                 "tethers (tether.density_kg_m3 > 0)")
     kind = actuator.kind
     nc = controller.A.shape[0] if hasattr(controller, "derivative") else 0
     reads = getattr(controller, "reads", np.arange(6 + n))
@@ -410,12 +416,12 @@ def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None
     dels = np.empty_like(lam)
     for i, t in enumerate(t_eval):
         cmd, act, _ = evaluate(t, Yaug[i])
-        li, si = dynamics.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
-                                               prob.eta, prob.kreel, act)
+        li, si = beads.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
+                                               prob.eta, prob.tt, act)
         lam[i], strain[i], cmds[i] = li[0], si[0], cmd
         dels[i] = li[0] if kind == "tension" else act[:, dynamics.U_REF]
     if kind == "tension":
         Y, strain = _servo_outputs(prob, Y, lam)
-    travel = np.sum(np.abs(np.diff(Y[:, 6:], axis=0)), axis=0)
+    travel = np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
     return LoopOutput(Y, lam, strain, events, nfev, None, 0,
                       _actuator_columns(prob, kind, cmds, dels), travel, method="scipy")

@@ -82,8 +82,11 @@ class Equilibrium:
 
 
 def mode_names(system: System) -> list[str]:
-    """``["taut", "slack-1", ..., "slack-N"]`` (no slack modes for a single tether)."""
+    """``["taut", "slack-1", ..., "slack-N"]`` (no slack modes for a single tether, nor for
+    tethers with mass: they hang taut under their own weight)."""
     n = system.n_tethers
+    if system.has_mass:
+        return ["taut"]
     return ["taut"] + ([f"slack-{j}" for j in range(1, n + 1)] if n > 1 else [])
 
 
@@ -128,7 +131,7 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
     P, delta, eta = prob.P, prob.delta, prob.eta
     n = prob.n_tethers
     zeros = np.zeros(n)
-    l0 = prob.y0[6:].copy()
+    l0 = prob.y0[6:6 + n].copy()
     act = np.array(taut)
     # start straight below the taut attachment points, stretched by the single-tether static load
     below = P[act].mean(axis=0)
@@ -146,8 +149,8 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
             break
     residual = float(np.max(np.abs(static_branch_acceleration(y[:3], taut, P, delta, l0))))
 
-    lam, strain = dynamics.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta, zeros,
-                                                dynamics.actuator_table(n))
+    lam, strain = dynamics.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta,
+                                                np.zeros((n, 4)), dynamics.actuator_table(n))
     strain = strain[0]
     alpha, gamma, ell = kinematics.angles(y[:3])
     sc = prob.scaling

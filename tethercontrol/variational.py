@@ -28,7 +28,7 @@ N_VAR = 36
 
 
 @njit(cache=True, error_model="numpy")
-def flow_jacobian(theta, y, J, P, delta, eta, kreel, act):
+def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
     """``J = d[v, a]/d[r, v]`` (6 x 6) at state ``y`` on its branch, written into ``J``."""
     for i in range(6):
         for k in range(6):
@@ -40,7 +40,7 @@ def flow_jacobian(theta, y, J, P, delta, eta, kreel, act):
     J[4, 5] = 2.0
     J[5, 4] = -2.0
     for j in range(P.shape[0]):
-        lam, eps, lj, dx, dy, dz = dynamics.tether_tension(theta, y, j, P, delta, eta, kreel, act)
+        lam, eps, lj, dx, dy, dz = dynamics.tether_tension(theta, y, j, P, delta, eta, tt, act)
         if lam == 0.0:
             continue  # slack: no force and no slope
         e0, e1, e2 = dx / lj, dy / lj, dz / lj
@@ -53,7 +53,7 @@ def flow_jacobian(theta, y, J, P, delta, eta, kreel, act):
         if act[j, dynamics.TENSION_MODE] != 0.0:
             continue  # a servo delivers its tension whatever the strain
         l0 = y[6 + j]
-        l0dot = dynamics.reel_rate(theta, j, y, kreel, act)
+        l0dot = dynamics.reel_rate(theta, j, y, tt, act)
         ev = e0 * y[3] + e1 * y[4] + e2 * y[5]
         for b in range(3):
             # d(lambda)/dr_b = delta (e_b / l0 + eta d(eps')/dr_b)
@@ -66,12 +66,12 @@ def flow_jacobian(theta, y, J, P, delta, eta, kreel, act):
 
 
 @njit(cache=True, error_model="numpy")
-def state_derivative_var(theta, y, out, P, delta, eta, kreel, act):
+def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
     """The model's right-hand side and ``Phi' = J Phi`` for ``y = [model state, Phi (row-major)]``."""
     m = 6 + P.shape[0]
-    dynamics.state_derivative(theta, y, out, P, delta, eta, kreel, act)
+    dynamics.state_derivative(theta, y, out, P, delta, eta, tt, act)
     J = np.empty((6, 6))
-    flow_jacobian(theta, y, J, P, delta, eta, kreel, act)
+    flow_jacobian(theta, y, J, P, delta, eta, tt, act)
     for i in range(6):
         for k in range(6):
             acc = 0.0

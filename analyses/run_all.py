@@ -1,4 +1,4 @@
-"""``make demo``: reproduce the paper's figures (Figs. 2-6), Figs. 7 and 8 (beyond it), and the modal and controller studies.
+"""``make demo``: reproduce the paper's figures (Figs. 2-6), Figs. 7 and 8 (beyond it), and the modal, controller and tether-mass studies.
 
 Usage: ``python -m analyses.run_all [--out out]``. Each figure's script writes its PNG and a
 Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
@@ -26,6 +26,8 @@ MODULES = (
     "study_retrieval_modes",
     "study_controllers",
     "study_estimation",
+    "study_bead_convergence",
+    "study_bead_robustness",
 )
 
 

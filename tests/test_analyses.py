@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from analyses import (
@@ -76,7 +77,10 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
                                        cases=("paper-1km-two",)),
              "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500),
              "fig8_controlled_retrieval": dict(orbits=0.2, points_per_orbit=500),
-             "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",))}
+             "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",)),
+             "study_bead_convergence": dict(orbits=0.05),
+             "study_bead_robustness": dict(orbits=0.2, points_per_orbit=100,
+                                           laws=("lqr-reel-rate",), cases=("100km",))}
     for name in run_all.MODULES:
         mod = importlib.import_module(f"analyses.{name}")
         kw = short.get(name, dict(orbits=0.3, points_per_orbit=500))
@@ -196,3 +200,37 @@ def test_fig8_retrieval_and_deployment_stay_inside_the_bounds_early():
     assert m["uncontrolled_1km"]["max_alpha_rad"] > 0.15
     assert set(figs) == {"retrieval"}
     assert "| `paper-retrieval-1km-two` |" in fig8_controlled_retrieval.note(m)
+
+
+def test_bead_convergence_study():
+    from analyses import study_bead_convergence as sb
+
+    m, figs = sb.run(orbits=0.05)
+    for c in m["convergence"].values():
+        for p in ("inplane", "outofplane"):
+            w, lim = np.array(c["omega"][p]), np.array(c["limit"][p])
+            err = np.abs(w / lim - 1.0)  # (n, k): falling with n, 1 / n^2
+            assert np.all(np.diff(err[1:], axis=0) < 0)
+            assert err[-1, 0] < 1e-3 and err[2, 0] < 1e-2  # 32 beads, and the default 8
+    for d in m["static"].values():  # the tether's weight at the orbiter (derived in the note)
+        assert d["model_n"] == pytest.approx(d["ours_n"], rel=5e-3)
+    assert m["static"]["100km"]["model_n"] > 1.1 * m["static"]["100km"]["paper_n"]
+    assert set(figs) == {"convergence", "shape"}
+
+
+def test_bead_robustness_study_reel_rate_law_and_its_operating_point():
+    from analyses import study_bead_robustness as sr
+
+    m, figs = sr.run(orbits=2.0, points_per_orbit=100, laws=("lqr-reel-rate", "lqr-tension"),
+                     cases=("100km",))
+    c = m["cases"]["100km"]
+    reel = c["lqr-reel-rate"]
+    # it still damps pitch with mass as it does without, once its operating point carries the
+    # tether's weight; bound to the massless model's it damps half as much
+    assert reel["beads"]["ratio"] < 0.5
+    assert reel["beads"]["ratio"] == pytest.approx(reel["massless"]["ratio"], rel=0.05)
+    assert reel["beads_as_designed"]["ratio"] > 1.5 * reel["beads"]["ratio"]
+    assert c["ekf"]["beads"]["ratio"] < 0.6
+    # the tension law breaks a tether with mass (the study's finding, README)
+    assert "breaking strain" in c["lqr-tension"]["beads"]["failed"]
+    assert "breaking strain" not in str(c["lqr-tension"]["massless"]["failed"])

@@ -190,3 +190,34 @@ def test_modes_name_the_string_modes():
     assert eq["tensions_end_n"][0] < eq["tensions_n"][0]
     with pytest.raises(ConfigurationError, match="taut equilibrium only"):
         tc.modes(beaded("paper-1km-two", 4), "slack-1")
+
+
+def test_the_massless_limit_is_continuous():
+    """The bead model's difference from the massless model falls in proportion to the density."""
+    base = tc.simulate(tc.case("paper-100km-two"), orbits=0.5, points_per_orbit=100)
+    d = []
+    for rho in (7.85, 78.5):
+        r = tc.simulate(load_case("paper-100km-two", [f"tether.density_kg_m3={rho}",
+                                                      "tether.beads=4"]),
+                        orbits=0.5, points_per_orbit=100)
+        d.append(float(np.max(np.abs(r.alpha_rad - base.alpha_rad))))
+    assert d[0] < 1e-6
+    assert d[1] / d[0] == pytest.approx(10.0, rel=0.1)
+
+
+def test_reeling_in_keeps_the_program_and_the_mass_per_length():
+    s = beaded("paper-retrieval-100km-two", 4)
+    r = tc.simulate(s, orbits=0.1, points_per_orbit=200)
+    K = s.reel.rate_constant
+    L0 = np.array([t.length_m for t in s.tethers])
+    np.testing.assert_allclose(r.unstretched_length_m, L0 * np.exp(-K * r.theta)[:, None],
+                               rtol=1e-9)
+    # every bead carries one segment's mass: rho A l0 / (n + 1), shrinking with the reel
+    prob = build_problem(s)
+    for y, l0 in zip(r.state[::50], r.unstretched_length_m[::50], strict=True):
+        mu = beads.bead_masses(y, prob.tt)
+        want = s.tethers[0].mass_per_length_kg_m * l0[0] / 5 / s.subsatellite.mass_kg
+        assert mu[3] == pytest.approx(want, rel=1e-12)
+    # the beads stay strung between the attachment and the subsatellite, in order
+    nodes = r.bead_positions_m(1)
+    assert np.all(np.diff(-nodes[:, :, 1], axis=1) > 0)

@@ -36,13 +36,6 @@ from .parameters import System
 from .problem import build_problem
 
 
-def _massless(system: System) -> System:
-    from dataclasses import replace
-
-    return system.replace(tethers=tuple(replace(t, density_kg_m3=0.0, beads=None)
-                                        for t in system.tethers))
-
-
 def bead_equilibrium(system: System):
     """The static equilibrium of the beaded model, every segment taut.
 
@@ -53,7 +46,7 @@ def bead_equilibrium(system: System):
     """
     from .statics import equilibrium
 
-    eq0 = equilibrium(_massless(system), "taut")
+    eq0 = equilibrium(system.without_mass(), "taut")
     if not eq0.exists:
         raise ConfigurationError(f"{system.name}: the massless taut equilibrium does not exist "
                                  f"({eq0.reason}), so neither does the beaded one")

@@ -274,6 +274,24 @@ def event_functions(theta, y, g, P, eta, tt, act):
 
 
 @njit(cache=True, error_model="numpy")
+def event_function(theta, y, i, P, eta, tt, act):
+    """Slack function ``i`` alone (of :func:`event_functions`): the integrator bisects one."""
+    for j in range(P.shape[0]):
+        nseg = int(tt[j, 1]) + 1
+        if i >= nseg:
+            i -= nseg
+            continue
+        if act[j, 3] != 0.0 and i == 0:
+            return 1.0
+        if nseg == 1:
+            eps, epsdot = dynamics.tether_strain(theta, y, j, P, eta, tt, act)[:2]
+        else:
+            eps, epsdot = segment_strain(theta, y, j, i, P, eta, tt, act)[:2]
+        return dynamics.slack_function(eps, epsdot, eta[j])
+    return 1.0
+
+
+@njit(cache=True, error_model="numpy")
 def attachment_tension(theta, y, j, P, delta, eta, tt, act):
     """Tension of tether ``j`` at the orbiter (where the reel and the load cell are), its strain
     there, and the first segment's length and vector (pointing away from the orbiter)."""

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from . import dop853 as _dop
-from .beads import bead_derivative, event_functions, has_beads, max_strain, plant_derivative
+from .beads import bead_derivative, event_function, event_functions, has_beads, max_strain, plant_derivative
 from .dynamics import state_derivative
 from .variational import state_derivative_var
 
@@ -224,8 +224,8 @@ def _watch_strain(t, y, peak, P, eta, tt, act):
     reached its breaking strain (its first such angle is kept in row 1)."""
     broken = False
     for j in range(P.shape[0]):
-        if act[j, 3] != 0.0:  # a tension servo
-            continue
+        if act[j, 3] != 0.0 and tt[j, 1] == 0.0:  # a tension servo (on a beaded tether its
+            continue  # interior segments are elastic: max_strain leaves the servo's out)
         eps = max_strain(t, y, j, P, eta, tt, act)
         if eps > peak[0, j]:
             peak[0, j] = eps
@@ -270,8 +270,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         In/out: the strain watch. Row 2 holds each tether's breaking strain (``inf``: none).
         At the end of every accepted step (and at every event) row 0 takes the largest strain
         so far; where a tether reaches row 2 its orbit angle goes into row 1 and the call
-        returns with :data:`STATUS_BROKEN` at that step's end. Tethers held by a tension servo
-        are skipped (their strain follows the servo, outside this integrator).
+        returns with :data:`STATUS_BROKEN` at that step's end. Massless tethers held by a
+        tension servo are skipped (their strain follows the servo, outside this integrator); on
+        a beaded one the servo's first segment is.
 
     Returns
     -------
@@ -290,7 +291,6 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     yev = np.empty(n)
     g_old = np.empty(n_t)
     g_new = np.empty(n_t)
-    g_tmp = np.empty(n_t)
     y_eval = np.empty((t_eval.size, n))
     ev_theta = []
     ev_tether = []
@@ -390,8 +390,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                     if m <= a or m >= b:
                         break
                     _dense_eval(m, t, h, y, F, ytmp)
-                    event_functions(m, ytmp, g_tmp, P, eta, tt, act)
-                    if (g_tmp[j] > 0.0) == new_side:
+                    if (event_function(m, ytmp, j, P, eta, tt, act) > 0.0) == new_side:
                         b = m
                     else:
                         a = m

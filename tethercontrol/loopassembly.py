@@ -92,13 +92,17 @@ def assemble_controller(controller, system: System, *, inputs=None, units="si", 
     _check_arguments(controller, inputs, units, sample_period_s)
     part, info = _user_part(controller, system, inputs, units, sample_period_s)
     owner = getattr(part, "system", None)
-    if owner is not None and owner != system:
+    # a part bound to the massless twin of a case with mass runs on it as bound: the massless
+    # model's gains and operating point (a study of what the tether's weight does to it)
+    if owner is not None and owner != system and owner != system.without_mass():
         raise ConfigurationError(f"the controller was designed for case {owner.name!r}, not for "
                                  f"{system.name!r} (its gains and equilibrium are that case's)")
     period_s = system.scaling.time_s(part.period)
     act = _actuator_design(part.kind, actuator)
     if part.kind == "tension":
-        need = float(np.max(equilibrium(system, "taut").tensions_n))
+        n = system.n_tethers  # (the tensions at rest carry a tether's weight, if it has mass)
+        need = float(np.max(system.scaling.force_n(equilibrium_signals(
+            equilibrium(system, "taut"))[6 + n:])))
         if need > act.tension_max_n:
             raise ConfigurationError(
                 f"actuator tension_max_n = {act.tension_max_n:g} N is below the {need:.4g} N that "

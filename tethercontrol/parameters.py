@@ -131,9 +131,10 @@ class Subsatellite:
 #: 2 GPa, E = 200 GPa; e.g. ASTM A228 music wire, 2.0-2.4 GPa below 1 mm)
 STEEL_BREAKING_STRAIN = 0.01
 
-#: beads of a tether with mass when ``beads`` is not given, and the most a tether may have: the
-#: lowest string frequencies are within 1 % of the continuous string's from 8 on
-#: (``analyses/study_bead_convergence.py``); the elastic segments stiffen as (beads + 1)^2
+#: beads of a tether with mass when ``beads`` is not given, and the most a tether may have: with
+#: 8 the first string mode is within 1 % of the continuous string's, the third within 5 %
+#: (``analyses/study_bead_convergence.py``); the segments' axial modes, which set the explicit
+#: integrator's step, speed up in proportion to beads + 1
 DEFAULT_BEADS = 8
 MAX_BEADS = 100
 
@@ -423,6 +424,11 @@ class System:
     def has_mass(self) -> bool:
         """True if a tether has mass (the bead model, :mod:`tethercontrol.beads`)."""
         return any(t.density_kg_m3 > 0.0 for t in self.tethers)
+
+    def without_mass(self) -> System:
+        """This case with massless tethers: the model the designs are built on."""
+        return replace(self, tethers=tuple(replace(t, density_kg_m3=0.0, beads=None)
+                                           for t in self.tethers))
 
     @property
     def scaling(self) -> Scaling:

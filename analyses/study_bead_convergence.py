@@ -77,18 +77,9 @@ def static_tension(length: str, n: int = 16) -> dict:
 
 
 def deflections(r, tether: int):
-    """In-plane and out-of-plane deflection [m] of a tether's nodes from its chord, and each
-    node's fraction of the way along it: arrays (n, nodes)."""
-    nodes = r.bead_positions_m(tether)
-    a, b = nodes[:, :1], nodes[:, -1:]
-    chord = b - a
-    frac = np.linalg.norm(nodes - a, axis=2) / np.linalg.norm(chord, axis=2)
-    off = nodes - (a + frac[..., None] * chord)
-    e_ax = chord / np.linalg.norm(chord, axis=2, keepdims=True)
-    e_out = np.broadcast_to([1.0, 0.0, 0.0], e_ax.shape)
-    e_in = np.cross(e_out, e_ax)
-    e_in /= np.linalg.norm(e_in, axis=2, keepdims=True)
-    return frac, np.sum(off * e_in, axis=2), np.sum(off * e_out, axis=2)
+    """In-plane and out-of-plane deflection [m] of a tether's nodes from its chord
+    (:meth:`~tethercontrol.results.SimulationResult.deflection_m`)."""
+    return r.deflection_m(tether)
 
 
 def shape_run(orbits: float):

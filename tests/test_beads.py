@@ -221,3 +221,19 @@ def test_reeling_in_keeps_the_program_and_the_mass_per_length():
     # the beads stay strung between the attachment and the subsatellite, in order
     nodes = r.bead_positions_m(1)
     assert np.all(np.diff(-nodes[:, :, 1], axis=1) > 0)
+
+
+def test_shape_plot_and_deflection():
+    s = beaded("paper-100km-two", 4)
+    r = tc.simulate(s, orbits=0.05, points_per_orbit=200)
+    frac, d_in, d_out = r.deflection_m(1)
+    assert frac.shape == d_in.shape == (r.theta.size, 6)
+    np.testing.assert_allclose(frac[:, [0, -1]], np.broadcast_to([0.0, 1.0], (r.theta.size, 2)),
+                               atol=1e-12)
+    # at rest the tethers bow towards each other: no force along track on a bead, so the
+    # horizontal tension is constant while the vertical one grows upwards with the weight below
+    assert np.all(d_in[0, 1:-1] < 0) and np.all(np.abs(d_out[0]) < 1e-9)
+    fig = r.plot("shape")
+    assert [ax.get_ylabel() for ax in fig.axes][:1] == ["in-plane deflection [m]"]
+    with pytest.raises(ConfigurationError, match="kind='shape' needs tethers with mass"):
+        tc.simulate(tc.case("paper-1km-two"), orbits=0.01).plot("shape")

@@ -20,7 +20,7 @@ from .errors import ConfigurationError, Interrupted, SimulationError
 from .outputs import OutputFolder, committed, save_figure
 
 #: every plot ``simulate`` may write (an old run's extra ones are removed with the rest)
-SIMULATE_PLOTS = ("tension", "pitch", "overview", "actuators", "estimate")
+SIMULATE_PLOTS = ("tension", "pitch", "overview", "actuators", "estimate", "shape")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -116,7 +116,8 @@ def _cmd_simulate(args) -> int:
                       check_strain=not args.no_strain_limit, force=args.force)
     summary = result.summary()
     kinds = (("tension", "pitch", "overview") + (("actuators",) if result.controller else ())
-             + (("estimate",) if result.estimator else ()))
+             + (("estimate",) if result.estimator else ())
+             + (("shape",) if system.has_mass else ()))
     with OutputFolder(out, ["history.csv"] + [f"{k}.png" for k in SIMULATE_PLOTS]) as folder:
         result.to_csv(folder.file("history.csv"))
         for kind in kinds:

@@ -82,11 +82,15 @@ def plot_result(result, kind: str = "overview") -> Figure:
 
     Parameters
     ----------
-    kind : {"overview", "tension", "pitch", "actuators"}
+    kind : {"overview", "tension", "pitch", "actuators", "estimate", "shape"}
         ``overview``: tensions, pitch and roll, and distance ``L``, stacked. ``tension``: the
         tensions alone. ``pitch``: pitch alone. ``actuators``: commanded against delivered
-        actuator values of a closed-loop run.
+        actuator values of a closed-loop run. ``estimate``: the estimator against the truth.
+        ``shape``: each tether's in-plane and out-of-plane deflection from its chord at six
+        instants (tethers with mass).
     """
+    if kind == "shape":
+        return _shape_figure(result)
     n = result.n_tethers
     tension_rows = 1 + (n if n > 1 else 0)
     if kind == "tension":
@@ -177,4 +181,31 @@ def plot_result(result, kind: str = "overview") -> Figure:
         raise ConfigurationError(
             f"kind must be 'overview', 'tension', 'pitch', 'actuators' or 'estimate', got {kind!r}")
     fig.suptitle(f"{result.system.name}: {result.theta[-1] / (2 * math.pi):.3g} orbits")
+    return fig
+
+
+def _shape_figure(result) -> Figure:
+    """In-plane and out-of-plane deflection of every tether at six instants."""
+    if not result.system.has_mass:
+        raise ConfigurationError("kind='shape' needs tethers with mass (tether.density_kg_m3 > 0): "
+                                 "a massless tether is straight")
+    n = result.n_tethers
+    fig = Figure(figsize=(4.2 * n + 2.5, 6.5), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(2, n, sharex=True, squeeze=False))
+    pick = np.linspace(0, result.theta.size - 1, 6).round().astype(int)
+    for j in range(n):
+        frac, d_in, d_out = result.deflection_m(j + 1)
+        for k, i in enumerate(pick):
+            lab = f"t = {result.time_s[i]:.0f} s ({result.theta[i] / (2 * np.pi):.2f} orbits)"
+            axes[0, j].plot(frac[i], d_in[i], marker=".", color=f"C{k}", lw=0.9, label=lab)
+            axes[1, j].plot(frac[i], d_out[i], marker=".", color=f"C{k}", lw=0.9, label=lab)
+        axes[0, j].set_title(f"tether {j + 1}")
+        axes[1, j].set_xlabel("along the chord: attachment 0, subsatellite 1")
+        for ax in axes[:, j]:
+            ax.grid(True, alpha=0.3)
+            ax.axhline(0.0, color="0.5", lw=0.6)
+    axes[0, 0].set_ylabel("in-plane deflection [m]")
+    axes[1, 0].set_ylabel("out-of-plane deflection [m]")
+    axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+    fig.suptitle(f"{result.system.name}: tether shape (deflection from the chord)")
     return fig

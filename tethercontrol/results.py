@@ -332,6 +332,29 @@ class SimulationResult:
         nodes[:, 0] = sc.length(np.array(self.system.tethers[tether - 1].attachment_m))
         return sc.length_m(nodes)
 
+    def deflection_m(self, tether: int):
+        """The shape of tether ``tether`` (from 1) against its chord (attachment to subsatellite).
+
+        Returns
+        -------
+        (fraction, in_plane_m, out_of_plane_m) : ndarrays, shape (n, beads + 2)
+            Each node's distance along the chord as a fraction of it, and its deflection from
+            the chord [m]: in the orbital plane (normal to the chord, positive along the flight
+            for a vertical tether) and along the orbit normal x0. A massless tether is straight
+            (its two ends only, both zero).
+        """
+        nodes = self.bead_positions_m(tether)
+        a, b = nodes[:, :1], nodes[:, -1:]
+        chord = b - a
+        length = np.linalg.norm(chord, axis=2, keepdims=True)
+        e_ax = chord / length
+        frac = np.sum((nodes - a) * e_ax, axis=2) / length[..., 0]
+        off = nodes - (a + frac[..., None] * chord)
+        e_out = np.broadcast_to([1.0, 0.0, 0.0], e_ax.shape)
+        e_in = np.cross(e_out, e_ax)
+        e_in /= np.linalg.norm(e_in, axis=2, keepdims=True)
+        return frac, np.sum(off * e_in, axis=2), np.sum(off * e_out, axis=2)
+
     def plot(self, kind: str = "overview"):
         """Plot the history; see :func:`tethercontrol.plotting.plot_result`. Returns the figure."""
         from .plotting import plot_result

@@ -27,8 +27,8 @@ import numpy as np
 from numba import njit
 
 from . import dop853 as _dop
-from .beads import bead_derivative, event_function, event_functions, has_beads, max_strain, plant_derivative
-from .dynamics import state_derivative
+from .beads import bead_derivative, event_function, event_functions, has_beads, max_strain
+from .dynamics import slack_functions, state_derivative, tether_strain
 from .variational import state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
@@ -70,11 +70,27 @@ Integration = namedtuple("Integration", ["status", "t", "y", "h_abs", "y_eval", 
 
 @njit(cache=True, error_model="numpy")
 def _rhs(var, t, y, out, P, delta, eta, tt, act):
-    """The model's right-hand side, with its variational equations if ``var``."""
-    if var:
+    """The model's right-hand side, with its variational equations if ``var``. (``var`` is the
+    model: False or 0 the massless one, True or 1 with its variational equations, 2 the beaded
+    one; an integer chosen once per call, where a test of the tether table in here costs the
+    massless model a tenth of its time, measured.)"""
+    if var == 1:
         state_derivative_var(t, y, out, P, delta, eta, tt, act)
+    elif var == 2:
+        bead_derivative(t, y, out, P, delta, eta, tt, act)
     else:
-        plant_derivative(t, y, out, P, delta, eta, tt, act)
+        state_derivative(t, y, out, P, delta, eta, tt, act)
+
+
+@njit(cache=True, error_model="numpy")
+def _slack(beaded, t, y, g, P, eta, tt, act):
+    """The event functions into ``g``: per segment for the beaded model, per tether otherwise
+    (chosen by the caller once per call: a test of the tether table at every step costs the
+    massless model 5 % of its time, measured)."""
+    if beaded:
+        event_functions(t, y, g, P, eta, tt, act)
+    else:
+        slack_functions(t, y, g, P, eta, tt, act)
 
 
 @njit(cache=True, error_model="numpy")
@@ -219,14 +235,18 @@ def _dense_eval(t, t_old, h, y_old, F, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _watch_strain(t, y, peak, P, eta, tt, act):
+def _watch_strain(beaded, t, y, peak, P, eta, tt, act):
     """Update the strain watch ``peak`` (see :func:`integrate`) at ``(t, y)``; True if a tether
-    reached its breaking strain (its first such angle is kept in row 1)."""
+    reached its breaking strain (its first such angle is kept in row 1). ``beaded``: take each
+    tether's largest segment strain (chosen once per call, as in :func:`_slack`)."""
     broken = False
     for j in range(P.shape[0]):
-        if act[j, 3] != 0.0 and tt[j, 1] == 0.0:  # a tension servo (on a beaded tether its
-            continue  # interior segments are elastic: max_strain leaves the servo's out)
-        eps = max_strain(t, y, j, P, eta, tt, act)
+        if act[j, 3] != 0.0 and tt[j, 1] == 0.0:  # a massless tether on a tension servo
+            continue
+        if beaded:  # (a servo-held beaded tether: max_strain leaves the servo's segment out)
+            eps = max_strain(t, y, j, P, eta, tt, act)
+        else:
+            eps = tether_strain(t, y, j, P, eta, tt, act)[0]
         if eps > peak[0, j]:
             peak[0, j] = eps
         if eps >= peak[2, j]:
@@ -282,6 +302,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     n = y0.size
     n_t = side.size  # event functions: one per tether, or per segment with beads
     beaded = has_beads(tt)
+    model = 1 if var else (2 if beaded else 0)
     K = np.empty((16, n))
     F = np.empty((7, n))
     y = y0.copy()
@@ -297,7 +318,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     ev_direction = []
 
     t = t0
-    _rhs(var, t, y, f, P, delta, eta, tt, act)
+    _rhs(model, t, y, f, P, delta, eta, tt, act)
     nfev = 1
     for i in range(n):
         if not math.isfinite(f[i]):
@@ -306,11 +327,11 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                                np.array(ev_tether, dtype=np.int64),
                                np.array(ev_direction, dtype=np.int64), nfev, 0)
     if h_abs <= 0.0:
-        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, tt, act, var)
+        h_abs = _initial_step(t0, y, f, t1, rtol, atol, P, delta, eta, tt, act, model)
         nfev += 1
     # the side of each transition: the caller's record wins over the sign of a round-off value
     # at a restart point
-    event_functions(t, y, g_old, P, eta, tt, act)
+    _slack(beaded, t, y, g_old, P, eta, tt, act)
     for j in range(n_t):
         if side[j] != 0.0:
             g_old[j] = side[j]
@@ -370,7 +391,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             break
         nsteps += 1
 
-        event_functions(t_new, ynew, g_new, P, eta, tt, act)
+        _slack(beaded, t_new, ynew, g_new, P, eta, tt, act)
         have_dense = False
         j_event = -1
         t_event = t_new
@@ -378,7 +399,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             if (g_old[j] > 0.0) != (g_new[j] > 0.0):
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, tt, act, var)
+                                        P, delta, eta, tt, act, model)
                     nfev += 3
                     have_dense = True
                 # bisection on the interpolant; keep the end on the new side of the transition
@@ -406,7 +427,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             else:
                 if not have_dense:
                     _dense_coefficients(t, y, f, ynew, K[_NS], h, K, F, ytmp,
-                                        P, delta, eta, tt, act, var)
+                                        P, delta, eta, tt, act, model)
                     nfev += 3
                     have_dense = True
                 _dense_eval(te, t, h, y, F, y_eval[i_eval])
@@ -419,9 +440,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             ev_direction.append(1 if g_new[j_event] > 0.0 else -1)
             t = t_event
             y[:] = yev
-            _rhs(var, t, y, f, P, delta, eta, tt, act)
+            _rhs(model, t, y, f, P, delta, eta, tt, act)
             nfev += 1
-            event_functions(t, y, g_old, P, eta, tt, act)
+            _slack(beaded, t, y, g_old, P, eta, tt, act)
             # the bisection kept the new side; make it exact against round-off in the restart
             g_old[j_event] = 1.0 if g_new[j_event] > 0.0 else -1.0
         else:
@@ -429,7 +450,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             y[:] = ynew
             f[:] = K[_NS]
             g_old[:] = g_new
-        if peak is not None and _watch_strain(t, y, peak, P, eta, tt, act):
+        if peak is not None and _watch_strain(beaded, t, y, peak, P, eta, tt, act):
             status = STATUS_BROKEN
             break
 

@@ -23,6 +23,7 @@ import platform
 import time
 
 import numpy as np
+from bench_simulate import best_of  # this folder is on sys.path when run as a script
 from scipy.integrate import solve_ivp
 
 import tethercontrol as tc
@@ -31,15 +32,6 @@ from tethercontrol.problem import build_problem
 from tethercontrol.runner import scipy_rhs
 
 STEEL = "tether.density_kg_m3=7850"
-
-
-def best_of(n, fn):
-    best, out = float("inf"), None
-    for _ in range(n):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def masses(repeat):

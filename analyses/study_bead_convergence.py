@@ -196,7 +196,8 @@ The error falls as 1/n² (figure a). With 8 beads, the default, the first string
 
 The gravity gradient pulls every element of the tether with `3 Ω² y` per unit mass, so the tether
 below the orbiter weighs `3 Ω² m_t L / 2` there: the tension is `3 Ω² L (m + m_t / 2)`, and the
-bead model has it exactly. The paper's `(3 m + m_t) Ω² L` (stated with its Fig. 2, where the
+bead model has it at any bead count, up to the tether's stretch (the stretched tether hangs
+lower: the 0.2 % above the formula at 100 km). The paper's `(3 m + m_t) Ω² L` (stated with its Fig. 2, where the
 mass is neglected) is lower by `m_t Ω² L / 2`; at 100 km, where the tether weighs as much as the
 subsatellite, that is 11 %. The paper's 63 N is the massless value.
 

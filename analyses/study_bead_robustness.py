@@ -200,9 +200,11 @@ def _findings(m) -> str:
 - The string deflection with a law against the uncontrolled run's says whether the law feeds the
   string modes (spillover): a tension law moves the reel end of the tether, where the string
   modes have their node, and a reel-rate law does too.
-- "As designed" at 100 km is the failure the shipped operating point fixes: a tension law
-  designed on the massless model commands the massless rest tension, half of what holds a
-  tether that weighs as much as the subsatellite.
+- "As designed" at 100 km shows what the shipped operating point does: bound to the massless
+  model's rest tensions and lengths, `lqr-reel-rate` reads the tether's weight as an error and
+  damps pitch about half as well. The tension laws break a tether with mass either way: they
+  command zero tension on one tether at times, and an ideal servo then lets a tether with mass
+  fall away from the reel, to snap taut when the tension returns.
 """
 
 

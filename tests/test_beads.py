@@ -237,3 +237,29 @@ def test_shape_plot_and_deflection():
     assert [ax.get_ylabel() for ax in fig.axes][:1] == ["in-plane deflection [m]"]
     with pytest.raises(ConfigurationError, match="kind='shape' needs tethers with mass"):
         tc.simulate(tc.case("paper-1km-two"), orbits=0.01).plot("shape")
+
+
+def test_segment_events_name_their_tether_and_the_summary_counts_them():
+    s = beaded("paper-1km-two", 2, "tether.damping_s=0.001")
+    r = tc.simulate(s, orbits=0.01, points_per_orbit=2000)
+    assert len(r.events) > 10
+    assert {e["tether"] for e in r.events} <= {1, 2}
+    assert {e["segment"] for e in r.events} <= {1, 2, 3}
+    counts = r.summary()["event_counts"]
+    assert sum(counts["slack"]) + sum(counts["taut"]) == len(r.events)
+
+
+def test_a_tension_servo_on_a_beaded_tether_keeps_its_states_and_reports_what_it_deployed():
+    s = beaded("paper-100km-two", 4)
+    r = tc.simulate(s, orbits=0.01, points_per_orbit=2000, controller="lqr-tension",
+                    check_strain=False)
+    L0 = s.tethers[0].length_m
+    # the interior segments keep the start's material: the state's l0 is the tether's length
+    np.testing.assert_allclose(r.state[:, 6:8] * s.scaling.length_ref_m, L0, rtol=1e-12)
+    # deployed: the first segment's unstretched length and the interior segments'
+    nodes = r.bead_positions_m(1)
+    first = np.linalg.norm(nodes[:, 1] - nodes[:, 0], axis=1)
+    ea = s.tethers[0].axial_stiffness_n
+    want = first / (1 + r.tension_n[:, 0] / ea) + 4 * L0 / 5
+    np.testing.assert_allclose(r.unstretched_length_m[:, 0], want, rtol=1e-12)
+    assert r.tension_end_n[0, 0] > 0  # the last segment is elastic, and taut at the start

@@ -87,7 +87,8 @@ def operating_point(system: System) -> np.ndarray:
     unstretched lengths, the tensions at the orbiter) at the beaded model's rest position,
     nondimensional: where a law bound to a case with mass holds the plant. The tension at the
     reel carries the tether's weight too, ``3 m Omega^2 L (1 + m_t / (2 m))`` for one vertical
-    tether, twice the massless value at 100 km."""
+    tether: 1.5 times the massless value for one 0.5 mm steel tether at 100 km, twice for the
+    pair of ``paper-100km-two``."""
     from . import kinematics
 
     prob, y = bead_equilibrium(system)

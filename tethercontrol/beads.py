@@ -8,8 +8,9 @@ unstretched length ``l_j0 / (n_j + 1)`` and the tether's law of :mod:`tethercont
 usual: each bead carries one segment's mass ``m_t / (n_j + 1)``, and the half segments at the
 ends go to the orbiter (where they do nothing) and to the subsatellite, whose mass becomes
 ``m + sum_j m_t,j / (2 (n_j + 1))``. The first moment of the mass about the orbiter is then the
-continuous tether's, ``m_t L / 2``, at every bead count, so the static tension at the orbiter,
-``3 Omega^2 L (m + m_t / 2)``, is exact; the string frequencies converge as ``1 / n_j^2``
+continuous tether's, ``m_t L / 2``, at every bead count, so the static tension at the orbiter is
+``3 Omega^2 L (m + m_t / 2)`` at any count, up to the tether's stretch (0.2 % at 100 km); the
+string frequencies converge as ``1 / n_j^2``
 (``analyses/study_bead_convergence.py``).
 
 Per unit ``m`` and in units of ``L_ref`` and ``theta``, a bead of mass ratio ``mu = sigma_j

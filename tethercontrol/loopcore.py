@@ -143,7 +143,7 @@ def _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_o
         Y_out[i] = res.y_eval[q]
         for j in range(n):
             lam, eps, lj, dx, dy, dz = beads.attachment_tension(te, res.y_eval[q], j, P, delta, eta,
-                                                               tt, act)
+                                                                tt, act)
             lam_out[i, j] = lam
             strain_out[i, j] = lam / delta[j] if kind == KIND_TENSION else eps
             cmd_out[i, j] = cmd[j]

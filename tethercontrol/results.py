@@ -53,7 +53,8 @@ class SimulationResult:
         tether; less by the tether's weight in the gravity gradient for one with mass.
     events : list of dict
         Every slack/taut transition: ``{"theta": ..., "time_s": ..., "tether": j (from 1),
-        "kind": "slack" | "taut"}``.
+        "kind": "slack" | "taut"}``, with ``"segment"`` (from 1 at the orbiter) on a tether with
+        mass, where each segment goes slack and taut on its own.
     nfev : int
         Right-hand-side evaluations.
     nsteps : int or None
@@ -398,9 +399,11 @@ def broken_error(peak) -> SimulationError:
 
 
 def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,
-                lam=None, strain=None, *, status=integrator.STATUS_OK):
+                lam=None, strain=None, *, status=integrator.STATUS_OK, unstretched=None):
     """Assemble a :class:`SimulationResult` from nondimensional states (and, if the caller has
-    them, tensions and strains: the closed loop changes its actuators from sample to sample).
+    them, tensions and strains: the closed loop changes its actuators from sample to sample;
+    and the unstretched lengths deployed, where they are not the states': tension servos on
+    beaded tethers).
 
     ``status`` is the integrator's code (``integrator.STATUS_*``; 0, the default, for a run that
     reached the end); the message starts with its description."""
@@ -411,7 +414,7 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         )
     if lam is None and prob.length_function is None:
         lam, strain = beads.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
-                                                    prob.tt, prob.act)
+                                                 prob.tt, prob.act)
     elif lam is None:
         n = prob.n_tethers
         lam = np.empty((Y.shape[0], n))
@@ -437,16 +440,7 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         massless = prob.tt[:, beads.T_BEADS] == 0
         lam_end[:, massless] = lam[:, massless]
     alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
-    ev_t, ev_j, ev_d = events
-    ev_list = [
-        {
-            "theta": float(t),
-            "time_s": float(sc.time_s(t)),
-            "tether": int(j) + 1,
-            "kind": "taut" if d > 0 else "slack",
-        }
-        for t, j, d in zip(ev_t, ev_j, ev_d, strict=True)
-    ]
+    ev_list = _event_list(prob, events)
     return SimulationResult(
         system=system,
         theta=t_eval,
@@ -459,7 +453,8 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         length_rate_m_s=sc.length_rate_m_s(dell),
         tension_n=sc.force_n(lam),
         strain=strain,
-        unstretched_length_m=sc.length_m(Y[:, 6:6 + prob.n_tethers]),
+        unstretched_length_m=sc.length_m(Y[:, 6:6 + prob.n_tethers] if unstretched is None
+                                         else unstretched),
         tension_end_n=sc.force_n(lam_end),
         tether_table=prob.tt,
         events=ev_list,
@@ -474,3 +469,20 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         atol=atol,
         state=Y,
     )
+
+
+def _event_list(prob, events) -> list:
+    """The integrator's events as records: each event function is a tether's (massless) or one
+    of its segments' (beaded: ``"segment"``, 1 at the orbiter)."""
+    sc = prob.scaling
+    ev_t, ev_j, ev_d = events
+    tether, segment = beads.event_segments(prob.tt)
+    out = []
+    for t, i, d in zip(ev_t, ev_j, ev_d, strict=True):
+        j = int(tether[int(i)])
+        e = {"theta": float(t), "time_s": float(sc.time_s(t)), "tether": j + 1,
+             "kind": "taut" if d > 0 else "slack"}
+        if prob.tt[j, beads.T_BEADS] > 0:
+            e["segment"] = int(segment[int(i)]) + 1
+        out.append(e)
+    return out

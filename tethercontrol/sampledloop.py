@@ -47,6 +47,8 @@ class LoopOutput:
     trace: dict | None = None
     #: (alpha, alpha', their 1-sigma, gamma, gamma', their 1-sigma) at the output points
     estimate: np.ndarray | None = None
+    #: the unstretched lengths deployed (N columns), where they are not the states' (servos)
+    unstretched: np.ndarray | None = None
     method: str = "compiled"
 
 
@@ -65,16 +67,31 @@ def _actuator_columns(prob, kind, cmd, delivered):
 
 def _initial_tensions(prob, act):
     lam0, _ = beads.tensions_and_strains(np.zeros(1), prob.y0[None], prob.P, prob.delta,
-                                            prob.eta, prob.tt, act)
+                                         prob.eta, prob.tt, act)
     return lam0[0].copy()
 
 
 def _servo_outputs(prob, Y, lam):
-    """Servo-held tethers: strain from the tension, reel length that carries it."""
+    """Servo-held tethers: strain from the tension, and the unstretched length deployed.
+
+    Returns ``(Y, strain, unstretched)``. A massless tether's reel length is the one that
+    carries its tension, written into the output states as before. A beaded tether's states are
+    left alone (its interior segments keep the start's length, which the output tensions need):
+    its deployed length, the first segment's unstretched length plus the interior segments',
+    comes back in ``unstretched`` (N columns)."""
     Y = Y.copy()
     n = prob.n_tethers
-    Y[:, 6:6 + n] = dynamics.servo_reel_lengths(Y[:, :3], prob.P, lam, prob.delta)
-    return Y, lam / prob.delta
+    reel = dynamics.servo_reel_lengths(Y[:, :3], prob.P, lam, prob.delta)
+    unstretched = reel.copy()
+    for j in range(n):
+        nj = int(prob.tt[j, beads.T_BEADS])
+        if nj == 0:
+            Y[:, 6 + j] = reel[:, j]
+            continue
+        nodes = beads.bead_positions(Y, n, prob.tt, j)
+        first = np.linalg.norm(nodes[:, 1] - prob.P[j], axis=1)
+        unstretched[:, j] = first / (1.0 + lam[:, j] / prob.delta[j]) + nj * Y[:, 6 + j] / (nj + 1)
+    return Y, lam / prob.delta, unstretched
 
 
 def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
@@ -121,14 +138,15 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         interrupts.check(st[loopcore.T])
     if int(st[loopcore.I_EVAL]) != m:
         raise SimulationError(f"internal error: {int(st[loopcore.I_EVAL])} of {m} output samples")
+    unstretched = None
     if tension:
-        Y, strain = _servo_outputs(prob, Y, lam)
-        travel = np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
+        Y, strain, unstretched = _servo_outputs(prob, Y, lam)
+        travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
     events = tuple(np.concatenate([e[q] for e in evs]) for q in range(3))
     events = (events[0], events[1].astype(np.int64), events[2].astype(np.int64))
     return LoopOutput(Y, lam, strain, events, int(st[loopcore.NFEV]), int(st[loopcore.NSTEPS]),
                       int(st[loopcore.K]), _actuator_columns(prob, actuator.kind, cmd_out, del_out),
-                      travel)
+                      travel, unstretched=unstretched)
 
 
 def _linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel, cmd, theta_end,
@@ -171,7 +189,7 @@ def _sample_estimator(est, sensors, prob, t, y, act, kind, trace):
     """Readings at ``theta = t`` and the filter's update; appends to ``trace``, returns the
     readings."""
     lam_true = beads.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
-                                             prob.eta, prob.tt, act)[0][0]
+                                          prob.eta, prob.tt, act)[0][0]
     reel_true = None
     if kind == "tension":
         reel_true = dynamics.servo_reel_lengths(y[:3], prob.P, lam_true, prob.delta)
@@ -305,7 +323,7 @@ def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator,
     else:
         view = y
         lam_view = beads.tensions_and_strains(np.array([t]), y[None], prob.P, prob.delta,
-                                                 prob.eta, prob.tt, act)[0][0]
+                                              prob.eta, prob.tt, act)[0][0]
     l0 = None
     if actuator.kind == "tension":
         l0 = dynamics.servo_reel_lengths(view[:3], prob.P, actuator.delivered_now, prob.delta)
@@ -321,7 +339,7 @@ def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator,
 
 def _log_piece(log, prob, te, ye, act, kind, actuator, cmd, controller, estimator, ye_est, z):
     lam, strain = beads.tensions_and_strains(te, ye, prob.P, prob.delta, prob.eta, prob.tt,
-                                                act)
+                                             act)
     m, n = te.size, prob.n_tethers
     log.add(Y=ye, lam=lam, strain=strain)
     if actuator is not None:
@@ -339,11 +357,11 @@ def _log_piece(log, prob, te, ye, act, kind, actuator, cmd, controller, estimato
 def _finish(prob, log, kind, nfev, nsteps, samples, actuator, controller, trace, has_est):
     Y, lam, strain = log.stack("Y"), log.stack("lam"), log.stack("strain")
     extra = {}
-    travel = None
+    travel = unstretched = None
     if kind is not None:
         if kind == "tension":
-            Y, strain = _servo_outputs(prob, Y, lam)
-            travel = np.sum(np.abs(np.diff(Y[:, 6:6 + prob.n_tethers], axis=0)), axis=0)
+            Y, strain, unstretched = _servo_outputs(prob, Y, lam)
+            travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
         else:
             travel = actuator.travel.copy()
         extra = _actuator_columns(prob, kind, log.stack("cmd"), log.stack("del"))
@@ -358,7 +376,8 @@ def _finish(prob, log, kind, nfev, nsteps, samples, actuator, controller, trace,
     events = tuple(np.concatenate(log.ev[q]) if log.ev[q] else np.zeros(0) for q in range(3))
     events = (events[0].astype(float), events[1].astype(np.int64), events[2].astype(np.int64))
     return LoopOutput(Y, lam, strain, events, nfev, nsteps, samples, extra, travel,
-                      {k: np.asarray(v) for k, v in trace.items()} if has_est else None, estimate)
+                      {k: np.asarray(v) for k, v in trace.items()} if has_est else None, estimate,
+                      unstretched=unstretched)
 
 
 def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None) -> LoopOutput:
@@ -417,11 +436,11 @@ def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None
     for i, t in enumerate(t_eval):
         cmd, act, _ = evaluate(t, Yaug[i])
         li, si = beads.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
-                                               prob.eta, prob.tt, act)
+                                            prob.eta, prob.tt, act)
         lam[i], strain[i], cmds[i] = li[0], si[0], cmd
         dels[i] = li[0] if kind == "tension" else act[:, dynamics.U_REF]
-    if kind == "tension":
-        Y, strain = _servo_outputs(prob, Y, lam)
+    if kind == "tension":  # (massless: a continuous law is refused on beaded tethers)
+        Y, strain, _ = _servo_outputs(prob, Y, lam)
     travel = np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
     return LoopOutput(Y, lam, strain, events, nfev, None, 0,
                       _actuator_columns(prob, kind, cmds, dels), travel, method="scipy")

@@ -267,7 +267,8 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
                           est_design)
     wall = time.perf_counter() - start
     result = make_result(system, prob, t_eval, out.Y, out.events, out.nfev, out.nsteps, wall,
-                         out.method, rtol, atol, lam=out.lam, strain=out.strain)
+                         out.method, rtol, atol, lam=out.lam, strain=out.strain,
+                         unstretched=out.unstretched)
     result.extra.update(out.extra)
     if ctrl is not None:
         result.controller = {**info, "samples": out.samples or None,

@@ -54,15 +54,15 @@ def string_frequencies(system) -> dict:
     return out
 
 
-def convergence(length: str) -> dict:
-    s = single_tether(length, BEADS[0])
+def convergence(length: str, counts=BEADS) -> dict:
+    s = single_tether(length, counts[0])
     t = s.tethers[0]
     mu = t.mass_per_length_kg_m * t.length_m / s.subsatellite.mass_kg
     limit = {"inplane": beadmodes.string_limit(mu, K_MODES, "in")[1:].tolist(),
              "outofplane": beadmodes.string_limit(mu, K_MODES, "out")[1:].tolist()}
-    per_n = {n: string_frequencies(single_tether(length, n)) for n in BEADS}
-    return {"mass_ratio": mu, "limit": limit, "beads": list(BEADS),
-            "omega": {p: [per_n[n][p] for n in BEADS] for p in ("inplane", "outofplane")}}
+    per_n = {n: string_frequencies(single_tether(length, n)) for n in counts}
+    return {"mass_ratio": mu, "limit": limit, "beads": list(counts),
+            "omega": {p: [per_n[n][p] for n in counts] for p in ("inplane", "outofplane")}}
 
 
 def static_tension(length: str, n: int = 16) -> dict:
@@ -88,8 +88,8 @@ def shape_run(orbits: float):
     return simulate(s, orbits=orbits, points_per_orbit=400)
 
 
-def run(orbits: float = 1.0):
-    m = {"convergence": {L: convergence(L) for L in ("100km", "1km")},
+def run(orbits: float = 1.0, beads=BEADS):
+    m = {"convergence": {L: convergence(L, tuple(beads)) for L in ("100km", "1km")},
          "static": {L: static_tension(L) for L in ("100km", "1km")}}
     r = shape_run(orbits)
     frac, d_in, d_out = deflections(r, 1)
@@ -102,7 +102,8 @@ def run(orbits: float = 1.0):
 def _convergence_figure(m) -> Figure:
     fig = Figure(figsize=(11, 4.8), layout="constrained")
     axes = fig.subplots(1, 2, sharey=True)
-    n = np.array(BEADS, float)
+    counts = next(iter(m["convergence"].values()))["beads"]
+    n = np.array(counts, float)
     for ax, (L, c) in zip(axes, m["convergence"].items(), strict=True):
         for p, style in (("inplane", "-"), ("outofplane", "--")):
             w = np.array(c["omega"][p])
@@ -113,7 +114,7 @@ def _convergence_figure(m) -> Figure:
         ax.loglog(n, 0.5 / n**2, color="0.5", lw=0.8, ls=":", label="∝ 1/n²")
         ax.set_title(f"L = {L[:-2]} km, tether mass / subsatellite mass = {c['mass_ratio']:.3g}")
         ax.set_xlabel("beads per tether n")
-        ax.set_xticks(n, [str(b) for b in BEADS])
+        ax.set_xticks(n, [str(b) for b in counts])
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("|ω_beads / ω_continuous − 1|")
@@ -147,7 +148,10 @@ def _shape_figure(r, frac, d_in, d_out) -> Figure:
 
 def _pct(m, n, k) -> str:
     """The largest relative error of string mode k + 1 with n beads, over lengths and planes."""
-    i = BEADS.index(n)
+    counts = next(iter(m["convergence"].values()))["beads"]
+    if n not in counts:
+        return "n/a"
+    i = counts.index(n)
     e = max(abs(c["omega"][p][i][k] / c["limit"][p][k] - 1.0)
             for c in m["convergence"].values() for p in ("inplane", "outofplane"))
     return f"{100 * e:.2g} %"
@@ -155,10 +159,11 @@ def _pct(m, n, k) -> str:
 
 def note(m) -> str:
     rows = []
+    counts = next(iter(m["convergence"].values()))["beads"]
     for L, c in m["convergence"].items():
         for p in ("inplane", "outofplane"):
             for k in range(K_MODES):
-                w = [c["omega"][p][i][k] for i in range(len(BEADS))]
+                w = [c["omega"][p][i][k] for i in range(len(counts))]
                 rows.append(f"| {L} | {p} {k + 1} | " + " | ".join(fmt(v, 5) for v in w)
                             + f" | {fmt(c['limit'][p][k], 5)} |")
     st = []
@@ -180,8 +185,8 @@ The continuous string (:func:`tethercontrol.beadmodes.string_limit`): tension
 c = 0 in the orbital plane and 1 out of it, solved by shooting. Pitch (ω² = 3) and roll (ω² = 4)
 are its mode 0 at every mass; the string modes tend to `k π sqrt(3/μ)` for a light tether.
 
-| L | mode | {' | '.join(f'n = {n}' for n in BEADS)} | continuous |
-|---|---|{'---|' * len(BEADS)}---|
+| L | mode | {' | '.join(f'n = {n}' for n in counts)} | continuous |
+|---|---|{'---|' * len(counts)}---|
 {chr(10).join(rows)}
 
 The error falls as 1/n² (figure a). With 8 beads, the default, the first string mode is within

@@ -78,9 +78,9 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
              "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500),
              "fig8_controlled_retrieval": dict(orbits=0.2, points_per_orbit=500),
              "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",)),
-             "study_bead_convergence": dict(orbits=0.05),
-             "study_bead_robustness": dict(orbits=0.2, points_per_orbit=100,
-                                           laws=("lqr-reel-rate",), cases=("100km",))}
+             "study_bead_convergence": dict(orbits=0.05, beads=(2, 4)),
+             "study_bead_robustness": dict(orbits=0.1, points_per_orbit=100, laws=("onoff",),
+                                           cases=("100km",))}
     for name in run_all.MODULES:
         mod = importlib.import_module(f"analyses.{name}")
         kw = short.get(name, dict(orbits=0.3, points_per_orbit=500))

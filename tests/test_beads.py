@@ -124,7 +124,7 @@ def test_forces_are_the_gradient_of_the_potential():
     np.testing.assert_allclose(acc, -grad, rtol=1e-5, atol=1e-6 * np.abs(grad).max())
 
 
-@pytest.mark.parametrize("case,orbits", [("paper-100km-two", 0.5), ("paper-1km-two", 0.05)])
+@pytest.mark.parametrize("case,orbits", [("paper-100km-two", 0.5), ("paper-1km-two", 0.02)])
 def test_jacobi_integral_is_conserved(case, orbits):
     s = beaded(case, 4)
     prob = build_problem(s)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import coordinates, jacobians, kinematics
+from tethercontrol import beads, coordinates, jacobians, kinematics
 from tethercontrol.problem import build_problem
 
 STATES = [np.array([0.3, -0.2, 1.1, 0.05, -0.02, 0.01]),
@@ -47,7 +47,7 @@ def test_unclipped_tensions_continue_the_taut_branch():
         _, _, Ct, _ = jacobians.branch_jacobians(y, (True, True), prob.P, prob.delta, prob.eta,
                                                  prob.kreel, np.zeros(2))
         np.testing.assert_allclose(C, Ct[:, :6], rtol=1e-12, atol=1e-9)
-        lam, _ = tc.dynamics.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta,
+        lam, _ = beads.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta,
                                                   prob.eta, prob.tt, prob.act)
         np.testing.assert_allclose(np.maximum(s, 0.0), lam[0], rtol=1e-12)
     assert s[1] < 0.0  # the slack tether: negative, where the clipped law gives zero

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import dynamics, kinematics
+from tethercontrol import beads, dynamics, kinematics
 from tethercontrol.problem import build_problem
 from tethercontrol.runner import run_compiled, run_scipy
 
@@ -135,7 +135,7 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     assert res.status == integrator.STATUS_OK and np.array_equal(res.y_eval, plain.y_eval)
     assert np.all(np.isnan(peak[1]))
     # its largest strain is at least the output samples' (it sees every step end)
-    _, strain = dynamics.tensions_and_strains(t_eval, res.y_eval, prob.P, prob.delta, prob.eta,
+    _, strain = beads.tensions_and_strains(t_eval, res.y_eval, prob.P, prob.delta, prob.eta,
                                               prob.tt, prob.act)
     assert np.all(peak[0] >= strain.max(axis=0)) and np.all(peak[0] < 1.05 * strain.max(axis=0))
     # a limit below that peak stops the call at the first step end past it, with that angle
@@ -144,5 +144,5 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     assert res.status == integrator.STATUS_BROKEN
     j = int(np.nanargmin(peak[1]))
     assert res.t == peak[1, j] and peak[0, j] >= limit
-    assert dynamics.tensions_and_strains(np.array([res.t]), res.y[None], prob.P, prob.delta,
+    assert beads.tensions_and_strains(np.array([res.t]), res.y[None], prob.P, prob.delta,
                                          prob.eta, prob.tt, prob.act)[1][0, j] >= limit

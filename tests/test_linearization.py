@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import ConfigurationError, dynamics
+from tethercontrol import ConfigurationError, beads, dynamics
 from tethercontrol.jacobians import branch_jacobians, tension_actuator_jacobians
 from tethercontrol.linearization import linearize
 from tethercontrol.problem import build_problem
@@ -63,7 +63,7 @@ def test_branch_jacobian_matches_central_differences(branch, with_damping):
             return out.copy()
 
         def lam(yy, uu=u):
-            return dynamics.tensions_and_strains(np.zeros(1), yy[None], prob.P, prob.delta, prob.eta,
+            return beads.tensions_and_strains(np.zeros(1), yy[None], prob.P, prob.delta, prob.eta,
                                                  prob.tt, dynamics.actuator_table(2, uu))[0][0]
 
         A, B, Ct, Dt = branch_jacobians(y, taut, prob.P, prob.delta, prob.eta, prob.kreel, u)

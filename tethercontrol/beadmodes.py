@@ -5,8 +5,9 @@ the bead model, whose beads have no such coordinates, is linearized in the Carte
 :mod:`tethercontrol.beads` about its static equilibrium with every segment taut:
 
 * :func:`bead_equilibrium` solves for the subsatellite's and the beads' rest positions (all
-  accelerations zero at rest in the rotating frame), from the massless taut equilibrium of
-  :func:`tethercontrol.statics.equilibrium` with the beads on the chords;
+  accelerations zero at rest in the rotating frame, :func:`tethercontrol.problem.static_beads`),
+  from the massless taut equilibrium of :func:`tethercontrol.statics.equilibrium` with the beads
+  on the chords;
 * :func:`linearize_beads` returns a ``control.StateSpace`` whose ``A`` is the Jacobian of the
   compiled right-hand side, by central differences with a step per state (the unilateral law is
   smooth on the taut side, where the equilibrium is); with ``inputs="reel-rate"`` the
@@ -28,12 +29,11 @@ import math
 
 import control
 import numpy as np
-from scipy.optimize import root
 
 from . import beads
 from .errors import ConfigurationError
 from .parameters import System
-from .problem import build_problem
+from .problem import build_problem, static_beads
 
 
 def bead_equilibrium(system: System):
@@ -53,28 +53,10 @@ def bead_equilibrium(system: System):
     ini = system.initial.__class__(alpha_rad=eq0.alpha_rad, gamma_rad=eq0.gamma_rad,
                                    length_m=eq0.length_m)
     prob = build_problem(system.replace(initial=ini), check_strain=False)
-    y = prob.y0.copy()
-    n_t = prob.n_tethers
-    pos, vel = beads.bead_slices(n_t, prob.tt)
-    idx = np.concatenate([np.arange(3), pos.ravel()])
-    mass = beads.bead_masses(y, prob.tt)
-    acc = np.concatenate([np.arange(3, 6), vel.ravel()])
-    y[3:6] = 0.0
-    y[vel.ravel()] = 0.0
-    out = np.empty_like(y)
-
-    def residual(x):
-        yy = y.copy()
-        yy[idx] = x
-        beads.bead_derivative(0.0, yy, out, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
-        return out[acc] * mass
-
-    sol = root(residual, y[idx], method="hybr", options={"xtol": 1e-13})
-    # (hybr may stop on "no further improvement" at round-off: the residual force decides)
-    if np.max(np.abs(residual(sol.x))) > 1e-10 * float(np.max(prob.delta)):
+    y, message = static_beads(prob.y0, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+    if y is None:
         raise ConfigurationError(f"{system.name}: no static equilibrium of the beaded tethers "
-                                 f"found ({sol.message})")
-    y[idx] = sol.x
+                                 f"found ({message})")
     g = np.empty(prob.n_events)
     beads.event_functions(0.0, y, g, prob.P, prob.eta, prob.tt, prob.act)
     if np.any(g <= 0.0):

@@ -121,14 +121,13 @@ def has_beads(tt):
 
 @njit(cache=True, error_model="numpy")
 def _total_beads(tt):
-    b = 0
-    for j in range(tt.shape[0]):
-        b += int(tt[j, 1])
-    return b
+    """``B``: the last tether's first bead plus its beads (the table numbers them in order)."""
+    n = tt.shape[0]
+    return int(tt[n - 1, 3] + tt[n - 1, 1])
 
 
 @njit(cache=True, error_model="numpy")
-def _node(j, k, n_t, tt, b_all):
+def _node(j, k, n_t, tt):
     """State index of node ``k`` of tether ``j``'s position (-1: the attachment; 0: the
     subsatellite); its velocity is at index + 3 for the subsatellite, + 3 B for a bead."""
     nj = int(tt[j, 1])
@@ -152,8 +151,8 @@ def segment_strain(theta, y, j, k, P, eta, tt, act):
     minus node ``k``."""
     n_t = P.shape[0]
     b_all = _total_beads(tt)
-    ia = _node(j, k, n_t, tt, b_all)
-    ib = _node(j, k + 1, n_t, tt, b_all)
+    ia = _node(j, k, n_t, tt)
+    ib = _node(j, k + 1, n_t, tt)
     if ia < 0:
         ax, ay, az, avx, avy, avz = P[j, 0], P[j, 1], P[j, 2], 0.0, 0.0, 0.0
     else:
@@ -217,7 +216,7 @@ def bead_derivative(theta, y, out, P, delta, eta, tt, act):
             s = lam / ell if lam != 0.0 else 0.0
             # segment k pulls node k + 1 towards node k and node k towards node k + 1
             if k > 0:
-                ip = _node(j, k, n_t, tt, b_all)
+                ip = _node(j, k, n_t, tt)
                 _accelerate(out, ip + 3 * b_all, ip, y, prev_x + s * dx, prev_y + s * dy,
                             prev_z + s * dz, mu)
             prev_x, prev_y, prev_z = -s * dx, -s * dy, -s * dz
@@ -316,8 +315,8 @@ def max_strain(theta, y, j, P, eta, tt, act):
 
 @njit(cache=True, error_model="numpy")
 def tensions_and_strains(theta, Y, P, delta, eta, tt, act):
-    """Tensions and strains at the orbiter (``N`` columns each) along a trajectory ``Y`` at
-    ``theta`` (n,): :func:`tethercontrol.dynamics.tensions_and_strains` of either model."""
+    """Nondimensional tensions and strains at the orbiter (``N`` columns each) along a
+    trajectory ``Y`` at ``theta`` (n,), of either model."""
     n = Y.shape[0]
     n_t = P.shape[0]
     lam = np.empty((n, n_t))

@@ -159,21 +159,6 @@ def slack_functions(theta, y, g, P, eta, tt, act):
         g[j] = slack_function(eps, epsdot, eta[j])
 
 
-@njit(cache=True, error_model="numpy")
-def tensions_and_strains(theta, Y, P, delta, eta, tt, act):
-    """Nondimensional tensions and strains along a trajectory ``Y`` (n, 6 + N) at ``theta`` (n,)."""
-    n = Y.shape[0]
-    n_tethers = P.shape[0]
-    lam = np.empty((n, n_tethers))
-    strain = np.empty((n, n_tethers))
-    for i in range(n):
-        for j in range(n_tethers):
-            la, eps, lj, dx, dy, dz = tether_tension(theta[i], Y[i], j, P, delta, eta, tt, act)
-            lam[i, j] = la
-            strain[i, j] = eps
-    return lam, strain
-
-
 def servo_reel_lengths(pos, P, lam, delta):
     """Unstretched lengths of servo-held tethers: the reel length that carries tension ``lam``.
 

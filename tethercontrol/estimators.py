@@ -54,7 +54,7 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.special import log_ndtr
 from scipy.stats import chi2
 
-from . import dynamics
+from . import beads, dynamics
 from .coordinates import (
     cartesian_jacobian,
     cartesian_state,
@@ -239,8 +239,8 @@ class Estimator:
     def hx(self, x, theta, l0, act):
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        lam, _ = dynamics.tensions_and_strains(np.array([theta]), y[None], P.P, P.delta, P.eta,
-                                               P.tt, act)
+        lam, _ = beads.tensions_and_strains(np.array([theta]), y[None], P.P, P.delta, P.eta,
+                                            P.tt, act)
         z = lam[0].copy()
         if self.bias_states:
             z += x[6:]

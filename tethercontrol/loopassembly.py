@@ -100,9 +100,9 @@ def assemble_controller(controller, system: System, *, inputs=None, units="si", 
     period_s = system.scaling.time_s(part.period)
     act = _actuator_design(part.kind, actuator)
     if part.kind == "tension":
-        n = system.n_tethers  # (the tensions at rest carry a tether's weight, if it has mass)
-        need = float(np.max(system.scaling.force_n(equilibrium_signals(
-            equilibrium(system, "taut"))[6 + n:])))
+        # (the tensions at rest carry a tether's weight, if it has mass)
+        need = float(np.max(system.scaling.force_n(
+            equilibrium_commands(equilibrium(system, "taut"), "tension"))))
         if need > act.tension_max_n:
             raise ConfigurationError(
                 f"actuator tension_max_n = {act.tension_max_n:g} N is below the {need:.4g} N that "

@@ -249,9 +249,7 @@ def initial_beads(y0, P, delta, eta, tt, act, equilibrium: bool) -> np.ndarray:
     at rest where their forces balance, and the subsatellite moved along its line of sight to
     where its own radial force balances (with the tether's weight, the upper segments stretch
     more than the massless tether): the static equilibrium at the initial attitude, solved with
-    :func:`scipy.optimize.root` on the compiled right-hand side."""
-    from scipy.optimize import root
-
+    :func:`static_beads`."""
     n_t = P.shape[0]
     pos, vel = beads.bead_slices(n_t, tt)
     y = np.concatenate([y0, np.zeros(6 * beads.n_beads(tt))])
@@ -263,34 +261,59 @@ def initial_beads(y0, P, delta, eta, tt, act, equilibrium: bool) -> np.ndarray:
         y[vel[first:first + nj]] = f * v
     if not equilibrium:
         return y
-    u = r / np.linalg.norm(r)
-    ell0 = float(np.linalg.norm(r))
-    mass = beads.bead_masses(y, tt)[3:]
+    moving = y[vel.ravel()].copy()
+    rest, message = static_beads(y, P, delta, eta, tt, act, line=r / np.linalg.norm(r))
+    if rest is None:
+        raise ConfigurationError(
+            f"no static equilibrium of the beaded tethers found from the initial state "
+            f"({message}); give initial.length_m as a number to start them straight")
+    rest[3:6] = v  # the initial rates, as in the massless start, the beads moving along
+    rest[vel.ravel()] = moving
+    return rest
+
+
+def static_beads(y, P, delta, eta, tt, act, line=None):
+    """The beaded state ``y`` at rest with every force balanced, from ``y``'s positions.
+
+    The beads and the subsatellite move to where their forces balance: the subsatellite freely,
+    or, given the unit vector ``line``, along it only (its radial force balanced, its attitude
+    kept). Solved with :func:`scipy.optimize.root` on the compiled right-hand side, the residual
+    being each node's force (acceleration times mass; along ``line``, the subsatellite's radial
+    acceleration).
+
+    Returns
+    -------
+    (y_rest, message)
+        ``y_rest`` with zero velocities, or None if no balance is found (``message`` says why).
+    """
+    from scipy.optimize import root
+
+    pos, vel = beads.bead_slices(P.shape[0], tt)
+    y = y.copy()
     y[3:6] = 0.0
     y[vel.ravel()] = 0.0
+    mass = beads.bead_masses(y, tt)
+    acc = np.concatenate([np.arange(3, 6), vel.ravel()])
     out = np.empty_like(y)
 
-    def residual(x):
+    def place(x):
         yy = y.copy()
-        yy[:3] = (ell0 + x[0]) * u
-        yy[pos.ravel()] = x[1:]
-        beads.bead_derivative(0.0, yy, out, P, delta, eta, tt, act)
-        return np.concatenate([[out[3:6] @ u], out[vel.ravel()] * mass])
+        yy[:3] = x[:3] if line is None else y[:3] + x[0] * line
+        yy[pos.ravel()] = x[3 if line is None else 1:]
+        return yy
 
-    x0 = np.concatenate([[0.0], y[pos.ravel()]])
+    def residual(x):
+        beads.bead_derivative(0.0, place(x), out, P, delta, eta, tt, act)
+        f = out[acc] * mass
+        # (along a line, the subsatellite's radial acceleration: the scaling the solve started with)
+        return f if line is None else np.concatenate([[out[3:6] @ line], f[3:]])
+
+    x0 = np.concatenate([y[:3] if line is None else [0.0], y[pos.ravel()]])
     sol = root(residual, x0, method="hybr", options={"xtol": 1e-13})
     # (hybr may stop on "no further improvement" at round-off: the residual force decides)
     if np.max(np.abs(residual(sol.x))) > 1e-10 * float(np.max(delta)):
-        raise ConfigurationError(
-            f"no static equilibrium of the beaded tethers found from the initial state "
-            f"({sol.message}); give initial.length_m as a number to start them straight")
-    y[:3] = (ell0 + sol.x[0]) * u
-    y[pos.ravel()] = sol.x[1:]
-    y[3:6] = v  # the initial rates, as in the massless start, the beads moving along
-    for j in range(n_t):
-        nj, first = int(tt[j, beads.T_BEADS]), int(tt[j, beads.T_FIRST])
-        y[vel[first:first + nj]] = (np.arange(1, nj + 1) / (nj + 1))[:, None] * v
-    return y
+        return None, sol.message
+    return place(sol.x), sol.message
 
 
 def output_grid(orbits: float, points_per_orbit: int, n_tethers: int = 2,

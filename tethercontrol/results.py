@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import beads, integrator, interrupts, kinematics, signals
-from .errors import SimulationError
+from .errors import ConfigurationError, SimulationError
 from .outputs import atomic_write
 from .parameters import System
 from .problem import function_actuators
@@ -320,15 +320,11 @@ class SimulationResult:
         attachment point, its beads from the orbiter's end, and the subsatellite, in the orbital
         frame (x0 orbit normal, y0 up, z0 along the flight) relative to the orbiter's centre of
         mass. A massless tether has the two ends only (it is straight)."""
-        from . import beads as _beads
-
         n = self.n_tethers
         if not (isinstance(tether, int | np.integer) and 1 <= tether <= n):
-            from .errors import ConfigurationError
-
             raise ConfigurationError(f"tether must be a number from 1 to {n}, got {tether!r}")
-        tt = self.tether_table if self.tether_table is not None else np.zeros((n, _beads.N_TT))
-        nodes = _beads.bead_positions(self.state, n, tt, tether - 1)
+        tt = self.tether_table if self.tether_table is not None else np.zeros((n, beads.N_TT))
+        nodes = beads.bead_positions(self.state, n, tt, tether - 1)
         sc = self.system.scaling
         nodes[:, 0] = sc.length(np.array(self.system.tethers[tether - 1].attachment_m))
         return sc.length_m(nodes)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dynamics, kinematics
+from . import beads, dynamics, kinematics
 from .errors import ConfigurationError
 from .jacobians import branch_jacobians, static_branch_acceleration
 from .parameters import System
@@ -149,8 +149,8 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
             break
     residual = float(np.max(np.abs(static_branch_acceleration(y[:3], taut, P, delta, l0))))
 
-    lam, strain = dynamics.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta,
-                                                np.zeros((n, 4)), dynamics.actuator_table(n))
+    lam, strain = beads.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta,
+                                             np.zeros((n, 4)), dynamics.actuator_table(n))
     strain = strain[0]
     alpha, gamma, ell = kinematics.angles(y[:3])
     sc = prob.scaling

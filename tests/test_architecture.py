@@ -25,10 +25,11 @@ PACKAGE = Path(tc.__file__).parent
 #: (the shape of python-control's ``TimeResponseData.plot``) needs no upward import.
 LAYERS = [
     ("core", ["errors", "interrupts", "dop853", "kinematics", "dynamics", "beads", "variational",
-              "integrator", "jacobians", "coordinates", "loopcore", "spherical"]),
+              "integrator", "jacobians", "coordinates", "ekfcore", "loopcore", "ekfloop", "spherical"]),
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["outputs", "plotting", "results", "runner"]),
-    ("loop parts", ["feedback", "actuators", "sensors", "estimators", "unscented", "sampledloop"]),
+    ("loop parts", ["feedback", "actuators", "sensors", "estimators", "unscented", "sampledloop",
+                    "estimatorloop"]),
     ("design", ["statics", "linearization", "controllability", "beadmodes", "modal", "designfiles",
                 "lqr", "laws", "loopanalysis", "loopassembly"]),
     ("front", ["simulation", "reports", "montecarlo", "cli"]),

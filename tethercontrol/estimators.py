@@ -50,11 +50,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import ExtendedKalmanFilter
-from scipy.special import log_ndtr
 from scipy.stats import chi2
 
-from . import beads, dynamics
+from . import beads, dynamics, ekfcore
 from .coordinates import (
     cartesian_jacobian,
     cartesian_state,
@@ -119,6 +119,7 @@ class Estimator:
         :class:`~tethercontrol.sensors.TensionSensors` whose readings it will get."""
         self.design = design
         self.prob = prob
+        self.tt = prob.massless_table()  # the filter's model: the massless tethers
         self.sc = prob.scaling
         self.n = prob.n_tethers
         self.tension_mode = tension_mode
@@ -218,10 +219,9 @@ class Estimator:
         sc = self.sc
         q = sc.accel_psd(self.design.noise["process_accel_psd"])
         Qc = np.zeros((6, 6))
+        axis = Q_continuous_white_noise(dim=2, dt=T, spectral_density=q)  # (position, velocity)
         for k in range(3):
-            Qc[k, k] = q * T**3 / 3
-            Qc[k, 3 + k] = Qc[3 + k, k] = q * T**2 / 2
-            Qc[3 + k, 3 + k] = q * T
+            Qc[np.ix_([k, 3 + k], [k, 3 + k])] = axis
         S = self._S(y6)
         Q = np.zeros((self.nx, self.nx))
         Q[:6, :6] = S @ Qc @ S.T
@@ -240,7 +240,7 @@ class Estimator:
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
         lam, _ = beads.tensions_and_strains(np.array([theta]), y[None], P.P, P.delta, P.eta,
-                                            P.tt, act)
+                                            self.tt, act)
         z = lam[0].copy()
         if self.bias_states:
             z += x[6:]
@@ -255,8 +255,8 @@ class Estimator:
         Hc = np.zeros((self.nz, 6))
         if not self.tension_mode:
             g = np.empty(self.n)
-            dynamics.slack_functions(theta, y, g, P.P, P.eta, P.tt, act)
-            _, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.tt, act)
+            dynamics.slack_functions(theta, y, g, P.P, P.eta, self.tt, act)
+            _, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, self.tt, act)
             Hc[: self.n] = np.where((g > 0)[:, None], Ct, 0.0)  # slack tethers: zero rows
         if self.use_enc:
             lam = self._delivered(theta, act)
@@ -276,13 +276,17 @@ class Estimator:
         (negative when slack), and its slope with respect to the Cartesian state."""
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        return unclipped_tensions(theta, y, P.P, P.delta, P.eta, P.tt, act)
+        return unclipped_tensions(theta, y, P.P, P.delta, P.eta, self.tt, act)
 
     def _stretch(self, x, theta, l0, act):
-        """:meth:`unclipped`, with the slope with respect to the filter state."""
-        s, Ct = self.unclipped(x, theta, l0, act)
+        """:meth:`unclipped`, with the slope with respect to the filter state (compiled:
+        :func:`tethercontrol.ekfcore.stretch`)."""
+        P = self.prob
+        s, H6 = ekfcore.stretch(np.ascontiguousarray(x[:6], dtype=float), self.spherical,
+                                float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt,
+                                act)
         Hs = np.zeros((self.n, self.nx))
-        Hs[:, :6] = Ct @ self._T(x)
+        Hs[:, :6] = H6
         return s, Hs
 
     def update_censored(self, z, theta, l0, act):
@@ -291,33 +295,21 @@ class Estimator:
         (:func:`censored_moments`), and the state follows it along its regression on ``s_j``:
         ``x += K (E[s|z] - s)``, ``P -= K (var_s - Var[s|z]) K^T``, ``K = P h^T / var_s``. A
         zero reading thus says "slack, by any amount", not "exactly at zero strain", and a
-        positive reading from a tether the estimate holds slack still corrects it. For clearly
-        taut tethers it is the Kalman update (tested against filterpy's). The NIS is the sum of
-        the readings' squared standardized innovations under the censored predictive (its mean is
-        the number of readings, as the joint NIS's)."""
+        positive reading from a tether the estimate holds slack still pulls the estimate back. For
+        clearly taut tethers it is the Kalman update (tested against filterpy's). The NIS is the
+        sum of the readings' squared standardized innovations under the censored predictive (its
+        mean is the number of readings, as the joint NIS's). The arithmetic is compiled
+        (:func:`tethercontrol.ekfcore.censored_update`, which the compiled loop runs too).
+        Returns the NIS and the number of readings the gate rejected."""
         ekf = self.kf
-        r = np.diag(ekf.R)[: self.n]
-        s, Hs = self._stretch(ekf.x, theta, l0, act)
-        pred = [censored_moments(s[j], max(float(Hs[j] @ ekf.P @ Hs[j]), 1e-300), z[j], r[j])
-                for j in range(self.n)]
-        nis_j = np.array([(z[j] - p[2]) ** 2 / p[3] for j, p in enumerate(pred)])
-        reject = nis_j > self.gate1
-        for j in range(self.n):
-            if reject[j]:
-                continue
-            if j:
-                s, Hs = self._stretch(ekf.x, theta, l0, act)
-            h = Hs[j]
-            var = float(h @ ekf.P @ h)
-            if var <= 0.0:
-                continue
-            mean, post_var, _, _ = censored_moments(s[j], var, z[j], r[j])
-            K = ekf.P @ h / var
-            ekf.x = ekf.x + K * (mean - s[j])
-            ekf.P = ekf.P - np.outer(K, K) * (var - post_var)
-            ekf.P = 0.5 * (ekf.P + ekf.P.T)
+        P = self.prob
+        x, Pm = ekf.x.astype(float), ekf.P.astype(float)
+        nis, n_rej = ekfcore.censored_update(
+            x, Pm, np.asarray(z, float), np.diag(ekf.R)[: self.n].copy(), self.gate1,
+            self.spherical, float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt, act)
+        ekf.x, ekf.P = x, Pm
         ekf.x_post, ekf.P_post = ekf.x.copy(), ekf.P.copy()
-        return float(nis_j.sum()), reject
+        return nis, n_rej
 
     def update(self, z, theta, l0, act):
         """Gate per reading, then filterpy's ``update``. Returns the joint NIS before the update
@@ -330,10 +322,10 @@ class Estimator:
         """
         ekf = self.kf
         if self.censored:
-            nis, reject = self.update_censored(z, theta, l0, act)
+            nis, n_rej = self.update_censored(z, theta, l0, act)
             self._watch(nis, theta)
-            self.gated += int(reject.sum())
-            return nis, not reject.all()
+            self.gated += n_rej
+            return nis, n_rej < self.n
         Hm = self.H(ekf.x, theta, l0, act)
         hx = self.hx(ekf.x, theta, l0, act)
         y = z - hx
@@ -450,46 +442,5 @@ class Estimator:
         return self._angle(1)
 
 
-def censored_moments(mu, var, z, r):
-    """Posterior mean and variance of a tension ``s ~ N(mu, var)`` read as ``z = max(0, s) + v``,
-    ``v ~ N(0, r)`` (a Tobit model), and the predictive mean and variance of ``z``.
-
-    The posterior is a two-piece mixture: ``s <= 0`` (the tether slack; the reading is noise around
-    zero) and ``s > 0`` (taut; the usual Gaussian product), each a truncated normal, with weights from
-    the reading's likelihood under each. Returns ``(E[s|z], Var[s|z], E[z], Var[z])``.
-    """
-    sd = math.sqrt(var)
-    # s <= 0: prior truncated above 0, likelihood N(z; 0, r)
-    a = -mu / sd
-    la = _norm_logpdf(z, 0.0, r) + log_ndtr(a)
-    ma_ratio = math.exp(_std_logpdf(a) - log_ndtr(a))  # phi(a) / Phi(a)
-    m_a = mu - sd * ma_ratio
-    v_a = var * max(1.0 - a * ma_ratio - ma_ratio**2, 0.0)
-    # s > 0: N(s; mu, var) N(z; s, r) = N(z; mu, var + r) N(s; m2, v2), truncated below 0
-    v2 = var * r / (var + r)
-    m2 = (mu * r + z * var) / (var + r)
-    sd2 = math.sqrt(v2)
-    b = -m2 / sd2
-    lb = _norm_logpdf(z, mu, var + r) + log_ndtr(-b)
-    mb_ratio = math.exp(_std_logpdf(b) - log_ndtr(-b))  # phi(b) / (1 - Phi(b))
-    m_b = m2 + sd2 * mb_ratio
-    v_b = v2 * max(1.0 + b * mb_ratio - mb_ratio**2, 0.0)
-    top = max(la, lb)
-    wa, wb = math.exp(la - top), math.exp(lb - top)
-    wa, wb = wa / (wa + wb), wb / (wa + wb)
-    mean = wa * m_a + wb * m_b
-    second = wa * (v_a + m_a**2) + wb * (v_b + m_b**2)
-    # predictive moments of z: those of max(0, s), plus the reading noise
-    c = mu / sd
-    p, f = math.exp(log_ndtr(c)), math.exp(_std_logpdf(c))
-    ez = mu * p + sd * f
-    ez2 = (mu * mu + var) * p + mu * sd * f
-    return mean, max(second - mean * mean, 0.0), ez, max(ez2 - ez * ez, 0.0) + r
-
-
-def _std_logpdf(u):
-    return -0.5 * u * u - 0.5 * math.log(2.0 * math.pi)
-
-
-def _norm_logpdf(z, mean, var):
-    return -0.5 * (z - mean) ** 2 / var - 0.5 * math.log(2.0 * math.pi * var)
+#: the Tobit moments (one implementation, compiled; see :mod:`tethercontrol.ekfcore`)
+censored_moments = ekfcore.censored_moments

@@ -10,6 +10,8 @@ open loop                                   :func:`tethercontrol.runner.run_comp
                                             :func:`~tethercontrol.runner.run_scipy`
 a linear controller, no estimator           :func:`tethercontrol.sampledloop.run_linear_compiled`
                                             (the whole loop compiled)
+a linear controller on reels and the EKF    :func:`tethercontrol.estimatorloop.run_ekf_compiled`
+(spherical, censored update)                (the whole loop, filter included, compiled)
 any other controller, or an estimator       :func:`tethercontrol.sampledloop.run_sampled`
 a continuous-time controller                :func:`tethercontrol.sampledloop.run_continuous`
 ==========================================  =============================================
@@ -113,7 +115,10 @@ def simulate(
         Sample period of a user controller: a continuous LTI system is discretized (ZOH) at it.
     loop : {"auto", "compiled", "python"}
         How a linear controller's loop runs: ``compiled`` (no Python per sample; the default for
-        linear controllers without an estimator) or ``python`` (the per-sample reference).
+        linear controllers, without an estimator or with the shipped kind of EKF: spherical
+        state, censored update, no bias states, on reel-rate actuators) or ``python`` (the
+        per-sample reference, around filterpy's EKF object). Other estimators (the UKF, the
+        EKF's other updates or states, tension servos) run in Python.
     check_strain : bool
         Stop with a SimulationError where a tether's strain reaches its
         ``tether.breaking_strain`` (default True; checked at the output samples). False runs on,
@@ -220,6 +225,7 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
                  progress, loop, check_strain, user):
     # the loop parts import python-control and filterpy (about a second): only when asked
     from .loopassembly import assemble_controller
+    from .estimatorloop import compiled_reason, run_ekf_compiled
     from .sampledloop import run_continuous, run_linear_compiled, run_sampled
 
     ctrl, act, info = assemble_controller(controller, system, **user)
@@ -240,8 +246,11 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
         est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,
                                                     seed, estimate0)
     linear = ctrl is not None and ctrl.linear_form() is not None
-    if loop == "compiled" and (not linear or est is not None):
-        raise ConfigurationError("loop='compiled' needs a linear controller and no estimator")
+    why_python = None if est is None else compiled_reason(est, ctrl, act)
+    if loop == "compiled" and (not linear or why_python is not None):
+        raise ConfigurationError(
+            "loop='compiled' needs a linear controller, with no estimator or the EKF that runs "
+            f"compiled: {why_python or 'the controller is not linear'}")
     if loop != "auto" and ctrl is not None and ctrl.period == 0.0:
         raise ConfigurationError(f"loop={loop!r} is for a sampled controller; a continuous-time one "
                                  "runs inside the right-hand side on solve_ivp (leave loop='auto')")
@@ -255,6 +264,10 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
     elif linear and est is None and loop != "python":
         path = "compiled"
         out = run_linear_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress)
+    elif est is not None and why_python is None and loop != "python":
+        path = "compiled"
+        out = run_ekf_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, est, sensors,
+                               est_design, progress)
     else:
         path = "python"
         if ctrl is not None:

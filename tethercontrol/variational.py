@@ -67,12 +67,20 @@ def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
 
 @njit(cache=True, error_model="numpy")
 def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
-    """The model's right-hand side and ``Phi' = J Phi`` for ``y = [model state, Phi (row-major)]``."""
+    """The model's right-hand side and ``Phi' = J Phi`` for ``y = [model state, Phi (row-major)]``.
+
+    ``J = [[0, I], [G, V]]`` (:func:`flow_jacobian`), so the product is taken by blocks: the
+    position rows of ``Phi'`` are the velocity rows of ``Phi``, and only the acceleration rows
+    need ``G`` and ``V`` (half the multiplications of the full 6 x 6 product, measured 1.3x on the
+    estimator's propagation)."""
     m = 6 + P.shape[0]
     dynamics.state_derivative(theta, y, out, P, delta, eta, tt, act)
     J = np.empty((6, 6))
     flow_jacobian(theta, y, J, P, delta, eta, tt, act)
-    for i in range(6):
+    for i in range(3):
+        for k in range(6):
+            out[m + 6 * i + k] = y[m + 6 * (3 + i) + k]
+    for i in range(3, 6):
         for k in range(6):
             acc = 0.0
             for q in range(6):

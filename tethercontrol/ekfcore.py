@@ -1,0 +1,187 @@
+"""The EKF's per-sample arithmetic, compiled (numba): the censored update and the prediction.
+
+:class:`tethercontrol.estimators.Estimator` (filterpy's EKF) calls :func:`censored_update` for
+its Tobit update, and the compiled estimator loop (:mod:`tethercontrol.ekfloop`) calls it and
+:func:`predict` at every sample, so that both run the same update; the prediction here is
+filterpy's ``predict`` (``P = F P F^T + Q``) with the same ``F`` and ``Q`` as
+:meth:`Estimator.predict <tethercontrol.estimators.Estimator.predict>`, and the tests compare the
+compiled loop with the Python one sample for sample.
+
+States are the filter's: spherical ``[alpha, gamma, l, alpha', gamma', l']`` or Cartesian
+``[x, y, z, x', y', z']`` (nondimensional), without bias states (the censored update is for
+elastic tethers' readings; bias states use filterpy's update).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .coordinates import (
+    cartesian_jacobian,
+    cartesian_state,
+    spherical_jacobian,
+    spherical_state,
+    unclipped_tensions,
+)
+
+_SQRT2 = math.sqrt(2.0)
+_LOG_2PI = math.log(2.0 * math.pi)
+
+
+@njit(cache=True, error_model="numpy")
+def log_ndtr(a):
+    """``log Phi(a)`` of the standard normal, accurate in both tails (as ``scipy.special.log_ndtr``,
+    against which it is tested): ``log1p(-Q)`` above 0, ``log(erfc / 2)`` down to -20, and the
+    asymptotic series of Mills' ratio below, where ``erfc`` would underflow."""
+    if a > 0.0:
+        return math.log1p(-0.5 * math.erfc(a / _SQRT2))
+    if a > -20.0:
+        return math.log(0.5 * math.erfc(-a / _SQRT2))
+    # Phi(a) = phi(a) / (-a) * (1 - 1/a^2 + 3/a^4 - 15/a^6 + ...), |a| >= 20: 8 terms reach 1e-17
+    u = 1.0 / (a * a)
+    term, total = 1.0, 0.0
+    for k in range(1, 9):
+        term *= -(2 * k - 1) * u
+        total += term
+    return -0.5 * a * a - math.log(-a) - 0.5 * _LOG_2PI + math.log1p(total)
+
+
+@njit(cache=True, error_model="numpy")
+def _std_logpdf(u):
+    return -0.5 * u * u - 0.5 * _LOG_2PI
+
+
+@njit(cache=True, error_model="numpy")
+def _norm_logpdf(z, mean, var):
+    return -0.5 * (z - mean) ** 2 / var - 0.5 * math.log(2.0 * math.pi * var)
+
+
+@njit(cache=True, error_model="numpy")
+def censored_moments(mu, var, z, r):
+    """Posterior mean and variance of a tension ``s ~ N(mu, var)`` read as ``z = max(0, s) + v``,
+    ``v ~ N(0, r)`` (a Tobit model), and the predictive mean and variance of ``z``.
+
+    The posterior is a two-piece mixture: ``s <= 0`` (the tether slack; the reading is noise around
+    zero) and ``s > 0`` (taut; the usual Gaussian product), each a truncated normal, with weights from
+    the reading's likelihood under each. Returns ``(E[s|z], Var[s|z], E[z], Var[z])``.
+    """
+    sd = math.sqrt(var)
+    # s <= 0: prior truncated above 0, likelihood N(z; 0, r)
+    a = -mu / sd
+    la = _norm_logpdf(z, 0.0, r) + log_ndtr(a)
+    ma_ratio = math.exp(_std_logpdf(a) - log_ndtr(a))  # phi(a) / Phi(a)
+    m_a = mu - sd * ma_ratio
+    v_a = var * max(1.0 - a * ma_ratio - ma_ratio**2, 0.0)
+    # s > 0: N(s; mu, var) N(z; s, r) = N(z; mu, var + r) N(s; m2, v2), truncated below 0
+    v2 = var * r / (var + r)
+    m2 = (mu * r + z * var) / (var + r)
+    sd2 = math.sqrt(v2)
+    b = -m2 / sd2
+    lb = _norm_logpdf(z, mu, var + r) + log_ndtr(-b)
+    mb_ratio = math.exp(_std_logpdf(b) - log_ndtr(-b))  # phi(b) / (1 - Phi(b))
+    m_b = m2 + sd2 * mb_ratio
+    v_b = v2 * max(1.0 + b * mb_ratio - mb_ratio**2, 0.0)
+    top = max(la, lb)
+    wa, wb = math.exp(la - top), math.exp(lb - top)
+    wa, wb = wa / (wa + wb), wb / (wa + wb)
+    mean = wa * m_a + wb * m_b
+    second = wa * (v_a + m_a**2) + wb * (v_b + m_b**2)
+    # predictive moments of z: those of max(0, s), plus the reading noise
+    c = mu / sd
+    p, f = math.exp(log_ndtr(c)), math.exp(_std_logpdf(c))
+    ez = mu * p + sd * f
+    ez2 = (mu * mu + var) * p + mu * sd * f
+    return mean, max(second - mean * mean, 0.0), ez, max(ez2 - ez * ez, 0.0) + r
+
+
+@njit(cache=True, error_model="numpy")
+def stretch(x, spherical, theta, l0, P, delta, eta, tt, act):
+    """Each tether's tension before the unilateral clip at the filter state ``x`` and its slope
+    with respect to the filter state (N x 6)."""
+    n = P.shape[0]
+    y = np.empty(6 + n)
+    if spherical:
+        y[:6] = cartesian_state(x[:6])
+    else:
+        y[:6] = x[:6]
+    y[6:] = l0
+    s, Ct = unclipped_tensions(theta, y, P, delta, eta, tt, act)
+    if spherical:
+        return s, Ct @ cartesian_jacobian(np.ascontiguousarray(x[:6]))
+    return s, Ct
+
+
+@njit(cache=True, error_model="numpy")
+def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt, act):
+    """The Tobit update of :meth:`Estimator.update_censored
+    <tethercontrol.estimators.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
+    (its covariance), in place. ``r``: each reading's variance; ``gate1``: the gate on a reading's
+    normalized innovation squared. Returns the NIS (the sum of the readings' squared standardized
+    innovations under the censored predictive) and the number of readings rejected by the gate."""
+    n = P.shape[0]
+    s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+    reject = np.zeros(n, dtype=np.bool_)
+    nis = 0.0
+    n_rej = 0
+    for j in range(n):
+        h = Hs[j]
+        var = max(h @ (Pm @ h), 1e-300)
+        _, _, ez, vz = censored_moments(s[j], var, z[j], r[j])
+        nis_j = (z[j] - ez) ** 2 / vz
+        nis += nis_j
+        if nis_j > gate1:
+            reject[j] = True
+            n_rej += 1
+    for j in range(n):
+        if reject[j]:
+            continue
+        if j:
+            s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+        h = np.ascontiguousarray(Hs[j])
+        Ph = Pm @ h
+        var = h @ Ph
+        if var <= 0.0:
+            continue
+        mean, post_var, _, _ = censored_moments(s[j], var, z[j], r[j])
+        K = Ph / var
+        x += K * (mean - s[j])
+        Pm -= np.outer(K, K) * (var - post_var)
+        Pm[:] = 0.5 * (Pm + Pm.T)
+    return nis, n_rej
+
+
+@njit(cache=True, error_model="numpy")
+def accel_noise(T, q):
+    """Discrete process noise (6 x 6, Cartesian) over ``T`` of white acceleration of PSD ``q`` on
+    each axis: filterpy's ``Q_continuous_white_noise(dim=2, dt=T, spectral_density=q)`` per axis,
+    arranged as positions then velocities."""
+    Qc = np.zeros((6, 6))
+    for k in range(3):
+        Qc[k, k] = q * T**3 / 3
+        Qc[k, 3 + k] = Qc[3 + k, k] = q * T**2 / 2
+        Qc[3 + k, 3 + k] = q * T
+    return Qc
+
+
+@njit(cache=True, error_model="numpy")
+def wrap(angle):
+    """An angle on ``(-pi, pi]``, as ``np.angle(np.exp(1j * angle))``."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@njit(cache=True, error_model="numpy")
+def predict(x, Pm, y_start6, y_end6, Phi_c, T, q):
+    """The spherical filter's prior, in place: filterpy's ``predict`` with ``F`` the flow's
+    transition matrix ``S(y_end) Phi_c T(x_start)`` and ``Q = S Qc S^T``, the mean the propagated
+    Cartesian mean ``y_end6`` in spherical coordinates (alpha kept continuous across +-pi)."""
+    S = spherical_jacobian(y_end6)
+    F = S @ Phi_c @ cartesian_jacobian(spherical_state(y_start6))
+    Q = S @ accel_noise(T, q) @ S.T
+    xp = spherical_state(y_end6)
+    xp[0] = x[0] + wrap(xp[0] - x[0])
+    x[:6] = xp
+    Pn = F @ Pm @ F.T + Q
+    Pm[:] = 0.5 * (Pn + Pn.T)

@@ -1,0 +1,190 @@
+"""The compiled sampled-data loop with the EKF in it (numba): no Python per sample.
+
+For the shipped EKF (spherical state, censored update, no bias states) feeding a linear controller
+on reel-rate actuators, this runs at every sensor sample ``theta_k = k T`` what
+:func:`tethercontrol.sampledloop.run_sampled` does with filterpy's EKF in Python:
+
+1. the readings: each tether's true tension plus the sensors' bias and noise (drawn beforehand
+   from the sensors' generator, in the order the Python loop draws them), quantized;
+2. the censored update (:func:`tethercontrol.ekfcore.censored_update`) and the sample's trace
+   (NIS, NEES, pitch error and 1-sigma);
+3. at every controller sample, the law on the estimate (:func:`tethercontrol.loopcore.signal_vector`
+   on the estimated state, the known reel lengths and the readings) and the reel hold
+   (:func:`tethercontrol.loopcore.reel_ramp`);
+4. the plant and the filter's mean with its transition matrix (the variational equations, on the
+   massless model, through its own slack/taut events), integrated over each piece of the hold;
+5. the prior (:func:`tethercontrol.ekfcore.predict`).
+
+As in :mod:`tethercontrol.loopcore`, the loop state lives in small arrays updated in place and a
+call returns after ``t_pause`` (at a controller sample), for progress and interruption. The tests
+compare it with the Python loop around filterpy's EKF, sample for sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from . import beads, dynamics
+from .coordinates import cartesian_state, spherical_state
+from .ekfcore import censored_update, predict, wrap
+from .integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
+from .loopcore import H, I_EVAL, K, KIND_REEL, NSTEPS, STATUS, T, _law, _piece, reel_ramp, \
+    reel_travel, signal_vector
+
+#: entries of the loop's scalar state after :mod:`tethercontrol.loopcore`'s: the filter's next
+#: step size, the readings rejected by the gate so far, and the filter's right-hand-side calls
+H_EST, GATED, NFEV_EST = 7, 8, 9
+N_STATE = 10
+#: status: a non-finite command (as in loopcore), the filter's mean could not be integrated
+STATUS_BAD_COMMAND = -1
+STATUS_ESTIMATE_FAILED = -2
+#: columns of the per-sample trace
+TRACE = ("theta", "nis", "nees", "nees_pitch", "alpha_err", "alpha_dtheta_err", "alpha_std",
+         "alpha_dtheta_std", "used")
+
+
+@njit(cache=True, error_model="numpy")
+def _readings(t, y, noise_k, sens, P, delta, eta, tt, act, z):
+    """The tension readings at ``t``: truth + bias + noise, quantized (``sens``: bias, sigma,
+    quantization step)."""
+    for j in range(P.shape[0]):
+        lam = beads.attachment_tension(t, y, j, P, delta, eta, tt, act)[0]
+        v = lam + sens[0] + sens[1] * noise_k[j]
+        if sens[2] > 0.0:
+            v = sens[2] * np.rint(v / sens[2])
+        z[j] = v
+
+
+@njit(cache=True, error_model="numpy")
+def _record(row, t, nis, used, xf, Pf, y):
+    """One sample's trace (columns :data:`TRACE`) after the update, against the truth ``y``."""
+    e = xf[:6] - spherical_state(y[:6])
+    e[0] = wrap(e[0])
+    c00, c03, c33 = Pf[0, 0], Pf[0, 3], Pf[3, 3]
+    det = c00 * c33 - c03 * Pf[3, 0]
+    row[0] = t
+    row[1] = nis
+    row[2] = e @ np.linalg.solve(Pf[:6, :6], e)
+    row[3] = (c33 * e[0] * e[0] - (c03 + Pf[3, 0]) * e[0] * e[3] + c00 * e[3] * e[3]) / det
+    row[4] = e[0]
+    row[5] = e[3]
+    row[6] = math.sqrt(max(c00, 0.0))
+    row[7] = math.sqrt(max(c33, 0.0))
+    row[8] = 1.0 if used else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _set_reel(act, q, a, cs, u_a, slope, travel, b):
+    """The reel table for the part ``[a, b]`` of the hold's piece ``q`` (as ``Reel.apply``)."""
+    for j in range(act.shape[0]):
+        act[j, dynamics.U_REF] = u_a[q, j] + slope[q, j] * (a - cs[q])
+        act[j, dynamics.U_SLOPE] = slope[q, j]
+        act[j, dynamics.THETA_REF] = a
+        travel[j] += reel_travel(act[j, dynamics.U_REF], slope[q, j], b - a)
+
+
+@njit(cache=True, error_model="numpy")
+def _estimate_piece(pts, a, b, st, i0, n_ev, side_est, t_eval, est_out, sig_out, meas_out, z,
+                    Pf, rtol, atol, max_steps, P, delta, eta, est_tt, act):
+    """The filter's mean and transition matrix over ``[a, b]`` (the plant's piece, whose output
+    rows start at ``i0``), with the estimate logged at its ``n_ev`` output points. Returns False
+    if the mean could not be integrated."""
+    i1 = i0
+    while i1 < t_eval.size and t_eval[i1] <= b:
+        i1 += 1
+    res = integrate(pts, a, b, b, st[H_EST], side_est, t_eval[i0:i1], rtol, atol, max_steps,
+                    P, delta, eta, est_tt, act, True, None)
+    if res.status != STATUS_OK:
+        return False
+    pts[:] = res.y
+    st[H_EST] = res.h_abs
+    st[NFEV_EST] += res.nfev
+    sig = (math.sqrt(max(Pf[0, 0], 0.0)), math.sqrt(max(Pf[3, 3], 0.0)),
+           math.sqrt(max(Pf[1, 1], 0.0)), math.sqrt(max(Pf[4, 4], 0.0)))
+    for q in range(n_ev):
+        est_out[i0 + q] = res.y_eval[q, :6]
+        for c in range(4):
+            sig_out[i0 + q, c] = sig[c]
+        meas_out[i0 + q] = z
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, base, ratio,
+                 t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, est_out, sig_out, meas_out,
+                 noise, sens, r, gate1, q_psd, trace, rtol, atol, max_steps, P, delta, eta, tt,
+                 est_tt, act, A, B, C, D, M, s_eq, u_eq, split, limit, a_max, peak):
+    """Run the loop from ``st[T]`` until ``t_pause`` (a controller sample at or after it) or
+    ``t_end``; ``base``: the sensor period, ``ratio`` sensor samples per controller sample.
+    Updates the state arrays (``y, st, side, xc, rate, travel, cmd``, the filter's ``xf, Pf``),
+    the outputs and ``trace`` (a row per sensor sample) in place; returns the plant's located
+    events ``(theta, tether, direction)`` of this call."""
+    n = P.shape[0]
+    ev_t, ev_j, ev_d = [0.0], [0], [0]
+    ev_t.pop()
+    ev_j.pop()
+    ev_d.pop()
+    s = np.empty(6 + 2 * n)
+    u = np.empty(n)
+    z = np.empty(n)
+    view = np.empty(6 + n)
+    pts = np.empty(6 + n + 36)
+    cs, u_a, slope = np.zeros(1), np.zeros((1, n)), np.zeros((1, n))
+    while st[T] < t_end and st[T] < t_pause:
+        t_hold = min(st[T] + ratio * base, t_end)
+        for sub in range(ratio):
+            t, k = st[T], int(st[K])
+            if t >= t_end:
+                break
+            t_next = min((k + 1) * base, t_end)
+            _readings(t, y, noise[k], sens, P, delta, eta, tt, act, z)
+            nis, n_rej = censored_update(xf, Pf, z, r, gate1, True, t, y[6:6 + n].copy(), P, delta,
+                                         eta, est_tt, act)
+            st[GATED] += n_rej
+            _record(trace[k], t, nis, n_rej < n, xf, Pf, y)
+            if sub == 0:
+                view[:6] = cartesian_state(xf[:6])
+                view[6:] = y[6:6 + n]
+                signal_vector(t, view, z, False, P, delta, s)
+                _law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
+                for j in range(n):
+                    cmd[j] = u[j]
+                    if not math.isfinite(u[j]):
+                        st[STATUS] = STATUS_BAD_COMMAND
+                        return np.array(ev_t), np.array(ev_j), np.array(ev_d)
+                    u[j] = min(max(u[j], -limit), limit)
+                cs, u_a, slope, end = reel_ramp(t, t_hold, rate, u, a_max)
+                rate[:] = end
+            pts[:6] = cartesian_state(xf[:6])
+            pts[6:6 + n] = y[6:6 + n]
+            pts[6 + n:] = np.eye(6).ravel()
+            y_start6 = pts[:6].copy()
+            side_est = np.zeros(n)  # (afresh: the update may have moved it across a boundary)
+            for q in range(cs.size - 1):
+                a, b = max(cs[q], t), min(cs[q + 1], t_next)
+                if not b > a:
+                    continue
+                _set_reel(act, q, a, cs, u_a, slope, travel, b)
+                i0 = int(st[I_EVAL])
+                _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
+                       cmd, KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j,
+                       ev_d, peak)
+                if st[STATUS] != STATUS_OK:
+                    return np.array(ev_t), np.array(ev_j), np.array(ev_d)
+                if not _estimate_piece(pts, a, b, st, i0, int(st[I_EVAL]) - i0, side_est, t_eval,
+                                       est_out, sig_out, meas_out, z, Pf, rtol, atol, max_steps,
+                                       P, delta, eta, est_tt, act):
+                    st[STATUS] = STATUS_ESTIMATE_FAILED
+                    st[T] = a
+                    return np.array(ev_t), np.array(ev_j), np.array(ev_d)
+            predict(xf, Pf, y_start6, pts[:6].copy(), np.ascontiguousarray(pts[6 + n:]).reshape(6, 6),
+                    t_next - t, q_psd)
+            st[T] = t_next
+            st[K] = k + 1
+        if st[NSTEPS] >= max_steps:
+            st[STATUS] = STATUS_MAX_STEPS
+            break
+    return np.array(ev_t), np.array(ev_j), np.array(ev_d)

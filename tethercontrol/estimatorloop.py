@@ -1,0 +1,139 @@
+"""The EKF-fed closed loop, compiled: the Python side of :mod:`tethercontrol.ekfloop`.
+
+:func:`compiled_reason` says whether a loop's parts run compiled (``None``) or why not;
+:func:`run_ekf_compiled` runs them, pausing about every 0.1 s of wall time for progress and
+Ctrl-C, and returns the :class:`~tethercontrol.sampledloop.LoopOutput` that
+:func:`~tethercontrol.sampledloop.run_sampled` returns for the same parts, with the filterpy
+EKF object left holding the final estimate, its covariance and its counters.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import ekfloop, integrator, interrupts, kinematics, loopcore
+from .errors import EstimateDiverged, SimulationError
+from .estimators import Estimator
+from .interrupts import Pacer
+from .results import broken_error, strain_watch
+from .sampledloop import LoopOutput, _actuator_columns, _base_period, _initial_tensions
+
+
+def compiled_reason(estimator, controller, actuator) -> str | None:
+    """``None`` if the EKF-fed loop runs compiled; otherwise what keeps it in Python."""
+    if type(estimator) is not Estimator:
+        return f"the {estimator.design.kind} estimator runs in Python"
+    if controller is None or controller.linear_form() is None:
+        return "the controller is not linear (or there is none)"
+    if actuator.kind != "reel-rate":
+        return "tension servos (the estimator reads encoders through filterpy's update)"
+    if not (estimator.spherical and estimator.censored and estimator.nx == 6):
+        return ("the estimator is not the spherical one with the censored update and no bias "
+                "states")
+    return None
+
+
+def _sample_count(theta_end, base):
+    """The sensor samples the loop takes, ``theta_k = k base < theta_end``."""
+    k = int(np.ceil(theta_end / base))
+    while k > 0 and (k - 1) * base >= theta_end:
+        k -= 1
+    while k * base < theta_end:
+        k += 1
+    return k
+
+
+def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, estimator,
+                     sensors, est_design, progress=None) -> LoopOutput:
+    """The EKF-fed loop of :func:`~tethercontrol.sampledloop.run_sampled`, compiled
+    (:func:`compiled_reason` must be ``None``)."""
+    n = prob.n_tethers
+    theta_end = float(t_eval[-1])
+    base, ratio = _base_period(controller, est_design, prob.scaling)
+    lf = controller.linear_form()
+    act = prob.act.copy()
+    actuator.setup(act, _initial_tensions(prob, act))
+    n_samples = _sample_count(theta_end, base)
+    noise = sensors.rng.standard_normal((n_samples, n))  # the Python loop's draws, in order
+    ekf = estimator.kf
+    xf, Pf = ekf.x.astype(float), ekf.P.astype(float)
+    st = np.zeros(ekfloop.N_STATE)
+    state = dict(y=prob.y0.copy(), side=np.zeros(prob.n_events), xc=np.zeros(lf.A.shape[0]),
+                 rate=actuator.rate_now.copy(), travel=np.zeros(n), cmd=np.zeros(n))
+    m = t_eval.size
+    out = {k: np.empty((m, c)) for k, c in (("Y", prob.y0.size), ("lam", n), ("strain", n),
+                                            ("cmd", n), ("del", n), ("est", 6), ("sig", 4),
+                                            ("meas", n))}
+    trace = np.zeros((n_samples, len(ekfloop.TRACE)))
+    sens = np.array([sensors.bias, sensors.sigma, sensors.quant])
+    r = np.diag(ekf.R)[:n].copy()
+    q_psd = prob.scaling.accel_psd(est_design.noise["process_accel_psd"])
+    peak = strain_watch(prob)
+    est_tt = estimator.tt
+    pacer = Pacer(theta_end)
+    evs = []
+    while st[loopcore.T] < theta_end:
+        ev = ekfloop.run_ekf_loop(
+            state["y"], st, state["side"], state["xc"], state["rate"], state["travel"],
+            state["cmd"], xf, Pf, theta_end, pacer.next_pause(st[loopcore.T]), base, ratio, t_eval,
+            out["Y"], out["lam"], out["strain"], out["cmd"], out["del"], out["est"], out["sig"],
+            out["meas"], noise, sens, r, estimator.gate1, q_psd, trace, rtol, atol, max_steps,
+            prob.P, prob.delta, prob.eta, prob.tt, est_tt, act, lf.A, lf.B, lf.C, lf.D, lf.M,
+            lf.s_eq, lf.u_eq, lf.split, actuator.rate_max, actuator.accel_max, peak)
+        evs.append(ev)
+        _check_status(st, peak, controller)
+        if progress is not None:
+            progress(min(1.0, st[loopcore.T] / theta_end))
+        interrupts.check(st[loopcore.T])
+    if int(st[loopcore.I_EVAL]) != m:
+        raise SimulationError(f"internal error: {int(st[loopcore.I_EVAL])} of {m} output samples")
+    _hand_back(estimator, xf, Pf, trace, st, actuator, state)
+    events = tuple(np.concatenate([e[q] for e in evs]) for q in range(3))
+    events = (events[0], events[1].astype(np.int64), events[2].astype(np.int64))
+    extra = _actuator_columns(prob, actuator.kind, out["cmd"], out["del"])
+    for j in range(n):
+        extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(out["meas"][:, j])
+    return LoopOutput(out["Y"], out["lam"], out["strain"], events, int(st[loopcore.NFEV]),
+                      int(st[loopcore.NSTEPS]), n_samples // ratio + (n_samples % ratio > 0), extra,
+                      state["travel"].copy(), _trace_dict(trace), _estimate_columns(out))
+
+
+def _check_status(st, peak, controller):
+    status = int(st[loopcore.STATUS])
+    if status == integrator.STATUS_OK:
+        return
+    theta = st[loopcore.T]
+    if status == integrator.STATUS_BROKEN:
+        raise broken_error(peak)
+    if status == ekfloop.STATUS_ESTIMATE_FAILED:
+        raise EstimateDiverged(theta)
+    if status == ekfloop.STATUS_BAD_COMMAND:
+        raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
+                              f"at theta={theta:.6g}")
+    raise SimulationError(f"closed-loop integration failed at theta={theta:.6g} rad: "
+                          f"{integrator.STATUS_MESSAGES[status]}")
+
+
+def _hand_back(estimator, xf, Pf, trace, st, actuator, state):
+    """Leave the filterpy object, the estimator's counters and the reel as the Python loop would."""
+    ekf = estimator.kf
+    ekf.x, ekf.P = xf.copy(), Pf.copy()
+    estimator.gated = int(st[ekfloop.GATED])
+    for t, nis in zip(trace[:, 0], trace[:, 1]):
+        estimator._watch(float(nis), float(t))
+    actuator.rate_now = state["rate"].copy()
+    actuator.travel = state["travel"].copy()
+
+
+def _trace_dict(trace):
+    d = {k: trace[:, c].copy() for c, k in enumerate(ekfloop.TRACE)}
+    d["used"] = d["used"] > 0.5
+    return d
+
+
+def _estimate_columns(out):
+    """(alpha, alpha', their 1-sigma, gamma, gamma', their 1-sigma) at the output points."""
+    e = out["est"]
+    a_e, g_e, _, da_e, dg_e, _ = kinematics.angles(e[:, :3], e[:, 3:6])
+    s = out["sig"]
+    return np.column_stack([a_e, da_e, s[:, 0], s[:, 1], g_e, dg_e, s[:, 2], s[:, 3]])

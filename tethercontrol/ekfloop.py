@@ -31,8 +31,19 @@ from . import beads, dynamics
 from .coordinates import cartesian_state, spherical_state
 from .ekfcore import censored_update, predict, wrap
 from .integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
-from .loopcore import H, I_EVAL, K, KIND_REEL, NSTEPS, STATUS, T, _law, _piece, reel_ramp, \
-    reel_travel, signal_vector
+from .loopcore import (
+    I_EVAL,
+    KIND_REEL,
+    NSTEPS,
+    STATUS,
+    K,
+    T,
+    _law,
+    _piece,
+    reel_ramp,
+    reel_travel,
+    signal_vector,
+)
 
 #: entries of the loop's scalar state after :mod:`tethercontrol.loopcore`'s: the filter's next
 #: step size, the readings rejected by the gate so far, and the filter's right-hand-side calls

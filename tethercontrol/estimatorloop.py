@@ -119,7 +119,7 @@ def _hand_back(estimator, xf, Pf, trace, st, actuator, state):
     ekf = estimator.kf
     ekf.x, ekf.P = xf.copy(), Pf.copy()
     estimator.gated = int(st[ekfloop.GATED])
-    for t, nis in zip(trace[:, 0], trace[:, 1]):
+    for t, nis in zip(trace[:, 0], trace[:, 1], strict=True):
         estimator._watch(float(nis), float(t))
     actuator.rate_now = state["rate"].copy()
     actuator.travel = state["travel"].copy()

@@ -224,8 +224,8 @@ def _estimator_parts(estimator, prob, kind, seed, estimate0):
 def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol, max_steps,
                  progress, loop, check_strain, user):
     # the loop parts import python-control and filterpy (about a second): only when asked
-    from .loopassembly import assemble_controller
     from .estimatorloop import compiled_reason, run_ekf_compiled
+    from .loopassembly import assemble_controller
     from .sampledloop import run_continuous, run_linear_compiled, run_sampled
 
     ctrl, act, info = assemble_controller(controller, system, **user)

@@ -4,11 +4,15 @@ Issue 9's target: the EKF-fed loop at most 3x the truth-fed loop, for 4 orbits a
 the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``):
 
 * truth-fed, compiled loop (the default for a linear law without an estimator);
-* truth-fed, Python per sample (``loop="python"``): what the estimator's loop is built on;
-* EKF-fed: sensors and the shipped ``ekf`` in the loop, the controller acting on the estimate;
-* UKF-fed: the same with the shipped ``ukf`` (13 sigma points propagated per sample).
+* truth-fed, Python per sample (``loop="python"``);
+* EKF-fed, compiled (the default for the shipped ``ekf``: sensors, filter and law in numba,
+  :mod:`tethercontrol.ekfloop`), the controller acting on the estimate;
+* EKF-fed, Python per sample around filterpy's EKF object (``loop="python"``, the reference the
+  compiled loop is tested against);
+* UKF-fed: the shipped ``ukf`` (13 sigma points propagated per sample, Python per sample).
 
-Each is warmed up once and timed as the best of ``--repeat`` runs.
+Each is warmed up once; the compiled loops are timed as the best of ``--repeat`` runs, the Python
+ones (tens of seconds, less noisy in proportion) once.
 
 Run: ``.venv/bin/python benchmarks/bench_estimator.py`` (also part of ``make bench``).
 """
@@ -29,33 +33,43 @@ def main(argv=None):
     ap.add_argument("--case", default="paper-100km-two")
     ap.add_argument("--controller", default="lqr-reel-rate")
     ap.add_argument("--orbits", type=float, default=4.0)
-    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     s = tc.case(args.case)
 
     def run(**kw):
         return tc.simulate(s, args.orbits, controller=args.controller, points_per_orbit=200, **kw)
 
-    for kw in ({}, {"loop": "python"}, {"estimator": "ekf"}, {"estimator": "ukf"}):
+    variants = {"truth": {}, "truth-py": {"loop": "python"}, "ekf": {"estimator": "ekf"},
+                "ekf-py": {"estimator": "ekf", "loop": "python"}, "ukf": {"estimator": "ukf"}}
+    for kw in variants.values():
         tc.simulate(s, 0.01, controller=args.controller, **kw)  # warm-up
-    t_comp, _ = best_of(args.repeat, run)
-    t_py, _ = best_of(args.repeat, lambda: run(loop="python"))
-    t_ekf, r = best_of(args.repeat, lambda: run(estimator="ekf"))
-    t_ukf, ru = best_of(args.repeat, lambda: run(estimator="ukf"))
+    t, res = {}, {}
+    for key, kw in variants.items():
+        # the compiled loops take a fraction of a second and vary most: the best of --repeat
+        reps = args.repeat if key in ("truth", "ekf") else 1
+        t[key], res[key] = best_of(reps, lambda kw=kw: run(**kw))
+    r, ru = res["ekf"], res["ukf"]
+    if r.controller["loop"] != "compiled" or res["ekf-py"].controller["loop"] != "python":
+        raise RuntimeError("the EKF-fed runs did not take the loops this benchmark compares")
     print(f"{args.case}, {args.orbits:g} orbits at 1 Hz ({r.estimator['samples']} samples), "
-          f"controller {args.controller}")
+          f"controller {args.controller}; compiled loops best of {args.repeat}")
     print(f"  machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}")
-    print(f"  truth-fed, compiled loop    {t_comp:8.3f} s")
-    print(f"  truth-fed, Python loop      {t_py:8.3f} s   {t_py / t_comp:6.1f}x the compiled loop")
-    print(f"  EKF-fed (shipped ekf)       {t_ekf:8.3f} s   {t_ekf / t_comp:6.1f}x the truth-fed "
-          f"compiled loop (target <= 3x), {t_ekf / t_py:.1f}x the Python one")
-    print(f"  UKF-fed (shipped ukf)       {t_ukf:8.3f} s   {t_ukf / t_comp:6.1f}x the truth-fed "
-          f"compiled loop, {t_ukf / t_ekf:.1f}x the EKF-fed one")
-    for name, res in (("ekf", r), ("ukf", ru)):
-        print(f"  {name}: mean NEES {res.estimator['mean_nees']:.3g} (6 states), mean NIS "
-              f"{res.estimator['mean_nis']:.3g} ({res.estimator['nis_dimension']} readings), "
-              f"diverged {res.estimator['diverged']}")
+    base = t["truth"]
+    print(f"  truth-fed, compiled loop    {base:8.3f} s")
+    print(f"  truth-fed, Python loop      {t['truth-py']:8.3f} s   {t['truth-py'] / base:6.1f}x the "
+          "compiled loop")
+    print(f"  EKF-fed, compiled (default) {t['ekf']:8.3f} s   {t['ekf'] / base:6.1f}x the truth-fed "
+          "compiled loop (target <= 3x)")
+    print(f"  EKF-fed, Python (filterpy)  {t['ekf-py']:8.3f} s   {t['ekf-py'] / base:6.1f}x; the "
+          f"compiled EKF loop is {t['ekf-py'] / t['ekf']:.1f}x faster")
+    print(f"  UKF-fed (shipped ukf)       {t['ukf']:8.3f} s   {t['ukf'] / base:6.1f}x the truth-fed "
+          f"compiled loop, {t['ukf'] / t['ekf-py']:.1f}x the Python EKF-fed one")
+    for name, out in (("ekf", r), ("ukf", ru)):
+        print(f"  {name}: mean NEES {out.estimator['mean_nees']:.3g} (6 states), mean NIS "
+              f"{out.estimator['mean_nis']:.3g} ({out.estimator['nis_dimension']} readings), "
+              f"diverged {out.estimator['diverged']}")
 
 
 if __name__ == "__main__":

@@ -98,3 +98,82 @@ def test_other_estimators_run_in_python_and_compiled_is_refused_for_them(kw, rea
     assert r.controller["loop"] == "python"
     with pytest.raises(ConfigurationError, match=reason):
         tc.simulate(tc.case("paper-100km-two"), 0.002, loop="compiled", **kw)
+
+
+FADING = {"memory_samples": 20.0, "threshold": 1.6, "max_factor": 2.0}
+
+
+def test_fading_factor_matches_the_innovations_it_sees_and_leaves_known_roll_alone():
+    # rho = 0 (memory of one sample): the averaged squared innovation is this sample's. Built
+    # so that it equals lam * (Var[z] - r) + r with lam = 1.5, the factor is 1.5 and the masked
+    # states' covariance is scaled by it (cross terms by its square root against the others)
+    r = np.array([1e-4, 1e-4])
+    vz = np.array([5e-4, 3e-4])
+    ez = np.array([0.2, 0.3])
+    z = ez + np.sqrt(1.5 * (vz - r) + r)
+    mask = np.array([True, False, True, True, False, True])
+    P0 = np.full((6, 6), 0.1) + np.eye(6)
+    P = P0.copy()
+    lam = ekfcore.fade(P, z, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask)
+    assert lam == pytest.approx(1.5, rel=1e-12)
+    d = np.where(mask, np.sqrt(1.5), 1.0)
+    np.testing.assert_allclose(P, P0 * np.outer(d, d), rtol=1e-14)
+    # innovations as predicted: under the threshold, nothing changes; far above: capped
+    P = P0.copy()
+    z_ok = ez + np.sqrt(vz)
+    assert ekfcore.fade(P, z_ok, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 1.0
+    np.testing.assert_array_equal(P, P0)
+    big = ez + 10 * np.sqrt(vz)
+    assert ekfcore.fade(P, big, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 2.0
+
+
+def test_fading_memory_is_an_exponential_average():
+    r, vz, ez = np.array([1e-4]), np.array([2e-4]), np.array([0.0])
+    memory = np.zeros(2)
+    P = np.eye(6)
+    fading = np.array([0.9, 1e9, 2.0])  # threshold out of reach: only the memory moves
+    expected = None
+    for inn in (0.01, 0.02, 0.03):
+        ekfcore.fade(P, np.array([inn]), r, ez, vz, memory, fading, np.ones(6, bool))
+        expected = inn**2 if expected is None else 0.9 * expected + 0.1 * inn**2
+        assert memory[0] == pytest.approx(expected, rel=1e-14)
+
+
+def test_compiled_loop_with_fading_is_the_python_loop():
+    est = dataclasses.replace(EKF, fading=FADING,
+                              initial={**EKF.initial, "length_sigma_m": 1e-3,
+                                       "length_rate_sigma_m_s": 1e-4})
+    py, co = _pair("paper-1km-two", 0.2, estimator=est, seed=1)
+    assert py.estimator["inflated_samples"] > 0  # the transient from 0.02 rad off inflates
+    assert np.array_equal(py.estimator_trace["inflation"] > 1, co.estimator_trace["inflation"] > 1)
+    _assert_same(py, co, rtol=1e-5)
+
+
+@pytest.mark.parametrize("table, fragment", [
+    ("[fading]\nmemory_samples = 20\nthreshold = 1.6", "missing: max_factor"),
+    ("[fading]\nmemory_samples = 20\nthreshold = 1.0\nmax_factor = 2", "fading.threshold must be > 1"),
+    ("[fading]\nmemory_samples = 0.5\nthreshold = 1.6\nmax_factor = 2",
+     "fading.memory_samples must be >= 1"),
+    ("[fading]\nmemory_samples = 20\nthreshold = 1.6\nmax_factor = 2\nwindow = 3", "unknown: window"),
+])
+def test_bad_fading_tables_are_refused(tmp_path, table, fragment):
+    from importlib import resources
+
+    text = (resources.files("tethercontrol.controllers") / "ekf.toml").read_text()
+    p = tmp_path / "bad.toml"
+    p.write_text(text + "\n" + table + "\n")
+    with pytest.raises(ConfigurationError, match=fragment):
+        load_estimator(p)
+
+
+@pytest.mark.parametrize("old, new", [('update = "censored"', 'update = "linearized"'),
+                                      ('state = "spherical"', 'state = "cartesian"')])
+def test_fading_is_refused_where_it_is_not_built(tmp_path, old, new):
+    from importlib import resources
+
+    text = (resources.files("tethercontrol.controllers") / "ekf.toml").read_text()
+    p = tmp_path / "bad.toml"
+    p.write_text(text.replace(old, new)
+                 + "\n[fading]\nmemory_samples = 20\nthreshold = 1.6\nmax_factor = 2\n")
+    with pytest.raises(ConfigurationError, match=r"\[fading\] is for the ekf"):
+        load_estimator(p)

@@ -301,6 +301,10 @@ UKF_UPDATES = ("unscented", "censored")
 ROLL_MODES = ("auto", "known", "estimated")
 #: the estimators: filterpy's extended and unscented Kalman filters
 ESTIMATORS = ("ekf", "ukf")
+#: the optional ``[fading]`` table of the EKF (innovation-driven inflation of the prior,
+#: :func:`tethercontrol.ekfcore.fade`) and the ranges of its numbers
+FADING_RANGES = {"memory_samples": (1.0, 1e4), "threshold": (1.0, 100.0),
+                 "max_factor": (1.0, 100.0)}
 #: ranges of the estimator's numbers beyond which a filter means nothing (a prior wider than the
 #: angle's whole range, a sensor noise of kilonewtons on tethers that carry newtons) or its
 #: covariance overflows; ``rate_hz`` within a reading per 1000 s and 1000 per second
@@ -329,6 +333,8 @@ class EstimatorDesign:
     description: str = ""
     kind: str = "ekf"
     sigma_points: dict | None = None
+    #: ``[fading]``: ``memory_samples``, ``threshold``, ``max_factor``; None: no inflation
+    fading: dict | None = None
 
     @property
     def sensor_period_s(self) -> float:
@@ -348,7 +354,7 @@ def load_estimator(name_or_path) -> EstimatorDesign:
 
 
 def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
-    top = ("description", "estimator", "state", *_SECTIONS, "sigma_points")
+    top = ("description", "estimator", "state", *_SECTIONS, "sigma_points", "fading")
     for key in data:
         if key not in top:
             raise ConfigurationError(f"unknown key {key!r} in estimator {name!r}; allowed: {', '.join(top)}")
@@ -408,7 +414,35 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
     return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
                            initial=clean["initial"], gating=clean["gating"],
                            description=str(data.get("description", "")), kind=kind,
-                           sigma_points=_sigma_points(data, kind))
+                           sigma_points=_sigma_points(data, kind),
+                           fading=_fading(data, kind, state, clean["gating"]["update"]))
+
+
+def _fading(data, kind, state, update) -> dict | None:
+    """The EKF's optional ``[fading]`` table (all three keys), validated; None without one."""
+    table = data.get("fading")
+    if table is None:
+        return None
+    if kind != "ekf" or state != "spherical" or update != "censored":
+        raise ConfigurationError("[fading] is for the ekf with state = \"spherical\" and "
+                                 f"gating.update = \"censored\", got {kind}, {state!r}, {update!r}")
+    if not isinstance(table, dict):
+        raise ConfigurationError("[fading] must be a table of memory_samples, threshold and "
+                                 "max_factor")
+    extra = [k for k in table if k not in FADING_RANGES]
+    missing = [k for k in FADING_RANGES if k not in table]
+    if extra or missing:
+        raise ConfigurationError(
+            "[fading] holds memory_samples, threshold and max_factor, nothing else"
+            + (f"; unknown: {', '.join(extra)}" if extra else "")
+            + (f"; missing: {', '.join(missing)}" if missing else ""))
+    out = {}
+    for key, (lo, hi) in FADING_RANGES.items():
+        out[key] = number("fading", key, table[key], lo, maximum=hi)
+    if out["threshold"] <= 1.0:
+        raise ConfigurationError(f"fading.threshold must be > 1 (a multiple of the predicted "
+                                 f"innovations), got {out['threshold']!r}")
+    return out
 
 
 def _choice(sec, key, value, allowed):

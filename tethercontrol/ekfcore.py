@@ -115,22 +115,78 @@ def stretch(x, spherical, theta, l0, P, delta, eta, tt, act):
 
 
 @njit(cache=True, error_model="numpy")
-def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt, act):
+def _predictive(s, Hs, Pm, z, r):
+    """Each reading's censored predictive mean and variance at the prior ``Pm``."""
+    n = s.size
+    ez = np.empty(n)
+    vz = np.empty(n)
+    for j in range(n):
+        h = Hs[j]
+        var = max(h @ (Pm @ h), 1e-300)
+        _, _, ez[j], vz[j] = censored_moments(s[j], var, z[j], r[j])
+    return ez, vz
+
+
+@njit(cache=True, error_model="numpy")
+def fade(Pm, z, r, ez, vz, memory, fading, mask):
+    """Innovation-driven inflation of the prior (a fading-memory filter with an adaptive factor,
+    after Xia, Rao, Ying & Shen 1994 and Zhou & Frank's strong tracking filter 1996), in place.
+
+    ``memory[:n]`` holds an exponentially weighted average of each reading's squared innovation
+    (``memory[n]``: 0 before the first sample), with weight ``1 - rho`` on the newest;
+    ``fading = (rho, threshold, max_factor)``. Where the averaged innovations exceed the censored
+    predictive variance by more than ``threshold`` (a test the consistent filter passes by
+    chance once in a long while: see the README), the estimated states' covariance (``mask``) is
+    scaled by ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample, so
+    that the predicted innovations match the averaged ones; roll taken as known is left alone.
+    Returns ``lam`` (1: no inflation)."""
+    n = z.size
+    rho, threshold, max_factor = fading[0], fading[1], fading[2]
+    first = memory[n] == 0.0
+    num = den = c_tot = v_tot = 0.0
+    for j in range(n):
+        inn2 = (z[j] - ez[j]) ** 2
+        memory[j] = inn2 if first else rho * memory[j] + (1.0 - rho) * inn2
+        c_tot += memory[j]
+        v_tot += vz[j]
+        num += memory[j] - r[j]
+        den += vz[j] - r[j]
+    memory[n] = 1.0
+    if c_tot <= threshold * v_tot or den <= 0.0:
+        return 1.0
+    lam = min(max_factor, max(1.0, num / den))
+    d = np.ones(Pm.shape[0])
+    for i in range(mask.size):
+        if mask[i]:
+            d[i] = math.sqrt(lam)
+    for i in range(Pm.shape[0]):
+        for k in range(Pm.shape[1]):
+            Pm[i, k] *= d[i] * d[k]
+    return lam
+
+
+@njit(cache=True, error_model="numpy")
+def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt, act, memory,
+                    fading, mask):
     """The Tobit update of :meth:`Estimator.update_censored
     <tethercontrol.estimators.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
-    (its covariance), in place. ``r``: each reading's variance; ``gate1``: the gate on a reading's
-    normalized innovation squared. Returns the NIS (the sum of the readings' squared standardized
-    innovations under the censored predictive) and the number of readings rejected by the gate."""
+    (its covariance), in place, after the prior's inflation (:func:`fade`; ``fading[2] <= 1``
+    turns it off). ``r``: each reading's variance; ``gate1``: the gate on a reading's normalized
+    innovation squared. Returns the NIS (the sum of the readings' squared standardized
+    innovations under the censored predictive), the number of readings rejected by the gate and
+    the inflation factor."""
     n = P.shape[0]
     s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+    lam = 1.0
+    if fading[2] > 1.0:
+        ez, vz = _predictive(s, Hs, Pm, z, r)
+        lam = fade(Pm, z, r, ez, vz, memory, fading, mask)
+    ez, vz = _predictive(s, Hs, Pm, z, r)
     reject = np.zeros(n, dtype=np.bool_)
     nis = 0.0
     n_rej = 0
     for j in range(n):
-        h = Hs[j]
-        var = max(h @ (Pm @ h), 1e-300)
-        _, _, ez, vz = censored_moments(s[j], var, z[j], r[j])
-        nis_j = (z[j] - ez) ** 2 / vz
+        nis_j = (z[j] - ez[j]) ** 2 / vz[j]
         nis += nis_j
         if nis_j > gate1:
             reject[j] = True
@@ -150,7 +206,7 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
         x += K * (mean - s[j])
         Pm -= np.outer(K, K) * (var - post_var)
         Pm[:] = 0.5 * (Pm + Pm.T)
-    return nis, n_rej
+    return nis, n_rej, lam
 
 
 @njit(cache=True, error_model="numpy")

@@ -54,7 +54,7 @@ STATUS_BAD_COMMAND = -1
 STATUS_ESTIMATE_FAILED = -2
 #: columns of the per-sample trace
 TRACE = ("theta", "nis", "nees", "nees_pitch", "alpha_err", "alpha_dtheta_err", "alpha_std",
-         "alpha_dtheta_std", "used")
+         "alpha_dtheta_std", "used", "inflation")
 
 
 @njit(cache=True, error_model="numpy")
@@ -70,7 +70,7 @@ def _readings(t, y, noise_k, sens, P, delta, eta, tt, act, z):
 
 
 @njit(cache=True, error_model="numpy")
-def _record(row, t, nis, used, xf, Pf, y):
+def _record(row, t, nis, used, lam, xf, Pf, y):
     """One sample's trace (columns :data:`TRACE`) after the update, against the truth ``y``."""
     e = xf[:6] - spherical_state(y[:6])
     e[0] = wrap(e[0])
@@ -85,6 +85,7 @@ def _record(row, t, nis, used, xf, Pf, y):
     row[6] = math.sqrt(max(c00, 0.0))
     row[7] = math.sqrt(max(c33, 0.0))
     row[8] = 1.0 if used else 0.0
+    row[9] = lam
 
 
 @njit(cache=True, error_model="numpy")
@@ -126,11 +127,13 @@ def _estimate_piece(pts, a, b, st, i0, n_ev, side_est, t_eval, est_out, sig_out,
 @njit(cache=True, error_model="numpy")
 def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, base, ratio,
                  t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, est_out, sig_out, meas_out,
-                 noise, sens, r, gate1, q_psd, trace, rtol, atol, max_steps, P, delta, eta, tt,
-                 est_tt, act, A, B, C, D, M, s_eq, u_eq, split, limit, a_max, peak):
+                 noise, sens, r, gate1, q_psd, memory, fading, mask, trace, rtol, atol, max_steps,
+                 P, delta, eta, tt, est_tt, act, A, B, C, D, M, s_eq, u_eq, split, limit, a_max,
+                 peak):
     """Run the loop from ``st[T]`` until ``t_pause`` (a controller sample at or after it) or
     ``t_end``; ``base``: the sensor period, ``ratio`` sensor samples per controller sample.
-    Updates the state arrays (``y, st, side, xc, rate, travel, cmd``, the filter's ``xf, Pf``),
+    Updates the state arrays (``y, st, side, xc, rate, travel, cmd``, the filter's ``xf, Pf`` and
+    its averaged innovations ``memory``; ``fading``, ``mask``: :func:`tethercontrol.ekfcore.fade`),
     the outputs and ``trace`` (a row per sensor sample) in place; returns the plant's located
     events ``(theta, tether, direction)`` of this call."""
     n = P.shape[0]
@@ -152,10 +155,10 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                 break
             t_next = min((k + 1) * base, t_end)
             _readings(t, y, noise[k], sens, P, delta, eta, tt, act, z)
-            nis, n_rej = censored_update(xf, Pf, z, r, gate1, True, t, y[6:6 + n].copy(), P, delta,
-                                         eta, est_tt, act)
+            nis, n_rej, lam = censored_update(xf, Pf, z, r, gate1, True, t, y[6:6 + n].copy(), P,
+                                              delta, eta, est_tt, act, memory, fading, mask)
             st[GATED] += n_rej
-            _record(trace[k], t, nis, n_rej < n, xf, Pf, y)
+            _record(trace[k], t, nis, n_rej < n, lam, xf, Pf, y)
             if sub == 0:
                 view[:6] = cartesian_state(xf[:6])
                 view[6:] = y[6:6 + n]

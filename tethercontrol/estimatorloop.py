@@ -77,7 +77,8 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
             state["y"], st, state["side"], state["xc"], state["rate"], state["travel"],
             state["cmd"], xf, Pf, theta_end, pacer.next_pause(st[loopcore.T]), base, ratio, t_eval,
             out["Y"], out["lam"], out["strain"], out["cmd"], out["del"], out["est"], out["sig"],
-            out["meas"], noise, sens, r, estimator.gate1, q_psd, trace, rtol, atol, max_steps,
+            out["meas"], noise, sens, r, estimator.gate1, q_psd, estimator.fade_memory,
+            estimator.fading, estimator.fade_mask, trace, rtol, atol, max_steps,
             prob.P, prob.delta, prob.eta, prob.tt, est_tt, act, lf.A, lf.B, lf.C, lf.D, lf.M,
             lf.s_eq, lf.u_eq, lf.split, actuator.rate_max, actuator.accel_max, peak)
         evs.append(ev)
@@ -119,6 +120,7 @@ def _hand_back(estimator, xf, Pf, trace, st, actuator, state):
     ekf = estimator.kf
     ekf.x, ekf.P = xf.copy(), Pf.copy()
     estimator.gated = int(st[ekfloop.GATED])
+    estimator.inflation = float(trace[-1, ekfloop.TRACE.index("inflation")]) if len(trace) else 1.0
     for t, nis in zip(trace[:, 0], trace[:, 1], strict=True):
         estimator._watch(float(nis), float(t))
     actuator.rate_now = state["rate"].copy()

@@ -84,6 +84,17 @@ class TetherEKF(ExtendedKalmanFilter):
 KNOWN_ROLL_SIGMA = 1e-4
 
 
+def fading_arrays(design, roll_estimated):
+    """The ``[fading]`` table as :func:`tethercontrol.ekfcore.censored_update` takes it,
+    ``(rho, threshold, max_factor)`` (``max_factor`` 1: off), and the states it inflates: those
+    the filter estimates (alpha, l and their rates, and roll where it is estimated)."""
+    f = design.fading
+    fading = (np.array([1.0 - 1.0 / f["memory_samples"], f["threshold"], f["max_factor"]])
+              if f is not None else np.array([0.0, 0.0, 1.0]))
+    mask = np.array([True, roll_estimated, True, True, roll_estimated, True])
+    return fading, mask
+
+
 def roll_estimated(design, prob) -> bool:
     """Whether the filter estimates roll (``[initial] roll``): ``"auto"`` does when an attachment
     point is out of the orbital plane (``a_j != 0``), where the tensions see roll at first order;
@@ -174,6 +185,9 @@ class Estimator:
         self._high = 0
         self.gated = 0
         self.diverged_theta = None
+        self.fading, self.fade_mask = fading_arrays(design, self.roll_estimated)
+        self.fade_memory = np.zeros(self.n + 1)  # the averaged innovations (fading)
+        self.inflation = 1.0  # the last update's inflation of the prior (1: none)
 
     # ---------------------------------------------------------------- coordinates
 
@@ -304,9 +318,10 @@ class Estimator:
         ekf = self.kf
         P = self.prob
         x, Pm = ekf.x.astype(float), ekf.P.astype(float)
-        nis, n_rej = ekfcore.censored_update(
+        nis, n_rej, self.inflation = ekfcore.censored_update(
             x, Pm, np.asarray(z, float), np.diag(ekf.R)[: self.n].copy(), self.gate1,
-            self.spherical, float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt, act)
+            self.spherical, float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt, act,
+            self.fade_memory, self.fading, self.fade_mask)
         ekf.x, ekf.P = x, Pm
         ekf.x_post, ekf.P_post = ekf.x.copy(), ekf.P.copy()
         return nis, n_rej

@@ -203,7 +203,8 @@ def _sample_estimator(est, sensors, prob, t, y, act, kind, trace):
                    ("nees_pitch", est.pitch_nees(y[:6])),
                    ("alpha_err", float(np.angle(np.exp(1j * (a_h - a_t))))),
                    ("alpha_dtheta_err", float(da_h - da_t)), ("alpha_std", sa_h),
-                   ("alpha_dtheta_std", sda_h), ("used", bool(used))):
+                   ("alpha_dtheta_std", sda_h), ("used", bool(used)),
+                   ("inflation", est.inflation)):
         trace[key].append(v)
     return z
 
@@ -242,7 +243,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
     est_tt = prob.massless_table()  # the estimator's model: the massless tethers
     log = _Log()
     trace = {k: [] for k in ("theta", "nis", "nees", "nees_pitch", "alpha_err",
-                             "alpha_dtheta_err", "alpha_std", "alpha_dtheta_std", "used")}
+                             "alpha_dtheta_err", "alpha_std", "alpha_dtheta_std", "used",
+                             "inflation")}
     nfev = nsteps = i_done = k = samples = 0
     peak = strain_watch(prob)  # the truth's strain, checked at every accepted step
     cmd = np.zeros(n)

@@ -324,6 +324,7 @@ def _estimator_results(result, out, est, est_design, seed):
         "mean_nees": float(np.mean(trace["nees"])),
         "nees_dimension": 6,
         "mean_nees_pitch": float(np.mean(trace["nees_pitch"])),
+        "inflated_samples": int(np.count_nonzero(trace["inflation"] > 1.0)),
         "rms_alpha_error_rad": float(np.sqrt(np.mean(np.square(trace["alpha_err"])))),
         "rms_alpha_dtheta_error": float(np.sqrt(np.mean(np.square(trace["alpha_dtheta_err"])))),
     }

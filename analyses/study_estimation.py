@@ -4,8 +4,9 @@
 Each law runs from the paper's initial state reading the true state, and reading the EKF's
 estimate (``controllers/ekf.toml``: tension readings at 1 Hz with 0.01 N noise, encoders for the
 tension-servo laws, the estimate starting 0.02 rad and 0.05 orbital rates off); `lqr-reel-rate`,
-the law that acts on tension readings alone, also reads the UKF's (``controllers/ukf.toml``). The
-table gives consistency, error and the wall time per sample of each.
+the law that acts on tension readings alone, also reads the EKF with fading
+(``controllers/ekf-fading.toml``) and the UKF (``controllers/ukf.toml``). The table gives
+consistency, error and the wall time per sample of each.
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ from ._common import cli, fmt
 STEM = "study_estimation"
 LAWS = ("onoff", "lqr-tension", "lqr-reel-rate")
 CASES = ("paper-1km-two", "paper-100km-two")
+#: what feeds lqr-reel-rate, the law on tension readings alone: the truth and each estimator
+REEL_FEDS = ("truth", "ekf", "ekf-fading", "ukf")
+#: line styles of the feeds in the figure
+STYLES = {"truth": "-", "ekf": "--", "ekf-fading": "-.", "ukf": ":"}
 
 
 def swings(r):
@@ -33,7 +38,7 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
     table, runs = {}, {}
     for c in cases:
         for law in laws:
-            for fed in ("truth", "ekf", "ukf") if law == "lqr-reel-rate" else ("truth", "ekf"):
+            for fed in (REEL_FEDS if law == "lqr-reel-rate" else ("truth", "ekf")):
                 r = simulate(case(c), orbits=orbits, controller=law, seed=seed,
                              estimator=None if fed == "truth" else fed,
                              points_per_orbit=points_per_orbit)
@@ -41,7 +46,8 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
                 sw = swings(r)
                 row = {"first_swing_rad": sw[0], "last_swing_rad": sw[-1],
                        "reduction": sw[0] / sw[-1], "wall_s": r.wall_s,
-                       "ms_per_sample": 1e3 * r.wall_s / r.controller["samples"]}
+                       "ms_per_sample": 1e3 * r.wall_s / r.controller["samples"],
+                       "loop": r.controller["loop"]}
                 if r.estimator:
                     e = r.estimator
                     row.update(rms_alpha_error_rad=e["rms_alpha_error_rad"],
@@ -52,7 +58,7 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
     axes = np.atleast_1d(fig.subplots(len(cases), 1))
     for ax, c in zip(axes, cases, strict=True):
         for k, law in enumerate(laws):
-            for fed, ls in (("truth", "-"), ("ekf", "--"), ("ukf", ":")):
+            for fed, ls in STYLES.items():
                 if (c, law, fed) not in runs:
                     continue
                 r = runs[c, law, fed]
@@ -63,7 +69,8 @@ def run(orbits: float = 3.0, laws=LAWS, cases=CASES, seed: int = 1, points_per_o
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
-    fig.suptitle("Truth-fed (solid) against EKF-fed (dashed) and UKF-fed (dotted) closed loops")
+    fig.suptitle("Truth-fed (solid) against EKF-fed (dashed), EKF-with-fading-fed (dash-dot) and "
+                 "UKF-fed (dotted) closed loops")
     return {"orbits": orbits, "seed": seed, "table": table}, {"pitch": fig}
 
 
@@ -76,7 +83,7 @@ def note(m) -> str:
                if "mean_nees" in t else "– | – | – | –")
         rows.append(f"| {c} | {law} | {fed} | {fmt(math.degrees(t['first_swing_rad']), 3)} | "
                     f"{fmt(math.degrees(t['last_swing_rad']), 3)} | {fmt(t['reduction'], 3)} | {est} | "
-                    f"{fmt(t['ms_per_sample'], 3)} |")
+                    f"{fmt(t['ms_per_sample'], 3)} ({t['loop']}) |")
     table = "\n".join(rows)
     t = m["table"]
     cost = [t[k.replace("/ekf", "/ukf")]["ms_per_sample"] / t[k]["ms_per_sample"]
@@ -87,7 +94,7 @@ def note(m) -> str:
 `python -m analyses.study_estimation` ({m['orbits']:g} orbits, sensor seed {m['seed']}). Figure:
 `{STEM}_pitch.png`.
 
-| case | law | fed | swing, orbit 1 [deg] | swing, last orbit [deg] | reduction | RMS pitch error [rad] | mean NEES (6) | mean NEES (α, α': 2) | diverged | wall time per sample [ms] |
+| case | law | fed | swing, orbit 1 [deg] | swing, last orbit [deg] | reduction | RMS pitch error [rad] | mean NEES (6) | mean NEES (α, α': 2) | diverged | wall time per sample [ms] (loop) |
 |---|---|---|---|---|---|---|---|---|---|---|
 {table}
 
@@ -103,8 +110,8 @@ inputs does not depend on them (the separation principle; the same sensor seed g
 noise), so both see the same error history. With encoders the filter is conservative (mean NEES
 about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
 better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
-{_reel_rate_reading(nees, cost)} The Monte Carlo in the README gives the distributions, where the two
-differ: from random initial states at 1 km.
+{_reel_rate_reading(nees, cost)} The Monte Carlo in the README gives the distributions, where the
+estimators differ: from random initial states at 1 km.
 """
 
 
@@ -116,12 +123,14 @@ def _span(values) -> str:
 def _reel_rate_reading(nees, cost) -> str:
     if not nees:
         return "lqr-reel-rate was not run."
-    text = (f"mean NEES is {_span(nees)} in these runs: below its 6 degrees of freedom, as roll, "
-            "taken as known, adds little to it.")
+    side = ("below" if max(nees) < 6 else "above" if min(nees) > 6 else "on either side of")
+    text = (f"mean NEES is {_span(nees)} in these single runs, {side} its 6 degrees of freedom "
+            "(one run says little: the Monte Carlo in the README is the test of consistency).")
     if cost:
-        text += (f" The UKF costs {_span(cost)} times the EKF per "
-                 "sample (13 sigma points propagated, and its censored update draws them afresh for "
-                 "each reading, against one mean with its variational equations; the last column).")
+        text += (f" The UKF costs {_span(cost)} times the EKF per sample (last column): the EKF on "
+                 "reels runs inside the compiled loop, the UKF in Python per sample with 13 sigma "
+                 "points propagated and drawn afresh for each reading. The tension-servo laws' EKF "
+                 "reads encoders through filterpy's update, in Python per sample too.")
     return text
 
 

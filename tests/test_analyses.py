@@ -169,11 +169,12 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
     m, _ = st.run(orbits=1.0, laws=("lqr-reel-rate",), cases=("paper-100km-two",))
     key = "paper-100km-two/lqr-reel-rate"
     t = m["table"][f"{key}/truth"]
-    for fed in ("ekf", "ukf"):
+    for fed in ("ekf", "ekf-fading", "ukf"):
         e = m["table"][f"{key}/{fed}"]
         assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
         assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
         assert e["ms_per_sample"] > t["ms_per_sample"]
+        assert e["loop"] == ("python" if fed == "ukf" else "compiled")
 
 
 def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():

@@ -196,6 +196,9 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     assert s["diverged_runs"] == 0 and not s["failed_runs"]
     late = np.array(s["time_theta"]) > np.pi
     assert np.sqrt(np.mean(np.array(s["rms_alpha_error_by_time"])[late] ** 2)) < 2e-4
+    # issue 9: the swing within 20 % of the truth-fed loop's, from the same starts
+    ratio = np.median(s["final_swing_rad"]) / np.median(s["truth_fed_swing_rad"])
+    assert abs(ratio - 1.0) < 0.2, ratio
     plain, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf", runs=6, orbits=1.0,
                               seed=0, workers=2)
     assert plain["nees"]["fraction_of_times_inside"] < 0.1 and plain["diverged_runs"] >= 1

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -271,6 +272,11 @@ def _cmd_montecarlo(args) -> int:
           f"{100 * ni['fraction_of_times_inside']:.0f} % of times)")
     print(f"  RMS pitch error {summary['rms_alpha_error_rad']:.3g} rad, pitch rate "
           f"{summary['rms_alpha_dtheta_error']:.3g}; diverged runs {summary['diverged_runs']}")
+    if summary.get("truth_fed_swing_rad"):
+        med = statistics.median(summary["final_swing_rad"])
+        med_t = statistics.median(summary["truth_fed_swing_rad"])
+        print(f"  median last-orbit pitch swing {med:.3g} rad, reading the truth from the same "
+              f"starts {med_t:.3g} rad ({med / med_t:.2f}x)")
     if summary["failed_runs"]:
         print(f"  {len(summary['failed_runs'])} of them stopped where the estimate could no longer "
               f"be propagated (run " + ", ".join(str(f["index"]) for f in summary["failed_runs"])

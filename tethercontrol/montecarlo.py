@@ -83,6 +83,11 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
         return {"index": index, "failed": str(exc), "failed_theta": exc.theta}
     tr = r.estimator_trace
     last = r.theta >= r.theta[-1] - min(2 * math.pi, r.theta[-1])
+    truth_swing = None
+    if controller is not None:  # the same start, the law reading the truth: what it would do
+        rt = simulate(truth, orbits=orbits, controller=controller, points_per_orbit=200)
+        last_t = rt.theta >= rt.theta[-1] - min(2 * math.pi, rt.theta[-1])
+        truth_swing = float(0.5 * np.ptp(rt.alpha_rad[last_t]))
     return {
         "index": index,
         "theta": tr["theta"],
@@ -92,6 +97,7 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
         "alpha_err": tr["alpha_err"],
         "alpha_dtheta_err": tr["alpha_dtheta_err"],
         "final_swing_rad": float(0.5 * np.ptp(r.alpha_rad[last])),
+        "truth_fed_swing_rad": truth_swing,
         "diverged": r.estimator["diverged"],
         "gated": r.estimator["gated"],
         "nis_dimension": r.estimator["nis_dimension"],
@@ -330,6 +336,8 @@ def summarize(results, case, controller, estimator, orbits, seed, executor):
         "rms_alpha_dtheta_error": float(np.sqrt(np.mean(ade**2))),
         "rms_alpha_error_last_orbit_rad": float(np.sqrt(np.mean(ae[:, last] ** 2))),
         "final_swing_rad": [r["final_swing_rad"] for r in results],
+        "truth_fed_swing_rad": ([r["truth_fed_swing_rad"] for r in results]
+                                if controller is not None else None),
         "diverged_runs": int(sum(r["diverged"] for r in results)) + len(failed),
         "gated_readings": int(sum(r["gated"] for r in results)),
         "time_theta": list(map(float, results[0]["theta"][:k])),
@@ -361,10 +369,17 @@ def figures(summary):
     a3.set_xlabel("orbit angle θ / 2π [orbits]")
     a3.grid(True, which="both", alpha=0.3)
     a3.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-    a4.hist(np.degrees(summary["final_swing_rad"]), bins=max(5, summary["runs"] // 3))
+    both = summary["final_swing_rad"] + (summary.get("truth_fed_swing_rad") or [])
+    bins = np.histogram_bin_edges(np.degrees(both), bins=max(5, summary["runs"] // 3))
+    a4.hist(np.degrees(summary["final_swing_rad"]), bins=bins, alpha=0.7,
+            label="acting on the estimate")
+    if summary.get("truth_fed_swing_rad"):
+        a4.hist(np.degrees(summary["truth_fed_swing_rad"]), bins=bins, histtype="step", lw=1.5,
+                color="k", label="reading the truth (same starts)")
     a4.set_xlabel("pitch swing in the last orbit (half peak-to-peak) [deg]")
     a4.set_ylabel("runs")
     a4.grid(True, alpha=0.3)
+    a4.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     fig.suptitle(f"Monte Carlo: {summary['case']}, controller {summary['controller']}, "
                  f"estimator {summary['estimator']}, {summary['runs']} runs")
     return fig

@@ -203,3 +203,17 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     plain, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf", runs=8, orbits=1.0,
                               seed=0, workers=2)
     assert plain["nees"]["fraction_of_times_inside"] < 0.1 and plain["diverged_runs"] >= 1
+
+
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_a_loop_of_too_many_samples_is_refused_before_it_starts(loop):
+    est = dataclasses.replace(EKF, sensors={**EKF.sensors, "rate_hz": 999.0})
+    with pytest.raises(ConfigurationError, match="samples requested; at most 5e7"):
+        tc.simulate(tc.case("paper-100km-two"), 10.0, controller="lqr-reel-rate", estimator=est,
+                    points_per_orbit=10, loop=loop)
+
+
+def test_fading_on_tension_servos_is_refused():
+    with pytest.raises(ConfigurationError, match=r"\[fading\] acts in the censored update"):
+        tc.simulate(tc.case("paper-100km-two"), 0.01, controller="lqr-tension",
+                    estimator="ekf-fading")

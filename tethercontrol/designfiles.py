@@ -428,7 +428,7 @@ def _fading(data, kind, state, update) -> dict | None:
                                  f"gating.update = \"censored\", got {kind}, {state!r}, {update!r}")
     if not isinstance(table, dict):
         raise ConfigurationError("[fading] must be a table of memory_samples, threshold and "
-                                 "max_factor")
+                                 f"max_factor, got {table!r}")
     extra = [k for k in table if k not in FADING_RANGES]
     missing = [k for k in FADING_RANGES if k not in table]
     if extra or missing:
@@ -436,13 +436,9 @@ def _fading(data, kind, state, update) -> dict | None:
             "[fading] holds memory_samples, threshold and max_factor, nothing else"
             + (f"; unknown: {', '.join(extra)}" if extra else "")
             + (f"; missing: {', '.join(missing)}" if missing else ""))
-    out = {}
-    for key, (lo, hi) in FADING_RANGES.items():
-        out[key] = number("fading", key, table[key], lo, maximum=hi)
-    if out["threshold"] <= 1.0:
-        raise ConfigurationError(f"fading.threshold must be > 1 (a multiple of the predicted "
-                                 f"innovations), got {out['threshold']!r}")
-    return out
+    # memory_samples >= 1; threshold and max_factor > 1 (at 1 nothing would ever change)
+    return {key: number("fading", key, table[key], lo, strict=key != "memory_samples", maximum=hi)
+            for key, (lo, hi) in FADING_RANGES.items()}
 
 
 def _choice(sec, key, value, allowed):

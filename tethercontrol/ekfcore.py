@@ -2,9 +2,10 @@
 
 :class:`tethercontrol.estimators.Estimator` (filterpy's EKF) calls :func:`censored_update` for
 its Tobit update, and the compiled estimator loop (:mod:`tethercontrol.ekfloop`) calls it and
-:func:`predict` at every sample, so that both run the same update; the prediction here is
-filterpy's ``predict`` (``P = F P F^T + Q``) with the same ``F`` and ``Q`` as
-:meth:`Estimator.predict <tethercontrol.estimators.Estimator.predict>`, and the tests compare the
+:func:`predict` at every sample: the update is one piece for both. The prediction is not: the
+Python loop's is filterpy's own ``predict`` (``P = F P F^T + Q``, the reference), and
+:func:`predict` redoes it in numba with the same ``F`` and ``Q`` as
+:meth:`Estimator.predict <tethercontrol.estimators.Estimator.predict>`; the tests compare the
 compiled loop with the Python one sample for sample.
 
 States are the filter's: spherical ``[alpha, gamma, l, alpha', gamma', l']`` or Cartesian
@@ -40,7 +41,8 @@ def log_ndtr(a):
         return math.log1p(-0.5 * math.erfc(a / _SQRT2))
     if a > -20.0:
         return math.log(0.5 * math.erfc(-a / _SQRT2))
-    # Phi(a) = phi(a) / (-a) * (1 - 1/a^2 + 3/a^4 - 15/a^6 + ...), |a| >= 20: 8 terms reach 1e-17
+    # Phi(a) = phi(a) / (-a) * (1 - 1/a^2 + 3/a^4 - 15/a^6 + ...), |a| >= 20: after 8 terms the
+    # next is 1.3e-16 at a = -20 (the series is asymptotic: more terms would not help there)
     u = 1.0 / (a * a)
     term, total = 1.0, 0.0
     for k in range(1, 9):
@@ -132,27 +134,29 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
     """Innovation-driven inflation of the prior (a fading-memory filter with an adaptive factor,
     after Xia, Rao, Ying & Shen 1994 and Zhou & Frank's strong tracking filter 1996), in place.
 
-    ``memory[:n]`` holds an exponentially weighted average of each reading's squared innovation
-    (``memory[n]``: 0 before the first sample), with weight ``1 - rho`` on the newest;
-    ``fading = (rho, threshold, max_factor)``. Where the averaged innovations exceed the censored
-    predictive variance by more than ``threshold`` (a test the consistent filter passes by
-    chance once in a long while: see the README), the estimated states' covariance (``mask``) is
-    scaled by ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample, so
-    that the predicted innovations match the averaged ones; roll taken as known is left alone.
-    Returns ``lam`` (1: no inflation)."""
+    ``memory[:n]`` holds an exponentially weighted average of each reading's squared innovation,
+    with weight ``1 - rho`` on the newest, and ``memory[n]`` the number of samples it has seen;
+    ``fading = (rho, threshold, max_factor)``. Once the average has seen ``1 / (1 - rho)``
+    samples (the first innovations alone would fire it by chance one time in five), where it
+    exceeds ``threshold`` times the sum of the readings' censored predictive variances, the
+    estimated states' covariance (``mask``; roll taken as known is left alone) is scaled by
+    ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample. For taut
+    readings that makes the predicted innovations match the averaged ones; for readings that the
+    prior holds slack, whose predictive variance grows less than in proportion, it inflates by
+    less. Returns ``lam`` (1: no inflation)."""
     n = z.size
     rho, threshold, max_factor = fading[0], fading[1], fading[2]
-    first = memory[n] == 0.0
-    num = den = c_tot = v_tot = 0.0
+    seen = memory[n]
+    c_tot = v_tot = num = den = 0.0
     for j in range(n):
         inn2 = (z[j] - ez[j]) ** 2
-        memory[j] = inn2 if first else rho * memory[j] + (1.0 - rho) * inn2
+        memory[j] = inn2 if seen == 0.0 else rho * memory[j] + (1.0 - rho) * inn2
         c_tot += memory[j]
         v_tot += vz[j]
         num += memory[j] - r[j]
         den += vz[j] - r[j]
-    memory[n] = 1.0
-    if c_tot <= threshold * v_tot or den <= 0.0:
+    memory[n] = seen + 1.0
+    if memory[n] * (1.0 - rho) < 1.0 - 1e-9 or c_tot <= threshold * v_tot or den <= 0.0:
         return 1.0
     lam = min(max_factor, max(1.0, num / den))
     d = np.ones(Pm.shape[0])
@@ -170,11 +174,12 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
                     fading, mask):
     """The Tobit update of :meth:`Estimator.update_censored
     <tethercontrol.estimators.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
-    (its covariance), in place, after the prior's inflation (:func:`fade`; ``fading[2] <= 1``
-    turns it off). ``r``: each reading's variance; ``gate1``: the gate on a reading's normalized
-    innovation squared. Returns the NIS (the sum of the readings' squared standardized
-    innovations under the censored predictive), the number of readings rejected by the gate and
-    the inflation factor."""
+    (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory``,
+    ``fading``, ``mask``; ``fading[2] <= 1`` turns it off). ``r``: each reading's variance;
+    ``gate1``: the gate on a reading's normalized innovation squared. Returns the NIS (the sum of
+    the readings' squared standardized innovations under the censored predictive of the prior
+    the update uses, the inflated one where it faded), the number of readings rejected by the
+    gate and the inflation factor."""
     n = P.shape[0]
     s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
     lam = 1.0

@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from . import beads, dynamics
+from . import beads
 from .coordinates import cartesian_state, spherical_state
 from .ekfcore import censored_update, predict, wrap
 from .integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
@@ -36,12 +36,13 @@ from .loopcore import (
     KIND_REEL,
     NSTEPS,
     STATUS,
+    STATUS_BAD_COMMAND,
     K,
     T,
-    _law,
-    _piece,
+    integrate_piece,
+    linear_law,
     reel_ramp,
-    reel_travel,
+    set_reel,
     signal_vector,
 )
 
@@ -49,8 +50,7 @@ from .loopcore import (
 #: step size, the readings rejected by the gate so far, and the filter's right-hand-side calls
 H_EST, GATED, NFEV_EST = 7, 8, 9
 N_STATE = 10
-#: status: a non-finite command (as in loopcore), the filter's mean could not be integrated
-STATUS_BAD_COMMAND = -1
+#: ``st[STATUS]`` beside loopcore's: the filter's mean could not be integrated
 STATUS_ESTIMATE_FAILED = -2
 #: columns of the per-sample trace
 TRACE = ("theta", "nis", "nees", "nees_pitch", "alpha_err", "alpha_dtheta_err", "alpha_std",
@@ -86,16 +86,6 @@ def _record(row, t, nis, used, lam, xf, Pf, y):
     row[7] = math.sqrt(max(c33, 0.0))
     row[8] = 1.0 if used else 0.0
     row[9] = lam
-
-
-@njit(cache=True, error_model="numpy")
-def _set_reel(act, q, a, cs, u_a, slope, travel, b):
-    """The reel table for the part ``[a, b]`` of the hold's piece ``q`` (as ``Reel.apply``)."""
-    for j in range(act.shape[0]):
-        act[j, dynamics.U_REF] = u_a[q, j] + slope[q, j] * (a - cs[q])
-        act[j, dynamics.U_SLOPE] = slope[q, j]
-        act[j, dynamics.THETA_REF] = a
-        travel[j] += reel_travel(act[j, dynamics.U_REF], slope[q, j], b - a)
 
 
 @njit(cache=True, error_model="numpy")
@@ -148,7 +138,7 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
     pts = np.empty(6 + n + 36)
     cs, u_a, slope = np.zeros(1), np.zeros((1, n)), np.zeros((1, n))
     while st[T] < t_end and st[T] < t_pause:
-        t_hold = min(st[T] + ratio * base, t_end)
+        t_hold = min((int(st[K]) + ratio) * base, t_end)  # (the sensor grid's own time)
         for sub in range(ratio):
             t, k = st[T], int(st[K])
             if t >= t_end:
@@ -163,7 +153,7 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                 view[:6] = cartesian_state(xf[:6])
                 view[6:] = y[6:6 + n]
                 signal_vector(t, view, z, False, P, delta, s)
-                _law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
+                linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
                 for j in range(n):
                     cmd[j] = u[j]
                     if not math.isfinite(u[j]):
@@ -181,9 +171,9 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                 a, b = max(cs[q], t), min(cs[q + 1], t_next)
                 if not b > a:
                     continue
-                _set_reel(act, q, a, cs, u_a, slope, travel, b)
+                set_reel(act, q, a, b, cs, u_a, slope, travel)
                 i0 = int(st[I_EVAL])
-                _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
+                integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
                        cmd, KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j,
                        ev_d, peak)
                 if st[STATUS] != STATUS_OK:
@@ -198,7 +188,7 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                     t_next - t, q_psd)
             st[T] = t_next
             st[K] = k + 1
-        if st[NSTEPS] >= max_steps:
+        if st[NSTEPS] >= max_steps and st[T] < t_end:  # (a run that ends on the budget is done)
             st[STATUS] = STATUS_MAX_STEPS
             break
     return np.array(ev_t), np.array(ev_j), np.array(ev_d)

@@ -3,20 +3,29 @@
 :func:`compiled_reason` says whether a loop's parts run compiled (``None``) or why not;
 :func:`run_ekf_compiled` runs them, pausing about every 0.1 s of wall time for progress and
 Ctrl-C, and returns the :class:`~tethercontrol.sampledloop.LoopOutput` that
-:func:`~tethercontrol.sampledloop.run_sampled` returns for the same parts, with the filterpy
-EKF object left holding the final estimate, its covariance and its counters.
+:func:`~tethercontrol.sampledloop.run_sampled` returns for the same parts. The filterpy EKF
+object is left holding the final prior (``x``, ``P``, ``x_prior``, ``P_prior``); its ``F``,
+``Q`` and the last posterior are not kept, as they live inside the compiled loop. The
+estimator's counters (gated readings, the divergence watch, the last inflation) are updated.
+A run stopped by an error or Ctrl-C hands nothing back.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import ekfloop, integrator, interrupts, kinematics, loopcore
-from .errors import EstimateDiverged, SimulationError
+from . import ekfloop, interrupts, kinematics, loopcore
+from .errors import SimulationError
 from .estimators import Estimator
 from .interrupts import Pacer
-from .results import broken_error, strain_watch
-from .sampledloop import LoopOutput, _actuator_columns, _base_period, _initial_tensions
+from .results import strain_watch
+from .sampledloop import (
+    LoopOutput,
+    actuator_columns,
+    base_period,
+    initial_tensions,
+    raise_for_status,
+)
 
 
 def compiled_reason(estimator, controller, actuator) -> str | None:
@@ -49,10 +58,10 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
     (:func:`compiled_reason` must be ``None``)."""
     n = prob.n_tethers
     theta_end = float(t_eval[-1])
-    base, ratio = _base_period(controller, est_design, prob.scaling)
+    base, ratio = base_period(controller, est_design, prob.scaling)
     lf = controller.linear_form()
     act = prob.act.copy()
-    actuator.setup(act, _initial_tensions(prob, act))
+    actuator.setup(act, initial_tensions(prob, act))
     n_samples = _sample_count(theta_end, base)
     noise = sensors.rng.standard_normal((n_samples, n))  # the Python loop's draws, in order
     ekf = estimator.kf
@@ -82,7 +91,7 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
             prob.P, prob.delta, prob.eta, prob.tt, est_tt, act, lf.A, lf.B, lf.C, lf.D, lf.M,
             lf.s_eq, lf.u_eq, lf.split, actuator.rate_max, actuator.accel_max, peak)
         evs.append(ev)
-        _check_status(st, peak, controller)
+        raise_for_status(st, peak, controller)
         if progress is not None:
             progress(min(1.0, st[loopcore.T] / theta_end))
         interrupts.check(st[loopcore.T])
@@ -91,7 +100,7 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
     _hand_back(estimator, xf, Pf, trace, st, actuator, state)
     events = tuple(np.concatenate([e[q] for e in evs]) for q in range(3))
     events = (events[0], events[1].astype(np.int64), events[2].astype(np.int64))
-    extra = _actuator_columns(prob, actuator.kind, out["cmd"], out["del"])
+    extra = actuator_columns(prob, actuator.kind, out["cmd"], out["del"])
     for j in range(n):
         extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(out["meas"][:, j])
     return LoopOutput(out["Y"], out["lam"], out["strain"], events, int(st[loopcore.NFEV]),
@@ -99,30 +108,15 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
                       state["travel"].copy(), _trace_dict(trace), _estimate_columns(out))
 
 
-def _check_status(st, peak, controller):
-    status = int(st[loopcore.STATUS])
-    if status == integrator.STATUS_OK:
-        return
-    theta = st[loopcore.T]
-    if status == integrator.STATUS_BROKEN:
-        raise broken_error(peak)
-    if status == ekfloop.STATUS_ESTIMATE_FAILED:
-        raise EstimateDiverged(theta)
-    if status == ekfloop.STATUS_BAD_COMMAND:
-        raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
-                              f"at theta={theta:.6g}")
-    raise SimulationError(f"closed-loop integration failed at theta={theta:.6g} rad: "
-                          f"{integrator.STATUS_MESSAGES[status]}")
-
-
 def _hand_back(estimator, xf, Pf, trace, st, actuator, state):
     """Leave the filterpy object, the estimator's counters and the reel as the Python loop would."""
     ekf = estimator.kf
-    ekf.x, ekf.P = xf.copy(), Pf.copy()
-    estimator.gated = int(st[ekfloop.GATED])
+    ekf.x, ekf.P = xf.copy(), Pf.copy()  # the loop ends on a prediction: this is the prior
+    ekf.x_prior, ekf.P_prior = xf.copy(), Pf.copy()
+    estimator.gated += int(st[ekfloop.GATED])
     estimator.inflation = float(trace[-1, ekfloop.TRACE.index("inflation")]) if len(trace) else 1.0
     for t, nis in zip(trace[:, 0], trace[:, 1], strict=True):
-        estimator._watch(float(nis), float(t))
+        estimator.watch(float(nis), float(t))
     actuator.rate_now = state["rate"].copy()
     actuator.travel = state["travel"].copy()
 

@@ -185,6 +185,11 @@ class Estimator:
         self._high = 0
         self.gated = 0
         self.diverged_theta = None
+        if design.fading is not None and not self.censored:
+            raise ConfigurationError(
+                f"estimator {design.name!r}: [fading] acts in the censored update of elastic "
+                "tethers' readings; with tension servos the filter reads the encoders through "
+                "filterpy's update, where it would do nothing (use an estimator without [fading])")
         self.fading, self.fade_mask = fading_arrays(design, self.roll_estimated)
         self.fade_memory = np.zeros(self.n + 1)  # the averaged innovations (fading)
         self.inflation = 1.0  # the last update's inflation of the prior (1: none)
@@ -327,8 +332,10 @@ class Estimator:
         return nis, n_rej
 
     def update(self, z, theta, l0, act):
-        """Gate per reading, then filterpy's ``update``. Returns the joint NIS before the update
-        and whether any reading was used.
+        """Gate per reading, then filterpy's ``update`` (or the censored update). Returns the
+        NIS of the readings against the prior the update uses (the joint NIS for filterpy's
+        update; the censored one's, see :meth:`update_censored`) and whether any reading was
+        used.
 
         Gating is per reading: a tether that is slack at the estimate predicts zero tension with
         zero slope, so a positive reading from it is an innovation the filter cannot use (its
@@ -338,7 +345,7 @@ class Estimator:
         ekf = self.kf
         if self.censored:
             nis, n_rej = self.update_censored(z, theta, l0, act)
-            self._watch(nis, theta)
+            self.watch(nis, theta)
             self.gated += n_rej
             return nis, n_rej < self.n
         Hm = self.H(ekf.x, theta, l0, act)
@@ -346,7 +353,7 @@ class Estimator:
         y = z - hx
         S = Hm @ ekf.P @ Hm.T + ekf.R
         nis = float(y @ np.linalg.solve(S, y))
-        self._watch(nis, theta)
+        self.watch(nis, theta)
         reject = y * y / np.diag(S) > self.gate1
         self.gated += int(reject.sum())
         if reject.all():
@@ -357,7 +364,7 @@ class Estimator:
         ekf.P = 0.5 * (ekf.P + ekf.P.T)
         return nis, True
 
-    def _watch(self, nis, theta):
+    def watch(self, nis, theta):
         """The divergence test on the NIS: consecutive blocks of ``divergence_window`` samples;
         three in a row above the 99.9 % bound of a block mean is divergence (a single block
         would fire by chance once in a thousand)."""

@@ -39,6 +39,8 @@ KIND_REEL = 1
 #: entries of the loop's scalar state ``st``
 T, H, K, I_EVAL, NFEV, NSTEPS, STATUS = range(7)
 N_STATE = 7
+#: ``st[STATUS]`` beside the integrator's codes: the controller gave a non-finite command
+STATUS_BAD_COMMAND = -1
 
 
 @njit(cache=True, error_model="numpy")
@@ -60,7 +62,7 @@ def signal_vector(theta, y, lam, servo, P, delta, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u):
+def linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u):
     """One sample of the linear law: the command into ``u``, the controller state advanced."""
     n_e = M.shape[0]
     e = np.zeros(n_e)
@@ -115,7 +117,7 @@ def reel_travel(u0, slope, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
+def integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
            kind, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d, peak):
     """Integrate ``[a, b]`` with the actuator table as set, fill the outputs inside it."""
     i0 = int(st[I_EVAL])
@@ -194,6 +196,17 @@ def reel_ramp(t, t1, rate, u, a_max):
 
 
 @njit(cache=True, error_model="numpy")
+def set_reel(act, q, a, b, cs, u_a, slope, travel):
+    """The reel table for the part ``[a, b]`` of piece ``q`` of a hold (:func:`reel_ramp`'s
+    ``cs, u_a, slope``), as :meth:`tethercontrol.actuators.Reel.apply` sets it, and its travel."""
+    for j in range(act.shape[0]):
+        act[j, dynamics.U_REF] = u_a[q, j] + slope[q, j] * (a - cs[q])
+        act[j, dynamics.U_SLOPE] = slope[q, j]
+        act[j, dynamics.THETA_REF] = a
+        travel[j] += reel_travel(act[j, dynamics.U_REF], slope[q, j], b - a)
+
+
+@njit(cache=True, error_model="numpy")
 def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_out, strain_out,
                cmd_out, del_out, cmd, rtol, atol, max_steps, P, delta, eta, tt, act,
                ev_t, ev_j, ev_d, peak):
@@ -201,13 +214,10 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
     cs, u_a, slope, end = reel_ramp(t, t1, rate, u, a_max)
     for q in range(cs.size - 1):
         a, b = cs[q], cs[q + 1]
-        for j in range(P.shape[0]):
-            act[j, dynamics.U_REF] = u_a[q, j]
-            act[j, dynamics.U_SLOPE] = slope[q, j]
-            act[j, dynamics.THETA_REF] = a
-            travel[j] += reel_travel(u_a[q, j], slope[q, j], b - a)
-        _piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-               KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d, peak)
+        set_reel(act, q, a, b, cs, u_a, slope, travel)
+        integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
+                        cmd, KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j,
+                        ev_d, peak)
         if st[STATUS] != STATUS_OK:
             return
     rate[:] = end
@@ -242,11 +252,11 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
             for j in range(n):
                 lam[j] = beads.attachment_tension(t, y, j, P, delta, eta, tt, act)[0]
         signal_vector(t, y, lam, kind == KIND_TENSION, P, delta, s)
-        _law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
+        linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
         for j in range(n):
             cmd[j] = u[j]
             if not math.isfinite(u[j]):
-                st[STATUS] = -1  # a non-finite command
+                st[STATUS] = STATUS_BAD_COMMAND
                 return np.array(ev_t), np.array(ev_j), np.array(ev_d)
         if kind == KIND_TENSION:
             decay = math.exp(-(t1 - t) / tau) if tau > 0.0 else 0.0
@@ -257,7 +267,7 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
                 act[j, dynamics.LAM_START] = lam_del[j]
                 act[j, dynamics.TAU] = tau
                 lam_del[j] = target + (lam_del[j] - target) * decay
-            _piece(y, t, t1, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
+            integrate_piece(y, t, t1, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
                    KIND_TENSION, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d,
                    peak)
         else:
@@ -268,7 +278,7 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
                        tt, act, ev_t, ev_j, ev_d, peak)
         if st[STATUS] != STATUS_OK:
             break
-        if st[NSTEPS] >= max_steps:
+        if st[NSTEPS] >= max_steps and t1 < t_end:  # (a run that ends on the budget is done)
             st[STATUS] = STATUS_MAX_STEPS
             break
         st[T] = t1

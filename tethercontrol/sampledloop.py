@@ -7,10 +7,12 @@ parts are those of :mod:`tethercontrol.feedback`, :mod:`tethercontrol.actuators`
 :mod:`tethercontrol.sensors` and :mod:`tethercontrol.estimators`; this module knows only their
 interfaces.
 
-Three paths, one output (:class:`LoopOutput`):
+Four paths, one output (:class:`LoopOutput`):
 
 * :func:`run_linear_compiled`: a linear controller and no estimator, the whole loop inside the
   compiled core (:mod:`tethercontrol.loopcore`);
+* :func:`tethercontrol.estimatorloop.run_ekf_compiled`: a linear controller on reels fed by the
+  EKF with its censored update, filter included, compiled (:mod:`tethercontrol.ekfloop`);
 * :func:`run_sampled`: any controller and/or an estimator, Python at every sample;
 * :func:`run_continuous`: a continuous-time law (``period == 0``), evaluated inside the
   right-hand side of ``solve_ivp``.
@@ -22,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import beads, dynamics, integrator, interrupts, kinematics, loopcore
+from . import beads, dynamics, ekfloop, integrator, interrupts, kinematics, loopcore
 from .coordinates import spherical_state
 from .errors import ConfigurationError, EstimateDiverged, SimulationError
 from .feedback import measure
@@ -52,7 +54,7 @@ class LoopOutput:
     method: str = "compiled"
 
 
-def _actuator_columns(prob, kind, cmd, delivered):
+def actuator_columns(prob, kind, cmd, delivered):
     """The SI columns of the commanded and delivered actuator values."""
     sc = prob.scaling
     out = {}
@@ -65,7 +67,7 @@ def _actuator_columns(prob, kind, cmd, delivered):
     return out
 
 
-def _initial_tensions(prob, act):
+def initial_tensions(prob, act):
     lam0, _ = beads.tensions_and_strains(np.zeros(1), prob.y0[None], prob.P, prob.delta,
                                          prob.eta, prob.tt, act)
     return lam0[0].copy()
@@ -101,7 +103,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     lf = controller.linear_form()
     n = prob.n_tethers
     act = prob.act.copy()
-    lam0 = _initial_tensions(prob, act)
+    lam0 = initial_tensions(prob, act)
     actuator.setup(act, lam0)
     tension = actuator.kind == "tension"
     kind = loopcore.KIND_TENSION if tension else loopcore.KIND_REEL
@@ -145,7 +147,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     events = tuple(np.concatenate([e[q] for e in evs]) for q in range(3))
     events = (events[0], events[1].astype(np.int64), events[2].astype(np.int64))
     return LoopOutput(Y, lam, strain, events, int(st[loopcore.NFEV]), int(st[loopcore.NSTEPS]),
-                      int(st[loopcore.K]), _actuator_columns(prob, actuator.kind, cmd_out, del_out),
+                      int(st[loopcore.K]), actuator_columns(prob, actuator.kind, cmd_out, del_out),
                       travel, unstretched=unstretched)
 
 
@@ -158,16 +160,26 @@ def _linear_piece(prob, lf, controller, y, st, side, xc, rate, lam_del, travel, 
         t_eval, Y, lam, strain, cmd_out, del_out, rtol, atol, max_steps,
         prob.P, prob.delta, prob.eta, prob.tt, act,
         lf.A, lf.B, lf.C, lf.D, lf.M, lf.s_eq, lf.u_eq, lf.split, kind, limit, tau, a_max, peak)
+    raise_for_status(st, peak, controller)
+    return ev
+
+
+def raise_for_status(st, peak, controller):
+    """The error a compiled loop's status (``st``: :mod:`tethercontrol.loopcore`'s state) stands
+    for, if any."""
     status = int(st[loopcore.STATUS])
+    theta = st[loopcore.T]
+    if status == integrator.STATUS_OK:
+        return
     if status == integrator.STATUS_BROKEN:
         raise broken_error(peak)
-    if status == -1:
+    if status == ekfloop.STATUS_ESTIMATE_FAILED:
+        raise EstimateDiverged(theta)
+    if status == loopcore.STATUS_BAD_COMMAND:
         raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
-                              f"at theta={st[loopcore.T]:.6g}")
-    if status != integrator.STATUS_OK:
-        raise SimulationError(f"closed-loop integration failed at theta={st[loopcore.T]:.6g} "
-                              f"rad: {integrator.STATUS_MESSAGES[status]}")
-    return ev
+                              f"at theta={theta:.6g}")
+    raise SimulationError(f"closed-loop integration failed at theta={theta:.6g} rad: "
+                          f"{integrator.STATUS_MESSAGES[status]}")
 
 
 class _Log:
@@ -209,7 +221,7 @@ def _sample_estimator(est, sensors, prob, t, y, act, kind, trace):
     return z
 
 
-def _base_period(controller, est_design, scaling):
+def base_period(controller, est_design, scaling):
     """The loop's base period (the sensors' if any, else the controller's) and the number of
     base periods per controller sample."""
     if est_design is None:
@@ -230,21 +242,19 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
     """The sampled loop with Python at every sample (any controller; an estimator)."""
     n = prob.n_tethers
     theta_end = float(t_eval[-1])
-    base, ratio = _base_period(controller, est_design, prob.scaling)
+    base, ratio = base_period(controller, est_design, prob.scaling)
     kind = actuator.kind if actuator is not None else None
     act = prob.act.copy()
     if actuator is not None:
-        actuator.setup(act, _initial_tensions(prob, act))
+        actuator.setup(act, initial_tensions(prob, act))
     if controller is not None:
         controller.reset()
     y = prob.y0.copy()
     t, h, h_est = 0.0, 0.0, 0.0
     side = np.zeros(prob.n_events)
-    est_tt = prob.massless_table()  # the estimator's model: the massless tethers
+    est_tt = estimator.tt if estimator is not None else None  # its model: the massless tethers
     log = _Log()
-    trace = {k: [] for k in ("theta", "nis", "nees", "nees_pitch", "alpha_err",
-                             "alpha_dtheta_err", "alpha_std", "alpha_dtheta_std", "used",
-                             "inflation")}
+    trace = {k: [] for k in ekfloop.TRACE}
     nfev = nsteps = i_done = k = samples = 0
     peak = strain_watch(prob)  # the truth's strain, checked at every accepted step
     cmd = np.zeros(n)
@@ -255,7 +265,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         if estimator is not None:
             z = _sample_estimator(estimator, sensors, prob, t, y, act, kind, trace)
         if controller is not None and k % ratio == 0:
-            cmd, plan = _control_sample(controller, actuator, prob, t, theta_end, y, act,
+            t_hold = min((k + ratio) * base, theta_end)  # (on the sensor grid, to the bit)
+            cmd, plan = _control_sample(controller, actuator, prob, t, t_hold, y, act,
                                         estimator, z)
             samples += 1
         pieces = [(max(a, t), min(b, t_next), p) for p in plan for a, b in [p[:2]]
@@ -316,8 +327,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                    estimator is not None)
 
 
-def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator, z):
-    """The controller's command at a sample and the actuator's plan for its hold."""
+def _control_sample(controller, actuator, prob, t, t_end, y, act, estimator, z):
+    """The controller's command at a sample and the actuator's plan for its hold to ``t_end``."""
     n = prob.n_tethers
     if estimator is not None:
         view = np.concatenate([estimator.cartesian(estimator.kf.x), y[6:6 + n]])
@@ -335,7 +346,6 @@ def _control_sample(controller, actuator, prob, t, theta_end, y, act, estimator,
     if cmd.shape != (n,) or not np.all(np.isfinite(cmd)):
         raise SimulationError(f"controller {getattr(controller, 'name', '?')!r} returned {cmd!r} "
                               f"at theta={t:.6g}")
-    t_end = min(t + controller.period, theta_end)
     return cmd, actuator.plan(t, t_end, cmd, act)
 
 
@@ -366,7 +376,7 @@ def _finish(prob, log, kind, nfev, nsteps, samples, actuator, controller, trace,
             travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
         else:
             travel = actuator.travel.copy()
-        extra = _actuator_columns(prob, kind, log.stack("cmd"), log.stack("del"))
+        extra = actuator_columns(prob, kind, log.stack("cmd"), log.stack("del"))
         if getattr(controller, "switching", False):
             extra["switch_state"] = log.stack("sw")
     estimate = None
@@ -445,4 +455,4 @@ def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None
         Y, strain, _ = _servo_outputs(prob, Y, lam)
     travel = np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
     return LoopOutput(Y, lam, strain, events, nfev, None, 0,
-                      _actuator_columns(prob, kind, cmds, dels), travel, method="scipy")
+                      actuator_columns(prob, kind, cmds, dels), travel, method="scipy")

@@ -266,16 +266,13 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
         out = run_linear_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress)
     elif est is not None and why_python is None and loop != "python":
         path = "compiled"
+        _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s))
         out = run_ekf_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, est, sensors,
                                est_design, progress)
     else:
         path = "python"
-        if ctrl is not None:
-            samples = t_eval[-1] / ctrl.period
-        else:
-            samples = t_eval[-1] / prob.scaling.theta(est_design.sensor_period_s)
-        if samples > 5e7:
-            raise ConfigurationError(f"{samples:.3g} samples requested; at most 5e7")
+        _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s)
+                       if est_design is not None else ctrl.period)
         out = run_sampled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress, est, sensors,
                           est_design)
     wall = time.perf_counter() - start
@@ -293,6 +290,14 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
     if est is not None:
         _estimator_results(result, out, est, est_design, seed)
     return result
+
+
+def _check_samples(theta_end, period):
+    """Refuse a loop of more than 5e7 samples (its per-sample records alone would take
+    gigabytes)."""
+    samples = theta_end / period
+    if samples > 5e7:
+        raise ConfigurationError(f"{samples:.3g} samples requested; at most 5e7")
 
 
 def _estimator_results(result, out, est, est_design, seed):

@@ -118,7 +118,7 @@ class UnscentedEstimator(Estimator):
         NIS and True (no reading is gated)."""
         if self.censored:
             nis = self.update_censored(z, theta, l0, act)
-            self._watch(nis, theta)
+            self.watch(nis, theta)
             return nis, True
         ukf = self.kf
         try:
@@ -130,5 +130,5 @@ class UnscentedEstimator(Estimator):
         ukf.P = 0.5 * (ukf.P + ukf.P.T)
         self._fresh = True  # until the next predict, a further update draws afresh
         nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))
-        self._watch(nis, theta)
+        self.watch(nis, theta)
         return nis, True

@@ -136,14 +136,17 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
 
     ``memory[:n]`` holds an exponentially weighted average of each reading's squared innovation,
     with weight ``1 - rho`` on the newest, and ``memory[n]`` the number of samples it has seen;
-    ``fading = (rho, threshold, max_factor)``. Once the average has seen ``1 / (1 - rho)``
-    samples (the first innovations alone would fire it by chance one time in five), where it
-    exceeds ``threshold`` times the sum of the readings' censored predictive variances, the
+    ``fading = (rho, threshold, max_factor)``. Where the average exceeds ``threshold`` times the
+    sum of the readings' censored predictive variances, the
     estimated states' covariance (``mask``; roll taken as known is left alone) is scaled by
     ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample. For taut
     readings that makes the predicted innovations match the averaged ones; for readings that the
     prior holds slack, whose predictive variance grows less than in proportion, it inflates by
-    less. Returns ``lam`` (1: no inflation)."""
+    less. It acts from the first sample on, while the average holds few innovations: there a
+    consistent filter fires by chance (with two readings, one time in five on the first), by at
+    most ``max_factor``, and a prior far off, the case it is for, needs it most. (Waiting until
+    the average had seen ``1 / (1 - rho)`` samples, tried, let the first 20 samples at 1 km grow
+    the mean NEES of 8 runs from 7.3 to 32.) Returns ``lam`` (1: no inflation)."""
     n = z.size
     rho, threshold, max_factor = fading[0], fading[1], fading[2]
     seen = memory[n]
@@ -156,7 +159,7 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
         num += memory[j] - r[j]
         den += vz[j] - r[j]
     memory[n] = seen + 1.0
-    if memory[n] * (1.0 - rho) < 1.0 - 1e-9 or c_tot <= threshold * v_tot or den <= 0.0:
+    if c_tot <= threshold * v_tot or den <= 0.0:
         return 1.0
     lam = min(max_factor, max(1.0, num / den))
     d = np.ones(Pm.shape[0])

@@ -429,13 +429,7 @@ def _fading(data, kind, state, update) -> dict | None:
     if not isinstance(table, dict):
         raise ConfigurationError("[fading] must be a table of memory_samples, threshold and "
                                  f"max_factor, got {table!r}")
-    extra = [k for k in table if k not in FADING_RANGES]
-    missing = [k for k in FADING_RANGES if k not in table]
-    if extra or missing:
-        raise ConfigurationError(
-            "[fading] holds memory_samples, threshold and max_factor, nothing else"
-            + (f"; unknown: {', '.join(extra)}" if extra else "")
-            + (f"; missing: {', '.join(missing)}" if missing else ""))
+    _exact_keys("fading", table, tuple(FADING_RANGES))
     # memory_samples >= 1; threshold and max_factor > 1 (at 1 nothing would ever change)
     return {key: number("fading", key, table[key], lo, strict=key != "memory_samples", maximum=hi)
             for key, (lo, hi) in FADING_RANGES.items()}
@@ -456,6 +450,18 @@ def _integer(sec, key, value, lo, hi, what):
     return int(value)
 
 
+def _exact_keys(section, table, keys):
+    """Refuse a ``[section]`` table that does not hold exactly ``keys``, naming the unknown and
+    the missing ones."""
+    extra = [k for k in table if k not in keys]
+    missing = [k for k in keys if k not in table]
+    if extra or missing:
+        raise ConfigurationError(
+            f"[{section}] holds {', '.join(keys[:-1])} and {keys[-1]}, nothing else"
+            + (f"; unknown: {', '.join(extra)}" if extra else "")
+            + (f"; missing: {', '.join(missing)}" if missing else ""))
+
+
 def _sigma_points(data, kind) -> dict | None:
     """The ``[sigma_points]`` table of a ``ukf`` (Merwe's scaled points: ``alpha`` in (0, 1],
     ``beta`` >= 0, ``kappa`` >= 0); ``None`` for the EKF, which must not have one."""
@@ -467,14 +473,7 @@ def _sigma_points(data, kind) -> dict | None:
     if not isinstance(table, dict):
         raise ConfigurationError("estimator \"ukf\" needs a [sigma_points] table with alpha, beta "
                                  "and kappa")
-    keys = ("alpha", "beta", "kappa")
-    extra = [k for k in table if k not in keys]
-    missing = [k for k in keys if k not in table]
-    if extra or missing:
-        raise ConfigurationError(
-            "[sigma_points] holds alpha, beta and kappa, nothing else"
-            + (f"; unknown: {', '.join(extra)}" if extra else "")
-            + (f"; missing: {', '.join(missing)}" if missing else ""))
+    _exact_keys("sigma_points", table, ("alpha", "beta", "kappa"))
     alpha = number("sigma_points", "alpha", table["alpha"], 0.0, strict=True)
     if alpha > 1.0:
         raise ConfigurationError(f"sigma_points.alpha must be in (0, 1], got {alpha!r}")

@@ -173,9 +173,9 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                     continue
                 set_reel(act, q, a, b, cs, u_a, slope, travel)
                 i0 = int(st[I_EVAL])
-                integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
-                       cmd, KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j,
-                       ev_d, peak)
+                integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out,
+                                del_out, cmd, KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt,
+                                act, ev_t, ev_j, ev_d, peak)
                 if st[STATUS] != STATUS_OK:
                     return np.array(ev_t), np.array(ev_j), np.array(ev_d)
                 if not _estimate_piece(pts, a, b, st, i0, int(st[I_EVAL]) - i0, side_est, t_eval,
@@ -184,8 +184,8 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                     st[STATUS] = STATUS_ESTIMATE_FAILED
                     st[T] = a
                     return np.array(ev_t), np.array(ev_j), np.array(ev_d)
-            predict(xf, Pf, y_start6, pts[:6].copy(), np.ascontiguousarray(pts[6 + n:]).reshape(6, 6),
-                    t_next - t, q_psd)
+            phi = np.ascontiguousarray(pts[6 + n:]).reshape(6, 6)
+            predict(xf, Pf, y_start6, pts[:6].copy(), phi, t_next - t, q_psd)
             st[T] = t_next
             st[K] = k + 1
         if st[NSTEPS] >= max_steps and st[T] < t_end:  # (a run that ends on the budget is done)

@@ -118,7 +118,7 @@ def reel_travel(u0, slope, dt):
 
 @njit(cache=True, error_model="numpy")
 def integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-           kind, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d, peak):
+                    kind, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d, peak):
     """Integrate ``[a, b]`` with the actuator table as set, fill the outputs inside it."""
     i0 = int(st[I_EVAL])
     i1 = i0
@@ -267,9 +267,9 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
                 act[j, dynamics.LAM_START] = lam_del[j]
                 act[j, dynamics.TAU] = tau
                 lam_del[j] = target + (lam_del[j] - target) * decay
-            integrate_piece(y, t, t1, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out, del_out, cmd,
-                   KIND_TENSION, rtol, atol, max_steps, P, delta, eta, tt, act, ev_t, ev_j, ev_d,
-                   peak)
+            integrate_piece(y, t, t1, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out,
+                            del_out, cmd, KIND_TENSION, rtol, atol, max_steps, P, delta, eta, tt,
+                            act, ev_t, ev_j, ev_d, peak)
         else:
             for j in range(n):
                 u[j] = min(max(u[j], -limit), limit)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
+from tethercontrol import ekfcore
 from tethercontrol.designfiles import load_estimator
 from tethercontrol.estimators import Estimator, censored_moments
 from tethercontrol.problem import build_problem
@@ -76,12 +77,15 @@ def test_stretch_slope_matches_central_differences_when_slack():
     x = est.kf.x.copy()
     x[0] = 0.0
     l0 = prob.y0[6:] * np.array([1.0, 1.0 + 2e-3])  # tether 2 slack (static strain 8e-4)
-    s, H = est._stretch(x, 0.0, l0, prob.act)
+
+    def stretch(x):  # what the censored update linearizes, on the filter's spherical state
+        return ekfcore.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
+
+    s, H = stretch(x)
     assert s[1] < 0.0 < s[0]
     for k in range(6):
         dx = np.zeros(6)
         h = 1e-7 * max(1.0, abs(x[k]))
         dx[k] = h
-        fd = (est._stretch(x + dx, 0.0, l0, prob.act)[0]
-              - est._stretch(x - dx, 0.0, l0, prob.act)[0]) / (2 * h)
+        fd = (stretch(x + dx)[0] - stretch(x - dx)[0]) / (2 * h)
         np.testing.assert_allclose(H[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())

@@ -185,11 +185,12 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
     gate and the inflation factor."""
     n = P.shape[0]
     s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+    ez, vz = _predictive(s, Hs, Pm, z, r)
     lam = 1.0
     if fading[2] > 1.0:
-        ez, vz = _predictive(s, Hs, Pm, z, r)
         lam = fade(Pm, z, r, ez, vz, memory, fading, mask)
-    ez, vz = _predictive(s, Hs, Pm, z, r)
+        if lam > 1.0:  # the prior moved: its predictive with it
+            ez, vz = _predictive(s, Hs, Pm, z, r)
     reject = np.zeros(n, dtype=np.bool_)
     nis = 0.0
     n_rej = 0

@@ -39,8 +39,9 @@ from .loopcore import (
     STATUS_BAD_COMMAND,
     K,
     T,
+    command,
+    event_lists,
     integrate_piece,
-    linear_law,
     reel_ramp,
     set_reel,
     signal_vector,
@@ -127,10 +128,7 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
     the outputs and ``trace`` (a row per sensor sample) in place; returns the plant's located
     events ``(theta, tether, direction)`` of this call."""
     n = P.shape[0]
-    ev_t, ev_j, ev_d = [0.0], [0], [0]
-    ev_t.pop()
-    ev_j.pop()
-    ev_d.pop()
+    ev_t, ev_j, ev_d = event_lists()
     s = np.empty(6 + 2 * n)
     u = np.empty(n)
     z = np.empty(n)
@@ -153,12 +151,10 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
                 view[:6] = cartesian_state(xf[:6])
                 view[6:] = y[6:6 + n]
                 signal_vector(t, view, z, False, P, delta, s)
-                linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
+                if not command(s, xc, A, B, C, D, M, s_eq, u_eq, split, u, cmd):
+                    st[STATUS] = STATUS_BAD_COMMAND
+                    return np.array(ev_t), np.array(ev_j), np.array(ev_d)
                 for j in range(n):
-                    cmd[j] = u[j]
-                    if not math.isfinite(u[j]):
-                        st[STATUS] = STATUS_BAD_COMMAND
-                        return np.array(ev_t), np.array(ev_j), np.array(ev_d)
                     u[j] = min(max(u[j], -limit), limit)
                 cs, u_a, slope, end = reel_ramp(t, t_hold, rate, u, a_max)
                 rate[:] = end

@@ -297,17 +297,6 @@ class Estimator:
         y = np.concatenate([self.cartesian(x), l0])
         return unclipped_tensions(theta, y, P.P, P.delta, P.eta, self.tt, act)
 
-    def _stretch(self, x, theta, l0, act):
-        """:meth:`unclipped`, with the slope with respect to the filter state (compiled:
-        :func:`tethercontrol.ekfcore.stretch`)."""
-        P = self.prob
-        s, H6 = ekfcore.stretch(np.ascontiguousarray(x[:6], dtype=float), self.spherical,
-                                float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt,
-                                act)
-        Hs = np.zeros((self.n, self.nx))
-        Hs[:, :6] = H6
-        return s, Hs
-
     def update_censored(self, z, theta, l0, act):
         """The Tobit (censored) update: each reading ``z_j = max(0, s_j) + v``, one at a time,
         relinearized after each. The posterior of ``s_j`` is the exact two-piece mixture

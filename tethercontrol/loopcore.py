@@ -106,6 +106,18 @@ def linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u):
 
 
 @njit(cache=True, error_model="numpy")
+def command(s, xc, A, B, C, D, M, s_eq, u_eq, split, u, cmd):
+    """One sample of the law (:func:`linear_law`) into ``u``, copied into ``cmd`` (the command
+    as logged); False where an entry is not finite (``cmd`` then holds those up to it)."""
+    linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
+    for j in range(u.size):
+        cmd[j] = u[j]
+        if not math.isfinite(u[j]):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def reel_travel(u0, slope, dt):
     """Reel travel ``|dL0|`` over a piece with rate ``u0 + slope s``, ``0 <= s <= dt``: split where
     the rate crosses zero."""
@@ -224,6 +236,16 @@ def _reel_hold(y, t, t1, u, st, side, rate, a_max, travel, t_eval, Y_out, lam_ou
 
 
 @njit(cache=True, error_model="numpy")
+def event_lists():
+    """Empty lists of located events (orbit angle, tether, direction), typed for numba."""
+    ev_t, ev_j, ev_d = [0.0], [0], [0]
+    ev_t.pop()
+    ev_j.pop()
+    ev_d.pop()
+    return ev_t, ev_j, ev_d
+
+
+@njit(cache=True, error_model="numpy")
 def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause, period,
                     t_eval, Y_out, lam_out, strain_out, cmd_out, del_out,
                     rtol, atol, max_steps, P, delta, eta, tt, act,
@@ -233,12 +255,7 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
     returns the located events ``(theta, tether, direction)`` of this call. ``peak``: the
     integrator's strain watch, or None."""
     n = P.shape[0]
-    ev_t = [0.0]
-    ev_j = [0]
-    ev_d = [0]
-    ev_t.pop()
-    ev_j.pop()
-    ev_d.pop()
+    ev_t, ev_j, ev_d = event_lists()
     s = np.empty(6 + 2 * n)
     lam = np.empty(n)
     u = np.empty(n)
@@ -252,12 +269,9 @@ def run_linear_loop(y, st, side, xc, rate, lam_del, travel, cmd, t_end, t_pause,
             for j in range(n):
                 lam[j] = beads.attachment_tension(t, y, j, P, delta, eta, tt, act)[0]
         signal_vector(t, y, lam, kind == KIND_TENSION, P, delta, s)
-        linear_law(s, xc, A, B, C, D, M, s_eq, u_eq, split, u)
-        for j in range(n):
-            cmd[j] = u[j]
-            if not math.isfinite(u[j]):
-                st[STATUS] = STATUS_BAD_COMMAND
-                return np.array(ev_t), np.array(ev_j), np.array(ev_d)
+        if not command(s, xc, A, B, C, D, M, s_eq, u_eq, split, u, cmd):
+            st[STATUS] = STATUS_BAD_COMMAND
+            return np.array(ev_t), np.array(ev_j), np.array(ev_d)
         if kind == KIND_TENSION:
             decay = math.exp(-(t1 - t) / tau) if tau > 0.0 else 0.0
             for j in range(n):

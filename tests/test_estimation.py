@@ -281,14 +281,15 @@ def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
 
 def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
     # Open loop at 1 km with the EKF from its shipped prior, seed 0: every one of 4 runs loses its
-    # estimate between 0.25 and 0.74 orbits (it leaves the region the model integrates); in 0.4
-    # orbits run 1 does (at theta = 1.574), the others do not. `tethercontrol montecarlo
-    # paper-1km-two` used to stop there. It is a result of the Monte Carlo: the run counts as
-    # diverged and is listed, the averages are over the others, the filter is not called
-    # consistent; where every run fails, that is the error.
+    # estimate between 0.32 and 0.71 orbits (it leaves the region the model integrates); in 0.35
+    # orbits run 1 does (at theta = 2.014), the others do not (run 3 next, at 2.440: the angles
+    # move with the round-off of the filter's arithmetic, by 0.4 rad when it last changed).
+    # `tethercontrol montecarlo paper-1km-two` used to stop there. It is a result of the Monte
+    # Carlo: the run counts as diverged and is listed, the averages are over the others, the
+    # filter is not called consistent; where every run fails, that is the error.
     from tethercontrol.errors import EstimateDiverged, SimulationError
 
-    summary, runs = run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=0.4, seed=0,
+    summary, runs = run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=0.35, seed=0,
                                    workers=1)
     failed = summary["failed_runs"]
     assert [f["index"] for f in failed] == [1]
@@ -300,7 +301,7 @@ def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
         run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=1.0, seed=0, workers=1)
     # the same run again fails at the same angle (a run is a pure function of its arguments),
     # and the error crosses from a worker process intact
-    again = run_one("paper-1km-two", (), None, "ekf", 0.4, 0, 1, 4)
+    again = run_one("paper-1km-two", (), None, "ekf", 0.35, 0, 1, 4)
     assert again["failed_theta"] == failed[0]["theta"]
     import pickle
 

@@ -50,6 +50,26 @@ def test_flow_jacobian_equals_the_branch_jacobian():
     np.testing.assert_allclose(J, A[:6, :6], rtol=1e-12, atol=1e-9)
 
 
+def test_the_extended_right_hand_side_carries_the_models_own():
+    # state_derivative_var computes the forces with the Jacobian: its first 6 + N entries are
+    # dynamics.state_derivative's to the bit, on both branches and with a reel moving
+    from tethercontrol import dynamics
+
+    act = PROB.act.copy()
+    # (along-track offsets from the initial state: both tethers taut, tether 1 slack; then reeling)
+    for dz, rate in ((1e-4, 0.0), (3e-3, 0.0), (1e-4, 0.3)):
+        act[:, 0] = rate
+        y = np.concatenate([PROB.y0, np.arange(36.0) / 36])
+        y[2] += dz
+        slack = [dynamics.tether_tension(0.1, y, j, PROB.P, PROB.delta, PROB.eta, PROB.tt, act)[0]
+                 == 0.0 for j in range(2)]
+        assert slack == [dz > 1e-3, False]
+        ext, own = np.empty(y.size), np.empty(PROB.y0.size)
+        variational.state_derivative_var(0.1, y, ext, PROB.P, PROB.delta, PROB.eta, PROB.tt, act)
+        dynamics.state_derivative(0.1, y[:8], own, PROB.P, PROB.delta, PROB.eta, PROB.tt, act)
+        assert np.array_equal(ext[:8], own)
+
+
 def test_transition_matrix_across_an_event_matches_finite_differences():
     # from the paper's initial state tether 2 goes slack at theta = 0.0175 (Fig. 3's first load
     # transfer): integrate past it

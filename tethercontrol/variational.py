@@ -29,7 +29,9 @@ N_VAR = 36
 
 @njit(cache=True, error_model="numpy")
 def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
-    """``J = d[v, a]/d[r, v]`` (6 x 6) at state ``y`` on its branch, written into ``J``."""
+    """``J = d[v, a]/d[r, v]`` (6 x 6) at state ``y`` on its branch, written into ``J``. Returns
+    the tethers' force on the subsatellite ``(fx, fy, fz)``, which the Jacobian's terms are
+    computed from (so that :func:`state_derivative_var` computes each tension once)."""
     for i in range(6):
         for k in range(6):
             J[i, k] = 0.0
@@ -39,11 +41,16 @@ def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
     J[4, 1] = 3.0
     J[4, 5] = 2.0
     J[5, 4] = -2.0
+    fx = fy = fz = 0.0
     for j in range(P.shape[0]):
         lam, eps, lj, dx, dy, dz = dynamics.tether_tension(theta, y, j, P, delta, eta, tt, act)
         if lam == 0.0:
             continue  # slack: no force and no slope
         e0, e1, e2 = dx / lj, dy / lj, dz / lj
+        s = lam / lj  # (as dynamics.state_derivative, to the bit)
+        fx -= s * dx
+        fy -= s * dy
+        fz -= s * dz
         e = (e0, e1, e2)
         # geometric stiffness -lambda (I - e e^T) / l, for elastic and servo-held tethers alike
         for a in range(3):
@@ -63,6 +70,7 @@ def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
             for a in range(3):
                 J[3 + a, b] -= e[a] * dlam_dr
                 J[3 + a, 3 + b] -= e[a] * dlam_dv
+    return fx, fy, fz
 
 
 @njit(cache=True, error_model="numpy")
@@ -72,11 +80,23 @@ def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
     ``J = [[0, I], [G, V]]`` (:func:`flow_jacobian`), so the product is taken by blocks: the
     position rows of ``Phi'`` are the velocity rows of ``Phi``, and only the acceleration rows
     need ``G`` and ``V`` (half the multiplications of the full 6 x 6 product, measured 1.3x on the
-    estimator's propagation)."""
-    m = 6 + P.shape[0]
-    dynamics.state_derivative(theta, y, out, P, delta, eta, tt, act)
+    estimator's propagation). The model's own right-hand side is that of
+    :func:`tethercontrol.dynamics.state_derivative`, from the forces :func:`flow_jacobian` returns
+    (each tension computed once: the propagation 1.25x faster, measured; the tests compare
+    the two)."""
+    n = P.shape[0]
+    m = 6 + n
     J = np.empty((6, 6))
-    flow_jacobian(theta, y, J, P, delta, eta, tt, act)
+    fx, fy, fz = flow_jacobian(theta, y, J, P, delta, eta, tt, act)
+    out[0] = y[3]
+    out[1] = y[4]
+    out[2] = y[5]
+    out[3] = -y[0] + fx
+    out[4] = 2.0 * y[5] + 3.0 * y[1] + fy
+    out[5] = -2.0 * y[4] + fz
+    for j in range(n):
+        out[6 + j] = 0.0 if act[j, dynamics.TENSION_MODE] != 0.0 else dynamics.reel_rate(
+            theta, j, y, tt, act)
     for i in range(3):
         for k in range(6):
             out[m + 6 * i + k] = y[m + 6 * (3 + i) + k]

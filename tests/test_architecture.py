@@ -24,8 +24,9 @@ PACKAGE = Path(tc.__file__).parent
 #: ``plotting`` draws a result and imports nothing above it, so that ``SimulationResult.plot()``
 #: (the shape of python-control's ``TimeResponseData.plot``) needs no upward import.
 LAYERS = [
-    ("core", ["errors", "interrupts", "dop853", "kinematics", "dynamics", "beads", "variational",
-              "integrator", "jacobians", "coordinates", "ekfcore", "loopcore", "ekfloop", "spherical"]),
+    ("core", ["errors", "interrupts", "dop853", "smallmat", "matexp", "kinematics", "dynamics",
+              "beads", "variational", "integrator", "jacobians", "coordinates", "ekfcore",
+              "loopcore", "ekfloop", "spherical"]),
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["outputs", "plotting", "results", "runner"]),
     ("loop parts", ["feedback", "actuators", "sensors", "estimators", "unscented", "sampledloop",

@@ -11,8 +11,10 @@ the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``
   compiled loop is tested against);
 * UKF-fed: the shipped ``ukf`` (13 sigma points propagated per sample, Python per sample).
 
-Each is warmed up once; the compiled loops are timed as the best of ``--repeat`` runs, the Python
-ones (tens of seconds, less noisy in proportion) once.
+Each is warmed up once; the two compiled loops are timed alternately, ``--repeat`` times each, and
+the best of each kept (so that a slow spell of the machine falls on both alike: on this shared
+2-core machine a run's time varies by up to 1.5x between minutes); the Python ones (tens of
+seconds, less noisy in proportion) once.
 
 Run: ``.venv/bin/python benchmarks/bench_estimator.py`` (also part of ``make bench``).
 """
@@ -33,7 +35,7 @@ def main(argv=None):
     ap.add_argument("--case", default="paper-100km-two")
     ap.add_argument("--controller", default="lqr-reel-rate")
     ap.add_argument("--orbits", type=float, default=4.0)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
     s = tc.case(args.case)
 
@@ -44,11 +46,13 @@ def main(argv=None):
                 "ekf-py": {"estimator": "ekf", "loop": "python"}, "ukf": {"estimator": "ukf"}}
     for kw in variants.values():
         tc.simulate(s, 0.01, controller=args.controller, **kw)  # warm-up
-    t, res = {}, {}
-    for key, kw in variants.items():
-        # the compiled loops take a fraction of a second and vary most: the best of --repeat
-        reps = args.repeat if key in ("truth", "ekf") else 1
-        t[key], res[key] = best_of(reps, lambda kw=kw: run(**kw))
+    t, res = {"truth": float("inf"), "ekf": float("inf")}, {}
+    for _ in range(args.repeat):  # the compiled loops, alternately: the best of each
+        for key in ("truth", "ekf"):
+            dt, res[key] = best_of(1, lambda kw=variants[key]: run(**kw))
+            t[key] = min(t[key], dt)
+    for key in ("truth-py", "ekf-py", "ukf"):
+        t[key], res[key] = best_of(1, lambda kw=variants[key]: run(**kw))
     r, ru = res["ekf"], res["ukf"]
     if r.controller["loop"] != "compiled" or res["ekf-py"].controller["loop"] != "python":
         raise RuntimeError("the EKF-fed runs did not take the loops this benchmark compares")

@@ -29,13 +29,17 @@ def _assert_same(py, co, rtol=1e-7, scale=1e-9):
     # round-off, grown by the loop's feedback over a few hundred samples (a logic difference, a
     # reading or a piece out of place, shows at O(1)); ``scale``: the absolute tolerance as a
     # fraction of the signal's largest value
+    # The NIS and NEES square errors that are differences of nearly equal numbers (the estimate's
+    # length is right to a few 1e-9 of itself): there round-off shows at 1e-7 relative (2.6e-7
+    # measured at 100 km, where the standard deviations agree to 4e-11), so they get 10 rtol.
     for key, a in py.estimator_trace.items():
         b = co.estimator_trace[key]
         assert a.shape == b.shape, key
         if key == "used":
             assert np.array_equal(a, b)
         else:
-            np.testing.assert_allclose(b, a, rtol=rtol, atol=scale * np.max(np.abs(a)),
+            r_key = 10 * rtol if key in ("nis", "nees", "nees_pitch") else rtol
+            np.testing.assert_allclose(b, a, rtol=r_key, atol=scale * np.max(np.abs(a)),
                                        err_msg=key)
     for key in ("alpha_est_rad", "alpha_dtheta_est", "alpha_std_rad", "tension_meas_1_n",
                 "reel_rate_cmd_1_m_s"):
@@ -220,3 +224,31 @@ def test_fading_on_tension_servos_is_refused():
     with pytest.raises(ConfigurationError, match=r"\[fading\] acts in the censored update"):
         tc.simulate(tc.case("paper-100km-two"), 0.01, controller="lqr-tension",
                     estimator="ekf-fading")
+
+
+def test_the_divergence_watch_over_a_trace_is_the_watch_sample_by_sample():
+    # what the compiled loop hands back in chunks (Estimator.watch_many) against watch() per
+    # sample: the same blocks, the same angle of divergence, whatever the chunks' boundaries
+    from tethercontrol.estimators import Estimator
+    from tethercontrol.problem import build_problem
+    from tethercontrol.sensors import TensionSensors
+
+    prob = build_problem(tc.case("paper-100km-two"))
+    rng = np.random.default_rng(4)
+
+    def fresh():
+        return Estimator(EKF, prob, False, TensionSensors(EKF, prob.scaling, 2, rng), prob.y0[:6])
+
+    # consistent for 7 blocks of 60, then far off: diverged at the end of the third high block
+    nis = np.concatenate([rng.chisquare(2, 420), 20 + rng.chisquare(2, 400)])
+    theta = 0.01 * np.arange(nis.size)
+    one = fresh()
+    for v, t in zip(nis, theta, strict=True):
+        one.watch(float(v), float(t))
+    assert one.diverged_theta == theta[420 + 3 * 60 - 1]
+    for cuts in ([0, nis.size], [0, 59, 61, 333, 600, nis.size], [0, 1, 2, 500, nis.size]):
+        many = fresh()
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            many.watch_many(nis[a:b], theta[a:b])
+        assert many.diverged_theta == one.diverged_theta and many._high == one._high
+        assert many.nis_hist == one.nis_hist

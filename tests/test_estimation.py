@@ -280,29 +280,35 @@ def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
 
 
 def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
-    # Open loop at 1 km with the EKF from its shipped prior, seed 0: every one of 4 runs loses its
-    # estimate between 0.32 and 0.71 orbits (it leaves the region the model integrates); in 0.35
-    # orbits run 1 does (at theta = 2.014), the others do not (run 3 next, at 2.440: the angles
-    # move with the round-off of the filter's arithmetic, by 0.4 rad when it last changed).
-    # `tethercontrol montecarlo paper-1km-two` used to stop there. It is a result of the Monte
-    # Carlo: the run counts as diverged and is listed, the averages are over the others, the
-    # filter is not called consistent; where every run fails, that is the error.
+    # Open loop at 1 km with the EKF from its shipped prior, seed 0: each of 4 runs loses its
+    # estimate within two orbits (it leaves the region the model integrates; between 0.28 and 1.34
+    # orbits, measured, at angles that move with the round-off of the filter's arithmetic, so
+    # they are found here first). A Monte Carlo that ends between the first two failures has one
+    # failed run. `tethercontrol montecarlo paper-1km-two` used to stop there. It is a result of
+    # the Monte Carlo: the run counts as diverged and is listed, the averages are over the
+    # others, the filter is not called consistent; where every run fails, that is the error.
     from tethercontrol.errors import EstimateDiverged, SimulationError
 
-    summary, runs = run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=0.35, seed=0,
+    alone = [run_one("paper-1km-two", (), None, "ekf", 2.0, 0, i, 4) for i in range(4)]
+    assert all("failed" in a for a in alone)
+    theta = [a["failed_theta"] for a in alone]
+    first, second = np.argsort(theta)[:2]
+    assert theta[second] - theta[first] > 0.05  # (room for the shorter run's end between them)
+    orbits = 0.5 * (theta[first] + theta[second]) / (2 * np.pi)
+    summary, runs = run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=orbits, seed=0,
                                    workers=1)
     failed = summary["failed_runs"]
-    assert [f["index"] for f in failed] == [1]
+    assert [f["index"] for f in failed] == [first]
+    # the same run fails at the same angle in the shorter Monte Carlo (a run is a pure function of
+    # its arguments, and the length of the run does not change its samples)
+    assert failed[0]["theta"] == theta[first]
     assert "estimate's propagation failed" in failed[0]["reason"]
     assert summary["runs"] == 4 and summary["averaged_runs"] == 3
     assert summary["diverged_runs"] >= 1
     assert not summary["nees"]["consistent"] and not summary["nis"]["consistent"]
     with pytest.raises(SimulationError, match="every one of the 4 runs failed"):
-        run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=1.0, seed=0, workers=1)
-    # the same run again fails at the same angle (a run is a pure function of its arguments),
-    # and the error crosses from a worker process intact
-    again = run_one("paper-1km-two", (), None, "ekf", 0.35, 0, 1, 4)
-    assert again["failed_theta"] == failed[0]["theta"]
+        run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=2.0, seed=0, workers=1)
+    # the error crosses from a worker process intact
     import pickle
 
     back = pickle.loads(pickle.dumps(EstimateDiverged(1.25)))

@@ -146,3 +146,25 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     assert res.t == peak[1, j] and peak[0, j] >= limit
     assert beads.tensions_and_strains(np.array([res.t]), res.y[None], prob.P, prob.delta,
                                          prob.eta, prob.tt, prob.act)[1][0, j] >= limit
+
+
+def test_a_piece_cut_short_does_not_cut_the_next_pieces_step():
+    # The closed loop integrates each sample in pieces at the reel's ramp ends, some 3e-7 rad
+    # long. A step cut short by such an end is accepted far within the tolerance; the next piece
+    # then starts from the step proposed before the cut (as one call would have taken it), not
+    # from ten times the cut one, which took 8 steps to grow back at 100 km.
+    from tethercontrol import integrator
+
+    prob = build_problem(tc.case("paper-100km-two"))
+    T = prob.scaling.theta(1.0)
+
+    def piece(y, a, b, h):
+        return integrator.integrate(y, a, b, b, h, np.zeros(2), np.array([b]), 1e-9, 1e-12,
+                                    10**6, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+
+    whole = piece(prob.y0.copy(), 0.0, 4 * T, 0.0)
+    h0 = whole.h_abs
+    tiny = piece(whole.y, 4 * T, 4 * T + 3e-7, h0)
+    assert tiny.nsteps == 1 and tiny.h_abs == h0
+    rest = piece(tiny.y, 4 * T + 3e-7, 5 * T, tiny.h_abs)
+    assert rest.nsteps == 1  # (h0 is 25 samples long here, in free flight)

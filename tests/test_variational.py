@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import tethercontrol as tc
 from tethercontrol import integrator, jacobians, variational
@@ -110,3 +111,48 @@ def test_the_filters_transition_matrix_is_the_spherical_flows():
     fd = _central(flow, q0, [1e-6, 1e-6, 1e-8, 1e-6, 1e-6, 1e-7])
     _columns_agree(est.kf.F, fd)
     np.testing.assert_allclose(est.kf.x, flow(q0), rtol=0, atol=1e-10)
+
+
+def _closed_loop_states(case, n_states):
+    """Truth states along a closed-loop run (the motion the filter's mean follows)."""
+    r = tc.simulate(tc.case(case), 0.3, controller="lqr-reel-rate", points_per_orbit=40)
+    return build_problem(tc.case(case)), r.state[1::max(1, r.state.shape[0] // n_states)]
+
+
+@pytest.mark.parametrize("case, tol", [("paper-100km-two", 1e-10), ("paper-1km-two", 1e-5)])
+def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, tol):
+    # over one 1 s sample without a slack/taut transition, the fourth-order Magnus step
+    # (integrator.VAR_MAGNUS) against the variational equations (VAR_EQUATIONS): 1.3e-11 of each
+    # column at 100 km and 1.8e-6 at 1 km (measured; the stiffer tether's |h J| is 440 there
+    # against 4.4); the mean is the plain integration's, to the bit
+    prob, states = _closed_loop_states(case, 12)
+    n = prob.n_tethers
+    T = prob.scaling.theta(1.0)
+    compared = 0
+    for y in states:
+        y0 = np.concatenate([y[:6 + n], np.eye(6).ravel()])
+
+        def run(v, y0=y0):
+            return integrator.integrate(y0 if v else y0[:6 + n], 0.0, T, T, 0.0, np.zeros(n),
+                                        np.array([0.5 * T, T]), 1e-9, 1e-12, 10**6, prob.P,
+                                        prob.delta, prob.eta, prob.tt, prob.act, v)
+
+        ref, mag, plain = run(integrator.VAR_EQUATIONS), run(integrator.VAR_MAGNUS), run(0)
+        if ref.ev_theta.size:
+            continue
+        compared += 1
+        _columns_agree(mag.y[6 + n:].reshape(6, 6), ref.y[6 + n:].reshape(6, 6), rtol=tol)
+        assert np.array_equal(mag.y[:6 + n], plain.y)
+        assert mag.n_eval == 2 and np.array_equal(mag.y_eval[:2], plain.y_eval[:2])
+    assert compared >= 5  # (at 1 km some samples hold a transition: those are the next test's)
+
+
+def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
+    # across the first slack event at 1 km (theta = 0.0175) VAR_MAGNUS runs the call again with
+    # the variational equations: the same transition matrix, and the event listed once
+    T = 0.02
+    y0 = np.concatenate([PROB.y0, np.eye(6).ravel()])
+    ref, mag = _flow(y0, T, var=integrator.VAR_EQUATIONS), _flow(y0, T, var=integrator.VAR_MAGNUS)
+    assert mag.ev_theta.size == 1 and mag.ev_theta[0] == ref.ev_theta[0]
+    assert np.array_equal(mag.y, ref.y)
+    assert mag.nfev > ref.nfev  # (the first, plain attempt counts)

@@ -27,6 +27,7 @@ from .coordinates import (
     spherical_state,
     unclipped_tensions,
 )
+from .smallmat import matmul, matmul_t
 
 _SQRT2 = math.sqrt(2.0)
 _LOG_2PI = math.log(2.0 * math.pi)
@@ -112,8 +113,24 @@ def stretch(x, spherical, theta, l0, P, delta, eta, tt, act):
     y[6:] = l0
     s, Ct = unclipped_tensions(theta, y, P, delta, eta, tt, act)
     if spherical:
-        return s, Ct @ cartesian_jacobian(np.ascontiguousarray(x[:6]))
+        Hs = np.empty((n, 6))
+        matmul(Ct, cartesian_jacobian(x[:6]), Hs)
+        return s, Hs
     return s, Ct
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic(Pm, h, Ph):
+    """``h^T Pm h``, with ``Ph = Pm h`` written into ``Ph``."""
+    m = h.size
+    var = 0.0
+    for i in range(Pm.shape[0]):
+        acc = 0.0
+        for k in range(m):
+            acc += Pm[i, k] * h[k]
+        Ph[i] = acc
+        var += h[i] * acc
+    return var
 
 
 @njit(cache=True, error_model="numpy")
@@ -122,9 +139,9 @@ def _predictive(s, Hs, Pm, z, r):
     n = s.size
     ez = np.empty(n)
     vz = np.empty(n)
+    Ph = np.empty(Pm.shape[0])
     for j in range(n):
-        h = Hs[j]
-        var = max(h @ (Pm @ h), 1e-300)
+        var = max(_quadratic(Pm, Hs[j], Ph), 1e-300)
         _, _, ez[j], vz[j] = censored_moments(s[j], var, z[j], r[j])
     return ez, vz
 
@@ -191,6 +208,8 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
         lam = fade(Pm, z, r, ez, vz, memory, fading, mask)
         if lam > 1.0:  # the prior moved: its predictive with it
             ez, vz = _predictive(s, Hs, Pm, z, r)
+    m = Pm.shape[0]
+    Ph = np.empty(m)
     reject = np.zeros(n, dtype=np.bool_)
     nis = 0.0
     n_rej = 0
@@ -205,16 +224,19 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
             continue
         if j:
             s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
-        h = np.ascontiguousarray(Hs[j])
-        Ph = Pm @ h
-        var = h @ Ph
+        var = _quadratic(Pm, Hs[j], Ph)
         if var <= 0.0:
             continue
         mean, post_var, _, _ = censored_moments(s[j], var, z[j], r[j])
-        K = Ph / var
-        x += K * (mean - s[j])
-        Pm -= np.outer(K, K) * (var - post_var)
-        Pm[:] = 0.5 * (Pm + Pm.T)
+        # x += K (mean - s), Pm -= K K^T (var - post_var), K = Pm h / var, kept symmetric
+        c = (var - post_var) / (var * var)
+        for i in range(m):
+            x[i] += Ph[i] / var * (mean - s[j])
+        for i in range(m):
+            for k in range(i + 1):
+                v = 0.5 * (Pm[i, k] + Pm[k, i]) - c * Ph[i] * Ph[k]
+                Pm[i, k] = v
+                Pm[k, i] = v
     return nis, n_rej, lam
 
 
@@ -243,10 +265,16 @@ def predict(x, Pm, y_start6, y_end6, Phi_c, T, q):
     transition matrix ``S(y_end) Phi_c T(x_start)`` and ``Q = S Qc S^T``, the mean the propagated
     Cartesian mean ``y_end6`` in spherical coordinates (alpha kept continuous across +-pi)."""
     S = spherical_jacobian(y_end6)
-    F = S @ Phi_c @ cartesian_jacobian(spherical_state(y_start6))
-    Q = S @ accel_noise(T, q) @ S.T
+    W, F, Q, Pn = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+    matmul(S, Phi_c, W)
+    matmul(W, cartesian_jacobian(spherical_state(y_start6)), F)
+    matmul(S, accel_noise(T, q), W)
+    matmul_t(W, S, Q)
     xp = spherical_state(y_end6)
     xp[0] = x[0] + wrap(xp[0] - x[0])
     x[:6] = xp
-    Pn = F @ Pm @ F.T + Q
-    Pm[:] = 0.5 * (Pn + Pn.T)
+    matmul(F, Pm, W)
+    matmul_t(W, F, Pn)
+    for i in range(6):
+        for k in range(6):
+            Pm[i, k] = 0.5 * ((Pn[i, k] + Q[i, k]) + (Pn[k, i] + Q[k, i]))

@@ -11,8 +11,10 @@ on reel-rate actuators, this runs at every sensor sample ``theta_k = k T`` what
 3. at every controller sample, the law on the estimate (:func:`tethercontrol.loopcore.signal_vector`
    on the estimated state, the known reel lengths and the readings) and the reel hold
    (:func:`tethercontrol.loopcore.reel_ramp`);
-4. the plant and the filter's mean with its transition matrix (the variational equations, on the
-   massless model, through its own slack/taut events), integrated over each piece of the hold;
+4. the plant and the filter's mean with its transition matrix (on the massless model: a Magnus
+   step over a piece without a slack/taut transition of the mean, the variational equations
+   through one; :func:`tethercontrol.integrator.integrate`'s ``VAR_MAGNUS``), integrated over
+   each piece of the hold;
 5. the prior (:func:`tethercontrol.ekfcore.predict`).
 
 As in :mod:`tethercontrol.loopcore`, the loop state lives in small arrays updated in place and a
@@ -30,7 +32,7 @@ from numba import njit
 from . import beads
 from .coordinates import cartesian_state, spherical_state
 from .ekfcore import censored_update, predict, wrap
-from .integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
+from .integrator import STATUS_MAX_STEPS, STATUS_OK, VAR_MAGNUS, integrate
 from .loopcore import (
     I_EVAL,
     KIND_REEL,
@@ -46,6 +48,7 @@ from .loopcore import (
     set_reel,
     signal_vector,
 )
+from .smallmat import solve
 
 #: entries of the loop's scalar state after :mod:`tethercontrol.loopcore`'s: the filter's next
 #: step size, the readings rejected by the gate so far, and the filter's right-hand-side calls
@@ -79,7 +82,10 @@ def _record(row, t, nis, used, lam, xf, Pf, y):
     det = c00 * c33 - c03 * Pf[3, 0]
     row[0] = t
     row[1] = nis
-    row[2] = e @ np.linalg.solve(Pf[:6, :6], e)
+    Pe = solve(Pf, e.reshape((6, 1)))
+    row[2] = 0.0
+    for i in range(6):
+        row[2] += e[i] * Pe[i, 0]
     row[3] = (c33 * e[0] * e[0] - (c03 + Pf[3, 0]) * e[0] * e[3] + c00 * e[3] * e[3]) / det
     row[4] = e[0]
     row[5] = e[3]
@@ -99,7 +105,7 @@ def _estimate_piece(pts, a, b, st, i0, n_ev, side_est, t_eval, est_out, sig_out,
     while i1 < t_eval.size and t_eval[i1] <= b:
         i1 += 1
     res = integrate(pts, a, b, b, st[H_EST], side_est, t_eval[i0:i1], rtol, atol, max_steps,
-                    P, delta, eta, est_tt, act, True, None)
+                    P, delta, eta, est_tt, act, VAR_MAGNUS, None)
     if res.status != STATUS_OK:
         return False
     pts[:] = res.y

@@ -115,8 +115,7 @@ def _hand_back(estimator, xf, Pf, trace, st, actuator, state):
     ekf.x_prior, ekf.P_prior = xf.copy(), Pf.copy()
     estimator.gated += int(st[ekfloop.GATED])
     estimator.inflation = float(trace[-1, ekfloop.TRACE.index("inflation")]) if len(trace) else 1.0
-    for t, nis in zip(trace[:, 0], trace[:, 1], strict=True):
-        estimator.watch(float(nis), float(t))
+    estimator.watch_many(trace[:, 1], trace[:, 0])
     actuator.rate_now = state["rate"].copy()
     actuator.travel = state["travel"].copy()
 

@@ -13,9 +13,12 @@ Cartesian EKF started 0.02 rad off at 100 km is led astray by it, the spherical 
 Prediction is filterpy's ``predict`` with ``predict_x`` overridden, as filterpy documents for a
 nonlinear model: the mean is the nonlinear model integrated over the sample with the compiled core
 (with the same known actuator inputs as the plant), and ``F`` the flow's transition matrix
-``Phi = S(t + T) Phi_c T(t)``, where ``Phi_c`` comes from the variational equations integrated with
-the mean through every located slack/taut transition (:mod:`tethercontrol.variational`; exact
-across the kinks, where a Jacobian frozen at one point is not) and ``T``, ``S`` are the exact
+``Phi = S(t + T) Phi_c T(t)``, where ``Phi_c`` is the Cartesian flow's
+(:mod:`tethercontrol.variational`): over each piece of the sample in which no tether changes
+branch a fourth-order Magnus step from the Jacobian at the piece's two Gauss points on the
+mean's path, and over a piece that
+holds a slack/taut transition the variational equations integrated with the mean through it
+(exact across the kinks, where a Jacobian frozen at one point is not); ``T``, ``S`` are the exact
 Jacobians between the spherical and Cartesian coordinates (:func:`cartesian_jacobian`).
 Three updates (``gating.update``):
 
@@ -54,7 +57,7 @@ from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
-from . import beads, dynamics, ekfcore
+from . import beads, dynamics, ekfcore, integrator
 from .coordinates import (
     cartesian_jacobian,
     cartesian_state,
@@ -365,6 +368,20 @@ class Estimator:
             if self._high >= 3:
                 self.diverged_theta = theta
 
+    def watch_many(self, nis, theta):
+        """:meth:`watch` for a run of samples at once (the compiled loop's trace), with the same
+        blocks and the same result as calling it for each in turn."""
+        start = len(self.nis_hist)
+        self.nis_hist.extend(np.asarray(nis, float).tolist())
+        w = self.div_window
+        hist = np.asarray(self.nis_hist)
+        for end in range((start // w + 1) * w, hist.size + 1, w):
+            if self.diverged_theta is not None:
+                break
+            self._high = self._high + 1 if np.mean(hist[end - w:end]) > self.div_bound else 0
+            if self._high >= 3:
+                self.diverged_theta = float(theta[end - 1 - start])
+
     def _iterate(self, z, keep, Hm, hx, theta, l0, act):
         """Iterated EKF (Gauss-Newton on the posterior mode, Bell & Cathey 1993): relinearize
         the measurement at the updated estimate until it settles, and return the model to give
@@ -388,9 +405,12 @@ class Estimator:
         return Hi, hi + Hi @ (x0 - xi)
 
     def points(self, l0):
-        """What the loop propagates over a sample, and whether with the variational equations:
-        the mean with its transition matrix, ``[x, l0, I]``."""
-        return [np.concatenate([self.cartesian(self.kf.x), l0, np.eye(6).ravel()])], True
+        """What the loop propagates over a sample, and with what transition matrix
+        (:func:`tethercontrol.integrator.integrate`'s ``var``): the mean with its own,
+        ``[x, l0, I]``, by a Magnus step over each piece without a slack/taut transition and the
+        variational equations through one."""
+        return ([np.concatenate([self.cartesian(self.kf.x), l0, np.eye(6).ravel()])],
+                integrator.VAR_MAGNUS)
 
     def predict_from(self, start, end, T):
         """The prior from :meth:`points` propagated by ``T`` (theta): ``start``, ``end`` lists."""

@@ -29,7 +29,8 @@ from numba import njit
 from . import dop853 as _dop
 from .beads import bead_derivative, event_function, event_functions, has_beads, max_strain
 from .dynamics import slack_functions, state_derivative, tether_strain
-from .variational import state_derivative_var
+from .smallmat import matmul
+from .variational import N_VAR, flow_jacobian, magnus_transition, state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
 _A = np.ascontiguousarray(_dop.A)  # (16, 16), rows 13..15 are the dense-output stages
@@ -43,6 +44,11 @@ SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0
+
+#: what :func:`integrate` carries besides the state (its ``var``): nothing, the variational
+#: equations, or a Magnus step with the variational equations where a tether changes branch
+VAR_NONE, VAR_EQUATIONS, VAR_MAGNUS = 0, 1, 2
+_GAUSS = math.sqrt(3.0) / 6.0
 
 #: status codes returned by :func:`integrate`
 STATUS_OK = 0
@@ -258,7 +264,7 @@ def _watch_strain(beaded, t, y, peak, P, eta, tt, act):
 
 @njit(cache=True, error_model="numpy")
 def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
-              P, delta, eta, tt, act, var=False, peak=None):
+              P, delta, eta, tt, act, var=VAR_NONE, peak=None):
     """Integrate the model from ``t0`` towards ``t1`` with event location.
 
     Parameters
@@ -270,6 +276,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     t_pause : float
         Return after the first accepted step that reaches ``t_pause`` (not clipped there), so that
         calling again from the returned ``t, y, h_abs, side`` continues exactly as one call would.
+        With :data:`VAR_MAGNUS` it must be ``t1``.
     h_abs : float
         First step to try; ``<= 0`` selects it automatically.
     side : ndarray, shape (N + B,)
@@ -283,9 +290,17 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         Budget of accepted steps.
     P, delta, eta, tt, act : ndarray
         Model parameters (:func:`tethercontrol.dynamics.state_derivative`).
-    var : bool
-        Integrate the variational equations too (:mod:`tethercontrol.variational`): ``y0`` then
-        carries the 36 entries of the transition matrix after the model's state.
+    var : int
+        The transition matrix of the position and velocity (massless model only;
+        :mod:`tethercontrol.variational`), carried in 36 entries after the model's state in
+        ``y0`` and the returned ``y``, from the matrix ``y0`` holds: :data:`VAR_NONE` (or False)
+        none; :data:`VAR_EQUATIONS` (or True) the variational equations integrated with the
+        state, through DOP853's stages and every located transition; :data:`VAR_MAGNUS` a
+        fourth-order Magnus step over the whole call, where no tether changes branch in it
+        (:func:`tethercontrol.variational.magnus_transition`, from the state at the call's two
+        Gauss points), and otherwise the variational equations, the call run again. The outputs
+        ``y_eval`` hold the transition matrix too with :data:`VAR_EQUATIONS`, and with
+        :data:`VAR_MAGNUS` the model's state only.
     peak : ndarray, shape (3, N), or None
         In/out: the strain watch. Row 2 holds each tether's breaking strain (``inf``: none).
         At the end of every accepted step (and at every event) row 0 takes the largest strain
@@ -299,6 +314,58 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     Integration
         A named tuple (see :data:`Integration`).
     """
+    if var != VAR_MAGNUS:
+        return _integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
+                          P, delta, eta, tt, act, var == VAR_EQUATIONS, peak)
+    if t_pause != t1:
+        raise ValueError("integrate: VAR_MAGNUS integrates the whole call (t_pause == t1)")
+    m = y0.size - N_VAR
+    side0 = side.copy()
+    h = t1 - t0
+    # the two Gauss points go in among the outputs (``where``: their rows)
+    tg = (t0 + (0.5 - _GAUSS) * h, t0 + (0.5 + _GAUSS) * h)
+    t_all = np.empty(t_eval.size + 2)
+    where = np.empty(2, dtype=np.int64)
+    i = k = 0
+    for g in range(2):
+        while i < t_eval.size and t_eval[i] <= tg[g]:
+            t_all[k] = t_eval[i]
+            i += 1
+            k += 1
+        t_all[k] = tg[g]
+        where[g] = k
+        k += 1
+    t_all[k:] = t_eval[i:]
+    first = _integrate(y0[:m], t0, t1, t1, h_abs, side, t_all, rtol, atol, max_steps, P, delta,
+                       eta, tt, act, False, peak)
+    if first.status == STATUS_OK and first.ev_theta.size == 0:
+        y_eval = np.empty((t_eval.size, m))
+        k = 0
+        for q in range(first.n_eval):
+            if q != where[0] and q != where[1]:
+                y_eval[k] = first.y_eval[q]
+                k += 1
+        J1, J2 = np.empty((6, 6)), np.empty((6, 6))
+        flow_jacobian(tg[0], first.y_eval[where[0]], J1, P, delta, eta, tt, act)
+        flow_jacobian(tg[1], first.y_eval[where[1]], J2, P, delta, eta, tt, act)
+        Phi = np.empty((6, 6))
+        matmul(magnus_transition(J1, J2, h), np.ascontiguousarray(y0[m:]).reshape(6, 6), Phi)
+        return Integration(first.status, first.t, np.concatenate((first.y, Phi.ravel())),
+                           first.h_abs, y_eval, first.n_eval - 2, first.ev_theta,
+                           first.ev_tether, first.ev_direction, first.nfev, first.nsteps)
+    # a transition (or a failure) in the call: the variational equations through it
+    side[:] = side0
+    again = _integrate(y0, t0, t1, t1, h_abs, side, t_eval, rtol, atol, max_steps, P, delta,
+                       eta, tt, act, True, peak)
+    return Integration(again.status, again.t, again.y, again.h_abs, again.y_eval, again.n_eval,
+                       again.ev_theta, again.ev_tether, again.ev_direction,
+                       first.nfev + again.nfev, again.nsteps)
+
+
+@njit(cache=True, error_model="numpy")
+def _integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
+               P, delta, eta, tt, act, var, peak):
+    """:func:`integrate` with ``var`` True for the variational equations, False for none."""
     n = y0.size
     n_t = side.size  # event functions: one per tether, or per segment with beads
     beaded = has_beads(tt)
@@ -358,6 +425,7 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
             if h_abs < min_step:
                 status = STATUS_STEP_TOO_SMALL
                 break
+            h_try = h_abs
             t_new = t + h_abs
             if t_new > t1:
                 t_new = t1
@@ -379,6 +447,13 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                 if rejected:
                     factor = min(1.0, factor)
                 h_abs *= factor
+                if factor >= 1.0 and h_try > h_abs:
+                    # a step cut short by the end of the interval, and well within the
+                    # tolerance: the next call (the next piece of a hold) starts from the step
+                    # proposed before the cut, not from ten times the cut one (after a ramp's
+                    # end 3e-7 rad into a sample, the step took 8 steps to grow back, and the
+                    # 100 km closed loop 2.7 times the steps it needs)
+                    h_abs = h_try
                 accepted = True
             else:
                 # a NaN error (singular state) also lands here and shrinks the step

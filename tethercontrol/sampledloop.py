@@ -274,8 +274,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         pts = None
         if estimator is not None:
             # what the estimator propagates over the sample: the EKF its mean with the transition
-            # matrix (variational equations), the UKF its sigma points; the first is the mean
-            pts, with_var = estimator.points(y[6:6 + n])
+            # matrix (integrator.integrate's var), the UKF its sigma points; the first is the mean
+            pts, var = estimator.points(y[6:6 + n])
             pts0 = [p_.copy() for p_ in pts]
             h_pts = [h_est] * len(pts)
             sides = [np.zeros(n) for _ in pts]
@@ -299,7 +299,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                 for q_, p_ in enumerate(pts):
                     r_q = integrator.integrate(p_, a, b, b, h_pts[q_], sides[q_], t_eval[i_done:j_end],
                                                rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
-                                               est_tt, act, with_var)
+                                               est_tt, act, var)
                     if r_q.status != integrator.STATUS_OK:
                         raise EstimateDiverged(a)
                     pts[q_], h_pts[q_] = r_q.y, r_q.h_abs

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
+from . import integrator
 from .errors import ConfigurationError, EstimateDiverged
 from .estimators import Estimator, censored_moments
 
@@ -52,7 +53,7 @@ class UnscentedEstimator(Estimator):
             sig = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         except np.linalg.LinAlgError:
             raise self._broken() from None
-        return [np.concatenate([self.cartesian(s), l0]) for s in sig], False
+        return [np.concatenate([self.cartesian(s), l0]) for s in sig], integrator.VAR_NONE
 
     def predict_from(self, start, end, T):
         """filterpy's ``predict`` over ``T`` (theta) on the propagated sigma points."""

@@ -5,7 +5,9 @@ With ``y = [r, v, l0]`` and the position-velocity part ``x = [r, v]``, the trans
 ``Phi' = J(t, y) Phi`` with ``J = d[v, a]/d[r, v]`` on the slack/taut branch the state is on.
 :func:`flow_jacobian` is that Jacobian (the same formulas as :mod:`tethercontrol.jacobians`, see
 there, here for one state and compiled); :func:`state_derivative_var` is the right-hand side of the
-model extended by the 36 entries of ``Phi`` (row-major after the model's own ``6 + N``).
+model extended by the 36 entries of ``Phi`` (row-major after the model's own ``6 + N``), and
+:func:`magnus_transition` the cheaper step the filter takes over a piece of a sample in which no
+tether changes branch (:func:`tethercontrol.integrator.integrate`'s ``var``).
 
 For undamped tethers the right-hand side is continuous across a slack/taut transition (the tension
 goes to zero with the strain) while its Jacobian jumps, so the saltation matrix at the event is
@@ -19,10 +21,13 @@ user, refuses damped tethers.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from . import dynamics
+from .matexp import expm
 
 N_VAR = 36
 
@@ -106,3 +111,26 @@ def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
             for q in range(6):
                 acc += J[i, q] * y[m + 6 * q + k]
             out[m + 6 * i + k] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def magnus_transition(J1, J2, h):
+    """The transition matrix over a step ``h`` on which no tether changes branch, from ``J`` at its
+    two Gauss points ``theta0 + (1/2 -+ sqrt(3)/6) h``: the fourth-order Magnus step
+    ``exp(h (J1 + J2) / 2 + sqrt(3) h^2 [J2, J1] / 12)`` (Iserles & Norsett 1999; Blanes, Casas,
+    Oteo & Ros 2009, Sec. 4.2).
+
+    Exact for a constant ``J`` whatever ``h`` (over a 1 s sample the elastic oscillation turns
+    through 0.07 rad at 100 km and 0.7 rad at 1 km, and ``|h J|_1`` is 4.4 and 440); its error
+    is in ``J``'s change over the step, which the mean's slow motion sets: against the
+    variational equations over single 1 s samples of closed-loop runs, 1e-11 of each column at
+    100 km and 2e-6 at 1 km (the tests check it)."""
+    c = (math.sqrt(3.0) / 12.0) * h * h
+    Om = np.empty((6, 6))
+    for i in range(6):
+        for k in range(6):
+            comm = 0.0
+            for q in range(6):
+                comm += J2[i, q] * J1[q, k] - J1[i, q] * J2[q, k]
+            Om[i, k] = 0.5 * h * (J1[i, k] + J2[i, k]) + c * comm
+    return expm(Om)

@@ -138,6 +138,13 @@ def state_derivative(theta, y, out, P, delta, eta, tt, act):
             fy -= s * dy
             fz -= s * dz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, tt, act)
+    orbital_motion(y, fx, fy, fz, out)
+
+
+@njit(cache=True, error_model="numpy")
+def orbital_motion(y, fx, fy, fz, out):
+    """``out[:6]``: the position's rates and the accelerations of Hill's equations (x out of
+    the orbital plane, y radial, z along-track) under the tethers' force ``(fx, fy, fz)``."""
     out[0] = y[3]
     out[1] = y[4]
     out[2] = y[5]

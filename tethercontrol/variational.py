@@ -93,12 +93,7 @@ def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
     m = 6 + n
     J = np.empty((6, 6))
     fx, fy, fz = flow_jacobian(theta, y, J, P, delta, eta, tt, act)
-    out[0] = y[3]
-    out[1] = y[4]
-    out[2] = y[5]
-    out[3] = -y[0] + fx
-    out[4] = 2.0 * y[5] + 3.0 * y[1] + fy
-    out[5] = -2.0 * y[4] + fz
+    dynamics.orbital_motion(y, fx, fy, fz, out)
     for j in range(n):
         out[6 + j] = 0.0 if act[j, dynamics.TENSION_MODE] != 0.0 else dynamics.reel_rate(
             theta, j, y, tt, act)

@@ -119,15 +119,19 @@ def _closed_loop_states(case, n_states):
     return build_problem(tc.case(case)), r.state[1::max(1, r.state.shape[0] // n_states)]
 
 
-@pytest.mark.parametrize("case, tol", [("paper-100km-two", 1e-10), ("paper-1km-two", 1e-5)])
-def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, tol):
-    # over one 1 s sample without a slack/taut transition, the fourth-order Magnus step
-    # (integrator.VAR_MAGNUS) against the variational equations (VAR_EQUATIONS): 1.3e-11 of each
-    # column at 100 km and 1.8e-6 at 1 km (measured; the stiffer tether's |h J| is 440 there
-    # against 4.4); the mean is the plain integration's, to the bit
+@pytest.mark.parametrize("case, seconds, tol, least", [
+    ("paper-100km-two", 1.0, 1e-10, 8), ("paper-1km-two", 1.0, 1e-7, 3),
+    ("paper-100km-two", 30.0, 1e-5, 4), ("paper-100km-two", 300.0, 1e-5, 4)])
+def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, seconds, tol, least):
+    # over a sample without a slack/taut transition, the fourth-order Magnus steps
+    # (integrator.VAR_MAGNUS) against the variational equations (VAR_EQUATIONS), from states of
+    # a closed-loop run; worst column, measured: 1.3e-11 for 1 s at 100 km (one step), 1.8e-8
+    # for 1 s at 1 km (two: the stiffer tether's elastic phase is 0.72 rad a second), 1.9e-6
+    # and 3.4e-6 for 30 s and 300 s at 100 km (6 and 60 steps; one step over 100 s was off by
+    # 0.4, which made a 0.01 Hz filter diverge). The mean is the plain integration's, to the bit.
     prob, states = _closed_loop_states(case, 12)
     n = prob.n_tethers
-    T = prob.scaling.theta(1.0)
+    T = prob.scaling.theta(seconds)
     compared = 0
     for y in states:
         y0 = np.concatenate([y[:6 + n], np.eye(6).ravel()])
@@ -144,7 +148,7 @@ def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, tol):
         _columns_agree(mag.y[6 + n:].reshape(6, 6), ref.y[6 + n:].reshape(6, 6), rtol=tol)
         assert np.array_equal(mag.y[:6 + n], plain.y)
         assert mag.n_eval == 2 and np.array_equal(mag.y_eval[:2], plain.y_eval[:2])
-    assert compared >= 5  # (at 1 km some samples hold a transition: those are the next test's)
+    assert compared >= least  # (at 1 km some samples hold a transition: those are the next test's)
 
 
 def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
@@ -155,4 +159,5 @@ def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
     ref, mag = _flow(y0, T, var=integrator.VAR_EQUATIONS), _flow(y0, T, var=integrator.VAR_MAGNUS)
     assert mag.ev_theta.size == 1 and mag.ev_theta[0] == ref.ev_theta[0]
     assert np.array_equal(mag.y, ref.y)
-    assert mag.nfev > ref.nfev  # (the first, plain attempt counts)
+    assert np.array_equal(mag.y_eval, ref.y_eval[:, :8])  # (the model's state only)
+    assert mag.nfev > ref.nfev and mag.nsteps > ref.nsteps  # (the first, plain attempt counts)

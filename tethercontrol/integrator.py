@@ -296,10 +296,12 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         ``y0`` and the returned ``y``, from the matrix ``y0`` holds: :data:`VAR_NONE` (or False)
         none; :data:`VAR_EQUATIONS` (or True) the variational equations integrated with the
         state, through DOP853's stages and every located transition; :data:`VAR_MAGNUS` a
-        fourth-order Magnus step over the whole call, where no tether changes branch in it
-        (:func:`tethercontrol.variational.magnus_transition`, from the state at the call's two
-        Gauss points), and otherwise the variational equations, the call run again. The outputs
-        ``y_eval`` hold the transition matrix too with :data:`VAR_EQUATIONS`, and with
+        product of fourth-order Magnus steps over the call, where no tether changes branch in
+        it (:func:`tethercontrol.variational.magnus_transition`, from the state at each step's
+        two Gauss points; the steps split the call so that none spans more than
+        :data:`MAGNUS_PHASE` of the elastic oscillation: one for a 1 s sample at 100 km, two at
+        1 km), and otherwise the variational equations, the call run again from its start. The
+        outputs ``y_eval`` hold the transition matrix too with :data:`VAR_EQUATIONS`, and with
         :data:`VAR_MAGNUS` the model's state only.
     peak : ndarray, shape (3, N), or None
         In/out: the strain watch. Row 2 holds each tether's breaking strain (``inf``: none).
@@ -321,45 +323,94 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         raise ValueError("integrate: VAR_MAGNUS integrates the whole call (t_pause == t1)")
     m = y0.size - N_VAR
     side0 = side.copy()
-    h = t1 - t0
-    # the two Gauss points go in among the outputs (``where``: their rows)
-    tg = (t0 + (0.5 - _GAUSS) * h, t0 + (0.5 + _GAUSS) * h)
-    t_all = np.empty(t_eval.size + 2)
-    where = np.empty(2, dtype=np.int64)
-    i = k = 0
-    for g in range(2):
-        while i < t_eval.size and t_eval[i] <= tg[g]:
-            t_all[k] = t_eval[i]
-            i += 1
-            k += 1
-        t_all[k] = tg[g]
-        where[g] = k
-        k += 1
-    t_all[k:] = t_eval[i:]
+    peak0 = peak.copy() if peak is not None else None
+    J = np.empty((6, 6))
+    flow_jacobian(t0, y0[:m], J, P, delta, eta, tt, act)
+    t_sub, t_gauss = _magnus_grid(t0, t1, J)
+    t_all, where = _merge_points(t_eval, t_gauss)
     first = _integrate(y0[:m], t0, t1, t1, h_abs, side, t_all, rtol, atol, max_steps, P, delta,
                        eta, tt, act, False, peak)
     if first.status == STATUS_OK and first.ev_theta.size == 0:
         y_eval = np.empty((t_eval.size, m))
-        k = 0
+        k = g = 0
         for q in range(first.n_eval):
-            if q != where[0] and q != where[1]:
+            if g < where.size and q == where[g]:
+                g += 1
+            else:
                 y_eval[k] = first.y_eval[q]
                 k += 1
-        J1, J2 = np.empty((6, 6)), np.empty((6, 6))
-        flow_jacobian(tg[0], first.y_eval[where[0]], J1, P, delta, eta, tt, act)
-        flow_jacobian(tg[1], first.y_eval[where[1]], J2, P, delta, eta, tt, act)
-        Phi = np.empty((6, 6))
-        matmul(magnus_transition(J1, J2, h), np.ascontiguousarray(y0[m:]).reshape(6, 6), Phi)
+        Phi = np.ascontiguousarray(y0[m:]).reshape(6, 6).copy()
+        J2, step, out = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+        for q in range(t_sub.size - 1):
+            flow_jacobian(t_gauss[2 * q], first.y_eval[where[2 * q]], J, P, delta, eta, tt, act)
+            flow_jacobian(t_gauss[2 * q + 1], first.y_eval[where[2 * q + 1]], J2, P, delta, eta,
+                          tt, act)
+            step[:] = magnus_transition(J, J2, t_sub[q + 1] - t_sub[q])
+            matmul(step, Phi, out)
+            Phi[:] = out
         return Integration(first.status, first.t, np.concatenate((first.y, Phi.ravel())),
-                           first.h_abs, y_eval, first.n_eval - 2, first.ev_theta,
+                           first.h_abs, y_eval, first.n_eval - where.size, first.ev_theta,
                            first.ev_tether, first.ev_direction, first.nfev, first.nsteps)
-    # a transition (or a failure) in the call: the variational equations through it
+    # a transition (or a failure) in the call: the variational equations through it, from the
+    # same start (the strain watch as it was), with what is left of the step budget
     side[:] = side0
-    again = _integrate(y0, t0, t1, t1, h_abs, side, t_eval, rtol, atol, max_steps, P, delta,
-                       eta, tt, act, True, peak)
-    return Integration(again.status, again.t, again.y, again.h_abs, again.y_eval, again.n_eval,
-                       again.ev_theta, again.ev_tether, again.ev_direction,
-                       first.nfev + again.nfev, again.nsteps)
+    if peak is not None and peak0 is not None:
+        peak[:] = peak0
+    again = _integrate(y0, t0, t1, t1, h_abs, side, t_eval, rtol, atol,
+                       max(max_steps - first.nsteps, 1), P, delta, eta, tt, act, True, peak)
+    return Integration(again.status, again.t, again.y, again.h_abs,
+                       np.ascontiguousarray(again.y_eval[:, :m]), again.n_eval, again.ev_theta,
+                       again.ev_tether, again.ev_direction, first.nfev + again.nfev,
+                       first.nsteps + again.nsteps)
+
+
+#: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step
+#: may span: 0.36 rad keeps each step within 3e-8 of the variational equations per column, where
+#: a 1 s sample at 1 km (0.72 rad) was 1.4e-6 and 5 s at 100 km (0.36 rad) 1.5e-7 (measured)
+MAGNUS_PHASE = 0.36
+
+
+@njit(cache=True, error_model="numpy")
+def _magnus_grid(t0, t1, J):
+    """The Magnus steps over ``[t0, t1]`` (each spanning at most :data:`MAGNUS_PHASE` of the
+    elastic oscillation, ``sqrt(|J|_1)`` its frequency from the stretch's stiffness, which
+    dominates ``J``) and their Gauss points, two per step in order."""
+    norm1 = 0.0
+    for k in range(6):
+        col = 0.0
+        for i in range(6):
+            col += abs(J[i, k])
+        norm1 = max(norm1, col)
+    n_sub = max(1, int(math.ceil((t1 - t0) * math.sqrt(norm1) / MAGNUS_PHASE)))
+    t_sub = np.empty(n_sub + 1)
+    for q in range(n_sub):
+        t_sub[q] = t0 + (t1 - t0) * q / n_sub
+    t_sub[n_sub] = t1
+    t_gauss = np.empty(2 * n_sub)
+    for q in range(n_sub):
+        h = t_sub[q + 1] - t_sub[q]
+        t_gauss[2 * q] = t_sub[q] + (0.5 - _GAUSS) * h
+        t_gauss[2 * q + 1] = t_sub[q] + (0.5 + _GAUSS) * h
+    return t_sub, t_gauss
+
+
+@njit(cache=True, error_model="numpy")
+def _merge_points(t_eval, t_extra):
+    """The increasing points ``t_eval`` with the increasing ``t_extra`` among them, and the rows
+    the extra ones take (a tie puts the output point first)."""
+    t_all = np.empty(t_eval.size + t_extra.size)
+    where = np.empty(t_extra.size, dtype=np.int64)
+    i = k = 0
+    for g in range(t_extra.size):
+        while i < t_eval.size and t_eval[i] <= t_extra[g]:
+            t_all[k] = t_eval[i]
+            i += 1
+            k += 1
+        t_all[k] = t_extra[g]
+        where[g] = k
+        k += 1
+    t_all[k:] = t_eval[i:]
+    return t_all, where
 
 
 @njit(cache=True, error_model="numpy")
@@ -448,11 +499,14 @@ def _integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
                     factor = min(1.0, factor)
                 h_abs *= factor
                 if factor >= 1.0 and h_try > h_abs:
-                    # a step cut short by the end of the interval, and well within the
-                    # tolerance: the next call (the next piece of a hold) starts from the step
-                    # proposed before the cut, not from ten times the cut one (after a ramp's
-                    # end 3e-7 rad into a sample, the step took 8 steps to grow back, and the
-                    # 100 km closed loop 2.7 times the steps it needs)
+                    # a step cut short by the end of the interval, within the tolerance: the
+                    # next call (the next piece of a hold) starts from the step proposed before
+                    # the cut, not from ten times the cut one (after a ramp's end 3e-7 rad into a
+                    # sample, the step took 8 steps to grow back, and the 100 km closed loop 2.7
+                    # times the steps it needs). (Not only where the cut step's error is far
+                    # below: on a 3e-7 rad step the error estimate's round-off keeps it near 1e-8
+                    # of the tolerance. A proposal too long for the next piece costs one
+                    # rejected step.)
                     h_abs = h_try
                 accepted = True
             else:

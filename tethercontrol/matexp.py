@@ -80,6 +80,8 @@ def expm(A):
         for i in range(n):
             col += abs(A[i, k])
         norm1 = max(norm1, col)
+    if not math.isfinite(norm1):  # (a diverged filter's matrix: its exponential is undefined)
+        return np.full((n, n), np.nan)
     for row in range(_THETA_LOW.size):
         if norm1 <= _THETA_LOW[row]:
             return _pade_low(A, row)

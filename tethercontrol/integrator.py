@@ -365,8 +365,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
 
 
 #: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step
-#: may span: 0.36 rad keeps each step within 3e-8 of the variational equations per column, where
-#: a 1 s sample at 1 km (0.72 rad) was 1.4e-6 and 5 s at 100 km (0.36 rad) 1.5e-7 (measured)
+#: may span. Against the variational equations, worst column, measured from closed-loop states:
+#: a 1 s sample at 1 km (0.72 rad) in one step 1.4e-6, in two 1.8e-8; at 100 km 10 s, 30 s and
+#: 300 s in 2, 6 and 60 steps 1.1e-7, 1.9e-6 and 3.4e-6 (one step over 100 s was off by 0.4)
 MAGNUS_PHASE = 0.36
 
 
@@ -381,7 +382,9 @@ def _magnus_grid(t0, t1, J):
         for i in range(6):
             col += abs(J[i, k])
         norm1 = max(norm1, col)
-    n_sub = max(1, int(math.ceil((t1 - t0) * math.sqrt(norm1) / MAGNUS_PHASE)))
+    phase = (t1 - t0) * math.sqrt(norm1)
+    # (a state the model cannot take, with an infinite Jacobian, fails in the integration itself)
+    n_sub = max(1, int(math.ceil(phase / MAGNUS_PHASE))) if math.isfinite(phase) else 1
     t_sub = np.empty(n_sub + 1)
     for q in range(n_sub):
         t_sub[q] = t0 + (t1 - t0) * q / n_sub

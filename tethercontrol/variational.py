@@ -117,9 +117,11 @@ def magnus_transition(J1, J2, h):
 
     Exact for a constant ``J`` whatever ``h`` (over a 1 s sample the elastic oscillation turns
     through 0.07 rad at 100 km and 0.7 rad at 1 km, and ``|h J|_1`` is 4.4 and 440); its error
-    is in ``J``'s change over the step, which the mean's slow motion sets: against the
-    variational equations over single 1 s samples of closed-loop runs, 1e-11 of each column at
-    100 km and 2e-6 at 1 km (the tests check it)."""
+    is in ``J``'s change over the step, which grows with the elastic phase the step spans:
+    against the variational equations over single 1 s samples of closed-loop runs, 1e-11 of each
+    column at 100 km (0.07 rad) and 1.4e-6 at 1 km (0.72 rad), so that
+    :func:`tethercontrol.integrator.integrate` takes steps of at most
+    :data:`~tethercontrol.integrator.MAGNUS_PHASE` (the tests check it)."""
     c = (math.sqrt(3.0) / 12.0) * h * h
     Om = np.empty((6, 6))
     for i in range(6):

@@ -15,10 +15,10 @@ nonlinear model: the mean is the nonlinear model integrated over the sample with
 (with the same known actuator inputs as the plant), and ``F`` the flow's transition matrix
 ``Phi = S(t + T) Phi_c T(t)``, where ``Phi_c`` is the Cartesian flow's
 (:mod:`tethercontrol.variational`): over each piece of the sample in which no tether changes
-branch a fourth-order Magnus step from the Jacobian at the piece's two Gauss points on the
-mean's path, and over a piece that
-holds a slack/taut transition the variational equations integrated with the mean through it
-(exact across the kinks, where a Jacobian frozen at one point is not); ``T``, ``S`` are the exact
+branch, fourth-order Magnus steps from the Jacobian at each step's two Gauss points on the
+mean's path (each step within 0.36 rad of the elastic oscillation), and over a piece that holds
+a slack/taut transition the variational equations integrated with the mean through it (exact
+across the kinks, where a Jacobian frozen at one point is not); ``T``, ``S`` are the exact
 Jacobians between the spherical and Cartesian coordinates (:func:`cartesian_jacobian`).
 Three updates (``gating.update``):
 
@@ -407,7 +407,7 @@ class Estimator:
     def points(self, l0):
         """What the loop propagates over a sample, and with what transition matrix
         (:func:`tethercontrol.integrator.integrate`'s ``var``): the mean with its own,
-        ``[x, l0, I]``, by a Magnus step over each piece without a slack/taut transition and the
+        ``[x, l0, I]``, by Magnus steps over each piece without a slack/taut transition and the
         variational equations through one."""
         return ([np.concatenate([self.cartesian(self.kf.x), l0, np.eye(6).ravel()])],
                 integrator.VAR_MAGNUS)

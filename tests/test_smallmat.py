@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from tethercontrol.smallmat import matmul, matmul_t, solve
+from tethercontrol.smallmat import matmul, norm1, solve
 
 
 def test_products_are_numpys():
@@ -11,8 +11,9 @@ def test_products_are_numpys():
     out = np.empty((6, 6))
     matmul(A, B, out)
     np.testing.assert_allclose(out, A @ B, rtol=1e-14, atol=1e-14)
-    matmul_t(A, B, out)
+    matmul(A, B.T, out)  # (a transposed view, as the prediction's A B^T)
     np.testing.assert_allclose(out, A @ B.T, rtol=1e-14, atol=1e-14)
+    assert norm1(C) == np.linalg.norm(C, 1)
     out2 = np.empty((2, 6))
     matmul(C, A, out2)  # (rectangular, as the readings' slopes)
     np.testing.assert_allclose(out2, C @ A, rtol=1e-14, atol=1e-14)

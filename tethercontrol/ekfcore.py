@@ -27,7 +27,7 @@ from .coordinates import (
     spherical_state,
     unclipped_tensions,
 )
-from .smallmat import matmul, matmul_t
+from .smallmat import matmul
 
 _SQRT2 = math.sqrt(2.0)
 _LOG_2PI = math.log(2.0 * math.pi)
@@ -269,12 +269,12 @@ def predict(x, Pm, y_start6, y_end6, Phi_c, T, q):
     matmul(S, Phi_c, W)
     matmul(W, cartesian_jacobian(spherical_state(y_start6)), F)
     matmul(S, accel_noise(T, q), W)
-    matmul_t(W, S, Q)
+    matmul(W, S.T, Q)
     xp = spherical_state(y_end6)
     xp[0] = x[0] + wrap(xp[0] - x[0])
     x[:6] = xp
     matmul(F, Pm, W)
-    matmul_t(W, F, Pn)
+    matmul(W, F.T, Pn)
     for i in range(6):
         for k in range(6):
             Pm[i, k] = 0.5 * ((Pn[i, k] + Q[i, k]) + (Pn[k, i] + Q[k, i]))

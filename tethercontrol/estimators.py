@@ -363,10 +363,13 @@ class Estimator:
         self.nis_hist.append(nis)
         w = self.div_window
         if len(self.nis_hist) % w == 0 and self.diverged_theta is None:
-            block = np.mean(self.nis_hist[-w:])
-            self._high = self._high + 1 if block > self.div_bound else 0
-            if self._high >= 3:
-                self.diverged_theta = theta
+            self._judge_block(np.mean(self.nis_hist[-w:]), theta)
+
+    def _judge_block(self, block, theta):
+        """One block's mean NIS: the count of high blocks in a row, and divergence at three."""
+        self._high = self._high + 1 if block > self.div_bound else 0
+        if self._high >= 3:
+            self.diverged_theta = theta
 
     def watch_many(self, nis, theta):
         """:meth:`watch` for a run of samples at once (the compiled loop's trace), with the same
@@ -378,9 +381,7 @@ class Estimator:
         for end in range((start // w + 1) * w, hist.size + 1, w):
             if self.diverged_theta is not None:
                 break
-            self._high = self._high + 1 if np.mean(hist[end - w:end]) > self.div_bound else 0
-            if self._high >= 3:
-                self.diverged_theta = float(theta[end - 1 - start])
+            self._judge_block(np.mean(hist[end - w:end]), float(theta[end - 1 - start]))
 
     def _iterate(self, z, keep, Hm, hx, theta, l0, act):
         """Iterated EKF (Gauss-Newton on the posterior mode, Bell & Cathey 1993): relinearize

@@ -29,7 +29,7 @@ from numba import njit
 from . import dop853 as _dop
 from .beads import bead_derivative, event_function, event_functions, has_beads, max_strain
 from .dynamics import slack_functions, state_derivative, tether_strain
-from .smallmat import matmul
+from .smallmat import matmul, norm1
 from .variational import N_VAR, flow_jacobian, magnus_transition, state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
@@ -376,13 +376,7 @@ def _magnus_grid(t0, t1, J):
     """The Magnus steps over ``[t0, t1]`` (each spanning at most :data:`MAGNUS_PHASE` of the
     elastic oscillation, ``sqrt(|J|_1)`` its frequency from the stretch's stiffness, which
     dominates ``J``) and their Gauss points, two per step in order."""
-    norm1 = 0.0
-    for k in range(6):
-        col = 0.0
-        for i in range(6):
-            col += abs(J[i, k])
-        norm1 = max(norm1, col)
-    phase = (t1 - t0) * math.sqrt(norm1)
+    phase = (t1 - t0) * math.sqrt(norm1(J))
     # (a state the model cannot take, with an infinite Jacobian, fails in the integration itself)
     n_sub = max(1, int(math.ceil(phase / MAGNUS_PHASE))) if math.isfinite(phase) else 1
     t_sub = np.empty(n_sub + 1)

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from .smallmat import matmul as _mm
+from .smallmat import norm1 as _norm1
 from .smallmat import solve
 
 #: coefficients b_0..b_m of the degree-m Pade approximants (Higham 2005, Sec. 2), rows m = 3, 5,
@@ -71,15 +72,24 @@ def _sum3(out, c1, M1, c2, M2, c3, M3):
 
 
 @njit(cache=True, error_model="numpy")
+def _even_part(A2, A4, A6, o, tmp, out):
+    """``out = A6 (b[12+o] A6 + b[10+o] A4 + b[8+o] A2) + b[6+o] A6 + b[4+o] A4 + b[2+o] A2
+    + b[o] I`` of the degree-13 coefficients: with ``o = 1`` the odd part of the approximant
+    over ``X``, with ``o = 0`` its even part (``tmp``: scratch)."""
+    b = _B
+    _sum3(tmp, b[12 + o], A6, b[10 + o], A4, b[8 + o], A2)
+    _mm(A6, tmp, out)
+    _sum3(tmp, b[6 + o], A6, b[4 + o], A4, b[2 + o], A2)
+    out += tmp
+    for i in range(out.shape[0]):
+        out[i, i] += b[o]
+
+
+@njit(cache=True, error_model="numpy")
 def expm(A):
     """``exp(A)`` of a square matrix (see the module docstring)."""
     n = A.shape[0]
-    norm1 = 0.0
-    for k in range(n):
-        col = 0.0
-        for i in range(n):
-            col += abs(A[i, k])
-        norm1 = max(norm1, col)
+    norm1 = _norm1(A)
     if not math.isfinite(norm1):  # (a diverged filter's matrix: its exponential is undefined)
         return np.full((n, n), np.nan)
     for row in range(_THETA_LOW.size):
@@ -94,22 +104,10 @@ def expm(A):
     _mm(X, X, A2)
     _mm(A2, A2, A4)
     _mm(A4, A2, A6)
-    b = _B
-    # U = X (A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I)
-    _sum3(V, b[13], A6, b[11], A4, b[9], A2)
-    _mm(A6, V, W)
-    _sum3(V, b[7], A6, b[5], A4, b[3], A2)
-    W += V
-    for i in range(n):
-        W[i, i] += b[1]
+    # U = X (A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I), V the even terms
+    _even_part(A2, A4, A6, 1, V, W)
     _mm(X, W, U)
-    # V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
-    _sum3(W, b[12], A6, b[10], A4, b[8], A2)
-    _mm(A6, W, V)
-    _sum3(W, b[6], A6, b[4], A4, b[2], A2)
-    V += W
-    for i in range(n):
-        V[i, i] += b[0]
+    _even_part(A2, A4, A6, 0, W, V)
     R = solve(V - U, V + U)
     for _ in range(s):
         _mm(R, R, W)

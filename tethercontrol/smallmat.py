@@ -11,7 +11,8 @@ from numba import njit
 
 @njit(cache=True, error_model="numpy")
 def matmul(A, B, out):
-    """``out = A B``; ``out`` must not be ``A`` or ``B``."""
+    """``out = A B``; ``out`` must not be ``A`` or ``B``, which may be views (``B.T`` for
+    ``A B^T``)."""
     for i in range(A.shape[0]):
         for k in range(B.shape[1]):
             acc = 0.0
@@ -21,14 +22,15 @@ def matmul(A, B, out):
 
 
 @njit(cache=True, error_model="numpy")
-def matmul_t(A, B, out):
-    """``out = A B^T``; ``out`` must not be ``A`` or ``B``."""
-    for i in range(A.shape[0]):
-        for k in range(B.shape[0]):
-            acc = 0.0
-            for q in range(A.shape[1]):
-                acc += A[i, q] * B[k, q]
-            out[i, k] = acc
+def norm1(A):
+    """The 1-norm of ``A``: its largest column sum of absolute values."""
+    best = 0.0
+    for k in range(A.shape[1]):
+        col = 0.0
+        for i in range(A.shape[0]):
+            col += abs(A[i, k])
+        best = max(best, col)
+    return best
 
 
 @njit(cache=True, error_model="numpy")

@@ -25,7 +25,7 @@ PACKAGE = Path(tc.__file__).parent
 #: (the shape of python-control's ``TimeResponseData.plot``) needs no upward import.
 LAYERS = [
     ("core", ["errors", "interrupts", "dop853", "smallmat", "matexp", "kinematics", "dynamics",
-              "beads", "variational", "integrator", "jacobians", "coordinates", "ekfcore",
+              "beads", "variational", "integrator", "sampleflow", "jacobians", "coordinates", "ekfcore",
               "loopcore", "ekfloop", "spherical"]),
     ("problem", ["scaling", "parameters", "casefile", "problem", "signals"]),
     ("runs", ["outputs", "plotting", "results", "runner"]),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import integrator, jacobians, variational
+from tethercontrol import integrator, jacobians, sampleflow, variational
 from tethercontrol.problem import build_problem
 
 PROB = build_problem(tc.case("paper-1km-two"))
@@ -119,29 +119,32 @@ def _closed_loop_states(case, n_states):
     return build_problem(tc.case(case)), r.state[1::max(1, r.state.shape[0] // n_states)]
 
 
+def _sample(y0, cuts, acts, t_eval, var, prob=PROB, tol=(1e-9, 1e-12)):
+    return sampleflow.flow_pieces(y0, cuts, acts, t_eval, 0.0, np.zeros(prob.n_tethers), *tol,
+                                  10**6, prob.P, prob.delta, prob.eta, prob.tt, var)
+
+
 @pytest.mark.parametrize("case, seconds, tol, least", [
     ("paper-100km-two", 1.0, 1e-10, 8), ("paper-1km-two", 1.0, 1e-7, 3),
     ("paper-100km-two", 30.0, 1e-5, 4), ("paper-100km-two", 300.0, 1e-5, 4)])
 def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, seconds, tol, least):
     # over a sample without a slack/taut transition, the fourth-order Magnus steps
-    # (integrator.VAR_MAGNUS) against the variational equations (VAR_EQUATIONS), from states of
-    # a closed-loop run; worst column, measured: 1.3e-11 for 1 s at 100 km (one step), 1.8e-8
-    # for 1 s at 1 km (two: the stiffer tether's elastic phase is 0.72 rad a second), 1.9e-6
-    # and 3.4e-6 for 30 s and 300 s at 100 km (6 and 60 steps; one step over 100 s was off by
-    # 0.4, which made a 0.01 Hz filter diverge). The mean is the plain integration's, to the bit.
+    # (sampleflow.flow_pieces with VAR_MAGNUS) against the variational equations
+    # (VAR_EQUATIONS), from states of a closed-loop run; worst column, measured: 1.3e-11 for 1 s
+    # at 100 km (one step), 1.8e-8 for 1 s at 1 km (two: the stiffer tether's elastic phase is
+    # 0.72 rad a second), 1.9e-6 and 3.4e-6 for 30 s and 300 s at 100 km (6 and 60 steps; one
+    # step over 100 s was off by 0.4, which made a 0.01 Hz filter diverge). The mean is the
+    # plain integration's, to the bit.
     prob, states = _closed_loop_states(case, 12)
     n = prob.n_tethers
     T = prob.scaling.theta(seconds)
+    cuts, acts, t_eval = np.array([0.0, T]), prob.act[None].copy(), np.array([0.5 * T, T])
     compared = 0
     for y in states:
         y0 = np.concatenate([y[:6 + n], np.eye(6).ravel()])
-
-        def run(v, y0=y0):
-            return integrator.integrate(y0 if v else y0[:6 + n], 0.0, T, T, 0.0, np.zeros(n),
-                                        np.array([0.5 * T, T]), 1e-9, 1e-12, 10**6, prob.P,
-                                        prob.delta, prob.eta, prob.tt, prob.act, v)
-
-        ref, mag, plain = run(integrator.VAR_EQUATIONS), run(integrator.VAR_MAGNUS), run(0)
+        ref, mag = (_sample(y0, cuts, acts, t_eval, v, prob)
+                    for v in (integrator.VAR_EQUATIONS, integrator.VAR_MAGNUS))
+        plain = _sample(y0[:6 + n], cuts, acts, t_eval, integrator.VAR_NONE, prob)
         if ref.ev_theta.size:
             continue
         compared += 1
@@ -151,13 +154,82 @@ def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, second
     assert compared >= least  # (at 1 km some samples hold a transition: those are the next test's)
 
 
+@pytest.mark.parametrize("case, orbits, tol", [("paper-100km-two", 0.3, 1e-10),
+                                               ("paper-1km-two", 0.02, 3e-7)])
+def test_the_magnus_steps_run_across_the_reels_ramp_ends(case, orbits, tol, monkeypatch):
+    # a closed loop's samples, each cut where a reel's rate ramp ends (the filter's mean goes
+    # through the plant's pieces with their actuator tables): the Magnus steps over the whole
+    # sample, across the cuts, against the variational equations integrated piece by piece.
+    # Worst column, measured: 1.1e-11 at 100 km, as without cuts (with the step's own Gauss
+    # points for the integral of J, 2.7e-9: the second derivative of J jumps at a cut); at 1 km,
+    # in the run's first 0.02 orbit, 2.3e-8 to 1.2e-7 (Magnus steps piece by piece, the earlier
+    # method: 2.3e-8 to 5.5e-7)
+    seen = []
+    flow = sampleflow.flow_pieces
+
+    def spy(y0, cuts, acts, *rest):
+        if cuts.size > 2 and rest[-1] == integrator.VAR_MAGNUS:
+            seen.append((y0.copy(), cuts.copy(), acts.copy()))
+        return flow(y0, cuts, acts, *rest)
+
+    monkeypatch.setattr(sampleflow, "flow_pieces", spy)
+    # (at 100 km the ramps end inside samples from 0.2 orbits on, at 1 km from the start)
+    tc.simulate(tc.case(case), orbits, controller="lqr-reel-rate", estimator="ekf",
+                loop="python")
+    prob = build_problem(tc.case(case))
+    compared = 0
+    for y0, cuts, acts in seen[::max(1, len(seen) // 12)]:
+        t_eval = np.array([0.5 * (cuts[0] + cuts[-1]), cuts[-1]])
+        ref, mag, plain = (flow(y0[:8] if v == integrator.VAR_NONE else y0, cuts, acts, t_eval,
+                                0.0, np.zeros(2), 1e-9, 1e-12, 10**6, prob.P, prob.delta,
+                                prob.eta, prob.tt, v)
+                           for v in (integrator.VAR_EQUATIONS, integrator.VAR_MAGNUS,
+                                     integrator.VAR_NONE))
+        if ref.ev_theta.size:
+            continue
+        compared += 1
+        assert np.any(acts[1:] != acts[0])  # (the pieces' tables differ: a ramp ends in them)
+        _columns_agree(mag.y[8:].reshape(6, 6), ref.y[8:].reshape(6, 6), rtol=tol)
+        # (the mean: the plain integration's through the same pieces, to the bit)
+        assert np.array_equal(mag.y[:8], plain.y) and np.array_equal(mag.y_eval, plain.y_eval)
+    assert compared >= 6
+
+
 def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
-    # across the first slack event at 1 km (theta = 0.0175) VAR_MAGNUS runs the call again with
-    # the variational equations: the same transition matrix, and the event listed once
+    # across the first slack event at 1 km (theta = 0.0175) VAR_MAGNUS runs the sample again
+    # with the variational equations: the same transition matrix, and the event listed once
     T = 0.02
     y0 = np.concatenate([PROB.y0, np.eye(6).ravel()])
-    ref, mag = _flow(y0, T, var=integrator.VAR_EQUATIONS), _flow(y0, T, var=integrator.VAR_MAGNUS)
+    cuts, acts, t_eval = np.array([0.0, T]), PROB.act[None].copy(), np.array([T])
+    tol = (1e-12, 1e-14)
+    ref, mag = (_sample(y0, cuts, acts, t_eval, v, tol=tol)
+                for v in (integrator.VAR_EQUATIONS, integrator.VAR_MAGNUS))
     assert mag.ev_theta.size == 1 and mag.ev_theta[0] == ref.ev_theta[0]
     assert np.array_equal(mag.y, ref.y)
-    assert np.array_equal(mag.y_eval, ref.y_eval[:, :8])  # (the model's state only)
+    assert np.array_equal(mag.y_eval, ref.y_eval)  # (the model's state only, both)
     assert mag.nfev > ref.nfev and mag.nsteps > ref.nsteps  # (the first, plain attempt counts)
+
+
+def test_the_flow_through_pieces_is_the_integrators_piece_by_piece():
+    # without a transition matrix, flow_pieces is integrate called piece by piece with each
+    # piece's table, the step size carried over, to the bit
+    cuts = np.array([0.0, 3e-7, 0.004, 0.01])
+    acts = np.repeat(PROB.act[None], 3, axis=0)
+    acts[1:, :, 0] += 1e-3  # (a reel rate that changes at the first cut)
+    acts[2, :, 1] = 0.5
+    t_eval = np.array([1e-7, 0.004, 0.007, 0.01])
+    got = _sample(PROB.y0, cuts, acts, t_eval, integrator.VAR_NONE)
+    y, h, side, rows = PROB.y0, 0.0, np.zeros(2), []
+    for q in range(3):
+        te = t_eval[(t_eval > cuts[q]) & (t_eval <= cuts[q + 1])]
+        r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te, 1e-9, 1e-12,
+                                 10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, acts[q])
+        y, h = r.y, r.h_abs
+        rows.append(r.y_eval[:r.n_eval])
+    assert np.array_equal(got.y, y) and got.h_abs == h
+    assert got.n_eval == 4 and np.array_equal(got.y_eval, np.concatenate(rows))
+
+
+def test_integrate_leaves_magnus_steps_to_the_sample_flow():
+    with pytest.raises(ValueError, match="flow_pieces"):
+        _flow(np.concatenate([PROB.y0, np.eye(6).ravel()]), 0.01, var=integrator.VAR_MAGNUS)

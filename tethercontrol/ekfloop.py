@@ -11,10 +11,10 @@ on reel-rate actuators, this runs at every sensor sample ``theta_k = k T`` what
 3. at every controller sample, the law on the estimate (:func:`tethercontrol.loopcore.signal_vector`
    on the estimated state, the known reel lengths and the readings) and the reel hold
    (:func:`tethercontrol.loopcore.reel_ramp`);
-4. the plant and the filter's mean with its transition matrix (on the massless model: a Magnus
-   step over a piece without a slack/taut transition of the mean, the variational equations
-   through one; :func:`tethercontrol.integrator.integrate`'s ``VAR_MAGNUS``), integrated over
-   each piece of the hold;
+4. the plant, integrated over each piece of the hold, and then the filter's mean with its
+   transition matrix through the same pieces (on the massless model: Magnus steps over a
+   sample without a slack/taut transition of the mean, the variational equations through one;
+   :func:`tethercontrol.sampleflow.flow_pieces`);
 5. the prior (:func:`tethercontrol.ekfcore.predict`).
 
 As in :mod:`tethercontrol.loopcore`, the loop state lives in small arrays updated in place and a
@@ -32,7 +32,7 @@ from numba import njit
 from . import beads
 from .coordinates import cartesian_state, spherical_state
 from .ekfcore import censored_update, predict, wrap
-from .integrator import STATUS_MAX_STEPS, STATUS_OK, VAR_MAGNUS, integrate
+from .integrator import STATUS_MAX_STEPS, STATUS_OK, VAR_MAGNUS
 from .loopcore import (
     I_EVAL,
     KIND_REEL,
@@ -48,6 +48,7 @@ from .loopcore import (
     set_reel,
     signal_vector,
 )
+from .sampleflow import flow_pieces
 from .smallmat import solve
 
 #: entries of the loop's scalar state after :mod:`tethercontrol.loopcore`'s: the filter's next
@@ -96,16 +97,14 @@ def _record(row, t, nis, used, lam, xf, Pf, y):
 
 
 @njit(cache=True, error_model="numpy")
-def _estimate_piece(pts, a, b, st, i0, n_ev, side_est, t_eval, est_out, sig_out, meas_out, z,
-                    Pf, rtol, atol, max_steps, P, delta, eta, est_tt, act):
-    """The filter's mean and transition matrix over ``[a, b]`` (the plant's piece, whose output
-    rows start at ``i0``), with the estimate logged at its ``n_ev`` output points. Returns False
-    if the mean could not be integrated."""
-    i1 = i0
-    while i1 < t_eval.size and t_eval[i1] <= b:
-        i1 += 1
-    res = integrate(pts, a, b, b, st[H_EST], side_est, t_eval[i0:i1], rtol, atol, max_steps,
-                    P, delta, eta, est_tt, act, VAR_MAGNUS, None)
+def _estimate_sample(pts, cuts, acts, st, i0, n_ev, t_eval, est_out, sig_out, meas_out, z, Pf,
+                     rtol, atol, max_steps, P, delta, eta, est_tt):
+    """The filter's mean and transition matrix over the sample's pieces (``cuts``, ``acts``: the
+    plant's, whose output rows start at ``i0``), with the estimate logged at its ``n_ev`` output
+    points. Returns False if the mean could not be integrated."""
+    res = flow_pieces(pts, cuts, acts, t_eval[i0:i0 + n_ev], st[H_EST], np.zeros(P.shape[0]),
+                      rtol, atol, max_steps, P, delta, eta, est_tt, VAR_MAGNUS)
+    # (the sides start afresh each sample: the update may have moved the mean across a boundary)
     if res.status != STATUS_OK:
         return False
     pts[:] = res.y
@@ -140,6 +139,7 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
     z = np.empty(n)
     view = np.empty(6 + n)
     pts = np.empty(6 + n + 36)
+    cuts, acts = np.empty(n + 2), np.empty((n + 1, act.shape[0], act.shape[1]))
     cs, u_a, slope = np.zeros(1), np.zeros((1, n)), np.zeros((1, n))
     while st[T] < t_end and st[T] < t_pause:
         t_hold = min((int(st[K]) + ratio) * base, t_end)  # (the sensor grid's own time)
@@ -168,24 +168,27 @@ def run_ekf_loop(y, st, side, xc, rate, travel, cmd, xf, Pf, t_end, t_pause, bas
             pts[6:6 + n] = y[6:6 + n]
             pts[6 + n:] = np.eye(6).ravel()
             y_start6 = pts[:6].copy()
-            side_est = np.zeros(n)  # (afresh: the update may have moved it across a boundary)
+            n_pc, i_s = 0, int(st[I_EVAL])
             for q in range(cs.size - 1):
                 a, b = max(cs[q], t), min(cs[q + 1], t_next)
                 if not b > a:
                     continue
                 set_reel(act, q, a, b, cs, u_a, slope, travel)
-                i0 = int(st[I_EVAL])
+                cuts[n_pc] = a
+                cuts[n_pc + 1] = b
+                acts[n_pc] = act
+                n_pc += 1
                 integrate_piece(y, a, b, st, side, t_eval, Y_out, lam_out, strain_out, cmd_out,
                                 del_out, cmd, KIND_REEL, rtol, atol, max_steps, P, delta, eta, tt,
                                 act, ev_t, ev_j, ev_d, peak)
                 if st[STATUS] != STATUS_OK:
                     return np.array(ev_t), np.array(ev_j), np.array(ev_d)
-                if not _estimate_piece(pts, a, b, st, i0, int(st[I_EVAL]) - i0, side_est, t_eval,
-                                       est_out, sig_out, meas_out, z, Pf, rtol, atol, max_steps,
-                                       P, delta, eta, est_tt, act):
-                    st[STATUS] = STATUS_ESTIMATE_FAILED
-                    st[T] = a
-                    return np.array(ev_t), np.array(ev_j), np.array(ev_d)
+            if not _estimate_sample(pts, cuts[:n_pc + 1], acts[:n_pc], st, i_s,
+                                    int(st[I_EVAL]) - i_s, t_eval, est_out, sig_out, meas_out, z,
+                                    Pf, rtol, atol, max_steps, P, delta, eta, est_tt):
+                st[STATUS] = STATUS_ESTIMATE_FAILED
+                st[T] = t
+                return np.array(ev_t), np.array(ev_j), np.array(ev_d)
             phi = np.ascontiguousarray(pts[6 + n:]).reshape(6, 6)
             predict(xf, Pf, y_start6, pts[:6].copy(), phi, t_next - t, q_psd)
             st[T] = t_next

@@ -407,8 +407,8 @@ class Estimator:
 
     def points(self, l0):
         """What the loop propagates over a sample, and with what transition matrix
-        (:func:`tethercontrol.integrator.integrate`'s ``var``): the mean with its own,
-        ``[x, l0, I]``, by Magnus steps over each piece without a slack/taut transition and the
+        (:func:`tethercontrol.sampleflow.flow_pieces`'s ``var``): the mean with its own,
+        ``[x, l0, I]``, by Magnus steps over a sample without a slack/taut transition and the
         variational equations through one."""
         return ([np.concatenate([self.cartesian(self.kf.x), l0, np.eye(6).ravel()])],
                 integrator.VAR_MAGNUS)

@@ -29,8 +29,7 @@ from numba import njit
 from . import dop853 as _dop
 from .beads import bead_derivative, event_function, event_functions, has_beads, max_strain
 from .dynamics import slack_functions, state_derivative, tether_strain
-from .smallmat import matmul, norm1
-from .variational import N_VAR, flow_jacobian, magnus_transition, state_derivative_var
+from .variational import state_derivative_var
 
 _NS = _dop.N_STAGES  # 12
 _A = np.ascontiguousarray(_dop.A)  # (16, 16), rows 13..15 are the dense-output stages
@@ -45,10 +44,10 @@ MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0
 
-#: what :func:`integrate` carries besides the state (its ``var``): nothing, the variational
-#: equations, or a Magnus step with the variational equations where a tether changes branch
+#: what :func:`integrate` carries besides the state (its ``var``): nothing or the variational
+#: equations; :func:`tethercontrol.sampleflow.flow_pieces` also takes Magnus steps, with the
+#: variational equations where a tether changes branch
 VAR_NONE, VAR_EQUATIONS, VAR_MAGNUS = 0, 1, 2
-_GAUSS = math.sqrt(3.0) / 6.0
 
 #: status codes returned by :func:`integrate`
 STATUS_OK = 0
@@ -276,7 +275,6 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     t_pause : float
         Return after the first accepted step that reaches ``t_pause`` (not clipped there), so that
         calling again from the returned ``t, y, h_abs, side`` continues exactly as one call would.
-        With :data:`VAR_MAGNUS` it must be ``t1``.
     h_abs : float
         First step to try; ``<= 0`` selects it automatically.
     side : ndarray, shape (N + B,)
@@ -295,14 +293,9 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
         :mod:`tethercontrol.variational`), carried in 36 entries after the model's state in
         ``y0`` and the returned ``y``, from the matrix ``y0`` holds: :data:`VAR_NONE` (or False)
         none; :data:`VAR_EQUATIONS` (or True) the variational equations integrated with the
-        state, through DOP853's stages and every located transition; :data:`VAR_MAGNUS` a
-        product of fourth-order Magnus steps over the call, where no tether changes branch in
-        it (:func:`tethercontrol.variational.magnus_transition`, from the state at each step's
-        two Gauss points; the steps split the call so that none spans more than
-        :data:`MAGNUS_PHASE` of the elastic oscillation: one for a 1 s sample at 100 km, two at
-        1 km), and otherwise the variational equations, the call run again from its start. The
-        outputs ``y_eval`` hold the transition matrix too with :data:`VAR_EQUATIONS`, and with
-        :data:`VAR_MAGNUS` the model's state only.
+        state, through DOP853's stages and every located transition; the outputs ``y_eval`` hold
+        the transition matrix too. (:data:`VAR_MAGNUS`, Magnus steps over a sample's pieces, is
+        :func:`tethercontrol.sampleflow.flow_pieces`'s.)
     peak : ndarray, shape (3, N), or None
         In/out: the strain watch. Row 2 holds each tether's breaking strain (``inf``: none).
         At the end of every accepted step (and at every event) row 0 takes the largest strain
@@ -316,98 +309,10 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
     Integration
         A named tuple (see :data:`Integration`).
     """
-    if var != VAR_MAGNUS:
-        return _integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
-                          P, delta, eta, tt, act, var == VAR_EQUATIONS, peak)
-    if t_pause != t1:
-        raise ValueError("integrate: VAR_MAGNUS integrates the whole call (t_pause == t1)")
-    m = y0.size - N_VAR
-    side0 = side.copy()
-    peak0 = peak.copy() if peak is not None else None
-    J = np.empty((6, 6))
-    flow_jacobian(t0, y0[:m], J, P, delta, eta, tt, act)
-    t_sub, t_gauss = _magnus_grid(t0, t1, J)
-    t_all, where = _merge_points(t_eval, t_gauss)
-    first = _integrate(y0[:m], t0, t1, t1, h_abs, side, t_all, rtol, atol, max_steps, P, delta,
-                       eta, tt, act, False, peak)
-    if first.status == STATUS_OK and first.ev_theta.size == 0:
-        y_eval = np.empty((t_eval.size, m))
-        k = g = 0
-        for q in range(first.n_eval):
-            if g < where.size and q == where[g]:
-                g += 1
-            else:
-                y_eval[k] = first.y_eval[q]
-                k += 1
-        Phi = np.ascontiguousarray(y0[m:]).reshape(6, 6).copy()
-        J2, step, out = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
-        for q in range(t_sub.size - 1):
-            flow_jacobian(t_gauss[2 * q], first.y_eval[where[2 * q]], J, P, delta, eta, tt, act)
-            flow_jacobian(t_gauss[2 * q + 1], first.y_eval[where[2 * q + 1]], J2, P, delta, eta,
-                          tt, act)
-            step[:] = magnus_transition(J, J2, t_sub[q + 1] - t_sub[q])
-            matmul(step, Phi, out)
-            Phi[:] = out
-        return Integration(first.status, first.t, np.concatenate((first.y, Phi.ravel())),
-                           first.h_abs, y_eval, first.n_eval - where.size, first.ev_theta,
-                           first.ev_tether, first.ev_direction, first.nfev, first.nsteps)
-    # a transition (or a failure) in the call: the variational equations through it, from the
-    # same start (the strain watch as it was), with what is left of the step budget
-    side[:] = side0
-    if peak is not None and peak0 is not None:
-        peak[:] = peak0
-    again = _integrate(y0, t0, t1, t1, h_abs, side, t_eval, rtol, atol,
-                       max(max_steps - first.nsteps, 1), P, delta, eta, tt, act, True, peak)
-    return Integration(again.status, again.t, again.y, again.h_abs,
-                       np.ascontiguousarray(again.y_eval[:, :m]), again.n_eval, again.ev_theta,
-                       again.ev_tether, again.ev_direction, first.nfev + again.nfev,
-                       first.nsteps + again.nsteps)
-
-
-#: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step
-#: may span. Against the variational equations, worst column, measured from closed-loop states:
-#: a 1 s sample at 1 km (0.72 rad) in one step 1.4e-6, in two 1.8e-8; at 100 km 10 s, 30 s and
-#: 300 s in 2, 6 and 60 steps 1.1e-7, 1.9e-6 and 3.4e-6 (one step over 100 s was off by 0.4)
-MAGNUS_PHASE = 0.36
-
-
-@njit(cache=True, error_model="numpy")
-def _magnus_grid(t0, t1, J):
-    """The Magnus steps over ``[t0, t1]`` (each spanning at most :data:`MAGNUS_PHASE` of the
-    elastic oscillation, ``sqrt(|J|_1)`` its frequency from the stretch's stiffness, which
-    dominates ``J``) and their Gauss points, two per step in order."""
-    phase = (t1 - t0) * math.sqrt(norm1(J))
-    # (a state the model cannot take, with an infinite Jacobian, fails in the integration itself)
-    n_sub = max(1, int(math.ceil(phase / MAGNUS_PHASE))) if math.isfinite(phase) else 1
-    t_sub = np.empty(n_sub + 1)
-    for q in range(n_sub):
-        t_sub[q] = t0 + (t1 - t0) * q / n_sub
-    t_sub[n_sub] = t1
-    t_gauss = np.empty(2 * n_sub)
-    for q in range(n_sub):
-        h = t_sub[q + 1] - t_sub[q]
-        t_gauss[2 * q] = t_sub[q] + (0.5 - _GAUSS) * h
-        t_gauss[2 * q + 1] = t_sub[q] + (0.5 + _GAUSS) * h
-    return t_sub, t_gauss
-
-
-@njit(cache=True, error_model="numpy")
-def _merge_points(t_eval, t_extra):
-    """The increasing points ``t_eval`` with the increasing ``t_extra`` among them, and the rows
-    the extra ones take (a tie puts the output point first)."""
-    t_all = np.empty(t_eval.size + t_extra.size)
-    where = np.empty(t_extra.size, dtype=np.int64)
-    i = k = 0
-    for g in range(t_extra.size):
-        while i < t_eval.size and t_eval[i] <= t_extra[g]:
-            t_all[k] = t_eval[i]
-            i += 1
-            k += 1
-        t_all[k] = t_extra[g]
-        where[g] = k
-        k += 1
-    t_all[k:] = t_eval[i:]
-    return t_all, where
+    if var == VAR_MAGNUS:
+        raise ValueError("integrate: VAR_MAGNUS is tethercontrol.sampleflow.flow_pieces's")
+    return _integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, rtol, atol, max_steps,
+                      P, delta, eta, tt, act, var == VAR_EQUATIONS, peak)
 
 
 @njit(cache=True, error_model="numpy")

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import beads, dynamics, ekfloop, integrator, interrupts, kinematics, loopcore
+from . import beads, dynamics, ekfloop, integrator, interrupts, kinematics, loopcore, sampleflow
 from .coordinates import spherical_state
 from .errors import ConfigurationError, EstimateDiverged, SimulationError
 from .feedback import measure
@@ -271,14 +271,8 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
             samples += 1
         pieces = [(max(a, t), min(b, t_next), p) for p in plan for a, b in [p[:2]]
                   if min(b, t_next) > max(a, t)] or [(t, t_next, None)]
-        pts = None
-        if estimator is not None:
-            # what the estimator propagates over the sample: the EKF its mean with the transition
-            # matrix (integrator.integrate's var), the UKF its sigma points; the first is the mean
-            pts, var = estimator.points(y[6:6 + n])
-            pts0 = [p_.copy() for p_ in pts]
-            h_pts = [h_est] * len(pts)
-            sides = [np.zeros(n) for _ in pts]
+        y_start = y
+        done = []  # the plant's pieces: their outputs and actuator tables, for the log
         for a, b, piece in pieces:
             if piece is not None:
                 actuator.apply(piece, a, b, act)
@@ -294,28 +288,24 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                 raise SimulationError(f"closed-loop integration failed at theta={res.t:.6g} rad: "
                                       f"{integrator.STATUS_MESSAGES[res.status]}")
             y, h = res.y, res.h_abs
-            if estimator is not None:
-                # the estimate follows the same known inputs (its own slack/taut branch)
-                for q_, p_ in enumerate(pts):
-                    r_q = integrator.integrate(p_, a, b, b, h_pts[q_], sides[q_], t_eval[i_done:j_end],
-                                               rtol, atol, max_steps, prob.P, prob.delta, prob.eta,
-                                               est_tt, act, var)
-                    if r_q.status != integrator.STATUS_OK:
-                        raise EstimateDiverged(a)
-                    pts[q_], h_pts[q_] = r_q.y, r_q.h_abs
-                    if q_ == 0:
-                        r2 = r_q
-            if res.n_eval:
-                _log_piece(log, prob, t_eval[i_done:i_done + res.n_eval], res.y_eval[:res.n_eval],
-                           act, kind, actuator, cmd, controller, estimator,
-                           None if estimator is None else r2.y_eval[:res.n_eval], z)
-                i_done += res.n_eval
+            done.append((a, b, act.copy(), t_eval[i_done:i_done + res.n_eval],
+                         res.y_eval[:res.n_eval]))
+            i_done += res.n_eval
             for q, arr in enumerate((res.ev_theta, res.ev_tether, res.ev_direction)):
                 log.ev[q].append(arr)
+        ye_est = None
         if estimator is not None:
-            # (each point's slack/taut sides start afresh: the update may move it across a boundary)
-            h_est = h_pts[0]
-            estimator.predict_from(pts0, pts, t_next - t)
+            h_est, ye_est, pts, end = _propagate_estimator(estimator, prob, est_tt, done,
+                                                           y_start[6:6 + n], h_est, rtol, atol,
+                                                           max_steps)
+        i_row = 0
+        for a, b, act_q, te, ye in done:  # (the estimate's 1-sigma: the update's, as it is held)
+            if te.size:
+                _log_piece(log, prob, te, ye, act_q, kind, actuator, cmd, controller, estimator,
+                           None if ye_est is None else ye_est[i_row:i_row + te.size], z)
+                i_row += te.size
+        if estimator is not None:
+            estimator.predict_from(pts, end, t_next - t)
         t = t_next
         k += 1
         if progress is not None and k % 200 == 0:
@@ -325,6 +315,30 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
         progress(1.0)
     return _finish(prob, log, kind, nfev, nsteps, samples, actuator, controller, trace,
                    estimator is not None)
+
+
+def _propagate_estimator(estimator, prob, est_tt, done, l0, h_est, rtol, atol, max_steps):
+    """What the estimator propagates over a sample (the EKF its mean with the transition matrix,
+    the UKF its sigma points; the first is the mean), through the plant's pieces ``done`` with
+    their actuator tables and the same known inputs (each point on its own slack/taut branch,
+    its sides afresh: the update may have moved it across a boundary). Returns the next step
+    size, the mean at the pieces' outputs, and the points at the sample's start and end (for
+    :meth:`predict_from`)."""
+    pts, var = estimator.points(l0)
+    cuts = np.array([done[0][0]] + [b for _, b, *_ in done])
+    acts = np.array([act_q for _, _, act_q, *_ in done])
+    t_out = np.concatenate([te for *_, te, _ in done])
+    end = []
+    for q, p_ in enumerate(pts):
+        r_q = sampleflow.flow_pieces(p_, cuts, acts, t_out if q == 0 else t_out[:0], h_est,
+                                     np.zeros(prob.n_tethers), rtol, atol, max_steps, prob.P,
+                                     prob.delta, prob.eta, est_tt, var)
+        if r_q.status != integrator.STATUS_OK:
+            raise EstimateDiverged(cuts[0])
+        end.append(r_q.y)
+        if q == 0:
+            h_next, ye_est = r_q.h_abs, r_q.y_eval[:r_q.n_eval]
+    return h_next, ye_est, pts, end
 
 
 def _control_sample(controller, actuator, prob, t, t_end, y, act, estimator, z):

@@ -6,8 +6,8 @@ With ``y = [r, v, l0]`` and the position-velocity part ``x = [r, v]``, the trans
 :func:`flow_jacobian` is that Jacobian (the same formulas as :mod:`tethercontrol.jacobians`, see
 there, here for one state and compiled); :func:`state_derivative_var` is the right-hand side of the
 model extended by the 36 entries of ``Phi`` (row-major after the model's own ``6 + N``), and
-:func:`magnus_transition` the cheaper step the filter takes over a piece of a sample in which no
-tether changes branch (:func:`tethercontrol.integrator.integrate`'s ``var``).
+:func:`magnus_commutator` part of the cheaper (Magnus) step the filter takes over a sample in
+which no tether changes branch (:func:`tethercontrol.sampleflow.flow_pieces`).
 
 For undamped tethers the right-hand side is continuous across a slack/taut transition (the tension
 goes to zero with the strain) while its Jacobian jumps, so the saltation matrix at the event is
@@ -109,25 +109,25 @@ def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
 
 
 @njit(cache=True, error_model="numpy")
-def magnus_transition(J1, J2, h):
-    """The transition matrix over a step ``h`` on which no tether changes branch, from ``J`` at its
-    two Gauss points ``theta0 + (1/2 -+ sqrt(3)/6) h``: the fourth-order Magnus step
-    ``exp(h (J1 + J2) / 2 + sqrt(3) h^2 [J2, J1] / 12)`` (Iserles & Norsett 1999; Blanes, Casas,
-    Oteo & Ros 2009, Sec. 4.2).
+def magnus_commutator(J1, J2, h, out):
+    """``out = sqrt(3) h^2 [J2, J1] / 12``, from ``J`` at a step's two Gauss points
+    ``theta0 + (1/2 -+ sqrt(3)/6) h``: the commutator term of the fourth-order Magnus step
+    ``exp(int J + sqrt(3) h^2 [J2, J1] / 12)`` over a step ``h`` on which no tether changes
+    branch, whose integral of ``J`` is ``h (J1 + J2) / 2`` where ``J`` is smooth (Iserles &
+    Norsett 1999; Blanes, Casas, Oteo & Ros 2009, Sec. 4.2;
+    :func:`tethercontrol.sampleflow.flow_pieces` takes the steps).
 
-    Exact for a constant ``J`` whatever ``h`` (over a 1 s sample the elastic oscillation turns
-    through 0.07 rad at 100 km and 0.7 rad at 1 km, and ``|h J|_1`` is 4.4 and 440); its error
-    is in ``J``'s change over the step, which grows with the elastic phase the step spans:
-    against the variational equations over single 1 s samples of closed-loop runs, 1e-11 of each
-    column at 100 km (0.07 rad) and 1.4e-6 at 1 km (0.72 rad), so that
-    :func:`tethercontrol.integrator.integrate` takes steps of at most
-    :data:`~tethercontrol.integrator.MAGNUS_PHASE` (the tests check it)."""
+    The step is exact for a constant ``J`` whatever ``h`` (over a 1 s sample the elastic
+    oscillation turns through 0.07 rad at 100 km and 0.7 rad at 1 km, and ``|h J|_1`` is 4.4 and
+    440); its error is in ``J``'s change over the step, which grows with the elastic phase the
+    step spans: against the variational equations over single 1 s samples of closed-loop runs,
+    1e-11 of each column at 100 km (0.07 rad) and 1.4e-6 at 1 km (0.72 rad) in one step, so that
+    the steps span at most :data:`~tethercontrol.sampleflow.MAGNUS_PHASE` (the tests check
+    it)."""
     c = (math.sqrt(3.0) / 12.0) * h * h
-    Om = np.empty((6, 6))
     for i in range(6):
         for k in range(6):
             comm = 0.0
             for q in range(6):
                 comm += J2[i, q] * J1[q, k] - J1[i, q] * J2[q, k]
-            Om[i, k] = 0.5 * h * (J1[i, k] + J2[i, k]) + c * comm
-    return expm(Om)
+            out[i, k] = c * comm

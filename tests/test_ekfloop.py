@@ -153,9 +153,7 @@ def test_compiled_loop_with_fading_is_the_python_loop():
     py, co = _pair("paper-1km-two", 0.2, estimator=est, seed=1)
     assert py.estimator["inflated_samples"] > 0  # the transient from 0.02 rad off inflates
     assert np.array_equal(py.estimator_trace["inflation"] > 1, co.estimator_trace["inflation"] > 1)
-    # (the 1 km round-off amplification of the test above: the pitch error agrees to 3e-9 of its
-    # largest value at the run's end, measured, where it crosses zero)
-    _assert_same(py, co, rtol=1e-5, scale=1e-8)
+    _assert_same(py, co, rtol=1e-5)
 
 
 @pytest.mark.parametrize("table, fragment", [

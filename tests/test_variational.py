@@ -233,3 +233,30 @@ def test_the_flow_through_pieces_is_the_integrators_piece_by_piece():
 def test_integrate_leaves_magnus_steps_to_the_sample_flow():
     with pytest.raises(ValueError, match="flow_pieces"):
         _flow(np.concatenate([PROB.y0, np.eye(6).ravel()]), 0.01, var=integrator.VAR_MAGNUS)
+
+
+@pytest.mark.parametrize("cuts", [
+    [0.0, 1.0], [0.0, 0.3, 1.0], [0.0, 0.01, 0.0101, 1.0], [0.0, 0.3, 0.3, 0.6, 1.0],
+    [0.0, 1 / 3, 2 / 3, 1.0], [0.0, 1e-12, 1.0 - 1e-12, 1.0]])
+@pytest.mark.parametrize("stiffness", [0.01, 1.0])
+def test_the_magnus_grid_integrates_j_exactly_across_cuts(cuts, stiffness):
+    # the grid's quadrature of J over each Magnus step: two Gauss points on each side of a cut
+    # inside the step, so that a function whose second derivative jumps at a cut, (t - c)_+^3,
+    # and any cubic are integrated exactly; the commutator's points are the step's own Gauss
+    # points. stiffness 1 (|J|_1 = 1, the elastic phase 1 rad) takes 3 steps over [0, 1], whose
+    # boundaries are the cuts 1/3 and 2/3; 0.01 takes one step
+    cuts = np.array(cuts)
+    t_sub, t_pts, comm, w, row, start = sampleflow.magnus_grid(0.0, 1.0, stiffness * np.eye(6),
+                                                               cuts)
+    assert t_sub.size - 1 == (1 if stiffness == 0.01 else 3)
+    assert np.all(np.diff(t_pts) >= 0)
+    g = np.sqrt(3.0) / 6.0
+    for s in range(t_sub.size - 1):
+        a, b = t_sub[s], t_sub[s + 1]
+        np.testing.assert_allclose(t_pts[comm[s]],
+                                   [a + (0.5 - g) * (b - a), a + (0.5 + g) * (b - a)], atol=1e-15)
+        pts, ww = t_pts[row[start[s]:start[s + 1]]], w[start[s]:start[s + 1]]
+        assert np.all((pts >= a) & (pts <= b))
+        for c in [a] + [c for c in cuts[1:-1] if a < c < b]:
+            exact = ((b - c) ** 4 - max(a - c, 0.0) ** 4) / 4
+            assert abs(ww @ np.maximum(pts - c, 0.0) ** 3 - exact) <= 1e-15 * (b - a), (s, c)

@@ -14,12 +14,13 @@ Prediction is filterpy's ``predict`` with ``predict_x`` overridden, as filterpy 
 nonlinear model: the mean is the nonlinear model integrated over the sample with the compiled core
 (with the same known actuator inputs as the plant), and ``F`` the flow's transition matrix
 ``Phi = S(t + T) Phi_c T(t)``, where ``Phi_c`` is the Cartesian flow's
-(:mod:`tethercontrol.variational`): over each piece of the sample in which no tether changes
-branch, fourth-order Magnus steps from the Jacobian at each step's two Gauss points on the
-mean's path (each step within 0.36 rad of the elastic oscillation), and over a piece that holds
-a slack/taut transition the variational equations integrated with the mean through it (exact
-across the kinks, where a Jacobian frozen at one point is not); ``T``, ``S`` are the exact
-Jacobians between the spherical and Cartesian coordinates (:func:`cartesian_jacobian`).
+(:mod:`tethercontrol.sampleflow`, through the plant's pieces of the sample): over a sample in
+which no tether changes branch, fourth-order Magnus steps from the Jacobian on the mean's path
+(each step within 0.36 rad of the elastic oscillation, across the pieces' cuts), and over a
+sample that holds a slack/taut transition the variational equations integrated with the mean
+through it (exact across the kinks, where a Jacobian frozen at one point is not); ``T``, ``S``
+are the exact Jacobians between the spherical and Cartesian coordinates
+(:func:`cartesian_jacobian`).
 Three updates (``gating.update``):
 
 ``censored`` (shipped)

@@ -299,7 +299,7 @@ def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progr
                                                            y_start[6:6 + n], h_est, rtol, atol,
                                                            max_steps)
         i_row = 0
-        for a, b, act_q, te, ye in done:  # (the estimate's 1-sigma: the update's, as it is held)
+        for _, _, act_q, te, ye in done:  # (the estimate's 1-sigma: the update's, as it is held)
             if te.size:
                 _log_piece(log, prob, te, ye, act_q, kind, actuator, cmd, controller, estimator,
                            None if ye_est is None else ye_est[i_row:i_row + te.size], z)

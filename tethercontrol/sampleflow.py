@@ -37,12 +37,11 @@ from .integrator import (
     STATUS_OK,
     VAR_EQUATIONS,
     VAR_MAGNUS,
-    VAR_NONE,
     Integration,
     _integrate,
 )
-from .smallmat import matmul, norm1
 from .matexp import expm
+from .smallmat import matmul, norm1
 from .variational import N_VAR, flow_jacobian, magnus_commutator
 
 _GAUSS = math.sqrt(3.0) / 6.0

@@ -27,7 +27,6 @@ import numpy as np
 from numba import njit
 
 from . import dynamics
-from .matexp import expm
 
 N_VAR = 36
 

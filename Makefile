@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# when numba's cache was last made consistent with the package's sources (see clean-cache)
+CACHE  := $(VENV)/.numba-cache-fresh
 
 .PHONY: demo test bench lint clean clean-cache
 
@@ -12,14 +14,18 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+$(CACHE): $(STAMP) $(wildcard tethercontrol/*.py)
+	$(MAKE) clean-cache
+	touch $(CACHE)
+
+demo: $(STAMP) $(CACHE)
 	$(BIN)/python -m analyses.run_all --out out
 
 # the tests on every core (pytest-xdist); `.venv/bin/python -m pytest` runs them in one process
-test: $(STAMP)
+test: $(STAMP) $(CACHE)
 	$(BIN)/python -m pytest -n auto
 
-bench: $(STAMP)
+bench: $(STAMP) $(CACHE)
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_estimator.py
@@ -33,6 +39,7 @@ clean:
 	$(MAKE) clean-cache
 
 # numba's cache keys a compiled function on its own file only: after editing a core module,
-# the functions of other modules that inline it must be compiled again
+# the functions of other modules that inline it must be compiled again. demo, test and bench
+# do this by themselves when a module changed since they last did ($(CACHE))
 clean-cache:
 	find tethercontrol -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -15,6 +15,14 @@ from matplotlib.figure import Figure
 from .errors import ConfigurationError
 
 
+def _decade(std, least):
+    """A symlog axis's linear range for an error band: the decade at or below the band's median
+    (at least ``least``), so that the ticks at its ends fall on the decades and do not crowd the
+    zero tick's label."""
+    x = max(least, float(np.median(std)))
+    return 10.0 ** math.floor(math.log10(x))
+
+
 def _orbits(result):
     return result.theta / (2.0 * math.pi)
 
@@ -138,12 +146,12 @@ def plot_result(result, kind: str = "overview") -> Figure:
         a2.fill_between(x, -np.degrees(e["alpha_std_rad"]), np.degrees(e["alpha_std_rad"]),
                         color="0.8", label="±1σ")
         a2.set_ylabel("pitch error [deg]")
-        a2.set_yscale("symlog", linthresh=max(1e-4, float(np.degrees(np.median(e["alpha_std_rad"])))))
+        a2.set_yscale("symlog", linthresh=_decade(np.degrees(e["alpha_std_rad"]), 1e-4))
         errd = e["alpha_dtheta_est"] - result.alpha_dtheta
         a3.plot(x, errd, color="C0", lw=0.6, label="estimate - truth")
         a3.fill_between(x, -e["alpha_dtheta_std"], e["alpha_dtheta_std"], color="0.8", label="±1σ")
         a3.set_ylabel("pitch-rate error [orbital rates]")
-        a3.set_yscale("symlog", linthresh=max(1e-6, float(np.median(e["alpha_dtheta_std"]))))
+        a3.set_yscale("symlog", linthresh=_decade(e["alpha_dtheta_std"], 1e-6))
         if roll:
             a4 = axes[3]
             a4.plot(x, np.degrees(e["gamma_est_rad"] - result.gamma_rad), color="C2", lw=0.6,
@@ -151,7 +159,7 @@ def plot_result(result, kind: str = "overview") -> Figure:
             a4.fill_between(x, -np.degrees(e["gamma_std_rad"]), np.degrees(e["gamma_std_rad"]),
                             color="0.8", label="±1σ")
             a4.set_ylabel("roll error [deg]")
-            a4.set_yscale("symlog", linthresh=max(1e-4, float(np.degrees(np.median(e["gamma_std_rad"])))))
+            a4.set_yscale("symlog", linthresh=_decade(np.degrees(e["gamma_std_rad"]), 1e-4))
         axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
         for ax in axes:
             ax.grid(True, alpha=0.3)

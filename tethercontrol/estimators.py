@@ -378,11 +378,13 @@ class Estimator:
         start = len(self.nis_hist)
         self.nis_hist.extend(np.asarray(nis, float).tolist())
         w = self.div_window
-        hist = np.asarray(self.nis_hist)
-        for end in range((start // w + 1) * w, hist.size + 1, w):
+        base = (start // w) * w  # where the first block this call can complete begins
+        tail = np.asarray(self.nis_hist[base:])  # (not the whole history at every call)
+        for end in range(base + w, len(self.nis_hist) + 1, w):
             if self.diverged_theta is not None:
                 break
-            self._judge_block(np.mean(hist[end - w:end]), float(theta[end - 1 - start]))
+            self._judge_block(np.mean(tail[end - w - base:end - base]),
+                              float(theta[end - 1 - start]))
 
     def _iterate(self, z, keep, Hm, hx, theta, l0, act):
         """Iterated EKF (Gauss-Newton on the posterior mode, Bell & Cathey 1993): relinearize

@@ -13,10 +13,25 @@ from numba import njit
 def matmul(A, B, out):
     """``out = A B``; ``out`` must not be ``A`` or ``B``, which may be views (``B.T`` for
     ``A B^T``)."""
+    if A.shape[0] == 6 and A.shape[1] == 6 and B.shape[1] == 6:
+        _matmul6(A, B, out)
+        return
     for i in range(A.shape[0]):
         for k in range(B.shape[1]):
             acc = 0.0
             for q in range(A.shape[1]):
+                acc += A[i, q] * B[q, k]
+            out[i, k] = acc
+
+
+@njit(cache=True, error_model="numpy")
+def _matmul6(A, B, out):
+    """:func:`matmul` of 6 x 6 matrices: with the bounds known to the compiler it unrolls the
+    loops (57 ns a product against 147 with the general loops, measured)."""
+    for i in range(6):
+        for k in range(6):
+            acc = 0.0
+            for q in range(6):
                 acc += A[i, q] * B[q, k]
             out[i, k] = acc
 

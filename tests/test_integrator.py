@@ -168,3 +168,46 @@ def test_a_piece_cut_short_does_not_cut_the_next_pieces_step():
     assert tiny.nsteps == 1 and tiny.h_abs == h0
     rest = piece(tiny.y, 4 * T + 3e-7, 5 * T, tiny.h_abs)
     assert rest.nsteps == 1  # (h0 is 25 samples long here, in free flight)
+
+
+def test_the_short_step_is_scipys_rk23():
+    # integrator.short_step is one step of scipy's RK23 (Bogacki-Shampine 3(2)): its state,
+    # error norm and cubic dense output against scipy.integrate.RK23 taking the same step, on the
+    # 1 km model with a reel ramping, from a state off equilibrium (both tethers taut)
+    from scipy.integrate import RK23
+
+    from tethercontrol import integrator
+
+    prob = build_problem(tc.case("paper-1km-two"))
+    act = prob.act.copy()
+    act[:, dynamics.U_SLOPE] = [0.02, -0.01]
+    y0 = prob.y0.copy()
+    y0[3] += 1e-3
+    rtol, atol = 1e-9, 1e-12
+
+    def fun(t, y):
+        out = np.empty_like(y)
+        dynamics.state_derivative(t, y, out, prob.P, prob.delta, prob.eta, prob.tt, act)
+        return out
+
+    for t0, h in ((0.1, 5e-7), (0.1, 5e-6)):  # (ramp ends at 1 km: a median 5e-7 into a sample)
+        h = (t0 + h) - t0  # (the step to the bound, in floating point)
+        ref = RK23(fun, t0, y0, t0 + h, rtol=rtol, atol=atol, first_step=h)
+        ref.step()
+        assert ref.t == t0 + h  # (one step of h, accepted)
+        K, y = np.empty((4, y0.size)), np.empty(y0.size)
+        err = integrator.short_step(t0, y0, h, K, y, rtol, atol, prob.P, prob.delta, prob.eta,
+                                    prob.tt, act)
+        np.testing.assert_allclose(y, ref.y, rtol=1e-15, atol=1e-15)  # (states of order 1)
+        np.testing.assert_allclose(K, ref.K, rtol=1e-13, atol=1e-13 * np.abs(ref.K).max())
+        scale = atol + rtol * np.maximum(np.abs(y0), np.abs(ref.y))
+        e_ref = np.sqrt(np.mean((h * (ref.K.T @ RK23.E) / scale) ** 2))
+        assert err == pytest.approx(e_ref, rel=1e-9) and err < 1.0
+        dense = ref.dense_output()
+        for x in (0.25, 0.7):
+            out = np.empty(y0.size)
+            integrator.short_dense(x, y0, h, K, out)
+            np.testing.assert_allclose(out, dense(t0 + x * h), rtol=1e-15, atol=1e-15)
+    # a step too long for the tolerances is refused by its norm
+    assert integrator.short_step(0.1, y0, 0.05, K, y, rtol, atol, prob.P, prob.delta, prob.eta,
+                                 prob.tt, act) > 1.0

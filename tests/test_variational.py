@@ -192,6 +192,11 @@ def test_the_magnus_steps_run_across_the_reels_ramp_ends(case, orbits, tol, monk
         _columns_agree(mag.y[8:].reshape(6, 6), ref.y[8:].reshape(6, 6), rtol=tol)
         # (the mean: the plain integration's through the same pieces, to the bit)
         assert np.array_equal(mag.y[:8], plain.y) and np.array_equal(mag.y_eval, plain.y_eval)
+        # and within the tolerances of DOP853's through every piece (the short steps'
+        # difference, measured over all of these runs' samples: at most 0.013 of atol + rtol |y|
+        # at 100 km, 0.075 at 1 km)
+        scale = 1e-12 + 1e-9 * np.abs(ref.y[:8])
+        assert np.max(np.abs(mag.y[:8] - ref.y[:8]) / scale) <= 0.2
     assert compared >= 6
 
 
@@ -212,21 +217,27 @@ def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
 
 def test_the_flow_through_pieces_is_the_integrators_piece_by_piece():
     # without a transition matrix, flow_pieces is integrate called piece by piece with each
-    # piece's table, the step size carried over, to the bit
+    # piece's table, the step size carried over, to the bit; except that a piece of at most
+    # SHORT_PIECE of the sample (the first, 3e-7 long, as a ramp ends) takes one short_step
+    # (its output from the step's dense output), and the step size is carried over it
     cuts = np.array([0.0, 3e-7, 0.004, 0.01])
     acts = np.repeat(PROB.act[None], 3, axis=0)
     acts[1:, :, 0] += 1e-3  # (a reel rate that changes at the first cut)
     acts[2, :, 1] = 0.5
     t_eval = np.array([1e-7, 0.004, 0.007, 0.01])
     got = _sample(PROB.y0, cuts, acts, t_eval, integrator.VAR_NONE)
-    y, h, side, rows = PROB.y0, 0.0, np.zeros(2), []
-    for q in range(3):
+    K, y, first = np.empty((4, PROB.y0.size)), np.empty(PROB.y0.size), np.empty(PROB.y0.size)
+    assert integrator.short_step(0.0, PROB.y0, 3e-7, K, y, 1e-9, 1e-12, PROB.P, PROB.delta,
+                                 PROB.eta, PROB.tt, acts[0]) < 1.0
+    integrator.short_dense(1e-7 / 3e-7, PROB.y0, 3e-7, K, first)
+    h, side, rows, nfev = 0.0, np.ones(2), [first[None]], 4
+    for q in (1, 2):
         te = t_eval[(t_eval > cuts[q]) & (t_eval <= cuts[q + 1])]
         r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te, 1e-9, 1e-12,
                                  10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, acts[q])
-        y, h = r.y, r.h_abs
+        y, h, nfev = r.y, r.h_abs, nfev + r.nfev
         rows.append(r.y_eval[:r.n_eval])
-    assert np.array_equal(got.y, y) and got.h_abs == h
+    assert np.array_equal(got.y, y) and got.h_abs == h and got.nfev == nfev
     assert got.n_eval == 4 and np.array_equal(got.y_eval, np.concatenate(rows))
 
 

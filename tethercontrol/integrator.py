@@ -205,6 +205,62 @@ def _error_norm(K, h, y, ynew, rtol, atol):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
 
 
+#: Bogacki & Shampine's 3(2) pair (Appl. Math. Lett. 2(4), 1989, 321-325), as scipy's ``RK23``
+#: has it: the stages' nodes, the 3rd-order solution's weights, its error estimate's (with the
+#: stage at the new point, first same as last) and the cubic dense output's coefficients
+_BS_C = np.array([0.0, 0.5, 0.75])
+_BS_B = np.array([2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0])
+_BS_E = np.array([5.0 / 72.0, -1.0 / 12.0, -1.0 / 9.0, 1.0 / 8.0])
+_BS_P = np.array([[1.0, -4.0 / 3.0, 5.0 / 9.0], [0.0, 1.0, -2.0 / 3.0],
+                  [0.0, 4.0 / 3.0, -8.0 / 9.0], [0.0, -1.0, 1.0]])
+
+
+@njit(cache=True, error_model="numpy")
+def short_step(t, y, h, K, ynew, rtol, atol, P, delta, eta, tt, act):
+    """One step of Bogacki & Shampine's 3(2) pair (scipy's ``RK23`` step) of the massless model
+    from ``(t, y)`` over ``h`` into ``ynew``, its stages into ``K`` (4 x n, for
+    :func:`short_dense`). Returns its error norm (``RK23``'s, with ``solve_ivp``'s tolerances:
+    the step meets them below 1; NaN where a stage is not finite); it calls the right-hand side
+    4 times.
+
+    For a piece of a sample far shorter than the step DOP853 takes (a reel's ramp ending 1 % of
+    a sample in, :mod:`tethercontrol.sampleflow`), where DOP853 would spend its twelve stages on
+    a step whose error is many decades below the tolerance."""
+    n = y.size
+    ytmp = np.empty(n)
+    state_derivative(t, y, K[0], P, delta, eta, tt, act)
+    for i in range(n):
+        ytmp[i] = y[i] + h * 0.5 * K[0, i]
+    state_derivative(t + _BS_C[1] * h, ytmp, K[1], P, delta, eta, tt, act)
+    for i in range(n):
+        ytmp[i] = y[i] + h * 0.75 * K[1, i]
+    state_derivative(t + _BS_C[2] * h, ytmp, K[2], P, delta, eta, tt, act)
+    for i in range(n):
+        ynew[i] = y[i] + h * (_BS_B[0] * K[0, i] + _BS_B[1] * K[1, i] + _BS_B[2] * K[2, i])
+    state_derivative(t + h, ynew, K[3], P, delta, eta, tt, act)
+    s = 0.0
+    for i in range(n):
+        e = h * (_BS_E[0] * K[0, i] + _BS_E[1] * K[1, i] + _BS_E[2] * K[2, i]
+                 + _BS_E[3] * K[3, i])
+        q = e / (atol + rtol * max(abs(y[i]), abs(ynew[i])))
+        s += q * q
+    return math.sqrt(s / n)
+
+
+@njit(cache=True, error_model="numpy")
+def short_dense(x, y, h, K, out):
+    """:func:`short_step`'s cubic dense output (``RK23``'s) at the fraction ``x`` of its step
+    from ``y``, into ``out``."""
+    for i in range(y.size):
+        acc = 0.0
+        xp = 1.0
+        for k in range(3):
+            xp *= x
+            acc += xp * (K[0, i] * _BS_P[0, k] + K[1, i] * _BS_P[1, k] + K[2, i] * _BS_P[2, k]
+                         + K[3, i] * _BS_P[3, k])
+        out[i] = y[i] + h * acc
+
+
 @njit(cache=True, error_model="numpy")
 def _dense_coefficients(t_old, y_old, f_old, y_new, f_new, h, K, F, ytmp, P, delta, eta, tt, act,
                         var):

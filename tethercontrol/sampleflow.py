@@ -33,12 +33,16 @@ import math
 import numpy as np
 from numba import njit
 
+from .beads import has_beads
+from .dynamics import slack_functions
 from .integrator import (
     STATUS_OK,
     VAR_EQUATIONS,
     VAR_MAGNUS,
     Integration,
     _integrate,
+    short_dense,
+    short_step,
 )
 from .matexp import expm
 from .smallmat import matmul, norm1
@@ -51,6 +55,10 @@ _GAUSS = math.sqrt(3.0) / 6.0
 #: a 1 s sample at 1 km (0.72 rad) in one step 1.4e-6, in two 1.8e-8; at 100 km 10 s, 30 s and
 #: 300 s in 2, 6 and 60 steps 1.1e-7, 1.9e-6 and 3.4e-6 (one step over 100 s was off by 0.4)
 MAGNUS_PHASE = 0.36
+#: the longest piece, as a fraction of the sample, that :func:`_through` tries in one
+#: :func:`~tethercontrol.integrator.short_step` (a ramp's end is a median 1.5 % of a 1 s sample
+#: in, measured at 100 km)
+SHORT_PIECE = 0.1
 
 
 @njit(cache=True, error_model="numpy")
@@ -104,6 +112,13 @@ def magnus_grid(t0, t1, J, cuts):
                     n_q += 1
                 lo = hi
         start[q + 1] = n_q
+    in_order = True  # (as they are unless a cut falls inside a step)
+    for i in range(1, n_pts):
+        if t_raw[i] < t_raw[i - 1]:
+            in_order = False
+            break
+    if in_order:
+        return t_sub, t_raw[:n_pts], comm, w[:n_q], row[:n_q], start
     order = np.argsort(t_raw[:n_pts], kind="mergesort")
     rank = np.empty(n_pts, dtype=np.int64)
     rank[order] = np.arange(n_pts)
@@ -135,7 +150,13 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delt
     """Integrate ``y0`` through the pieces ``[cuts[q], cuts[q + 1]]`` with tables ``acts[q]``;
     ``y_eval`` takes the outputs (each in the piece whose end is at or after it). Returns the
     last piece's :data:`~tethercontrol.integrator.Integration` with the calls' events, output
-    count, evaluations and steps summed (and those of the failed one, where one fails)."""
+    count, evaluations and steps summed (and those of the failed one, where one fails).
+
+    The state alone (``var`` False, massless tethers) takes a piece of at most
+    :data:`SHORT_PIECE` of the whole in one
+    :func:`~tethercontrol.integrator.short_step`, where that step meets the tolerances and no
+    tether changes branch in it (its outputs from the step's cubic dense output); else, and
+    always with ``var``, DOP853 takes it."""
     y = y0
     i = nfev = nsteps = 0
     ev_t, ev_j, ev_d = [0.0], [0], [0]
@@ -144,10 +165,25 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delt
     ev_d.pop()
     res = Integration(STATUS_OK, cuts[0], y0.copy(), h_abs, y_eval, 0, np.empty(0),
                       np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), 0, 0)
+    short = not var and not has_beads(tt)
+    K = np.empty((4, y0.size))
     for q in range(cuts.size - 1):
         j = i
         while j < t_eval.size and t_eval[j] <= cuts[q + 1]:
             j += 1
+        a, b = cuts[q], cuts[q + 1]
+        if short and b - a <= SHORT_PIECE * (cuts[-1] - cuts[0]) and nsteps < max_steps:
+            y_new = _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, acts[q])
+            nfev += 4
+            if y_new.size:
+                for k in range(i, j):
+                    short_dense((t_eval[k] - a) / (b - a), y, b - a, K, y_eval[k])
+                i = j
+                nsteps += 1
+                y = y_new
+                res = Integration(STATUS_OK, b, y, h_abs, y_eval, 0, res.ev_theta,
+                                  res.ev_tether, res.ev_direction, 0, 0)
+                continue
         res = _integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h_abs, side, t_eval[i:j], rtol,
                          atol, max(max_steps - nsteps, 1), P, delta, eta, tt, acts[q], var, None)
         nfev += res.nfev
@@ -158,11 +194,33 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delt
             ev_j.append(res.ev_tether[e])
             ev_d.append(res.ev_direction[e])
         i += res.n_eval
+        y, h_abs = res.y, res.h_abs
         if res.status != STATUS_OK:
             break
-        y, h_abs = res.y, res.h_abs
-    return Integration(res.status, res.t, res.y, res.h_abs, y_eval, i, np.array(ev_t),
+    return Integration(res.status, res.t, res.y, h_abs, y_eval, i, np.array(ev_t),
                        np.array(ev_j), np.array(ev_d), nfev, nsteps)
+
+
+@njit(cache=True, error_model="numpy")
+def _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, act):
+    """The state at ``b`` by one :func:`~tethercontrol.integrator.short_step` from ``(a, y)``
+    (its stages into ``K``), with the tethers' sides (``side``, 0 where unknown, as
+    :func:`~tethercontrol.integrator.integrate`'s) set, if the step meets the tolerances and no
+    tether changes branch in it; else an empty state and ``side`` left alone."""
+    n_t = side.size
+    g0, g1 = np.empty(n_t), np.empty(n_t)
+    y_new = np.empty(y.size)
+    if not short_step(a, y, b - a, K, y_new, rtol, atol, P, delta, eta, tt, act) < 1.0:
+        return np.empty(0)
+    slack_functions(a, y, g0, P, eta, tt, act)
+    slack_functions(b, y_new, g1, P, eta, tt, act)
+    for k in range(n_t):
+        taut = side[k] > 0.0 if side[k] != 0.0 else g0[k] > 0.0
+        if (g1[k] > 0.0) != taut:  # (a transition: DOP853 locates it)
+            return np.empty(0)
+    for k in range(n_t):
+        side[k] = 1.0 if g1[k] > 0.0 else -1.0
+    return y_new
 
 
 @njit(cache=True, error_model="numpy")

@@ -26,6 +26,7 @@ MODULES = (
     "study_retrieval_modes",
     "study_controllers",
     "study_estimation",
+    "study_nees_criterion",
     "study_bead_convergence",
     "study_bead_robustness",
 )

@@ -78,6 +78,7 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
              "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500),
              "fig8_controlled_retrieval": dict(orbits=0.2, points_per_orbit=500),
              "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",)),
+             "study_nees_criterion": dict(orbits=2.0, runs=4, seeds=20),
              "study_bead_convergence": dict(orbits=0.05, beads=(2, 4)),
              "study_bead_robustness": dict(orbits=0.1, points_per_orbit=100, laws=("onoff",),
                                            cases=("100km",))}
@@ -235,3 +236,29 @@ def test_bead_robustness_study_reel_rate_law_and_its_operating_point():
     # the tension law breaks a tether with mass (the study's finding, README)
     assert "breaking strain" in c["lqr-tension"]["beads"]["failed"]
     assert "breaking strain" not in str(c["lqr-tension"]["massless"]["failed"])
+
+
+def test_nees_criterion_study_recovers_a_known_persistence():
+    # NEES traces of a known persistence (6-state Gaussian AR(1) errors whose NEES keeps half its
+    # correlation over 0.2 orbit): the study's measurement finds it, and its consistent model
+    # filter is inside the 95 % bounds at 95 % of times when its errors are white, while with
+    # persistence fewer seeds pass the >= 90 % test (the chi-square bounds are the reference)
+    import numpy as np
+
+    from analyses import study_nees_criterion as st
+
+    rng = np.random.default_rng(5)
+    runs, times, span, half = 40, 2000, 2.0, 0.2
+    rho = np.sqrt(0.5) ** (span / times / half)
+    e = rng.standard_normal((runs, 6))
+    nees = np.empty((runs, times))
+    for k in range(times):
+        nees[:, k] = np.sum(e * e, axis=1)
+        e = rho * e + np.sqrt(1 - rho * rho) * rng.standard_normal(e.shape)
+    lags = np.arange(0, 1000, 5)
+    corr = st.autocorrelation(nees, lags)
+    assert st.half_lag(lags * span / times, corr) == pytest.approx(half, rel=0.2)
+    white = st.consistent_fractions(1e-6, np.random.default_rng(1), 20, times=200)
+    assert np.mean(white) == pytest.approx(0.95, abs=0.01)
+    slow = st.consistent_fractions(1.0, np.random.default_rng(1), 200, times=200)
+    assert np.mean(slow >= 0.9) < 0.95 <= np.mean(white >= 0.9) + 0.05

@@ -1,0 +1,148 @@
+"""Study: how often a consistent filter passes the Monte Carlo's NEES test.
+
+Issue 9's test: in a Monte Carlo of ``paper-1km-two`` (``lqr-reel-rate`` on the estimate, 50 runs
+of 2 orbits), the average NEES over the runs stays inside its 95 % chi-square bounds at >= 90 %
+of times. If each time's average were a fresh draw, a consistent filter would be inside at 95 %
+of them give or take 0.2 %. But a run's estimation error is not white in time: the NEES of a run
+changes over a good part of an orbit, so the 50-run average at one time and at the next are
+nearly the same draw, and the share of times inside is an average over few independent ones.
+
+This study
+
+1. measures that persistence: ``runs`` runs of that Monte Carlo (seed 0, the shipped
+   ``ekf-fading``; :func:`tethercontrol.montecarlo.run_one`, the command's own runs), the
+   autocorrelation over time of each run's NEES about the runs' average at that time (after the
+   first 0.04 orbit), averaged over the runs, and the lag at which it falls to one half;
+2. builds a filter consistent by construction with that persistence: each run's error, 6
+   states, a Gaussian AR(1) process of unit covariance whose NEES (``|e|^2``, of correlation
+   ``rho^2``) keeps half its correlation over the measured lag;
+3. applies the test to its 50-run averages on ``seeds`` seeds and gives the share of seeds that
+   pass.
+
+The model is a simplification: one exponential persistence, matched at half correlation, where
+the measured one falls faster at first and then more slowly (the figure shows both).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+from scipy.stats import chi2
+
+from tethercontrol.montecarlo import run_one
+
+from ._common import cli, fmt
+
+STEM = "study_nees_criterion"
+CASE, LAW, ESTIMATOR = "paper-1km-two", "lqr-reel-rate", "ekf-fading"
+START = 0.04  # orbits: the filter's first transient, left out of the persistence
+PASS = 0.90  # issue 9: inside at >= 90 % of times
+
+
+def measured_runs(runs: int, orbits: float, seed: int = 0):
+    """The NEES traces (runs x samples) and their times [orbits] of the Monte Carlo's first
+    ``runs`` runs (of a Monte Carlo of ``runs`` runs; no run may diverge)."""
+    traces = [run_one(CASE, [], LAW, ESTIMATOR, orbits, seed, i, runs) for i in range(runs)]
+    failed = [t["index"] for t in traces if "failed" in t]
+    if failed:
+        raise RuntimeError(f"runs {failed} diverged: the persistence needs every run")
+    theta = np.asarray(traces[0]["theta"])
+    return theta / (2 * np.pi), np.array([t["nees"] for t in traces])
+
+
+def autocorrelation(nees, lags):
+    """The autocorrelation at ``lags`` (samples) of each run's NEES about the runs' average at
+    each time, averaged over the runs (normalized by its lag-0 value)."""
+    d = nees - nees.mean(axis=0)
+    c = np.array([np.mean(d[:, : d.shape[1] - k] * d[:, k:]) for k in lags])
+    return c / c[0]
+
+
+def half_lag(lag_orbits, corr):
+    """The first lag at which ``corr`` falls to one half (linear interpolation)."""
+    k = int(np.argmax(corr <= 0.5))
+    if corr[k] > 0.5:
+        raise RuntimeError("the NEES keeps more than half its correlation over every lag measured")
+    a, b = corr[k - 1], corr[k]
+    return float(lag_orbits[k - 1] + (a - 0.5) / (a - b) * (lag_orbits[k] - lag_orbits[k - 1]))
+
+
+def consistent_fractions(half_orbits, rng, seeds, runs=50, orbits=2.0, times=1080, dim=6):
+    """The share of times inside the 95 % bounds of the ``runs``-run average NEES, on each of
+    ``seeds`` seeds, of the consistent AR(1) filter above (``times`` evenly over ``orbits``)."""
+    lo, hi = chi2.ppf([0.025, 0.975], dim * runs) / runs
+    rho = np.sqrt(0.5) ** (orbits / times / half_orbits)  # (the NEES' correlation is rho^2)
+    out = np.empty(seeds)
+    for s in range(seeds):
+        e = rng.standard_normal((runs, dim))
+        inside = 0
+        for _ in range(times):
+            a = np.mean(np.sum(e * e, axis=1))
+            inside += lo <= a <= hi
+            e = rho * e + np.sqrt(1.0 - rho * rho) * rng.standard_normal(e.shape)
+        out[s] = inside / times
+    return out
+
+
+def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
+    t, nees = measured_runs(runs, orbits)
+    keep = t >= START
+    dt = float(np.median(np.diff(t)))
+    lags = np.arange(0, int(0.75 * (orbits - START) / dt), 5)  # (up to 3/4 of the span)
+    corr = autocorrelation(nees[:, keep], lags)
+    lag_orbits = lags * dt
+    half = half_lag(lag_orbits, corr)
+    mean = float(np.mean(nees[:, keep]))
+    rng = np.random.default_rng(0)
+    frac = consistent_fractions(half, rng, seeds, orbits=orbits)
+    m = {"runs": runs, "orbits": orbits, "seeds": seeds, "half_correlation_orbits": half,
+         "mean_nees": mean, "pass_share": float(np.mean(frac >= PASS)),
+         "median_fraction": float(np.median(frac)),
+         "p05_fraction": float(np.percentile(frac, 5))}
+    fig = Figure(figsize=(11, 4.6), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    ax1.plot(lag_orbits, corr, "C0", label=f"{ESTIMATOR}, {runs} runs (seed 0)")
+    ax1.plot(lag_orbits, 0.5 ** (lag_orbits / half), "k--", lw=1,
+             label=f"AR(1) model: half at {half:.3f} orbit")
+    ax1.axhline(0.0, color="0.6", lw=0.6)
+    ax1.set_xlabel("lag [orbits]")
+    ax1.set_ylabel("autocorrelation of a run's NEES [-]")
+    ax1.set_title(f"{CASE}: how long a run's NEES persists")
+    ax1.legend(fontsize="small")
+    ax2.hist(100 * frac, bins=np.linspace(100 * frac.min(), 100.0, 30), color="C2",
+             label=f"consistent filter, NEES half-correlation {half:.2f} orbit")
+    ax2.axvline(100 * PASS, color="k", lw=1, label="issue 9's threshold, 90 %")
+    ax2.set_xlabel("times the 50-run average NEES is inside its 95 % bounds [%]")
+    ax2.set_ylabel(f"seeds (of {seeds})")
+    ax2.set_title("The test on a filter consistent by construction")
+    ax2.legend(fontsize="small", loc="upper left")
+    ax2.set_xlim(100 * frac.min() - 1, 101)
+    return m, {"pass": fig}
+
+
+def note(m) -> str:
+    return f"""# Study: how often a consistent filter passes the Monte Carlo's NEES test
+
+`python -m analyses.study_nees_criterion` ({m['runs']} runs of {m['orbits']:g} orbits measured,
+{m['seeds']} seeds of the model filter). Figure: `{STEM}_pass.png`. The method is in the module
+docstring.
+
+- A run's NEES keeps half its correlation over {fmt(m['half_correlation_orbits'], 3)} orbit
+  (`{ESTIMATOR}` on `{CASE}`, after the first {START} orbit; these runs' mean NEES there
+  {fmt(m['mean_nees'], 3)}, against 6: with this persistence, few runs say little about the
+  mean).
+- A filter consistent by construction with that persistence passes issue 9's test (the 50-run
+  average inside its 95 % bounds at >= 90 % of times) on {fmt(100 * m['pass_share'], 3)} % of
+  seeds (median share of times inside {fmt(100 * m['median_fraction'], 3)} %, 5th percentile
+  {fmt(100 * m['p05_fraction'], 3)} %).
+- So the test on one seed is a noisy one: a filter can pass or fail it by the seed's luck, and
+  passing on every one of 20 seeds is not what a consistent filter does. The README's Monte
+  Carlo section sets the 20 measured seeds beside these shares.
+"""
+
+
+main = cli(run, note, STEM, "How often a consistent filter passes the Monte Carlo's NEES test.",
+           2.0)
+
+if __name__ == "__main__":
+    main()

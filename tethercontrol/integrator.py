@@ -5,7 +5,9 @@ This is scipy's ``solve_ivp(method="DOP853")`` algorithm, step for step: the sam
 controller (safety 0.9, factors 0.2..10, exponent -1/8) and initial-step heuristic (Hairer,
 Norsett & Wanner, Sec. II.4), and the same 7th-order dense output. It is rewritten here only so
 that the whole loop runs compiled (numba) around the model's right-hand side; the tests compare
-it with ``solve_ivp`` on the same problem.
+it with ``solve_ivp`` on the same problem. Beside it, :func:`short_step` is one step of scipy's
+``RK23`` (Bogacki-Shampine), for the filter's pieces far shorter than a DOP853 step
+(:mod:`tethercontrol.sampleflow`), tested against ``scipy.integrate.RK23``.
 
 Events: after every accepted step, the slack functions of all tethers are compared with their
 values at the start of the step. On a sign change the earliest root is bracketed and bisected on

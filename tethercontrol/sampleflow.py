@@ -24,6 +24,11 @@ The transition matrix (``var``, :mod:`tethercontrol.integrator`'s constants):
   commutator takes the step's own two. Where a tether does change branch (or the plain
   integration fails), the whole sample is run again from its start with the variational
   equations.
+
+The state alone (the Magnus path's first pass, the UKF's sigma points) takes a piece of at most
+:data:`SHORT_PIECE` of the sample, where a ramp ends, in one Bogacki-Shampine step
+(:func:`~tethercontrol.integrator.short_step`) when that step meets the tolerances and no tether
+changes branch in it, not in a twelve-stage DOP853 step. The plant keeps DOP853 on every piece.
 """
 
 from __future__ import annotations
@@ -56,8 +61,8 @@ _GAUSS = math.sqrt(3.0) / 6.0
 #: 300 s in 2, 6 and 60 steps 1.1e-7, 1.9e-6 and 3.4e-6 (one step over 100 s was off by 0.4)
 MAGNUS_PHASE = 0.36
 #: the longest piece, as a fraction of the sample, that :func:`_through` tries in one
-#: :func:`~tethercontrol.integrator.short_step` (a ramp's end is a median 1.5 % of a 1 s sample
-#: in, measured at 100 km)
+#: :func:`~tethercontrol.integrator.short_step` (the ramps end well inside it: a median 0.2 % of
+#: a 1 s sample in at 100 km, 0.03 % at 1 km, over 4-orbit closed loops)
 SHORT_PIECE = 0.1
 
 

@@ -19,8 +19,11 @@ This study
 3. applies the test to its 50-run averages on ``seeds`` seeds and gives the share of seeds that
    pass.
 
-The model is a simplification: one exponential persistence, matched at half correlation, where
-the measured one falls faster at first and then more slowly (the figure shows both).
+The model is a simplification: one exponential persistence, matched at half correlation (the
+measured one differs from it by up to 0.1 either way; the figure shows both); it leaves out the
+filter's first 0.04 orbit and its bias. And the persistence is measured on the filter itself, so
+runs that stay overconfident or conservative for the whole run lengthen it: the note compares
+the spread of the runs' time-mean NEES with the model's, which says how much of it is that.
 """
 
 from __future__ import annotations
@@ -84,6 +87,18 @@ def consistent_fractions(half_orbits, rng, seeds, runs=50, orbits=2.0, times=108
     return out
 
 
+def model_run_means(half_orbits, rng, runs=2000, orbits=2.0, times=1080, dim=6):
+    """Each of ``runs`` model runs' time-mean NEES (the consistent filter of
+    :func:`consistent_fractions`)."""
+    rho = np.sqrt(0.5) ** (orbits / times / half_orbits)
+    e = rng.standard_normal((runs, dim))
+    total = np.zeros(runs)
+    for _ in range(times):
+        total += np.sum(e * e, axis=1)
+        e = rho * e + np.sqrt(1.0 - rho * rho) * rng.standard_normal(e.shape)
+    return total / times
+
+
 def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
     t, nees = measured_runs(runs, orbits)
     keep = t >= START
@@ -95,10 +110,15 @@ def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
     mean = float(np.mean(nees[:, keep]))
     rng = np.random.default_rng(0)
     frac = consistent_fractions(half, rng, seeds, orbits=orbits)
+    means = np.mean(nees[:, keep], axis=1)
+    model = model_run_means(half, rng, orbits=orbits)
     m = {"runs": runs, "orbits": orbits, "seeds": seeds, "half_correlation_orbits": half,
          "mean_nees": mean, "pass_share": float(np.mean(frac >= PASS)),
          "median_fraction": float(np.median(frac)),
-         "p05_fraction": float(np.percentile(frac, 5))}
+         "p05_fraction": float(np.percentile(frac, 5)),
+         "run_mean_std": float(np.std(means)), "model_run_mean_std": float(np.std(model)),
+         "run_mean_max": float(np.max(means)),
+         "model_share_above_max": float(np.mean(model >= np.max(means)))}
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(lag_orbits, corr, "C0", label=f"{ESTIMATOR}, {runs} runs (seed 0)")
@@ -135,9 +155,15 @@ docstring.
   average inside its 95 % bounds at >= 90 % of times) on {fmt(100 * m['pass_share'], 3)} % of
   seeds (median share of times inside {fmt(100 * m['median_fraction'], 3)} %, 5th percentile
   {fmt(100 * m['p05_fraction'], 3)} %).
-- So the test on one seed is a noisy one: a filter can pass or fail it by the seed's luck, and
-  passing on every one of 20 seeds is not what a consistent filter does. The README's Monte
-  Carlo section sets the 20 measured seeds beside these shares.
+- But part of that persistence is the filter's own: its runs' time-mean NEES spread by
+  {fmt(m['run_mean_std'], 2)} (largest {fmt(m['run_mean_max'], 3)}) against the model's
+  {fmt(m['model_run_mean_std'], 2)} (a run at or above that largest in
+  {fmt(100 * m['model_share_above_max'], 2)} % of the model's): a few runs stay overconfident for
+  the whole run, more than a consistent filter's errors would, and they lengthen the measured
+  persistence and lower the share above.
+- So the test on one seed is a noisy one, and passing on every one of 20 seeds is not what even a
+  consistent filter does with errors this persistent; the pass share above is, if anything, low
+  for a consistent filter. The README's Monte Carlo section sets the 20 measured seeds beside it.
 """
 
 

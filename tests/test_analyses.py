@@ -261,4 +261,4 @@ def test_nees_criterion_study_recovers_a_known_persistence():
     white = st.consistent_fractions(1e-6, np.random.default_rng(1), 20, times=200)
     assert np.mean(white) == pytest.approx(0.95, abs=0.01)
     slow = st.consistent_fractions(1.0, np.random.default_rng(1), 200, times=200)
-    assert np.mean(slow >= 0.9) < 0.95 <= np.mean(white >= 0.9) + 0.05
+    assert np.all(white >= 0.9) and np.mean(slow >= 0.9) < 0.95

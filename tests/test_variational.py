@@ -230,14 +230,15 @@ def test_the_flow_through_pieces_is_the_integrators_piece_by_piece():
     assert integrator.short_step(0.0, PROB.y0, 3e-7, K, y, 1e-9, 1e-12, PROB.P, PROB.delta,
                                  PROB.eta, PROB.tt, acts[0]) < 1.0
     integrator.short_dense(1e-7 / 3e-7, PROB.y0, 3e-7, K, first)
-    h, side, rows, nfev = 0.0, np.ones(2), [first[None]], 4
+    h, side, rows, nfev, nsteps = 0.0, np.ones(2), [first[None]], 4, 1
     for q in (1, 2):
         te = t_eval[(t_eval > cuts[q]) & (t_eval <= cuts[q + 1])]
         r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te, 1e-9, 1e-12,
                                  10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, acts[q])
-        y, h, nfev = r.y, r.h_abs, nfev + r.nfev
+        y, h, nfev, nsteps = r.y, r.h_abs, nfev + r.nfev, nsteps + r.nsteps
         rows.append(r.y_eval[:r.n_eval])
-    assert np.array_equal(got.y, y) and got.h_abs == h and got.nfev == nfev
+    assert np.array_equal(got.y, y) and got.h_abs == h
+    assert got.nfev == nfev and got.nsteps == nsteps
     assert got.n_eval == 4 and np.array_equal(got.y_eval, np.concatenate(rows))
 
 
@@ -271,3 +272,32 @@ def test_the_magnus_grid_integrates_j_exactly_across_cuts(cuts, stiffness):
         for c in [a] + [c for c in cuts[1:-1] if a < c < b]:
             exact = ((b - c) ** 4 - max(a - c, 0.0) ** 4) / 4
             assert abs(ww @ np.maximum(pts - c, 0.0) ** 3 - exact) <= 1e-15 * (b - a), (s, c)
+
+
+def test_a_short_piece_with_a_transition_is_left_to_dop853():
+    # a piece short enough for one RK23 step by its error norm (4e-8 long, across the kink:
+    # 2e-6 either side gives a norm of 18), but holding the first slack event at 1 km (theta =
+    # 0.0175): the short step is refused for the branch change, and the flow is the integrator
+    # called piece by piece (DOP853 locating the event), to the bit, with 4 more evaluations
+    ev = _flow(PROB.y0, 0.02).ev_theta[0]
+    a = ev - 2e-8
+    start = integrator.integrate(PROB.y0, 0.0, a, a, 0.0, np.zeros(2), np.array([a]), 1e-9,
+                                 1e-12, 10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, PROB.act)
+    y0 = start.y
+    cuts = np.array([a, ev + 2e-8, a + 0.01])
+    acts = np.repeat(PROB.act[None], 2, axis=0)
+    K, y = np.empty((4, y0.size)), np.empty(y0.size)
+    assert integrator.short_step(a, y0, cuts[1] - a, K, y, 1e-9, 1e-12, PROB.P, PROB.delta,
+                                 PROB.eta, PROB.tt, acts[0]) < 1.0
+    got = _sample(y0, cuts, acts, np.array([cuts[-1]]), integrator.VAR_NONE)
+    y, h, side, nfev, nsteps = y0, 0.0, np.zeros(2), 0, 0
+    for q in range(2):
+        te = np.array([cuts[-1]]) if q == 1 else np.empty(0)
+        r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te, 1e-9, 1e-12,
+                                 10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, acts[q])
+        y, h, nfev, nsteps = r.y, r.h_abs, nfev + r.nfev, nsteps + r.nsteps
+        if q == 0:
+            assert r.ev_theta.size == 1  # (the event is in the short piece)
+    assert np.array_equal(got.y, y) and got.h_abs == h
+    assert got.ev_theta.size == 1 and abs(got.ev_theta[0] - ev) < 1e-9
+    assert got.nfev == nfev + 4 and got.nsteps == nsteps

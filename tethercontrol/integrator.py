@@ -225,9 +225,9 @@ def short_step(t, y, h, K, ynew, rtol, atol, P, delta, eta, tt, act):
     the step meets them below 1; NaN where a stage is not finite); it calls the right-hand side
     4 times.
 
-    For a piece of a sample far shorter than the step DOP853 takes (a reel's ramp ending 1 % of
-    a sample in, :mod:`tethercontrol.sampleflow`), where DOP853 would spend its twelve stages on
-    a step whose error is many decades below the tolerance."""
+    For a piece of a sample far shorter than the step DOP853 takes (a reel's ramp ending a
+    fraction of a percent of a sample in, :mod:`tethercontrol.sampleflow`), where DOP853 would
+    spend its twelve stages on a step whose error is many decades below the tolerance."""
     n = y.size
     ytmp = np.empty(n)
     state_derivative(t, y, K[0], P, delta, eta, tt, act)

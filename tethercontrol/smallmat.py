@@ -27,7 +27,8 @@ def matmul(A, B, out):
 @njit(cache=True, error_model="numpy")
 def _matmul6(A, B, out):
     """:func:`matmul` of 6 x 6 matrices: with the bounds known to the compiler it unrolls the
-    loops (57 ns a product against 147 with the general loops, measured)."""
+    loops (measured: 57 ns a product called directly, about 95 ns through :func:`matmul`, against
+    147 ns with the general loops)."""
     for i in range(6):
         for k in range(6):
             acc = 0.0

@@ -70,33 +70,33 @@ def half_lag(lag_orbits, corr):
     return float(lag_orbits[k - 1] + (a - 0.5) / (a - b) * (lag_orbits[k] - lag_orbits[k - 1]))
 
 
+def _model_nees(half_orbits, rng, runs, orbits, times, dim):
+    """The consistent model filter's NEES, ``runs`` values at each of ``times`` times evenly over
+    ``orbits``: each run's error a Gaussian AR(1) process of unit covariance whose NEES keeps half
+    its correlation over ``half_orbits``."""
+    rho = np.sqrt(0.5) ** (orbits / times / half_orbits)  # (the NEES' correlation is rho^2)
+    e = rng.standard_normal((runs, dim))
+    for _ in range(times):
+        yield np.sum(e * e, axis=1)
+        e = rho * e + np.sqrt(1.0 - rho * rho) * rng.standard_normal(e.shape)
+
+
 def consistent_fractions(half_orbits, rng, seeds, runs=50, orbits=2.0, times=1080, dim=6):
     """The share of times inside the 95 % bounds of the ``runs``-run average NEES, on each of
-    ``seeds`` seeds, of the consistent AR(1) filter above (``times`` evenly over ``orbits``)."""
+    ``seeds`` seeds, of the consistent model filter (:func:`_model_nees`)."""
     lo, hi = chi2.ppf([0.025, 0.975], dim * runs) / runs
-    rho = np.sqrt(0.5) ** (orbits / times / half_orbits)  # (the NEES' correlation is rho^2)
     out = np.empty(seeds)
     for s in range(seeds):
-        e = rng.standard_normal((runs, dim))
-        inside = 0
-        for _ in range(times):
-            a = np.mean(np.sum(e * e, axis=1))
-            inside += lo <= a <= hi
-            e = rho * e + np.sqrt(1.0 - rho * rho) * rng.standard_normal(e.shape)
+        inside = sum(lo <= np.mean(nees) <= hi
+                     for nees in _model_nees(half_orbits, rng, runs, orbits, times, dim))
         out[s] = inside / times
     return out
 
 
 def model_run_means(half_orbits, rng, runs=2000, orbits=2.0, times=1080, dim=6):
-    """Each of ``runs`` model runs' time-mean NEES (the consistent filter of
-    :func:`consistent_fractions`)."""
-    rho = np.sqrt(0.5) ** (orbits / times / half_orbits)
-    e = rng.standard_normal((runs, dim))
-    total = np.zeros(runs)
-    for _ in range(times):
-        total += np.sum(e * e, axis=1)
-        e = rho * e + np.sqrt(1.0 - rho * rho) * rng.standard_normal(e.shape)
-    return total / times
+    """Each of ``runs`` model runs' time-mean NEES (the consistent model filter,
+    :func:`_model_nees`)."""
+    return sum(_model_nees(half_orbits, rng, runs, orbits, times, dim)) / times
 
 
 def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):

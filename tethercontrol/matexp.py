@@ -162,9 +162,10 @@ def expm(A):
         return _pade_low(A, 0)
     B, d = np.empty((n, n)), np.empty(n)
     balance(A, B, d)
-    if _norm1(B) >= norm1:
+    norm_b = _norm1(B)
+    if norm_b >= norm1:
         return _scaled_pade(A, norm1)
-    R = _scaled_pade(B, _norm1(B))
+    R = _scaled_pade(B, norm_b)
     for i in range(n):
         for k in range(n):
             R[i, k] *= d[i] / d[k]

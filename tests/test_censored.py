@@ -89,3 +89,69 @@ def test_stretch_slope_matches_central_differences_when_slack():
         dx[k] = h
         fd = (stretch(x + dx)[0] - stretch(x - dx)[0]) / (2 * h)
         np.testing.assert_allclose(H[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(H).max())
+
+
+def test_roll_taken_as_known_is_a_consider_state():
+    # with roll taken as known (the in-plane 100 km case), the censored update is the
+    # Schmidt-Kalman update: reading by reading, with the gain's roll rows zeroed, in Joseph
+    # form, P+ = (I - k h) P (I - k h)^T + k r k^T, k = m * P h / (h P h + r) (both tethers
+    # clearly taut: the censored update's Kalman limit). The estimate is rolled by 0.05 rad, so
+    # that the tensions' slope in roll (second order about zero roll) is not zero
+    est, prob = _estimator("censored")
+    assert list(est.estimated) == [True, False, True, True, False, True]
+    x = est.kf.x.copy()
+    x[1], x[4] = 0.05, 0.02
+    P0 = np.diag([4e-4, 1e-8, 1e-9, 2.5e-3, 1e-8, 1e-9])
+    P0[0, 1] = P0[1, 0] = 1e-6  # (pitch and roll correlated: a consider state still moves pitch)
+    l0 = prob.y0[6:].copy()
+
+    def stretch(x):
+        return ekfcore.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
+
+    r = np.diag(est.kf.R)[:2].copy()
+    z = stretch(x)[0] + np.array([0.02, -0.01]) / prob.scaling.force_ref_n
+    xs, Ps = x.copy(), P0.copy()
+    ekfcore.censored_update(xs, Ps, z, r, 1e9, True, 0.0, l0, prob.P, prob.delta, prob.eta,
+                            est.tt, prob.act, np.zeros(3), np.array([0.0, 0.0, 1.0]),
+                            est.estimated)
+    xr, Pr = x.copy(), P0.copy()  # reference: the Joseph form with the roll rows of k zeroed
+    m = est.estimated.astype(float)
+    for j in range(2):
+        s, H = stretch(xr)
+        h = H[j]
+        k = m * (Pr @ h) / (h @ Pr @ h + r[j])
+        xr = xr + k * (z[j] - s[j])
+        A = np.eye(6) - np.outer(k, h)
+        Pr = A @ Pr @ A.T + r[j] * np.outer(k, k)
+    H = stretch(x)[1]
+    assert np.abs(H[:, 1]).max() > 1e-4 * np.abs(H[:, 0]).max()  # (roll's slope, against pitch's)
+    assert xs[1] == x[1] and xs[4] == x[4]  # roll and its rate: not moved
+    np.testing.assert_array_equal(Ps[np.ix_([1, 4], [1, 4])], P0[np.ix_([1, 4], [1, 4])])
+    assert abs(xs[0] - x[0]) > 1e-4  # (pitch is corrected)
+    np.testing.assert_allclose(xs, xr, rtol=0, atol=1e-6 * abs(xs[0] - x[0]))
+    np.testing.assert_allclose(Ps, Pr, rtol=1e-6, atol=1e-9 * np.abs(P0).max())
+
+
+def test_filterpys_update_keeps_the_consider_states_too():
+    # the linearized update (filterpy's joint one): the Schmidt-Kalman update is filterpy's with
+    # the consider states' mean and own block put back, and its other blocks are filterpy's
+    a, prob = _estimator("linearized")
+    b, _ = _estimator("linearized")
+    for e in (a, b):
+        e.kf.x[1], e.kf.x[4] = 0.05, 0.02
+        e.kf.P[0, 1] = e.kf.P[1, 0] = 1e-6
+    b.estimated = np.ones(6, dtype=bool)  # (b: every state estimated, filterpy's update as is)
+    z = (b.hx(b.kf.x, 0.0, prob.y0[6:], prob.act)
+         + np.array([0.02, -0.01]) / prob.scaling.force_ref_n)
+    x0, P0 = a.kf.x.copy(), a.kf.P.copy()
+    a.update(z, 0.0, prob.y0[6:], prob.act)
+    b.update(z, 0.0, prob.y0[6:], prob.act)
+    c = np.ix_([1, 4], [1, 4])
+    assert b.kf.x[1] != x0[1] and not np.array_equal(b.kf.P[c], P0[c])  # (filterpy's moves them)
+    assert a.kf.x[1] == x0[1] and a.kf.x[4] == x0[4]
+    np.testing.assert_array_equal(a.kf.P[c], P0[c])
+    est = [0, 2, 3, 5]
+    np.testing.assert_array_equal(a.kf.x[est], b.kf.x[est])
+    P_a, P_b = a.kf.P.copy(), b.kf.P.copy()
+    P_a[c] = P_b[c] = 0.0
+    np.testing.assert_array_equal(P_a, P_b)

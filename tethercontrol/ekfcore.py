@@ -195,7 +195,9 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
     """The Tobit update of :meth:`Estimator.update_censored
     <tethercontrol.estimators.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
     (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory``,
-    ``fading``, ``mask``; ``fading[2] <= 1`` turns it off). ``r``: each reading's variance;
+    ``fading``, ``mask``; ``fading[2] <= 1`` turns it off). ``mask`` marks the states the filter
+    estimates; the others are Schmidt's consider states (roll taken as known,
+    :func:`tethercontrol.estimators.estimated_mask`), which no reading moves or shrinks. ``r``: each reading's variance;
     ``gate1``: the gate on a reading's normalized innovation squared. Returns the NIS (the sum of
     the readings' squared standardized innovations under the censored predictive of the prior
     the update uses, the inflated one where it faded), the number of readings rejected by the
@@ -228,13 +230,18 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
         if var <= 0.0:
             continue
         mean, post_var, _, _ = censored_moments(s[j], var, z[j], r[j])
-        # x += K (mean - s), Pm -= K K^T (var - post_var), K = Pm h / var, kept symmetric
+        # x += K (mean - s), Pm -= K K^T (var - post_var), K = Pm h / var, kept symmetric; the
+        # states the filter does not estimate (``mask`` False: roll taken as known) are
+        # Schmidt's consider states: their mean is not moved and their block not reduced
         c = (var - post_var) / (var * var)
         for i in range(m):
-            x[i] += Ph[i] / var * (mean - s[j])
+            if mask[i]:
+                x[i] += Ph[i] / var * (mean - s[j])
         for i in range(m):
             for k in range(i + 1):
-                v = 0.5 * (Pm[i, k] + Pm[k, i]) - c * Ph[i] * Ph[k]
+                v = 0.5 * (Pm[i, k] + Pm[k, i])
+                if mask[i] or mask[k]:
+                    v -= c * Ph[i] * Ph[k]
                 Pm[i, k] = v
                 Pm[k, i] = v
     return nis, n_rej, lam

@@ -46,7 +46,8 @@ averaged over consecutive blocks of ``divergence_window`` samples; three blocks 
 Roll: with attachment points in the orbital plane the tensions do not see roll at first order,
 and at second order only its energy (``gamma'^2 + 4 gamma^2``, blind to the phase). An EKF given
 a loose roll prior "explains" tension noise with roll and loses consistency; the shipped design
-therefore takes roll as known from its start (1e-4 rad and 1e-4 priors).
+therefore takes roll as known from its start (1e-4 rad and 1e-4 priors), as Schmidt's consider
+states (:func:`estimated_mask`): propagated with their uncertainty, never corrected by a reading.
 """
 
 from __future__ import annotations
@@ -88,15 +89,27 @@ class TetherEKF(ExtendedKalmanFilter):
 KNOWN_ROLL_SIGMA = 1e-4
 
 
-def fading_arrays(design, roll_estimated):
+def fading_arrays(design):
     """The ``[fading]`` table as :func:`tethercontrol.ekfcore.censored_update` takes it,
-    ``(rho, threshold, max_factor)`` (``max_factor`` 1: off), and the states it inflates: those
-    the filter estimates (alpha, l and their rates, and roll where it is estimated)."""
+    ``(rho, threshold, max_factor)`` (``max_factor`` 1: off); it inflates the states the filter
+    estimates (:func:`estimated_mask`)."""
     f = design.fading
-    fading = (np.array([1.0 - 1.0 / f["memory_samples"], f["threshold"], f["max_factor"]])
-              if f is not None else np.array([0.0, 0.0, 1.0]))
-    mask = np.array([True, roll_estimated, True, True, roll_estimated, True])
-    return fading, mask
+    return (np.array([1.0 - 1.0 / f["memory_samples"], f["threshold"], f["max_factor"]])
+            if f is not None else np.array([0.0, 0.0, 1.0]))
+
+
+def estimated_mask(spherical, roll_estimated):
+    """Which of the six position and velocity states the filter estimates: all, or all but roll
+    and its rate where roll is taken as known (on the Cartesian state, the out-of-plane position
+    and velocity). The others are Schmidt's consider states: carried with their uncertainty and
+    correlations through every prediction, but no update moves their mean or shrinks their own
+    covariance block (S. F. Schmidt 1966; the Schmidt-Kalman filter), and fading leaves them
+    alone. Roll taken as known is not observed at first order by in-plane tethers, and an
+    update that linearized the tensions about a rolled estimate would take their second-order
+    dependence on roll for information."""
+    r = bool(roll_estimated)
+    return (np.array([True, r, True, True, r, True]) if spherical
+            else np.array([r, True, True, r, True, True]))
 
 
 def roll_estimated(design, prob) -> bool:
@@ -194,7 +207,8 @@ class Estimator:
                 f"estimator {design.name!r}: [fading] acts in the censored update of elastic "
                 "tethers' readings; with tension servos the filter reads the encoders through "
                 "filterpy's update, where it would do nothing (use an estimator without [fading])")
-        self.fading, self.fade_mask = fading_arrays(design, self.roll_estimated)
+        self.fading = fading_arrays(design)
+        self.estimated = estimated_mask(self.spherical, self.roll_estimated)
         self.fade_memory = np.zeros(self.n + 1)  # the averaged innovations (fading)
         self.inflation = 1.0  # the last update's inflation of the prior (1: none)
 
@@ -319,7 +333,7 @@ class Estimator:
         nis, n_rej, self.inflation = ekfcore.censored_update(
             x, Pm, np.asarray(z, float), np.diag(ekf.R)[: self.n].copy(), self.gate1,
             self.spherical, float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt, act,
-            self.fade_memory, self.fading, self.fade_mask)
+            self.fade_memory, self.fading, self.estimated)
         ekf.x, ekf.P = x, Pm
         ekf.x_post, ekf.P_post = ekf.x.copy(), ekf.P.copy()
         return nis, n_rej
@@ -353,9 +367,23 @@ class Estimator:
             return nis, False
         keep = ~reject
         Hm, hx = self._iterate(z, keep, Hm, hx, theta, l0, act)
+        x0, P0 = ekf.x.copy(), ekf.P.copy()
         ekf.update(z[keep], lambda x: Hm[keep], lambda x: hx[keep], R=ekf.R[np.ix_(keep, keep)])
         ekf.P = 0.5 * (ekf.P + ekf.P.T)
+        self.keep_considered(x0, P0)
         return nis, True
+
+    def keep_considered(self, x0, P0):
+        """After a joint update from the prior ``x0, P0``: the consider states'
+        (:func:`estimated_mask`) mean and own covariance block back to the prior's. For a linear
+        update that is the Schmidt-Kalman update (its other blocks are the Kalman update's); for
+        the iterated one, the same on its last linearization."""
+        c = np.flatnonzero(~self.estimated)
+        if c.size:
+            kf = self.kf
+            kf.x[c] = x0[c]
+            kf.P[np.ix_(c, c)] = P0[np.ix_(c, c)]
+            kf.x_post, kf.P_post = kf.x.copy(), kf.P.copy()
 
     def watch(self, nis, theta):
         """The divergence test on the NIS: consecutive blocks of ``divergence_window`` samples;

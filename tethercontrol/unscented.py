@@ -106,9 +106,11 @@ class UnscentedEstimator(Estimator):
             mean, post_var, ez, vz = censored_moments(mu, var, z[j], r[j])
             nis += (z[j] - ez) ** 2 / vz
             K = (ukf.Wc * ds) @ (sig - ukf.x) / var
+            x0, P0 = ukf.x.copy(), ukf.P.copy()
             ukf.x = ukf.x + K * (mean - mu)
             ukf.P = ukf.P - np.outer(K, K) * (var - post_var)
             ukf.P = 0.5 * (ukf.P + ukf.P.T)
+            self.keep_considered(x0, P0)  # (roll taken as known: reading by reading)
         ukf.x_post, ukf.P_post = ukf.x.copy(), ukf.P.copy()
         self._fresh = True
         return float(nis)
@@ -122,6 +124,7 @@ class UnscentedEstimator(Estimator):
             self.watch(nis, theta)
             return nis, True
         ukf = self.kf
+        x0, P0 = ukf.x.copy(), ukf.P.copy()
         try:
             if self._fresh:
                 ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
@@ -129,6 +132,7 @@ class UnscentedEstimator(Estimator):
         except np.linalg.LinAlgError:
             raise self._broken() from None
         ukf.P = 0.5 * (ukf.P + ukf.P.T)
+        self.keep_considered(x0, P0)
         self._fresh = True  # until the next predict, a further update draws afresh
         nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))
         self.watch(nis, theta)

@@ -146,6 +146,25 @@ def test_fading_memory_is_an_exponential_average():
         assert memory[0] == pytest.approx(expected, rel=1e-14)
 
 
+def test_the_shipped_fading_threshold_is_out_of_reach_of_a_consistent_filter():
+    # ekf-fading's threshold against what a consistent filter's innovations do: two readings a
+    # sample, each squared and standardized a chi-square of one degree, averaged as fade()
+    # averages them (the memory test above). At the earlier threshold 1.6 that average crosses
+    # about twice an orbit (5325 samples at 1 km) by chance, and each crossing doubled the
+    # prior of a filter whose innovations no inflation could explain, so it left the tethers'
+    # length conservative for the rest of the run; at 2.5 it never crosses in 4 million samples
+    from scipy.signal import lfilter
+
+    f = load_estimator("ekf-fading").fading
+    rho = 1.0 - 1.0 / f["memory_samples"]
+    x = np.random.default_rng(3).chisquare(1, size=(4_000_000, 2)).sum(axis=1)
+    avg = lfilter([1.0 - rho], [1.0, -rho], x)[10 * int(f["memory_samples"]):]
+    crossings = lambda th: np.count_nonzero((avg[1:] > 2 * th) & (avg[:-1] <= 2 * th))  # noqa: E731
+    assert crossings(f["threshold"]) == 0
+    per_orbit = crossings(1.6) / (avg.size / 5325)
+    assert 1.0 < per_orbit < 4.0, per_orbit
+
+
 def test_compiled_loop_with_fading_is_the_python_loop():
     est = dataclasses.replace(EKF, fading=FADING,
                               initial={**EKF.initial, "length_sigma_m": 1e-3,
@@ -191,16 +210,17 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     # the truth drawn from the shipped prior (0.02 rad, 0.05), lqr-reel-rate acting on the
     # estimate. Consistency after Bar-Shalom et al. 2001, Sec. 5.4: the average NEES (6 states)
     # and NIS (2 readings) over the runs against the chi-square bounds of 8 x 6 and 8 x 2
-    # degrees of freedom. Measured: NEES inside at 85 % of times (with 6 and 10 runs, 71 % and
-    # 74 %: a few runs move it; the 50-run figures are in the README), NIS at 94 %, no
-    # divergence, last half-orbit RMS pitch error 1.9e-6 rad (issue 9: 2e-4), median swing 1.007
-    # times the truth-fed loop's from the same starts (issue 9: within 20 %). The same Monte
-    # Carlo with the plain ekf is inside at 0 % of times with runs diverged: what fading fixes.
+    # degrees of freedom. Measured: NEES inside at 96 % of times (issue 9: 90 %; with 6 and 10
+    # runs, 88 % and 94 %: a few runs move it; the 50-run figures are in the README), NIS at
+    # 94 %, no divergence, last half-orbit RMS pitch error 2.3e-6 rad (issue 9: 2e-4), median
+    # swing 1.002 times the truth-fed loop's from the same starts (issue 9: within 20 %). The
+    # same Monte Carlo with the plain ekf is inside at 0 % of times with runs diverged: what
+    # fading fixes.
     from tethercontrol.montecarlo import run_montecarlo
 
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf-fading", runs=8, orbits=1.0,
                           seed=0, workers=2)
-    assert s["nees"]["fraction_of_times_inside"] >= 0.75, s["nees"]
+    assert s["nees"]["fraction_of_times_inside"] >= 0.9, s["nees"]
     assert s["nis"]["fraction_of_times_inside"] >= 0.9, s["nis"]
     assert s["diverged_runs"] == 0 and not s["failed_runs"]
     late = np.array(s["time_theta"]) > np.pi

@@ -160,8 +160,14 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
     readings that makes the predicted innovations match the averaged ones; for readings that the
     prior holds slack, whose predictive variance grows less than in proportion, it inflates by
     less. It acts from the first sample on, while the average holds few innovations: there a
-    consistent filter fires by chance (with two readings, one time in five on the first), by at
-    most ``max_factor``, and a prior far off, the case it is for, needs it most. (Waiting until
+    consistent filter fires by chance (with two readings, on the first sample one time in five
+    at threshold 1.6, one in twelve at 2.5), by at most ``max_factor``, and a prior far off, the
+    case it is for, needs it most. Once the average holds its memory a crossing by chance is
+    rare but costly: where the prior's share of the predicted variance is small, no factor
+    brings the innovations down, the factor is capped and the prior doubles, and the lost
+    information comes back only as fast as it came. At threshold 1.6 (memory 20, two readings)
+    a consistent filter crosses about twice in 5325 samples, at 2.5 never in 4 million
+    (``tests/test_ekfloop.py``). (Waiting until
     the average had seen ``1 / (1 - rho)`` samples, tried, let the first 20 samples at 1 km grow
     the mean NEES of 8 runs from 7.3 to 32.) Returns ``lam`` (1: no inflation)."""
     n = z.size

@@ -140,6 +140,18 @@ def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
     return m, {"pass": fig}
 
 
+def _spread_reading(m) -> str:
+    """What the runs' spread says, against the model's: a spread more than a quarter above it,
+    or a largest run the model reaches in fewer than 1 in 200 runs, is the filter's own."""
+    if m["run_mean_std"] > 1.25 * m["model_run_mean_std"] or m["model_share_above_max"] < 0.005:
+        return ("a few runs stay overconfident for the whole run, more than a consistent "
+                "filter's errors would, and they lengthen the measured persistence and lower "
+                "the share above.")
+    return ("within what a consistent filter's errors give (spread at most a quarter above the "
+            "model's, the largest run one the model reaches in 1 in 200 runs or more), so the "
+            "persistence measured is the estimation problem's, not a few runs gone wrong.")
+
+
 def note(m) -> str:
     return f"""# Study: how often a consistent filter passes the Monte Carlo's NEES test
 
@@ -155,12 +167,10 @@ docstring.
   average inside its 95 % bounds at >= 90 % of times) on {fmt(100 * m['pass_share'], 3)} % of
   seeds (median share of times inside {fmt(100 * m['median_fraction'], 3)} %, 5th percentile
   {fmt(100 * m['p05_fraction'], 3)} %).
-- But part of that persistence is the filter's own: its runs' time-mean NEES spread by
+- How much of that persistence is the filter's own: its runs' time-mean NEES spread by
   {fmt(m['run_mean_std'], 2)} (largest {fmt(m['run_mean_max'], 3)}) against the model's
   {fmt(m['model_run_mean_std'], 2)} (a run at or above that largest in
-  {fmt(100 * m['model_share_above_max'], 2)} % of the model's): a few runs stay overconfident for
-  the whole run, more than a consistent filter's errors would, and they lengthen the measured
-  persistence and lower the share above.
+  {fmt(100 * m['model_share_above_max'], 2)} % of the model's): {_spread_reading(m)}
 - So the test on one seed is a noisy one, and passing on every one of 20 seeds is not what even a
   consistent filter does with errors this persistent; the pass share above is, if anything, low
   for a consistent filter. The README's Monte Carlo section sets the 20 measured seeds beside it.

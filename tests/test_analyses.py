@@ -262,3 +262,14 @@ def test_nees_criterion_study_recovers_a_known_persistence():
     assert np.mean(white) == pytest.approx(0.95, abs=0.01)
     slow = st.consistent_fractions(1.0, np.random.default_rng(1), 200, times=200)
     assert np.all(white >= 0.9) and np.mean(slow >= 0.9) < 0.95
+
+
+def test_nees_criterion_note_reads_the_spread_against_the_model():
+    # the note calls a few runs overconfident only where the runs' spread says so: a spread a
+    # quarter above the model's, or a largest run the model reaches in fewer than 1 in 200
+    from analyses import study_nees_criterion as st
+
+    m = {"run_mean_std": 2.7, "model_run_mean_std": 2.4, "model_share_above_max": 0.008}
+    assert "within what a consistent filter" in st._spread_reading(m)
+    assert "overconfident" in st._spread_reading({**m, "run_mean_std": 3.1})
+    assert "overconfident" in st._spread_reading({**m, "model_share_above_max": 0.001})

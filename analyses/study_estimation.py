@@ -101,7 +101,8 @@ def note(m) -> str:
 Swing: half the peak-to-peak pitch in an orbit. The EKF reads the two tensions at 1 Hz (0.01 N);
 with tension servos (onoff, lqr-tension) a tension reading only repeats the command, so the
 filter uses the reel encoders (1 mm) instead. The estimate starts 0.02 rad and 0.05 orbital rates
-off, and roll is taken as known (the tensions see it only at second order).
+off, and roll is taken as known, a consider state no reading moves (the tensions see it only at
+second order).
 
 Reading. Fed with the estimate, every law damps the pitch as it does fed with the truth (compare the
 reduction column): the estimate is good to microradians within a fraction of an orbit. The

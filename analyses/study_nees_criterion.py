@@ -20,8 +20,9 @@ This study
    pass.
 
 The model is a simplification: one exponential persistence, matched at half correlation (the
-measured one differs from it by up to 0.1 either way; the figure shows both); it leaves out the
-filter's first 0.04 orbit and its bias. And the persistence is measured on the filter itself, so
+measured one, for the shipped ``ekf-fading``, falls faster over the first 0.2 orbit and slower
+after 0.6, by up to 0.17 either way; the figure shows both); it leaves out the filter's first
+0.04 orbit and its bias. And the persistence is measured on the filter itself, so
 runs that stay overconfident or conservative for the whole run lengthen it: the note compares
 the spread of the runs' time-mean NEES with the model's, which says how much of it is that.
 """

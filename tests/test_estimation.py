@@ -313,3 +313,52 @@ def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
 
     back = pickle.loads(pickle.dumps(EstimateDiverged(1.25)))
     assert isinstance(back, EstimateDiverged) and back.theta == 1.25 and "1.25" in str(back)
+
+
+def test_a_tether_broken_by_the_law_is_a_result_of_the_monte_carlo(monkeypatch):
+    # A run whose loop breaks a tether used to stop the whole Monte Carlo with the error of that
+    # one run (seen on four tethers at 1 km, 20 runs). Like a diverged estimate it is a result:
+    # listed with where and why (the law on the estimate, or the law reading the truth from the
+    # same start), counted as broken and not as diverged, left out of the averages, and the
+    # filter not called consistent. Here run 1's estimate-fed loop and run 2's truth-fed loop
+    # are made to break (the bookkeeping); a real breach is the TetherBroke test below.
+    from tethercontrol import montecarlo
+    from tethercontrol.cli import _failed_line
+    from tethercontrol.errors import TetherBroke
+
+    real = montecarlo.simulate
+    state = {}
+
+    def breaking(system, *, estimator=None, **kw):
+        run = state["run"] = state.get("run", -1) + (estimator is not None)
+        if (run, estimator is not None) in ((1, True), (2, False)):
+            raise TetherBroke(0, 0.5, 0.012, 0.01)
+        return real(system, estimator=estimator, **kw)
+
+    monkeypatch.setattr(montecarlo, "simulate", breaking)
+    s, runs = run_montecarlo("paper-100km-two", "lqr-reel-rate", "ekf", runs=4, orbits=0.01,
+                             seed=0, workers=1)
+    assert [(f["index"], f["kind"]) for f in s["failed_runs"]] == [
+        (1, "tether broke"), (2, "tether broke, truth-fed")]
+    assert s["failed_runs"][0]["theta"] == 0.5 and "breaking strain 0.01" in s["failed_runs"][0]["reason"]
+    assert s["broken_runs"] == 2 and s["diverged_runs"] == 0 and s["averaged_runs"] == 2
+    assert not s["nees"]["consistent"]
+    line = _failed_line(s)
+    assert "2 of them stopped" in line and "the law on the estimate broke a tether (run 1 at" in line
+    assert "the law reading the truth broke a tether (run 2 at" in line
+
+
+def test_a_tether_past_its_breaking_strain_raises_tetherbroke():
+    # paper-1km-two from the paper's start (alpha' = gamma' = 0.1): the load moves to one tether
+    # within 0.003 orbit and its strain passes 1.5e-5 (the largest over 0.3 orbit is 1.76e-5,
+    # measured; the static strain about 8e-6). The error says which tether, where, and crosses
+    # from a worker process intact
+    import pickle
+
+    with pytest.raises(tc.TetherBroke) as info:
+        tc.simulate(tc.load_case("paper-1km-two", ["tether.breaking_strain=1.5e-5"]), 0.3)
+    e = info.value
+    assert isinstance(e, tc.SimulationError) and e.limit == 1.5e-5 and e.strain >= 1.5e-5
+    assert e.theta < 0.003 * 2 * np.pi and f"tether {e.tether + 1} exceeds" in str(e)
+    back = pickle.loads(pickle.dumps(e))
+    assert isinstance(back, tc.TetherBroke) and str(back) == str(e) and back.theta == e.theta

@@ -11,6 +11,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "case": "casefile", "cases": "casefile", "load_case": "casefile",
     "ConfigurationError": "errors", "SimulationError": "errors", "Interrupted": "errors",
+    "TetherBroke": "errors",
     "Mode": "modal", "modal_analysis": "modal", "modes": "modal",
     "InitialState": "parameters", "Orbit": "parameters", "Reel": "parameters",
     "Subsatellite": "parameters", "System": "parameters", "Tether": "parameters",
@@ -60,6 +61,7 @@ __all__ = [
     "Subsatellite",
     "System",
     "Tether",
+    "TetherBroke",
     "case",
     "bind_design",
     "cases",

@@ -278,11 +278,26 @@ def _cmd_montecarlo(args) -> int:
         print(f"  median last-orbit pitch swing {med:.3g} rad, reading the truth from the same "
               f"starts {med_t:.3g} rad ({med / med_t:.2f}x)")
     if summary["failed_runs"]:
-        print(f"  {len(summary['failed_runs'])} of them stopped where the estimate could no longer "
-              f"be propagated (run " + ", ".join(str(f["index"]) for f in summary["failed_runs"])
-              + f"); the averages are over the other {summary['averaged_runs']}")
+        print(_failed_line(summary))
     print(f"  wrote {out}/montecarlo.json, montecarlo.png")
     return 0
+
+
+def _failed_line(summary) -> str:
+    """The Monte Carlo's runs that stopped, by why, in one line."""
+    why = {"diverged": "the estimate could no longer be propagated",
+           "tether broke": "the law on the estimate broke a tether",
+           "tether broke, truth-fed": "the law reading the truth broke a tether"}
+    parts = []
+    for kind, text in why.items():
+        runs = [f for f in summary["failed_runs"] if f["kind"] == kind]
+        if runs:
+            at = ", ".join(f"{f['index']}" + ("" if f["theta"] is None else
+                                              f" at {f['theta'] / (2 * math.pi):.3g} orbits")
+                           for f in runs)
+            parts.append(f"{len(runs)} where {text} (run {at})")
+    return (f"  {len(summary['failed_runs'])} of them stopped: " + "; ".join(parts)
+            + f"; the averages are over the other {summary['averaged_runs']}")
 
 
 def _cmd_report(args) -> int:

@@ -203,11 +203,11 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
     (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory``,
     ``fading``, ``mask``; ``fading[2] <= 1`` turns it off). ``mask`` marks the states the filter
     estimates; the others are Schmidt's consider states (roll taken as known,
-    :func:`tethercontrol.estimators.estimated_mask`), which no reading moves or shrinks. ``r``: each reading's variance;
-    ``gate1``: the gate on a reading's normalized innovation squared. Returns the NIS (the sum of
-    the readings' squared standardized innovations under the censored predictive of the prior
-    the update uses, the inflated one where it faded), the number of readings rejected by the
-    gate and the inflation factor."""
+    :func:`tethercontrol.estimators.estimated_mask`), which no reading moves or shrinks.
+    ``r``: each reading's variance; ``gate1``: the gate on a reading's normalized innovation
+    squared. Returns the NIS (the sum of the readings' squared standardized innovations under the
+    censored predictive of the prior the update uses, the inflated one where it faded), the
+    number of readings rejected by the gate and the inflation factor."""
     n = P.shape[0]
     s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
     ez, vz = _predictive(s, Hs, Pm, z, r)

@@ -34,6 +34,22 @@ class EstimateDiverged(SimulationError):
         return (EstimateDiverged, (self.theta, self.detail))
 
 
+class TetherBroke(SimulationError):
+    """A tether reached its breaking strain (``tether.breaking_strain``): tether ``tether``
+    (from 0) at orbit angle ``theta`` [rad], with ``strain`` against ``limit``."""
+
+    def __init__(self, tether, theta, strain, limit):
+        self.tether, self.theta, self.strain, self.limit = tether, theta, strain, limit
+        super().__init__(
+            f"tether {tether + 1} exceeds its breaking strain {limit:g} at theta = {theta:.6g} "
+            f"rad ({theta / (2 * math.pi):.4g} orbits): strain {strain:.4g} "
+            "(tether.breaking_strain; simulate(..., check_strain=False) or --no-strain-limit "
+            "runs on)")
+
+    def __reduce__(self):  # crosses from a worker process by pickle
+        return (TetherBroke, (self.tether, self.theta, self.strain, self.limit))
+
+
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped a run at a safe point; ``theta`` is the orbit angle reached (or None), and
     ``detail`` says how far other work got (``"after 3 of 50 runs"``)."""

@@ -29,7 +29,7 @@ from scipy.stats import chi2
 from . import interrupts, kinematics
 from .casefile import load_case
 from .designfiles import load_estimator
-from .errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError
+from .errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError, TetherBroke
 from .estimators import prior_sigmas
 from .parameters import InitialState
 from .problem import MEMORY_SHARE, build_problem, physical_memory_bytes
@@ -68,6 +68,15 @@ def _check_memory(system, est_design, runs, orbits):
             "use fewer runs or orbits")
 
 
+#: why a run is listed in ``failed_runs``: its estimate diverged (could no longer be propagated),
+#: the law on the estimate broke a tether, or the law reading the truth from the same start did
+FAILED_KINDS = ("diverged", "tether broke", "tether broke, truth-fed")
+
+
+def _failed(index, exc, kind):
+    return {"index": index, "failed": str(exc), "failed_theta": exc.theta, "failed_kind": kind}
+
+
 def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
     """One Monte Carlo run (a pure function of its arguments); returns its traces and figures."""
     ss = np.random.SeedSequence(seed).spawn(runs)[index]
@@ -80,12 +89,17 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
         r = simulate(truth, orbits=orbits, controller=controller, estimator=est_design,
                      seed=noise_seed, estimate0=estimate0, points_per_orbit=200)
     except EstimateDiverged as exc:  # a result of the Monte Carlo, not a failure of it
-        return {"index": index, "failed": str(exc), "failed_theta": exc.theta}
+        return _failed(index, exc, "diverged")
+    except TetherBroke as exc:  # so is a tether broken by the law acting on the estimate
+        return _failed(index, exc, "tether broke")
     tr = r.estimator_trace
     last = r.theta >= r.theta[-1] - min(2 * math.pi, r.theta[-1])
     truth_swing = None
     if controller is not None:  # the same start, the law reading the truth: what it would do
-        rt = simulate(truth, orbits=orbits, controller=controller, points_per_orbit=200)
+        try:
+            rt = simulate(truth, orbits=orbits, controller=controller, points_per_orbit=200)
+        except TetherBroke as exc:  # (the run has no comparison to stand beside)
+            return _failed(index, exc, "tether broke, truth-fed")
         last_t = rt.theta >= rt.theta[-1] - min(2 * math.pi, rt.theta[-1])
         truth_swing = float(0.5 * np.ptp(rt.alpha_rad[last_t]))
     return {
@@ -293,11 +307,12 @@ def _probe_scheduler(address: str) -> None:
 
 
 def summarize(results, case, controller, estimator, orbits, seed, executor):
-    """The consistency summary. Runs whose estimate could no longer be propagated (``failed``)
-    count as diverged and are listed; the averages are over the others, and a filter with a failed
-    run is not called consistent."""
-    failed = [{"index": r["index"], "theta": r["failed_theta"], "reason": r["failed"]}
-              for r in results if "failed" in r]
+    """The consistency summary. Runs that stopped (``failed``: the estimate could no longer be
+    propagated, or a tether broke; :data:`FAILED_KINDS`) are listed with where and why, those
+    whose estimate diverged count as diverged and those that broke a tether as broken; the
+    averages are over the others, and a filter with a failed run is not called consistent."""
+    failed = [{"index": r["index"], "theta": r["failed_theta"], "reason": r["failed"],
+               "kind": r["failed_kind"]} for r in results if "failed" in r]
     results = [r for r in results if "failed" not in r]
     if not results:
         raise SimulationError(f"every one of the {len(failed)} runs failed; the first: "
@@ -338,7 +353,9 @@ def summarize(results, case, controller, estimator, orbits, seed, executor):
         "final_swing_rad": [r["final_swing_rad"] for r in results],
         "truth_fed_swing_rad": ([r["truth_fed_swing_rad"] for r in results]
                                 if controller is not None else None),
-        "diverged_runs": int(sum(r["diverged"] for r in results)) + len(failed),
+        "diverged_runs": (int(sum(r["diverged"] for r in results))
+                          + sum(f["kind"] == "diverged" for f in failed)),
+        "broken_runs": sum(f["kind"] != "diverged" for f in failed),
         "gated_readings": int(sum(r["gated"] for r in results)),
         "time_theta": list(map(float, results[0]["theta"][:k])),
         "average_nees": anees.tolist(),

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import beads, integrator, interrupts, kinematics, signals
-from .errors import ConfigurationError, SimulationError
+from .errors import ConfigurationError, SimulationError, TetherBroke
 from .outputs import atomic_write
 from .parameters import System
 from .problem import function_actuators
@@ -359,12 +359,9 @@ class SimulationResult:
         return plot_result(self, kind=kind)
 
 
-def strain_error(j, theta, strain, limit) -> SimulationError:
+def strain_error(j, theta, strain, limit) -> TetherBroke:
     """The error of tether ``j`` (from 0) reaching its breaking strain ``limit`` at ``theta``."""
-    return SimulationError(
-        f"tether {j + 1} exceeds its breaking strain {limit:g} at theta = {theta:.6g} rad "
-        f"({theta / (2 * math.pi):.4g} orbits): strain {strain:.4g} (tether.breaking_strain; "
-        "simulate(..., check_strain=False) or --no-strain-limit runs on)")
+    return TetherBroke(j, theta, strain, limit)
 
 
 def check_strain(theta, strain, limit) -> None:

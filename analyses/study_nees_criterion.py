@@ -113,13 +113,17 @@ def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
     frac = consistent_fractions(half, rng, seeds, orbits=orbits)
     means = np.mean(nees[:, keep], axis=1)
     model = model_run_means(half, rng, orbits=orbits)
+    groups = model[: model.size // runs * runs].reshape(-1, runs)  # model Monte Carlos of `runs`
     m = {"runs": runs, "orbits": orbits, "seeds": seeds, "half_correlation_orbits": half,
          "mean_nees": mean, "pass_share": float(np.mean(frac >= PASS)),
          "median_fraction": float(np.median(frac)),
          "p05_fraction": float(np.percentile(frac, 5)),
          "run_mean_std": float(np.std(means)), "model_run_mean_std": float(np.std(model)),
          "run_mean_max": float(np.max(means)),
-         "model_share_above_max": float(np.mean(model >= np.max(means)))}
+         "model_share_above_max": float(np.mean(model >= np.max(means))),
+         # how often a model Monte Carlo of as many runs spreads as much, or has a run as large
+         "model_p_spread": float(np.mean(np.std(groups, axis=1) >= np.std(means))),
+         "model_p_max": float(1.0 - (1.0 - np.mean(model >= np.max(means))) ** runs)}
     fig = Figure(figsize=(11, 4.6), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(lag_orbits, corr, "C0", label=f"{ESTIMATOR}, {runs} runs (seed 0)")
@@ -142,15 +146,18 @@ def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
 
 
 def _spread_reading(m) -> str:
-    """What the runs' spread says, against the model's: a spread more than a quarter above it,
-    or a largest run the model reaches in fewer than 1 in 200 runs, is the filter's own."""
-    if m["run_mean_std"] > 1.25 * m["model_run_mean_std"] or m["model_share_above_max"] < 0.005:
-        return ("a few runs stay overconfident for the whole run, more than a consistent "
-                "filter's errors would, and they lengthen the measured persistence and lower "
-                "the share above.")
-    return ("within what a consistent filter's errors give (spread at most a quarter above the "
-            "model's, the largest run one the model reaches in 1 in 200 runs or more), so the "
-            "persistence measured is the estimation problem's, not a few runs gone wrong.")
+    """What the runs' spread says, against the model's, as two tests at 5 %: how often a model
+    Monte Carlo of as many runs spreads as much (``model_p_spread``), and how often its largest
+    run is as large (``model_p_max``)."""
+    p = (f"a model Monte Carlo of {m['runs']} runs spreads as much in "
+         f"{100 * m['model_p_spread']:.3g} % of draws and has a run as large in "
+         f"{100 * m['model_p_max']:.3g} %")
+    if min(m["model_p_spread"], m["model_p_max"]) < 0.05:
+        return (f"{p}, so a few runs stay overconfident for longer than a consistent filter's "
+                "errors would, which lengthens the measured persistence and lowers the share "
+                "above.")
+    return (f"{p}: the filter's spread is not told apart from a consistent one's by this test, "
+            "and the persistence measured is not from a few runs gone wrong.")
 
 
 def note(m) -> str:
@@ -173,8 +180,9 @@ docstring.
   {fmt(m['model_run_mean_std'], 2)} (a run at or above that largest in
   {fmt(100 * m['model_share_above_max'], 2)} % of the model's): {_spread_reading(m)}
 - So the test on one seed is a noisy one, and passing on every one of 20 seeds is not what even a
-  consistent filter does with errors this persistent; the pass share above is, if anything, low
-  for a consistent filter. The README's Monte Carlo section sets the 20 measured seeds beside it.
+  consistent filter does with errors this persistent. The model's one exponential is matched at
+  half correlation only (the figure shows the measured persistence beside it). The README's
+  Monte Carlo section sets the 20 measured seeds beside the pass share.
 """
 
 

@@ -265,11 +265,11 @@ def test_nees_criterion_study_recovers_a_known_persistence():
 
 
 def test_nees_criterion_note_reads_the_spread_against_the_model():
-    # the note calls a few runs overconfident only where the runs' spread says so: a spread a
-    # quarter above the model's, or a largest run the model reaches in fewer than 1 in 200
+    # the note calls a few runs overconfident only where a test at 5 % says so: model Monte
+    # Carlos of as many runs spreading as much, or having a run as large, in under 5 % of draws
     from analyses import study_nees_criterion as st
 
-    m = {"run_mean_std": 2.7, "model_run_mean_std": 2.4, "model_share_above_max": 0.008}
-    assert "within what a consistent filter" in st._spread_reading(m)
-    assert "overconfident" in st._spread_reading({**m, "run_mean_std": 3.1})
-    assert "overconfident" in st._spread_reading({**m, "model_share_above_max": 0.001})
+    m = {"runs": 24, "model_p_spread": 0.2, "model_p_max": 0.17}
+    assert "not told apart" in st._spread_reading(m)
+    assert "overconfident" in st._spread_reading({**m, "model_p_spread": 0.01})
+    assert "overconfident" in st._spread_reading({**m, "model_p_max": 0.04})

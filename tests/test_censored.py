@@ -103,6 +103,7 @@ def test_roll_taken_as_known_is_a_consider_state():
     x[1], x[4] = 0.05, 0.02
     P0 = np.diag([4e-4, 1e-8, 1e-9, 2.5e-3, 1e-8, 1e-9])
     P0[0, 1] = P0[1, 0] = 1e-6  # (pitch and roll correlated: a consider state still moves pitch)
+    P0[0, 4] = P0[4, 0] = 5e-7  # (and pitch and roll rate: the rate's row of P h is not zero)
     l0 = prob.y0[6:].copy()
 
     def stretch(x):
@@ -125,6 +126,7 @@ def test_roll_taken_as_known_is_a_consider_state():
         Pr = A @ Pr @ A.T + r[j] * np.outer(k, k)
     H = stretch(x)[1]
     assert np.abs(H[:, 1]).max() > 1e-4 * np.abs(H[:, 0]).max()  # (roll's slope, against pitch's)
+    assert np.abs(P0 @ H[0])[[1, 4]].min() > 1e-3 * np.abs(P0 @ H[0]).max()  # (roll's gain rows)
     assert xs[1] == x[1] and xs[4] == x[4]  # roll and its rate: not moved
     np.testing.assert_array_equal(Ps[np.ix_([1, 4], [1, 4])], P0[np.ix_([1, 4], [1, 4])])
     assert abs(xs[0] - x[0]) > 1e-4  # (pitch is corrected)
@@ -132,26 +134,63 @@ def test_roll_taken_as_known_is_a_consider_state():
     np.testing.assert_allclose(Ps, Pr, rtol=1e-6, atol=1e-9 * np.abs(P0).max())
 
 
+def _joseph_consider(x, P, H, R, y, mask):
+    """The joint Schmidt-Kalman update as the reference: the Kalman gain with the consider rows
+    zeroed, in Joseph form (valid for any gain), P+ = (I - K H) P (I - K H)^T + K R K^T."""
+    K = (P @ H.T @ np.linalg.inv(H @ P @ H.T + R)) * mask[:, None]
+    A = np.eye(P.shape[0]) - K @ H
+    return x + K @ y, A @ P @ A.T + K @ R @ K.T
+
+
+def _rolled(e):
+    e.kf.x[1], e.kf.x[4] = 0.05, 0.02  # (a rolled estimate: the tensions' slope in roll is not 0)
+    e.kf.P[0, 1] = e.kf.P[1, 0] = 1e-6
+    e.kf.P[0, 4] = e.kf.P[4, 0] = 5e-7
+    return e
+
+
 def test_filterpys_update_keeps_the_consider_states_too():
-    # the linearized update (filterpy's joint one): the Schmidt-Kalman update is filterpy's with
-    # the consider states' mean and own block put back, and its other blocks are filterpy's
+    # the linearized update (filterpy's joint one) with the consider states' mean and own block
+    # put back is the joint Schmidt-Kalman update (against the Joseph form with roll's gain rows
+    # zeroed), and its gain's roll rows are zero
     a, prob = _estimator("linearized")
-    b, _ = _estimator("linearized")
-    for e in (a, b):
-        e.kf.x[1], e.kf.x[4] = 0.05, 0.02
-        e.kf.P[0, 1] = e.kf.P[1, 0] = 1e-6
-    b.estimated = np.ones(6, dtype=bool)  # (b: every state estimated, filterpy's update as is)
-    z = (b.hx(b.kf.x, 0.0, prob.y0[6:], prob.act)
-         + np.array([0.02, -0.01]) / prob.scaling.force_ref_n)
+    _rolled(a)
     x0, P0 = a.kf.x.copy(), a.kf.P.copy()
-    a.update(z, 0.0, prob.y0[6:], prob.act)
-    b.update(z, 0.0, prob.y0[6:], prob.act)
-    c = np.ix_([1, 4], [1, 4])
-    assert b.kf.x[1] != x0[1] and not np.array_equal(b.kf.P[c], P0[c])  # (filterpy's moves them)
+    l0 = prob.y0[6:]
+    H, h = a.H(x0, 0.0, l0, prob.act), a.hx(x0, 0.0, l0, prob.act)
+    z = h + np.array([0.02, -0.01]) / prob.scaling.force_ref_n
+    a.update(z, 0.0, l0, prob.act)
+    xr, Pr = _joseph_consider(x0, P0, H, a.kf.R, z - h, a.estimated.astype(float))
+    assert abs(a.kf.x[0] - x0[0]) > 1e-6  # (pitch is corrected)
     assert a.kf.x[1] == x0[1] and a.kf.x[4] == x0[4]
-    np.testing.assert_array_equal(a.kf.P[c], P0[c])
-    est = [0, 2, 3, 5]
-    np.testing.assert_array_equal(a.kf.x[est], b.kf.x[est])
-    P_a, P_b = a.kf.P.copy(), b.kf.P.copy()
-    P_a[c] = P_b[c] = 0.0
-    np.testing.assert_array_equal(P_a, P_b)
+    np.testing.assert_allclose(a.kf.x, xr, rtol=0, atol=1e-9 * abs(a.kf.x[0] - x0[0]))
+    np.testing.assert_allclose(a.kf.P, Pr, rtol=1e-9, atol=1e-12 * np.abs(P0).max())
+    assert np.all(a.kf.K[[1, 4]] == 0.0)
+
+
+def test_the_iterated_update_relinearizes_about_the_roll_it_keeps():
+    # the iterated EKF's iterates keep roll at the prior's (a consider state), so it relinearizes
+    # about the roll it keeps; with one iteration it is the plain linearized update
+    a, prob = _estimator("iterated")
+    _rolled(a)
+    l0 = prob.y0[6:]
+    seen = []
+    real_H = a.H
+
+    def spy(x, *args):
+        seen.append(x.copy())
+        return real_H(x, *args)
+
+    a.H = spy
+    z = a.hx(a.kf.x, 0.0, l0, prob.act) + np.array([0.05, -0.03]) / prob.scaling.force_ref_n
+    x0 = a.kf.x.copy()
+    a.update(z, 0.0, l0, prob.act)
+    assert len(seen) >= 2  # (it iterated)
+    assert all(xi[1] == x0[1] and xi[4] == x0[4] for xi in seen)
+    assert a.kf.x[1] == x0[1] and a.kf.x[4] == x0[4]
+    one, _ = _estimator("iterated")
+    one.iterations = 1
+    lin, _ = _estimator("linearized")
+    for e in (_rolled(one), _rolled(lin)):
+        e.update(z, 0.0, l0, prob.act)
+    np.testing.assert_array_equal(one.kf.x, lin.kf.x)

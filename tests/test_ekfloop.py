@@ -147,22 +147,27 @@ def test_fading_memory_is_an_exponential_average():
 
 
 def test_the_shipped_fading_threshold_is_out_of_reach_of_a_consistent_filter():
-    # ekf-fading's threshold against what a consistent filter's innovations do: two readings a
-    # sample, each squared and standardized a chi-square of one degree, averaged as fade()
-    # averages them (the memory test above). At the earlier threshold 1.6 that average crosses
-    # about twice an orbit (5325 samples at 1 km) by chance, and each crossing doubled the
+    # ekf-fading's threshold against what a consistent filter's innovations do, as fade()
+    # averages them (the memory test above): two readings a sample, each squared and
+    # standardized a chi-square of one degree, of equal predicted variance, as late in a run
+    # where both are nearly all sensor noise. At the earlier threshold 1.6 that average crosses
+    # about twice an orbit at 1 km by chance (measured: 2.0), and each crossing doubled the
     # prior of a filter whose innovations no inflation could explain, so it left the tethers'
     # length conservative for the rest of the run; at 2.5 it never crosses in 4 million samples
+    # (750 orbits). (Were one reading to carry the average alone it would cross 2.5 about once
+    # in 70 orbits: 11 times in those samples, measured.) What this tests is the design file's
+    # threshold against that model of the innovations, not the filter
     from scipy.signal import lfilter
 
     f = load_estimator("ekf-fading").fading
+    orbit = 2 * np.pi / tc.case("paper-1km-two").orbit.rate_rad_s  # samples at 1 Hz
     rho = 1.0 - 1.0 / f["memory_samples"]
     x = np.random.default_rng(3).chisquare(1, size=(4_000_000, 2)).sum(axis=1)
     avg = lfilter([1.0 - rho], [1.0, -rho], x)[10 * int(f["memory_samples"]):]
     crossings = lambda th: np.count_nonzero((avg[1:] > 2 * th) & (avg[:-1] <= 2 * th))  # noqa: E731
     assert crossings(f["threshold"]) == 0
-    per_orbit = crossings(1.6) / (avg.size / 5325)
-    assert 1.0 < per_orbit < 4.0, per_orbit
+    per_orbit = crossings(1.6) / (avg.size / orbit)
+    assert 1.5 < per_orbit < 2.5, per_orbit
 
 
 def test_compiled_loop_with_fading_is_the_python_loop():

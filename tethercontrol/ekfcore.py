@@ -165,9 +165,10 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
     case it is for, needs it most. Once the average holds its memory a crossing by chance is
     rare but costly: where the prior's share of the predicted variance is small, no factor
     brings the innovations down, the factor is capped and the prior doubles, and the lost
-    information comes back only as fast as it came. At threshold 1.6 (memory 20, two readings)
-    a consistent filter crosses about twice in 5325 samples, at 2.5 never in 4 million
-    (``tests/test_ekfloop.py``). (Waiting until
+    information comes back only as fast as it came. At threshold 1.6 (memory 20, two readings
+    of equal predicted variance) a consistent filter crosses about twice in 5325 samples (an
+    orbit at 1 km), at 2.5 never in 4 million (``tests/test_ekfloop.py``; one reading alone
+    would cross 2.5 about once in 70 orbits). (Waiting until
     the average had seen ``1 / (1 - rho)`` samples, tried, let the first 20 samples at 1 km grow
     the mean NEES of 8 runs from 7.3 to 32.) Returns ``lam`` (1: no inflation)."""
     n = z.size
@@ -209,6 +210,8 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
     censored predictive of the prior the update uses, the inflated one where it faded), the
     number of readings rejected by the gate and the inflation factor."""
     n = P.shape[0]
+    if mask.size != Pm.shape[0]:
+        raise ValueError("censored_update: mask must have one entry per state")
     s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
     ez, vz = _predictive(s, Hs, Pm, z, r)
     lam = 1.0

@@ -91,8 +91,8 @@ KNOWN_ROLL_SIGMA = 1e-4
 
 def fading_arrays(design):
     """The ``[fading]`` table as :func:`tethercontrol.ekfcore.censored_update` takes it,
-    ``(rho, threshold, max_factor)`` (``max_factor`` 1: off); it inflates the states the filter
-    estimates (:func:`estimated_mask`)."""
+    ``(rho, threshold, max_factor)`` (``max_factor`` 1: off). (Which states it inflates is the
+    update's ``mask``, :func:`estimated_mask`.)"""
     f = design.fading
     return (np.array([1.0 - 1.0 / f["memory_samples"], f["threshold"], f["max_factor"]])
             if f is not None else np.array([0.0, 0.0, 1.0]))
@@ -374,15 +374,22 @@ class Estimator:
         return nis, True
 
     def keep_considered(self, x0, P0):
-        """After a joint update from the prior ``x0, P0``: the consider states'
-        (:func:`estimated_mask`) mean and own covariance block back to the prior's. For a linear
-        update that is the Schmidt-Kalman update (its other blocks are the Kalman update's); for
-        the iterated one, the same on its last linearization."""
+        """After an update from the prior ``x0, P0``: the consider states'
+        (:func:`estimated_mask`) mean and own covariance block back to the prior's, and their
+        rows of the gain ``K`` to zero. After filterpy's joint linear update that is the
+        Schmidt-Kalman update of those readings (its other blocks are the Kalman update's); for
+        the iterated one, the same on its last linearization. The unscented filter's censored
+        update applies it reading by reading, as the EKF's compiled one does: the Schmidt update
+        of each reading in turn, consistent, but not the joint Schmidt update of all of them
+        (they agree where the consider states' correlations are weak)."""
         c = np.flatnonzero(~self.estimated)
         if c.size:
             kf = self.kf
             kf.x[c] = x0[c]
             kf.P[np.ix_(c, c)] = P0[np.ix_(c, c)]
+            K = getattr(kf, "K", None)
+            if isinstance(K, np.ndarray) and K.ndim == 2 and K.shape[0] == kf.x.size:
+                K[c] = 0.0
             kf.x_post, kf.P_post = kf.x.copy(), kf.P.copy()
 
     def watch(self, nis, theta):
@@ -418,17 +425,21 @@ class Estimator:
         """Iterated EKF (Gauss-Newton on the posterior mode, Bell & Cathey 1993): relinearize
         the measurement at the updated estimate until it settles, and return the model to give
         filterpy's ``update`` in the form ``h(x_i) + H_i (x - x_i)`` about the last iterate, so
-        that its update is the iterated one. One iteration is the plain EKF."""
+        that its update is the iterated one. One iteration is the plain EKF. The consider states
+        (:func:`estimated_mask`) stay at the prior's values in every iterate, so that the
+        relinearization is about the roll the update keeps."""
         n_iter = self.iterations
         if n_iter <= 1:
             return Hm, hx
         x0, P0 = self.kf.x.copy(), self.kf.P
         R = self.kf.R[np.ix_(keep, keep)]
+        c = np.flatnonzero(~self.estimated)
         xi, Hi, hi = x0, Hm, hx
         for _ in range(n_iter - 1):
             H = Hi[keep]
             r = z[keep] - hi[keep] - H @ (x0 - xi)
             x_new = x0 + P0 @ H.T @ np.linalg.solve(H @ P0 @ H.T + R, r)
+            x_new[c] = x0[c]
             done = np.max(np.abs(x_new - xi)) <= 1e-12 * max(1.0, np.max(np.abs(x_new)))
             xi = x_new
             Hi, hi = self.H(xi, theta, l0, act), self.hx(xi, theta, l0, act)

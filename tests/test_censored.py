@@ -194,3 +194,21 @@ def test_the_iterated_update_relinearizes_about_the_roll_it_keeps():
     for e in (_rolled(one), _rolled(lin)):
         e.update(z, 0.0, l0, prob.act)
     np.testing.assert_array_equal(one.kf.x, lin.kf.x)
+
+
+def test_the_cartesian_consider_states_are_the_out_of_plane_axis():
+    # on the Cartesian state the consider states where roll is taken as known are the
+    # out-of-plane position and velocity (x, x'): about zero roll and roll rate they are what
+    # roll and its rate move at first order (at a nonzero roll rate a roll change also turns the
+    # in-plane velocity, by the rate times the change, which that choice leaves estimated)
+    from tethercontrol.estimators import estimated_mask
+
+    est, prob = _estimator("censored")
+    assert list(estimated_mask(False, False)) == [False, True, True, False, True, True]
+    assert list(estimated_mask(False, True)) == [True] * 6
+    q = est.kf.x.copy()
+    q[[1, 4]] = 0.0
+    d = np.zeros(6)
+    d[1], d[4] = 1e-6, 1e-6  # roll and roll rate, a little
+    moved = est.cartesian(q + d) - est.cartesian(q)
+    assert np.all(np.abs(moved[[1, 2, 4, 5]]) < 1e-3 * np.abs(moved[[0, 3]]).min())

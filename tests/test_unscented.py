@@ -168,6 +168,27 @@ def test_censored_ukf_is_filterpys_update_where_the_tethers_are_clearly_taut():
         estimator_from_dict(data, "bad")
 
 
+@pytest.mark.parametrize("update", ["censored", "unscented"])
+def test_ukf_leaves_roll_taken_as_known_alone(update):
+    # paper-1km-two has its attachments in the plane: the shipped ukf (roll = "auto") takes roll
+    # as known, a consider state. About a rolled mean correlated with pitch the readings move
+    # pitch, and neither update (the censored one reading by reading, filterpy's jointly) moves
+    # roll's mean or its own covariance block
+    est, prob = _ukf(update)
+    assert list(est.estimated) == [True, False, True, True, False, True]
+    est.kf.x[[0, 3]] = 0.0
+    est.kf.x[1], est.kf.x[4] = 0.05, 0.02
+    est.kf.P = np.diag(np.array([1e-5, 1e-4, 1e-7, 1e-4, 1e-4, 1e-6]) ** 2)
+    est.kf.P[0, 1] = est.kf.P[1, 0] = 0.5 * 1e-5 * 1e-4
+    x0, P0 = est.kf.x.copy(), est.kf.P.copy()
+    z = np.array([0.34, 0.29]) / prob.scaling.force_ref_n
+    est.update(z, 0.0, prob.y0[6:], prob.act)
+    assert abs(est.kf.x[0] - x0[0]) > 1e-7  # (pitch is corrected)
+    assert est.kf.x[1] == x0[1] and est.kf.x[4] == x0[4]
+    np.testing.assert_array_equal(est.kf.P[np.ix_([1, 4], [1, 4])], P0[np.ix_([1, 4], [1, 4])])
+    assert not np.array_equal(est.kf.P[0, 1], P0[0, 1])  # (the cross term is updated)
+
+
 def prob_length():
     return build_problem(tc.case("paper-1km-two")).scaling.length_ref_m
 

@@ -98,7 +98,7 @@ def test_roll_taken_as_known_is_a_consider_state():
     # clearly taut: the censored update's Kalman limit). The estimate is rolled by 0.05 rad, so
     # that the tensions' slope in roll (second order about zero roll) is not zero
     est, prob = _estimator("censored")
-    assert list(est.estimated) == [True, False, True, True, False, True]
+    assert list(est.estimated_states) == [True, False, True, True, False, True]
     x = est.kf.x.copy()
     x[1], x[4] = 0.05, 0.02
     P0 = np.diag([4e-4, 1e-8, 1e-9, 2.5e-3, 1e-8, 1e-9])
@@ -114,9 +114,9 @@ def test_roll_taken_as_known_is_a_consider_state():
     xs, Ps = x.copy(), P0.copy()
     ekfcore.censored_update(xs, Ps, z, r, 1e9, True, 0.0, l0, prob.P, prob.delta, prob.eta,
                             est.tt, prob.act, np.zeros(3), np.array([0.0, 0.0, 1.0]),
-                            est.estimated)
+                            est.estimated_states)
     xr, Pr = x.copy(), P0.copy()  # reference: the Joseph form with the roll rows of k zeroed
-    m = est.estimated.astype(float)
+    m = est.estimated_states.astype(float)
     for j in range(2):
         s, H = stretch(xr)
         h = H[j]
@@ -160,7 +160,7 @@ def test_filterpys_update_keeps_the_consider_states_too():
     H, h = a.H(x0, 0.0, l0, prob.act), a.hx(x0, 0.0, l0, prob.act)
     z = h + np.array([0.02, -0.01]) / prob.scaling.force_ref_n
     a.update(z, 0.0, l0, prob.act)
-    xr, Pr = _joseph_consider(x0, P0, H, a.kf.R, z - h, a.estimated.astype(float))
+    xr, Pr = _joseph_consider(x0, P0, H, a.kf.R, z - h, a.estimated_states.astype(float))
     assert abs(a.kf.x[0] - x0[0]) > 1e-6  # (pitch is corrected)
     assert a.kf.x[1] == x0[1] and a.kf.x[4] == x0[4]
     np.testing.assert_allclose(a.kf.x, xr, rtol=0, atol=1e-9 * abs(a.kf.x[0] - x0[0]))

@@ -175,7 +175,7 @@ def test_ukf_leaves_roll_taken_as_known_alone(update):
     # pitch, and neither update (the censored one reading by reading, filterpy's jointly) moves
     # roll's mean or its own covariance block
     est, prob = _ukf(update)
-    assert list(est.estimated) == [True, False, True, True, False, True]
+    assert list(est.estimated_states) == [True, False, True, True, False, True]
     est.kf.x[[0, 3]] = 0.0
     est.kf.x[1], est.kf.x[4] = 0.05, 0.02
     est.kf.P = np.diag(np.array([1e-5, 1e-4, 1e-7, 1e-4, 1e-4, 1e-6]) ** 2)

@@ -87,7 +87,7 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
             state["cmd"], xf, Pf, theta_end, pacer.next_pause(st[loopcore.T]), base, ratio, t_eval,
             out["Y"], out["lam"], out["strain"], out["cmd"], out["del"], out["est"], out["sig"],
             out["meas"], noise, sens, r, estimator.gate1, q_psd, estimator.fade_memory,
-            estimator.fading, estimator.estimated, trace, rtol, atol, max_steps,
+            estimator.fading, estimator.estimated_states, trace, rtol, atol, max_steps,
             prob.P, prob.delta, prob.eta, prob.tt, est_tt, act, lf.A, lf.B, lf.C, lf.D, lf.M,
             lf.s_eq, lf.u_eq, lf.split, actuator.rate_max, actuator.accel_max, peak)
         evs.append(ev)

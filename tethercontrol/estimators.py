@@ -208,7 +208,8 @@ class Estimator:
                 "tethers' readings; with tension servos the filter reads the encoders through "
                 "filterpy's update, where it would do nothing (use an estimator without [fading])")
         self.fading = fading_arrays(design)
-        self.estimated = estimated_mask(self.spherical, self.roll_estimated)
+        #: which of the six position and velocity states the filter estimates (False: consider)
+        self.estimated_states = estimated_mask(self.spherical, self.roll_estimated)
         self.fade_memory = np.zeros(self.n + 1)  # the averaged innovations (fading)
         self.inflation = 1.0  # the last update's inflation of the prior (1: none)
 
@@ -333,7 +334,7 @@ class Estimator:
         nis, n_rej, self.inflation = ekfcore.censored_update(
             x, Pm, np.asarray(z, float), np.diag(ekf.R)[: self.n].copy(), self.gate1,
             self.spherical, float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt, act,
-            self.fade_memory, self.fading, self.estimated)
+            self.fade_memory, self.fading, self.estimated_states)
         ekf.x, ekf.P = x, Pm
         ekf.x_post, ekf.P_post = ekf.x.copy(), ekf.P.copy()
         return nis, n_rej
@@ -382,7 +383,7 @@ class Estimator:
         update applies it reading by reading, as the EKF's compiled one does: the Schmidt update
         of each reading in turn, consistent, but not the joint Schmidt update of all of them
         (they agree where the consider states' correlations are weak)."""
-        c = np.flatnonzero(~self.estimated)
+        c = np.flatnonzero(~self.estimated_states)
         if c.size:
             kf = self.kf
             kf.x[c] = x0[c]
@@ -433,7 +434,7 @@ class Estimator:
             return Hm, hx
         x0, P0 = self.kf.x.copy(), self.kf.P
         R = self.kf.R[np.ix_(keep, keep)]
-        c = np.flatnonzero(~self.estimated)
+        c = np.flatnonzero(~self.estimated_states)
         xi, Hi, hi = x0, Hm, hx
         for _ in range(n_iter - 1):
             H = Hi[keep]

@@ -104,9 +104,10 @@ def estimated_mask(spherical, roll_estimated):
     and velocity). The others are Schmidt's consider states: carried with their uncertainty and
     correlations through every prediction, but no update moves their mean or shrinks their own
     covariance block (S. F. Schmidt 1966; the Schmidt-Kalman filter), and fading leaves them
-    alone. Roll taken as known is not observed at first order by in-plane tethers, and an
-    update that linearized the tensions about a rolled estimate would take their second-order
-    dependence on roll for information."""
+    alone. In-plane tethers see roll only weakly (through the pitch-roll coupling, and about a
+    rolled estimate at second order), and the EKF that updated roll taken as known grew
+    overconfident in it: at 1 km its roll error ran at twice its variance (README, "Roll taken
+    as known is a consider state")."""
     r = bool(roll_estimated)
     return (np.array([True, r, True, True, r, True]) if spherical
             else np.array([r, True, True, r, True, True]))

@@ -102,3 +102,13 @@ def test_console_script_is_installed(tmp_path):
     proc = subprocess.run([exe, "simulate", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+
+
+def test_the_monte_carlo_prints_shares_of_times_rounded_down():
+    # seed 5 of issue 9's Monte Carlo is inside its NEES bounds at 89.95 % of times, which the
+    # command printed as "90 %", the test's own threshold: shares are printed to 0.1, rounded down
+    from tethercontrol.cli import _share
+
+    assert _share(0.8995305164319248) == "89.9"
+    assert _share(0.9) == "90.0" and _share(1.0) == "100.0" and _share(0.0) == "0.0"
+    assert _share(0.9219718309859155) == "92.1"

@@ -266,10 +266,10 @@ def _cmd_montecarlo(args) -> int:
           f"{summary['orbits']:g} orbits each")
     print(f"  average NEES {ne['average']:.3g} (dim {ne['dimension']}; 95 % bounds "
           f"{ne['bounds_95'][0]:.3g}..{ne['bounds_95'][1]:.3g}; inside at "
-          f"{100 * ne['fraction_of_times_inside']:.0f} % of times)")
+          f"{_share(ne['fraction_of_times_inside'])} % of times)")
     print(f"  average NIS  {ni['average']:.3g} (dim {ni['dimension']}; 95 % bounds "
           f"{ni['bounds_95'][0]:.3g}..{ni['bounds_95'][1]:.3g}; inside at "
-          f"{100 * ni['fraction_of_times_inside']:.0f} % of times)")
+          f"{_share(ni['fraction_of_times_inside'])} % of times)")
     print(f"  RMS pitch error {summary['rms_alpha_error_rad']:.3g} rad, pitch rate "
           f"{summary['rms_alpha_dtheta_error']:.3g}; diverged runs {summary['diverged_runs']}")
     if summary.get("truth_fed_swing_rad"):
@@ -281,6 +281,12 @@ def _cmd_montecarlo(args) -> int:
         print(_failed_line(summary))
     print(f"  wrote {out}/montecarlo.json, montecarlo.png")
     return 0
+
+
+def _share(fraction) -> str:
+    """A share of times in per cent, to 0.1 and rounded down, so that a share just under the
+    90 % the consistency test asks for never prints as 90."""
+    return f"{math.floor(1000 * fraction + 1e-9) / 10:.1f}"
 
 
 def _failed_line(summary) -> str:

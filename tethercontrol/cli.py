@@ -291,11 +291,10 @@ def _share(fraction) -> str:
 
 def _failed_line(summary) -> str:
     """The Monte Carlo's runs that stopped, by why, in one line."""
-    why = {"diverged": "the estimate could no longer be propagated",
-           "tether broke": "the law on the estimate broke a tether",
-           "tether broke, truth-fed": "the law reading the truth broke a tether"}
+    from .montecarlo import FAILED_KINDS
+
     parts = []
-    for kind, text in why.items():
+    for kind, text in FAILED_KINDS.items():
         runs = [f for f in summary["failed_runs"] if f["kind"] == kind]
         if runs:
             at = ", ".join(f"{f['index']}" + ("" if f["theta"] is None else

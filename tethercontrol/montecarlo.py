@@ -68,9 +68,10 @@ def _check_memory(system, est_design, runs, orbits):
             "use fewer runs or orbits")
 
 
-#: why a run is listed in ``failed_runs``: its estimate diverged (could no longer be propagated),
-#: the law on the estimate broke a tether, or the law reading the truth from the same start did
-FAILED_KINDS = ("diverged", "tether broke", "tether broke, truth-fed")
+#: why a run is listed in ``failed_runs`` (its ``kind``), and what that means
+FAILED_KINDS = {"diverged": "the estimate could no longer be propagated",
+                "tether broke": "the law on the estimate broke a tether",
+                "tether broke, truth-fed": "the law reading the truth broke a tether"}
 
 
 def _failed(index, exc, kind):

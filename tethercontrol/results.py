@@ -359,20 +359,15 @@ class SimulationResult:
         return plot_result(self, kind=kind)
 
 
-def strain_error(j, theta, strain, limit) -> TetherBroke:
-    """The error of tether ``j`` (from 0) reaching its breaking strain ``limit`` at ``theta``."""
-    return TetherBroke(j, theta, strain, limit)
-
-
 def check_strain(theta, strain, limit) -> None:
-    """Raise a SimulationError at the first sample where a tether's strain reaches its breaking
+    """Raise :class:`TetherBroke` at the first sample where a tether's strain reaches its breaking
     strain ``limit`` (``theta``: (M,) orbit angles, ``strain``: (M, N))."""
     over = np.asarray(strain) >= np.asarray(limit)
     if not over.any():
         return
     i = int(np.argmax(over.any(axis=1)))
     j = int(np.argmax(over[i]))
-    raise strain_error(j, float(np.asarray(theta)[i]), float(strain[i, j]), float(limit[j]))
+    raise TetherBroke(j, float(np.asarray(theta)[i]), float(strain[i, j]), float(limit[j]))
 
 
 def strain_watch(prob):
@@ -385,10 +380,10 @@ def strain_watch(prob):
     return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float)])
 
 
-def broken_error(peak) -> SimulationError:
+def broken_error(peak) -> TetherBroke:
     """The error for a strain watch that stopped the integrator: the first tether to break."""
     j = int(np.nanargmin(peak[1]))
-    return strain_error(j, float(peak[1, j]), float(peak[0, j]), float(peak[2, j]))
+    return TetherBroke(j, float(peak[1, j]), float(peak[0, j]), float(peak[2, j]))
 
 
 def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,

@@ -1,0 +1,32 @@
+"""Every preset, shipped law, tether model and estimator gives the history it gave before the
+package moved into its subpackages.
+
+The reference arrays (``tests/data/reference_histories.npz``) were recorded with
+``tests/data/record_reference.py`` on the code before the move (the last single-folder layout);
+the same script, run here, must give them again to the bit: the move and the refactors of the
+compiled core that came with it (one Runge-Kutta stage loop, named records in place of
+positional arguments) keep every floating-point operation and its order.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+DATA = Path(__file__).parent / "data"
+sys.path.insert(0, str(DATA))
+import record_reference  # noqa: E402
+
+REFERENCE = np.load(DATA / "reference_histories.npz")
+
+
+@pytest.mark.parametrize("run", record_reference.RUNS, ids=[r[0] for r in record_reference.RUNS])
+def test_history_is_the_recorded_one_to_the_bit(run):
+    got = record_reference.record(*run)
+    want = {k: REFERENCE[k] for k in REFERENCE.files if k.startswith(f"{run[0]}/")}
+    assert sorted(got) == sorted(want)
+    for key, value in want.items():
+        np.testing.assert_array_equal(got[key], value, err_msg=key)

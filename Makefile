@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-$(CACHE): $(STAMP) $(wildcard tethercontrol/*.py)
+$(CACHE): $(STAMP) $(shell find tethercontrol -name '*.py')
 	$(MAKE) clean-cache
 	touch $(CACHE)
 

@@ -69,7 +69,7 @@ def taut_intervals(result, tether):
 
 def plot_both_tethers(ax, result, title):
     """Tether 1 solid and tether 2 dashed (they overlap when the load is shared), on ``ax``."""
-    from tethercontrol.plotting import plot_tension
+    from tethercontrol.results.plotting import plot_tension
 
     plot_tension(result, ax, tether=1, color="C0")
     ax.plot(orbits(result.theta), result.tension_n[:, 1], lw=0.6, color="C1", ls="--",

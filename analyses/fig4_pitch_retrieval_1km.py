@@ -10,8 +10,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
-
-from tethercontrol.plotting import plot_pitch
+from tethercontrol.results.plotting import plot_pitch
 
 from ._common import cli, fmt, mean_frequency, peaks
 from ._retrieval import run_starts

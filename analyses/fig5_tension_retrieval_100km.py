@@ -11,8 +11,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
-
-from tethercontrol.plotting import plot_tension
+from tethercontrol.results.plotting import plot_tension
 
 from ._common import cli, fmt, plot_both_tethers
 from ._retrieval import KINDS, STARTS, run_starts

@@ -2,7 +2,7 @@
 
 The paper: "the rotational motion in the plane of the attachment points can be damped quite
 effectively using a simple control scheme" (Eq. 18: T1 = Te, T2 = 0 for alpha' > 0 and the
-reverse for alpha' < 0). Our realisation (controllers/onoff.toml, see tethercontrol.laws): tension
+reverse for alpha' < 0). Our realisation (controllers/onoff.toml, see tethercontrol.design.laws): tension
 servos, a hysteresis band on alpha', a minimum dwell, and a radial PD on the total tension.
 """
 

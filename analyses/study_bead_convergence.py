@@ -2,13 +2,13 @@
 
 The paper neglects the tether's mass and ends by recommending "a more sophisticated model
 including the transverse vibrations". This study checks the lumped-mass model of
-:mod:`tethercontrol.beads` against the continuous string it approximates, and draws a tether's
+:mod:`tethercontrol.model.beads` against the continuous string it approximates, and draws a tether's
 shape in flight:
 
 * convergence: the lowest in-plane and out-of-plane string frequencies of one vertical steel
   tether (0.5 mm, 7850 kg/m^3; at 100 km it weighs 1.03 times the 150 kg subsatellite, at 1 km
   0.0103 times) against the bead count, and against the continuous limit derived in
-  :func:`tethercontrol.beadmodes.string_limit`;
+  :func:`tethercontrol.linear.beadmodes.string_limit`;
 * the static tension at the orbiter against ``3 Omega^2 L (m + m_t / 2)`` and the paper's
   ``(3 m + m_t) Omega^2 L``;
 * the shape: both tethers of ``paper-100km-two`` with 16 beads each, released from their static
@@ -25,9 +25,11 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
-from tethercontrol import beadmodes, beads, simulate
-from tethercontrol.casefile import load_case
-from tethercontrol.modal import bead_modes
+from tethercontrol import simulate
+from tethercontrol.linear import beadmodes
+from tethercontrol.linear.modal import bead_modes
+from tethercontrol.model import beads
+from tethercontrol.problem.casefile import load_case
 
 from ._common import cli, fmt
 
@@ -78,7 +80,7 @@ def static_tension(length: str, n: int = 16) -> dict:
 
 def deflections(r, tether: int):
     """In-plane and out-of-plane deflection [m] of a tether's nodes from its chord
-    (:meth:`~tethercontrol.results.SimulationResult.deflection_m`)."""
+    (:meth:`~tethercontrol.results.result.SimulationResult.deflection_m`)."""
     return r.deflection_m(tether)
 
 
@@ -174,12 +176,12 @@ def note(m) -> str:
     return f"""# Tethers with mass: string modes against bead count, and the tether's shape
 
 Made by `python -m analyses.{STEM}`. Figures: `{STEM}_convergence.png`, `{STEM}_shape.png`.
-Model: :mod:`tethercontrol.beads` (each bead one segment's mass, half a segment's at the
+Model: :mod:`tethercontrol.model.beads` (each bead one segment's mass, half a segment's at the
 subsatellite). One vertical steel tether of 0.5 mm, 7850 kg/m^3, holding the paper's 150 kg.
 
 ## String frequencies [orbital rates] against beads per tether, and the continuous limit
 
-The continuous string (:func:`tethercontrol.beadmodes.string_limit`): tension
+The continuous string (:func:`tethercontrol.linear.beadmodes.string_limit`): tension
 `T(s) = 3 m Ω² L (1 + μ (1 − s²)/2)` (μ = m_t / m, s from the orbiter over L),
 `(T u')' + μ (ω² − c) u = 0` with `u(0) = 0` and the subsatellite's `T(1) u'(1) = (ω² − c) u(1)`,
 c = 0 in the orbital plane and 1 out of it, solved by shooting. Pitch (ω² = 3) and roll (ω² = 4)

@@ -1,7 +1,7 @@
 """Study (beyond the paper): the shipped laws, designed on massless tethers, on tethers with mass.
 
 Every shipped fixed-length law (`lqr-reel-rate`, `lqr-tension`, `rate-damping`, `onoff`) and
-the `lqr-reel-rate` law fed by the `ekf` run on the bead plant (:mod:`tethercontrol.beads`,
+the `lqr-reel-rate` law fed by the `ekf` run on the bead plant (:mod:`tethercontrol.model.beads`,
 steel, 7850 kg/m^3) beside the massless plant they were designed on:
 
 * 100 km (`paper-100km-two`, 8 beads per tether: each tether weighs as much as the
@@ -13,7 +13,7 @@ steel, 7850 kg/m^3) beside the massless plant they were designed on:
   the damping's jump at a taut transition).
 
 Each law runs as shipped, which binds it to the plant's rest position with the tether's weight in
-the tensions (:func:`tethercontrol.beadmodes.operating_point`), and, at 100 km, also as bound to
+the tensions (:func:`tethercontrol.linear.beadmodes.operating_point`), and, at 100 km, also as bound to
 the massless model (its operating point too): that is what a law designed without the tether's
 mass does. The measures: the largest |alpha| in the first and last orbit (does it still damp
 pitch?), and the largest string deflection of tether 1 from its chord in the last orbit against
@@ -28,10 +28,10 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from tethercontrol import simulate
-from tethercontrol.casefile import load_case
-from tethercontrol.designfiles import load_design
+from tethercontrol.design.files import load_design
+from tethercontrol.design.laws import bind_design
 from tethercontrol.errors import SimulationError
-from tethercontrol.laws import bind_design
+from tethercontrol.problem.casefile import load_case
 
 from ._common import cli, fmt
 from .study_bead_convergence import DENSITY, deflections

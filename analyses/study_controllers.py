@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from tethercontrol import case, modes, simulate
-from tethercontrol.designfiles import designs
+from tethercontrol.design.files import designs
 
 from ._common import cli, fmt, smooth
 

@@ -3,7 +3,7 @@
 For the paper's parameters, the taut, single-tether and one-slack configurations are linearized
 about their rest positions (:func:`tethercontrol.linearize`) over tether lengths from 10 m to
 100 km, and the two-tether taut configuration over offsets 0.1 m to 100 m at 1 km. The one-slack
-configuration of two equal tethers cannot rest (see :mod:`tethercontrol.statics`), so its
+configuration of two equal tethers cannot rest (see :mod:`tethercontrol.linear.equilibria`), so its
 curve is the linear model of its branch alone (``branch_only=True``): one tether at c = +5 m.
 """
 

@@ -10,7 +10,7 @@ nearly the same draw, and the share of times inside is an average over few indep
 This study
 
 1. measures that persistence: ``runs`` runs of that Monte Carlo (seed 0, the shipped
-   ``ekf-fading``; :func:`tethercontrol.montecarlo.run_one`, the command's own runs), the
+   ``ekf-fading``; :func:`tethercontrol.runs.montecarlo.run_one`, the command's own runs), the
    autocorrelation over time of each run's NEES about the runs' average at that time (after the
    first 0.04 orbit), averaged over the runs, and the lag at which it falls to one half;
 2. builds a filter consistent by construction with that persistence: each run's error, 6
@@ -33,7 +33,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.stats import chi2
 
-from tethercontrol.montecarlo import run_one
+from tethercontrol.runs.montecarlo import run_one
 
 from ._common import cli, fmt
 

@@ -22,7 +22,7 @@ from matplotlib.figure import Figure
 from scipy.integrate import quad
 
 from tethercontrol import case, equilibrium, modes, simulate
-from tethercontrol.parameters import InitialState
+from tethercontrol.problem.parameters import InitialState
 
 from ._common import cli, fmt, mean_frequency
 

@@ -6,7 +6,7 @@ the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``
 * truth-fed, compiled loop (the default for a linear law without an estimator);
 * truth-fed, Python per sample (``loop="python"``);
 * EKF-fed, compiled (the default for the shipped ``ekf``: sensors, filter and law in numba,
-  :mod:`tethercontrol.ekfloop`), the controller acting on the estimate;
+  :mod:`tethercontrol.loop.ekf_kernel`), the controller acting on the estimate;
 * EKF-fed, Python per sample around filterpy's EKF object (``loop="python"``, the reference the
   compiled loop is tested against);
 * UKF-fed: the shipped ``ukf`` (13 sigma points propagated per sample, Python per sample).

@@ -4,7 +4,7 @@ Case ``paper-1km-two`` for 2 orbits at rtol 1e-9, atol 1e-11 (the issue's target
 equal or better accuracy, pitch error against a tight-tolerance solution <= 1e-6 rad).
 
 Both run in this process on the same right-hand side: the baseline is the plain-Python source of
-:func:`tethercontrol.dynamics.state_derivative` (no compiled code anywhere, see
+:func:`tethercontrol.model.dynamics.state_derivative` (no compiled code anywhere, see
 ``dynamics.pure_python``) given to ``solve_ivp(method="DOP853")`` in one call, without event
 location (events would only slow the baseline down). The project's run is ``tethercontrol.simulate``
 after a warm-up call, with every slack/taut transition located and restarted from. Accuracy is the
@@ -29,11 +29,11 @@ import numba
 import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
+from tethercontrol.results.open_loop import scipy_rhs
 
 import tethercontrol as tc
-from tethercontrol import dynamics, kinematics
-from tethercontrol.problem import build_problem
-from tethercontrol.runner import scipy_rhs
+from tethercontrol.model import dynamics, kinematics
+from tethercontrol.problem.build import build_problem
 
 
 def best_of(n, fn):

@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.cli import main
+from tethercontrol.app.cli import main
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.montecarlo import run_montecarlo
+from tethercontrol.runs.montecarlo import run_montecarlo
 
 S = ["simulate", "paper-1km-two", "--orbits", "0.01"]
 SHIPPED = Path(__file__).resolve().parents[1] / "controllers"
@@ -269,7 +269,7 @@ def test_a_dask_scheduler_that_is_wrong_or_silent_gives_one_line(monkeypatch):
     import socket
     import time
 
-    from tethercontrol import montecarlo
+    from tethercontrol.runs import montecarlo
 
     monkeypatch.setattr(montecarlo, "DASK_TIMEOUT_S", 2)
     srv = _garbage_server()

@@ -1,6 +1,6 @@
 """The lumped-mass (bead) tether model: massless limit, statics, energy, string frequencies.
 
-Reference values are derived in :mod:`tethercontrol.beads` and :mod:`tethercontrol.beadmodes`:
+Reference values are derived in :mod:`tethercontrol.model.beads` and :mod:`tethercontrol.linear.beadmodes`:
 the gravity-gradient force per unit mass along the local vertical is ``3 Omega^2 y`` (the
 potential of the paper's Eq. 6 with the centrifugal term), so a vertical tether's tension at
 distance ``s`` from the orbiter is ``3 Omega^2 (m L + rho A (L^2 - s^2) / 2)``.
@@ -10,15 +10,16 @@ import math
 
 import numpy as np
 import pytest
+from tethercontrol.results.open_loop import run_compiled, run_scipy
 
 import tethercontrol as tc
-from tethercontrol import beadmodes, beads
-from tethercontrol.casefile import load_case
+from tethercontrol.app.report import modes_report
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.modal import bead_modes
-from tethercontrol.problem import build_problem
-from tethercontrol.reports import modes_report
-from tethercontrol.runner import run_compiled, run_scipy
+from tethercontrol.linear import beadmodes
+from tethercontrol.linear.modal import bead_modes
+from tethercontrol.model import beads
+from tethercontrol.problem.build import build_problem
+from tethercontrol.problem.casefile import load_case
 
 STEEL = "tether.density_kg_m3=7850"
 

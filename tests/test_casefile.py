@@ -176,7 +176,7 @@ def test_a_folder_named_like_a_preset_does_not_hide_it(tmp_path, monkeypatch):
 
 
 def test_summary_parameters_load_back_as_a_case():
-    from tethercontrol.casefile import system_from_dict
+    from tethercontrol.problem.casefile import system_from_dict
 
     for name in ("paper-1km-two", "paper-retrieval-100km-single"):
         s = tc.case(name)

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import ekfcore
-from tethercontrol.designfiles import load_estimator
-from tethercontrol.estimators import Estimator, censored_moments
-from tethercontrol.problem import build_problem
-from tethercontrol.sensors import TensionSensors
+from tethercontrol.design.files import load_estimator
+from tethercontrol.estimation import core
+from tethercontrol.estimation.ekf import Estimator, censored_moments
+from tethercontrol.loop.sensors import TensionSensors
+from tethercontrol.problem.build import build_problem
 
 
 @pytest.mark.parametrize("mu, var, z, r", [
@@ -79,7 +79,7 @@ def test_stretch_slope_matches_central_differences_when_slack():
     l0 = prob.y0[6:] * np.array([1.0, 1.0 + 2e-3])  # tether 2 slack (static strain 8e-4)
 
     def stretch(x):  # what the censored update linearizes, on the filter's spherical state
-        return ekfcore.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
+        return core.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
 
     s, H = stretch(x)
     assert s[1] < 0.0 < s[0]
@@ -107,12 +107,12 @@ def test_roll_taken_as_known_is_a_consider_state():
     l0 = prob.y0[6:].copy()
 
     def stretch(x):
-        return ekfcore.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
+        return core.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
 
     r = np.diag(est.kf.R)[:2].copy()
     z = stretch(x)[0] + np.array([0.02, -0.01]) / prob.scaling.force_ref_n
     xs, Ps = x.copy(), P0.copy()
-    ekfcore.censored_update(xs, Ps, z, r, 1e9, True, 0.0, l0, prob.P, prob.delta, prob.eta,
+    core.censored_update(xs, Ps, z, r, 1e9, True, 0.0, l0, prob.P, prob.delta, prob.eta,
                             est.tt, prob.act, np.zeros(3), np.array([0.0, 0.0, 1.0]),
                             est.estimated_states)
     xr, Pr = x.copy(), P0.copy()  # reference: the Joseph form with the roll rows of k zeroed
@@ -201,7 +201,7 @@ def test_the_cartesian_consider_states_are_the_out_of_plane_axis():
     # out-of-plane position and velocity (x, x'): about zero roll and roll rate they are what
     # roll and its rate move at first order (at a nonzero roll rate a roll change also turns the
     # in-plane velocity, by the rate times the change, which that choice leaves estimated)
-    from tethercontrol.estimators import estimated_mask
+    from tethercontrol.estimation.ekf import estimated_mask
 
     est, prob = _estimator("censored")
     assert list(estimated_mask(False, False)) == [False, True, True, False, True, True]

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from tethercontrol.cli import main
+from tethercontrol.app.cli import main
 
 
 def test_cases_lists_every_preset(capsys):
@@ -107,7 +107,7 @@ def test_console_script_is_installed(tmp_path):
 def test_the_monte_carlo_prints_shares_of_times_rounded_down():
     # seed 5 of issue 9's Monte Carlo is inside its NEES bounds at 89.95 % of times, which the
     # command printed as "90 %", the test's own threshold: shares are printed to 0.1, rounded down
-    from tethercontrol.cli import _share
+    from tethercontrol.app.cli import _share
 
     assert _share(0.8995305164319248) == "89.9"
     assert _share(0.9) == "90.0" and _share(1.0) == "100.0" and _share(0.0) == "0.0"

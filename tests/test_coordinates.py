@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import beads, coordinates, jacobians, kinematics
-from tethercontrol.problem import build_problem
+from tethercontrol.model import beads, jacobians, kinematics, transforms
+from tethercontrol.problem.build import build_problem
 
 STATES = [np.array([0.3, -0.2, 1.1, 0.05, -0.02, 0.01]),
           np.array([-2.9, 1.2, 0.7, 1.5, 0.3, -0.4])]  # near the atan2 cut, large roll
@@ -15,24 +15,24 @@ STATES = [np.array([0.3, -0.2, 1.1, 0.05, -0.02, 0.01]),
 
 @pytest.mark.parametrize("q", STATES)
 def test_round_trip_and_the_numpy_kinematics(q):
-    y6 = coordinates.cartesian_state(q)
+    y6 = transforms.cartesian_state(q)
     np.testing.assert_allclose(y6[:3], kinematics.position(q[0], q[1], q[2]), atol=1e-15)
     np.testing.assert_allclose(y6[3:], kinematics.velocity(*q), atol=1e-15)
-    np.testing.assert_allclose(coordinates.spherical_state(y6), np.array(kinematics.angles(y6[:3], y6[3:])),
+    np.testing.assert_allclose(transforms.spherical_state(y6), np.array(kinematics.angles(y6[:3], y6[3:])),
                                atol=1e-14)
-    np.testing.assert_allclose(coordinates.spherical_state(y6), q, atol=1e-13)
+    np.testing.assert_allclose(transforms.spherical_state(y6), q, atol=1e-13)
 
 
 @pytest.mark.parametrize("q", STATES)
 def test_jacobians_are_inverse_and_match_central_differences(q):
-    T = coordinates.cartesian_jacobian(q)
+    T = transforms.cartesian_jacobian(q)
     fd = np.zeros((6, 6))
     for k in range(6):
         dq = np.zeros(6)
         dq[k] = 1e-7
-        fd[:, k] = (coordinates.cartesian_state(q + dq) - coordinates.cartesian_state(q - dq)) / 2e-7
+        fd[:, k] = (transforms.cartesian_state(q + dq) - transforms.cartesian_state(q - dq)) / 2e-7
     np.testing.assert_allclose(T, fd, rtol=1e-6, atol=1e-8)
-    S = coordinates.spherical_jacobian(coordinates.cartesian_state(q))
+    S = transforms.spherical_jacobian(transforms.cartesian_state(q))
     np.testing.assert_allclose(S @ T, np.eye(6), atol=1e-10)
 
 
@@ -42,7 +42,7 @@ def test_unclipped_tensions_continue_the_taut_branch():
     y[3] += 2e-3  # a velocity, so that the damping term matters
     for l0 in (prob.y0[6:], prob.y0[6:] * np.array([1.0, 1.02])):  # both taut; tether 2 slack
         y[6:] = l0
-        s, C = coordinates.unclipped_tensions(0.0, y, prob.P, prob.delta, prob.eta, prob.tt,
+        s, C = transforms.unclipped_tensions(0.0, y, prob.P, prob.delta, prob.eta, prob.tt,
                                               prob.act)
         _, _, Ct, _ = jacobians.branch_jacobians(y, (True, True), prob.P, prob.delta, prob.eta,
                                                  prob.kreel, np.zeros(2))

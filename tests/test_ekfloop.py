@@ -1,4 +1,4 @@
-"""The compiled EKF-fed loop (tethercontrol.ekfloop, .ekfcore, .estimatorloop) against the Python
+"""The compiled EKF-fed loop (tethercontrol.loop.ekf_kernel, .ekfcore, .estimatorloop) against the Python
 loop around filterpy's EKF object, and its pieces against the libraries they stand in for."""
 
 import dataclasses
@@ -10,8 +10,9 @@ from filterpy.common import Q_continuous_white_noise
 from scipy.special import log_ndtr as scipy_log_ndtr
 
 import tethercontrol as tc
-from tethercontrol import ConfigurationError, ekfcore
-from tethercontrol.designfiles import load_estimator
+from tethercontrol import ConfigurationError
+from tethercontrol.design.files import load_estimator
+from tethercontrol.estimation import core
 
 EKF = load_estimator("ekf")
 
@@ -79,14 +80,14 @@ def test_compiled_loop_with_faster_sensors_and_quantization():
 
 def test_log_ndtr_is_scipys_in_both_tails():
     a = np.concatenate([np.linspace(-60, 40, 2001), [-20.0, -19.999, 0.0, 6.0, 8.3]])
-    ours = np.array([ekfcore.log_ndtr(v) for v in a])
+    ours = np.array([core.log_ndtr(v) for v in a])
     # (above a = 8 the value is -Q(a) < 1e-15; the C library's erfc and scipy's cephes differ
     # there by up to 2.3e-13 relative, measured)
     np.testing.assert_allclose(ours, scipy_log_ndtr(a), rtol=5e-13, atol=1e-300)
 
 
 def test_process_noise_is_filterpys_continuous_white_noise():
-    Qc = ekfcore.accel_noise(0.3, 2.5)
+    Qc = core.accel_noise(0.3, 2.5)
     axis = Q_continuous_white_noise(dim=2, dt=0.3, spectral_density=2.5)
     for k in range(3):
         np.testing.assert_allclose(Qc[np.ix_([k, 3 + k], [k, 3 + k])], axis, rtol=1e-15)
@@ -121,17 +122,17 @@ def test_fading_factor_matches_the_innovations_it_sees_and_leaves_known_roll_alo
     mask = np.array([True, False, True, True, False, True])
     P0 = np.full((6, 6), 0.1) + np.eye(6)
     P = P0.copy()
-    lam = ekfcore.fade(P, z, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask)
+    lam = core.fade(P, z, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask)
     assert lam == pytest.approx(1.5, rel=1e-12)
     d = np.where(mask, np.sqrt(1.5), 1.0)
     np.testing.assert_allclose(P, P0 * np.outer(d, d), rtol=1e-14)
     # innovations as predicted: under the threshold, nothing changes; far above: capped
     P = P0.copy()
     z_ok = ez + np.sqrt(vz)
-    assert ekfcore.fade(P, z_ok, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 1.0
+    assert core.fade(P, z_ok, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 1.0
     np.testing.assert_array_equal(P, P0)
     big = ez + 10 * np.sqrt(vz)
-    assert ekfcore.fade(P, big, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 2.0
+    assert core.fade(P, big, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 2.0
 
 
 def test_fading_memory_is_an_exponential_average():
@@ -141,7 +142,7 @@ def test_fading_memory_is_an_exponential_average():
     fading = np.array([0.9, 1e9, 2.0])  # threshold out of reach: only the memory moves
     expected = None
     for inn in (0.01, 0.02, 0.03):
-        ekfcore.fade(P, np.array([inn]), r, ez, vz, memory, fading, np.ones(6, bool))
+        core.fade(P, np.array([inn]), r, ez, vz, memory, fading, np.ones(6, bool))
         expected = inn**2 if expected is None else 0.9 * expected + 0.1 * inn**2
         assert memory[0] == pytest.approx(expected, rel=1e-14)
 
@@ -221,7 +222,7 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     # swing 1.002 times the truth-fed loop's from the same starts (issue 9: within 20 %). The
     # same Monte Carlo with the plain ekf is inside at 0 % of times with runs diverged: what
     # fading fixes.
-    from tethercontrol.montecarlo import run_montecarlo
+    from tethercontrol.runs.montecarlo import run_montecarlo
 
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf-fading", runs=8, orbits=1.0,
                           seed=0, workers=2)
@@ -254,9 +255,9 @@ def test_fading_on_tension_servos_is_refused():
 def test_the_divergence_watch_over_a_trace_is_the_watch_sample_by_sample():
     # what the compiled loop hands back in chunks (Estimator.watch_many) against watch() per
     # sample: the same blocks, the same angle of divergence, whatever the chunks' boundaries
-    from tethercontrol.estimators import Estimator
-    from tethercontrol.problem import build_problem
-    from tethercontrol.sensors import TensionSensors
+    from tethercontrol.estimation.ekf import Estimator
+    from tethercontrol.loop.sensors import TensionSensors
+    from tethercontrol.problem.build import build_problem
 
     prob = build_problem(tc.case("paper-100km-two"))
     rng = np.random.default_rng(4)

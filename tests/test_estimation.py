@@ -10,12 +10,12 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
-from tethercontrol.cli import main
-from tethercontrol.designfiles import load_estimator
-from tethercontrol.estimators import Estimator, cartesian_jacobian, spherical_jacobian
-from tethercontrol.montecarlo import run_montecarlo, run_one
-from tethercontrol.problem import build_problem
-from tethercontrol.sensors import TensionSensors
+from tethercontrol.app.cli import main
+from tethercontrol.design.files import load_estimator
+from tethercontrol.estimation.ekf import Estimator, cartesian_jacobian, spherical_jacobian
+from tethercontrol.loop.sensors import TensionSensors
+from tethercontrol.problem.build import build_problem
+from tethercontrol.runs.montecarlo import run_montecarlo, run_one
 
 EKF = load_estimator("ekf")
 
@@ -255,7 +255,7 @@ def test_monte_carlo_refuses_more_workers_than_cores_and_runs_that_do_not_fit(tm
     # issue 12: --workers 1e6 started thousands of processes, --runs 1e9 grew to 16 GB
     import os
 
-    from tethercontrol.cli import main
+    from tethercontrol.app.cli import main
 
     cores = os.cpu_count() or 1
     with pytest.raises(tc.ConfigurationError, match=f"at most {cores}"):
@@ -269,7 +269,7 @@ def test_monte_carlo_refuses_more_workers_than_cores_and_runs_that_do_not_fit(tm
 
 
 def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
-    from tethercontrol.cli import main
+    from tethercontrol.app.cli import main
 
     bad = tmp_path / "latin1.toml"
     bad.write_bytes(b'description = "caf\xe9"\n')
@@ -322,9 +322,9 @@ def test_a_tether_broken_by_the_law_is_a_result_of_the_monte_carlo(monkeypatch):
     # same start), counted as broken and not as diverged, left out of the averages, and the
     # filter not called consistent. Here run 1's estimate-fed loop and run 2's truth-fed loop
     # are made to break (the bookkeeping); a real breach is the TetherBroke test below.
-    from tethercontrol import montecarlo
-    from tethercontrol.cli import _failed_line
+    from tethercontrol.app.cli import _failed_line
     from tethercontrol.errors import TetherBroke
+    from tethercontrol.runs import montecarlo
 
     real = montecarlo.simulate
     state = {}

@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from tethercontrol.results.open_loop import run_compiled, run_scipy
 
 import tethercontrol as tc
-from tethercontrol import beads, dynamics, kinematics
-from tethercontrol.problem import build_problem
-from tethercontrol.runner import run_compiled, run_scipy
+from tethercontrol.model import beads, dynamics, kinematics
+from tethercontrol.problem.build import build_problem
 
 
 def test_pure_python_rhs_equals_compiled():
@@ -115,7 +115,7 @@ def test_plain_python_scipy_path_matches():
 
 
 def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
-    from tethercontrol import integrator
+    from tethercontrol.integrate import integrator
 
     s = tc.case("paper-1km-two")
     prob = build_problem(s)
@@ -153,7 +153,7 @@ def test_a_piece_cut_short_does_not_cut_the_next_pieces_step():
     # long. A step cut short by such an end is accepted far within the tolerance; the next piece
     # then starts from the step proposed before the cut (as one call would have taken it), not
     # from ten times the cut one, which took 8 steps to grow back at 100 km.
-    from tethercontrol import integrator
+    from tethercontrol.integrate import integrator
 
     prob = build_problem(tc.case("paper-100km-two"))
     T = prob.scaling.theta(1.0)
@@ -176,7 +176,7 @@ def test_the_short_step_is_scipys_rk23():
     # 1 km model with a reel ramping, from a state off equilibrium (both tethers taut)
     from scipy.integrate import RK23
 
-    from tethercontrol import integrator
+    from tethercontrol.integrate import integrator
 
     prob = build_problem(tc.case("paper-1km-two"))
     act = prob.act.copy()

@@ -7,8 +7,8 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
-from tethercontrol.designfiles import designs, load_design
-from tethercontrol.laws import bind_design
+from tethercontrol.design.files import designs, load_design
+from tethercontrol.design.laws import bind_design
 
 LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
 # Pitch amplitude reduction at 1 km claimed in the README: first orbit's max |alpha| over the

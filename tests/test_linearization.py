@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import ConfigurationError, beads, dynamics
-from tethercontrol.jacobians import branch_jacobians, tension_actuator_jacobians
-from tethercontrol.linearization import linearize
-from tethercontrol.problem import build_problem
-from tethercontrol.statics import equilibrium
+from tethercontrol import ConfigurationError
+from tethercontrol.linear.equilibria import equilibrium
+from tethercontrol.linear.linearization import linearize
+from tethercontrol.model import beads, dynamics
+from tethercontrol.model.jacobians import branch_jacobians, tension_actuator_jacobians
+from tethercontrol.problem.build import build_problem
 
 
 def central_jacobian(f, x, h):

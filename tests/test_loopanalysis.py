@@ -10,10 +10,11 @@ import pytest
 import scipy.optimize
 
 import tethercontrol as tc
-from tethercontrol.cli import main
-from tethercontrol.designfiles import design_from_dict, load_design
-from tethercontrol.laws import bind_design
-from tethercontrol.loopanalysis import (
+from tethercontrol.app.cli import main
+from tethercontrol.design.files import design_from_dict, load_design
+from tethercontrol.design.laws import bind_design
+from tethercontrol.design.lqr import zoh
+from tethercontrol.design.margins import (
     CROSSING_TOL,
     design_report,
     frequency_grid,
@@ -21,7 +22,6 @@ from tethercontrol.loopanalysis import (
     loop_transfers,
     w_plane,
 )
-from tethercontrol.lqr import zoh
 
 LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
 CASES = ["paper-1km-two", "paper-100km-two"]
@@ -147,7 +147,7 @@ def test_negative_phase_margin_of_a_stable_loop_is_a_lead(laws):
 
 def _scaled_loop_stable(ctrl, j, k):
     """Is the sampled closed loop stable with loop j's gain multiplied by k (the others nominal)?"""
-    from tethercontrol.controllability import controllable_part
+    from tethercontrol.linear.controllability import controllable_part
 
     Ac, Bc, Tc, _, _, _ = controllable_part(np.asarray(ctrl.plant.A), np.asarray(ctrl.plant.B))
     Kc = np.real(ctrl.gain @ Tc)

@@ -72,7 +72,7 @@ def test_the_shipped_lqrs_use_it():
     s = tc.case("paper-100km-two")
     law = tc.bind_design(tc.load_design("lqr-tension"), s)
     plant = law.plant
-    # Bryson's rule from the design file (see tethercontrol.laws)
+    # Bryson's rule from the design file (see tethercontrol.design.laws)
     p = law.design.params
     ell = law.x_eq[2]
     Q = np.diag(1.0 / np.array([p["max_alpha_rad"], p["max_gamma_rad"],

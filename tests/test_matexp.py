@@ -1,10 +1,10 @@
-"""The compiled matrix exponential (tethercontrol.matexp) against scipy.linalg.expm."""
+"""The compiled matrix exponential (tethercontrol.integrate.matexp) against scipy.linalg.expm."""
 
 import numpy as np
 import pytest
 from scipy.linalg import expm as scipy_expm
 
-from tethercontrol.matexp import THETA_13, balance, expm
+from tethercontrol.integrate.matexp import THETA_13, balance, expm
 
 
 @pytest.mark.parametrize("norm", [1e-8, 0.01, 0.2, 0.9, 2.0, 3.0, THETA_13, 40.0, 900.0])
@@ -39,8 +39,8 @@ def test_balancing_is_an_exact_similarity_that_lowers_the_norm():
     # 2^(+-20) and on the filter's Magnus step at 1 km (a 1 s sample; J from the model at its
     # equilibrium): its 1-norm 444 balanced to 0.87, about the elastic phase (0.72 rad)
     import tethercontrol as tc
-    from tethercontrol.problem import build_problem
-    from tethercontrol.variational import flow_jacobian
+    from tethercontrol.model.variational import flow_jacobian
+    from tethercontrol.problem.build import build_problem
 
     rng = np.random.default_rng(3)
     D = np.diag(2.0 ** rng.integers(-20, 21, size=6))

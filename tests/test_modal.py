@@ -7,10 +7,10 @@ import pytest
 from test_physics import single_tether_frequencies, zero_crossing_frequency
 
 import tethercontrol as tc
-from tethercontrol.cli import main
-from tethercontrol.linearization import linearize
-from tethercontrol.modal import Mode, modal_analysis, mode_table, modes
-from tethercontrol.statics import equilibrium
+from tethercontrol.app.cli import main
+from tethercontrol.linear.equilibria import equilibrium
+from tethercontrol.linear.linearization import linearize
+from tethercontrol.linear.modal import Mode, modal_analysis, mode_table, modes
 
 
 def by_name(mode_list):

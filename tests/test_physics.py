@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import dynamics
-from tethercontrol.problem import build_problem
+from tethercontrol.model import dynamics
+from tethercontrol.problem.build import build_problem
 
 
 def zero_crossing_frequency(theta, x):

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.cli import main
-from tethercontrol.designfiles import load_design
-from tethercontrol.loopanalysis import design_report
-from tethercontrol.reports import eigenvalue_figure, eigenvalue_sets
+from tethercontrol.app.cli import main
+from tethercontrol.app.report import eigenvalue_figure, eigenvalue_sets
+from tethercontrol.design.files import load_design
+from tethercontrol.design.margins import design_report
 
 
 class _Collect(HTMLParser):

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import integrator, signals
+from tethercontrol.integrate import integrator
+from tethercontrol.problem import signals
 
 
 @pytest.fixture(scope="module")
@@ -88,8 +89,9 @@ def test_success_follows_status(open_loop):
 
 
 def test_make_result_keeps_its_positional_signature_and_takes_a_status(open_loop):
-    from tethercontrol.problem import build_problem
-    from tethercontrol.results import make_result
+    from tethercontrol.results.result import make_result
+
+    from tethercontrol.problem.build import build_problem
 
     s = open_loop.system
     prob = build_problem(s)

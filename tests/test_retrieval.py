@@ -1,6 +1,6 @@
 """Retrieval and deployment under control (issue 10, part 3): ``retrieval-lqr``.
 
-Physics from the paper's Eqs. (11)-(13) (corrected, :mod:`tethercontrol.spherical`): at a constant
+Physics from the paper's Eqs. (11)-(13) (corrected, :mod:`tethercontrol.model.paper_equations`): at a constant
 retrieval rate K the Coriolis force holds pitch near 3 sin(alpha) cos(alpha) = 2 K and anti-damps
 pitch and roll by 2 K alpha' (issue 10, "Physics to respect"); uncontrolled, the 1 km retrieval
 tumbles within two orbits (the paper's Fig. 4).
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.controllability import controllability
-from tethercontrol.designfiles import design_from_dict, load_design
+from tethercontrol.design.files import design_from_dict, load_design
+from tethercontrol.design.laws import _frozen, _to_case_units, bind_design, retrieval_terms
 from tethercontrol.errors import ConfigurationError, SimulationError
-from tethercontrol.laws import _frozen, _to_case_units, bind_design, retrieval_terms
-from tethercontrol.spherical import spherical_derivative
+from tethercontrol.linear.controllability import controllability
+from tethercontrol.model.paper_equations import spherical_derivative
 
 
 def _jac(q, h=1e-7):
@@ -154,7 +154,7 @@ def test_frozen_systems_keep_the_attachments_and_hold_the_reel():
 def test_design_prints_and_draws_the_schedule(tmp_path, capsys):
     import json
 
-    from tethercontrol.cli import main
+    from tethercontrol.app.cli import main
 
     assert main(["design", "retrieval-lqr", "--case", "paper-retrieval-1km-two", "--json",
                  "--out", str(tmp_path)]) == 0

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.designfiles import load_design
-from tethercontrol.laws import bind_design, rate_damping_gain
-from tethercontrol.reports import modes_report
+from tethercontrol.app.report import modes_report
+from tethercontrol.design.files import load_design
+from tethercontrol.design.laws import bind_design, rate_damping_gain
 
 LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")
 
@@ -112,7 +112,7 @@ def test_a_law_for_tethers_all_at_one_along_track_offset_is_refused():
 def test_rate_damping_gain_with_more_wishes_than_tethers_keeps_the_total():
     # two tethers, one out of the plane: three wishes, two tensions. The radial PD's total is met
     # exactly; the one tension difference is the least-squares best for the two torques
-    from tethercontrol.laws import delivered_torques
+    from tethercontrol.design.laws import delivered_torques
 
     lev = np.array([[5e-3, 3e-3], [-5e-3, 0.0]])
     K = rate_damping_gain(lev, 1.0, 12.0, 4.2, 0.5, 0.5)

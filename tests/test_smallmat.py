@@ -1,8 +1,8 @@
-"""The compiled small-matrix products and solve (tethercontrol.smallmat) against numpy's."""
+"""The compiled small-matrix products and solve (tethercontrol.integrate.smallmat) against numpy's."""
 
 import numpy as np
 
-from tethercontrol.smallmat import matmul, norm1, solve
+from tethercontrol.integrate.smallmat import matmul, norm1, solve
 
 
 def test_products_are_numpys():

@@ -1,8 +1,8 @@
 """Cross-check of the spherical equations of motion (paper Eqs. 11-15, corrected) against the
-Cartesian model of :mod:`tethercontrol.dynamics`.
+Cartesian model of :mod:`tethercontrol.model.dynamics`.
 
-The two formulations share no code: :mod:`tethercontrol.spherical` is the Lagrangian in
-``(alpha, gamma, l)`` with multipliers (derivation in its docstring), :mod:`tethercontrol.dynamics`
+The two formulations share no code: :mod:`tethercontrol.model.paper_equations` is the Lagrangian in
+``(alpha, gamma, l)`` with multipliers (derivation in its docstring), :mod:`tethercontrol.model.dynamics`
 the Hill equations with tether forces along ``r - P_j``. Agreement of the accelerations at random
 states checks every term of both.
 
@@ -21,14 +21,14 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import dynamics, kinematics
-from tethercontrol.problem import build_problem, equilibrium_length_m
-from tethercontrol.spherical import (
+from tethercontrol.model import dynamics, kinematics
+from tethercontrol.model.paper_equations import (
     cartesian_acceleration_from_spherical,
     spherical_derivative,
     strains_and_multipliers,
     tether_lengths,
 )
+from tethercontrol.problem.build import build_problem, equilibrium_length_m
 
 EPS = np.finfo(float).eps
 N_STATES = 250

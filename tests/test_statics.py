@@ -5,7 +5,7 @@ import pytest
 
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
-from tethercontrol.statics import equilibria, equilibrium, mode_names
+from tethercontrol.linear.equilibria import equilibria, equilibrium, mode_names
 
 
 def test_taut_equilibrium_paper_cases():

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.designfiles import estimator_from_dict, load_estimator
+from tethercontrol.design.files import estimator_from_dict, load_estimator
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.estimators import KNOWN_ROLL_SIGMA, prior_sigmas, roll_estimated
-from tethercontrol.problem import build_problem
+from tethercontrol.estimation.ekf import KNOWN_ROLL_SIGMA, prior_sigmas, roll_estimated
+from tethercontrol.problem.build import build_problem
 
 
 def _data(name):
@@ -92,8 +92,8 @@ def test_ukf_estimates_roll_consistently_on_four_tethers_at_100km():
 
 
 def test_the_ukf_propagates_its_sigma_points_the_mean_first():
-    from tethercontrol.sensors import TensionSensors
-    from tethercontrol.unscented import UnscentedEstimator
+    from tethercontrol.estimation.ukf import UnscentedEstimator
+    from tethercontrol.loop.sensors import TensionSensors
 
     prob = build_problem(tc.case("paper-100km-two"))
     d = load_estimator("ukf")
@@ -112,8 +112,8 @@ def test_the_ukf_propagates_its_sigma_points_the_mean_first():
 def _ukf(update, **state):
     """An unscented estimator on paper-1km-two with ``gating.update = update``, its mean at the
     rest state moved by ``state`` (index: offset)."""
-    from tethercontrol.sensors import TensionSensors
-    from tethercontrol.unscented import UnscentedEstimator
+    from tethercontrol.estimation.ukf import UnscentedEstimator
+    from tethercontrol.loop.sensors import TensionSensors
 
     data = _data("ukf")
     data["gating"]["update"] = update
@@ -201,7 +201,7 @@ def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
     # the RMS pitch error in the second half-orbit is within issue 9's 2e-4 rad (it is about
     # 2e-5 rad: Monte Carlo in the README). The NEES is not tested: it is
     # above its bounds in the first quarter orbit (README, "Estimation").
-    from tethercontrol.montecarlo import run_montecarlo
+    from tethercontrol.runs.montecarlo import run_montecarlo
 
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=1.0, seed=0,
                           workers=2)

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import integrator, jacobians, sampleflow, variational
-from tethercontrol.problem import build_problem
+from tethercontrol.integrate import integrator, sampleflow
+from tethercontrol.model import jacobians, variational
+from tethercontrol.problem.build import build_problem
 
 PROB = build_problem(tc.case("paper-1km-two"))
 
@@ -54,7 +55,7 @@ def test_flow_jacobian_equals_the_branch_jacobian():
 def test_the_extended_right_hand_side_carries_the_models_own():
     # state_derivative_var computes the forces with the Jacobian: its first 6 + N entries are
     # dynamics.state_derivative's to the bit, on both branches and with a reel moving
-    from tethercontrol import dynamics
+    from tethercontrol.model import dynamics
 
     act = PROB.act.copy()
     # (along-track offsets from the initial state: both tethers taut, tether 1 slack; then reeling)
@@ -90,9 +91,9 @@ def test_the_filters_transition_matrix_is_the_spherical_flows():
     # what Estimator.predict hands filterpy as F: S(end) Phi_c T(start), against central
     # differences of the flow in the filter's own coordinates (alpha, gamma, l and rates), across
     # the first slack event at 1 km
-    from tethercontrol.designfiles import load_estimator
-    from tethercontrol.estimators import Estimator
-    from tethercontrol.sensors import TensionSensors
+    from tethercontrol.design.files import load_estimator
+    from tethercontrol.estimation.ekf import Estimator
+    from tethercontrol.loop.sensors import TensionSensors
 
     d = load_estimator("ekf")
     est = Estimator(d, PROB, False, TensionSensors(d, PROB.scaling, 2, np.random.default_rng(0)),

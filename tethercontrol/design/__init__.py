@@ -1,0 +1,5 @@
+"""The design layer: design files, LQR, the shipped laws bound to a case, margins and design
+reports, and the assembly of what a user passes as a controller into loop parts.
+"""
+
+__all__ = ['assembly', 'files', 'laws', 'lqr', 'margins']

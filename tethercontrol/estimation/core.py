@@ -1,0 +1,296 @@
+"""The EKF's per-sample arithmetic, compiled (numba): the censored update and the prediction.
+
+:class:`tethercontrol.estimation.ekf.Estimator` (filterpy's EKF) calls :func:`censored_update` for
+its Tobit update, and the compiled estimator loop (:mod:`tethercontrol.loop.ekf_kernel`) calls it and
+:func:`predict` at every sample: the update is one piece for both. The prediction is not: the
+Python loop's is filterpy's own ``predict`` (``P = F P F^T + Q``, the reference), and
+:func:`predict` redoes it in numba with the same ``F`` and ``Q`` as
+:meth:`Estimator.predict <tethercontrol.estimation.ekf.Estimator.predict>`; the tests compare the
+compiled loop with the Python one sample for sample.
+
+States are the filter's: spherical ``[alpha, gamma, l, alpha', gamma', l']`` or Cartesian
+``[x, y, z, x', y', z']`` (nondimensional), without bias states (the censored update is for
+elastic tethers' readings; bias states use filterpy's update).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..integrate.smallmat import matmul
+from ..model.transforms import (
+    cartesian_jacobian,
+    cartesian_state,
+    spherical_jacobian,
+    spherical_state,
+    unclipped_tensions,
+)
+
+_SQRT2 = math.sqrt(2.0)
+_LOG_2PI = math.log(2.0 * math.pi)
+
+
+@njit(cache=True, error_model="numpy")
+def log_ndtr(a):
+    """``log Phi(a)`` of the standard normal, accurate in both tails (as ``scipy.special.log_ndtr``,
+    against which it is tested): ``log1p(-Q)`` above 0, ``log(erfc / 2)`` down to -20, and the
+    asymptotic series of Mills' ratio below, where ``erfc`` would underflow."""
+    if a > 0.0:
+        return math.log1p(-0.5 * math.erfc(a / _SQRT2))
+    if a > -20.0:
+        return math.log(0.5 * math.erfc(-a / _SQRT2))
+    # Phi(a) = phi(a) / (-a) * (1 - 1/a^2 + 3/a^4 - 15/a^6 + ...), |a| >= 20: after 8 terms the
+    # next is 1.3e-16 at a = -20 (the series is asymptotic: more terms would not help there)
+    u = 1.0 / (a * a)
+    term, total = 1.0, 0.0
+    for k in range(1, 9):
+        term *= -(2 * k - 1) * u
+        total += term
+    return -0.5 * a * a - math.log(-a) - 0.5 * _LOG_2PI + math.log1p(total)
+
+
+@njit(cache=True, error_model="numpy")
+def _std_logpdf(u):
+    return -0.5 * u * u - 0.5 * _LOG_2PI
+
+
+@njit(cache=True, error_model="numpy")
+def _norm_logpdf(z, mean, var):
+    return -0.5 * (z - mean) ** 2 / var - 0.5 * math.log(2.0 * math.pi * var)
+
+
+@njit(cache=True, error_model="numpy")
+def censored_moments(mu, var, z, r):
+    """Posterior mean and variance of a tension ``s ~ N(mu, var)`` read as ``z = max(0, s) + v``,
+    ``v ~ N(0, r)`` (a Tobit model), and the predictive mean and variance of ``z``.
+
+    The posterior is a two-piece mixture: ``s <= 0`` (the tether slack; the reading is noise around
+    zero) and ``s > 0`` (taut; the usual Gaussian product), each a truncated normal, with weights from
+    the reading's likelihood under each. Returns ``(E[s|z], Var[s|z], E[z], Var[z])``.
+    """
+    sd = math.sqrt(var)
+    # s <= 0: prior truncated above 0, likelihood N(z; 0, r)
+    a = -mu / sd
+    la = _norm_logpdf(z, 0.0, r) + log_ndtr(a)
+    ma_ratio = math.exp(_std_logpdf(a) - log_ndtr(a))  # phi(a) / Phi(a)
+    m_a = mu - sd * ma_ratio
+    v_a = var * max(1.0 - a * ma_ratio - ma_ratio**2, 0.0)
+    # s > 0: N(s; mu, var) N(z; s, r) = N(z; mu, var + r) N(s; m2, v2), truncated below 0
+    v2 = var * r / (var + r)
+    m2 = (mu * r + z * var) / (var + r)
+    sd2 = math.sqrt(v2)
+    b = -m2 / sd2
+    lb = _norm_logpdf(z, mu, var + r) + log_ndtr(-b)
+    mb_ratio = math.exp(_std_logpdf(b) - log_ndtr(-b))  # phi(b) / (1 - Phi(b))
+    m_b = m2 + sd2 * mb_ratio
+    v_b = v2 * max(1.0 + b * mb_ratio - mb_ratio**2, 0.0)
+    top = max(la, lb)
+    wa, wb = math.exp(la - top), math.exp(lb - top)
+    wa, wb = wa / (wa + wb), wb / (wa + wb)
+    mean = wa * m_a + wb * m_b
+    second = wa * (v_a + m_a**2) + wb * (v_b + m_b**2)
+    # predictive moments of z: those of max(0, s), plus the reading noise
+    c = mu / sd
+    p, f = math.exp(log_ndtr(c)), math.exp(_std_logpdf(c))
+    ez = mu * p + sd * f
+    ez2 = (mu * mu + var) * p + mu * sd * f
+    return mean, max(second - mean * mean, 0.0), ez, max(ez2 - ez * ez, 0.0) + r
+
+
+@njit(cache=True, error_model="numpy")
+def stretch(x, spherical, theta, l0, P, delta, eta, tt, act):
+    """Each tether's tension before the unilateral clip at the filter state ``x`` and its slope
+    with respect to the filter state (N x 6)."""
+    n = P.shape[0]
+    y = np.empty(6 + n)
+    if spherical:
+        y[:6] = cartesian_state(x[:6])
+    else:
+        y[:6] = x[:6]
+    y[6:] = l0
+    s, Ct = unclipped_tensions(theta, y, P, delta, eta, tt, act)
+    if spherical:
+        Hs = np.empty((n, 6))
+        matmul(Ct, cartesian_jacobian(x[:6]), Hs)
+        return s, Hs
+    return s, Ct
+
+
+@njit(cache=True, error_model="numpy")
+def _quadratic(Pm, h, Ph):
+    """``h^T Pm h``, with ``Ph = Pm h`` written into ``Ph``."""
+    m = h.size
+    var = 0.0
+    for i in range(Pm.shape[0]):
+        acc = 0.0
+        for k in range(m):
+            acc += Pm[i, k] * h[k]
+        Ph[i] = acc
+        var += h[i] * acc
+    return var
+
+
+@njit(cache=True, error_model="numpy")
+def _predictive(s, Hs, Pm, z, r):
+    """Each reading's censored predictive mean and variance at the prior ``Pm``."""
+    n = s.size
+    ez = np.empty(n)
+    vz = np.empty(n)
+    Ph = np.empty(Pm.shape[0])
+    for j in range(n):
+        var = max(_quadratic(Pm, Hs[j], Ph), 1e-300)
+        _, _, ez[j], vz[j] = censored_moments(s[j], var, z[j], r[j])
+    return ez, vz
+
+
+@njit(cache=True, error_model="numpy")
+def fade(Pm, z, r, ez, vz, memory, fading, mask):
+    """Innovation-driven inflation of the prior (a fading-memory filter with an adaptive factor,
+    after Xia, Rao, Ying & Shen 1994 and Zhou & Frank's strong tracking filter 1996), in place.
+
+    ``memory[:n]`` holds an exponentially weighted average of each reading's squared innovation,
+    with weight ``1 - rho`` on the newest, and ``memory[n]`` the number of samples it has seen;
+    ``fading = (rho, threshold, max_factor)``. Where the average exceeds ``threshold`` times the
+    sum of the readings' censored predictive variances, the
+    estimated states' covariance (``mask``; roll taken as known is left alone) is scaled by
+    ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample. For taut
+    readings that makes the predicted innovations match the averaged ones; for readings that the
+    prior holds slack, whose predictive variance grows less than in proportion, it inflates by
+    less. It acts from the first sample on, while the average holds few innovations: there a
+    consistent filter fires by chance (with two readings, on the first sample one time in five
+    at threshold 1.6, one in twelve at 2.5), by at most ``max_factor``, and a prior far off, the
+    case it is for, needs it most. Once the average holds its memory a crossing by chance is
+    rare but costly: where the prior's share of the predicted variance is small, no factor
+    brings the innovations down, the factor is capped and the prior doubles, and the lost
+    information comes back only as fast as it came. At threshold 1.6 (memory 20, two readings
+    of equal predicted variance) a consistent filter crosses about twice in 5325 samples (an
+    orbit at 1 km), at 2.5 never in 4 million (``tests/test_ekfloop.py``; one reading alone
+    would cross 2.5 about once in 70 orbits). (Waiting until
+    the average had seen ``1 / (1 - rho)`` samples, tried, let the first 20 samples at 1 km grow
+    the mean NEES of 8 runs from 7.3 to 32.) Returns ``lam`` (1: no inflation)."""
+    n = z.size
+    rho, threshold, max_factor = fading[0], fading[1], fading[2]
+    seen = memory[n]
+    c_tot = v_tot = num = den = 0.0
+    for j in range(n):
+        inn2 = (z[j] - ez[j]) ** 2
+        memory[j] = inn2 if seen == 0.0 else rho * memory[j] + (1.0 - rho) * inn2
+        c_tot += memory[j]
+        v_tot += vz[j]
+        num += memory[j] - r[j]
+        den += vz[j] - r[j]
+    memory[n] = seen + 1.0
+    if c_tot <= threshold * v_tot or den <= 0.0:
+        return 1.0
+    lam = min(max_factor, max(1.0, num / den))
+    d = np.ones(Pm.shape[0])
+    for i in range(mask.size):
+        if mask[i]:
+            d[i] = math.sqrt(lam)
+    for i in range(Pm.shape[0]):
+        for k in range(Pm.shape[1]):
+            Pm[i, k] *= d[i] * d[k]
+    return lam
+
+
+@njit(cache=True, error_model="numpy")
+def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt, act, memory,
+                    fading, mask):
+    """The Tobit update of :meth:`Estimator.update_censored
+    <tethercontrol.estimation.ekf.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
+    (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory``,
+    ``fading``, ``mask``; ``fading[2] <= 1`` turns it off). ``mask`` marks the states the filter
+    estimates; the others are Schmidt's consider states (roll taken as known,
+    :func:`tethercontrol.estimation.ekf.estimated_mask`), which no reading moves or shrinks.
+    ``r``: each reading's variance; ``gate1``: the gate on a reading's normalized innovation
+    squared. Returns the NIS (the sum of the readings' squared standardized innovations under the
+    censored predictive of the prior the update uses, the inflated one where it faded), the
+    number of readings rejected by the gate and the inflation factor."""
+    n = P.shape[0]
+    if mask.size != Pm.shape[0]:
+        raise ValueError("censored_update: mask must have one entry per state")
+    s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+    ez, vz = _predictive(s, Hs, Pm, z, r)
+    lam = 1.0
+    if fading[2] > 1.0:
+        lam = fade(Pm, z, r, ez, vz, memory, fading, mask)
+        if lam > 1.0:  # the prior moved: its predictive with it
+            ez, vz = _predictive(s, Hs, Pm, z, r)
+    m = Pm.shape[0]
+    Ph = np.empty(m)
+    reject = np.zeros(n, dtype=np.bool_)
+    nis = 0.0
+    n_rej = 0
+    for j in range(n):
+        nis_j = (z[j] - ez[j]) ** 2 / vz[j]
+        nis += nis_j
+        if nis_j > gate1:
+            reject[j] = True
+            n_rej += 1
+    for j in range(n):
+        if reject[j]:
+            continue
+        if j:
+            s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+        var = _quadratic(Pm, Hs[j], Ph)
+        if var <= 0.0:
+            continue
+        mean, post_var, _, _ = censored_moments(s[j], var, z[j], r[j])
+        # x += K (mean - s), Pm -= K K^T (var - post_var), K = Pm h / var, kept symmetric; the
+        # states the filter does not estimate (``mask`` False: roll taken as known) are
+        # Schmidt's consider states: their mean is not moved and their block not reduced
+        c = (var - post_var) / (var * var)
+        for i in range(m):
+            if mask[i]:
+                x[i] += Ph[i] / var * (mean - s[j])
+        for i in range(m):
+            for k in range(i + 1):
+                v = 0.5 * (Pm[i, k] + Pm[k, i])
+                if mask[i] or mask[k]:
+                    v -= c * Ph[i] * Ph[k]
+                Pm[i, k] = v
+                Pm[k, i] = v
+    return nis, n_rej, lam
+
+
+@njit(cache=True, error_model="numpy")
+def accel_noise(T, q):
+    """Discrete process noise (6 x 6, Cartesian) over ``T`` of white acceleration of PSD ``q`` on
+    each axis: filterpy's ``Q_continuous_white_noise(dim=2, dt=T, spectral_density=q)`` per axis,
+    arranged as positions then velocities."""
+    Qc = np.zeros((6, 6))
+    for k in range(3):
+        Qc[k, k] = q * T**3 / 3
+        Qc[k, 3 + k] = Qc[3 + k, k] = q * T**2 / 2
+        Qc[3 + k, 3 + k] = q * T
+    return Qc
+
+
+@njit(cache=True, error_model="numpy")
+def wrap(angle):
+    """An angle on ``(-pi, pi]``, as ``np.angle(np.exp(1j * angle))``."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+@njit(cache=True, error_model="numpy")
+def predict(x, Pm, y_start6, y_end6, Phi_c, T, q):
+    """The spherical filter's prior, in place: filterpy's ``predict`` with ``F`` the flow's
+    transition matrix ``S(y_end) Phi_c T(x_start)`` and ``Q = S Qc S^T``, the mean the propagated
+    Cartesian mean ``y_end6`` in spherical coordinates (alpha kept continuous across +-pi)."""
+    S = spherical_jacobian(y_end6)
+    W, F, Q, Pn = np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6))
+    matmul(S, Phi_c, W)
+    matmul(W, cartesian_jacobian(spherical_state(y_start6)), F)
+    matmul(S, accel_noise(T, q), W)
+    matmul(W, S.T, Q)
+    xp = spherical_state(y_end6)
+    xp[0] = x[0] + wrap(xp[0] - x[0])
+    x[:6] = xp
+    matmul(F, Pm, W)
+    matmul(W, F.T, Pn)
+    for i in range(6):
+        for k in range(6):
+            Pm[i, k] = 0.5 * ((Pn[i, k] + Q[i, k]) + (Pn[k, i] + Q[k, i]))

@@ -1,0 +1,139 @@
+"""The unscented filter: filterpy's ``UnscentedKalmanFilter`` on the estimator's tension model.
+
+:class:`UnscentedEstimator` keeps everything of :class:`~tethercontrol.estimation.ekf.Estimator`
+(state in spherical coordinates, the tension and encoder model ``hx``, ``R``, the prior, the
+process noise, the divergence watch) and replaces the filter: Merwe's scaled sigma points
+(``[sigma_points] alpha, beta, kappa``) are each propagated through the nonlinear model by the
+compiled integrator, with the plant's known inputs and their own slack/taut events, and filterpy's
+``predict`` and ``update`` form the moments. Where a reading is at the kink of ``max(0, s)``
+the points on either side see it, slack or taut, which a linearization at the mean cannot.
+
+The loop drives it through the estimator's interface: :meth:`points` gives the sigma points to
+propagate (the first is the mean), :meth:`predict_from` takes them back and calls filterpy's
+``predict`` with an ``fx`` that returns them in order (filterpy draws the same points from the
+same ``x`` and ``P``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
+
+from ..errors import ConfigurationError, EstimateDiverged
+from ..integrate import integrator
+from .ekf import Estimator, censored_moments
+
+
+class UnscentedEstimator(Estimator):
+    """The estimator with an unscented filter (``estimator = "ukf"``, spherical state)."""
+
+    def __init__(self, design, prob, tension_mode: bool, sensors, x0_true6, estimate0=None):
+        super().__init__(design, prob, tension_mode, sensors, x0_true6, estimate0)
+        if not self.spherical or self.bias_states:
+            raise ConfigurationError("the ukf estimator runs on state = \"spherical\" only")
+        sp = design.sigma_points
+        pts = MerweScaledSigmaPoints(self.nx, alpha=sp["alpha"], beta=sp["beta"],
+                                     kappa=sp["kappa"])
+        ukf = UnscentedKalmanFilter(dim_x=self.nx, dim_z=self.nz, dt=1.0, hx=self.hx,
+                                    fx=self._fx, points=pts)
+        ukf.x, ukf.P, ukf.R = self.kf.x.copy(), self.kf.P.copy(), self.kf.R.copy()
+        self.kf = ukf
+        self._propagated = iter(())
+        self._fresh = True  # no predict yet: the first update draws its own points
+
+    def _broken(self):
+        return EstimateDiverged(detail=
+            f"estimator {self.design.name!r}: its covariance is no longer positive definite (the "
+            "filter has diverged, or its sigma points' negative centre weights broke P: raise "
+            "sigma_points.alpha towards 1)")
+
+    def points(self, l0):
+        """The sigma points as Cartesian states with the reel lengths (no variational part)."""
+        try:
+            sig = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
+        except np.linalg.LinAlgError:
+            raise self._broken() from None
+        return [np.concatenate([self.cartesian(s), l0]) for s in sig], integrator.VAR_NONE
+
+    def predict_from(self, start, end, T):
+        """filterpy's ``predict`` over ``T`` (theta) on the propagated sigma points."""
+        x0 = self.kf.x
+        out = []
+        for y in end:
+            q = self.state_of(y[:6])
+            q[0] = x0[0] + np.angle(np.exp(1j * (q[0] - x0[0])))  # alpha continuous across +-pi
+            out.append(q)
+        self._propagated = iter(out)
+        self.kf.Q = self.process_noise(T, end[0][:6])
+        try:
+            self.kf.predict(dt=T)
+        except np.linalg.LinAlgError:
+            raise self._broken() from None
+        self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
+        self._fresh = False
+
+    def _fx(self, x, dt):
+        return next(self._propagated)
+
+    def update_censored(self, z, theta, l0, act):
+        """The Tobit update on the sigma points: each tension reading in turn, on points drawn
+        afresh from the current ``x, P``.
+
+        Each point's unclipped tension ``s_j`` (negative when slack) gives its unscented mean
+        ``mu``, variance ``var`` and cross-covariance ``P_xs`` with the state. The reading
+        ``z_j = max(0, s_j) + v`` then moves ``s_j`` to its exact censored posterior
+        (:func:`~tethercontrol.estimation.ekf.censored_moments`, as in the EKF's censored update)
+        and the state follows along its regression on ``s_j``: ``x += K (E[s|z] - mu)``,
+        ``P -= K K^T (var - Var[s|z])``, ``K = P_xs / var``. A reading at zero from a tether that
+        the points all hold slack thus says nothing (the posterior is the prior), where filterpy's
+        update, regressing the clipped tension, takes a noise reading of -0.05 N for information
+        and shrinks ``P`` (the overconfidence at 1 km when both tethers go slack). Returns the
+        sum of the readings' squared standardized innovations under the censored predictive."""
+        ukf = self.kf
+        r = np.diag(ukf.R)[: self.n]
+        nis = 0.0
+        for j in range(self.n):
+            try:
+                sig = ukf.points_fn.sigma_points(ukf.x, ukf.P)
+            except np.linalg.LinAlgError:
+                raise self._broken() from None
+            s = np.array([self.unclipped(p, theta, l0, act)[0][j] for p in sig])
+            mu = float(ukf.Wm @ s)
+            ds = s - mu
+            var = float(ukf.Wc @ (ds * ds))
+            if var <= 0.0:
+                continue
+            mean, post_var, ez, vz = censored_moments(mu, var, z[j], r[j])
+            nis += (z[j] - ez) ** 2 / vz
+            K = (ukf.Wc * ds) @ (sig - ukf.x) / var
+            x0, P0 = ukf.x.copy(), ukf.P.copy()
+            ukf.x = ukf.x + K * (mean - mu)
+            ukf.P = ukf.P - np.outer(K, K) * (var - post_var)
+            ukf.P = 0.5 * (ukf.P + ukf.P.T)
+            self.keep_considered(x0, P0)  # (roll taken as known: reading by reading)
+        ukf.x_post, ukf.P_post = ukf.x.copy(), ukf.P.copy()
+        self._fresh = True
+        return float(nis)
+
+    def update(self, z, theta, l0, act):
+        """filterpy's ``update`` (the readings through ``hx`` at every sigma point), or with
+        ``gating.update = "censored"`` the Tobit update (:meth:`update_censored`); returns the
+        NIS and True (no reading is gated)."""
+        if self.censored:
+            nis = self.update_censored(z, theta, l0, act)
+            self.watch(nis, theta)
+            return nis, True
+        ukf = self.kf
+        x0, P0 = ukf.x.copy(), ukf.P.copy()
+        try:
+            if self._fresh:
+                ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
+            ukf.update(z, theta=theta, l0=l0, act=act)
+        except np.linalg.LinAlgError:
+            raise self._broken() from None
+        ukf.P = 0.5 * (ukf.P + ukf.P.T)
+        self.keep_considered(x0, P0)
+        self._fresh = True  # until the next predict, a further update draws afresh
+        nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))
+        self.watch(nis, theta)
+        return nis, True

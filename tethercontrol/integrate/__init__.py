@@ -1,0 +1,5 @@
+"""The integration layer: the compiled Dormand-Prince stepper with slack/taut event location and
+dense output, small-matrix arithmetic, the matrix exponential and the flow over a sample.
+"""
+
+__all__ = ['dop853', 'integrator', 'matexp', 'sampleflow', 'smallmat']

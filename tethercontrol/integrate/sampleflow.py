@@ -1,0 +1,316 @@
+"""The filter's flow over one sample: its pieces, and the transition matrix through them.
+
+Over a sensor sample the known inputs change where a reel's rate ramp ends (one piece per ramp
+end, :func:`tethercontrol.loop.linear_kernel.reel_ramp`), and the plant is integrated piece by piece with
+each piece's actuator table. What the estimator propagates over the same sample (the EKF's mean
+with its transition matrix, the UKF's sigma points) goes through the same pieces, with the same
+tables, in one call of :func:`flow_pieces`, which the compiled loop
+(:mod:`tethercontrol.loop.ekf_kernel`) and the Python loop (:mod:`tethercontrol.loop.sampled`) share.
+
+The transition matrix (``var``, :mod:`tethercontrol.integrate.integrator`'s constants):
+
+* :data:`~tethercontrol.integrate.integrator.VAR_EQUATIONS`: the variational equations integrated with the
+  state, through DOP853's stages and every located slack/taut transition.
+* :data:`~tethercontrol.integrate.integrator.VAR_MAGNUS`: where no tether changes branch in the sample, the
+  state alone is integrated and ``Phi`` is a product of fourth-order Magnus steps
+  (:func:`tethercontrol.model.variational.magnus_commutator`) over the whole sample, from the Jacobian
+  on the state's path, each evaluated with the table of the piece it falls in. The steps split
+  the sample so that none spans more than :data:`MAGNUS_PHASE` of the elastic oscillation (one
+  for a 1 s sample at 100 km, two at 1 km), and they run across the pieces' boundaries: for
+  undamped tethers (the only ones the estimator takes) the Jacobian depends on the unstretched
+  lengths, whose rates are continuous across a ramp's end, so it is continuous there too and
+  only its second derivative jumps. So that the jump costs no order, a step with a cut inside
+  integrates ``J`` by two Gauss points on each side of the cut (:func:`magnus_grid`); its
+  commutator takes the step's own two. Where a tether does change branch (or the plain
+  integration fails), the whole sample is run again from its start with the variational
+  equations.
+
+The state alone (the Magnus path's first pass, the UKF's sigma points) takes a piece of at most
+:data:`SHORT_PIECE` of the sample, where a ramp ends, in one Bogacki-Shampine step
+(:func:`~tethercontrol.integrate.integrator.short_step`) when that step meets the tolerances and no tether
+changes branch in it, not in a twelve-stage DOP853 step. The plant keeps DOP853 on every piece.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model.beads import has_beads
+from ..model.dynamics import slack_functions
+from ..model.variational import N_VAR, flow_jacobian, magnus_commutator
+from .integrator import (
+    STATUS_OK,
+    VAR_EQUATIONS,
+    VAR_MAGNUS,
+    Integration,
+    _integrate,
+    short_dense,
+    short_step,
+)
+from .matexp import expm
+from .smallmat import matmul, norm1
+
+_GAUSS = math.sqrt(3.0) / 6.0
+
+#: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step
+#: may span. Against the variational equations, worst column, measured from closed-loop states:
+#: a 1 s sample at 1 km (0.72 rad) in one step 1.4e-6, in two 1.8e-8; at 100 km 10 s, 30 s and
+#: 300 s in 2, 6 and 60 steps 1.1e-7, 1.9e-6 and 3.4e-6 (one step over 100 s was off by 0.4)
+MAGNUS_PHASE = 0.36
+#: the longest piece, as a fraction of the sample, that :func:`_through` tries in one
+#: :func:`~tethercontrol.integrate.integrator.short_step` (the ramps end well inside it: a median 0.2 % of
+#: a 1 s sample in at 100 km, 0.03 % at 1 km, over 4-orbit closed loops)
+SHORT_PIECE = 0.1
+
+
+@njit(cache=True, error_model="numpy")
+def magnus_grid(t0, t1, J, cuts):
+    """The Magnus steps over ``[t0, t1]`` (each spanning at most :data:`MAGNUS_PHASE` of the
+    elastic oscillation, ``sqrt(|J|_1)`` its frequency from the stretch's stiffness, which
+    dominates ``J``) and where ``J`` is needed for them.
+
+    Returns ``t_sub`` (the steps' ends), ``t_pts`` (increasing), ``comm`` (steps x 2: the rows of
+    ``t_pts`` at each step's two Gauss points, for its commutator) and the quadrature of ``J``
+    over each step, ``w[start[s]:start[s + 1]]`` times ``J`` at ``t_pts[row[...]]``: the step's
+    own Gauss points, or, where cuts fall inside it, two Gauss points on each part between them
+    (``J`` is continuous across a cut but its second derivative jumps there, which the step's own
+    points would integrate only to second order)."""
+    phase = (t1 - t0) * math.sqrt(norm1(J))
+    # (a state the model cannot take, with an infinite Jacobian, fails in the integration itself)
+    n_sub = max(1, int(math.ceil(phase / MAGNUS_PHASE))) if math.isfinite(phase) else 1
+    t_sub = np.empty(n_sub + 1)
+    for q in range(n_sub):
+        t_sub[q] = t0 + (t1 - t0) * q / n_sub
+    t_sub[n_sub] = t1
+    n_max = 2 * n_sub + 2 * (n_sub + cuts.size)
+    t_raw, w, row = np.empty(n_max), np.empty(n_max), np.empty(n_max, dtype=np.int64)
+    comm = np.empty((n_sub, 2), dtype=np.int64)
+    start = np.zeros(n_sub + 1, dtype=np.int64)
+    n_pts = n_q = 0
+    for q in range(n_sub):
+        a, b = t_sub[q], t_sub[q + 1]
+        for k in range(2):
+            t_raw[n_pts] = a + (0.5 + (2 * k - 1) * _GAUSS) * (b - a)
+            comm[q, k] = n_pts
+            n_pts += 1
+        inside = 0
+        for c in range(1, cuts.size - 1):
+            if a < cuts[c] < b:
+                inside += 1
+        if inside == 0:
+            for k in range(2):
+                w[n_q], row[n_q] = 0.5 * (b - a), comm[q, k]
+                n_q += 1
+        else:
+            lo = a
+            for c in range(1, cuts.size):
+                hi = b if c == cuts.size - 1 else cuts[c]
+                if hi <= lo or hi > b:
+                    continue
+                for k in range(2):
+                    t_raw[n_pts] = lo + (0.5 + (2 * k - 1) * _GAUSS) * (hi - lo)
+                    w[n_q], row[n_q] = 0.5 * (hi - lo), n_pts
+                    n_pts += 1
+                    n_q += 1
+                lo = hi
+        start[q + 1] = n_q
+    in_order = True  # (as they are unless a cut falls inside a step)
+    for i in range(1, n_pts):
+        if t_raw[i] < t_raw[i - 1]:
+            in_order = False
+            break
+    if in_order:
+        return t_sub, t_raw[:n_pts], comm, w[:n_q], row[:n_q], start
+    order = np.argsort(t_raw[:n_pts], kind="mergesort")
+    rank = np.empty(n_pts, dtype=np.int64)
+    rank[order] = np.arange(n_pts)
+    return (t_sub, t_raw[:n_pts][order], rank[comm], w[:n_q], rank[row[:n_q]], start)
+
+
+@njit(cache=True, error_model="numpy")
+def merge_points(t_eval, t_extra):
+    """The increasing points ``t_eval`` with the increasing ``t_extra`` among them, and the rows
+    the extra ones take (a tie puts the output point first)."""
+    t_all = np.empty(t_eval.size + t_extra.size)
+    where = np.empty(t_extra.size, dtype=np.int64)
+    i = k = 0
+    for g in range(t_extra.size):
+        while i < t_eval.size and t_eval[i] <= t_extra[g]:
+            t_all[k] = t_eval[i]
+            i += 1
+            k += 1
+        t_all[k] = t_extra[g]
+        where[g] = k
+        k += 1
+    t_all[k:] = t_eval[i:]
+    return t_all, where
+
+
+@njit(cache=True, error_model="numpy")
+def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delta, eta, tt,
+             var, y_eval):
+    """Integrate ``y0`` through the pieces ``[cuts[q], cuts[q + 1]]`` with tables ``acts[q]``;
+    ``y_eval`` takes the outputs (each in the piece whose end is at or after it). Returns the
+    last piece's :data:`~tethercontrol.integrate.integrator.Integration` with the calls' events, output
+    count, evaluations and steps summed (and those of the failed one, where one fails).
+
+    The state alone (``var`` False, massless tethers) takes a piece of at most
+    :data:`SHORT_PIECE` of the whole in one
+    :func:`~tethercontrol.integrate.integrator.short_step`, where that step meets the tolerances and no
+    tether changes branch in it (its outputs from the step's cubic dense output); else, and
+    always with ``var``, DOP853 takes it."""
+    y = y0
+    i = nfev = nsteps = 0
+    ev_t, ev_j, ev_d = [0.0], [0], [0]
+    ev_t.pop()
+    ev_j.pop()
+    ev_d.pop()
+    res = Integration(STATUS_OK, cuts[0], y0.copy(), h_abs, y_eval, 0, np.empty(0),
+                      np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), 0, 0)
+    short = not var and not has_beads(tt)
+    K = np.empty((4, y0.size))
+    for q in range(cuts.size - 1):
+        j = i
+        while j < t_eval.size and t_eval[j] <= cuts[q + 1]:
+            j += 1
+        a, b = cuts[q], cuts[q + 1]
+        if short and b - a <= SHORT_PIECE * (cuts[-1] - cuts[0]) and nsteps < max_steps:
+            y_new = _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, acts[q])
+            nfev += 4
+            if y_new.size:
+                for k in range(i, j):
+                    short_dense((t_eval[k] - a) / (b - a), y, b - a, K, y_eval[k])
+                i = j
+                nsteps += 1
+                y = y_new
+                res = Integration(STATUS_OK, b, y, h_abs, y_eval, 0, res.ev_theta,
+                                  res.ev_tether, res.ev_direction, 0, 0)
+                continue
+        res = _integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h_abs, side, t_eval[i:j], rtol,
+                         atol, max(max_steps - nsteps, 1), P, delta, eta, tt, acts[q], var, None)
+        nfev += res.nfev
+        nsteps += res.nsteps
+        y_eval[i:i + res.n_eval] = res.y_eval[:res.n_eval]
+        for e in range(res.ev_theta.size):
+            ev_t.append(res.ev_theta[e])
+            ev_j.append(res.ev_tether[e])
+            ev_d.append(res.ev_direction[e])
+        i += res.n_eval
+        y, h_abs = res.y, res.h_abs
+        if res.status != STATUS_OK:
+            break
+    return Integration(res.status, res.t, res.y, h_abs, y_eval, i, np.array(ev_t),
+                       np.array(ev_j), np.array(ev_d), nfev, nsteps)
+
+
+@njit(cache=True, error_model="numpy")
+def _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, act):
+    """The state at ``b`` by one :func:`~tethercontrol.integrate.integrator.short_step` from ``(a, y)``
+    (its stages into ``K``), with the tethers' sides (``side``, 0 where unknown, as
+    :func:`~tethercontrol.integrate.integrator.integrate`'s) set, if the step meets the tolerances and no
+    tether changes branch in it; else an empty state and ``side`` left alone."""
+    n_t = side.size
+    g0, g1 = np.empty(n_t), np.empty(n_t)
+    y_new = np.empty(y.size)
+    if not short_step(a, y, b - a, K, y_new, rtol, atol, P, delta, eta, tt, act) < 1.0:
+        return np.empty(0)
+    slack_functions(a, y, g0, P, eta, tt, act)
+    slack_functions(b, y_new, g1, P, eta, tt, act)
+    for k in range(n_t):
+        taut = side[k] > 0.0 if side[k] != 0.0 else g0[k] > 0.0
+        if (g1[k] > 0.0) != taut:  # (a transition: DOP853 locates it)
+            return np.empty(0)
+    for k in range(n_t):
+        side[k] = 1.0 if g1[k] > 0.0 else -1.0
+    return y_new
+
+
+@njit(cache=True, error_model="numpy")
+def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delta, eta, tt,
+                var):
+    """Integrate the massless model from ``cuts[0]`` to ``cuts[-1]`` through the pieces
+    ``[cuts[q], cuts[q + 1]]``, each with its actuator table ``acts[q]``.
+
+    ``y0`` is the model's state, followed with :data:`~tethercontrol.integrate.integrator.VAR_EQUATIONS`
+    and :data:`~tethercontrol.integrate.integrator.VAR_MAGNUS` by a transition matrix (36 entries) that
+    the returned ``y`` carries on (see the module docstring);
+    :data:`~tethercontrol.integrate.integrator.VAR_NONE` integrates the state alone. ``t_eval``
+    (increasing, within the sample) takes the state at its points, the model's state only;
+    ``h_abs``, ``side``, ``rtol``, ``atol``, ``max_steps`` (over all pieces) and the model's
+    parameters are :func:`tethercontrol.integrate.integrator.integrate`'s. Returns an
+    :data:`~tethercontrol.integrate.integrator.Integration`: where the flow stopped, the events of the
+    pieces, evaluations and steps summed (with :data:`VAR_MAGNUS`'s plain attempt where it was
+    run again)."""
+    if var != VAR_MAGNUS:
+        m = y0.size - (N_VAR if var == VAR_EQUATIONS else 0)
+        out = _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delta,
+                       eta, tt, var == VAR_EQUATIONS, np.empty((t_eval.size, y0.size)))
+        return Integration(out.status, out.t, out.y, out.h_abs,
+                           np.ascontiguousarray(out.y_eval[:, :m]), out.n_eval, out.ev_theta,
+                           out.ev_tether, out.ev_direction, out.nfev, out.nsteps)
+    m = y0.size - N_VAR
+    side0 = side.copy()
+    J = np.empty((6, 6))
+    flow_jacobian(cuts[0], y0[:m], J, P, delta, eta, tt, acts[0])
+    t_sub, t_pts, comm, w, row, start = magnus_grid(cuts[0], cuts[-1], J, cuts)
+    t_all, where = merge_points(t_eval, t_pts)
+    first = _through(y0[:m].copy(), cuts, acts, t_all, h_abs, side, rtol, atol, max_steps, P,
+                     delta, eta, tt, False, np.empty((t_all.size, m)))
+    if first.status == STATUS_OK and first.ev_theta.size == 0:
+        y_eval = np.empty((t_eval.size, m))
+        k = g = 0
+        for q in range(first.n_eval):
+            if g < where.size and q == where[g]:
+                g += 1
+            else:
+                y_eval[k] = first.y_eval[q]
+                k += 1
+        Phi = _magnus_product(y0[m:], cuts, acts, t_sub, t_pts, first.y_eval[where], comm, w,
+                              row, start, P, delta, eta, tt)
+        return Integration(first.status, first.t, np.concatenate((first.y, Phi.ravel())),
+                           first.h_abs, y_eval, first.n_eval - where.size, first.ev_theta,
+                           first.ev_tether, first.ev_direction, first.nfev, first.nsteps)
+    # a transition (or a failure) in the sample: the variational equations through it, from the
+    # same start, with what is left of the step budget
+    side[:] = side0
+    again = _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol,
+                     max(max_steps - first.nsteps, 1), P, delta, eta, tt, True,
+                     np.empty((t_eval.size, y0.size)))
+    return Integration(again.status, again.t, again.y, again.h_abs,
+                       np.ascontiguousarray(again.y_eval[:, :m]), again.n_eval, again.ev_theta,
+                       again.ev_tether, again.ev_direction, first.nfev + again.nfev,
+                       first.nsteps + again.nsteps)
+
+
+@njit(cache=True, error_model="numpy")
+def _magnus_product(phi0, cuts, acts, t_sub, t_pts, y_pts, comm, w, row, start, P, delta, eta,
+                    tt):
+    """``Phi`` (from ``phi0``, 36 entries) through the Magnus steps of :func:`magnus_grid` from
+    the states ``y_pts`` at its points ``t_pts``, each Jacobian with its piece's table:
+    ``exp(int J + sqrt(3) h^2 [J2, J1] / 12)`` a step."""
+    Js = np.empty((t_pts.size, 6, 6))
+    q = 0
+    for i in range(t_pts.size):
+        q = _piece_of(t_pts[i], cuts, q)
+        flow_jacobian(t_pts[i], y_pts[i], Js[i], P, delta, eta, tt, acts[q])
+    Phi = np.ascontiguousarray(phi0).reshape(6, 6).copy()
+    Om, out = np.empty((6, 6)), np.empty((6, 6))
+    for s in range(t_sub.size - 1):
+        h = t_sub[s + 1] - t_sub[s]
+        magnus_commutator(Js[comm[s, 0]], Js[comm[s, 1]], h, Om)
+        for e in range(start[s], start[s + 1]):  # (the integral of J, replacing the midpoint's)
+            Om += w[e] * Js[row[e]]
+        matmul(expm(Om), Phi, out)
+        Phi[:] = out
+    return Phi
+
+
+@njit(cache=True, error_model="numpy")
+def _piece_of(t, cuts, q):
+    """The piece (from ``q`` on) that holds ``t``: the first whose end is at or after it."""
+    while q < cuts.size - 2 and t > cuts[q + 1]:
+        q += 1
+    return q

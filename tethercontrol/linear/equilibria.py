@@ -1,0 +1,213 @@
+"""Equilibria of the rotating-frame model: all tethers taut, or only one.
+
+At rest in the orbital frame (``v = 0``) the Coriolis force vanishes and an equilibrium is a
+position ``r`` where the tether forces balance the gravity-gradient and centrifugal force
+``(-x, 3 y, 0)`` (per unit ``m Omega^2 L_ref``). For a branch (a set of taut tethers) that is a
+smooth system of three equations, solved here with Newton's method on the analytic Jacobian from
+:mod:`tethercontrol.model.jacobians`; the solution is then checked against the branch: every tether
+assumed taut must be stretched, every tether assumed slack must be shorter than its unstretched
+length. If the check fails the mode does not exist for these parameters, and the result says so
+and why. It is never replaced by another equilibrium.
+
+Note: a one-slack rest state needs unequal tethers. Hanging at rest from tether j alone, the
+subsatellite sits straight below ``P_j``, and another tether of the same unstretched length
+attached a distance ``s`` away along track is then longer by about ``s^2 / 2L`` than tether j,
+so it is stretched, not slack. The paper's 1 km case spends most of its time with one tether slack
+only because its pitch swing (0.3 m of length difference) dwarfs the 8 mm static stretch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigurationError
+from ..model import beads, dynamics, kinematics
+from ..model.jacobians import branch_jacobians, static_branch_acceleration
+from ..problem.build import build_problem
+from ..problem.parameters import System
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """An equilibrium (or the report that a requested one does not exist).
+
+    Attributes
+    ----------
+    name : str
+        ``"taut"`` or ``"slack-j"`` (only tether j taut).
+    exists : bool
+        False if the mode has no equilibrium for these parameters; then ``reason`` says why and
+        the numbers below are those of the branch solution that failed the check (or NaN).
+    reason : str or None
+    taut : tuple of bool
+        The branch: which tethers carry load.
+    state : ndarray
+        Nondimensional Cartesian state ``[r, v = 0, l0]``.
+    alpha_rad, gamma_rad, length_m : float
+        Attitude and distance of the equilibrium.
+    tensions_n, strains : tuple of float
+        Tether tensions [N] and strains.
+    residual : float
+        Largest component of the nondimensional acceleration left at ``state``.
+    """
+
+    system: System
+    name: str
+    exists: bool
+    reason: str | None
+    taut: tuple
+    state: np.ndarray
+    alpha_rad: float
+    gamma_rad: float
+    length_m: float
+    tensions_n: tuple
+    strains: tuple
+    residual: float
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "exists": self.exists,
+            "reason": self.reason,
+            "taut": list(self.taut),
+            "alpha_rad": self.alpha_rad,
+            "gamma_rad": self.gamma_rad,
+            "length_m": self.length_m,
+            "tensions_n": list(self.tensions_n),
+            "strains": list(self.strains),
+            "residual": self.residual,
+        }
+
+
+def mode_names(system: System) -> list[str]:
+    """``["taut", "slack-1", ..., "slack-N"]`` (no slack modes for a single tether, nor for
+    tethers with mass: they hang taut under their own weight)."""
+    n = system.n_tethers
+    if system.has_mass:
+        return ["taut"]
+    return ["taut"] + ([f"slack-{j}" for j in range(1, n + 1)] if n > 1 else [])
+
+
+def _branch(system: System, mode: str) -> tuple:
+    if not isinstance(system, System):
+        raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
+    if not isinstance(mode, str):
+        raise ConfigurationError(f"equilibrium mode must be one of {', '.join(mode_names(system))}, "
+                                 f"got {mode!r}")
+    n = system.n_tethers
+    if mode == "taut":
+        return (True,) * n
+    if mode.startswith("slack-") and mode[6:].isdigit():
+        j = int(mode[6:])
+        if n > 1 and 1 <= j <= n:
+            return tuple(k == j - 1 for k in range(n))
+    raise ConfigurationError(
+        f"equilibrium mode must be one of {', '.join(mode_names(system))}, got {mode!r}"
+    )
+
+
+def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Equilibrium:
+    """Solve the nonlinear equilibrium of ``system`` on the branch ``mode``.
+
+    Parameters
+    ----------
+    system : System
+        The case; its unstretched lengths at ``theta = 0`` are used (a retrieval case is frozen).
+    mode : str
+        ``"taut"`` (every tether taut) or ``"slack-j"`` (only tether j taut, j from 1).
+    tol : float
+        Newton's method stops when a step moves the position by less than ``tol`` times the
+        length (the residual acceleration is then at round-off: ``delta`` times machine epsilon).
+
+    Returns
+    -------
+    Equilibrium
+        With ``exists=False`` and a ``reason`` if the mode has no equilibrium here.
+    """
+    taut = _branch(system, mode)
+    prob = build_problem(system)
+    P, delta, eta = prob.P, prob.delta, prob.eta
+    n = prob.n_tethers
+    zeros = np.zeros(n)
+    l0 = prob.y0[6:6 + n].copy()
+    act = np.array(taut)
+    # start straight below the taut attachment points, stretched by the single-tether static load
+    below = P[act].mean(axis=0)
+    ell0 = float(np.mean(l0[act]))
+    stretch = 3.0 * ell0 / float(np.sum(delta[act] / l0[act]))
+    y = np.concatenate([below + np.array([0.0, -(ell0 + stretch * ell0), 0.0]), np.zeros(3), l0])
+    converged = False
+    for _ in range(100):
+        A, *_ = branch_jacobians(y, taut, P, delta, eta, prob.kreel, zeros)
+        step = np.linalg.solve(A[3:6, 0:3], -static_branch_acceleration(y[:3], taut, P, delta, l0))
+        # damp steps that would move more than 10 % of the length (far from the solution)
+        y[:3] += min(1.0, 0.1 * ell0 / max(float(np.linalg.norm(step)), 1e-300)) * step
+        if np.linalg.norm(step) <= tol * ell0:
+            converged = True
+            break
+    residual = float(np.max(np.abs(static_branch_acceleration(y[:3], taut, P, delta, l0))))
+
+    lam, strain = beads.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta,
+                                             np.zeros((n, 4)), dynamics.actuator_table(n))
+    strain = strain[0]
+    alpha, gamma, ell = kinematics.angles(y[:3])
+    sc = prob.scaling
+
+    reason = None
+    if not converged:
+        reason = (f"no rest position found with {_names(taut)} taut: Newton's method did not "
+                  f"converge (residual {residual:.3g})")
+    else:
+        for j in range(n):
+            dist_m = sc.length_m(float(np.linalg.norm(y[:3] - P[j])))
+            l0_m = sc.length_m(l0[j])
+            if taut[j] and strain[j] <= 0.0:
+                reason = (f"tether {j + 1} would be compressed (strain {strain[j]:.3g}) at the rest "
+                          f"position with {_names(taut)} taut, so it cannot carry load there")
+                break
+            if not taut[j] and strain[j] >= 0.0:
+                reason = (
+                    f"at the rest position with {_names(taut)} taut, tether {j + 1} would be "
+                    f"stretched by {_length(dist_m - l0_m)} (strain {strain[j]:.3g} > 0), so it "
+                    f"cannot be slack; it would have to be at least {_length(dist_m - l0_m)} longer"
+                )
+                break
+    exists = reason is None
+    return Equilibrium(
+        system=system,
+        name=mode,
+        exists=exists,
+        reason=reason,
+        taut=taut,
+        state=y,
+        alpha_rad=float(alpha) + 0.0,  # no -0.0
+        gamma_rad=float(gamma) + 0.0,
+        length_m=float(sc.length_m(ell)),
+        tensions_n=tuple(float(v) for v in sc.force_n(lam[0])),
+        strains=tuple(float(v) for v in strain),
+        residual=residual,
+    )
+
+
+def _length(meters: float) -> str:
+    return f"{1e3 * meters:.3g} mm" if abs(meters) < 1.0 else f"{meters:.4g} m"
+
+
+def _names(taut) -> str:
+    idx = [str(j + 1) for j, t in enumerate(taut) if t]
+    if len(idx) == 1:
+        return f"only tether {idx[0]}"
+    return "tethers " + (" and ".join(idx) if len(idx) == 2 else ", ".join(idx))
+
+
+def equilibria(system: System, which: str = "all") -> list[Equilibrium]:
+    """``which = "all"``: the taut and every one-slack equilibrium; otherwise the one named."""
+    if not isinstance(system, System):
+        raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
+    if which == "all":
+        return [equilibrium(system, m) for m in mode_names(system)]
+    return [equilibrium(system, which)]
+
+

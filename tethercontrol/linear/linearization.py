@@ -1,0 +1,161 @@
+"""Linear models about an equilibrium, as python-control :class:`control.StateSpace` objects.
+
+States are the paper's coordinates (pitch, roll, distance and their rates), obtained from the exact
+Cartesian Jacobians of :mod:`tethercontrol.model.jacobians` by the change of coordinates
+``r = l (sin g, -cos a cos g, -sin a cos g)``: at rest ``dr = J dq`` and ``dv = J dq'`` with
+``J = dr/dq``, so ``A_q = T^-1 A_r T`` with ``T = diag(J, J, I)``.
+
+Inputs (``inputs=``):
+
+``None``
+    no inputs: the free elastic system on the equilibrium's branch.
+``"tension"``
+    ideal tension actuators, one per tether (the reel servo delivers the commanded tension; the
+    elastic stiffness drops out). The linear model is about the equilibrium tensions.
+``"reel-rate"``
+    the unstretched lengths become states and their rates ``dl_j0/dtheta`` the inputs.
+
+Outputs: ``alpha``, ``gamma``, ``l`` and each tether's tension.
+
+Units (``units=``): ``"nondimensional"`` (default; time is the orbit angle theta, lengths in units
+of ``L_ref``, tensions in ``m Omega^2 L_ref``, rates per radian of theta) or ``"si"`` (time in s,
+lengths in m, tensions in N, rates per second, reel rates in m/s). The SI model is the
+nondimensional one with scaled states, inputs and outputs and ``A, B`` multiplied by ``Omega``.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from ..errors import ConfigurationError
+from ..model import kinematics
+from ..model.jacobians import branch_jacobians, tension_actuator_jacobians
+from ..problem import signals
+from ..problem.build import build_problem
+from ..problem.parameters import System
+from .equilibria import Equilibrium
+
+INPUTS = (None, "tension", "reel-rate")
+UNITS = ("nondimensional", "si")
+
+
+def _position_jacobian(alpha, gamma, ell):
+    """``J = dr/d(alpha, gamma, l)`` for the paper's angle convention."""
+    sa, ca, sg, cg = np.sin(alpha), np.cos(alpha), np.sin(gamma), np.cos(gamma)
+    return np.array([
+        [0.0, ell * cg, sg],
+        [ell * sa * cg, ell * ca * sg, -ca * cg],
+        [-ell * ca * cg, ell * sa * sg, -sa * cg],
+    ])
+
+
+def linearize(
+    system: System,
+    equilibrium: Equilibrium,
+    inputs: str | None = None,
+    units: str = "nondimensional",
+    *,
+    branch_only: bool = False,
+) -> control.StateSpace:
+    """Linear model of ``system`` about ``equilibrium`` on its slack/taut branch.
+
+    Parameters
+    ----------
+    system : System
+        The case (the one the equilibrium was computed for).
+    equilibrium : Equilibrium
+        From :func:`tethercontrol.equilibrium`.
+    inputs : {None, "tension", "reel-rate"}
+        See the module docstring.
+    units : {"nondimensional", "si"}
+        See the module docstring.
+    branch_only : bool
+        Allow an equilibrium that does not exist for the full system (``exists=False``): the model
+        is then that of the branch alone about its own rest position (for example the one-slack
+        limit of a system that cannot rest with a slack tether). Off by default.
+
+    Returns
+    -------
+    control.StateSpace
+        With named states, inputs and outputs (``sys.state_labels`` etc.).
+    """
+    if inputs not in INPUTS:
+        raise ConfigurationError(f"inputs must be None, 'tension' or 'reel-rate', got {inputs!r}")
+    if units not in UNITS:
+        raise ConfigurationError(f"units must be 'nondimensional' or 'si', got {units!r}")
+    if not isinstance(equilibrium, Equilibrium):
+        raise ConfigurationError("equilibrium must come from tethercontrol.equilibrium(system, mode)")
+    if equilibrium.system != system:
+        raise ConfigurationError("the equilibrium was computed for a different system")
+    if not equilibrium.exists and not branch_only:
+        raise ConfigurationError(
+            f"equilibrium {equilibrium.name!r} does not exist: {equilibrium.reason}; pass "
+            "branch_only=True for the linear model of that branch alone"
+        )
+    prob = build_problem(system)
+    n = prob.n_tethers
+    y = equilibrium.state
+    zeros = np.zeros(n)
+    taut = equilibrium.taut
+    A_c, B_reel, C_t, D_t = branch_jacobians(y, taut, prob.P, prob.delta, prob.eta, zeros, zeros)
+    alpha, gamma, ell = kinematics.angles(y[:3])
+    J = _position_jacobian(float(alpha), float(gamma), float(ell))
+
+    if inputs == "tension":
+        lam = np.array([prob.scaling.force(t) for t in equilibrium.tensions_n])
+        if not all(taut):
+            lam = np.where(taut, lam, 0.0)
+        A6, B6 = tension_actuator_jacobians(y, lam, prob.P)
+        T = np.zeros((6, 6))
+        T[:3, :3] = J
+        T[3:, 3:] = J
+        Ti = np.linalg.inv(T)
+        A = Ti @ A6 @ T
+        B = Ti @ B6
+        C = np.vstack([np.eye(3, 6), np.zeros((n, 6))])
+        D = np.vstack([np.zeros((3, n)), np.eye(n)])
+        m_extra = 0
+    else:
+        m_extra = n if inputs == "reel-rate" else 0
+        m = 6 + m_extra
+        T = np.zeros((m, m))
+        T[:3, :3] = J
+        T[3:6, 3:6] = J
+        T[6:, 6:] = np.eye(m_extra)
+        Ti = np.linalg.inv(T)
+        Afull = A_c[: m, : m]
+        A = Ti @ Afull @ T
+        C = np.vstack([np.eye(3, m), C_t[:, :m] @ T])
+        if inputs == "reel-rate":
+            B = Ti @ B_reel[:m]
+            D = np.vstack([np.zeros((3, n)), D_t])
+        else:
+            B = np.zeros((m, 0))
+            D = np.zeros((3 + n, 0))
+
+    labels = _labels(n, inputs, m_extra, units)
+    if units == "si":
+        A, B, C, D = _to_si(A, B, C, D, prob.scaling, n, inputs, m_extra)
+    return control.ss(A, B, C, D, states=labels[0], inputs=labels[1], outputs=labels[2],
+                      name=f"{system.name}:{equilibrium.name}")
+
+
+def _labels(n, inputs, m_extra, units):
+    key = "si" if units == "si" else "nd"
+    return (signals.state_labels(m_extra, key), signals.command_labels(inputs, n, key),
+            signals.output_labels(n, key))
+
+
+def _to_si(A, B, C, D, sc, n, inputs, m_extra):
+    s = signals.signal_scales(sc, n)  # s_si = s * s_nd: states, reel lengths, tensions
+    sx = s[: 6 + m_extra]  # x_si = sx * x
+    sy = np.concatenate([s[:3], s[6 + n:]])
+    su = np.full(n, signals.command_scale(sc, inputs)) if inputs else np.zeros(0)
+    # d/dt = Omega d/dtheta
+    Sx, Sxi = np.diag(sx), np.diag(1.0 / sx)
+    A_si = sc.angle_rate_rad_s(Sx @ A @ Sxi)
+    B_si = sc.angle_rate_rad_s(Sx @ B @ np.diag(1.0 / su)) if su.size else B
+    C_si = np.diag(sy) @ C @ Sxi
+    D_si = np.diag(sy) @ D @ np.diag(1.0 / su) if su.size else D
+    return A_si, B_si, C_si, D_si

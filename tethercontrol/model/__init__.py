@@ -1,0 +1,6 @@
+"""The model layer: right-hand sides of the massless and beaded tethers, kinematics, coordinate
+transforms, Jacobians, variational equations and the paper's spherical equations. Arrays and
+floats only, nondimensional, compiled with numba where it runs per step.
+"""
+
+__all__ = ['beads', 'dynamics', 'jacobians', 'kinematics', 'paper_equations', 'transforms', 'variational']

@@ -1,0 +1,6 @@
+"""The case layer: physical parameters (SI), case files and presets, the signal names, and the
+nondimensional problem; :mod:`~tethercontrol.problem.scaling` is the one SI <-> nondimensional
+boundary.
+"""
+
+__all__ = ['build', 'casefile', 'parameters', 'scaling', 'signals']

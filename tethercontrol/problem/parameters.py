@@ -1,0 +1,485 @@
+"""Physical parameters of a tethered-subsatellite system, in SI units.
+
+Every class is a frozen dataclass that validates itself on construction and raises
+:class:`~tethercontrol.errors.ConfigurationError` (a ``ValueError``) naming the field, the value and
+what is allowed.
+
+Frame and sign conventions (the paper's, see DESIGN.md): x0 is the orbit normal, y0 the local
+vertical pointing away from the Earth, z0 the direction of flight. Attachment points
+``(a, b, c)`` are coordinates in that frame relative to the orbiter's centre of mass.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, replace
+
+from ..errors import ConfigurationError
+from .scaling import Scaling
+
+#: Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS Conventions 2010, GM incl. atmosphere).
+MU_EARTH_M3_S2 = 3.986004418e14
+#: Earth's equatorial radius [m] (WGS 84); the model takes the Earth spherical with this radius.
+R_EARTH_M = 6378137.0
+
+
+def _check_finite(owner: str, name: str, value) -> float:
+    # a bool or a string is not a number here, even where float() would take it
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigurationError(f"{owner}.{name} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigurationError(f"{owner}.{name} must be finite, got {value!r}")
+    return v
+
+
+def _check_positive(owner: str, name: str, value) -> float:
+    v = _check_finite(owner, name, value)
+    if v <= 0.0:
+        raise ConfigurationError(f"{owner}.{name} must be > 0, got {v!r}")
+    return v
+
+
+def _check_nonnegative(owner: str, name: str, value) -> float:
+    v = _check_finite(owner, name, value)
+    if v < 0.0:
+        raise ConfigurationError(f"{owner}.{name} must be >= 0, got {v!r}")
+    return v
+
+
+#: fastest orbit accepted [rad/s]: grazing the Earth is 1.24e-3 rad/s, a dense rocky body similar
+MAX_ORBITAL_RATE_RAD_S = 1e-2
+#: Earth's Hill sphere [m]: beyond it the Sun, not the Earth, holds an orbit
+HILL_SPHERE_M = 1.5e9
+
+
+def _check_altitude(value) -> float:
+    h = _check_positive("orbit", "altitude_m", value)
+    if h >= HILL_SPHERE_M:
+        raise ConfigurationError(f"orbit.altitude_m must be below {HILL_SPHERE_M:g} m (Earth's Hill "
+                                 f"sphere; farther out there is no Earth orbit), got {h!r}")
+    return h
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """Circular orbit of the main orbiter.
+
+    Parameters
+    ----------
+    rate_rad_s : float
+        Orbital angular rate ``Omega`` [rad/s]. Use :meth:`from_altitude` to derive it from an
+        altitude over a spherical Earth.
+    altitude_m : float or None
+        Altitude [m] the rate was derived from (must agree with ``rate_rad_s``).
+    """
+
+    rate_rad_s: float
+    altitude_m: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "rate_rad_s", _check_positive("orbit", "rate_rad_s", self.rate_rad_s))
+        if self.rate_rad_s >= MAX_ORBITAL_RATE_RAD_S:
+            raise ConfigurationError(
+                f"orbit.rate_rad_s must be below {MAX_ORBITAL_RATE_RAD_S:g} rad/s (a circular orbit "
+                f"grazing the Earth has 1.24e-3 rad/s), got {self.rate_rad_s!r}")
+        if self.altitude_m is not None:
+            h = _check_altitude(self.altitude_m)
+            object.__setattr__(self, "altitude_m", h)
+            rate = math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3)
+            if abs(rate - self.rate_rad_s) > 1e-12 * rate:
+                raise ConfigurationError(
+                    f"orbit.rate_rad_s={self.rate_rad_s!r} does not match orbit.altitude_m={h!r} "
+                    f"(which gives {rate!r} rad/s); give one of them"
+                )
+
+    @classmethod
+    def from_altitude(cls, altitude_m: float) -> Orbit:
+        """Circular orbit at ``altitude_m`` [m] over a spherical Earth.
+
+        ``Omega = sqrt(mu / (R_E + h)^3)`` with :data:`MU_EARTH_M3_S2` and :data:`R_EARTH_M`.
+        The paper's 220 km gives 1.178e-3 rad/s (the paper rounds it to 1.18e-3).
+        """
+        h = _check_altitude(altitude_m)
+        return cls(rate_rad_s=math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3), altitude_m=h)
+
+    @property
+    def period_s(self) -> float:
+        """Orbital period [s]."""
+        return 2.0 * math.pi / self.rate_rad_s
+
+
+@dataclass(frozen=True)
+class Subsatellite:
+    """Point-mass subsatellite.
+
+    Parameters
+    ----------
+    mass_kg : float
+        Mass ``m`` [kg], > 0.
+    """
+
+    mass_kg: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "mass_kg", _check_positive("subsatellite", "mass_kg", self.mass_kg))
+
+
+#: default :attr:`Tether.breaking_strain`: high-strength steel wire (ultimate strength about
+#: 2 GPa, E = 200 GPa; e.g. ASTM A228 music wire, 2.0-2.4 GPa below 1 mm)
+STEEL_BREAKING_STRAIN = 0.01
+
+#: beads of a tether with mass when ``beads`` is not given, and the most a tether may have: with
+#: 8 the first string mode is within 1 % of the continuous string's, the third within 5 %
+#: (``analyses/study_bead_convergence.py``); the segments' axial modes, which set the explicit
+#: integrator's step, speed up in proportion to beads + 1
+DEFAULT_BEADS = 8
+MAX_BEADS = 100
+
+
+@dataclass(frozen=True)
+class Tether:
+    """One extensible tether: massless with uniform strain, or with mass as a chain of beads.
+
+    The axial stiffness ``EA`` is either given directly (``ea_n``) or from the material:
+    ``EA = youngs_modulus_pa * area_factor * pi * diameter_m^2 / 4``. ``area_factor`` scales the
+    cross-section; the paper's single-tether cases use two coincident tethers with ``0.5``.
+
+    Parameters
+    ----------
+    attachment_m : tuple of 3 floats
+        Attachment point ``P_j = (a, b, c)`` on the orbiter [m], orbital frame.
+    length_m : float
+        Unstretched length ``L_j0`` at ``theta = 0`` [m]; must exceed ``|P_j|``.
+    youngs_modulus_pa, diameter_m : float or None
+        Young's modulus [Pa] and diameter [m] (give both, or ``ea_n`` instead).
+    area_factor : float
+        Multiplies the circular cross-section area (default 1); only with the material.
+    ea_n : float or None
+        Axial stiffness ``EA`` [N] given directly (then ``area_factor`` must be 1).
+    damping_s : float
+        Kelvin-Voigt retardation time ``eta`` [s]: tension ``EA (eps + eta deps/dt)``, never
+        negative; 0 (the paper's model) means purely elastic.
+    breaking_strain : float
+        Strain at which the tether breaks (or yields), in (0, 1). The default,
+        :data:`STEEL_BREAKING_STRAIN` = 0.01, is high-strength steel wire: an ultimate strength of
+        about 2 GPa over E = 200 GPa. A run that exceeds it stops with a SimulationError
+        (``simulate(..., check_strain=False)`` runs on).
+    density_kg_m3 : float
+        Density of the tether's material [kg/m^3] (steel: 7850). 0, the default, is the paper's
+        massless tether. With mass, the tether is ``beads`` point masses joined by ``beads + 1``
+        elastic segments (:mod:`tethercontrol.model.beads`); it needs the material cross-section
+        (``youngs_modulus_pa`` and ``diameter_m``, not ``ea_n``).
+    beads : int or None
+        Interior point masses of a tether with mass, 1 to :data:`MAX_BEADS`; None (the default)
+        takes :data:`DEFAULT_BEADS` where ``density_kg_m3 > 0``. A massless tether has none (a
+        number here with density 0 is refused, not ignored).
+    """
+
+    attachment_m: tuple[float, float, float]
+    length_m: float
+    youngs_modulus_pa: float | None = None
+    diameter_m: float | None = None
+    area_factor: float = 1.0
+    ea_n: float | None = None
+    damping_s: float = 0.0
+    breaking_strain: float = STEEL_BREAKING_STRAIN
+    density_kg_m3: float = 0.0
+    beads: int | None = None
+    label: str = field(default="tether", compare=False)
+
+    def __post_init__(self):
+        o = self.label
+        try:
+            if isinstance(self.attachment_m, str):
+                raise TypeError
+            p = tuple(self.attachment_m)
+        except TypeError:
+            raise ConfigurationError(
+                f"{o}.attachment_m must be three numbers [a, b, c] in m, got {self.attachment_m!r}"
+            ) from None
+        if len(p) != 3:
+            raise ConfigurationError(
+                f"{o}.attachment_m must be three numbers [a, b, c] in m, got {self.attachment_m!r}"
+            )
+        p = tuple(_check_finite(o, "attachment_m", v) for v in p)
+        object.__setattr__(self, "attachment_m", p)
+        length = _check_positive(o, "length_m", self.length_m)
+        object.__setattr__(self, "length_m", length)
+        reach = math.sqrt(sum(v * v for v in p))
+        if reach >= length:
+            raise ConfigurationError(
+                f"{o}: attachment point {list(p)} is {reach:g} m from the orbiter's centre of mass, "
+                f"not less than the tether length_m={length:g}; the tether must be longer"
+            )
+        material = (self.youngs_modulus_pa is not None, self.diameter_m is not None)
+        if self.ea_n is not None:
+            if any(material):
+                raise ConfigurationError(
+                    f"{o}: give either ea_n or youngs_modulus_pa with diameter_m, not both"
+                )
+            object.__setattr__(self, "ea_n", _check_positive(o, "ea_n", self.ea_n))
+            if self.area_factor != 1.0:
+                raise ConfigurationError(
+                    f"{o}: area_factor={self.area_factor!r} scales a material cross-section; with "
+                    f"ea_n give the stiffness itself (area_factor must be 1)"
+                )
+        else:
+            if not all(material):
+                raise ConfigurationError(
+                    f"{o}: stiffness missing; give ea_n [N], or youngs_modulus_pa [Pa] and "
+                    f"diameter_m [m]"
+                )
+            object.__setattr__(
+                self, "youngs_modulus_pa", _check_positive(o, "youngs_modulus_pa", self.youngs_modulus_pa)
+            )
+            object.__setattr__(self, "diameter_m", _check_positive(o, "diameter_m", self.diameter_m))
+        object.__setattr__(self, "area_factor", _check_positive(o, "area_factor", self.area_factor))
+        object.__setattr__(self, "damping_s", _check_nonnegative(o, "damping_s", self.damping_s))
+        if not math.isfinite(self.axial_stiffness_n):
+            raise ConfigurationError(f"{o}: youngs_modulus_pa * area = EA overflows (got "
+                                     f"youngs_modulus_pa={self.youngs_modulus_pa!r}, "
+                                     f"diameter_m={self.diameter_m!r})")
+        eps = _check_positive(o, "breaking_strain", self.breaking_strain)
+        if eps >= 1.0:
+            raise ConfigurationError(f"{o}.breaking_strain must be in (0, 1) (a strain, not a "
+                                     f"percentage), got {eps!r}")
+        object.__setattr__(self, "breaking_strain", eps)
+        self._check_mass()
+
+    def _check_mass(self):
+        o = self.label
+        rho = _check_nonnegative(o, "density_kg_m3", self.density_kg_m3)
+        object.__setattr__(self, "density_kg_m3", rho)
+        n = self.beads
+        if rho == 0.0:
+            if n is not None and n != 0:
+                raise ConfigurationError(
+                    f"{o}.beads = {n!r} needs {o}.density_kg_m3 > 0: a massless tether has no "
+                    "beads (give the density, or leave beads out)")
+            object.__setattr__(self, "beads", 0)
+            return
+        if self.ea_n is not None:
+            raise ConfigurationError(
+                f"{o}.density_kg_m3 needs the cross-section: give youngs_modulus_pa and "
+                "diameter_m instead of ea_n")
+        if n is None:
+            n = DEFAULT_BEADS
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 1 <= n <= MAX_BEADS:
+            raise ConfigurationError(
+                f"{o}.beads must be a whole number from 1 to {MAX_BEADS}, got {n!r}")
+        object.__setattr__(self, "beads", int(n))
+
+    @property
+    def area_m2(self) -> float | None:
+        """Material cross-section [m^2] (None where only ``ea_n`` is given)."""
+        if self.ea_n is not None:
+            return None
+        return self.area_factor * math.pi * self.diameter_m * self.diameter_m / 4.0
+
+    @property
+    def mass_per_length_kg_m(self) -> float:
+        """Mass per unit unstretched length [kg/m] (0 for a massless tether)."""
+        if self.density_kg_m3 == 0.0:
+            return 0.0
+        return self.density_kg_m3 * self.area_m2
+
+    @property
+    def axial_stiffness_n(self) -> float:
+        """Axial stiffness ``EA`` [N]."""
+        if self.ea_n is not None:
+            return self.ea_n
+        return self.youngs_modulus_pa * self.area_m2  # (inf, not OverflowError, for a huge
+        # diameter: refused)
+
+
+@dataclass(frozen=True)
+class Reel:
+    """Length program of the unstretched tether lengths ``L_j0(theta)``.
+
+    Parameters
+    ----------
+    program : {"constant", "exponential", "function"}
+        ``constant``: ``L_j0`` fixed. ``exponential``: the paper's Eq. (17),
+        ``dL_j0/dtheta = -K L_j0``. ``function``: ``L_j0 = lengths_m(theta)`` from a user callable.
+    rate_constant : float
+        ``K`` of Eq. (17) [1/rad of orbit angle]; > 0 retrieves, < 0 deploys. Only for
+        ``exponential``.
+    lengths_m : callable or None
+        For ``function``: ``lengths_m(theta) -> sequence`` of one unstretched length [m] per tether.
+        At ``theta = 0`` it must return each tether's ``length_m``.
+    rates_m : callable or None
+        For ``function``: ``rates_m(theta) -> sequence`` of ``dL_j0/dtheta`` [m/rad]. Needed only
+        when a tether has material damping (the strain rate depends on it).
+    """
+
+    program: str = "constant"
+    rate_constant: float = 0.0
+    lengths_m: Callable | None = None
+    rates_m: Callable | None = None
+
+    PROGRAMS = ("constant", "exponential", "function")
+
+    def __post_init__(self):
+        if self.program not in self.PROGRAMS:
+            raise ConfigurationError(
+                f"reel.program must be one of {', '.join(self.PROGRAMS)}, got {self.program!r}"
+            )
+        k = _check_finite("reel", "rate_constant", self.rate_constant)
+        object.__setattr__(self, "rate_constant", k)
+        if self.program != "exponential" and k != 0.0:
+            raise ConfigurationError(
+                f"reel.rate_constant={k!r} has no effect with program={self.program!r}; "
+                "use program='exponential' or leave rate_constant at 0"
+            )
+        if self.program == "function":
+            if not callable(self.lengths_m):
+                raise ConfigurationError(
+                    "reel.lengths_m must be a callable theta -> lengths [m] for program='function'"
+                )
+        elif self.lengths_m is not None or self.rates_m is not None:
+            raise ConfigurationError(
+                f"reel.lengths_m / reel.rates_m are only used with program='function', "
+                f"not {self.program!r}"
+            )
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial state at ``theta = 0``.
+
+    Parameters
+    ----------
+    alpha_rad, gamma_rad : float
+        Pitch and roll [rad] (paper's Eq. 1).
+    alpha_dtheta, gamma_dtheta : float
+        d(alpha)/d(theta), d(gamma)/d(theta), in units of the orbital rate.
+    length_m : float or "equilibrium"
+        Distance ``L`` of the subsatellite from the orbiter's centre of mass [m], or
+        ``"equilibrium"``: the static stretch, where the tether forces balance the gravity-gradient
+        force along the line of sight at the initial attitude (the paper does not state ``L``).
+    length_rate_m_s : float
+        dL/dt [m/s].
+    """
+
+    alpha_rad: float = 0.0
+    gamma_rad: float = 0.0
+    alpha_dtheta: float = 0.0
+    gamma_dtheta: float = 0.0
+    length_m: float | str = "equilibrium"
+    length_rate_m_s: float = 0.0
+
+    def __post_init__(self):
+        for name in ("alpha_rad", "gamma_rad", "alpha_dtheta", "gamma_dtheta", "length_rate_m_s"):
+            object.__setattr__(self, name, _check_finite("initial", name, getattr(self, name)))
+        if abs(self.alpha_rad) > math.pi:
+            raise ConfigurationError(f"initial.alpha_rad must lie in [-pi, pi], got {self.alpha_rad!r}")
+        if abs(self.gamma_rad) >= math.pi / 2:
+            raise ConfigurationError(
+                f"initial.gamma_rad must lie in (-pi/2, pi/2), got {self.gamma_rad!r}"
+            )
+        if isinstance(self.length_m, str):
+            if self.length_m != "equilibrium":
+                raise ConfigurationError(
+                    f"initial.length_m must be a length in m or 'equilibrium', got {self.length_m!r}"
+                )
+        else:
+            object.__setattr__(
+                self, "length_m", _check_positive("initial", "length_m", self.length_m)
+            )
+
+
+@dataclass(frozen=True)
+class System:
+    """A complete case: orbit, subsatellite, tethers, reel program and initial state."""
+
+    orbit: Orbit
+    subsatellite: Subsatellite
+    tethers: tuple[Tether, ...]
+    reel: Reel = Reel()
+    initial: InitialState = InitialState()
+    name: str = "custom"
+
+    def __post_init__(self):
+        tethers = tuple(self.tethers)
+        if len(tethers) < 1:
+            raise ConfigurationError("a system needs at least one [[tether]], got 0")
+        for t in tethers:
+            if not isinstance(t, Tether):
+                raise ConfigurationError(f"tethers must be Tether objects, got {type(t).__name__}")
+        object.__setattr__(self, "tethers", tethers)
+        if self.reel.program == "function" and self.reel.rates_m is None:
+            if any(t.damping_s > 0 for t in tethers):
+                raise ConfigurationError(
+                    "reel.rates_m is required with program='function' when a tether has damping_s > 0"
+                )
+
+    @property
+    def n_tethers(self) -> int:
+        return len(self.tethers)
+
+    @property
+    def has_mass(self) -> bool:
+        """True if a tether has mass (the bead model, :mod:`tethercontrol.model.beads`)."""
+        return any(t.density_kg_m3 > 0.0 for t in self.tethers)
+
+    def without_mass(self) -> System:
+        """This case with massless tethers: the model the designs are built on."""
+        return replace(self, tethers=tuple(replace(t, density_kg_m3=0.0, beads=None)
+                                           for t in self.tethers))
+
+    @property
+    def scaling(self) -> Scaling:
+        """The nondimensionalization of this system (see :mod:`tethercontrol.problem.scaling`)."""
+        return Scaling(
+            length_ref_m=max(t.length_m for t in self.tethers),
+            orbital_rate_rad_s=self.orbit.rate_rad_s,
+            mass_kg=self.subsatellite.mass_kg,
+        )
+
+    def replace(self, **changes) -> System:
+        """A copy with fields replaced (validated again)."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise ConfigurationError(f"System has no field {', '.join(unknown)}; its fields: "
+                                     f"{', '.join(f.name for f in fields(self))}")
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """Parameters as a JSON-ready dict in SI, in the case-file layout: it loads back with
+        :func:`tethercontrol.problem.casefile.system_from_dict` (except a ``function`` reel program,
+        which is Python code)."""
+        d = {
+            "orbit": ({"altitude_m": self.orbit.altitude_m} if self.orbit.altitude_m is not None
+                      else {"rate_rad_s": self.orbit.rate_rad_s}),
+            "subsatellite": {"mass_kg": self.subsatellite.mass_kg},
+            "tether": [],
+            "reel": {"program": self.reel.program},
+            "initial": {
+                "alpha_rad": self.initial.alpha_rad,
+                "gamma_rad": self.initial.gamma_rad,
+                "alpha_dtheta": self.initial.alpha_dtheta,
+                "gamma_dtheta": self.initial.gamma_dtheta,
+                "length_m": self.initial.length_m,
+                "length_rate_m_s": self.initial.length_rate_m_s,
+            },
+        }
+        if self.reel.program == "exponential":
+            d["reel"]["rate_constant"] = self.reel.rate_constant
+        for t in self.tethers:
+            td = {"attachment_m": list(t.attachment_m), "length_m": t.length_m}
+            if t.ea_n is not None:
+                td["ea_n"] = t.ea_n
+            else:
+                td["youngs_modulus_pa"] = t.youngs_modulus_pa
+                td["diameter_m"] = t.diameter_m
+                td["area_factor"] = t.area_factor
+            td["damping_s"] = t.damping_s
+            td["breaking_strain"] = t.breaking_strain
+            if t.density_kg_m3 > 0.0:
+                td["density_kg_m3"] = t.density_kg_m3
+                td["beads"] = t.beads
+            d["tether"].append(td)
+        return d

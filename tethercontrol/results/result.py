@@ -1,0 +1,479 @@
+"""The result of a simulation: :class:`SimulationResult`, SI time histories with named columns.
+
+Besides its own fields, a result converts to what users of the neighbouring libraries expect:
+:meth:`SimulationResult.to_timeresponse` gives a python-control ``TimeResponseData`` labelled as
+``tethercontrol.linearize(..., units="si")`` labels its model, :meth:`SimulationResult.to_pandas`
+a ``pandas.DataFrame`` of :meth:`SimulationResult.columns` (pandas is optional), and ``status``,
+``message`` and ``success`` read as in scipy's ``OdeResult``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import interrupts
+from ..errors import ConfigurationError, SimulationError, TetherBroke
+from ..integrate import integrator
+from ..model import beads, kinematics
+from ..problem import signals
+from ..problem.build import function_actuators
+from ..problem.parameters import System
+from .outputs import atomic_write
+
+#: The closed loop's columns (in ``extra``) of the commanded value to tether J, by actuator kind.
+#: The reel's column is not the command label of :mod:`tethercontrol.problem.signals`: in ``extra``,
+#: ``reel_rate_J_m_s`` is the *delivered* rate, after the rate and acceleration limits.
+_COMMAND_COLUMNS = {"tension": "tension_cmd_{j}_n", "reel-rate": "reel_rate_cmd_{j}_m_s"}
+
+
+@dataclass
+class SimulationResult:
+    """Time history of a nonlinear simulation, in SI (angles in rad, rates per unit of theta).
+
+    Attributes
+    ----------
+    theta : ndarray, shape (n,)
+        Orbit angle [rad] since the start.
+    time_s : ndarray
+        Time [s].
+    alpha_rad, gamma_rad : ndarray
+        Pitch (unwrapped) and roll [rad].
+    length_m : ndarray
+        Distance ``L`` of the subsatellite from the orbiter's centre of mass [m].
+    alpha_dtheta, gamma_dtheta : ndarray
+        Pitch and roll rates in units of the orbital rate.
+    length_rate_m_s : ndarray
+        dL/dt [m/s].
+    tension_n, strain, unstretched_length_m : ndarray, shape (n, N)
+        Tether tensions at the orbiter's attachment, where the reel and the load cell are [N],
+        strains there [-] and unstretched lengths [m].
+    tension_end_n : ndarray, shape (n, N)
+        Tether tensions at the subsatellite [N]: the same as ``tension_n`` for a massless
+        tether; less by the tether's weight in the gravity gradient for one with mass.
+    events : list of dict
+        Every slack/taut transition: ``{"theta": ..., "time_s": ..., "tether": j (from 1),
+        "kind": "slack" | "taut"}``, with ``"segment"`` (from 1 at the orbiter) on a tether with
+        mass, where each segment goes slack and taut on its own.
+    nfev : int
+        Right-hand-side evaluations.
+    nsteps : int or None
+        Accepted steps (None with ``method="scipy"``: ``solve_ivp`` does not report them).
+    wall_s : float
+        Wall-clock time of the integration [s].
+    status : int
+        How the integration ended, as in scipy's ``OdeResult``: 0 when it reached the end of the
+        interval, otherwise one of the integrator's codes ``STATUS_*`` of
+        :mod:`tethercontrol.integrate.integrator` (1 maximum number of steps, 2 step size below round-off,
+        3 right-hand side not finite). A failed integration raises :class:`SimulationError` before
+        a result exists, so every result that :func:`tethercontrol.simulate` returns has status 0;
+        a non-zero status is reserved for a partial result.
+    success : bool
+        ``status == 0`` (a read-only property).
+    message : str
+        How the integration ended and with which method (and, in closed loop, with which design).
+    state : ndarray, shape (n, 6 + N + 6 B)
+        Nondimensional Cartesian states (see :mod:`tethercontrol.model.dynamics`), with the ``B``
+        beads' positions and velocities of tethers with mass (:mod:`tethercontrol.model.beads`; read
+        them in metres with :meth:`bead_positions_m`).
+    extra : dict of ndarray
+        Further named columns of a closed-loop run (commanded and delivered actuator values,
+        the controller's switching state), written to the CSV after the others.
+    controller : dict or None
+        For a closed-loop run: the design's name, law, actuator, switch count and reel travel.
+    """
+
+    system: System
+    theta: np.ndarray
+    time_s: np.ndarray
+    alpha_rad: np.ndarray
+    gamma_rad: np.ndarray
+    length_m: np.ndarray
+    alpha_dtheta: np.ndarray
+    gamma_dtheta: np.ndarray
+    length_rate_m_s: np.ndarray
+    tension_n: np.ndarray
+    strain: np.ndarray
+    unstretched_length_m: np.ndarray
+    events: list = field(default_factory=list)
+    nfev: int = 0
+    nsteps: int | None = 0
+    wall_s: float = 0.0
+    status: int = integrator.STATUS_OK
+    message: str = ""
+    method: str = "compiled"
+    rtol: float = 0.0
+    atol: float = 0.0
+    state: np.ndarray | None = field(default=None, repr=False)
+    extra: dict = field(default_factory=dict)
+    controller: dict | None = None
+    estimator: dict | None = None
+    estimator_trace: dict | None = field(default=None, repr=False)
+    tension_end_n: np.ndarray | None = None
+    tether_table: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        if self.tension_end_n is None:
+            self.tension_end_n = self.tension_n
+
+    @property
+    def n_tethers(self) -> int:
+        """Number of tethers ``N``."""
+        return self.tension_n.shape[1]
+
+    @property
+    def success(self) -> bool:
+        """True if the integration reached the end of the interval (``status == 0``)."""
+        return self.status == integrator.STATUS_OK
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The history as named columns (the CSV layout), each of shape ``(n,)``.
+
+        Returns
+        -------
+        dict of str to ndarray
+            In this order: ``theta_rad`` [rad], ``time_s`` [s], ``alpha_rad``, ``gamma_rad``
+            [rad], ``length_m`` [m], ``alpha_dtheta``, ``gamma_dtheta`` [orbital rates],
+            ``length_rate_m_s`` [m/s], ``tension_J_n`` [N] (at the orbiter),
+            ``tension_end_J_n`` [N] (at the subsatellite; only for tethers with mass),
+            ``strain_J`` [-],
+            ``unstretched_J_m`` [m] (J = 1 .. N), then the closed loop's ``extra`` columns.
+        """
+        cols = {
+            "theta_rad": self.theta,
+            "time_s": self.time_s,
+            "alpha_rad": self.alpha_rad,
+            "gamma_rad": self.gamma_rad,
+            "length_m": self.length_m,
+            "alpha_dtheta": self.alpha_dtheta,
+            "gamma_dtheta": self.gamma_dtheta,
+            "length_rate_m_s": self.length_rate_m_s,
+        }
+        groups = [("tension", self.tension_n, "_n")]
+        if self.system.has_mass:  # (a massless tether's tension is the same at both ends)
+            groups.append(("tension_end", self.tension_end_n, "_n"))
+        for prefix, arr, suffix in (
+            *groups,
+            ("strain", self.strain, ""),
+            ("unstretched", self.unstretched_length_m, "_m"),
+        ):
+            for j in range(self.n_tethers):
+                cols[f"{prefix}_{j + 1}{suffix}"] = arr[:, j]
+        cols.update(self.extra)
+        return cols
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`columns` to ``path`` as CSV with a header row (SI units in the names).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write: written under a temporary name and renamed over any old one,
+            so that it is never left half-written.
+        """
+        cols = self.columns()
+        names = list(cols)
+        data = np.column_stack([cols[k] for k in names])
+
+        def write(tmp):
+            with open(tmp, "w", newline="", encoding="utf-8") as fh:
+                w = csv.writer(fh)
+                w.writerow(names)
+                for i, row in enumerate(data):
+                    if i % 20000 == 0:
+                        interrupts.check(None)
+                    w.writerow([repr(float(v)) for v in row])
+
+        atomic_write(path, write)
+
+    def to_pandas(self):
+        """The history as a ``pandas.DataFrame`` indexed by time.
+
+        pandas is optional: it is imported here, and only here.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per output time, the index ``time_s`` [s] (so that ``df.plot()`` and
+            ``df.loc[t0:t1]`` work in seconds; ``df.reset_index()`` makes it a column again) and
+            the other :meth:`columns` in their order, ``theta_rad`` included.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed; the message says how to install it.
+        """
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError("SimulationResult.to_pandas() needs pandas, which is not installed: "
+                              "pip install pandas") from exc
+        cols = self.columns()
+        index = pd.Index(cols.pop("time_s"), name="time_s")
+        return pd.DataFrame(cols, index=index)
+
+    def _command_kind(self) -> str | None:
+        """The actuator kind whose commands ``extra`` holds: ``"tension"``, ``"reel-rate"`` or
+        None (an open-loop run, or an estimator without a controller)."""
+        for kind, column in _COMMAND_COLUMNS.items():
+            if all(column.format(j=j) in self.extra for j in range(1, self.n_tethers + 1)):
+                return kind
+        return None
+
+    def to_timeresponse(self):
+        """The history as a python-control ``TimeResponseData``, in SI, labelled as the states,
+        outputs and inputs of ``tethercontrol.linearize(..., units="si")``.
+
+        Returns
+        -------
+        control.TimeResponseData
+            ``time`` is ``time_s`` [s]. ``states`` (``6 + N`` rows): ``alpha_rad``, ``gamma_rad``
+            [rad], ``length_m`` [m], ``alpha_rate_rad_s``, ``gamma_rate_rad_s`` [rad/s: the
+            ``*_dtheta`` rates times the orbital rate], ``length_rate_m_s`` [m/s] and
+            ``unstretched_1_m .. unstretched_N_m`` [m]. ``outputs`` (``3 + N`` rows):
+            ``alpha_rad``, ``gamma_rad``, ``length_m`` and ``tension_1_n .. tension_N_n`` [N],
+            the true tensions. ``inputs``: for a closed-loop run, what the plant received, under
+            the linear model's input labels: the reel rates the reels delivered (after their
+            rate and acceleration limits; the ``extra`` column ``reel_rate_J_m_s``) [m/s], or the
+            tensions the servos delivered (after their limits and lag; ``tension_J_n``) as
+            ``tension_cmd_J_n`` [N], the input of the linear model's ideal servo. None for an
+            open-loop run. The controller's own commands (``*_cmd_*`` columns), estimates and
+            measurements stay in :meth:`columns` and :meth:`to_pandas`. ``success`` and
+            ``message`` are the result's; ``sysname`` is the case name. The response is never
+            treated as SISO (``issiso=False``), so ``resp.outputs`` has shape ``(3 + N, n)``;
+            index a signal by its label, e.g. ``resp.states["length_rate_m_s"]``. Values are
+            absolute, not deviations from an equilibrium.
+
+        Notes
+        -----
+        python-control is imported here, not when ``tethercontrol`` is imported.
+        """
+        import control
+
+        n = self.n_tethers
+        sc = self.system.scaling  # d/dt = Omega d/dtheta
+        states = np.vstack([self.alpha_rad, self.gamma_rad, self.length_m,
+                            sc.angle_rate_rad_s(self.alpha_dtheta), sc.angle_rate_rad_s(self.gamma_dtheta),
+                            self.length_rate_m_s, self.unstretched_length_m.T])
+        outputs = np.vstack([self.alpha_rad, self.gamma_rad, self.length_m, self.tension_n.T])
+        kind = self._command_kind()
+        inputs = input_labels = None
+        if kind is not None:
+            inputs = (self.tension_n.T.copy() if kind == "tension" else
+                      np.vstack([self.extra[f"reel_rate_{j}_m_s"] for j in range(1, n + 1)]))
+            input_labels = signals.command_labels(kind, n, "si")
+        title = f"{self.system.name}: nonlinear simulation"
+        if self.controller is not None:
+            title += f", closed loop with {self.controller.get('name', 'a controller')!r}"
+        return control.TimeResponseData(
+            self.time_s, outputs, states=states, inputs=inputs, issiso=False,
+            output_labels=signals.output_labels(n, "si"),
+            state_labels=signals.state_labels(n, "si"), input_labels=input_labels,
+            title=title, sysname=self.system.name, success=self.success, message=self.message,
+            plot_inputs=inputs is not None)
+
+    def event_counts(self) -> dict[str, list[int]]:
+        """Number of slack and taut transitions per tether."""
+        n = self.n_tethers
+        slack = [0] * n
+        taut = [0] * n
+        for e in self.events:
+            (slack if e["kind"] == "slack" else taut)[e["tether"] - 1] += 1
+        return {"slack": slack, "taut": taut}
+
+    def summary(self) -> dict:
+        """JSON-ready summary: case, parameters, tension and angle extremes, events, cost, and
+        how the integration ended (``status``, ``success``, ``message``)."""
+        return {
+            "case": self.system.name,
+            "parameters": self.system.to_dict(),
+            "axial_stiffness_n": [t.axial_stiffness_n for t in self.system.tethers],
+            "orbits": float(self.theta[-1] / (2 * math.pi)),
+            "method": self.method,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "mean_tension_n": self.tension_n.mean(axis=0).tolist(),
+            "max_tension_n": self.tension_n.max(axis=0).tolist(),
+            "mean_total_tension_n": float(self.tension_n.sum(axis=1).mean()),
+            "max_abs_alpha_rad": float(np.max(np.abs(self.alpha_rad))),
+            "max_abs_gamma_rad": float(np.max(np.abs(self.gamma_rad))),
+            "min_length_m": float(self.length_m.min()),
+            "max_length_m": float(self.length_m.max()),
+            "event_counts": self.event_counts(),
+            "nfev": int(self.nfev),
+            "nsteps": None if self.nsteps is None else int(self.nsteps),
+            "wall_s": float(self.wall_s),
+            "status": int(self.status),
+            "success": bool(self.success),
+            "message": self.message,
+            "min_tension_n": self.tension_n.min(axis=0).tolist(),
+            "max_strain": self.strain.max(axis=0).tolist(),
+            "breaking_strain": [t.breaking_strain for t in self.system.tethers],
+            "max_strain_over_breaking": float(np.max(
+                self.strain.max(axis=0) / np.array([t.breaking_strain for t in self.system.tethers]))),
+            "controller": self.controller,
+            "estimator": self.estimator,
+        }
+
+    def bead_positions_m(self, tether: int) -> np.ndarray:
+        """Positions [m] of tether ``tether``'s nodes (from 1), shape (n, beads + 2, 3): its
+        attachment point, its beads from the orbiter's end, and the subsatellite, in the orbital
+        frame (x0 orbit normal, y0 up, z0 along the flight) relative to the orbiter's centre of
+        mass. A massless tether has the two ends only (it is straight)."""
+        n = self.n_tethers
+        if not (isinstance(tether, int | np.integer) and 1 <= tether <= n):
+            raise ConfigurationError(f"tether must be a number from 1 to {n}, got {tether!r}")
+        tt = self.tether_table if self.tether_table is not None else np.zeros((n, beads.N_TT))
+        nodes = beads.bead_positions(self.state, n, tt, tether - 1)
+        sc = self.system.scaling
+        nodes[:, 0] = sc.length(np.array(self.system.tethers[tether - 1].attachment_m))
+        return sc.length_m(nodes)
+
+    def deflection_m(self, tether: int):
+        """The shape of tether ``tether`` (from 1) against its chord (attachment to subsatellite).
+
+        Returns
+        -------
+        (fraction, in_plane_m, out_of_plane_m) : ndarrays, shape (n, beads + 2)
+            Each node's distance along the chord as a fraction of it, and its deflection from
+            the chord [m]: in the orbital plane (normal to the chord, positive along the flight
+            for a vertical tether) and along the orbit normal x0. A massless tether is straight
+            (its two ends only, both zero).
+        """
+        nodes = self.bead_positions_m(tether)
+        a, b = nodes[:, :1], nodes[:, -1:]
+        chord = b - a
+        length = np.linalg.norm(chord, axis=2, keepdims=True)
+        e_ax = chord / length
+        frac = np.sum((nodes - a) * e_ax, axis=2) / length[..., 0]
+        off = nodes - (a + frac[..., None] * chord)
+        e_out = np.broadcast_to([1.0, 0.0, 0.0], e_ax.shape)
+        e_in = np.cross(e_out, e_ax)
+        e_in /= np.linalg.norm(e_in, axis=2, keepdims=True)
+        return frac, np.sum(off * e_in, axis=2), np.sum(off * e_out, axis=2)
+
+    def plot(self, kind: str = "overview"):
+        """Plot the history; see :func:`tethercontrol.results.plotting.plot_result`. Returns the figure."""
+        from .plotting import plot_result
+
+        return plot_result(self, kind=kind)
+
+
+def check_strain(theta, strain, limit) -> None:
+    """Raise :class:`TetherBroke` at the first sample where a tether's strain reaches its breaking
+    strain ``limit`` (``theta``: (M,) orbit angles, ``strain``: (M, N))."""
+    over = np.asarray(strain) >= np.asarray(limit)
+    if not over.any():
+        return
+    i = int(np.argmax(over.any(axis=1)))
+    j = int(np.argmax(over[i]))
+    raise TetherBroke(j, float(np.asarray(theta)[i]), float(strain[i, j]), float(limit[j]))
+
+
+def strain_watch(prob):
+    """The compiled integrator's strain watch for ``prob`` (``peak`` of
+    :func:`tethercontrol.integrate.integrator.integrate`: largest strain, angle of the first breach,
+    breaking strain; per tether), or None where the strain is not checked."""
+    if prob.strain_limit is None:
+        return None
+    n = prob.n_tethers
+    return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float)])
+
+
+def broken_error(peak) -> TetherBroke:
+    """The error for a strain watch that stopped the integrator: the first tether to break."""
+    j = int(np.nanargmin(peak[1]))
+    return TetherBroke(j, float(peak[1, j]), float(peak[0, j]), float(peak[2, j]))
+
+
+def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,
+                lam=None, strain=None, *, status=integrator.STATUS_OK, unstretched=None):
+    """Assemble a :class:`SimulationResult` from nondimensional states (and, if the caller has
+    them, tensions and strains: the closed loop changes its actuators from sample to sample;
+    and the unstretched lengths deployed, where they are not the states': tension servos on
+    beaded tethers).
+
+    ``status`` is the integrator's code (``integrator.STATUS_*``; 0, the default, for a run that
+    reached the end); the message starts with its description."""
+    sc = prob.scaling
+    if Y.shape[0] != t_eval.size:
+        raise SimulationError(
+            f"internal error: {Y.shape[0]} output samples for {t_eval.size} requested times"
+        )
+    if lam is None and prob.length_function is None:
+        lam, strain = beads.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
+                                                 prob.tt, prob.act)
+    elif lam is None:
+        n = prob.n_tethers
+        lam = np.empty((Y.shape[0], n))
+        strain = np.empty_like(lam)
+        fixed = prob.fixed_table()
+        for i, t in enumerate(t_eval):
+            li, si = beads.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
+                                                prob.eta, fixed, function_actuators(prob, t))
+            lam[i], strain[i] = li[0], si[0]
+    if prob.strain_limit is not None:
+        check_strain(t_eval, strain, prob.strain_limit)
+    lam_end = lam
+    if prob.n_beads:
+        # (with damping, the strain rate's reel term is the open-loop program's: a closed
+        # loop's commanded reel rate is left out of this output, not of the dynamics)
+        if prob.length_function is None:
+            lam_end = beads.end_tensions(t_eval, Y, prob.P, prob.delta, prob.eta, prob.tt,
+                                         prob.act)
+        else:
+            lam_end = np.vstack([beads.end_tensions(
+                t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta, prob.eta, prob.fixed_table(),
+                function_actuators(prob, t))[0] for i, t in enumerate(t_eval)])
+        massless = prob.tt[:, beads.T_BEADS] == 0
+        lam_end[:, massless] = lam[:, massless]
+    alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
+    ev_list = _event_list(prob, events)
+    return SimulationResult(
+        system=system,
+        theta=t_eval,
+        time_s=sc.time_s(t_eval),
+        alpha_rad=np.unwrap(alpha),
+        gamma_rad=gamma,
+        length_m=sc.length_m(ell),
+        alpha_dtheta=dalpha,
+        gamma_dtheta=dgamma,
+        length_rate_m_s=sc.length_rate_m_s(dell),
+        tension_n=sc.force_n(lam),
+        strain=strain,
+        unstretched_length_m=sc.length_m(Y[:, 6:6 + prob.n_tethers] if unstretched is None
+                                         else unstretched),
+        tension_end_n=sc.force_n(lam_end),
+        tether_table=prob.tt,
+        events=ev_list,
+        nfev=int(nfev),
+        nsteps=None if nsteps is None else int(nsteps),
+        wall_s=wall,
+        status=int(status),
+        message=f"{integrator.STATUS_MESSAGES.get(status, f'integrator status {status}')} "
+        f"({method} DOP853, {len(ev_list)} slack/taut events located)",
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        state=Y,
+    )
+
+
+def _event_list(prob, events) -> list:
+    """The integrator's events as records: each event function is a tether's (massless) or one
+    of its segments' (beaded: ``"segment"``, 1 at the orbiter)."""
+    sc = prob.scaling
+    ev_t, ev_j, ev_d = events
+    tether, segment = beads.event_segments(prob.tt)
+    out = []
+    for t, i, d in zip(ev_t, ev_j, ev_d, strict=True):
+        j = int(tether[int(i)])
+        e = {"theta": float(t), "time_s": float(sc.time_s(t)), "tether": j + 1,
+             "kind": "taut" if d > 0 else "slack"}
+        if prob.tt[j, beads.T_BEADS] > 0:
+            e["segment"] = int(segment[int(i)]) + 1
+        out.append(e)
+    return out

@@ -148,3 +148,13 @@ def test_lazy_names_are_listed_and_load():
         assert name in dir(tc) and name in tc.__all__
         assert getattr(tc, name) is getattr(importlib.import_module(f"tethercontrol.{where}"), name)
 
+
+
+def test_every_module_defines_all():
+    for module, path in MODULES.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        names = [t.id for node in tree.body if isinstance(node, ast.Assign)
+                 for t in node.targets if isinstance(t, ast.Name)]
+        names += [node.target.id for node in tree.body
+                  if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)]
+        assert "__all__" in names, f"{module} has no __all__"

@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 import pytest
-from tethercontrol.results.open_loop import run_compiled, run_scipy
 
 import tethercontrol as tc
 from tethercontrol.app.report import modes_report
@@ -20,6 +19,7 @@ from tethercontrol.linear.modal import bead_modes
 from tethercontrol.model import beads
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.casefile import load_case
+from tethercontrol.results.open_loop import run_compiled, run_scipy
 
 STEEL = "tether.density_kg_m3=7850"
 

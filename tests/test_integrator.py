@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from tethercontrol.results.open_loop import run_compiled, run_scipy
 
 import tethercontrol as tc
 from tethercontrol.model import beads, dynamics, kinematics
 from tethercontrol.problem.build import build_problem
+from tethercontrol.results.open_loop import run_compiled, run_scipy
 
 
 def test_pure_python_rhs_equals_compiled():

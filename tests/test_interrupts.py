@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tethercontrol.results.outputs import OutputFolder
 
 import tethercontrol as tc
 from tethercontrol import interrupts
 from tethercontrol.errors import Interrupted
+from tethercontrol.results.outputs import OutputFolder
 
 CLI = [sys.executable, "-m", "tethercontrol.app.cli"]
 #: a run that takes about a minute here: far longer than any interrupt may take to act

@@ -1,8 +1,8 @@
 import matplotlib
 import pytest
-from tethercontrol.results.plotting import plot_result
 
 from tethercontrol import ConfigurationError
+from tethercontrol.results.plotting import plot_result
 
 
 def test_plots_have_labelled_axes_and_legends(run_1km_two):

@@ -89,9 +89,8 @@ def test_success_follows_status(open_loop):
 
 
 def test_make_result_keeps_its_positional_signature_and_takes_a_status(open_loop):
-    from tethercontrol.results.result import make_result
-
     from tethercontrol.problem.build import build_problem
+    from tethercontrol.results.result import make_result
 
     s = open_loop.system
     prob = build_problem(s)

@@ -6,6 +6,14 @@ They subclass built-ins (as python-control's ``control.exception`` does), so cal
 
 import math
 
+__all__ = [
+    "ConfigurationError",
+    "SimulationError",
+    "EstimateDiverged",
+    "TetherBroke",
+    "Interrupted",
+]
+
 
 class ConfigurationError(ValueError):
     """A parameter, case file, override or argument is invalid.

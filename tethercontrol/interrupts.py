@@ -21,6 +21,8 @@ from contextlib import contextmanager
 
 from .errors import Interrupted
 
+__all__ = ["deferred", "check", "worker_init", "Pacer"]
+
 _state = {"depth": 0, "flag": False, "theta": None, "event": None}
 
 

@@ -20,6 +20,8 @@ from .. import interrupts
 from ..errors import ConfigurationError, Interrupted, SimulationError
 from ..results.outputs import OutputFolder, committed, save_figure
 
+__all__ = ["build_parser", "main"]
+
 #: every plot ``simulate`` may write (an old run's extra ones are removed with the rest)
 SIMULATE_PLOTS = ("tension", "pitch", "overview", "actuators", "estimate", "shape")
 

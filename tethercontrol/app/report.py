@@ -31,6 +31,19 @@ from ..problem.parameters import System
 from ..results.outputs import write_text
 from ..runs.simulation import simulate
 
+__all__ = [
+    "modes_report",
+    "eigenvalue_sets",
+    "eigenvalue_figure",
+    "bode_figure",
+    "write_report",
+    "loop_bode_figure",
+    "margin_lines",
+    "design_text",
+    "schedule_text",
+    "schedule_figure",
+]
+
 #: marker per equilibrium name in the eigenvalue map (filled: exists; hollow: branch only)
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 

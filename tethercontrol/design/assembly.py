@@ -40,6 +40,8 @@ from .files import Design, actuator_from_dict, load_design, number
 from .laws import actuator_part, bind_design
 from .lqr import LQRDesign, equilibrium_commands, equilibrium_signals, gain_controller
 
+__all__ = ["default_actuator", "assemble_controller", "as_statespace"]
+
 _DEFAULT_ACTUATOR_DESIGN = {"tension": "lqr-tension", "reel-rate": "lqr-reel-rate"}
 
 

@@ -67,6 +67,20 @@ from importlib import resources
 from ..errors import ConfigurationError
 from ..problem.casefile import read_named_toml
 
+__all__ = [
+    "number",
+    "Actuator",
+    "Design",
+    "designs",
+    "load_design",
+    "actuator_from_dict",
+    "design_from_dict",
+    "EstimatorDesign",
+    "estimator_designs",
+    "load_estimator",
+    "estimator_from_dict",
+]
+
 LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate", "retrieval-lqr", "rupp")
 #: laws that follow the case's reel program (the others hold a fixed-length equilibrium)
 PROGRAM_LAWS = ("retrieval-lqr", "rupp")

@@ -85,6 +85,15 @@ from ..problem.parameters import System
 from .files import PROGRAM_LAWS, Design
 from .lqr import RICCATI_TOL, design_lqr, equilibrium_signals, gain_controller, reduced_lqr, zoh
 
+__all__ = [
+    "Law",
+    "rate_damping_gain",
+    "delivered_torques",
+    "retrieval_terms",
+    "bind_design",
+    "actuator_part",
+]
+
 
 @dataclass
 class Law:

@@ -32,6 +32,16 @@ from ..model import kinematics
 from ..problem import signals
 from ..problem.parameters import System
 
+__all__ = [
+    "LQRDesign",
+    "design_lqr",
+    "zoh",
+    "reduced_lqr",
+    "gain_controller",
+    "equilibrium_signals",
+    "equilibrium_commands",
+]
+
 #: largest accepted relative residual of the reduced Riccati equation
 RICCATI_TOL = 1e-6
 

@@ -57,6 +57,18 @@ from .files import Design
 from .laws import Law, bind_design
 from .lqr import zoh
 
+__all__ = [
+    "closed_loop_matrices",
+    "loop_transfers",
+    "w_plane",
+    "loop_margin",
+    "loop_margins",
+    "frequency_grid",
+    "strict",
+    "design_report",
+    "schedule_report",
+]
+
 #: a crossing found by python-control is accepted if ``||L| - 1|`` (gain crossover) or the phase
 #: distance from 180 deg in radians (phase crossover) there is below this
 CROSSING_TOL = 1e-6

@@ -29,6 +29,17 @@ from ..model.transforms import (
     unclipped_tensions,
 )
 
+__all__ = [
+    "log_ndtr",
+    "censored_moments",
+    "stretch",
+    "fade",
+    "censored_update",
+    "accel_noise",
+    "wrap",
+    "predict",
+]
+
 _SQRT2 = math.sqrt(2.0)
 _LOG_2PI = math.log(2.0 * math.pi)
 

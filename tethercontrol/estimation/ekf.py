@@ -71,6 +71,15 @@ from ..model.transforms import (
 )
 from . import core
 
+__all__ = [
+    "TetherEKF",
+    "fading_arrays",
+    "estimated_mask",
+    "roll_estimated",
+    "prior_sigmas",
+    "Estimator",
+]
+
 
 class TetherEKF(ExtendedKalmanFilter):
     """filterpy's EKF with a nonlinear prediction supplied by the closed loop."""

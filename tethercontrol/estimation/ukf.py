@@ -23,6 +23,8 @@ from ..errors import ConfigurationError, EstimateDiverged
 from ..integrate import integrator
 from .ekf import Estimator, censored_moments
 
+__all__ = ["UnscentedEstimator"]
+
 
 class UnscentedEstimator(Estimator):
     """The estimator with an unscented filter (``estimator = "ukf"``, spherical state)."""

@@ -15,6 +15,8 @@ dense output; ``B`` the 8th-order weights; ``E3``/``E5`` the 3rd/5th-order error
 
 import numpy as np
 
+__all__ = ["A", "B", "C", "D", "E3", "E5", "INTERPOLATOR_POWER", "N_STAGES", "N_STAGES_EXTENDED"]
+
 N_STAGES = 12
 N_STAGES_EXTENDED = 16
 INTERPOLATOR_POWER = 7

@@ -33,6 +33,8 @@ from ..model.dynamics import slack_functions, state_derivative, tether_strain
 from ..model.variational import state_derivative_var
 from . import dop853 as _dop
 
+__all__ = ["Integration", "short_step", "short_dense", "integrate"]
+
 _NS = _dop.N_STAGES  # 12
 _A = np.ascontiguousarray(_dop.A)  # (16, 16), rows 13..15 are the dense-output stages
 _B = np.ascontiguousarray(_dop.B)

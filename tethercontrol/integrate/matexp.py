@@ -30,6 +30,8 @@ from .smallmat import matmul as _mm
 from .smallmat import norm1 as _norm1
 from .smallmat import solve
 
+__all__ = ["balance", "expm"]
+
 #: coefficients b_0..b_m of the degree-m Pade approximants (Higham 2005, Sec. 2), rows m = 3, 5,
 #: 7, 9 (zero-padded), and of degree 13
 _B_LOW = np.array([

@@ -53,6 +53,8 @@ from .integrator import (
 from .matexp import expm
 from .smallmat import matmul, norm1
 
+__all__ = ["magnus_grid", "merge_points", "flow_pieces"]
+
 _GAUSS = math.sqrt(3.0) / 6.0
 
 #: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from numba import njit
 
+__all__ = ["matmul", "norm1", "solve"]
+
 
 @njit(cache=True, error_model="numpy")
 def matmul(A, B, out):

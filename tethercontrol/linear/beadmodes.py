@@ -35,6 +35,15 @@ from ..model import beads
 from ..problem.build import build_problem, static_beads
 from ..problem.parameters import System
 
+__all__ = [
+    "bead_equilibrium",
+    "operating_point",
+    "state_names",
+    "linearize_beads",
+    "bead_mode_records",
+    "string_limit",
+]
+
 
 def bead_equilibrium(system: System):
     """The static equilibrium of the beaded model, every segment taut.

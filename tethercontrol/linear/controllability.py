@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["controllability", "controllable_part", "pair_flag"]
+
 #: a mode whose input coupling |w^H B| is below this fraction of |w| |B| is uncontrollable
 PBH_TOL = 1e-9
 

@@ -28,6 +28,8 @@ from ..model.jacobians import branch_jacobians, static_branch_acceleration
 from ..problem.build import build_problem
 from ..problem.parameters import System
 
+__all__ = ["Equilibrium", "mode_names", "equilibrium", "equilibria"]
+
 
 @dataclass(frozen=True)
 class Equilibrium:

@@ -36,6 +36,8 @@ from ..problem.build import build_problem
 from ..problem.parameters import System
 from .equilibria import Equilibrium
 
+__all__ = ["linearize"]
+
 INPUTS = (None, "tension", "reel-rate")
 UNITS = ("nondimensional", "si")
 

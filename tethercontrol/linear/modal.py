@@ -23,6 +23,8 @@ import numpy as np
 from ..errors import ConfigurationError
 from .controllability import controllability, pair_flag
 
+__all__ = ["Mode", "modal_analysis", "make_mode", "numbered", "mode_table", "bead_modes", "modes"]
+
 #: eigenvalues with |lambda| below this (in orbital rates) count as zero
 ZERO_TOL = 1e-9
 #: |Re(lambda)| / |lambda| below this is round-off of an undamped mode: marginally stable, zeta 0

@@ -28,6 +28,8 @@ import numpy as np
 from ..model import dynamics
 from . import linear_kernel
 
+__all__ = ["TensionServo", "reel_segments", "Reel"]
+
 
 class TensionServo:
     """Ideal tension servos, one per tether, with a first-order lag (see the module docstring)."""

@@ -36,6 +36,18 @@ import numpy as np
 from ..errors import ConfigurationError, SimulationError
 from ..model.transforms import spherical_state
 
+__all__ = [
+    "LinearForm",
+    "Measurement",
+    "measure",
+    "split_total",
+    "LinearController",
+    "OnOffController",
+    "ScheduledReelController",
+    "RuppController",
+    "UserController",
+]
+
 #: The matrices of a linear controller for the compiled loop (nondimensional, discrete with the
 #: controller's period, or continuous if the period is 0)::
 #:

@@ -51,6 +51,8 @@ from .linear_kernel import (
     signal_vector,
 )
 
+__all__ = ["run_ekf_loop"]
+
 #: entries of the loop's scalar state after :mod:`tethercontrol.loop.linear_kernel`'s: the filter's next
 #: step size, the readings rejected by the gate so far, and the filter's right-hand-side calls
 H_EST, GATED, NFEV_EST = 7, 8, 9

@@ -29,6 +29,8 @@ from .sampled import (
     raise_for_status,
 )
 
+__all__ = ["compiled_reason", "run_ekf_compiled"]
+
 
 def compiled_reason(estimator, controller, actuator) -> str | None:
     """``None`` if the EKF-fed loop runs compiled; otherwise what keeps it in Python."""

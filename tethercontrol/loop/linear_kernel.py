@@ -33,6 +33,18 @@ from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, integrate
 from ..model import beads, dynamics
 from ..model.transforms import spherical_state
 
+__all__ = [
+    "signal_vector",
+    "linear_law",
+    "command",
+    "reel_travel",
+    "integrate_piece",
+    "reel_ramp",
+    "set_reel",
+    "event_lists",
+    "run_linear_loop",
+]
+
 KIND_TENSION = 0
 KIND_REEL = 1
 

@@ -35,6 +35,17 @@ from ..results.result import broken_error, strain_watch
 from . import ekf_kernel, linear_kernel
 from .controllers import measure
 
+__all__ = [
+    "LoopOutput",
+    "actuator_columns",
+    "initial_tensions",
+    "run_linear_compiled",
+    "raise_for_status",
+    "base_period",
+    "run_sampled",
+    "run_continuous",
+]
+
 
 @dataclass
 class LoopOutput:

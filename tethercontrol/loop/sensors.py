@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["TensionSensors"]
+
 
 class TensionSensors:
     """Tension sensors (and optional reel encoders) with seeded noise, bias and quantization."""

@@ -47,6 +47,30 @@ from numba import njit
 
 from . import dynamics
 
+__all__ = [
+    "tether_table",
+    "n_beads",
+    "n_events",
+    "event_segments",
+    "bead_slices",
+    "bead_positions",
+    "has_beads",
+    "segment_strain",
+    "segment_tension",
+    "bead_derivative",
+    "subsatellite_mass",
+    "bead_masses",
+    "plant_derivative",
+    "event_functions",
+    "event_function",
+    "attachment_tension",
+    "max_strain",
+    "tensions_and_strains",
+    "end_tensions",
+    "segment_tensions",
+    "jacobi_integral",
+]
+
 #: columns of the tether table
 T_KREEL, T_BEADS, T_SIGMA, T_FIRST = range(4)
 N_TT = 4

@@ -42,6 +42,22 @@ import math
 import numpy as np
 from numba import njit
 
+__all__ = [
+    "actuator_table",
+    "reel_rate",
+    "actuator_tension",
+    "tether_strain",
+    "tension_law",
+    "slack_function",
+    "tether_tension",
+    "state_derivative",
+    "orbital_motion",
+    "slack_functions",
+    "servo_reel_lengths",
+    "jacobi_integral",
+    "pure_python",
+]
+
 #: columns of the actuator table
 U_REF, U_SLOPE, THETA_REF, TENSION_MODE, LAM_TARGET, LAM_START, TAU = range(7)
 N_ACT = 7

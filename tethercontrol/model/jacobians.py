@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["static_branch_acceleration", "branch_jacobians", "tension_actuator_jacobians"]
+
 _FIELD = np.diag([-1.0, 3.0, 0.0])  # gravity gradient + centrifugal, per unit length
 _CORIOLIS = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 2.0], [0.0, -2.0, 0.0]])
 

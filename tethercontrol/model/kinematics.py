@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["position", "velocity", "angles"]
+
 
 def position(alpha, gamma, length):
     """Cartesian position ``(x, y, z)`` for pitch ``alpha``, roll ``gamma`` [rad], distance ``length``."""

@@ -16,6 +16,14 @@ from numba import njit
 
 from . import dynamics
 
+__all__ = [
+    "spherical_state",
+    "cartesian_state",
+    "cartesian_jacobian",
+    "spherical_jacobian",
+    "unclipped_tensions",
+]
+
 
 @njit(cache=True, error_model="numpy")
 def spherical_state(y6):

@@ -28,6 +28,8 @@ from numba import njit
 
 from . import dynamics
 
+__all__ = ["flow_jacobian", "state_derivative_var", "magnus_commutator"]
+
 N_VAR = 36
 
 

@@ -20,6 +20,18 @@ from ..model import beads, dynamics, kinematics
 from .parameters import System
 from .scaling import Scaling
 
+__all__ = [
+    "Problem",
+    "equilibrium_length_m",
+    "build_problem",
+    "initial_beads",
+    "static_beads",
+    "output_grid",
+    "output_bytes",
+    "physical_memory_bytes",
+    "function_actuators",
+]
+
 #: largest number of output samples :func:`simulate` allocates without ``force`` (about 3 GB in
 #: memory and 5 GB of CSV for two tethers)
 MAX_SAMPLES = 10_000_000

@@ -27,6 +27,16 @@ from pathlib import Path
 from ..errors import ConfigurationError
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
 
+__all__ = [
+    "cases",
+    "system_from_dict",
+    "apply_overrides",
+    "read_named_toml",
+    "read_case_data",
+    "load_case",
+    "case",
+]
+
 SECTIONS = ("orbit", "subsatellite", "tether", "reel", "initial")
 KEYS = {
     "orbit": ("rate_rad_s", "altitude_m"),

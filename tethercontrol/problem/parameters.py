@@ -19,6 +19,8 @@ from dataclasses import dataclass, field, fields, replace
 from ..errors import ConfigurationError
 from .scaling import Scaling
 
+__all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
+
 #: Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS Conventions 2010, GM incl. atmosphere).
 MU_EARTH_M3_S2 = 3.986004418e14
 #: Earth's equatorial radius [m] (WGS 84); the model takes the Earth spherical with this radius.

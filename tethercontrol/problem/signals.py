@@ -22,6 +22,17 @@ import numpy as np
 from ..errors import ConfigurationError
 from .scaling import Scaling
 
+__all__ = [
+    "state_labels",
+    "output_labels",
+    "command_labels",
+    "signal_labels",
+    "signal_scales",
+    "command_scale",
+    "signal_index",
+    "command_index",
+]
+
 #: actuator kinds and the SI label of their command to tether J
 COMMAND_LABELS = {"tension": "tension_cmd_{j}_n", "reel-rate": "reel_rate_{j}_m_s"}
 COMMAND_LABELS_ND = {"tension": "tension_cmd_{j}", "reel-rate": "reel_rate_{j}"}

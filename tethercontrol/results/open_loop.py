@@ -20,6 +20,8 @@ from ..model import beads
 from ..problem.build import Problem, function_actuators
 from .result import broken_error, strain_watch
 
+__all__ = ["run_compiled", "scipy_rhs", "scipy_events", "run_scipy"]
+
 
 def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     """The compiled integrator over ``t_eval``, paused every ~0.1 s of wall time to report

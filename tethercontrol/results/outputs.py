@@ -22,6 +22,8 @@ from pathlib import Path
 
 from .. import interrupts
 
+__all__ = ["atomic_write", "finite_json", "write_text", "save_figure", "OutputFolder"]
+
 #: the staging folder's name, before the process id
 STAGING_PREFIX = ".tethercontrol-partial-"
 #: folders this process changed (committed, or a file replaced in them): the CLI says whether an

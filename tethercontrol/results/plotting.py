@@ -14,6 +14,8 @@ from matplotlib.figure import Figure
 
 from ..errors import ConfigurationError
 
+__all__ = ["steady_tension_n", "plot_tension", "plot_pitch", "plot_result"]
+
 
 def _decade(std, least):
     """A symlog axis's linear range for an error band: the decade at or below the band's median

@@ -24,6 +24,8 @@ from ..problem.build import function_actuators
 from ..problem.parameters import System
 from .outputs import atomic_write
 
+__all__ = ["SimulationResult", "check_strain", "strain_watch", "broken_error", "make_result"]
+
 #: The closed loop's columns (in ``extra``) of the commanded value to tether J, by actuator kind.
 #: The reel's column is not the command label of :mod:`tethercontrol.problem.signals`: in ``extra``,
 #: ``reel_rate_J_m_s`` is the *delivered* rate, after the rate and acceleration limits.

@@ -36,6 +36,8 @@ from ..problem.casefile import load_case
 from ..problem.parameters import InitialState
 from .simulation import simulate
 
+__all__ = ["run_one", "run_montecarlo", "summarize", "figures"]
+
 
 def _draw_initial(system, est_design, rng):
     """True initial state: the case's plus a draw from the estimator's prior; and the estimate."""

@@ -32,6 +32,8 @@ from ..problem.parameters import Reel, System
 from ..results.open_loop import run_compiled, run_scipy
 from ..results.result import SimulationResult, make_result
 
+__all__ = ["simulate"]
+
 LOOPS = ("auto", "compiled", "python")
 #: tolerances accepted by :func:`simulate`: below 100 eps the error estimate is round-off; above
 #: 1e-3 (rtol) or 1e-6 (atol, 1e-6 L_ref) the elastic vibration and the slack/taut events are no

@@ -9,9 +9,9 @@ is ``3 m Omega^2 L``, about 63 N (31.5 N per tether).
 from __future__ import annotations
 
 from matplotlib.figure import Figure
-from tethercontrol.results.plotting import plot_tension, steady_tension_n
 
 from tethercontrol import case, equilibrium_length_m, load_case, simulate
+from tethercontrol.results.plotting import plot_tension, steady_tension_n
 
 from ._common import cli, fmt, high_frequency_rms, plot_both_tethers
 

@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
-from tethercontrol.results.plotting import plot_pitch, plot_tension, steady_tension_n
 
 from tethercontrol import case, simulate
+from tethercontrol.results.plotting import plot_pitch, plot_tension, steady_tension_n
 
 from ._common import cli, fmt, mean_frequency, plot_both_tethers, smooth, taut_intervals
 

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+
 from tethercontrol.results.plotting import plot_pitch
 
 from ._common import cli, fmt, mean_frequency, peaks

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 from matplotlib.figure import Figure
+
 from tethercontrol.results.plotting import plot_tension
 
 from ._common import cli, fmt, plot_both_tethers

@@ -25,11 +25,11 @@ import time
 import numpy as np
 from bench_simulate import best_of  # this folder is on sys.path when run as a script
 from scipy.integrate import solve_ivp
-from tethercontrol.results.open_loop import scipy_rhs
 
 import tethercontrol as tc
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.casefile import load_case
+from tethercontrol.results.open_loop import scipy_rhs
 
 STEEL = "tether.density_kg_m3=7850"
 

@@ -29,11 +29,11 @@ import numba
 import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
-from tethercontrol.results.open_loop import scipy_rhs
 
 import tethercontrol as tc
 from tethercontrol.model import dynamics, kinematics
 from tethercontrol.problem.build import build_problem
+from tethercontrol.results.open_loop import scipy_rhs
 
 
 def best_of(n, fn):

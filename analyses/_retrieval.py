@@ -13,7 +13,7 @@ def matched_start_overrides(name: str) -> list[str]:
     dL/dt = -K Omega L(0) removes that jerk.
     """
     s = case(name)
-    from tethercontrol.problem.build import equilibrium_length_m
+    from tethercontrol.problem.initial import equilibrium_length_m
 
     ini = s.initial
     length = equilibrium_length_m(s, ini.alpha_rad, ini.gamma_rad)

@@ -28,7 +28,7 @@ from matplotlib.ticker import NullFormatter
 from tethercontrol import simulate
 from tethercontrol.linear import beadmodes
 from tethercontrol.linear.modal import bead_modes
-from tethercontrol.model import beads
+from tethercontrol.model import plant
 from tethercontrol.problem.casefile import load_case
 
 from ._common import cli, fmt
@@ -70,7 +70,7 @@ def convergence(length: str, counts=BEADS) -> dict:
 def static_tension(length: str, n: int = 16) -> dict:
     s = single_tether(length, n)
     prob, y = beadmodes.bead_equilibrium(s)
-    lam = beads.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta, prob.eta, prob.tt,
+    lam = plant.tensions_and_strains(np.zeros(1), y[None], prob.model,
                                      prob.act)[0][0, 0]
     m, om, L = s.subsatellite.mass_kg, s.orbit.rate_rad_s, s.tethers[0].length_m
     m_t = s.tethers[0].mass_per_length_kg_m * L

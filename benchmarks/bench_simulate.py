@@ -4,8 +4,8 @@ Case ``paper-1km-two`` for 2 orbits at rtol 1e-9, atol 1e-11 (the issue's target
 equal or better accuracy, pitch error against a tight-tolerance solution <= 1e-6 rad).
 
 Both run in this process on the same right-hand side: the baseline is the plain-Python source of
-:func:`tethercontrol.model.dynamics.state_derivative` (no compiled code anywhere, see
-``dynamics.pure_python``) given to ``solve_ivp(method="DOP853")`` in one call, without event
+:func:`tethercontrol.model.massless.state_derivative` (no compiled code anywhere, see
+``compiled.pure_python``) given to ``solve_ivp(method="DOP853")`` in one call, without event
 location (events would only slow the baseline down). The project's run is ``tethercontrol.simulate``
 after a warm-up call, with every slack/taut transition located and restarted from. Accuracy is the
 largest pitch difference, over the 4001 output samples, from a reference that shares no integrator
@@ -31,7 +31,8 @@ import scipy
 from scipy.integrate import solve_ivp
 
 import tethercontrol as tc
-from tethercontrol.model import dynamics, kinematics
+from tethercontrol import compiled
+from tethercontrol.model import kinematics, massless
 from tethercontrol.problem.build import build_problem
 from tethercontrol.results.open_loop import scipy_rhs
 
@@ -85,7 +86,7 @@ def main(argv=None):
     ref = tc.simulate(system, orbits=args.orbits, rtol=1e-12, atol=1e-14, method="scipy")
 
     prob = build_problem(system)
-    fun = scipy_rhs(prob, dynamics.pure_python(dynamics.state_derivative))
+    fun = scipy_rhs(prob, compiled.pure_python(massless.state_derivative))
     t_eval = res.theta
 
     def baseline():

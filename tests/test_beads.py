@@ -16,7 +16,7 @@ from tethercontrol.app.report import modes_report
 from tethercontrol.errors import ConfigurationError
 from tethercontrol.linear import beadmodes
 from tethercontrol.linear.modal import bead_modes
-from tethercontrol.model import beads
+from tethercontrol.model import beads, plant
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.casefile import load_case
 from tethercontrol.results.open_loop import run_compiled, run_scipy
@@ -61,11 +61,11 @@ def test_static_tension_profile_of_a_vertical_tether():
     t = s.tethers[0]
     rho_a = 2 * t.mass_per_length_kg_m  # the preset's two coincident half tethers
     m, om = s.subsatellite.mass_kg, s.orbit.rate_rad_s
-    seg = sc.force_n(beads.segment_tensions(0.0, y, prob.P, prob.delta, prob.eta, prob.tt,
+    seg = sc.force_n(plant.segment_tensions(0.0, y, prob.model,
                                             prob.act, 0)) * 2
     # (1) exactly: segment k holds 3 Omega^2 (sum of m_i |y_i|) of every node below it
-    pos, _ = beads.bead_slices(2, prob.tt)
-    mu = beads.bead_masses(y, prob.tt)
+    pos, _ = beads.bead_slices(prob.model)
+    mu = beads.bead_masses(y, prob.model)
     depth = np.concatenate([-y[pos[:n, 1]], [-y[1]]]) * sc.length_ref_m
     mass = np.concatenate([2 * mu[3:3 + 3 * n:3], [mu[0]]]) * m
     held = np.array([3 * om**2 * np.sum(mass[k:] * depth[k:]) for k in range(n + 1)])
@@ -105,23 +105,23 @@ def test_forces_are_the_gradient_of_the_potential():
     prob = build_problem(s)
     rng = np.random.default_rng(1)
     y = prob.y0.copy()
-    pos, vel = beads.bead_slices(2, prob.tt)
+    pos, vel = beads.bead_slices(prob.model)
     y[3:6] = 0.0
     y[vel.ravel()] = 0.0
     y[:3] += rng.normal(0, 1e-3, 3)
     y[pos.ravel()] += rng.normal(0, 1e-3, pos.size)
     out = np.empty_like(y)
-    beads.bead_derivative(0.0, y, out, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+    beads.bead_derivative(0.0, y, out, prob.model, prob.act)
     idx = np.concatenate([np.arange(3), pos.ravel()])
-    acc = np.concatenate([out[3:6], out[vel.ravel()]]) * beads.bead_masses(y, prob.tt)
+    acc = np.concatenate([out[3:6], out[vel.ravel()]]) * beads.bead_masses(y, prob.model)
     grad = np.empty(idx.size)
     for i, k in enumerate(idx):
         h = 1e-7
         yp, ym = y.copy(), y.copy()
         yp[k] += h
         ym[k] -= h
-        grad[i] = (beads.jacobi_integral(yp, prob.P, prob.delta, prob.tt)[0]
-                   - beads.jacobi_integral(ym, prob.P, prob.delta, prob.tt)[0]) / (2 * h)
+        grad[i] = (beads.jacobi_integral(yp, prob.model)[0]
+                   - beads.jacobi_integral(ym, prob.model)[0]) / (2 * h)
     np.testing.assert_allclose(acc, -grad, rtol=1e-5, atol=1e-6 * np.abs(grad).max())
 
 
@@ -130,7 +130,7 @@ def test_jacobi_integral_is_conserved(case, orbits):
     s = beaded(case, 4)
     prob = build_problem(s)
     r = tc.simulate(s, orbits=orbits, points_per_orbit=400, rtol=1e-11, atol=1e-13)
-    C = beads.jacobi_integral(r.state, prob.P, prob.delta, prob.tt)
+    C = beads.jacobi_integral(r.state, prob.model)
     scale = float(np.max(np.abs(C)))
     assert np.max(np.abs(C - C[0])) < 1e-8 * scale
     if case == "paper-1km-two":  # the slack segments' events are located on the way
@@ -216,7 +216,7 @@ def test_reeling_in_keeps_the_program_and_the_mass_per_length():
     # every bead carries one segment's mass: rho A l0 / (n + 1), shrinking with the reel
     prob = build_problem(s)
     for y, l0 in zip(r.state[::50], r.unstretched_length_m[::50], strict=True):
-        mu = beads.bead_masses(y, prob.tt)
+        mu = beads.bead_masses(y, prob.model)
         want = s.tethers[0].mass_per_length_kg_m * l0[0] / 5 / s.subsatellite.mass_kg
         assert mu[3] == pytest.approx(want, rel=1e-12)
     # the beads stay strung between the attachment and the subsatellite, in order

@@ -79,7 +79,7 @@ def test_stretch_slope_matches_central_differences_when_slack():
     l0 = prob.y0[6:] * np.array([1.0, 1.0 + 2e-3])  # tether 2 slack (static strain 8e-4)
 
     def stretch(x):  # what the censored update linearizes, on the filter's spherical state
-        return core.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
+        return core.stretch(x, True, 0.0, l0, est.model, prob.act)
 
     s, H = stretch(x)
     assert s[1] < 0.0 < s[0]
@@ -107,14 +107,14 @@ def test_roll_taken_as_known_is_a_consider_state():
     l0 = prob.y0[6:].copy()
 
     def stretch(x):
-        return core.stretch(x, True, 0.0, l0, prob.P, prob.delta, prob.eta, est.tt, prob.act)
+        return core.stretch(x, True, 0.0, l0, est.model, prob.act)
 
     r = np.diag(est.kf.R)[:2].copy()
     z = stretch(x)[0] + np.array([0.02, -0.01]) / prob.scaling.force_ref_n
     xs, Ps = x.copy(), P0.copy()
-    core.censored_update(xs, Ps, z, r, 1e9, True, 0.0, l0, prob.P, prob.delta, prob.eta,
-                            est.tt, prob.act, np.zeros(3), np.array([0.0, 0.0, 1.0]),
-                            est.estimated_states)
+    filt = core.FilterSettings(r, 1e9, True, np.array([0.0, 0.0, 1.0]), est.estimated_states,
+                               0.0)
+    core.censored_update(xs, Ps, np.zeros(3), z, 0.0, l0, est.model, prob.act, filt)
     xr, Pr = x.copy(), P0.copy()  # reference: the Joseph form with the roll rows of k zeroed
     m = est.estimated_states.astype(float)
     for j in range(2):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.model import beads, jacobians, kinematics, transforms
+from tethercontrol.model import jacobians, kinematics, plant, tension, transforms
 from tethercontrol.problem.build import build_problem
 
 STATES = [np.array([0.3, -0.2, 1.1, 0.05, -0.02, 0.01]),
@@ -42,12 +42,10 @@ def test_unclipped_tensions_continue_the_taut_branch():
     y[3] += 2e-3  # a velocity, so that the damping term matters
     for l0 in (prob.y0[6:], prob.y0[6:] * np.array([1.0, 1.02])):  # both taut; tether 2 slack
         y[6:] = l0
-        s, C = transforms.unclipped_tensions(0.0, y, prob.P, prob.delta, prob.eta, prob.tt,
-                                              prob.act)
+        s, C = tension.unclipped_tensions(0.0, y, prob.model, prob.act)
         _, _, Ct, _ = jacobians.branch_jacobians(y, (True, True), prob.P, prob.delta, prob.eta,
                                                  prob.kreel, np.zeros(2))
         np.testing.assert_allclose(C, Ct[:, :6], rtol=1e-12, atol=1e-9)
-        lam, _ = beads.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta,
-                                                  prob.eta, prob.tt, prob.act)
+        lam, _ = plant.tensions_and_strains(np.zeros(1), y[None], prob.model, prob.act)
         np.testing.assert_allclose(np.maximum(s, 0.0), lam[0], rtol=1e-12)
     assert s[1] < 0.0  # the slack tether: negative, where the clipped law gives zero

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.model import beads, dynamics, kinematics
+from tethercontrol import compiled
+from tethercontrol.model import kinematics, massless, plant, records
 from tethercontrol.problem.build import build_problem
 from tethercontrol.results.open_loop import run_compiled, run_scipy
 
@@ -14,15 +15,15 @@ from tethercontrol.results.open_loop import run_compiled, run_scipy
 def test_pure_python_rhs_equals_compiled():
     prob = build_problem(tc.case("paper-retrieval-1km-two"))
     rng = np.random.default_rng(1)
-    py = dynamics.pure_python(dynamics.state_derivative)
+    py = compiled.pure_python(massless.state_derivative)
     assert "CPUDispatcher" not in type(py).__name__
     for _ in range(50):
         y = prob.y0 + rng.normal(scale=1e-3, size=prob.y0.size)
         a, b = np.empty_like(y), np.empty_like(y)
-        act = dynamics.actuator_table(2, rng.normal(size=2))
-        act[:, dynamics.U_SLOPE] = rng.normal(size=2)
-        dynamics.state_derivative(0.3, y, a, prob.P, prob.delta, prob.eta, prob.tt, act)
-        py(0.3, y, b, prob.P, prob.delta, prob.eta, prob.tt, act)
+        act = records.actuator_table(2, rng.normal(size=2))
+        act[:, records.U_SLOPE] = rng.normal(size=2)
+        massless.state_derivative(0.3, y, a, prob.model, act)
+        py(0.3, y, b, prob.model, act)
         np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
 
 
@@ -107,8 +108,8 @@ def test_plain_python_scipy_path_matches():
     prob = build_problem(s)
     r = tc.simulate(s, orbits=0.1)
     Y, ev, nfev, _ = run_scipy(prob, r.theta, 1e-9, 1e-11, None,
-                                rhs=dynamics.pure_python(dynamics.state_derivative),
-                                slack=dynamics.pure_python(dynamics.slack_functions))
+                                rhs=compiled.pure_python(massless.state_derivative),
+                                slack=compiled.pure_python(massless.slack_functions))
     alpha = np.unwrap(kinematics.angles(Y[:, :3])[0])
     assert np.max(np.abs(alpha - r.alpha_rad)) < 1e-8
     assert nfev > 1000
@@ -124,19 +125,19 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
 
     def run(limit):
         peak = np.vstack([np.full(2, -np.inf), np.full(2, np.nan), np.full(2, limit)])
-        res = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval, 1e-9, 1e-11,
-                                   10**7, prob.P, prob.delta, prob.eta, prob.tt, prob.act,
-                                   False, peak)
+        res = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval,
+                                   integrator.Settings(1e-9, 1e-11, 10**7), prob.model, prob.act,
+                                   peak)
         return res, peak
 
     res, peak = run(np.inf)  # watching only: the same run as without the watch
-    plain = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval, 1e-9, 1e-11,
-                                 10**7, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+    plain = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval,
+                                 integrator.Settings(1e-9, 1e-11, 10**7), prob.model, prob.act,
+                                 integrator.no_watch())
     assert res.status == integrator.STATUS_OK and np.array_equal(res.y_eval, plain.y_eval)
     assert np.all(np.isnan(peak[1]))
     # its largest strain is at least the output samples' (it sees every step end)
-    _, strain = beads.tensions_and_strains(t_eval, res.y_eval, prob.P, prob.delta, prob.eta,
-                                              prob.tt, prob.act)
+    _, strain = plant.tensions_and_strains(t_eval, res.y_eval, prob.model, prob.act)
     assert np.all(peak[0] >= strain.max(axis=0)) and np.all(peak[0] < 1.05 * strain.max(axis=0))
     # a limit below that peak stops the call at the first step end past it, with that angle
     limit = 0.5 * (strain[0].max() + peak[0].max())
@@ -144,8 +145,8 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     assert res.status == integrator.STATUS_BROKEN
     j = int(np.nanargmin(peak[1]))
     assert res.t == peak[1, j] and peak[0, j] >= limit
-    assert beads.tensions_and_strains(np.array([res.t]), res.y[None], prob.P, prob.delta,
-                                         prob.eta, prob.tt, prob.act)[1][0, j] >= limit
+    assert plant.tensions_and_strains(np.array([res.t]), res.y[None], prob.model,
+                                      prob.act)[1][0, j] >= limit
 
 
 def test_a_piece_cut_short_does_not_cut_the_next_pieces_step():
@@ -159,8 +160,9 @@ def test_a_piece_cut_short_does_not_cut_the_next_pieces_step():
     T = prob.scaling.theta(1.0)
 
     def piece(y, a, b, h):
-        return integrator.integrate(y, a, b, b, h, np.zeros(2), np.array([b]), 1e-9, 1e-12,
-                                    10**6, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+        return integrator.integrate(y, a, b, b, h, np.zeros(2), np.array([b]),
+                                    integrator.Settings(1e-9, 1e-12, 10**6), prob.model,
+                                    prob.act, integrator.no_watch())
 
     whole = piece(prob.y0.copy(), 0.0, 4 * T, 0.0)
     h0 = whole.h_abs
@@ -171,23 +173,23 @@ def test_a_piece_cut_short_does_not_cut_the_next_pieces_step():
 
 
 def test_the_short_step_is_scipys_rk23():
-    # integrator.short_step is one step of scipy's RK23 (Bogacki-Shampine 3(2)): its state,
+    # stepper.bs23_step is one step of scipy's RK23 (Bogacki-Shampine 3(2)): its state,
     # error norm and cubic dense output against scipy.integrate.RK23 taking the same step, on the
     # 1 km model with a reel ramping, from a state off equilibrium (both tethers taut)
     from scipy.integrate import RK23
 
-    from tethercontrol.integrate import integrator
+    from tethercontrol.integrate import dense, stepper
 
     prob = build_problem(tc.case("paper-1km-two"))
     act = prob.act.copy()
-    act[:, dynamics.U_SLOPE] = [0.02, -0.01]
+    act[:, records.U_SLOPE] = [0.02, -0.01]
     y0 = prob.y0.copy()
     y0[3] += 1e-3
     rtol, atol = 1e-9, 1e-12
 
     def fun(t, y):
         out = np.empty_like(y)
-        dynamics.state_derivative(t, y, out, prob.P, prob.delta, prob.eta, prob.tt, act)
+        massless.state_derivative(t, y, out, prob.model, act)
         return out
 
     for t0, h in ((0.1, 5e-7), (0.1, 5e-6)):  # (ramp ends at 1 km: a median 5e-7 into a sample)
@@ -196,18 +198,18 @@ def test_the_short_step_is_scipys_rk23():
         ref.step()
         assert ref.t == t0 + h  # (one step of h, accepted)
         K, y = np.empty((4, y0.size)), np.empty(y0.size)
-        err = integrator.short_step(t0, y0, h, K, y, rtol, atol, prob.P, prob.delta, prob.eta,
-                                    prob.tt, act)
+        err = stepper.bs23_step(massless.state_derivative, t0, y0, h, K, y, rtol, atol,
+                                prob.model, act)
         np.testing.assert_allclose(y, ref.y, rtol=1e-15, atol=1e-15)  # (states of order 1)
         np.testing.assert_allclose(K, ref.K, rtol=1e-13, atol=1e-13 * np.abs(ref.K).max())
         scale = atol + rtol * np.maximum(np.abs(y0), np.abs(ref.y))
         e_ref = np.sqrt(np.mean((h * (ref.K.T @ RK23.E) / scale) ** 2))
         assert err == pytest.approx(e_ref, rel=1e-9) and err < 1.0
-        dense = ref.dense_output()
+        interpolant = ref.dense_output()
         for x in (0.25, 0.7):
             out = np.empty(y0.size)
-            integrator.short_dense(x, y0, h, K, out)
-            np.testing.assert_allclose(out, dense(t0 + x * h), rtol=1e-15, atol=1e-15)
+            dense.bs23_eval(x, y0, h, K, out)
+            np.testing.assert_allclose(out, interpolant(t0 + x * h), rtol=1e-15, atol=1e-15)
     # a step too long for the tolerances is refused by its norm
-    assert integrator.short_step(0.1, y0, 0.05, K, y, rtol, atol, prob.P, prob.delta, prob.eta,
-                                 prob.tt, act) > 1.0
+    assert stepper.bs23_step(massless.state_derivative, 0.1, y0, 0.05, K, y, rtol, atol,
+                             prob.model, act) > 1.0

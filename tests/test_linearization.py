@@ -8,7 +8,7 @@ import tethercontrol as tc
 from tethercontrol import ConfigurationError
 from tethercontrol.linear.equilibria import equilibrium
 from tethercontrol.linear.linearization import linearize
-from tethercontrol.model import beads, dynamics
+from tethercontrol.model import massless, plant, records
 from tethercontrol.model.jacobians import branch_jacobians, tension_actuator_jacobians
 from tethercontrol.problem.build import build_problem
 
@@ -53,19 +53,19 @@ def test_branch_jacobian_matches_central_differences(branch, with_damping):
             y[6:] *= 0.999
         out = np.empty_like(y)
         g = np.empty(2)
-        dynamics.slack_functions(0.0, y, g, prob.P, prob.eta, prob.tt,
-                                 dynamics.actuator_table(2, u))
+        massless.slack_functions(0.0, y, g, prob.model,
+                                 records.actuator_table(2, u))
         taut = tuple(bool(v > 0) for v in g)
         assert taut == ((True, True) if branch == "taut" else (True, False))
 
         def f(yy, uu=u, out=out):
-            dynamics.state_derivative(0.0, yy, out, prob.P, prob.delta, prob.eta, prob.tt,
-                                      dynamics.actuator_table(2, uu))
+            massless.state_derivative(0.0, yy, out, prob.model,
+                                      records.actuator_table(2, uu))
             return out.copy()
 
         def lam(yy, uu=u):
-            return beads.tensions_and_strains(np.zeros(1), yy[None], prob.P, prob.delta, prob.eta,
-                                                 prob.tt, dynamics.actuator_table(2, uu))[0][0]
+            return plant.tensions_and_strains(np.zeros(1), yy[None], prob.model,
+                                              records.actuator_table(2, uu))[0][0]
 
         A, B, Ct, Dt = branch_jacobians(y, taut, prob.P, prob.delta, prob.eta, prob.kreel, u)
         # step: truncation error ~ h^2 d3f, round-off ~ delta eps_machine / h (delta ~ 2e5 here)

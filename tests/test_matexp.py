@@ -47,7 +47,7 @@ def test_balancing_is_an_exact_similarity_that_lowers_the_norm():
     wild = np.linalg.inv(D) @ rng.standard_normal((6, 6)) @ D
     prob = build_problem(tc.case("paper-1km-two"))
     J = np.empty((6, 6))
-    flow_jacobian(0.0, prob.y0, J, prob.P, prob.delta, prob.eta, prob.massless_table(), prob.act)
+    flow_jacobian(0.0, prob.y0, J, prob.estimator_model, prob.act)
     omega = prob.scaling.theta(1.0) * J
     for A, most in ((wild, 30.0), (omega, 1.0)):
         B, d = np.empty((6, 6)), np.empty(6)

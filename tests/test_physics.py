@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.model import dynamics
+from tethercontrol.model import massless
 from tethercontrol.problem.build import build_problem
 
 
@@ -101,10 +101,10 @@ def test_longitudinal_elastic_frequency_single_tether():
 
 def test_jacobi_integral_is_conserved(run_1km_two):
     # Constant lengths, no damping: C = T_rel + V_eff + V_s is an integral of the motion
-    # (see dynamics.jacobi_integral), through every slack/taut transition. At rtol 1e-9 over
+    # (see massless.jacobi_integral), through every slack/taut transition. At rtol 1e-9 over
     # 2 orbits the drift stays below 1e-9 of the potential term (|V_eff| ~ 1.5).
     prob = build_problem(run_1km_two.system)
-    c = dynamics.jacobi_integral(run_1km_two.state, prob.P, prob.delta)
+    c = massless.jacobi_integral(run_1km_two.state, prob.P, prob.delta)
     assert len(run_1km_two.events) > 10
     assert np.max(np.abs(c - c[0])) < 1.5e-9
 
@@ -120,7 +120,7 @@ def test_damping_dissipates_and_never_pushes():
     s = s.replace(tethers=damped)
     r = tc.simulate(s, orbits=0.5)
     prob = build_problem(s)
-    c = dynamics.jacobi_integral(r.state, prob.P, prob.delta)
+    c = massless.jacobi_integral(r.state, prob.P, prob.delta)
     assert np.all(np.diff(c) <= 1e-12)
     assert c[-1] < c[0] - 1e-9
     assert r.tension_n.min() >= 0.0

@@ -21,14 +21,15 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.model import dynamics, kinematics
+from tethercontrol.model import kinematics, massless, records
 from tethercontrol.model.paper_equations import (
     cartesian_acceleration_from_spherical,
     spherical_derivative,
     strains_and_multipliers,
     tether_lengths,
 )
-from tethercontrol.problem.build import build_problem, equilibrium_length_m
+from tethercontrol.problem.build import build_problem
+from tethercontrol.problem.initial import equilibrium_length_m
 
 EPS = np.finfo(float).eps
 N_STATES = 250
@@ -69,8 +70,8 @@ def cartesian_acceleration(y_pos, y_vel, l0, prob):
     y = np.concatenate([y_pos, y_vel, l0])
     out = np.empty_like(y)
     zeros = np.zeros(n)
-    dynamics.state_derivative(0.0, y, out, prob.P, prob.delta, zeros, np.zeros((n, 4)),
-                              dynamics.actuator_table(zeros.size))
+    massless.state_derivative(0.0, y, out, records.model_record(prob.P, prob.delta, zeros),
+                              records.actuator_table(zeros.size))
     return out[3:6]
 
 

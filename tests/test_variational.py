@@ -6,16 +6,18 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.integrate import integrator, sampleflow
-from tethercontrol.model import jacobians, variational
+from tethercontrol.integrate import dense, integrator, sampleflow, stepper
+from tethercontrol.model import jacobians, massless, tension, variational
 from tethercontrol.problem.build import build_problem
 
 PROB = build_problem(tc.case("paper-1km-two"))
 
 
 def _flow(y0, T, var=False):
-    return integrator.integrate(y0, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), 1e-12, 1e-14,
-                                10**7, PROB.P, PROB.delta, PROB.eta, PROB.tt, PROB.act, var)
+    step = integrator.integrate_variational if var else integrator.integrate
+    return step(y0, 0.0, T, T, 0.0, np.zeros(2), np.array([T]),
+                integrator.Settings(1e-12, 1e-14, 10**7), PROB.model, PROB.act,
+                integrator.no_watch())
 
 
 def _central(flow, x0, steps):
@@ -46,7 +48,7 @@ def test_flow_jacobian_equals_the_branch_jacobian():
     y[0] += 1e-4
     y[3] += 1e-3
     J = np.empty((6, 6))
-    variational.flow_jacobian(0.0, y, J, PROB.P, PROB.delta, PROB.eta, PROB.tt, PROB.act)
+    variational.flow_jacobian(0.0, y, J, PROB.model, PROB.act)
     A, *_ = jacobians.branch_jacobians(y, (True, True), PROB.P, PROB.delta, PROB.eta, PROB.kreel,
                                        np.zeros(2))
     np.testing.assert_allclose(J, A[:6, :6], rtol=1e-12, atol=1e-9)
@@ -54,8 +56,7 @@ def test_flow_jacobian_equals_the_branch_jacobian():
 
 def test_the_extended_right_hand_side_carries_the_models_own():
     # state_derivative_var computes the forces with the Jacobian: its first 6 + N entries are
-    # dynamics.state_derivative's to the bit, on both branches and with a reel moving
-    from tethercontrol.model import dynamics
+    # massless.state_derivative's to the bit, on both branches and with a reel moving
 
     act = PROB.act.copy()
     # (along-track offsets from the initial state: both tethers taut, tether 1 slack; then reeling)
@@ -63,12 +64,12 @@ def test_the_extended_right_hand_side_carries_the_models_own():
         act[:, 0] = rate
         y = np.concatenate([PROB.y0, np.arange(36.0) / 36])
         y[2] += dz
-        slack = [dynamics.tether_tension(0.1, y, j, PROB.P, PROB.delta, PROB.eta, PROB.tt, act)[0]
+        slack = [tension.tether_tension(0.1, y, j, PROB.model, act)[0]
                  == 0.0 for j in range(2)]
         assert slack == [dz > 1e-3, False]
         ext, own = np.empty(y.size), np.empty(PROB.y0.size)
-        variational.state_derivative_var(0.1, y, ext, PROB.P, PROB.delta, PROB.eta, PROB.tt, act)
-        dynamics.state_derivative(0.1, y[:8], own, PROB.P, PROB.delta, PROB.eta, PROB.tt, act)
+        variational.state_derivative_var(0.1, y, ext, PROB.model, act)
+        massless.state_derivative(0.1, y[:8], own, PROB.model, act)
         assert np.array_equal(ext[:8], own)
 
 
@@ -121,8 +122,8 @@ def _closed_loop_states(case, n_states):
 
 
 def _sample(y0, cuts, acts, t_eval, var, prob=PROB, tol=(1e-9, 1e-12)):
-    return sampleflow.flow_pieces(y0, cuts, acts, t_eval, 0.0, np.zeros(prob.n_tethers), *tol,
-                                  10**6, prob.P, prob.delta, prob.eta, prob.tt, var)
+    return sampleflow.flow_pieces(y0, cuts, acts, t_eval, 0.0, np.zeros(prob.n_tethers),
+                                  integrator.Settings(*tol, 10**6), prob.model, var)
 
 
 @pytest.mark.parametrize("case, seconds, tol, least", [
@@ -144,8 +145,8 @@ def test_the_magnus_step_is_the_variational_equations_over_a_sample(case, second
     for y in states:
         y0 = np.concatenate([y[:6 + n], np.eye(6).ravel()])
         ref, mag = (_sample(y0, cuts, acts, t_eval, v, prob)
-                    for v in (integrator.VAR_EQUATIONS, integrator.VAR_MAGNUS))
-        plain = _sample(y0[:6 + n], cuts, acts, t_eval, integrator.VAR_NONE, prob)
+                    for v in (sampleflow.VAR_EQUATIONS, sampleflow.VAR_MAGNUS))
+        plain = _sample(y0[:6 + n], cuts, acts, t_eval, sampleflow.VAR_NONE, prob)
         if ref.ev_theta.size:
             continue
         compared += 1
@@ -169,7 +170,7 @@ def test_the_magnus_steps_run_across_the_reels_ramp_ends(case, orbits, tol, monk
     flow = sampleflow.flow_pieces
 
     def spy(y0, cuts, acts, *rest):
-        if cuts.size > 2 and rest[-1] == integrator.VAR_MAGNUS:
+        if cuts.size > 2 and rest[-1] == sampleflow.VAR_MAGNUS:
             seen.append((y0.copy(), cuts.copy(), acts.copy()))
         return flow(y0, cuts, acts, *rest)
 
@@ -181,11 +182,11 @@ def test_the_magnus_steps_run_across_the_reels_ramp_ends(case, orbits, tol, monk
     compared = 0
     for y0, cuts, acts in seen[::max(1, len(seen) // 12)]:
         t_eval = np.array([0.5 * (cuts[0] + cuts[-1]), cuts[-1]])
-        ref, mag, plain = (flow(y0[:8] if v == integrator.VAR_NONE else y0, cuts, acts, t_eval,
-                                0.0, np.zeros(2), 1e-9, 1e-12, 10**6, prob.P, prob.delta,
-                                prob.eta, prob.tt, v)
-                           for v in (integrator.VAR_EQUATIONS, integrator.VAR_MAGNUS,
-                                     integrator.VAR_NONE))
+        ref, mag, plain = (flow(y0[:8] if v == sampleflow.VAR_NONE else y0, cuts, acts, t_eval,
+                                0.0, np.zeros(2), integrator.Settings(1e-9, 1e-12, 10**6),
+                                prob.estimator_model, v)
+                           for v in (sampleflow.VAR_EQUATIONS, sampleflow.VAR_MAGNUS,
+                                     sampleflow.VAR_NONE))
         if ref.ev_theta.size:
             continue
         compared += 1
@@ -209,7 +210,7 @@ def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
     cuts, acts, t_eval = np.array([0.0, T]), PROB.act[None].copy(), np.array([T])
     tol = (1e-12, 1e-14)
     ref, mag = (_sample(y0, cuts, acts, t_eval, v, tol=tol)
-                for v in (integrator.VAR_EQUATIONS, integrator.VAR_MAGNUS))
+                for v in (sampleflow.VAR_EQUATIONS, sampleflow.VAR_MAGNUS))
     assert mag.ev_theta.size == 1 and mag.ev_theta[0] == ref.ev_theta[0]
     assert np.array_equal(mag.y, ref.y)
     assert np.array_equal(mag.y_eval, ref.y_eval)  # (the model's state only, both)
@@ -219,33 +220,29 @@ def test_the_magnus_step_hands_a_transition_to_the_variational_equations():
 def test_the_flow_through_pieces_is_the_integrators_piece_by_piece():
     # without a transition matrix, flow_pieces is integrate called piece by piece with each
     # piece's table, the step size carried over, to the bit; except that a piece of at most
-    # SHORT_PIECE of the sample (the first, 3e-7 long, as a ramp ends) takes one short_step
+    # SHORT_PIECE of the sample (the first, 3e-7 long, as a ramp ends) takes one bs23_step
     # (its output from the step's dense output), and the step size is carried over it
     cuts = np.array([0.0, 3e-7, 0.004, 0.01])
     acts = np.repeat(PROB.act[None], 3, axis=0)
     acts[1:, :, 0] += 1e-3  # (a reel rate that changes at the first cut)
     acts[2, :, 1] = 0.5
     t_eval = np.array([1e-7, 0.004, 0.007, 0.01])
-    got = _sample(PROB.y0, cuts, acts, t_eval, integrator.VAR_NONE)
+    got = _sample(PROB.y0, cuts, acts, t_eval, sampleflow.VAR_NONE)
     K, y, first = np.empty((4, PROB.y0.size)), np.empty(PROB.y0.size), np.empty(PROB.y0.size)
-    assert integrator.short_step(0.0, PROB.y0, 3e-7, K, y, 1e-9, 1e-12, PROB.P, PROB.delta,
-                                 PROB.eta, PROB.tt, acts[0]) < 1.0
-    integrator.short_dense(1e-7 / 3e-7, PROB.y0, 3e-7, K, first)
+    assert stepper.bs23_step(massless.state_derivative, 0.0, PROB.y0, 3e-7, K, y, 1e-9, 1e-12,
+                             PROB.model, acts[0]) < 1.0
+    dense.bs23_eval(1e-7 / 3e-7, PROB.y0, 3e-7, K, first)
     h, side, rows, nfev, nsteps = 0.0, np.ones(2), [first[None]], 4, 1
     for q in (1, 2):
         te = t_eval[(t_eval > cuts[q]) & (t_eval <= cuts[q + 1])]
-        r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te, 1e-9, 1e-12,
-                                 10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, acts[q])
+        r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te,
+                                 integrator.Settings(1e-9, 1e-12, 10**6), PROB.model, acts[q],
+                                 integrator.no_watch())
         y, h, nfev, nsteps = r.y, r.h_abs, nfev + r.nfev, nsteps + r.nsteps
         rows.append(r.y_eval[:r.n_eval])
     assert np.array_equal(got.y, y) and got.h_abs == h
     assert got.nfev == nfev and got.nsteps == nsteps
     assert got.n_eval == 4 and np.array_equal(got.y_eval, np.concatenate(rows))
-
-
-def test_integrate_leaves_magnus_steps_to_the_sample_flow():
-    with pytest.raises(ValueError, match="flow_pieces"):
-        _flow(np.concatenate([PROB.y0, np.eye(6).ravel()]), 0.01, var=integrator.VAR_MAGNUS)
 
 
 @pytest.mark.parametrize("cuts", [
@@ -282,20 +279,22 @@ def test_a_short_piece_with_a_transition_is_left_to_dop853():
     # called piece by piece (DOP853 locating the event), to the bit, with 4 more evaluations
     ev = _flow(PROB.y0, 0.02).ev_theta[0]
     a = ev - 2e-8
-    start = integrator.integrate(PROB.y0, 0.0, a, a, 0.0, np.zeros(2), np.array([a]), 1e-9,
-                                 1e-12, 10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, PROB.act)
+    start = integrator.integrate(PROB.y0, 0.0, a, a, 0.0, np.zeros(2), np.array([a]),
+                                 integrator.Settings(1e-9, 1e-12, 10**6), PROB.model, PROB.act,
+                                 integrator.no_watch())
     y0 = start.y
     cuts = np.array([a, ev + 2e-8, a + 0.01])
     acts = np.repeat(PROB.act[None], 2, axis=0)
     K, y = np.empty((4, y0.size)), np.empty(y0.size)
-    assert integrator.short_step(a, y0, cuts[1] - a, K, y, 1e-9, 1e-12, PROB.P, PROB.delta,
-                                 PROB.eta, PROB.tt, acts[0]) < 1.0
-    got = _sample(y0, cuts, acts, np.array([cuts[-1]]), integrator.VAR_NONE)
+    assert stepper.bs23_step(massless.state_derivative, a, y0, cuts[1] - a, K, y, 1e-9, 1e-12,
+                             PROB.model, acts[0]) < 1.0
+    got = _sample(y0, cuts, acts, np.array([cuts[-1]]), sampleflow.VAR_NONE)
     y, h, side, nfev, nsteps = y0, 0.0, np.zeros(2), 0, 0
     for q in range(2):
         te = np.array([cuts[-1]]) if q == 1 else np.empty(0)
-        r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te, 1e-9, 1e-12,
-                                 10**6, PROB.P, PROB.delta, PROB.eta, PROB.tt, acts[q])
+        r = integrator.integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, te,
+                                 integrator.Settings(1e-9, 1e-12, 10**6), PROB.model, acts[q],
+                                 integrator.no_watch())
         y, h, nfev, nsteps = r.y, r.h_abs, nfev + r.nfev, nsteps + r.nsteps
         if q == 0:
             assert r.ev_theta.size == 1  # (the event is in the short piece)

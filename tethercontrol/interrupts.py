@@ -86,8 +86,8 @@ class Pacer:
     The first piece spans ``first`` of the run (of the orbit angle ``theta_end``), at most a
     hundredth of an orbit; each next one is scaled by how long the last took (by at most 4x up or
     down). Where the integrator pauses does not change its steps
-    (:func:`tethercontrol.integrate.integrator.integrate`), so the results do not depend on the machine's
-    speed.
+    (:func:`tethercontrol.integrate.integrator.integrate`), so the results do not depend on the
+    machine's speed.
     """
 
     def __init__(self, theta_end: float, target_s: float = 0.1, first: float = 0.02):

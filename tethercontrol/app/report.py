@@ -102,16 +102,14 @@ def _bead_equilibrium_entry(system: System, which: str, inputs) -> dict:
     modes include the string modes ``string-inplane-k`` and ``string-outofplane-k``."""
     from ..linear.beadmodes import bead_equilibrium
     from ..linear.modal import bead_modes
-    from ..model import beads, kinematics
+    from ..model import kinematics, plant
 
     if which not in ("all", "taut"):
         raise ConfigurationError(f"tethers with mass have the taut equilibrium only, got {which!r}")
     prob, y = bead_equilibrium(system)
     sc = system.scaling
-    lam = beads.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta, prob.eta, prob.tt,
-                                     prob.act)[0][0]
-    lam_end = beads.end_tensions(np.zeros(1), y[None], prob.P, prob.delta, prob.eta, prob.tt,
-                                 prob.act)[0]
+    lam = plant.tensions_and_strains(np.zeros(1), y[None], prob.model, prob.act)[0][0]
+    lam_end = plant.end_tensions(np.zeros(1), y[None], prob.model, prob.act)[0]
     alpha, gamma, ell = kinematics.angles(y[None, :3])[:3]
     return {
         "name": "taut", "exists": True, "reason": "",

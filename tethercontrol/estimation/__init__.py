@@ -2,4 +2,4 @@
 the EKF and UKF estimators built on filterpy's filters.
 """
 
-__all__ = ['core', 'ekf', 'ukf']
+__all__ = ["core", "ekf", "ukf"]

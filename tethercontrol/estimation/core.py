@@ -16,35 +16,31 @@ elastic tethers' readings; bias states use filterpy's update).
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..integrate.smallmat import matmul
-from ..model.transforms import (
-    cartesian_jacobian,
-    cartesian_state,
-    spherical_jacobian,
-    spherical_state,
-    unclipped_tensions,
-)
+from ..model.tension import unclipped_tensions
+from ..model.transforms import cartesian_jacobian, cartesian_state, spherical_jacobian, spherical_state
 
-__all__ = [
-    "log_ndtr",
-    "censored_moments",
-    "stretch",
-    "fade",
-    "censored_update",
-    "accel_noise",
-    "wrap",
-    "predict",
-]
+__all__ = ["FilterSettings", "accel_noise", "censored_moments", "censored_update", "fade",
+           "log_ndtr", "predict", "stretch", "wrap"]
+
+#: What the filter's compiled update and prediction read besides its state: each tension
+#: reading's variance ``r`` (nondimensional), the gate ``gate1`` on a reading's normalized
+#: innovation squared, whether the state is ``spherical`` (else Cartesian), the fading table
+#: ``(rho, threshold, max_factor)`` (:func:`fade`), the ``mask`` of the states it estimates (the
+#: others are consider states) and the process noise's acceleration PSD ``q_psd``.
+FilterSettings = namedtuple("FilterSettings", ["r", "gate1", "spherical", "fading", "mask",
+                                               "q_psd"])
 
 _SQRT2 = math.sqrt(2.0)
 _LOG_2PI = math.log(2.0 * math.pi)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def log_ndtr(a):
     """``log Phi(a)`` of the standard normal, accurate in both tails (as ``scipy.special.log_ndtr``,
     against which it is tested): ``log1p(-Q)`` above 0, ``log(erfc / 2)`` down to -20, and the
@@ -63,17 +59,17 @@ def log_ndtr(a):
     return -0.5 * a * a - math.log(-a) - 0.5 * _LOG_2PI + math.log1p(total)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _std_logpdf(u):
     return -0.5 * u * u - 0.5 * _LOG_2PI
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _norm_logpdf(z, mean, var):
     return -0.5 * (z - mean) ** 2 / var - 0.5 * math.log(2.0 * math.pi * var)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def censored_moments(mu, var, z, r):
     """Posterior mean and variance of a tension ``s ~ N(mu, var)`` read as ``z = max(0, s) + v``,
     ``v ~ N(0, r)`` (a Tobit model), and the predictive mean and variance of ``z``.
@@ -111,18 +107,18 @@ def censored_moments(mu, var, z, r):
     return mean, max(second - mean * mean, 0.0), ez, max(ez2 - ez * ez, 0.0) + r
 
 
-@njit(cache=True, error_model="numpy")
-def stretch(x, spherical, theta, l0, P, delta, eta, tt, act):
+@kernel
+def stretch(x, spherical, theta, l0, model, act):
     """Each tether's tension before the unilateral clip at the filter state ``x`` and its slope
     with respect to the filter state (N x 6)."""
-    n = P.shape[0]
+    n = model.size
     y = np.empty(6 + n)
     if spherical:
         y[:6] = cartesian_state(x[:6])
     else:
         y[:6] = x[:6]
     y[6:] = l0
-    s, Ct = unclipped_tensions(theta, y, P, delta, eta, tt, act)
+    s, Ct = unclipped_tensions(theta, y, model, act)
     if spherical:
         Hs = np.empty((n, 6))
         matmul(Ct, cartesian_jacobian(x[:6]), Hs)
@@ -130,7 +126,7 @@ def stretch(x, spherical, theta, l0, P, delta, eta, tt, act):
     return s, Ct
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _quadratic(Pm, h, Ph):
     """``h^T Pm h``, with ``Ph = Pm h`` written into ``Ph``."""
     m = h.size
@@ -144,7 +140,7 @@ def _quadratic(Pm, h, Ph):
     return var
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _predictive(s, Hs, Pm, z, r):
     """Each reading's censored predictive mean and variance at the prior ``Pm``."""
     n = s.size
@@ -157,7 +153,7 @@ def _predictive(s, Hs, Pm, z, r):
     return ez, vz
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def fade(Pm, z, r, ez, vz, memory, fading, mask):
     """Innovation-driven inflation of the prior (a fading-memory filter with an adaptive factor,
     after Xia, Rao, Ying & Shen 1994 and Zhou & Frank's strong tracking filter 1996), in place.
@@ -170,18 +166,10 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
     ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample. For taut
     readings that makes the predicted innovations match the averaged ones; for readings that the
     prior holds slack, whose predictive variance grows less than in proportion, it inflates by
-    less. It acts from the first sample on, while the average holds few innovations: there a
-    consistent filter fires by chance (with two readings, on the first sample one time in five
-    at threshold 1.6, one in twelve at 2.5), by at most ``max_factor``, and a prior far off, the
-    case it is for, needs it most. Once the average holds its memory a crossing by chance is
-    rare but costly: where the prior's share of the predicted variance is small, no factor
-    brings the innovations down, the factor is capped and the prior doubles, and the lost
-    information comes back only as fast as it came. At threshold 1.6 (memory 20, two readings
-    of equal predicted variance) a consistent filter crosses about twice in 5325 samples (an
-    orbit at 1 km), at 2.5 never in 4 million (``tests/test_ekfloop.py``; one reading alone
-    would cross 2.5 about once in 70 orbits). (Waiting until
-    the average had seen ``1 / (1 - rho)`` samples, tried, let the first 20 samples at 1 km grow
-    the mean NEES of 8 runs from 7.3 to 32.) Returns ``lam`` (1: no inflation)."""
+    less. It acts from the first sample on, while the average holds few innovations, where a
+    prior far off (the case it is for) needs it most; the threshold is set so that a
+    consistent filter's average seldom crosses it by chance once the average holds its memory
+    (the estimation guide gives the rates). Returns ``lam`` (1: no inflation)."""
     n = z.size
     rho, threshold, max_factor = fading[0], fading[1], fading[2]
     seen = memory[n]
@@ -207,27 +195,27 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
     return lam
 
 
-@njit(cache=True, error_model="numpy")
-def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt, act, memory,
-                    fading, mask):
+@kernel
+def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
     """The Tobit update of :meth:`Estimator.update_censored
     <tethercontrol.estimation.ekf.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
-    (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory``,
-    ``fading``, ``mask``; ``fading[2] <= 1`` turns it off). ``mask`` marks the states the filter
-    estimates; the others are Schmidt's consider states (roll taken as known,
-    :func:`tethercontrol.estimation.ekf.estimated_mask`), which no reading moves or shrinks.
-    ``r``: each reading's variance; ``gate1``: the gate on a reading's normalized innovation
-    squared. Returns the NIS (the sum of the readings' squared standardized innovations under the
+    (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory`` and
+    ``filt.fading``; ``fading[2] <= 1`` turns it off), with the readings ``z`` at ``theta`` and
+    the known unstretched lengths ``l0``. ``filt`` is the :data:`FilterSettings`: its ``mask``
+    marks the states the filter estimates; the others are Schmidt's consider states (roll taken
+    as known, :func:`tethercontrol.estimation.ekf.estimated_mask`), which no reading moves or
+    shrinks. Returns the NIS (the sum of the readings' squared standardized innovations under the
     censored predictive of the prior the update uses, the inflated one where it faded), the
     number of readings rejected by the gate and the inflation factor."""
-    n = P.shape[0]
+    n = model.size
+    r, mask, spherical = filt.r, filt.mask, filt.spherical
     if mask.size != Pm.shape[0]:
         raise ValueError("censored_update: mask must have one entry per state")
-    s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+    s, Hs = stretch(x, spherical, theta, l0, model, act)
     ez, vz = _predictive(s, Hs, Pm, z, r)
     lam = 1.0
-    if fading[2] > 1.0:
-        lam = fade(Pm, z, r, ez, vz, memory, fading, mask)
+    if filt.fading[2] > 1.0:
+        lam = fade(Pm, z, r, ez, vz, memory, filt.fading, mask)
         if lam > 1.0:  # the prior moved: its predictive with it
             ez, vz = _predictive(s, Hs, Pm, z, r)
     m = Pm.shape[0]
@@ -238,14 +226,14 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
     for j in range(n):
         nis_j = (z[j] - ez[j]) ** 2 / vz[j]
         nis += nis_j
-        if nis_j > gate1:
+        if nis_j > filt.gate1:
             reject[j] = True
             n_rej += 1
     for j in range(n):
         if reject[j]:
             continue
         if j:
-            s, Hs = stretch(x, spherical, theta, l0, P, delta, eta, tt, act)
+            s, Hs = stretch(x, spherical, theta, l0, model, act)
         var = _quadratic(Pm, Hs[j], Ph)
         if var <= 0.0:
             continue
@@ -267,7 +255,7 @@ def censored_update(x, Pm, z, r, gate1, spherical, theta, l0, P, delta, eta, tt,
     return nis, n_rej, lam
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def accel_noise(T, q):
     """Discrete process noise (6 x 6, Cartesian) over ``T`` of white acceleration of PSD ``q`` on
     each axis: filterpy's ``Q_continuous_white_noise(dim=2, dt=T, spectral_density=q)`` per axis,
@@ -280,13 +268,13 @@ def accel_noise(T, q):
     return Qc
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def wrap(angle):
     """An angle on ``(-pi, pi]``, as ``np.angle(np.exp(1j * angle))``."""
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def predict(x, Pm, y_start6, y_end6, Phi_c, T, q):
     """The spherical filter's prior, in place: filterpy's ``predict`` with ``F`` the flow's
     transition matrix ``S(y_end) Phi_c T(x_start)`` and ``Q = S Qc S^T``, the mean the propagated

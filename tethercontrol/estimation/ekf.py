@@ -60,15 +60,11 @@ from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
 from ..errors import ConfigurationError
-from ..integrate import integrator
-from ..model import beads, dynamics
-from ..model.transforms import (
-    cartesian_jacobian,
-    cartesian_state,
-    spherical_jacobian,
-    spherical_state,
-    unclipped_tensions,
-)
+from ..integrate.sampleflow import VAR_MAGNUS
+from ..model.massless import slack_functions
+from ..model.plant import tensions_and_strains
+from ..model.tension import actuator_tension, servo_reel_lengths, unclipped_tensions
+from ..model.transforms import cartesian_jacobian, cartesian_state, spherical_jacobian, spherical_state
 from . import core
 
 __all__ = [
@@ -159,7 +155,7 @@ class Estimator:
         :class:`~tethercontrol.loop.sensors.TensionSensors` whose readings it will get."""
         self.design = design
         self.prob = prob
-        self.tt = prob.massless_table()  # the filter's model: the massless tethers
+        self.model = prob.estimator_model  # the filter's model: the massless tethers
         self.sc = prob.scaling
         self.n = prob.n_tethers
         self.tension_mode = tension_mode
@@ -225,6 +221,13 @@ class Estimator:
         self.fade_memory = np.zeros(self.n + 1)  # the averaged innovations (fading)
         self.inflation = 1.0  # the last update's inflation of the prior (1: none)
 
+    def filter_settings(self) -> core.FilterSettings:
+        """What the compiled update and prediction read besides the filter's state
+        (:data:`tethercontrol.estimation.core.FilterSettings`)."""
+        return core.FilterSettings(np.diag(self.kf.R)[: self.n].copy(), float(self.gate1),
+                                   bool(self.spherical), self.fading, self.estimated_states,
+                                   float(self.sc.accel_psd(self.design.noise["process_accel_psd"])))
+
     # ---------------------------------------------------------------- coordinates
 
     @staticmethod
@@ -284,18 +287,17 @@ class Estimator:
 
     def _delivered(self, theta, act):
         """Tensions of the servo-held tethers at ``theta`` (through their lag)."""
-        return np.array([dynamics.actuator_tension(theta, j, act) for j in range(self.n)])
+        return np.array([actuator_tension(theta, j, act) for j in range(self.n)])
 
     def hx(self, x, theta, l0, act):
         P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        lam, _ = beads.tensions_and_strains(np.array([theta]), y[None], P.P, P.delta, P.eta,
-                                            self.tt, act)
+        lam, _ = tensions_and_strains(np.array([theta]), y[None], self.model, act)
         z = lam[0].copy()
         if self.bias_states:
             z += x[6:]
         if self.use_enc:
-            reel = dynamics.servo_reel_lengths(y[:3], P.P, self._delivered(theta, act), P.delta)
+            reel = servo_reel_lengths(y[:3], P.P, self._delivered(theta, act), P.delta)
             z = np.concatenate([z, reel])
         return z
 
@@ -305,8 +307,8 @@ class Estimator:
         Hc = np.zeros((self.nz, 6))
         if not self.tension_mode:
             g = np.empty(self.n)
-            dynamics.slack_functions(theta, y, g, P.P, P.eta, self.tt, act)
-            _, Ct = unclipped_tensions(theta, y, P.P, P.delta, P.eta, self.tt, act)
+            slack_functions(theta, y, g, self.model, act)
+            _, Ct = unclipped_tensions(theta, y, self.model, act)
             Hc[: self.n] = np.where((g > 0)[:, None], Ct, 0.0)  # slack tethers: zero rows
         if self.use_enc:
             lam = self._delivered(theta, act)
@@ -324,9 +326,8 @@ class Estimator:
     def unclipped(self, x, theta, l0, act):
         """Each tether's tension before the unilateral clip, ``s_j = delta (eps + eta eps')``
         (negative when slack), and its slope with respect to the Cartesian state."""
-        P = self.prob
         y = np.concatenate([self.cartesian(x), l0])
-        return unclipped_tensions(theta, y, P.P, P.delta, P.eta, self.tt, act)
+        return unclipped_tensions(theta, y, self.model, act)
 
     def update_censored(self, z, theta, l0, act):
         """The Tobit (censored) update: each reading ``z_j = max(0, s_j) + v``, one at a time,
@@ -341,12 +342,10 @@ class Estimator:
         (:func:`tethercontrol.estimation.core.censored_update`, which the compiled loop runs too).
         Returns the NIS and the number of readings the gate rejected."""
         ekf = self.kf
-        P = self.prob
         x, Pm = ekf.x.astype(float), ekf.P.astype(float)
         nis, n_rej, self.inflation = core.censored_update(
-            x, Pm, np.asarray(z, float), np.diag(ekf.R)[: self.n].copy(), self.gate1,
-            self.spherical, float(theta), np.asarray(l0, float), P.P, P.delta, P.eta, self.tt, act,
-            self.fade_memory, self.fading, self.estimated_states)
+            x, Pm, self.fade_memory, np.asarray(z, float), float(theta), np.asarray(l0, float),
+            self.model, act, self.filter_settings())
         ekf.x, ekf.P = x, Pm
         ekf.x_post, ekf.P_post = ekf.x.copy(), ekf.P.copy()
         return nis, n_rej
@@ -466,7 +465,7 @@ class Estimator:
         ``[x, l0, I]``, by Magnus steps over a sample without a slack/taut transition and the
         variational equations through one."""
         return ([np.concatenate([self.cartesian(self.kf.x), l0, np.eye(6).ravel()])],
-                integrator.VAR_MAGNUS)
+                VAR_MAGNUS)
 
     def predict_from(self, start, end, T):
         """The prior from :meth:`points` propagated by ``T`` (theta): ``start``, ``end`` lists."""

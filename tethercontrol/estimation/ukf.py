@@ -20,7 +20,7 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
 from ..errors import ConfigurationError, EstimateDiverged
-from ..integrate import integrator
+from ..integrate.sampleflow import VAR_NONE
 from .ekf import Estimator, censored_moments
 
 __all__ = ["UnscentedEstimator"]
@@ -55,7 +55,7 @@ class UnscentedEstimator(Estimator):
             sig = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         except np.linalg.LinAlgError:
             raise self._broken() from None
-        return [np.concatenate([self.cartesian(s), l0]) for s in sig], integrator.VAR_NONE
+        return [np.concatenate([self.cartesian(s), l0]) for s in sig], VAR_NONE
 
     def predict_from(self, start, end, T):
         """filterpy's ``predict`` over ``T`` (theta) on the propagated sigma points."""

@@ -2,4 +2,4 @@
 dense output, small-matrix arithmetic, the matrix exponential and the flow over a sample.
 """
 
-__all__ = ['dop853', 'integrator', 'matexp', 'sampleflow', 'smallmat']
+__all__ = ["bs23", "dense", "dop853", "integrator", "matexp", "sampleflow", "smallmat", "stepper"]

@@ -24,8 +24,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from .smallmat import matmul as _mm
 from .smallmat import norm1 as _norm1
 from .smallmat import solve
@@ -56,7 +56,7 @@ _SWEEPS = 20
 _MAX_FACTOR = 2.0**30
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def balance(A, B, d):
     """Parlett & Reinsch's balancing (Numer. Math. 13, 1969, 293-304; EISPACK's ``balanc``, the
     scaling part of LAPACK's ``dgebal``), in powers of 2: ``B = D^-1 A D`` with ``D = diag(d)``
@@ -95,7 +95,7 @@ def balance(A, B, d):
             break
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _pade_low(A, row):
     """The Pade approximant of degree ``3 + 2 row`` (3, 5, 7 or 9) of ``exp(A)``."""
     n = A.shape[0]
@@ -119,7 +119,7 @@ def _pade_low(A, row):
     return _ratio(V, tmp)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _ratio(V, U):
     """The approximant ``(V - U)^-1 (V + U)``; ``V`` and ``U`` are overwritten."""
     for i in range(V.shape[0]):
@@ -130,7 +130,7 @@ def _ratio(V, U):
     return solve(V, U)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _sum3(out, c1, M1, c2, M2, c3, M3):
     """``out = c1 M1 + c2 M2 + c3 M3`` (in loops: array expressions would allocate each term)."""
     n = out.shape[0]
@@ -139,7 +139,7 @@ def _sum3(out, c1, M1, c2, M2, c3, M3):
             out[i, k] = c1 * M1[i, k] + c2 * M2[i, k] + c3 * M3[i, k]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _even_part(A2, A4, A6, o, tmp, out):
     """``out = A6 (b[12+o] A6 + b[10+o] A4 + b[8+o] A2) + b[6+o] A6 + b[4+o] A4 + b[2+o] A2
     + b[o] I`` of the degree-13 coefficients: with ``o = 1`` the odd part of the approximant
@@ -153,7 +153,7 @@ def _even_part(A2, A4, A6, o, tmp, out):
         out[i, i] += b[o]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def expm(A):
     """``exp(A)`` of a square matrix (see the module docstring)."""
     n = A.shape[0]
@@ -174,7 +174,7 @@ def expm(A):
     return R
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _scaled_pade(A, norm1):
     """Higham's algorithm on ``A`` of 1-norm ``norm1`` (the module docstring)."""
     n = A.shape[0]

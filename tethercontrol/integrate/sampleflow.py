@@ -5,18 +5,20 @@ end, :func:`tethercontrol.loop.linear_kernel.reel_ramp`), and the plant is integ
 each piece's actuator table. What the estimator propagates over the same sample (the EKF's mean
 with its transition matrix, the UKF's sigma points) goes through the same pieces, with the same
 tables, in one call of :func:`flow_pieces`, which the compiled loop
-(:mod:`tethercontrol.loop.ekf_kernel`) and the Python loop (:mod:`tethercontrol.loop.sampled`) share.
+(:mod:`tethercontrol.loop.ekf_kernel`) and the Python loop
+(:mod:`tethercontrol.loop.python_loop`) share.
 
-The transition matrix (``var``, :mod:`tethercontrol.integrate.integrator`'s constants):
+The transition matrix (``var``):
 
-* :data:`~tethercontrol.integrate.integrator.VAR_EQUATIONS`: the variational equations integrated with the
-  state, through DOP853's stages and every located slack/taut transition.
-* :data:`~tethercontrol.integrate.integrator.VAR_MAGNUS`: where no tether changes branch in the sample, the
+* :data:`VAR_NONE`: none; the state alone is integrated (the UKF's sigma points).
+* :data:`VAR_EQUATIONS`: the variational equations integrated with the state, through DOP853's
+  stages and every located slack/taut transition.
+* :data:`VAR_MAGNUS`: where no tether changes branch in the sample, the
   state alone is integrated and ``Phi`` is a product of fourth-order Magnus steps
   (:func:`tethercontrol.model.variational.magnus_commutator`) over the whole sample, from the Jacobian
   on the state's path, each evaluated with the table of the piece it falls in. The steps split
-  the sample so that none spans more than :data:`MAGNUS_PHASE` of the elastic oscillation (one
-  for a 1 s sample at 100 km, two at 1 km), and they run across the pieces' boundaries: for
+  the sample so that none spans more than :data:`MAGNUS_PHASE` of the elastic oscillation, and
+  they run across the pieces' boundaries: for
   undamped tethers (the only ones the estimator takes) the Jacobian depends on the unstretched
   lengths, whose rates are continuous across a ramp's end, so it is continuous there too and
   only its second derivative jumps. So that the jump costs no order, a step with a cut inside
@@ -27,59 +29,67 @@ The transition matrix (``var``, :mod:`tethercontrol.integrate.integrator`'s cons
 
 The state alone (the Magnus path's first pass, the UKF's sigma points) takes a piece of at most
 :data:`SHORT_PIECE` of the sample, where a ramp ends, in one Bogacki-Shampine step
-(:func:`~tethercontrol.integrate.integrator.short_step`) when that step meets the tolerances and no tether
-changes branch in it, not in a twelve-stage DOP853 step. The plant keeps DOP853 on every piece.
+(:func:`~tethercontrol.integrate.stepper.bs23_step`) when that step meets the tolerances and no
+tether changes branch in it, not in a twelve-stage DOP853 step. The plant keeps DOP853 on every
+piece.
 """
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
-from ..model.beads import has_beads
-from ..model.dynamics import slack_functions
+from ..compiled import kernel
+from ..model import massless
+from ..model.massless import slack_functions
 from ..model.variational import N_VAR, flow_jacobian, magnus_commutator
+from .dense import bs23_eval
 from .integrator import (
     STATUS_OK,
-    VAR_EQUATIONS,
-    VAR_MAGNUS,
     Integration,
-    _integrate,
-    short_dense,
-    short_step,
+    Settings,
+    integrate_massless,
+    integrate_variational,
+    no_watch,
 )
 from .matexp import expm
 from .smallmat import matmul, norm1
+from .stepper import bs23_step
 
-__all__ = ["magnus_grid", "merge_points", "flow_pieces"]
+__all__ = ["MagnusGrid", "flow_pieces", "magnus_grid", "merge_points"]
+
+#: what :func:`flow_pieces` carries besides the state: nothing, the variational equations, or
+#: Magnus steps (with the variational equations where a tether changes branch)
+VAR_NONE, VAR_EQUATIONS, VAR_MAGNUS = 0, 1, 2
+
+#: The Magnus steps over a sample (:func:`magnus_grid`): the steps' ends ``t_sub``, the points
+#: ``t_pts`` where ``J`` is needed (increasing), the rows of ``t_pts`` at each step's two Gauss
+#: points ``comm`` (steps x 2), and each step's quadrature of ``J``,
+#: ``w[start[s]:start[s + 1]]`` times ``J`` at ``t_pts[row[...]]``.
+MagnusGrid = namedtuple("MagnusGrid", ["t_sub", "t_pts", "comm", "w", "row", "start"])
 
 _GAUSS = math.sqrt(3.0) / 6.0
 
 #: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step
-#: may span. Against the variational equations, worst column, measured from closed-loop states:
-#: a 1 s sample at 1 km (0.72 rad) in one step 1.4e-6, in two 1.8e-8; at 100 km 10 s, 30 s and
-#: 300 s in 2, 6 and 60 steps 1.1e-7, 1.9e-6 and 3.4e-6 (one step over 100 s was off by 0.4)
+#: may span (the validation pages compare the steps with the variational equations)
 MAGNUS_PHASE = 0.36
 #: the longest piece, as a fraction of the sample, that :func:`_through` tries in one
-#: :func:`~tethercontrol.integrate.integrator.short_step` (the ramps end well inside it: a median 0.2 % of
-#: a 1 s sample in at 100 km, 0.03 % at 1 km, over 4-orbit closed loops)
+#: Bogacki-Shampine step (a reel's ramp ends a small fraction of a sample in)
 SHORT_PIECE = 0.1
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def magnus_grid(t0, t1, J, cuts):
     """The Magnus steps over ``[t0, t1]`` (each spanning at most :data:`MAGNUS_PHASE` of the
     elastic oscillation, ``sqrt(|J|_1)`` its frequency from the stretch's stiffness, which
     dominates ``J``) and where ``J`` is needed for them.
 
-    Returns ``t_sub`` (the steps' ends), ``t_pts`` (increasing), ``comm`` (steps x 2: the rows of
-    ``t_pts`` at each step's two Gauss points, for its commutator) and the quadrature of ``J``
-    over each step, ``w[start[s]:start[s + 1]]`` times ``J`` at ``t_pts[row[...]]``: the step's
-    own Gauss points, or, where cuts fall inside it, two Gauss points on each part between them
-    (``J`` is continuous across a cut but its second derivative jumps there, which the step's own
-    points would integrate only to second order)."""
+    Returns a :data:`MagnusGrid`. Each step's quadrature of ``J`` is at the step's own Gauss
+    points, or, where cuts fall inside it, at two Gauss points on each part between them
+    (``J`` is continuous across a cut but its second derivative jumps there, which the step's
+    own points would integrate only to second order)."""
     phase = (t1 - t0) * math.sqrt(norm1(J))
     # (a state the model cannot take, with an infinite Jacobian, fails in the integration itself)
     n_sub = max(1, int(math.ceil(phase / MAGNUS_PHASE))) if math.isfinite(phase) else 1
@@ -125,14 +135,14 @@ def magnus_grid(t0, t1, J, cuts):
             in_order = False
             break
     if in_order:
-        return t_sub, t_raw[:n_pts], comm, w[:n_q], row[:n_q], start
+        return MagnusGrid(t_sub, t_raw[:n_pts], comm, w[:n_q], row[:n_q], start)
     order = np.argsort(t_raw[:n_pts], kind="mergesort")
     rank = np.empty(n_pts, dtype=np.int64)
     rank[order] = np.arange(n_pts)
-    return (t_sub, t_raw[:n_pts][order], rank[comm], w[:n_q], rank[row[:n_q]], start)
+    return MagnusGrid(t_sub, t_raw[:n_pts][order], rank[comm], w[:n_q], rank[row[:n_q]], start)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def merge_points(t_eval, t_extra):
     """The increasing points ``t_eval`` with the increasing ``t_extra`` among them, and the rows
     the extra ones take (a tie puts the output point first)."""
@@ -151,19 +161,17 @@ def merge_points(t_eval, t_extra):
     return t_all, where
 
 
-@njit(cache=True, error_model="numpy")
-def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delta, eta, tt,
-             var, y_eval):
+@kernel
+def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     """Integrate ``y0`` through the pieces ``[cuts[q], cuts[q + 1]]`` with tables ``acts[q]``;
     ``y_eval`` takes the outputs (each in the piece whose end is at or after it). Returns the
-    last piece's :data:`~tethercontrol.integrate.integrator.Integration` with the calls' events, output
-    count, evaluations and steps summed (and those of the failed one, where one fails).
+    last piece's :data:`~tethercontrol.integrate.integrator.Integration` with the calls' events,
+    output count, evaluations and steps summed (and those of the failed one, where one fails).
 
-    The state alone (``var`` False, massless tethers) takes a piece of at most
-    :data:`SHORT_PIECE` of the whole in one
-    :func:`~tethercontrol.integrate.integrator.short_step`, where that step meets the tolerances and no
-    tether changes branch in it (its outputs from the step's cubic dense output); else, and
-    always with ``var``, DOP853 takes it."""
+    The state alone (``var`` False) takes a piece of at most :data:`SHORT_PIECE` of the whole
+    in one Bogacki-Shampine step, where that step meets the tolerances and no tether changes
+    branch in it (its outputs from the step's cubic dense output); else, and always with
+    ``var``, DOP853 takes it."""
     y = y0
     i = nfev = nsteps = 0
     ev_t, ev_j, ev_d = [0.0], [0], [0]
@@ -172,27 +180,33 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delt
     ev_d.pop()
     res = Integration(STATUS_OK, cuts[0], y0.copy(), h_abs, y_eval, 0, np.empty(0),
                       np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), 0, 0)
-    short = not var and not has_beads(tt)
     K = np.empty((4, y0.size))
+    peak = no_watch()
     for q in range(cuts.size - 1):
         j = i
         while j < t_eval.size and t_eval[j] <= cuts[q + 1]:
             j += 1
         a, b = cuts[q], cuts[q + 1]
-        if short and b - a <= SHORT_PIECE * (cuts[-1] - cuts[0]) and nsteps < max_steps:
-            y_new = _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, acts[q])
+        if not var and b - a <= SHORT_PIECE * (cuts[-1] - cuts[0]) \
+                and nsteps < settings.max_steps:
+            y_new = _short_piece(y, a, b, side, K, settings, model, acts[q])
             nfev += 4
             if y_new.size:
                 for k in range(i, j):
-                    short_dense((t_eval[k] - a) / (b - a), y, b - a, K, y_eval[k])
+                    bs23_eval((t_eval[k] - a) / (b - a), y, b - a, K, y_eval[k])
                 i = j
                 nsteps += 1
                 y = y_new
                 res = Integration(STATUS_OK, b, y, h_abs, y_eval, 0, res.ev_theta,
                                   res.ev_tether, res.ev_direction, 0, 0)
                 continue
-        res = _integrate(y, cuts[q], cuts[q + 1], cuts[q + 1], h_abs, side, t_eval[i:j], rtol,
-                         atol, max(max_steps - nsteps, 1), P, delta, eta, tt, acts[q], var, None)
+        left = Settings(settings.rtol, settings.atol, max(settings.max_steps - nsteps, 1))
+        if var:
+            res = integrate_variational(y, a, b, b, h_abs, side, t_eval[i:j], left, model,
+                                        acts[q], peak)
+        else:
+            res = integrate_massless(y, a, b, b, h_abs, side, t_eval[i:j], left, model, acts[q],
+                                     peak)
         nfev += res.nfev
         nsteps += res.nsteps
         y_eval[i:i + res.n_eval] = res.y_eval[:res.n_eval]
@@ -208,19 +222,21 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delt
                        np.array(ev_j), np.array(ev_d), nfev, nsteps)
 
 
-@njit(cache=True, error_model="numpy")
-def _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, act):
-    """The state at ``b`` by one :func:`~tethercontrol.integrate.integrator.short_step` from ``(a, y)``
-    (its stages into ``K``), with the tethers' sides (``side``, 0 where unknown, as
-    :func:`~tethercontrol.integrate.integrator.integrate`'s) set, if the step meets the tolerances and no
-    tether changes branch in it; else an empty state and ``side`` left alone."""
+@kernel
+def _short_piece(y, a, b, side, K, settings, model, act):
+    """The state at ``b`` by one Bogacki-Shampine step from ``(a, y)`` (its stages into ``K``),
+    with the tethers' sides (``side``, 0 where unknown, as the integrator's) set, if the step
+    meets the tolerances and no tether changes branch in it; else an empty state and ``side``
+    left alone."""
     n_t = side.size
     g0, g1 = np.empty(n_t), np.empty(n_t)
     y_new = np.empty(y.size)
-    if not short_step(a, y, b - a, K, y_new, rtol, atol, P, delta, eta, tt, act) < 1.0:
+    err = bs23_step(massless.state_derivative, a, y, b - a, K, y_new, settings.rtol, settings.atol, model,
+                    act)
+    if not err < 1.0:
         return np.empty(0)
-    slack_functions(a, y, g0, P, eta, tt, act)
-    slack_functions(b, y_new, g1, P, eta, tt, act)
+    slack_functions(a, y, g0, model, act)
+    slack_functions(b, y_new, g1, model, act)
     for k in range(n_t):
         taut = side[k] > 0.0 if side[k] != 0.0 else g0[k] > 0.0
         if (g1[k] > 0.0) != taut:  # (a transition: DOP853 locates it)
@@ -230,37 +246,35 @@ def _short_piece(y, a, b, side, K, rtol, atol, P, delta, eta, tt, act):
     return y_new
 
 
-@njit(cache=True, error_model="numpy")
-def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delta, eta, tt,
-                var):
+@kernel
+def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, settings, model, var):
     """Integrate the massless model from ``cuts[0]`` to ``cuts[-1]`` through the pieces
     ``[cuts[q], cuts[q + 1]]``, each with its actuator table ``acts[q]``.
 
-    ``y0`` is the model's state, followed with :data:`~tethercontrol.integrate.integrator.VAR_EQUATIONS`
-    and :data:`~tethercontrol.integrate.integrator.VAR_MAGNUS` by a transition matrix (36 entries) that
-    the returned ``y`` carries on (see the module docstring);
-    :data:`~tethercontrol.integrate.integrator.VAR_NONE` integrates the state alone. ``t_eval``
-    (increasing, within the sample) takes the state at its points, the model's state only;
-    ``h_abs``, ``side``, ``rtol``, ``atol``, ``max_steps`` (over all pieces) and the model's
-    parameters are :func:`tethercontrol.integrate.integrator.integrate`'s. Returns an
-    :data:`~tethercontrol.integrate.integrator.Integration`: where the flow stopped, the events of the
-    pieces, evaluations and steps summed (with :data:`VAR_MAGNUS`'s plain attempt where it was
-    run again)."""
+    ``y0`` is the model's state, followed with :data:`VAR_EQUATIONS` and :data:`VAR_MAGNUS` by a
+    transition matrix (36 entries) that the returned ``y`` carries on (see the module
+    docstring); :data:`VAR_NONE` integrates the state alone. ``t_eval`` (increasing, within the
+    sample) takes the state at its points, the model's state only; ``h_abs``, ``side`` and
+    ``settings`` (its step budget over all pieces) are
+    :func:`tethercontrol.integrate.integrator.integrate`'s. Returns an
+    :data:`~tethercontrol.integrate.integrator.Integration`: where the flow stopped, the events
+    of the pieces, evaluations and steps summed (with :data:`VAR_MAGNUS`'s plain attempt where
+    it was run again)."""
     if var != VAR_MAGNUS:
         m = y0.size - (N_VAR if var == VAR_EQUATIONS else 0)
-        out = _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, delta,
-                       eta, tt, var == VAR_EQUATIONS, np.empty((t_eval.size, y0.size)))
+        out = _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var == VAR_EQUATIONS,
+                       np.empty((t_eval.size, y0.size)))
         return Integration(out.status, out.t, out.y, out.h_abs,
                            np.ascontiguousarray(out.y_eval[:, :m]), out.n_eval, out.ev_theta,
                            out.ev_tether, out.ev_direction, out.nfev, out.nsteps)
     m = y0.size - N_VAR
     side0 = side.copy()
     J = np.empty((6, 6))
-    flow_jacobian(cuts[0], y0[:m], J, P, delta, eta, tt, acts[0])
-    t_sub, t_pts, comm, w, row, start = magnus_grid(cuts[0], cuts[-1], J, cuts)
-    t_all, where = merge_points(t_eval, t_pts)
-    first = _through(y0[:m].copy(), cuts, acts, t_all, h_abs, side, rtol, atol, max_steps, P,
-                     delta, eta, tt, False, np.empty((t_all.size, m)))
+    flow_jacobian(cuts[0], y0[:m], J, model, acts[0])
+    grid = magnus_grid(cuts[0], cuts[-1], J, cuts)
+    t_all, where = merge_points(t_eval, grid.t_pts)
+    first = _through(y0[:m].copy(), cuts, acts, t_all, h_abs, side, settings, model, False,
+                     np.empty((t_all.size, m)))
     if first.status == STATUS_OK and first.ev_theta.size == 0:
         y_eval = np.empty((t_eval.size, m))
         k = g = 0
@@ -270,16 +284,15 @@ def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, d
             else:
                 y_eval[k] = first.y_eval[q]
                 k += 1
-        Phi = _magnus_product(y0[m:], cuts, acts, t_sub, t_pts, first.y_eval[where], comm, w,
-                              row, start, P, delta, eta, tt)
+        Phi = _magnus_product(y0[m:], cuts, acts, grid, first.y_eval[where], model)
         return Integration(first.status, first.t, np.concatenate((first.y, Phi.ravel())),
                            first.h_abs, y_eval, first.n_eval - where.size, first.ev_theta,
                            first.ev_tether, first.ev_direction, first.nfev, first.nsteps)
     # a transition (or a failure) in the sample: the variational equations through it, from the
     # same start, with what is left of the step budget
     side[:] = side0
-    again = _through(y0, cuts, acts, t_eval, h_abs, side, rtol, atol,
-                     max(max_steps - first.nsteps, 1), P, delta, eta, tt, True,
+    left = Settings(settings.rtol, settings.atol, max(settings.max_steps - first.nsteps, 1))
+    again = _through(y0, cuts, acts, t_eval, h_abs, side, left, model, True,
                      np.empty((t_eval.size, y0.size)))
     return Integration(again.status, again.t, again.y, again.h_abs,
                        np.ascontiguousarray(again.y_eval[:, :m]), again.n_eval, again.ev_theta,
@@ -287,17 +300,17 @@ def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, rtol, atol, max_steps, P, d
                        first.nsteps + again.nsteps)
 
 
-@njit(cache=True, error_model="numpy")
-def _magnus_product(phi0, cuts, acts, t_sub, t_pts, y_pts, comm, w, row, start, P, delta, eta,
-                    tt):
-    """``Phi`` (from ``phi0``, 36 entries) through the Magnus steps of :func:`magnus_grid` from
-    the states ``y_pts`` at its points ``t_pts``, each Jacobian with its piece's table:
-    ``exp(int J + sqrt(3) h^2 [J2, J1] / 12)`` a step."""
+@kernel
+def _magnus_product(phi0, cuts, acts, grid, y_pts, model):
+    """``Phi`` (from ``phi0``, 36 entries) through the Magnus steps of ``grid``
+    (:func:`magnus_grid`) from the states ``y_pts`` at its points, each Jacobian with its
+    piece's table: ``exp(int J + sqrt(3) h^2 [J2, J1] / 12)`` a step."""
+    t_sub, t_pts, comm, w, row, start = grid
     Js = np.empty((t_pts.size, 6, 6))
     q = 0
     for i in range(t_pts.size):
         q = _piece_of(t_pts[i], cuts, q)
-        flow_jacobian(t_pts[i], y_pts[i], Js[i], P, delta, eta, tt, acts[q])
+        flow_jacobian(t_pts[i], y_pts[i], Js[i], model, acts[q])
     Phi = np.ascontiguousarray(phi0).reshape(6, 6).copy()
     Om, out = np.empty((6, 6)), np.empty((6, 6))
     for s in range(t_sub.size - 1):
@@ -310,7 +323,7 @@ def _magnus_product(phi0, cuts, acts, t_sub, t_pts, y_pts, comm, w, row, start, 
     return Phi
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _piece_of(t, cuts, q):
     """The piece (from ``q`` on) that holds ``t``: the first whose end is at or after it."""
     while q < cuts.size - 2 and t > cuts[q + 1]:

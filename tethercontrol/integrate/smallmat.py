@@ -6,12 +6,12 @@ arithmetic; these write into arrays the caller holds. The tests compare them wit
 
 from __future__ import annotations
 
-from numba import njit
+from ..compiled import kernel
 
 __all__ = ["matmul", "norm1", "solve"]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def matmul(A, B, out):
     """``out = A B``; ``out`` must not be ``A`` or ``B``, which may be views (``B.T`` for
     ``A B^T``)."""
@@ -26,7 +26,7 @@ def matmul(A, B, out):
             out[i, k] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _matmul6(A, B, out):
     """:func:`matmul` of 6 x 6 matrices: with the bounds known to the compiler it unrolls the
     loops (measured: 57 ns a product called directly, about 95 ns through :func:`matmul`, against
@@ -39,7 +39,7 @@ def _matmul6(A, B, out):
             out[i, k] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def norm1(A):
     """The 1-norm of ``A``: its largest column sum of absolute values."""
     best = 0.0
@@ -51,7 +51,7 @@ def norm1(A):
     return best
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def solve(A, B):
     """``A^-1 B`` by Gaussian elimination with partial pivoting (LAPACK's ``getrf``/``getrs``
     algorithm; at 6 x 6 numba's ``np.linalg.solve`` spends more on its copies and checks than on

@@ -5,7 +5,8 @@ the bead model, whose beads have no such coordinates, is linearized in the Carte
 :mod:`tethercontrol.model.beads` about its static equilibrium with every segment taut:
 
 * :func:`bead_equilibrium` solves for the subsatellite's and the beads' rest positions (all
-  accelerations zero at rest in the rotating frame, :func:`tethercontrol.problem.build.static_beads`),
+  accelerations zero at rest in the rotating frame,
+  :func:`tethercontrol.problem.initial.static_beads`),
   from the massless taut equilibrium of :func:`tethercontrol.linear.equilibria.equilibrium` with the beads
   on the chords;
 * :func:`linearize_beads` returns a ``control.StateSpace`` whose ``A`` is the Jacobian of the
@@ -31,8 +32,9 @@ import control
 import numpy as np
 
 from ..errors import ConfigurationError
-from ..model import beads
-from ..problem.build import build_problem, static_beads
+from ..model import beads, plant
+from ..problem.build import build_problem
+from ..problem.initial import static_beads
 from ..problem.parameters import System
 
 __all__ = [
@@ -62,12 +64,12 @@ def bead_equilibrium(system: System):
     ini = system.initial.__class__(alpha_rad=eq0.alpha_rad, gamma_rad=eq0.gamma_rad,
                                    length_m=eq0.length_m)
     prob = build_problem(system.replace(initial=ini), check_strain=False)
-    y, message = static_beads(prob.y0, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+    y, message = static_beads(prob.y0, prob.model, prob.act)
     if y is None:
         raise ConfigurationError(f"{system.name}: no static equilibrium of the beaded tethers "
                                  f"found ({message})")
     g = np.empty(prob.n_events)
-    beads.event_functions(0.0, y, g, prob.P, prob.eta, prob.tt, prob.act)
+    plant.event_functions(0.0, y, g, prob.model, prob.act)
     if np.any(g <= 0.0):
         raise ConfigurationError(f"{system.name}: the beaded equilibrium has a slack segment")
     return prob, y
@@ -84,8 +86,7 @@ def operating_point(system: System) -> np.ndarray:
 
     prob, y = bead_equilibrium(system)
     a, g, ell = kinematics.angles(y[:3])
-    lam = beads.tensions_and_strains(np.zeros(1), y[None], prob.P, prob.delta, prob.eta, prob.tt,
-                                     prob.act)[0][0]
+    lam = plant.tensions_and_strains(np.zeros(1), y[None], prob.model, prob.act)[0][0]
     n = prob.n_tethers
     return np.concatenate([[float(a), float(g), float(ell), 0.0, 0.0, 0.0], y[6:6 + n], lam])
 
@@ -96,7 +97,7 @@ def state_names(prob) -> list[str]:
     names += [f"unstretched_{j + 1}" for j in range(prob.n_tethers)]
     for kind in ("", "_dot"):
         for j in range(prob.n_tethers):
-            for k in range(int(prob.tt[j, beads.T_BEADS])):
+            for k in range(int(prob.model[j]["beads"])):
                 names += [f"bead_{j + 1}_{k + 1}_{c}{kind}" for c in "xyz"]
     return names
 
@@ -154,8 +155,8 @@ def _jacobian(prob, y):
         yp, ym = y.copy(), y.copy()
         yp[i] += h
         ym[i] -= h
-        beads.bead_derivative(0.0, yp, fp, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
-        beads.bead_derivative(0.0, ym, fm, prob.P, prob.delta, prob.eta, prob.tt, prob.act)
+        beads.bead_derivative(0.0, yp, fp, prob.model, prob.act)
+        beads.bead_derivative(0.0, ym, fm, prob.model, prob.act)
         J[:, i] = (fp - fm) / (2 * h)
     # entries at the differences' round-off of their row's largest are couplings the model does
     # not have (e.g. between the orbital plane and its normal with in-plane attachments)
@@ -174,12 +175,12 @@ def _energies(vec, prob, y_eq, keep_l0: bool):
     e_out = np.array([1.0, 0.0, 0.0])
     e_in = np.cross(e_out, e_ax)
     dr = vec[:3]
-    pos, _ = beads.bead_slices(n_t, prob.tt)
-    m_sub = beads.subsatellite_mass(y_eq, prob.tt)
+    pos, _ = beads.bead_slices(prob.model)
+    m_sub = beads.subsatellite_mass(y_eq, prob.model)
     E = m_sub * np.array([abs(dr @ e_in) ** 2, abs(dr @ e_out) ** 2, abs(dr @ e_ax) ** 2, 0, 0])
     for j in range(n_t):
-        nj, first = int(prob.tt[j, 1]), int(prob.tt[j, 3])
-        mu = prob.tt[j, 2] * y_eq[6 + j] / (nj + 1)
+        nj, first = int(prob.model[j]["beads"]), int(prob.model[j]["first"])
+        mu = prob.model[j]["sigma"] * y_eq[6 + j] / (nj + 1)
         pj = prob.P[j]
         span = float(np.linalg.norm(r_eq - pj))
         for k in range(nj):

@@ -23,8 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigurationError
-from ..model import beads, dynamics, kinematics
+from ..model import kinematics, records
 from ..model.jacobians import branch_jacobians, static_branch_acceleration
+from ..model.plant import tensions_and_strains
 from ..problem.build import build_problem
 from ..problem.parameters import System
 
@@ -151,8 +152,9 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
             break
     residual = float(np.max(np.abs(static_branch_acceleration(y[:3], taut, P, delta, l0))))
 
-    lam, strain = beads.tensions_and_strains(np.zeros(1), y[None, :], P, delta, eta,
-                                             np.zeros((n, 4)), dynamics.actuator_table(n))
+    # (the reels held: at rest the strain rate of a damped tether is zero)
+    lam, strain = tensions_and_strains(np.zeros(1), y[None, :], records.model_record(P, delta, eta),
+                                       records.actuator_table(n))
     strain = strain[0]
     alpha, gamma, ell = kinematics.angles(y[:3])
     sc = prob.scaling

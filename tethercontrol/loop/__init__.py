@@ -2,4 +2,5 @@
 (compiled kernels and their Python drivers).
 """
 
-__all__ = ['actuators', 'controllers', 'ekf_kernel', 'ekf_runner', 'linear_kernel', 'sampled', 'sensors']
+__all__ = ["actuators", "continuous", "controllers", "ekf_kernel", "ekf_runner", "linear_kernel",
+           "linear_runner", "output", "python_loop", "records", "sensors"]

@@ -1,7 +1,7 @@
 """Actuators, the loop part between a controller's command and the plant (nondimensional).
 
 Both kinds hold a command for one controller sample (zero-order hold) and write what they deliver
-into the core's actuator table (:mod:`tethercontrol.model.dynamics`), so that every integrated segment is
+into the core's actuator table (:mod:`tethercontrol.model.records`), so that every integrated segment is
 smooth:
 
 * :class:`TensionServo`: an ideal tension servo. The command is limited to ``[0, tension_max]``
@@ -25,10 +25,10 @@ import math
 
 import numpy as np
 
-from ..model import dynamics
-from . import linear_kernel
+from ..compiled import kernel
+from ..model.records import LAM_START, LAM_TARGET, TAU, TENSION_MODE, THETA_REF, U_REF, U_SLOPE
 
-__all__ = ["TensionServo", "reel_segments", "Reel"]
+__all__ = ["Reel", "TensionServo", "reel_ramp", "reel_segments", "reel_travel", "set_reel"]
 
 
 class TensionServo:
@@ -44,9 +44,9 @@ class TensionServo:
         self.travel = np.zeros(n)
 
     def setup(self, act, lam0):
-        act[:, dynamics.TENSION_MODE] = 1.0
-        act[:, dynamics.LAM_TARGET] = lam0
-        act[:, dynamics.LAM_START] = lam0
+        act[:, TENSION_MODE] = 1.0
+        act[:, LAM_TARGET] = lam0
+        act[:, LAM_START] = lam0
         self.delivered_now = np.array(lam0, float)
 
     def limit(self, cmd):
@@ -54,11 +54,11 @@ class TensionServo:
 
     def plan(self, t0, t1, cmd, act):
         target = self.limit(cmd)
-        act[:, dynamics.U_REF] = 0.0
-        act[:, dynamics.THETA_REF] = t0
-        act[:, dynamics.LAM_TARGET] = target
-        act[:, dynamics.LAM_START] = self.delivered_now
-        act[:, dynamics.TAU] = self.tau
+        act[:, U_REF] = 0.0
+        act[:, THETA_REF] = t0
+        act[:, LAM_TARGET] = target
+        act[:, LAM_START] = self.delivered_now
+        act[:, TAU] = self.tau
         decay = math.exp(-(t1 - t0) / self.tau) if self.tau > 0 else 0.0
         self.delivered_now = target + (self.delivered_now - target) * decay
         return [(t0, t1, None)]
@@ -72,11 +72,11 @@ class TensionServo:
 
 def reel_segments(t0, t1, u_cur, u_cmd, a_max):
     """Split ``[t0, t1]`` where each tether's ramp towards ``u_cmd`` ends
-    (:func:`tethercontrol.loop.linear_kernel.reel_ramp`, the compiled loop's own).
+    (:func:`tethercontrol.loop.reel_ramp`, the compiled loop's own).
 
     Returns ``[(a, b, (u_at_a, slope))]`` with per-tether arrays, and the rates at ``t1``.
     """
-    cuts, u_a, slope, u_end = linear_kernel.reel_ramp(float(t0), float(t1), np.asarray(u_cur, float),
+    cuts, u_a, slope, u_end = reel_ramp(float(t0), float(t1), np.asarray(u_cur, float),
                                                  np.asarray(u_cmd, float), np.asarray(a_max, float))
     segs = [(cuts[q], cuts[q + 1], (u_a[q], slope[q])) for q in range(cuts.size - 1)]
     return segs, u_end
@@ -95,7 +95,7 @@ class Reel:
         self.travel = np.zeros(n)
 
     def setup(self, act, lam0):
-        self.rate_now = act[:, dynamics.U_REF].copy()
+        self.rate_now = act[:, U_REF].copy()
 
     def limit(self, cmd):
         return np.clip(cmd, -self.rate_max, self.rate_max)
@@ -106,12 +106,72 @@ class Reel:
 
     def apply(self, piece, a, b, act):
         seg0, _, (u_a, slope) = piece
-        act[:, dynamics.U_REF] = u_a + slope * (a - seg0)
-        act[:, dynamics.U_SLOPE] = slope
-        act[:, dynamics.THETA_REF] = a
+        act[:, U_REF] = u_a + slope * (a - seg0)
+        act[:, U_SLOPE] = slope
+        act[:, THETA_REF] = a
         for j in range(self.n):
-            self.travel[j] += linear_kernel.reel_travel(act[j, dynamics.U_REF], slope[j], b - a)
+            self.travel[j] += reel_travel(act[j, U_REF], slope[j], b - a)
 
     def delivered(self, theta, lam, act):
-        return act[:, dynamics.U_REF] + act[:, dynamics.U_SLOPE] * (
-            np.asarray(theta)[:, None] - act[:, dynamics.THETA_REF])
+        return act[:, U_REF] + act[:, U_SLOPE] * (
+            np.asarray(theta)[:, None] - act[:, THETA_REF])
+
+
+@kernel
+def reel_travel(u0, slope, dt):
+    """Reel travel ``|dL0|`` over a piece with rate ``u0 + slope s``, ``0 <= s <= dt``: split where
+    the rate crosses zero."""
+    if slope != 0.0:
+        s0 = -u0 / slope
+        if 0.0 < s0 < dt:
+            return abs(u0 * s0 + 0.5 * slope * s0 * s0) + abs(0.5 * slope * (dt - s0) ** 2)
+    return abs(u0 * dt + 0.5 * slope * dt * dt)
+
+
+@kernel
+def reel_ramp(t, t1, rate, u, a_max):
+    """A reel hold over ``[t, t1]``: each rate ramps from ``rate`` towards ``u`` at ``a_max`` and is
+    then held. Returns the cuts (where a ramp ends), each piece's rates at its start and slopes
+    (pieces x N), and the rates at ``t1``; :class:`Reel` and the compiled loops use it."""
+    n = rate.size
+    dt = t1 - t
+    reach = np.zeros(n)
+    cuts = np.empty(n + 2)
+    nc = 0
+    cuts[nc] = t
+    nc += 1
+    for j in range(n):
+        if math.isfinite(a_max[j]) and a_max[j] > 0.0:
+            reach[j] = abs(u[j] - rate[j]) / a_max[j]
+        if 0.0 < reach[j] < dt:
+            cuts[nc] = t + reach[j]
+            nc += 1
+    cuts[nc] = t1
+    nc += 1
+    cs = np.unique(cuts[:nc])  # sorted; a ramp ending exactly at another cut makes no empty piece
+    u_a = np.empty((cs.size - 1, n))
+    slope = np.zeros((cs.size - 1, n))
+    for q in range(cs.size - 1):
+        mid = 0.5 * (cs[q] + cs[q + 1]) - t  # decide at the midpoint: a cut lies on a ramp's end
+        for j in range(n):
+            if reach[j] > mid:  # ramping throughout this piece
+                s = math.copysign(a_max[j], u[j] - rate[j])
+                u_a[q, j] = rate[j] + s * (cs[q] - t)
+                slope[q, j] = s
+            else:
+                u_a[q, j] = u[j]
+    end = np.empty(n)
+    for j in range(n):
+        end[j] = rate[j] + math.copysign(a_max[j], u[j] - rate[j]) * dt if reach[j] >= dt else u[j]
+    return cs, u_a, slope, end
+
+
+@kernel
+def set_reel(act, q, a, b, cs, u_a, slope, travel):
+    """The reel table for the part ``[a, b]`` of piece ``q`` of a hold (:func:`reel_ramp`'s
+    ``cs, u_a, slope``), as :meth:`Reel.apply` sets it, and its travel."""
+    for j in range(act.shape[0]):
+        act[j, U_REF] = u_a[q, j] + slope[q, j] * (a - cs[q])
+        act[j, U_SLOPE] = slope[q, j]
+        act[j, THETA_REF] = a
+        travel[j] += reel_travel(act[j, U_REF], slope[q, j], b - a)

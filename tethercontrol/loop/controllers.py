@@ -28,16 +28,15 @@ The user's own objects use the SI form of the same interface and are wrapped by
 from __future__ import annotations
 
 import math
-from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ConfigurationError, SimulationError
 from ..model.transforms import spherical_state
+from .records import LinearForm
 
 __all__ = [
-    "LinearForm",
     "Measurement",
     "measure",
     "split_total",
@@ -47,16 +46,6 @@ __all__ = [
     "RuppController",
     "UserController",
 ]
-
-#: The matrices of a linear controller for the compiled loop (nondimensional, discrete with the
-#: controller's period, or continuous if the period is 0)::
-#:
-#:     e = M (s - s_eq);   u = u_eq + C xc + D e;   xc <- A xc + B e
-#:
-#: ``split`` (bool): after the linear law, keep the total tension and move it between the
-#: tethers so that none is negative (the saturation of ``rate-damping``).
-LinearForm = namedtuple("LinearForm", ["A", "B", "C", "D", "M", "s_eq", "u_eq", "split"])
-
 
 @dataclass
 class Measurement:

@@ -2,8 +2,8 @@
 
 :func:`compiled_reason` says whether a loop's parts run compiled (``None``) or why not;
 :func:`run_ekf_compiled` runs them, pausing about every 0.1 s of wall time for progress and
-Ctrl-C, and returns the :class:`~tethercontrol.loop.sampled.LoopOutput` that
-:func:`~tethercontrol.loop.sampled.run_sampled` returns for the same parts. The filterpy EKF
+Ctrl-C, and returns the :class:`~tethercontrol.loop.output.LoopOutput` that
+:func:`~tethercontrol.loop.python_loop.run_sampled` returns for the same parts. The filterpy EKF
 object is left holding the final prior (``x``, ``P``, ``x_prior``, ``P_prior``); its ``F``,
 ``Q`` and the last posterior are not kept, as they live inside the compiled loop. The
 estimator's counters (gated readings, the divergence watch, the last inflation) are updated.
@@ -17,17 +17,15 @@ import numpy as np
 from .. import interrupts
 from ..errors import SimulationError
 from ..estimation.ekf import Estimator
+from ..integrate.integrator import Settings
 from ..interrupts import Pacer
 from ..model import kinematics
 from ..results.result import strain_watch
 from . import ekf_kernel, linear_kernel
-from .sampled import (
-    LoopOutput,
-    actuator_columns,
-    base_period,
-    initial_tensions,
-    raise_for_status,
-)
+from .linear_runner import loop_settings
+from .output import LoopOutput, actuator_columns, concatenate_events, initial_tensions, raise_for_status
+from .python_loop import base_period
+from .records import LoopState, Outputs, SensorDraws
 
 __all__ = ["compiled_reason", "run_ekf_compiled"]
 
@@ -58,70 +56,67 @@ def _sample_count(theta_end, base):
 
 def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, estimator,
                      sensors, est_design, progress=None) -> LoopOutput:
-    """The EKF-fed loop of :func:`~tethercontrol.loop.sampled.run_sampled`, compiled
+    """The EKF-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
     (:func:`compiled_reason` must be ``None``)."""
     n = prob.n_tethers
     theta_end = float(t_eval[-1])
     base, ratio = base_period(controller, est_design, prob.scaling)
-    lf = controller.linear_form()
+    law = controller.linear_form()
     act = prob.act.copy()
     actuator.setup(act, initial_tensions(prob, act))
     n_samples = _sample_count(theta_end, base)
     noise = sensors.rng.standard_normal((n_samples, n))  # the Python loop's draws, in order
     ekf = estimator.kf
-    xf, Pf = ekf.x.astype(float), ekf.P.astype(float)
-    st = np.zeros(ekf_kernel.N_STATE)
-    state = dict(y=prob.y0.copy(), side=np.zeros(prob.n_events), xc=np.zeros(lf.A.shape[0]),
-                 rate=actuator.rate_now.copy(), travel=np.zeros(n), cmd=np.zeros(n))
     m = t_eval.size
-    out = {k: np.empty((m, c)) for k, c in (("Y", prob.y0.size), ("lam", n), ("strain", n),
-                                            ("cmd", n), ("del", n), ("est", 6), ("sig", 4),
-                                            ("meas", n))}
-    trace = np.zeros((n_samples, len(ekf_kernel.TRACE)))
-    sens = np.array([sensors.bias, sensors.sigma, sensors.quant])
-    r = np.diag(ekf.R)[:n].copy()
-    q_psd = prob.scaling.accel_psd(est_design.noise["process_accel_psd"])
+    state = LoopState(prob.y0.copy(), np.zeros(ekf_kernel.N_STATE), np.zeros(prob.n_events),
+                      np.zeros(law.A.shape[0]), actuator.rate_now.copy(), np.zeros(n),
+                      np.zeros(n), np.zeros(n))
+    fstate = ekf_kernel.FilterState(ekf.x.astype(float), ekf.P.astype(float),
+                                    estimator.fade_memory, np.zeros((n_samples, len(ekf_kernel.TRACE))),
+                                    np.empty((m, 6)), np.empty((m, 4)), np.empty((m, n)))
+    out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),
+                  np.empty((m, n)), np.empty((m, n)))
+    draws = SensorDraws(noise, float(sensors.bias), float(sensors.sigma), float(sensors.quant))
+    loop = loop_settings(actuator, controller.period, n, theta_end, base, ratio)
+    settings = Settings(rtol, atol, max_steps)
+    filt = estimator.filter_settings()
     peak = strain_watch(prob)
-    est_tt = estimator.tt
     pacer = Pacer(theta_end)
     evs = []
+    st = state.st
     while st[linear_kernel.T] < theta_end:
-        ev = ekf_kernel.run_ekf_loop(
-            state["y"], st, state["side"], state["xc"], state["rate"], state["travel"],
-            state["cmd"], xf, Pf, theta_end, pacer.next_pause(st[linear_kernel.T]), base, ratio, t_eval,
-            out["Y"], out["lam"], out["strain"], out["cmd"], out["del"], out["est"], out["sig"],
-            out["meas"], noise, sens, r, estimator.gate1, q_psd, estimator.fade_memory,
-            estimator.fading, estimator.estimated_states, trace, rtol, atol, max_steps,
-            prob.P, prob.delta, prob.eta, prob.tt, est_tt, act, lf.A, lf.B, lf.C, lf.D, lf.M,
-            lf.s_eq, lf.u_eq, lf.split, actuator.rate_max, actuator.accel_max, peak)
-        evs.append(ev)
+        evs.append(ekf_kernel.run_ekf_loop(state, fstate, pacer.next_pause(st[linear_kernel.T]),
+                                           out, draws, filt, loop, settings, prob.model,
+                                           estimator.model, act, law, peak))
         raise_for_status(st, peak, controller)
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
         interrupts.check(st[linear_kernel.T])
     if int(st[linear_kernel.I_EVAL]) != m:
-        raise SimulationError(f"internal error: {int(st[linear_kernel.I_EVAL])} of {m} output samples")
-    _hand_back(estimator, xf, Pf, trace, st, actuator, state)
-    events = tuple(np.concatenate([e[q] for e in evs]) for q in range(3))
-    events = (events[0], events[1].astype(np.int64), events[2].astype(np.int64))
-    extra = actuator_columns(prob, actuator.kind, out["cmd"], out["del"])
+        raise SimulationError(f"internal error: {int(st[linear_kernel.I_EVAL])} of {m} output "
+                              "samples")
+    _hand_back(estimator, fstate, st, actuator, state)
+    extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
     for j in range(n):
-        extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(out["meas"][:, j])
-    return LoopOutput(out["Y"], out["lam"], out["strain"], events, int(st[linear_kernel.NFEV]),
-                      int(st[linear_kernel.NSTEPS]), n_samples // ratio + (n_samples % ratio > 0), extra,
-                      state["travel"].copy(), _trace_dict(trace), _estimate_columns(out))
+        extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(fstate.meas[:, j])
+    return LoopOutput(out.Y, out.lam, out.strain, concatenate_events(evs),
+                      int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
+                      n_samples // ratio + (n_samples % ratio > 0), extra, state.travel.copy(),
+                      _trace_dict(fstate.trace), _estimate_columns(fstate))
 
 
-def _hand_back(estimator, xf, Pf, trace, st, actuator, state):
+def _hand_back(estimator, fstate, st, actuator, state):
     """Leave the filterpy object, the estimator's counters and the reel as the Python loop would."""
     ekf = estimator.kf
-    ekf.x, ekf.P = xf.copy(), Pf.copy()  # the loop ends on a prediction: this is the prior
-    ekf.x_prior, ekf.P_prior = xf.copy(), Pf.copy()
+    trace = fstate.trace
+    ekf.x, ekf.P = fstate.x.copy(), fstate.P.copy()  # the loop ends on a prediction: the prior
+    ekf.x_prior, ekf.P_prior = fstate.x.copy(), fstate.P.copy()
     estimator.gated += int(st[ekf_kernel.GATED])
-    estimator.inflation = float(trace[-1, ekf_kernel.TRACE.index("inflation")]) if len(trace) else 1.0
+    estimator.inflation = (float(trace[-1, ekf_kernel.TRACE.index("inflation")]) if len(trace)
+                           else 1.0)
     estimator.watch_many(trace[:, 1], trace[:, 0])
-    actuator.rate_now = state["rate"].copy()
-    actuator.travel = state["travel"].copy()
+    actuator.rate_now = state.rate.copy()
+    actuator.travel = state.travel.copy()
 
 
 def _trace_dict(trace):
@@ -130,9 +125,9 @@ def _trace_dict(trace):
     return d
 
 
-def _estimate_columns(out):
+def _estimate_columns(fstate):
     """(alpha, alpha', their 1-sigma, gamma, gamma', their 1-sigma) at the output points."""
-    e = out["est"]
+    e = fstate.est
     a_e, g_e, _, da_e, dg_e, _ = kinematics.angles(e[:, :3], e[:, 3:6])
-    s = out["sig"]
+    s = fstate.sig
     return np.column_stack([a_e, da_e, s[:, 0], s[:, 1], g_e, dg_e, s[:, 2], s[:, 3]])

@@ -3,4 +3,5 @@ transforms, Jacobians, variational equations and the paper's spherical equations
 floats only, nondimensional, compiled with numba where it runs per step.
 """
 
-__all__ = ['beads', 'dynamics', 'jacobians', 'kinematics', 'paper_equations', 'transforms', 'variational']
+__all__ = ["beads", "jacobians", "kinematics", "massless", "paper_equations", "plant", "records",
+           "tension", "transforms", "variational"]

@@ -1,6 +1,6 @@
 """Exact Jacobians of the Cartesian model on a fixed slack/taut branch.
 
-The right-hand side of :mod:`tethercontrol.model.dynamics` is smooth except where a tether changes
+The right-hand side of :mod:`tethercontrol.model.massless` is smooth except where a tether changes
 between slack and taut. On a *branch* (a fixed set of taut tethers) it is smooth, and its
 Jacobian is derived here analytically. For a taut tether ``j`` with ``d = r - p_j``,
 ``l = |d|``, ``e = d / l``, ``eps = l / l0 - 1`` and
@@ -16,7 +16,7 @@ Jacobian is derived here analytically. For a taut tether ``j`` with ``d = r - p_
     deps'/dl0  = -e.v / l0^2 - k l / l0^2 + 2 u l / l0^3.
 
 A slack tether contributes nothing (and no slope). The tests compare every entry with central
-differences of the nonlinear right-hand side :func:`tethercontrol.model.dynamics.state_derivative` at
+differences of the nonlinear right-hand side :func:`tethercontrol.model.massless.state_derivative` at
 states inside each branch (away from its kinks, where it coincides with the branch model).
 """
 
@@ -67,7 +67,7 @@ def branch_jacobians(y, taut, P, delta, eta, kreel, u):
     taut : sequence of bool, length N
         The branch: which tethers carry load.
     P, delta, eta, kreel, u : ndarray
-        Model parameters and reel-rate input, as in :func:`tethercontrol.model.dynamics.state_derivative`.
+        Model parameters and reel-rate input, as in :func:`tethercontrol.model.massless.state_derivative`.
 
     Returns
     -------

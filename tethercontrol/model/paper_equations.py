@@ -3,7 +3,7 @@
 This module is an independent formulation of the uncontrolled dynamics (constant unstretched
 lengths, no generalized forces, no material damping) in the paper's generalized coordinates
 pitch ``alpha``, roll ``gamma`` and distance ``l``. It imports nothing from the rest of the
-package; the tests compare it with the Cartesian model of :mod:`tethercontrol.model.dynamics`.
+package; the tests compare it with the Cartesian model of :mod:`tethercontrol.model.massless`.
 Everything here is nondimensional (paper Eq. 10): lengths in units of ``L_ref``, the independent
 variable is the orbit angle ``theta = Omega t`` (a prime is ``d/dtheta``), tensions and the
 multipliers ``lambda_j`` in units of ``m Omega^2 L_ref``.

@@ -1,4 +1,4 @@
-"""Spherical <-> Cartesian states and their Jacobians, and the unclipped tensions, compiled.
+"""Spherical <-> Cartesian states and their Jacobians, compiled.
 
 The estimator works in ``q = (alpha, gamma, l, alpha', gamma', l')`` and the core in
 ``y6 = (x, y, z, x', y', z')``, with ``r = l (sin g, -cos a cos g, -sin a cos g)`` (DESIGN.md,
@@ -12,20 +12,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from . import dynamics
+from ..compiled import kernel
 
-__all__ = [
-    "spherical_state",
-    "cartesian_state",
-    "cartesian_jacobian",
-    "spherical_jacobian",
-    "unclipped_tensions",
-]
+__all__ = ["cartesian_jacobian", "cartesian_state", "spherical_jacobian", "spherical_state"]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def spherical_state(y6):
     """``q`` from a Cartesian position and velocity (as :func:`kinematics.angles`)."""
     x, yy, z = y6[0], y6[1], y6[2]
@@ -43,7 +36,7 @@ def spherical_state(y6):
     return q
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def cartesian_state(q):
     """The Cartesian position and velocity of ``q`` (as :func:`kinematics.position`, ``velocity``)."""
     a, g, ell, da, dg, dl = q[0], q[1], q[2], q[3], q[4], q[5]
@@ -58,7 +51,7 @@ def cartesian_state(q):
     return y6
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def cartesian_jacobian(q):
     """d(x, y, z, x', y', z')/d(alpha, gamma, l, alpha', gamma', l') (exact, from the kinematics).
 
@@ -68,8 +61,8 @@ def cartesian_jacobian(q):
     a, g, ell, da, dg, dl = q[0], q[1], q[2], q[3], q[4], q[5]
     sa, ca, sg, cg = math.sin(a), math.cos(a), math.sin(g), math.cos(g)
     T = np.zeros((6, 6))
-    # J, in the position block and again in the rates' (entry by entry: this runs four times a
-    # filter sample, and nested array literals took eight times as long, measured)
+    # J, in the position block and again in the rates' (entry by entry, into one array: this
+    # runs several times a filter sample, where nested array literals would allocate each row)
     for o in (0, 3):
         T[o, o + 1] = ell * cg
         T[o, o + 2] = sg
@@ -91,13 +84,13 @@ def cartesian_jacobian(q):
     return T
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def spherical_jacobian(y6):
     """d(q)/d(Cartesian state): the inverse of :func:`cartesian_jacobian` at the state's angles.
 
     That matrix is ``[[J, 0], [dv, J]]``, whose inverse is ``[[Ji, 0], [-Ji dv Ji, Ji]]`` with
-    ``Ji`` the 3 x 3 inverse of ``J`` by cofactors (a quarter of the time of the 6 x 6 LAPACK
-    inverse, measured; the tests check the product with :func:`cartesian_jacobian`)."""
+    ``Ji`` the 3 x 3 inverse of ``J`` by cofactors, in place of a 6 x 6 LAPACK inverse (the tests
+    check the product with :func:`cartesian_jacobian`)."""
     T = cartesian_jacobian(spherical_state(y6))
     J = T[:3, :3]
     c00 = J[1, 1] * J[2, 2] - J[1, 2] * J[2, 1]
@@ -123,25 +116,3 @@ def spherical_jacobian(y6):
                     acc += Ji[i, a] * T[3 + a, b] * Ji[b, k]
             S[3 + i, k] = -acc
     return S
-
-
-@njit(cache=True, error_model="numpy")
-def unclipped_tensions(theta, y, P, delta, eta, tt, act):
-    """Each tether's tension before the unilateral clip, ``s_j = delta (eps + eta eps')``
-    (negative when slack), and its slope ``d s_j / d(r, v)`` (N x 6), the taut branch's formula
-    continued through zero strain (:mod:`tethercontrol.model.jacobians`)."""
-    n = P.shape[0]
-    s = np.empty(n)
-    C = np.zeros((n, 6))
-    for j in range(n):
-        eps, epsdot, lj, dx, dy, dz = dynamics.tether_strain(theta, y, j, P, eta, tt, act)
-        s[j] = delta[j] * (eps + eta[j] * epsdot)
-        l0 = y[6 + j]
-        e = (dx / lj, dy / lj, dz / lj)
-        l0dot = dynamics.reel_rate(theta, j, y, tt, act)
-        ev = e[0] * y[3] + e[1] * y[4] + e[2] * y[5]
-        for b in range(3):
-            depsdot = (y[3 + b] - e[b] * ev) / (lj * l0) - e[b] * l0dot / (l0 * l0)
-            C[j, b] = delta[j] * (e[b] / l0 + eta[j] * depsdot)
-            C[j, 3 + b] = delta[j] * eta[j] * e[b] / l0
-    return s, C

@@ -3,20 +3,20 @@
 With ``y = [r, v, l0]`` and the position-velocity part ``x = [r, v]``, the transition matrix
 ``Phi = dx(t) / dx(t0)`` (the unstretched lengths are known inputs, not estimated) obeys
 ``Phi' = J(t, y) Phi`` with ``J = d[v, a]/d[r, v]`` on the slack/taut branch the state is on.
-:func:`flow_jacobian` is that Jacobian (the same formulas as :mod:`tethercontrol.model.jacobians`, see
-there, here for one state and compiled); :func:`state_derivative_var` is the right-hand side of the
+:func:`flow_jacobian` is that Jacobian (the formulas of :mod:`tethercontrol.model.jacobians`,
+here for one state and compiled); :func:`state_derivative_var` is the right-hand side of the
 model extended by the 36 entries of ``Phi`` (row-major after the model's own ``6 + N``), and
 :func:`magnus_commutator` part of the cheaper (Magnus) step the filter takes over a sample in
 which no tether changes branch (:func:`tethercontrol.integrate.sampleflow.flow_pieces`).
 
-For undamped tethers the right-hand side is continuous across a slack/taut transition (the tension
-goes to zero with the strain) while its Jacobian jumps, so the saltation matrix at the event is
-the identity: the integrator, which locates every transition and restarts there, integrates
-``Phi`` exactly across it (the tests compare ``Phi`` with finite differences of the flow across an
-event). With Kelvin-Voigt damping (``eta > 0``) a tether turning taut switches on the tension
-``delta eta eps'`` at once, the right-hand side jumps, and ``Phi`` would need the saltation matrix
-``I + (f+ - f-) grad(g)^T / (grad(g) . f-)`` there, which is not applied: the estimator, its one
-user, refuses damped tethers.
+For undamped tethers the right-hand side is continuous across a slack/taut transition (the
+tension goes to zero with the strain) while its Jacobian jumps, so the saltation matrix at the
+event is the identity: the integrator, which locates every transition and restarts there,
+integrates ``Phi`` exactly across it (the tests compare ``Phi`` with finite differences of the
+flow across an event). With Kelvin-Voigt damping (``eta > 0``) a tether turning taut switches on
+the tension ``delta eta eps'`` at once, the right-hand side jumps, and ``Phi`` would need the
+saltation matrix ``I + (f+ - f-) grad(g)^T / (grad(g) . f-)`` there, which is not applied: the
+estimator, its one user, refuses damped tethers.
 """
 
 from __future__ import annotations
@@ -24,17 +24,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from . import dynamics
+from ..compiled import kernel
+from .massless import orbital_motion
+from .records import TENSION_MODE
+from .tension import reel_rate, tether_tension
 
 __all__ = ["flow_jacobian", "state_derivative_var", "magnus_commutator"]
 
 N_VAR = 36
 
 
-@njit(cache=True, error_model="numpy")
-def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
+@kernel
+def flow_jacobian(theta, y, J, model, act):
     """``J = d[v, a]/d[r, v]`` (6 x 6) at state ``y`` on its branch, written into ``J``. Returns
     the tethers' force on the subsatellite ``(fx, fy, fz)``, which the Jacobian's terms are
     computed from (so that :func:`state_derivative_var` computes each tension once)."""
@@ -48,12 +50,12 @@ def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
     J[4, 5] = 2.0
     J[5, 4] = -2.0
     fx = fy = fz = 0.0
-    for j in range(P.shape[0]):
-        lam, eps, lj, dx, dy, dz = dynamics.tether_tension(theta, y, j, P, delta, eta, tt, act)
+    for j in range(model.size):
+        lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, model, act)
         if lam == 0.0:
             continue  # slack: no force and no slope
         e0, e1, e2 = dx / lj, dy / lj, dz / lj
-        s = lam / lj  # (as dynamics.state_derivative, to the bit)
+        s = lam / lj  # (as massless.state_derivative does, to the bit)
         fx -= s * dx
         fy -= s * dy
         fz -= s * dz
@@ -63,41 +65,40 @@ def flow_jacobian(theta, y, J, P, delta, eta, tt, act):
             for b in range(3):
                 proj = (1.0 if a == b else 0.0) - e[a] * e[b]
                 J[3 + a, b] -= lam * proj / lj
-        if act[j, dynamics.TENSION_MODE] != 0.0:
+        if act[j, TENSION_MODE] != 0.0:
             continue  # a servo delivers its tension whatever the strain
         l0 = y[6 + j]
-        l0dot = dynamics.reel_rate(theta, j, y, tt, act)
+        l0dot = reel_rate(theta, j, y, model, act)
+        delta, eta = model[j]["delta"], model[j]["eta"]
         ev = e0 * y[3] + e1 * y[4] + e2 * y[5]
         for b in range(3):
             # d(lambda)/dr_b = delta (e_b / l0 + eta d(eps')/dr_b)
             depsdot = (y[3 + b] - e[b] * ev) / (lj * l0) - e[b] * l0dot / (l0 * l0)
-            dlam_dr = delta[j] * (e[b] / l0 + eta[j] * depsdot)
-            dlam_dv = delta[j] * eta[j] * e[b] / l0
+            dlam_dr = delta * (e[b] / l0 + eta * depsdot)
+            dlam_dv = delta * eta * e[b] / l0
             for a in range(3):
                 J[3 + a, b] -= e[a] * dlam_dr
                 J[3 + a, 3 + b] -= e[a] * dlam_dv
     return fx, fy, fz
 
 
-@njit(cache=True, error_model="numpy")
-def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
+@kernel
+def state_derivative_var(theta, y, out, model, act):
     """The model's right-hand side and ``Phi' = J Phi`` for ``y = [model state, Phi (row-major)]``.
 
     ``J = [[0, I], [G, V]]`` (:func:`flow_jacobian`), so the product is taken by blocks: the
     position rows of ``Phi'`` are the velocity rows of ``Phi``, and only the acceleration rows
-    need ``G`` and ``V`` (half the multiplications of the full 6 x 6 product, measured 1.3x on the
-    estimator's propagation). The model's own right-hand side is that of
-    :func:`tethercontrol.model.dynamics.state_derivative`, from the forces :func:`flow_jacobian` returns
-    (each tension computed once: the propagation 1.25x faster, measured; the tests compare
-    the two)."""
-    n = P.shape[0]
+    need ``G`` and ``V``. The model's own right-hand side is that of
+    :func:`tethercontrol.model.massless.state_derivative`, from the forces
+    :func:`flow_jacobian` returns, so that each tension is computed once (the tests compare the
+    two)."""
+    n = model.size
     m = 6 + n
     J = np.empty((6, 6))
-    fx, fy, fz = flow_jacobian(theta, y, J, P, delta, eta, tt, act)
-    dynamics.orbital_motion(y, fx, fy, fz, out)
+    fx, fy, fz = flow_jacobian(theta, y, J, model, act)
+    orbital_motion(y, fx, fy, fz, out)
     for j in range(n):
-        out[6 + j] = 0.0 if act[j, dynamics.TENSION_MODE] != 0.0 else dynamics.reel_rate(
-            theta, j, y, tt, act)
+        out[6 + j] = 0.0 if act[j, TENSION_MODE] != 0.0 else reel_rate(theta, j, y, model, act)
     for i in range(3):
         for k in range(6):
             out[m + 6 * i + k] = y[m + 6 * (3 + i) + k]
@@ -109,7 +110,7 @@ def state_derivative_var(theta, y, out, P, delta, eta, tt, act):
             out[m + 6 * i + k] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def magnus_commutator(J1, J2, h, out):
     """``out = sqrt(3) h^2 [J2, J1] / 12``, from ``J`` at a step's two Gauss points
     ``theta0 + (1/2 -+ sqrt(3)/6) h``: the commutator term of the fourth-order Magnus step
@@ -118,13 +119,10 @@ def magnus_commutator(J1, J2, h, out):
     Norsett 1999; Blanes, Casas, Oteo & Ros 2009, Sec. 4.2;
     :func:`tethercontrol.integrate.sampleflow.flow_pieces` takes the steps).
 
-    The step is exact for a constant ``J`` whatever ``h`` (over a 1 s sample the elastic
-    oscillation turns through 0.07 rad at 100 km and 0.7 rad at 1 km, and ``|h J|_1`` is 4.4 and
-    440); its error is in ``J``'s change over the step, which grows with the elastic phase the
-    step spans: against the variational equations over single 1 s samples of closed-loop runs,
-    1e-11 of each column at 100 km (0.07 rad) and 1.4e-6 at 1 km (0.72 rad) in one step, so that
-    the steps span at most :data:`~tethercontrol.integrate.sampleflow.MAGNUS_PHASE` (the tests check
-    it)."""
+    The step is exact for a constant ``J`` whatever ``h``; its error is in ``J``'s change over
+    the step, which grows with the elastic phase the step spans, so the steps span at most
+    :data:`~tethercontrol.integrate.sampleflow.MAGNUS_PHASE` of the elastic oscillation (the
+    tests check the result against the variational equations)."""
     c = (math.sqrt(3.0) / 12.0) * h * h
     for i in range(6):
         for k in range(6):

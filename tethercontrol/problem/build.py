@@ -1,139 +1,100 @@
 """The nondimensional problem: what the compiled core integrates, built from a :class:`System`.
 
-:func:`build_problem` turns the SI parameters into the arrays of :mod:`tethercontrol.model.dynamics`
-(attachment points, stiffnesses, damping, reel constants, actuator table, initial state), through
+:func:`build_problem` turns the SI parameters into the model (a structured array of
+:data:`~tethercontrol.model.records.TETHER` records: attachment points, stiffnesses, damping,
+reel constants, beads), the actuator table and the initial state, through
 :class:`tethercontrol.problem.scaling.Scaling`, the one SI <-> nondimensional boundary.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..errors import ConfigurationError
-from ..model import beads, dynamics, kinematics
+from ..model import kinematics, records
+from .initial import equilibrium_length_m, initial_beads
 from .parameters import System
 from .scaling import Scaling
 
-__all__ = [
-    "Problem",
-    "equilibrium_length_m",
-    "build_problem",
-    "initial_beads",
-    "static_beads",
-    "output_grid",
-    "output_bytes",
-    "physical_memory_bytes",
-    "function_actuators",
-]
-
-#: largest number of output samples :func:`simulate` allocates without ``force`` (about 3 GB in
-#: memory and 5 GB of CSV for two tethers)
-MAX_SAMPLES = 10_000_000
+__all__ = ["Problem", "build_problem", "function_actuators"]
 
 
 @dataclass(frozen=True)
 class Problem:
-    """The nondimensional numbers the core integrates (built by :func:`build_problem`)."""
+    """The nondimensional numbers the core integrates (built by :func:`build_problem`).
+
+    Attributes
+    ----------
+    scaling : Scaling
+    model : ndarray
+        The model's parameters, a record per tether (:mod:`tethercontrol.model.records`).
+    act : ndarray, shape (N, 7)
+        The actuator table at the start: every tether elastic, no reel input.
+    y0 : ndarray, shape (6 + N + 6 B,)
+        The initial state.
+    length_function, rate_function : callable or None
+        A user-function reel program: ``theta -> l0`` and its rate (nondimensional).
+    strain_limit : ndarray or None
+        The tethers' breaking strains (None: not checked).
+    """
 
     scaling: Scaling
-    P: np.ndarray  # (N, 3) attachment points / L_ref
-    delta: np.ndarray  # (N,) EA / (m Omega^2 L_ref)
-    eta: np.ndarray  # (N,) damping retardation time * Omega
-    tt: np.ndarray  # (N, 4) tether table (beads.tether_table): reel constant K, beads, their mass
-    act: np.ndarray  # (N, 7) actuator table (dynamics.actuator_table): reel rates, tension servos
-    y0: np.ndarray  # (6 + N + 6 B,)
-    length_function: Callable | None = None  # theta -> l0 (nondimensional), program "function"
+    model: np.ndarray
+    act: np.ndarray
+    y0: np.ndarray
+    length_function: Callable | None = None
     rate_function: Callable | None = None
-    strain_limit: np.ndarray | None = None  # (N,) breaking strains; None: not checked
+    strain_limit: np.ndarray | None = None
+
+    @cached_property
+    def P(self) -> np.ndarray:
+        """(N, 3) attachment points [L_ref]."""
+        return np.ascontiguousarray(self.model["P"])
+
+    @cached_property
+    def delta(self) -> np.ndarray:
+        """(N,) axial stiffnesses ``EA / (m Omega^2 L_ref)``."""
+        return np.ascontiguousarray(self.model["delta"])
+
+    @cached_property
+    def eta(self) -> np.ndarray:
+        """(N,) Kelvin-Voigt retardation times ``Omega tau``."""
+        return np.ascontiguousarray(self.model["eta"])
+
+    @cached_property
+    def kreel(self) -> np.ndarray:
+        """(N,) exponential reel constants ``K``."""
+        return np.ascontiguousarray(self.model["kreel"])
 
     @property
     def n_tethers(self) -> int:
-        return self.P.shape[0]
-
-    @property
-    def kreel(self) -> np.ndarray:
-        """(N,) exponential reel constants ``K``."""
-        return self.tt[:, beads.T_KREEL]
+        return self.model.size
 
     @property
     def n_beads(self) -> int:
         """Beads in all tethers (0: the massless model)."""
-        return beads.n_beads(self.tt)
+        return records.n_beads(self.model)
 
     @property
     def n_events(self) -> int:
         """Slack functions the integrator watches: one per tether, or per segment with beads."""
-        return beads.n_events(self.tt)
+        return records.n_events(self.model)
 
-    def massless_table(self) -> np.ndarray:
-        """The tether table with the beads taken out: the massless model of the same tethers
-        (what the estimator and the designs are built on)."""
-        tt = self.tt.copy()
-        tt[:, beads.T_BEADS:] = 0.0
-        return tt
+    @property
+    def estimator_model(self) -> np.ndarray:
+        """The model with the beads taken out: the massless model of the same tethers (what the
+        estimator and the designs are built on)."""
+        return records.massless(self.model)
 
-    def fixed_table(self) -> np.ndarray:
-        """The tether table without the exponential program (for a user-function program)."""
-        tt = self.tt.copy()
-        tt[:, beads.T_KREEL] = 0.0
-        return tt
-
-
-def equilibrium_length_m(
-    system: System,
-    alpha_rad: float = 0.0,
-    gamma_rad: float = 0.0,
-    alpha_dtheta: float = 0.0,
-    gamma_dtheta: float = 0.0,
-) -> float:
-    """Distance ``L`` [m] at which the tethers balance the radial load, at a fixed attitude.
-
-    Solves, along the line of sight ``u(alpha, gamma)`` and with the initial unstretched lengths,
-    ``l [(1 + alpha')^2 cos^2 gamma + gamma'^2 + 3 cos^2 alpha cos^2 gamma - 1] = sum_j lambda_j
-    (r - p_j).u / l_j`` (the paper's Eq. 13 with ``l'' = 0``). With the rates at their default 0 this
-    is the static stretch (used for ``initial.length_m = "equilibrium"``); at ``alpha = gamma = 0``
-    with a single tether it gives the paper's steady-state tension ``3 m Omega^2 L``. Passing the
-    initial rates gives the length that also carries their centrifugal load, which starts the run
-    without exciting the longitudinal elastic mode.
-    """
-    sc = system.scaling
-    P = sc.length(np.array([t.attachment_m for t in system.tethers]))
-    delta = sc.force(np.array([t.axial_stiffness_n for t in system.tethers]))
-    l0 = sc.length(np.array([t.length_m for t in system.tethers]))
-    u = kinematics.position(alpha_rad, gamma_rad, 1.0)
-    cg2 = math.cos(gamma_rad) ** 2
-    field_coeff = ((1.0 + alpha_dtheta) ** 2 * cg2 + gamma_dtheta**2
-                   + 3.0 * math.cos(alpha_rad) ** 2 * cg2 - 1.0)
-    if field_coeff <= 0.0:
-        raise ConfigurationError(
-            f"initial attitude alpha={alpha_rad!r}, gamma={gamma_rad!r} rad has no static length: "
-            "the gravity-gradient force there does not pull the subsatellite away from the orbiter"
-        )
-
-    def residual(ell):
-        r = ell * u
-        d = r[None, :] - P
-        lj = np.linalg.norm(d, axis=1)
-        eps = lj / l0 - 1.0
-        lam = np.where(eps > 0.0, delta * eps, 0.0)
-        return ell * field_coeff - np.sum(lam * (d @ u) / lj)
-
-    lo = 1e-9
-    hi = float(np.max(l0) + np.max(np.linalg.norm(P, axis=1)))
-    for _ in range(200):
-        if residual(hi) < 0.0:
-            break
-        hi *= 2.0
-    else:  # pragma: no cover - field_coeff > 0 guarantees a bracket
-        raise ConfigurationError("no static length found: the tethers never balance the field")
-    ell = brentq(residual, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=500)
-    return float(sc.length_m(ell))
+    @property
+    def fixed_model(self) -> np.ndarray:
+        """The model without the exponential program (for a user-function program)."""
+        return records.without_program(self.model)
 
 
 #: largest nondimensional stiffness EA / (m Omega^2 L): the elastic vibration is sqrt of it in
@@ -199,12 +160,22 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     reel = system.reel
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
     sigma = np.array([t.mass_per_length_kg_m for t in tethers]) * sc.length_ref_m / sc.mass_kg
-    tt = beads.tether_table(kreel, [t.beads for t in tethers], sigma)
-    act = dynamics.actuator_table(n)
+    model = records.model_record(P, delta, eta, kreel, [t.beads for t in tethers], sigma)
+    act = records.actuator_table(n)
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
     _check_scales(system, delta, eta, check_strain)
+    y0 = _initial_state(system, model, act, l0, check_strain)
+    length_function, rate_function = _length_program(system)
+    limit = np.array([t.breaking_strain for t in tethers]) if check_strain else None
+    return Problem(sc, model, act, y0, length_function, rate_function, limit)
 
+
+def _initial_state(system, model, act, l0, check_strain) -> np.ndarray:
+    """The initial state: the case's attitude, distance and rates (the beads at rest or on the
+    chords), refused where it puts the subsatellite on an attachment or breaks a tether."""
+    sc = system.scaling
     ini = system.initial
+    P = model["P"]
     if ini.length_m == "equilibrium":
         length_m = equilibrium_length_m(system, ini.alpha_rad, ini.gamma_rad)
     else:
@@ -215,166 +186,53 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
         ini.alpha_rad, ini.gamma_rad, ell, ini.alpha_dtheta, ini.gamma_dtheta,
         sc.length_rate(ini.length_rate_m_s),
     )
-    for j in range(n):
+    for j, tether in enumerate(system.tethers):
         dist = np.linalg.norm(pos - P[j])
         if dist == 0.0:
             raise ConfigurationError(
                 f"initial state puts the subsatellite on the attachment point of tether {j + 1}"
             )
-        if check_strain and dist / l0[j] - 1.0 >= tethers[j].breaking_strain:
+        if check_strain and dist / l0[j] - 1.0 >= tether.breaking_strain:
             raise ConfigurationError(
                 f"initial.length_m={length_m:g} stretches tether {j + 1} by strain "
                 f"{dist / l0[j] - 1.0:.3g}, beyond its breaking_strain "
-                f"{tethers[j].breaking_strain:g} (L0 = {sc.length_m(l0[j]):g} m)"
+                f"{tether.breaking_strain:g} (L0 = {sc.length_m(l0[j]):g} m)"
             )
     y0 = np.concatenate([pos, vel, l0])
-    if beads.n_beads(tt):
-        y0 = initial_beads(y0, P, delta, eta, tt, act, equilibrium=ini.length_m == "equilibrium")
-
-    length_function = rate_function = None
-    if reel.program == "function":
-        check = np.asarray(reel.lengths_m(0.0), float)
-        if check.shape != (n,):
-            raise ConfigurationError(
-                f"reel.lengths_m(theta) must return {n} lengths (one per tether), got shape "
-                f"{check.shape}"
-            )
-        expected = np.array([t.length_m for t in tethers])
-        if not np.allclose(check, expected, rtol=1e-12, atol=0.0):
-            raise ConfigurationError(
-                f"reel.lengths_m(0) = {check.tolist()} m must equal the tethers' length_m "
-                f"{expected.tolist()} m"
-            )
-        lf, rf = reel.lengths_m, reel.rates_m
-        length_function = lambda th: sc.length(np.asarray(lf(th), float))  # noqa: E731
-        if rf is not None:
-            rate_function = lambda th: sc.length(np.asarray(rf(th), float))  # noqa: E731
-    limit = np.array([t.breaking_strain for t in tethers]) if check_strain else None
-    return Problem(sc, P, delta, eta, tt, act, y0, length_function, rate_function, limit)
+    if records.n_beads(model):
+        y0 = initial_beads(y0, model, act, equilibrium=ini.length_m == "equilibrium")
+    return y0
 
 
-def initial_beads(y0, P, delta, eta, tt, act, equilibrium: bool) -> np.ndarray:
-    """The massless initial state ``y0`` with the beads added (:mod:`tethercontrol.model.beads`).
-
-    Straight: each tether's beads evenly along the chord from its attachment to the subsatellite,
-    moving with it in proportion to their distance from the attachment. ``equilibrium``: the beads
-    at rest where their forces balance, and the subsatellite moved along its line of sight to
-    where its own radial force balances (with the tether's weight, the upper segments stretch
-    more than the massless tether): the static equilibrium at the initial attitude, solved with
-    :func:`static_beads`."""
-    n_t = P.shape[0]
-    pos, vel = beads.bead_slices(n_t, tt)
-    y = np.concatenate([y0, np.zeros(6 * beads.n_beads(tt))])
-    r, v = y0[:3], y0[3:6]
-    for j in range(n_t):
-        nj, first = int(tt[j, beads.T_BEADS]), int(tt[j, beads.T_FIRST])
-        f = (np.arange(1, nj + 1) / (nj + 1))[:, None]
-        y[pos[first:first + nj]] = P[j] + f * (r - P[j])
-        y[vel[first:first + nj]] = f * v
-    if not equilibrium:
-        return y
-    moving = y[vel.ravel()].copy()
-    rest, message = static_beads(y, P, delta, eta, tt, act, line=r / np.linalg.norm(r))
-    if rest is None:
+def _length_program(system):
+    """A user-function reel program's ``(lengths, rates)`` as functions of theta in ``L_ref``,
+    checked against the tethers' lengths at the start; ``(None, None)`` for the other programs."""
+    reel = system.reel
+    if reel.program != "function":
+        return None, None
+    sc = system.scaling
+    n = system.n_tethers
+    check = np.asarray(reel.lengths_m(0.0), float)
+    if check.shape != (n,):
         raise ConfigurationError(
-            f"no static equilibrium of the beaded tethers found from the initial state "
-            f"({message}); give initial.length_m as a number to start them straight")
-    rest[3:6] = v  # the initial rates, as in the massless start, the beads moving along
-    rest[vel.ravel()] = moving
-    return rest
-
-
-def static_beads(y, P, delta, eta, tt, act, line=None):
-    """The beaded state ``y`` at rest with every force balanced, from ``y``'s positions.
-
-    The beads and the subsatellite move to where their forces balance: the subsatellite freely,
-    or, given the unit vector ``line``, along it only (its radial force balanced, its attitude
-    kept). Solved with :func:`scipy.optimize.root` on the compiled right-hand side, the residual
-    being each node's force (acceleration times mass; along ``line``, the subsatellite's radial
-    acceleration).
-
-    Returns
-    -------
-    (y_rest, message)
-        ``y_rest`` with zero velocities, or None if no balance is found (``message`` says why).
-    """
-    from scipy.optimize import root
-
-    pos, vel = beads.bead_slices(P.shape[0], tt)
-    y = y.copy()
-    y[3:6] = 0.0
-    y[vel.ravel()] = 0.0
-    mass = beads.bead_masses(y, tt)
-    acc = np.concatenate([np.arange(3, 6), vel.ravel()])
-    out = np.empty_like(y)
-
-    def place(x):
-        yy = y.copy()
-        yy[:3] = x[:3] if line is None else y[:3] + x[0] * line
-        yy[pos.ravel()] = x[3 if line is None else 1:]
-        return yy
-
-    def residual(x):
-        beads.bead_derivative(0.0, place(x), out, P, delta, eta, tt, act)
-        f = out[acc] * mass
-        # (along a line, the subsatellite's radial acceleration: the scaling the solve started with)
-        return f if line is None else np.concatenate([[out[3:6] @ line], f[3:]])
-
-    x0 = np.concatenate([y[:3] if line is None else [0.0], y[pos.ravel()]])
-    sol = root(residual, x0, method="hybr", options={"xtol": 1e-13})
-    # (hybr may stop on "no further improvement" at round-off: the residual force decides)
-    if np.max(np.abs(residual(sol.x))) > 1e-10 * float(np.max(delta)):
-        return None, sol.message
-    return place(sol.x), sol.message
-
-
-def output_grid(orbits: float, points_per_orbit: int, n_tethers: int = 2,
-                force: bool = False) -> np.ndarray:
-    """The output orbit angles ``theta`` of a run: ``points_per_orbit`` per orbit, both ends in.
-
-    Refused before anything is allocated: more than :data:`MAX_SAMPLES` samples unless
-    ``force``, and, even so, more than half the machine's memory (:func:`output_bytes`)."""
-    n_out = max(2, int(round(points_per_orbit * orbits)) + 1)
-    need = output_bytes(n_out, n_tethers)
-    if n_out > MAX_SAMPLES and not force:
-        csv = _CSV_BYTES_PER_VALUE * n_out * (10 + 6 * n_tethers)
+            f"reel.lengths_m(theta) must return {n} lengths (one per tether), got shape "
+            f"{check.shape}"
+        )
+    expected = np.array([t.length_m for t in system.tethers])
+    if not np.allclose(check, expected, rtol=1e-12, atol=0.0):
         raise ConfigurationError(
-            f"orbits * points_per_orbit = {orbits:g} * {points_per_orbit} asks for {n_out:.4g} "
-            f"output samples (about {need / 1e9:.3g} GB in memory, {csv / 1e9:.3g} GB of CSV); at "
-            f"most {MAX_SAMPLES:.0e} without force=True (--force): lower points_per_orbit")
-    total = physical_memory_bytes()
-    if total is not None and need > MEMORY_SHARE * total:
-        raise ConfigurationError(
-            f"{n_out:.4g} output samples would take about {need / 1e9:.3g} GB, more than half this "
-            f"machine's {total / 1e9:.3g} GB: lower points_per_orbit or orbits")
-    return np.linspace(0.0, 2.0 * math.pi * orbits, n_out)
-
-
-#: bytes a run keeps per output sample and tether count: the state, tensions, strains and the
-#: result's SI copies (about 20 + 8 N float64 values), and a CSV value's typical size
-_BYTES_PER_VALUE, _CSV_BYTES_PER_VALUE = 8, 22
-
-
-def output_bytes(samples: int, n_tethers: int) -> float:
-    """Memory [bytes] a run with ``samples`` output samples keeps (an estimate, to refuse early)."""
-    return float(samples) * _BYTES_PER_VALUE * (20 + 8 * n_tethers)
-
-
-#: the share of the machine's memory a run (or a Monte Carlo's traces) may take
-MEMORY_SHARE = 0.5
-
-
-def physical_memory_bytes() -> float | None:
-    """This machine's memory [bytes], or None where the OS does not say."""
-    try:
-        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):  # pragma: no cover - not POSIX
-        return None
+            f"reel.lengths_m(0) = {check.tolist()} m must equal the tethers' length_m "
+            f"{expected.tolist()} m"
+        )
+    lf, rf = reel.lengths_m, reel.rates_m
+    length_function = lambda th: sc.length(np.asarray(lf(th), float))  # noqa: E731
+    rate_function = None
+    if rf is not None:
+        rate_function = lambda th: sc.length(np.asarray(rf(th), float))  # noqa: E731
+    return length_function, rate_function
 
 
 def function_actuators(prob: Problem, theta: float) -> np.ndarray:
     """Actuator table of a user-function reel program at ``theta`` (its rates, if given)."""
     rf = prob.rate_function
-    return dynamics.actuator_table(prob.n_tethers, None if rf is None else rf(theta))
-
-
+    return records.actuator_table(prob.n_tethers, None if rf is None else rf(theta))

@@ -2,4 +2,4 @@
 runner.
 """
 
-__all__ = ['open_loop', 'outputs', 'plotting', 'result']
+__all__ = ["open_loop", "outputs", "plotting", "result"]

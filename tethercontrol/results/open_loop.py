@@ -2,7 +2,7 @@
 
 Open loop, with the compiled integrator (:func:`run_compiled`) or with
 :func:`scipy.integrate.solve_ivp` (:func:`run_scipy`, the reference, restarted at every located
-slack/taut event). The closed-loop paths are in :mod:`tethercontrol.loop.sampled`.
+slack/taut event). The closed-loop paths are in :mod:`tethercontrol.loop`.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from .. import interrupts
 from ..errors import SimulationError
 from ..integrate import integrator
 from ..interrupts import Pacer
-from ..model import beads
+from ..model import plant
 from ..problem.build import Problem, function_actuators
 from .result import broken_error, strain_watch
 
@@ -40,13 +40,14 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     i_done = 0
     k = 0
     peak = strain_watch(prob)  # every accepted step is checked against the breaking strain
+    # (each entry point compiles one model: a massless run does not compile the beads')
+    step = integrator.integrate_beads if prob.n_beads else integrator.integrate_massless
     while t < theta_end:
         k += 1
         t_pause = pacer.next_pause(t) if pacer else theta_end * min(1.0, k / n_chunks)
-        status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = integrator.integrate(
-            y, t, theta_end, t_pause, h, side, t_eval[i_done:], rtol, atol, max_steps - nsteps,
-            prob.P, prob.delta, prob.eta, prob.tt, prob.act, False, peak,
-        )
+        status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = step(
+            y, t, theta_end, t_pause, h, side, t_eval[i_done:],
+            integrator.Settings(rtol, atol, max_steps - nsteps), prob.model, prob.act, peak)
         nfev += nf
         nsteps += ns
         if status == integrator.STATUS_BROKEN:
@@ -74,52 +75,52 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
 def scipy_rhs(prob: Problem, rhs=None, size=None):
     """The right-hand side as a ``fun(theta, y)`` for :func:`scipy.integrate.solve_ivp`.
 
-    ``rhs`` defaults to the compiled plant (:func:`tethercontrol.model.beads.plant_derivative`: the
-    massless model or the beaded one); pass a plain-Python version
-    (:func:`tethercontrol.model.dynamics.pure_python`) for the baseline. For a user-function reel
+    ``rhs`` defaults to the compiled plant (:func:`tethercontrol.model.plant.plant_derivative`:
+    the massless model or the beaded one); pass a plain-Python version
+    (:func:`tethercontrol.compiled.pure_python`) for the baseline. For a user-function reel
     program the unstretched lengths come from the function and their states are ignored.
     ``size``: the length of the state if it carries more than the plant's (a continuous
     controller's states).
     """
-    rhs = rhs or beads.plant_derivative
-    P, delta, eta, tt, act = prob.P, prob.delta, prob.eta, prob.tt, prob.act
+    rhs = rhs or plant.plant_derivative
+    model, act = prob.model, prob.act
     n_t = prob.n_tethers
     n = prob.y0.size if size is None else size
     lf = prob.length_function
     if lf is None:
         def fun(t, y):
             out = np.empty(n)
-            rhs(t, y, out, P, delta, eta, tt, act)
+            rhs(t, y, out, model, act)
             return out
     else:
-        fixed = prob.fixed_table()
+        fixed = prob.fixed_model
 
         def fun(t, y):
             yy = y.copy()
             yy[6:6 + n_t] = lf(t)
             out = np.empty(n)
-            rhs(t, yy, out, P, delta, eta, fixed, function_actuators(prob, t))
+            rhs(t, yy, out, fixed, function_actuators(prob, t))
             return out
     return fun
 
 
 def scipy_events(prob: Problem, slack=None):
     """One ``solve_ivp`` event per slack function (per tether, or per segment with beads)."""
-    slack = slack or beads.event_functions
-    P, eta, tt, act = prob.P, prob.eta, prob.tt, prob.act
+    slack = slack or plant.event_functions
+    model, act = prob.model, prob.act
     lf = prob.length_function
-    fixed = prob.fixed_table()
+    fixed = prob.fixed_model
     n_t = prob.n_tethers
 
     def make(j):
         def ev(t, y):
             g = np.empty(prob.n_events)
             if lf is None:
-                slack(t, y, g, P, eta, tt, act)
+                slack(t, y, g, model, act)
             else:
                 yy = y.copy()
                 yy[6:6 + n_t] = lf(t)
-                slack(t, yy, g, P, eta, fixed, function_actuators(prob, t))
+                slack(t, yy, g, fixed, function_actuators(prob, t))
             return g[j]
         return ev
 

@@ -18,7 +18,9 @@ import numpy as np
 from .. import interrupts
 from ..errors import ConfigurationError, SimulationError, TetherBroke
 from ..integrate import integrator
-from ..model import beads, kinematics
+from ..integrate.integrator import no_watch
+from ..model import beads, kinematics, plant, records
+from ..model.records import Model
 from ..problem import signals
 from ..problem.build import function_actuators
 from ..problem.parameters import System
@@ -78,7 +80,7 @@ class SimulationResult:
     message : str
         How the integration ended and with which method (and, in closed loop, with which design).
     state : ndarray, shape (n, 6 + N + 6 B)
-        Nondimensional Cartesian states (see :mod:`tethercontrol.model.dynamics`), with the ``B``
+        Nondimensional Cartesian states (see :mod:`tethercontrol.model.massless`), with the ``B``
         beads' positions and velocities of tethers with mass (:mod:`tethercontrol.model.beads`; read
         them in metres with :meth:`bead_positions_m`).
     extra : dict of ndarray
@@ -115,7 +117,7 @@ class SimulationResult:
     estimator: dict | None = None
     estimator_trace: dict | None = field(default=None, repr=False)
     tension_end_n: np.ndarray | None = None
-    tether_table: np.ndarray | None = field(default=None, repr=False)
+    core_model: Model | None = field(default=None, repr=False)
 
     def __post_init__(self):
         if self.tension_end_n is None:
@@ -328,8 +330,10 @@ class SimulationResult:
         n = self.n_tethers
         if not (isinstance(tether, int | np.integer) and 1 <= tether <= n):
             raise ConfigurationError(f"tether must be a number from 1 to {n}, got {tether!r}")
-        tt = self.tether_table if self.tether_table is not None else np.zeros((n, beads.N_TT))
-        nodes = beads.bead_positions(self.state, n, tt, tether - 1)
+        model = self.core_model
+        if model is None:  # (a result built without one: massless tethers)
+            model = records.model_record(np.zeros((n, 3)), np.ones(n), np.zeros(n))
+        nodes = beads.bead_positions(self.state, model, tether - 1)
         sc = self.system.scaling
         nodes[:, 0] = sc.length(np.array(self.system.tethers[tether - 1].attachment_m))
         return sc.length_m(nodes)
@@ -378,9 +382,10 @@ def check_strain(theta, strain, limit) -> None:
 def strain_watch(prob):
     """The compiled integrator's strain watch for ``prob`` (``peak`` of
     :func:`tethercontrol.integrate.integrator.integrate`: largest strain, angle of the first breach,
-    breaking strain; per tether), or None where the strain is not checked."""
+    breaking strain; per tether), or :func:`~tethercontrol.integrate.integrator.no_watch` where
+    the strain is not checked."""
     if prob.strain_limit is None:
-        return None
+        return no_watch()
     n = prob.n_tethers
     return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float)])
 
@@ -406,16 +411,15 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
             f"internal error: {Y.shape[0]} output samples for {t_eval.size} requested times"
         )
     if lam is None and prob.length_function is None:
-        lam, strain = beads.tensions_and_strains(t_eval, Y, prob.P, prob.delta, prob.eta,
-                                                 prob.tt, prob.act)
+        lam, strain = plant.tensions_and_strains(t_eval, Y, prob.model, prob.act)
     elif lam is None:
         n = prob.n_tethers
         lam = np.empty((Y.shape[0], n))
         strain = np.empty_like(lam)
-        fixed = prob.fixed_table()
+        fixed = prob.fixed_model
         for i, t in enumerate(t_eval):
-            li, si = beads.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta,
-                                                prob.eta, fixed, function_actuators(prob, t))
+            li, si = plant.tensions_and_strains(t_eval[i:i + 1], Y[i:i + 1], fixed,
+                                                function_actuators(prob, t))
             lam[i], strain[i] = li[0], si[0]
     if prob.strain_limit is not None:
         check_strain(t_eval, strain, prob.strain_limit)
@@ -424,13 +428,12 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         # (with damping, the strain rate's reel term is the open-loop program's: a closed
         # loop's commanded reel rate is left out of this output, not of the dynamics)
         if prob.length_function is None:
-            lam_end = beads.end_tensions(t_eval, Y, prob.P, prob.delta, prob.eta, prob.tt,
-                                         prob.act)
+            lam_end = plant.end_tensions(t_eval, Y, prob.model, prob.act)
         else:
-            lam_end = np.vstack([beads.end_tensions(
-                t_eval[i:i + 1], Y[i:i + 1], prob.P, prob.delta, prob.eta, prob.fixed_table(),
+            lam_end = np.vstack([plant.end_tensions(
+                t_eval[i:i + 1], Y[i:i + 1], prob.fixed_model,
                 function_actuators(prob, t))[0] for i, t in enumerate(t_eval)])
-        massless = prob.tt[:, beads.T_BEADS] == 0
+        massless = prob.model["beads"] == 0
         lam_end[:, massless] = lam[:, massless]
     alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
     ev_list = _event_list(prob, events)
@@ -449,7 +452,7 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         unstretched_length_m=sc.length_m(Y[:, 6:6 + prob.n_tethers] if unstretched is None
                                          else unstretched),
         tension_end_n=sc.force_n(lam_end),
-        tether_table=prob.tt,
+        core_model=prob.model,
         events=ev_list,
         nfev=int(nfev),
         nsteps=None if nsteps is None else int(nsteps),
@@ -469,13 +472,13 @@ def _event_list(prob, events) -> list:
     of its segments' (beaded: ``"segment"``, 1 at the orbiter)."""
     sc = prob.scaling
     ev_t, ev_j, ev_d = events
-    tether, segment = beads.event_segments(prob.tt)
+    tether, segment = records.event_segments(prob.model)
     out = []
     for t, i, d in zip(ev_t, ev_j, ev_d, strict=True):
         j = int(tether[int(i)])
         e = {"theta": float(t), "time_s": float(sc.time_s(t)), "tether": j + 1,
              "kind": "taut" if d > 0 else "slack"}
-        if prob.tt[j, beads.T_BEADS] > 0:
+        if prob.model[j]["beads"] > 0:
             e["segment"] = int(segment[int(i)]) + 1
         out.append(e)
     return out

@@ -31,8 +31,9 @@ from ..design.files import load_estimator
 from ..errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError, TetherBroke
 from ..estimation.ekf import prior_sigmas
 from ..model import kinematics
-from ..problem.build import MEMORY_SHARE, build_problem, physical_memory_bytes
+from ..problem.build import build_problem
 from ..problem.casefile import load_case
+from ..problem.grid import MEMORY_SHARE, physical_memory_bytes
 from ..problem.parameters import InitialState
 from .simulation import simulate
 

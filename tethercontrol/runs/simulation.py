@@ -1,19 +1,19 @@
 """Nonlinear simulation: :func:`simulate`, the one entry point for open and closed loop.
 
 The public API speaks SI; the integration runs in the nondimensional Cartesian formulation of
-:mod:`tethercontrol.model.dynamics`. :func:`simulate` validates its arguments, turns what the user
+:mod:`tethercontrol.model.massless`. :func:`simulate` validates its arguments, turns what the user
 passed (a design name, a python-control system, a gain, an object, an estimator design) into the
 loop parts (:mod:`tethercontrol.design.assembly`), and hands them to one of the runner's paths:
 
 ==========================================  =============================================
 open loop                                   :func:`tethercontrol.results.open_loop.run_compiled` or
                                             :func:`~tethercontrol.results.open_loop.run_scipy`
-a linear controller, no estimator           :func:`tethercontrol.loop.sampled.run_linear_compiled`
+a linear controller, no estimator           :func:`tethercontrol.loop.linear_runner.run_linear_compiled`
                                             (the whole loop compiled)
 a linear controller on reels and the EKF    :func:`tethercontrol.loop.ekf_runner.run_ekf_compiled`
 (spherical, censored update)                (the whole loop, filter included, compiled)
-any other controller, or an estimator       :func:`tethercontrol.loop.sampled.run_sampled`
-a continuous-time controller                :func:`tethercontrol.loop.sampled.run_continuous`
+any other controller, or an estimator       :func:`tethercontrol.loop.python_loop.run_sampled`
+a continuous-time controller                :func:`tethercontrol.loop.continuous.run_continuous`
 ==========================================  =============================================
 """
 
@@ -27,7 +27,8 @@ import numpy as np
 
 from .. import interrupts
 from ..errors import ConfigurationError
-from ..problem.build import build_problem, output_grid
+from ..problem.build import build_problem
+from ..problem.grid import output_grid
 from ..problem.parameters import Reel, System
 from ..results.open_loop import run_compiled, run_scipy
 from ..results.result import SimulationResult, make_result
@@ -126,7 +127,7 @@ def simulate(
         ``tether.breaking_strain`` (default True; checked at the output samples). False runs on,
         for studies beyond the material's limit; the summary reports the largest strain either way.
     force : bool
-        Allow more than :data:`~tethercontrol.problem.build.MAX_SAMPLES` output samples (still refused
+        Allow more than :data:`~tethercontrol.problem.grid.MAX_SAMPLES` output samples (still refused
         if they would not fit in half the machine's memory).
 
     Returns
@@ -227,8 +228,10 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
                  progress, loop, check_strain, user):
     # the loop parts import python-control and filterpy (about a second): only when asked
     from ..design.assembly import assemble_controller
+    from ..loop.continuous import run_continuous
     from ..loop.ekf_runner import compiled_reason, run_ekf_compiled
-    from ..loop.sampled import run_continuous, run_linear_compiled, run_sampled
+    from ..loop.linear_runner import run_linear_compiled
+    from ..loop.python_loop import run_sampled
 
     ctrl, act, info = assemble_controller(controller, system, **user)
     if ctrl is None and estimator is None:  # pragma: no cover - guarded by the caller

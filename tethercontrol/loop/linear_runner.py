@@ -1,0 +1,86 @@
+"""The compiled loop of a linear controller, driven from Python: progress, Ctrl-C, outputs.
+
+:func:`run_linear_compiled` sets up the loop's records (:mod:`tethercontrol.loop.records`),
+calls :func:`tethercontrol.loop.linear_kernel.run_linear_loop` in pieces of about 0.1 s of wall
+time (:class:`~tethercontrol.interrupts.Pacer`), and returns the
+:class:`~tethercontrol.loop.output.LoopOutput` that the Python loop returns for the same parts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import interrupts
+from ..errors import SimulationError
+from ..integrate.integrator import Settings
+from ..interrupts import Pacer
+from ..results.result import strain_watch
+from . import linear_kernel
+from .output import (
+    LoopOutput,
+    actuator_columns,
+    concatenate_events,
+    initial_tensions,
+    raise_for_status,
+    servo_outputs,
+)
+from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
+
+__all__ = ["loop_settings", "run_linear_compiled"]
+
+
+def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSettings:
+    """The :data:`~tethercontrol.loop.records.LoopSettings` of an actuator part
+    (:mod:`tethercontrol.loop.actuators`) and a controller period."""
+    tension = actuator.kind == "tension"
+    return LoopSettings(KIND_TENSION if tension else KIND_REEL, float(period),
+                        float(period if base is None else base), int(ratio),
+                        float(actuator.tension_max if tension else actuator.rate_max),
+                        float(actuator.tau if tension else 0.0),
+                        np.zeros(n) if tension else actuator.accel_max.copy(), float(theta_end))
+
+
+def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
+                        progress=None, n_chunks=None) -> LoopOutput:
+    """A linear controller's loop, compiled (:mod:`tethercontrol.loop.linear_kernel`), paused
+    every ~0.1 s of wall time for progress and Ctrl-C (or at ``n_chunks`` equal pieces)."""
+    law = controller.linear_form()
+    n = prob.n_tethers
+    act = prob.act.copy()
+    lam0 = initial_tensions(prob, act)
+    actuator.setup(act, lam0)
+    theta_end = float(t_eval[-1])
+    loop = loop_settings(actuator, controller.period, n, theta_end)
+    state = LoopState(prob.y0.copy(), np.zeros(linear_kernel.N_STATE), np.zeros(prob.n_events),
+                      np.zeros(law.A.shape[0]), np.zeros(n), lam0.copy(), np.zeros(n),
+                      np.zeros(n))
+    m = t_eval.size
+    out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),
+                  np.empty((m, n)), np.empty((m, n)))
+    settings = Settings(rtol, atol, max_steps)
+    evs = []
+    pacer = Pacer(theta_end) if n_chunks is None else None
+    k = 0
+    peak = strain_watch(prob)  # every accepted step checked (a servo's strain: at the end)
+    st = state.st
+    while st[linear_kernel.T] < theta_end:
+        k += 1
+        t_pause = (pacer.next_pause(st[linear_kernel.T]) if pacer
+                   else theta_end * min(1.0, k / n_chunks))
+        evs.append(linear_kernel.run_linear_loop(state, t_pause, out, loop, settings, prob.model,
+                                                 act, law, peak))
+        raise_for_status(st, peak, controller)
+        if progress is not None:
+            progress(min(1.0, st[linear_kernel.T] / theta_end))
+        interrupts.check(st[linear_kernel.T])
+    if int(st[linear_kernel.I_EVAL]) != m:
+        raise SimulationError(f"internal error: {int(st[linear_kernel.I_EVAL])} of {m} output "
+                              "samples")
+    Y, strain, travel, unstretched = out.Y, out.strain, state.travel, None
+    if actuator.kind == "tension":
+        Y, strain, unstretched = servo_outputs(prob, Y, out.lam)
+        travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+    return LoopOutput(Y, out.lam, strain, concatenate_events(evs), int(st[linear_kernel.NFEV]),
+                      int(st[linear_kernel.NSTEPS]), int(st[linear_kernel.K]),
+                      actuator_columns(prob, actuator.kind, out.cmd, out.delivered), travel,
+                      unstretched=unstretched)

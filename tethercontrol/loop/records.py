@@ -1,0 +1,49 @@
+"""The records the compiled loops read and write (numba compiles named tuples as structs).
+
+The loop's state lives in small arrays that a call updates in place, so that a run is a
+sequence of calls, each returning at a pause for progress and Ctrl-C; splitting a run into calls
+does not change a single step.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+__all__ = ["LinearForm", "LoopSettings", "LoopState", "Outputs", "SensorDraws"]
+
+#: The matrices of a linear controller for the compiled loop (nondimensional, discrete with the
+#: controller's period, or continuous if the period is 0)::
+#:
+#:     e = M (s - s_eq);   u = u_eq + C xc + D e;   xc <- A xc + B e
+#:
+#: ``split`` (bool): after the linear law, keep the total tension and move it between the
+#: tethers so that none is negative (the saturation of ``rate-damping``).
+LinearForm = namedtuple("LinearForm", ["A", "B", "C", "D", "M", "s_eq", "u_eq", "split"])
+
+#: The loop's settings: the actuator ``kind`` (:data:`KIND_TENSION` or :data:`KIND_REEL`), the
+#: controller's ``period`` and the loop's ``base`` period (the sensors'; the controller samples
+#: every ``ratio`` base periods), the actuator's ``limit`` (tension servo: the largest tension;
+#: reel: the largest rate), the servo's lag ``tau``, the reels' acceleration limits ``a_max``
+#: (N,) and the run's end ``t_end``; all in orbit angle and nondimensional units.
+LoopSettings = namedtuple("LoopSettings", ["kind", "period", "base", "ratio", "limit", "tau",
+                                           "a_max", "t_end"])
+
+#: The loop's state, updated in place: the plant's state ``y``, the scalars ``st`` (the entries
+#: of :mod:`tethercontrol.loop.linear_kernel`), the tethers' sides ``side``, the controller's
+#: state ``xc``, the reels' rates ``rate``, the servos' delivered tensions ``lam_del``, the reel
+#: travel ``travel`` and the last command ``cmd``.
+LoopState = namedtuple("LoopState", ["y", "st", "side", "xc", "rate", "lam_del", "travel",
+                                     "cmd"])
+
+#: The outputs a loop fills at the output points ``t_eval``: states ``Y``, tensions ``lam`` and
+#: strains at the orbiter, the commands and the delivered actuator values.
+Outputs = namedtuple("Outputs", ["t_eval", "Y", "lam", "strain", "cmd", "delivered"])
+
+#: The tension sensors' readings, drawn beforehand: the standard-normal ``noise`` of every
+#: sample (samples x N, in the order the Python loop draws it), and the sensors' ``bias``,
+#: ``sigma`` and quantization step ``quant`` (nondimensional).
+SensorDraws = namedtuple("SensorDraws", ["noise", "bias", "sigma", "quant"])
+
+#: actuator kinds of :data:`LoopSettings`
+KIND_TENSION = 0
+KIND_REEL = 1

@@ -1,0 +1,106 @@
+"""The records the compiled model reads: the model's parameters and the actuator table.
+
+Nondimensional throughout (:mod:`tethercontrol.problem.scaling`): lengths in ``L_ref``,
+forces in ``m Omega^2 L_ref``, time the orbit angle ``theta``.
+
+:data:`TETHER` is the record of one tether, and a model is a structured array of them, one per
+tether (numba reads a record's fields as a struct, with none of the reference counting a tuple
+of arrays costs on every call of the right-hand side). The fields of tether ``j``'s record:
+
+``P`` (3,)
+    attachment point ``p_j``;
+``delta``
+    axial stiffness ``E_j A_j / (m Omega^2 L_ref)``;
+``eta``
+    Kelvin-Voigt retardation time ``Omega tau_j``;
+``kreel``
+    the exponential reel program's ``K`` (paper Eq. 17: ``l_j0' = -K l_j0``);
+``beads`` (int)
+    interior point masses of a tether with mass (0: massless, the paper's model);
+``sigma``
+    mass per unstretched length ``rho A L_ref / m`` (0 for a massless tether);
+``first`` (int)
+    index of the tether's first bead among all beads (the beads are numbered tether by tether).
+
+The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
+tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau]``: a
+reel-rate input ``u_ref + u_slope (theta - theta_ref)`` (a ramp under an acceleration limit,
+then held), or, with ``tension_mode`` set, an ideal tension servo delivering ``lambda_target``
+through a first-order lag ``tau`` from ``lambda_start`` at ``theta_ref``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["TETHER", "actuator_table", "event_segments", "massless", "model_record", "n_beads",
+           "n_events", "without_program"]
+
+#: the record of one tether in a model (see the module docstring)
+TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.float64),
+                   ("kreel", np.float64), ("beads", np.int64), ("sigma", np.float64),
+                   ("first", np.int64)], align=True)
+#: a model: a structured array of :data:`TETHER` records (type alias for annotations)
+Model = np.ndarray
+
+#: columns of the actuator table
+U_REF, U_SLOPE, THETA_REF, TENSION_MODE, LAM_TARGET, LAM_START, TAU = range(7)
+N_ACT = 7
+
+
+def model_record(P, delta, eta, kreel=None, beads=None, sigma=None) -> np.ndarray:
+    """A model of ``N = len(P)`` tethers: no reel program, no beads and no mass unless given
+    (``kreel``, ``beads``, ``sigma`` per tether; see the module docstring)."""
+    P = np.asarray(P, float).reshape(-1, 3)
+    model = np.zeros(P.shape[0], TETHER)
+    model["P"] = P
+    model["delta"] = delta
+    model["eta"] = eta
+    if kreel is not None:
+        model["kreel"] = kreel
+    if beads is not None:
+        model["beads"] = beads
+        model["first"] = np.concatenate([[0], np.cumsum(model["beads"])[:-1]])
+    if sigma is not None:
+        model["sigma"] = sigma
+    return model
+
+
+def massless(model: np.ndarray) -> np.ndarray:
+    """The same tethers without their mass: the model the estimator and the designs use."""
+    out = model.copy()
+    out["beads"] = out["sigma"] = out["first"] = 0
+    return out
+
+
+def without_program(model: np.ndarray) -> np.ndarray:
+    """The same tethers with the exponential program taken out (a user-function program gives
+    the unstretched lengths itself)."""
+    out = model.copy()
+    out["kreel"] = 0.0
+    return out
+
+
+def n_beads(model: np.ndarray) -> int:
+    """Beads in all tethers, ``B``."""
+    return int(np.sum(model["beads"]))
+
+
+def n_events(model: np.ndarray) -> int:
+    """Slack functions of the model, one per segment: ``N + B``."""
+    return model.size + n_beads(model)
+
+
+def event_segments(model: np.ndarray):
+    """Tether (from 0) and segment (0 at the orbiter) of every slack function, in order."""
+    tether = np.repeat(np.arange(model.size), model["beads"] + 1)
+    segment = np.concatenate([np.arange(b + 1) for b in model["beads"]])
+    return tether.astype(np.int64), segment.astype(np.int64)
+
+
+def actuator_table(n_tethers: int, reel_rate=None) -> np.ndarray:
+    """An actuator table: every tether elastic, with constant reel rates ``reel_rate`` (0)."""
+    act = np.zeros((n_tethers, N_ACT))
+    if reel_rate is not None:
+        act[:, U_REF] = reel_rate
+    return act

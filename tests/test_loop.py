@@ -299,3 +299,68 @@ def test_continuous_lti_controller_with_states_matches_a_fine_discretization():
                     points_per_orbit=400)
     assert a.controller["loop"] == "continuous" and b.controller["loop"] == "compiled"
     assert np.max(np.abs(a.alpha_rad - b.alpha_rad)) < 0.02 * np.max(np.abs(a.alpha_rad))
+
+
+def _every_controller_kind():
+    """One controller of every kind the package makes, with the case it is bound to."""
+    from tethercontrol.design.assembly import assemble_controller
+
+    one_km = tc.case("paper-1km-two")
+    retrieval = tc.case("paper-retrieval-1km-two")
+    out = {name: tc.bind_design(tc.load_design(name), one_km).controller
+           for name in ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")}
+    out.update({name: tc.bind_design(tc.load_design(name), retrieval).controller
+                for name in ("retrieval-lqr", "rupp")})
+
+    class Hold:
+        inputs, outputs, sample_period_s = ["alpha_rad"], ["reel_rate_1_m_s"], 1.0
+
+        def __call__(self, time_s, values):
+            return [0.0]
+
+    out["user object"] = assemble_controller(Hold(), one_km)[0]
+    out["numpy gain"] = assemble_controller(np.zeros((2, 8)), one_km, inputs="reel-rate",
+                                            sample_period_s=1.0)[0]
+    return out
+
+
+@pytest.mark.parametrize("name, ctrl", _every_controller_kind().items())
+def test_every_controller_kind_implements_the_interface(name, ctrl):
+    from tethercontrol.loop.controller import Controller, Measurement
+
+    assert isinstance(ctrl, Controller), name
+    assert ctrl.kind in ("tension", "reel-rate") and ctrl.period > 0
+    ctrl.reset()
+    n = 2
+    eq = tc.equilibrium(getattr(ctrl, "system", None) or tc.case("paper-1km-two"))
+    sig = np.concatenate([[0.0, 0.0, 1.0, 0.01, 0.0, 0.0], eq.state[6:6 + n]])
+    u = np.asarray(ctrl.command(Measurement(0.0, sig, np.full(n, 1e-3))), float)
+    assert u.shape == (n,) and np.all(np.isfinite(u))
+    form = ctrl.linear_form()
+    assert form is None or form.D.shape[0] == n
+
+
+@pytest.mark.parametrize("kw, path", [
+    ({}, "open-compiled"), ({"method": "scipy"}, "open-scipy"),
+    ({"controller": "lqr-reel-rate"}, "linear-compiled"),
+    ({"controller": "lqr-reel-rate", "loop": "python"}, "python"),
+    ({"controller": "onoff"}, "python"),
+    ({"controller": "lqr-reel-rate", "estimator": "ekf"}, "ekf-compiled"),
+    ({"controller": "lqr-reel-rate", "estimator": "ukf"}, "python"),
+    ({"estimator": "ekf"}, "python"),
+])
+def test_the_run_path_comes_from_the_one_table(kw, path, monkeypatch):
+    # every path has the same signature and returns the same type; simulate calls the one the
+    # table names for what it was given
+    from tethercontrol.loop.output import LoopOutput
+    from tethercontrol.runs import paths
+
+    taken = []
+    for name, fn in list(paths.PATHS.items()):
+        def spy(*args, _fn=fn, _name=name):
+            out = _fn(*args)
+            taken.append((_name, type(out)))
+            return out
+        monkeypatch.setitem(paths.PATHS, name, spy)
+    tc.simulate(tc.case("paper-1km-two"), orbits=0.002, points_per_orbit=1000, **kw)
+    assert taken == [(path, LoopOutput)]

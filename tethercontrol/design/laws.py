@@ -26,7 +26,7 @@ Laws about the taut equilibrium of a constant-length case, for two or more tethe
     damping ratios ``pitch_damping_ratio`` and ``roll_damping_ratio`` (optional, defaults to
     the pitch one): :func:`rate_damping_gain`. For the paper's pair it is
     ``lambda_1 - lambda_2 = k alpha'``, ``k = 2 zeta_p sqrt(3) l^2 / c``. Saturated so that no
-    tether pushes (:func:`~tethercontrol.loop.controllers.split_total`): for large swings it is Eq. (18),
+    tether pushes (:func:`~tethercontrol.loop.controller.split_total`): for large swings it is Eq. (18),
     for small ones linear. ``k`` grows as ``L^2 / c``: at 100 km it saturates at any swing.
 ``lqr-tension``
     LQR (:func:`tethercontrol.design_lqr`: ``control.lqr``/``control.dlqr`` on the controllable

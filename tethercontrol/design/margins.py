@@ -415,7 +415,7 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
         return strict(report)
     report["gain"] = {"matrix": ctrl.gain.tolist(), "inputs": list(plant.input_labels),
                       "states": list(plant.state_labels),
-                      "law": "u = u_eq - K (x - x_eq), nondimensional (see README)"}
+                      "law": "u = u_eq - K (x - x_eq), nondimensional"}
     report["closed_loop"] = _closed_loop(ctrl, unc, l_eq)
     report["margins"], _ = loop_margins(ctrl)
     bad = [m["input"] for m in report["margins"] if not m["crossings_verified"]]
@@ -435,7 +435,7 @@ def _si_gain(k, scaling, n):
 
 def _controller_jacobian(ctrl, x, theta):
     """``d command / d x`` of a per-sample controller at ``x`` (central differences)."""
-    from ..loop.controllers import Measurement
+    from ..loop.controller import Measurement
 
     def u(at):
         return ctrl.command(Measurement(theta, at, np.zeros(0)))

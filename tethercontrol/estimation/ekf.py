@@ -112,9 +112,8 @@ def estimated_mask(spherical, roll_estimated):
     correlations through every prediction, but no update moves their mean or shrinks their own
     covariance block (S. F. Schmidt 1966; the Schmidt-Kalman filter), and fading leaves them
     alone. In-plane tethers see roll only weakly (through the pitch-roll coupling, and about a
-    rolled estimate at second order), and the EKF that updated roll taken as known grew
-    overconfident in it: at 1 km its roll error ran at twice its variance (README, "Roll taken
-    as known is a consider state")."""
+    rolled estimate at second order): an update that moves roll on such readings makes the
+    filter overconfident in it (the estimation guide shows the runs)."""
     r = bool(roll_estimated)
     return (np.array([True, r, True, True, r, True]) if spherical
             else np.array([r, True, True, r, True, True]))

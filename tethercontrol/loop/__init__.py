@@ -2,5 +2,5 @@
 (compiled kernels and their Python drivers).
 """
 
-__all__ = ["actuators", "continuous", "controllers", "ekf_kernel", "ekf_runner", "linear_kernel",
-           "linear_runner", "output", "python_loop", "records", "sensors"]
+__all__ = ["actuators", "continuous", "controller", "controllers", "ekf_kernel", "ekf_runner",
+           "linear_kernel", "linear_runner", "output", "python_loop", "records", "sensors"]

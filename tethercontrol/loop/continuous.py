@@ -14,7 +14,7 @@ from ..errors import ConfigurationError
 from ..model import plant, records
 from ..model.massless import slack_functions, state_derivative
 from ..results.open_loop import run_scipy
-from .controllers import measure
+from .controller import measure
 from .output import LoopOutput, actuator_columns, servo_outputs
 
 __all__ = ["run_continuous"]

@@ -1,91 +1,33 @@
-"""Controllers, the loop part that turns what is measured into actuator commands.
+"""The controllers: every kind of law the loop runs, each implementing
+:class:`~tethercontrol.loop.controller.Controller`.
 
-The interface the loop calls (nondimensional; every controller below implements it):
+* :class:`LinearController`: an LTI law on the signal vector (the shipped linear laws,
+  python-control systems, numpy gains), run inside the compiled loop;
+* :class:`OnOffController`: the paper's Eq. (18) for N tethers, with hysteresis and dwell;
+* :class:`ScheduledReelController` and :class:`RuppController`: laws along a length program;
+* :class:`UserController`: a user's own object, in SI, run per sample.
 
-``kind``
-    ``"tension"`` or ``"reel-rate"``: the actuators its commands are for.
-``period``
-    Sample period in orbit angle (``Omega T``); 0 for a continuous-time law.
-``reset()``
-    Called once before a run (the loop may run a controller object more than once).
-``command(meas) -> ndarray (N,)``
-    Absolute commands for all N tethers at a sample: tensions in ``m Omega^2 L_ref`` or reel
-    rates ``dl0/dtheta`` in ``L_ref``. The actuator then applies its limits.
-``switches``, ``switch_state``
-    Number of discrete switches so far and the current discrete state (0 for continuous laws).
-``linear_form()``
-    A :class:`LinearForm` if the law is linear (it then runs inside the compiled core, with no
-    Python per sample), or None (the loop calls ``command`` at every sample).
-
-What the controller sees is a :class:`Measurement`: the signal vector of
-:mod:`tethercontrol.problem.signals` (the truth, or the estimate and the sensor readings when an
-estimator is in the loop).
-
-The user's own objects use the SI form of the same interface and are wrapped by
-:class:`UserController` (see :class:`UserController` and the README).
+What each sees is a :class:`~tethercontrol.loop.controller.Measurement`; nondimensional, as
+the interface.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ConfigurationError, SimulationError
-from ..model.transforms import spherical_state
+from .controller import Measurement, split_total
 from .records import LinearForm
 
 __all__ = [
-    "Measurement",
-    "measure",
-    "split_total",
     "LinearController",
     "OnOffController",
     "ScheduledReelController",
     "RuppController",
     "UserController",
 ]
-
-@dataclass
-class Measurement:
-    """What a controller sees at a sample: time and the signal vector, nondimensional.
-
-    ``x`` is ``[alpha, gamma, l, alpha', gamma', l', l0_1..l0_N]`` and ``tension`` the N tensions
-    (the true ones, or the sensor readings when an estimator is in the loop).
-    """
-
-    theta: float
-    x: np.ndarray
-    tension: np.ndarray
-
-    @property
-    def signals(self) -> np.ndarray:
-        return np.concatenate([self.x, self.tension])
-
-
-def measure(theta, y, lam, l0=None) -> Measurement:
-    """The Cartesian state ``y`` and tensions ``lam`` as a :class:`Measurement`; ``l0``
-    overrides the unstretched lengths (the reel lengths of servo-held tethers). A beaded
-    plant's state (:mod:`tethercontrol.model.beads`) is read up to its unstretched lengths: a law sees
-    what it would see of a massless tether."""
-    lam = np.asarray(lam, float)
-    reel = y[6:6 + lam.size] if l0 is None else l0
-    q = spherical_state(np.ascontiguousarray(y[:6], dtype=float))
-    return Measurement(theta, np.concatenate([q, reel]), lam)
-
-
-def split_total(u):
-    """Keep ``sum(u)`` (floored at 0) and make every entry non-negative: the saturation of a
-    differential tension law (a tether cannot push). For two tethers it is Eq. (18) when fully
-    saturated."""
-    total = max(float(np.sum(u)), 0.0)
-    pos = np.maximum(u, 0.0)
-    s = float(np.sum(pos))
-    if s <= 0.0:
-        return np.full(u.size, total / u.size)
-    return pos * (total / s)
-
 
 class LinearController:
     """An LTI law on the signal vector: ``e = M (s - s_eq)``, ``u = u_eq + C xc + D e``,
@@ -300,8 +242,8 @@ class ScheduledReelController(_PerSampleLaw):
                 f"controller {self.name!r}: the distance left its gain schedule "
                 f"(l = {ell:.6g}, schedule {math.exp(lo):.6g} to {math.exp(hi):.6g} in units of the "
                 "case's length); "
-                + ("it moved against the program: the law has lost the subsatellite (short "
-                   "tethers: README, retrieval-lqr, 'Where it stops')" if against else
+                + ("it moved against the program: the law has lost the subsatellite (a tether "
+                   "too short for the law to hold)" if against else
                    "widen parameters.schedule_length_ratio"))
         k = int(min(max(np.searchsorted(self.log_l, x) - 1, 0), self.log_l.size - 2))
         w = (x - self.log_l[k]) / (self.log_l[k + 1] - self.log_l[k])

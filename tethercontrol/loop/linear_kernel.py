@@ -9,7 +9,7 @@ with the same parts in Python:
    distance, rates, reel lengths and tensions; a servo-held tether's tension is what its servo
    delivers and its reel length the one that carries it);
 2. the law, and optionally the tension split of ``rate-damping``
-   (:func:`tethercontrol.loop.controllers.split_total`);
+   (:func:`tethercontrol.loop.controller.split_total`);
 3. the actuator (:mod:`tethercontrol.loop.actuators`): a tension servo limited to
    ``[0, limit]`` with a first-order lag, or a reel limited to ``+-limit`` reached at the
    acceleration limit, the sample split where a ramp ends;
@@ -103,7 +103,7 @@ def linear_law(s, xc, law, u):
 @kernel
 def _split(u):
     """Keep the total command (floored at 0) and move it between the tethers so that none is
-    negative (:func:`tethercontrol.loop.controllers.split_total`)."""
+    negative (:func:`tethercontrol.loop.controller.split_total`)."""
     total = 0.0
     pos = 0.0
     for j in range(u.size):

@@ -19,7 +19,7 @@ from ..model import kinematics, plant
 from ..model.tension import servo_reel_lengths
 from ..model.transforms import spherical_state
 from ..results.result import broken_error, strain_watch
-from .controllers import measure
+from .controller import measure
 from .ekf_kernel import TRACE
 from .output import (
     LoopOutput,

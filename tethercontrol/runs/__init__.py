@@ -2,4 +2,4 @@
 simulation, and the Monte Carlo (local processes or Dask).
 """
 
-__all__ = ["montecarlo", "simulation"]
+__all__ = ["montecarlo", "paths", "simulation"]

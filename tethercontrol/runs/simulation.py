@@ -1,20 +1,10 @@
 """Nonlinear simulation: :func:`simulate`, the one entry point for open and closed loop.
 
 The public API speaks SI; the integration runs in the nondimensional Cartesian formulation of
-:mod:`tethercontrol.model.massless`. :func:`simulate` validates its arguments, turns what the user
-passed (a design name, a python-control system, a gain, an object, an estimator design) into the
-loop parts (:mod:`tethercontrol.design.assembly`), and hands them to one of the runner's paths:
-
-==========================================  =============================================
-open loop                                   :func:`tethercontrol.results.open_loop.run_compiled` or
-                                            :func:`~tethercontrol.results.open_loop.run_scipy`
-a linear controller, no estimator           :func:`tethercontrol.loop.linear_runner.run_linear_compiled`
-                                            (the whole loop compiled)
-a linear controller on reels and the EKF    :func:`tethercontrol.loop.ekf_runner.run_ekf_compiled`
-(spherical, censored update)                (the whole loop, filter included, compiled)
-any other controller, or an estimator       :func:`tethercontrol.loop.python_loop.run_sampled`
-a continuous-time controller                :func:`tethercontrol.loop.continuous.run_continuous`
-==========================================  =============================================
+:mod:`tethercontrol.model.massless`. :func:`simulate` validates its arguments, turns what the
+user passed (a design name, a python-control system, a gain, an object, an estimator design)
+into the loop parts (:mod:`tethercontrol.design.assembly`), and hands them to the run path that
+fits them (:mod:`tethercontrol.runs.paths`).
 """
 
 from __future__ import annotations
@@ -27,11 +17,12 @@ import numpy as np
 
 from .. import interrupts
 from ..errors import ConfigurationError
+from ..integrate.integrator import Settings
 from ..problem.build import build_problem
 from ..problem.grid import output_grid
 from ..problem.parameters import Reel, System
-from ..results.open_loop import run_compiled, run_scipy
 from ..results.result import SimulationResult, make_result
+from .paths import PATHS, LoopParts, choose_path
 
 __all__ = ["simulate"]
 
@@ -100,7 +91,7 @@ def simulate(
         A shipped design name (``"lqr-reel-rate"``), a design file path or
         :class:`~tethercontrol.design.files.Design`; a python-control LTI system; a numpy gain (with
         ``inputs`` and ``units``); a :func:`~tethercontrol.design_lqr` result; or an object with
-        the controller interface. See :mod:`tethercontrol.design.assembly` and the README.
+        the controller interface (:mod:`tethercontrol.design.assembly`).
     estimator : EstimatorDesign, str or None
         An EKF design (``"ekf"`` or a file): sensors and the filter run in the loop, and the
         controller, if any, acts on the estimate (and on the sensor readings).
@@ -174,41 +165,44 @@ def simulate(
                                  f"{check_strain!r} and {force!r}")
     t_eval = output_grid(orbits, points_per_orbit, system.n_tethers, force)
     with interrupts.deferred():  # Ctrl-C: Interrupted at the next pause, never inside numba
-        return _dispatch(system, t_eval, rtol, atol, method, max_steps, progress, controller,
-                         estimator, seed, estimate0, loop, check_strain,
+        return _dispatch(system, t_eval, Settings(rtol, atol, max_steps), method, progress,
+                         controller, estimator, seed, estimate0, loop, check_strain,
                          dict(inputs=inputs, units=units, actuator=actuator,
                               sample_period_s=sample_period_s))
 
 
-def _dispatch(system, t_eval, rtol, atol, method, max_steps, progress, controller, estimator,
-              seed, estimate0, loop, check_strain, user):
-    """The run itself, on the path that fits what was passed (the module's table)."""
-    if controller is not None or estimator is not None:
-        if method == "scipy":
-            raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
-        return _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol,
-                            max_steps, progress, loop, check_strain, user)
-    inputs, units, actuator, sample_period_s = (user[k] for k in ("inputs", "units", "actuator",
-                                                                  "sample_period_s"))
-    if any(v is not None for v in (inputs, actuator, sample_period_s)) or units != "si":
+def _dispatch(system, t_eval, settings, method, progress, controller, estimator, seed,
+              estimate0, loop, check_strain, user):
+    """The run itself, on the path (:mod:`tethercontrol.runs.paths`) that fits what was passed."""
+    if controller is None and estimator is None and (
+            any(user[k] is not None for k in ("inputs", "actuator", "sample_period_s"))
+            or user["units"] != "si"):
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
-    if system.reel.program == "function":
-        if method == "compiled":
-            raise ConfigurationError(
-                "method='compiled' cannot run a reel program='function' (a Python callable); "
-                "use method='scipy' or 'auto'"
-            )
-        method = "scipy"
-    elif method == "auto":
-        method = "compiled"
-    prob = build_problem(system, check_strain)
+    parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
+    path = choose_path(parts, method, loop, system.reel.program == "function")
+    if path in ("ekf-compiled", "python"):
+        est_design = parts.estimator_design
+        _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s)
+                       if est_design is not None else parts.controller.period)
     start = time.perf_counter()
-    if method == "compiled":
-        Y, events, nfev, nsteps = run_compiled(prob, t_eval, rtol, atol, max_steps, progress)
-    else:
-        Y, events, nfev, nsteps = run_scipy(prob, t_eval, rtol, atol, progress)
+    out = PATHS[path](prob, t_eval, parts, settings, progress)
     wall = time.perf_counter() - start
-    return make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol)
+    result = make_result(system, prob, t_eval, out.Y, out.events, out.nfev, out.nsteps, wall,
+                         out.method, settings.rtol, settings.atol, lam=out.lam,
+                         strain=out.strain, unstretched=out.unstretched)
+    result.extra.update(out.extra)
+    ctrl, est = parts.controller, parts.estimator
+    if ctrl is not None:
+        result.controller = {**info, "samples": out.samples or None,
+                             "switches": int(ctrl.switches),
+                             "reel_travel_m": prob.scaling.length_m(out.travel).tolist(),
+                             "acts_on": "estimate" if est is not None else "truth",
+                             "loop": {"linear-compiled": "compiled",
+                                      "ekf-compiled": "compiled"}.get(path, path)}
+        result.message += f"; closed loop with {info['name']!r}"
+    if est is not None:
+        _estimator_results(result, out, est, parts.estimator_design, seed)
+    return result
 
 
 def _estimator_parts(estimator, prob, kind, seed, estimate0):
@@ -224,18 +218,15 @@ def _estimator_parts(estimator, prob, kind, seed, estimate0):
     return design, sensors, cls(design, prob, kind == "tension", sensors, prob.y0[:6], estimate0)
 
 
-def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, atol, max_steps,
-                 progress, loop, check_strain, user):
+def _parts(system, controller, estimator, seed, estimate0, check_strain, user):
+    """The loop's parts (:class:`~tethercontrol.runs.paths.LoopParts`), the controller's
+    description for the summary, and the problem they run on."""
+    if controller is None and estimator is None:
+        return LoopParts(), None, build_problem(system, check_strain)
     # the loop parts import python-control and filterpy (about a second): only when asked
     from ..design.assembly import assemble_controller
-    from ..loop.continuous import run_continuous
-    from ..loop.ekf_runner import compiled_reason, run_ekf_compiled
-    from ..loop.linear_runner import run_linear_compiled
-    from ..loop.python_loop import run_sampled
 
     ctrl, act, info = assemble_controller(controller, system, **user)
-    if ctrl is None and estimator is None:  # pragma: no cover - guarded by the caller
-        raise ConfigurationError("a closed-loop run needs a controller or an estimator")
     if getattr(ctrl, "follows_program", False):
         # the law drives the reels along the case's program itself: the plant's reel is its
         prob = build_problem(system.replace(reel=Reel()), check_strain)
@@ -246,55 +237,11 @@ def _closed_loop(system, t_eval, controller, estimator, seed, estimate0, rtol, a
                 f"{system.name!r} has reel.program={system.reel.program!r} (use a constant-length "
                 "case, or a law that follows the program: retrieval-lqr)")
         prob = build_problem(system, check_strain)
-    est_design = sensors = est = None
-    if estimator is not None:
-        est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,
-                                                    seed, estimate0)
-    linear = ctrl is not None and ctrl.linear_form() is not None
-    why_python = None if est is None else compiled_reason(est, ctrl, act)
-    if loop == "compiled" and (not linear or why_python is not None):
-        raise ConfigurationError(
-            "loop='compiled' needs a linear controller, with no estimator or the EKF that runs "
-            f"compiled: {why_python or 'the controller is not linear'}")
-    if loop != "auto" and ctrl is not None and ctrl.period == 0.0:
-        raise ConfigurationError(f"loop={loop!r} is for a sampled controller; a continuous-time one "
-                                 "runs inside the right-hand side on solve_ivp (leave loop='auto')")
-    start = time.perf_counter()
-    if ctrl is not None and ctrl.period == 0.0:
-        if est is not None:
-            raise ConfigurationError("a continuous-time law cannot run on a sampled estimator; "
-                                     "give the design a sample_period_s > 0")
-        path = "continuous"
-        out = run_continuous(prob, t_eval, ctrl, act, rtol, atol, progress)
-    elif linear and est is None and loop != "python":
-        path = "compiled"
-        out = run_linear_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress)
-    elif est is not None and why_python is None and loop != "python":
-        path = "compiled"
-        _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s))
-        out = run_ekf_compiled(prob, t_eval, ctrl, act, rtol, atol, max_steps, est, sensors,
-                               est_design, progress)
-    else:
-        path = "python"
-        _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s)
-                       if est_design is not None else ctrl.period)
-        out = run_sampled(prob, t_eval, ctrl, act, rtol, atol, max_steps, progress, est, sensors,
-                          est_design)
-    wall = time.perf_counter() - start
-    result = make_result(system, prob, t_eval, out.Y, out.events, out.nfev, out.nsteps, wall,
-                         out.method, rtol, atol, lam=out.lam, strain=out.strain,
-                         unstretched=out.unstretched)
-    result.extra.update(out.extra)
-    if ctrl is not None:
-        result.controller = {**info, "samples": out.samples or None,
-                             "switches": int(ctrl.switches),
-                             "reel_travel_m": prob.scaling.length_m(out.travel).tolist(),
-                             "acts_on": "estimate" if est is not None else "truth",
-                             "loop": path}
-        result.message += f"; closed loop with {info['name']!r}"
-    if est is not None:
-        _estimator_results(result, out, est, est_design, seed)
-    return result
+    if estimator is None:
+        return LoopParts(ctrl, act), info, prob
+    est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,
+                                                seed, estimate0)
+    return LoopParts(ctrl, act, est, sensors, est_design), info, prob
 
 
 def _check_samples(theta_end, period):

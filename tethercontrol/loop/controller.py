@@ -1,0 +1,109 @@
+"""The controller interface: what the loop asks of every controller, and what it gives it.
+
+Every controller kind of the package (:mod:`tethercontrol.loop.controllers`: the linear laws,
+the paper's on-off law, the scheduled retrieval law, Rupp's law, a user's own object, and the
+model-predictive laws) implements :class:`Controller`; ``tests/test_loop.py`` checks each
+against it. Everything here is nondimensional: time is the orbit angle ``theta``, lengths are in
+``L_ref``, tensions in ``m Omega^2 L_ref``.
+
+What a controller sees at a sample is a :class:`Measurement`: the signal vector of
+:mod:`tethercontrol.problem.signals` (the truth, or the estimate and the sensor readings when an
+estimator is in the loop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..model.transforms import spherical_state
+from .records import LinearForm
+
+__all__ = ["Controller", "Measurement", "measure", "split_total"]
+
+
+@dataclass
+class Measurement:
+    """What a controller sees at a sample: time and the signal vector, nondimensional.
+
+    ``x`` is ``[alpha, gamma, l, alpha', gamma', l', l0_1..l0_N]`` and ``tension`` the N
+    tensions (the true ones, or the sensor readings when an estimator is in the loop).
+    """
+
+    theta: float
+    x: np.ndarray
+    tension: np.ndarray
+
+    @property
+    def signals(self) -> np.ndarray:
+        """The signal vector ``[x, tension]``."""
+        return np.concatenate([self.x, self.tension])
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """The interface the loops call.
+
+    Attributes
+    ----------
+    kind : {"tension", "reel-rate"}
+        The actuators its commands are for.
+    period : float
+        Sample period in orbit angle (``Omega T``); 0 for a continuous-time law.
+    switches : int
+        Discrete switches so far (0 for continuous laws).
+    switch_state : int
+        The current discrete state (0 for continuous laws).
+    """
+
+    kind: str
+    period: float
+    switches: int
+    switch_state: int
+
+    def reset(self) -> None:
+        """Called once before a run (the loop may run a controller object more than once)."""
+
+    def command(self, meas: Measurement) -> np.ndarray:
+        """Absolute commands for all N tethers at a sample: tensions or reel rates
+        ``dl0/dtheta``; the actuator then applies its limits.
+
+        Parameters
+        ----------
+        meas : Measurement
+            What the controller sees at this sample.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+        """
+
+    def linear_form(self) -> LinearForm | None:
+        """The law's :data:`~tethercontrol.loop.records.LinearForm` if it is linear (it then runs
+        inside the compiled loop, with no Python per sample), or None (the loop calls
+        :meth:`command` at every sample)."""
+
+
+def measure(theta, y, lam, l0=None) -> Measurement:
+    """The Cartesian state ``y`` and tensions ``lam`` as a :class:`Measurement`; ``l0``
+    overrides the unstretched lengths (the reel lengths of servo-held tethers). A beaded
+    plant's state (:mod:`tethercontrol.model.beads`) is read up to its unstretched lengths: a
+    law sees what it would see of a massless tether."""
+    lam = np.asarray(lam, float)
+    reel = y[6:6 + lam.size] if l0 is None else l0
+    q = spherical_state(np.ascontiguousarray(y[:6], dtype=float))
+    return Measurement(theta, np.concatenate([q, reel]), lam)
+
+
+def split_total(u):
+    """Keep ``sum(u)`` (floored at 0) and make every entry non-negative: the saturation of a
+    differential tension law (a tether cannot push). For two tethers it is Eq. (18) when fully
+    saturated."""
+    total = max(float(np.sum(u)), 0.0)
+    pos = np.maximum(u, 0.0)
+    s = float(np.sum(pos))
+    if s <= 0.0:
+        return np.full(u.size, total / u.size)
+    return pos * (total / s)

@@ -10,7 +10,8 @@ import pytest
 import tethercontrol as tc
 from tethercontrol.design.files import load_estimator
 from tethercontrol.estimation import core
-from tethercontrol.estimation.ekf import Estimator, censored_moments
+from tethercontrol.estimation.core import censored_moments
+from tethercontrol.estimation.ekf import Estimator
 from tethercontrol.loop.sensors import TensionSensors
 from tethercontrol.problem.build import build_problem
 
@@ -175,13 +176,13 @@ def test_the_iterated_update_relinearizes_about_the_roll_it_keeps():
     _rolled(a)
     l0 = prob.y0[6:]
     seen = []
-    real_H = a.H
+    real_H = a.readings.H
 
     def spy(x, *args):
         seen.append(x.copy())
         return real_H(x, *args)
 
-    a.H = spy
+    a.readings.H = spy
     z = a.hx(a.kf.x, 0.0, l0, prob.act) + np.array([0.05, -0.03]) / prob.scaling.force_ref_n
     x0 = a.kf.x.copy()
     a.update(z, 0.0, l0, prob.act)
@@ -189,7 +190,7 @@ def test_the_iterated_update_relinearizes_about_the_roll_it_keeps():
     assert all(xi[1] == x0[1] and xi[4] == x0[4] for xi in seen)
     assert a.kf.x[1] == x0[1] and a.kf.x[4] == x0[4]
     one, _ = _estimator("iterated")
-    one.iterations = 1
+    one.rule.iterations = 1
     lin, _ = _estimator("linearized")
     for e in (_rolled(one), _rolled(lin)):
         e.update(z, 0.0, l0, prob.act)
@@ -201,7 +202,7 @@ def test_the_cartesian_consider_states_are_the_out_of_plane_axis():
     # out-of-plane position and velocity (x, x'): about zero roll and roll rate they are what
     # roll and its rate move at first order (at a nonzero roll rate a roll change also turns the
     # in-plane velocity, by the rate times the change, which that choice leaves estimated)
-    from tethercontrol.estimation.ekf import estimated_mask
+    from tethercontrol.estimation.prior import estimated_mask
 
     est, prob = _estimator("censored")
     assert list(estimated_mask(False, False)) == [False, True, True, False, True, True]

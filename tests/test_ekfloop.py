@@ -253,8 +253,9 @@ def test_fading_on_tension_servos_is_refused():
 
 
 def test_the_divergence_watch_over_a_trace_is_the_watch_sample_by_sample():
-    # what the compiled loop hands back in chunks (Estimator.watch_many) against watch() per
-    # sample: the same blocks, the same angle of divergence, whatever the chunks' boundaries
+    # what the compiled loop hands back in chunks (Estimator.watch_many) against the watch's
+    # add() per sample: the same blocks, the same angle of divergence, whatever the chunks'
+    # boundaries
     from tethercontrol.estimation.ekf import Estimator
     from tethercontrol.loop.sensors import TensionSensors
     from tethercontrol.problem.build import build_problem
@@ -270,11 +271,12 @@ def test_the_divergence_watch_over_a_trace_is_the_watch_sample_by_sample():
     theta = 0.01 * np.arange(nis.size)
     one = fresh()
     for v, t in zip(nis, theta, strict=True):
-        one.watch(float(v), float(t))
+        one.divergence.add(float(v), float(t))
     assert one.diverged_theta == theta[420 + 3 * 60 - 1]
     for cuts in ([0, nis.size], [0, 59, 61, 333, 600, nis.size], [0, 1, 2, 500, nis.size]):
         many = fresh()
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             many.watch_many(nis[a:b], theta[a:b])
-        assert many.diverged_theta == one.diverged_theta and many._high == one._high
-        assert many.nis_hist == one.nis_hist
+        assert many.diverged_theta == one.diverged_theta
+        assert many.divergence.high == one.divergence.high
+        assert many.divergence.history == one.divergence.history

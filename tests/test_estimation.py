@@ -12,8 +12,9 @@ import tethercontrol as tc
 from tethercontrol import ConfigurationError
 from tethercontrol.app.cli import main
 from tethercontrol.design.files import load_estimator
-from tethercontrol.estimation.ekf import Estimator, cartesian_jacobian, spherical_jacobian
+from tethercontrol.estimation.ekf import Estimator
 from tethercontrol.loop.sensors import TensionSensors
+from tethercontrol.model.transforms import cartesian_jacobian, spherical_jacobian
 from tethercontrol.problem.build import build_problem
 from tethercontrol.runs.montecarlo import run_montecarlo, run_one
 

@@ -14,7 +14,7 @@ import pytest
 import tethercontrol as tc
 from tethercontrol.design.files import estimator_from_dict, load_estimator
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.estimation.ekf import KNOWN_ROLL_SIGMA, prior_sigmas, roll_estimated
+from tethercontrol.estimation.prior import KNOWN_ROLL_SIGMA, prior_sigmas, roll_estimated
 from tethercontrol.problem.build import build_problem
 
 

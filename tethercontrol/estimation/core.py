@@ -197,14 +197,14 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
 
 @kernel
 def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
-    """The Tobit update of :meth:`Estimator.update_censored
-    <tethercontrol.estimation.ekf.Estimator.update_censored>` on ``x`` (filter state) and ``Pm``
-    (its covariance), in place, after the prior's inflation (:func:`fade`, with ``memory`` and
-    ``filt.fading``; ``fading[2] <= 1`` turns it off), with the readings ``z`` at ``theta`` and
-    the known unstretched lengths ``l0``. ``filt`` is the :data:`FilterSettings`: its ``mask``
-    marks the states the filter estimates; the others are Schmidt's consider states (roll taken
-    as known, :func:`tethercontrol.estimation.ekf.estimated_mask`), which no reading moves or
-    shrinks. Returns the NIS (the sum of the readings' squared standardized innovations under the
+    """The Tobit update (:class:`tethercontrol.estimation.updates.CensoredUpdate`) on ``x``
+    (filter state) and ``Pm`` (its covariance), in place, with the readings ``z`` at ``theta``
+    and the known unstretched lengths ``l0``, after the prior's inflation (:func:`fade`, with
+    ``memory`` and ``filt.fading``; ``fading[2] <= 1`` turns it off). ``filt`` is the
+    :data:`FilterSettings`: its ``mask`` marks the states the filter estimates; the others are
+    Schmidt's consider states (roll taken as known,
+    :func:`tethercontrol.estimation.prior.estimated_mask`), which no reading moves or shrinks.
+    Returns the NIS (the sum of the readings' squared standardized innovations under the
     censored predictive of the prior the update uses, the inflated one where it faded), the
     number of readings rejected by the gate and the inflation factor."""
     n = model.size

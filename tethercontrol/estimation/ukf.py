@@ -21,9 +21,11 @@ from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
 from ..errors import ConfigurationError, EstimateDiverged
 from ..integrate.sampleflow import VAR_NONE
-from .ekf import Estimator, censored_moments
+from .core import censored_moments
+from .ekf import Estimator
+from .updates import keep_considered
 
-__all__ = ["UnscentedEstimator"]
+__all__ = ["UnscentedCensoredUpdate", "UnscentedEstimator", "UnscentedUpdate"]
 
 
 class UnscentedEstimator(Estimator):
@@ -42,6 +44,7 @@ class UnscentedEstimator(Estimator):
         self.kf = ukf
         self._propagated = iter(())
         self._fresh = True  # no predict yet: the first update draws its own points
+        self.rule = UnscentedCensoredUpdate() if self.censored else UnscentedUpdate()
 
     def _broken(self):
         return EstimateDiverged(detail=
@@ -77,29 +80,57 @@ class UnscentedEstimator(Estimator):
     def _fx(self, x, dt):
         return next(self._propagated)
 
-    def update_censored(self, z, theta, l0, act):
-        """The Tobit update on the sigma points: each tension reading in turn, on points drawn
-        afresh from the current ``x, P``.
+    def update(self, z, theta, l0, act):
+        """The readings ``z`` through the update rule (:class:`UnscentedUpdate`, or with
+        ``gating.update = "censored"`` :class:`UnscentedCensoredUpdate`); returns the NIS and
+        True (no reading is gated). Until the next predict, a further update draws its sigma
+        points afresh."""
+        try:
+            out = self.rule(self, z, theta, l0, act)
+        except np.linalg.LinAlgError:
+            raise self._broken() from None
+        self._fresh = True
+        return out
 
-        Each point's unclipped tension ``s_j`` (negative when slack) gives its unscented mean
-        ``mu``, variance ``var`` and cross-covariance ``P_xs`` with the state. The reading
-        ``z_j = max(0, s_j) + v`` then moves ``s_j`` to its exact censored posterior
-        (:func:`~tethercontrol.estimation.ekf.censored_moments`, as in the EKF's censored update)
-        and the state follows along its regression on ``s_j``: ``x += K (E[s|z] - mu)``,
-        ``P -= K K^T (var - Var[s|z])``, ``K = P_xs / var``. A reading at zero from a tether that
-        the points all hold slack thus says nothing (the posterior is the prior), where filterpy's
-        update, regressing the clipped tension, takes a noise reading of -0.05 N for information
-        and shrinks ``P`` (the overconfidence at 1 km when both tethers go slack). Returns the
-        sum of the readings' squared standardized innovations under the censored predictive."""
-        ukf = self.kf
-        r = np.diag(ukf.R)[: self.n]
+
+class UnscentedUpdate:
+    """filterpy's ``update``: the readings through ``hx`` at every sigma point."""
+
+    def __call__(self, est, z, theta, l0, act):
+        ukf = est.kf
+        x0, P0 = ukf.x.copy(), ukf.P.copy()
+        if est._fresh:
+            ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
+        ukf.update(z, theta=theta, l0=l0, act=act)
+        ukf.P = 0.5 * (ukf.P + ukf.P.T)
+        keep_considered(ukf, est.estimated_states, x0, P0)
+        nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))
+        est.divergence.add(nis, theta)
+        return nis, True
+
+
+class UnscentedCensoredUpdate:
+    """The Tobit update on the sigma points: each tension reading in turn, on points drawn
+    afresh from the current ``x, P``.
+
+    Each point's unclipped tension ``s_j`` (negative when slack) gives its unscented mean
+    ``mu``, variance ``var`` and cross-covariance ``P_xs`` with the state. The reading
+    ``z_j = max(0, s_j) + v`` then moves ``s_j`` to its exact censored posterior
+    (:func:`~tethercontrol.estimation.core.censored_moments`, as in the EKF's censored update)
+    and the state follows along its regression on ``s_j``: ``x += K (E[s|z] - mu)``,
+    ``P -= K K^T (var - Var[s|z])``, ``K = P_xs / var``. A reading at zero from a tether that
+    the points all hold slack thus says nothing (the posterior is the prior), where filterpy's
+    update, regressing the clipped tension, would take a noise reading below zero for
+    information and shrink ``P``. The NIS is the sum of the readings' squared standardized
+    innovations under the censored predictive."""
+
+    def __call__(self, est, z, theta, l0, act):
+        ukf = est.kf
+        r = np.diag(ukf.R)[: est.n]
         nis = 0.0
-        for j in range(self.n):
-            try:
-                sig = ukf.points_fn.sigma_points(ukf.x, ukf.P)
-            except np.linalg.LinAlgError:
-                raise self._broken() from None
-            s = np.array([self.unclipped(p, theta, l0, act)[0][j] for p in sig])
+        for j in range(est.n):
+            sig = ukf.points_fn.sigma_points(ukf.x, ukf.P)
+            s = np.array([est.unclipped(p, theta, l0, act)[0][j] for p in sig])
             mu = float(ukf.Wm @ s)
             ds = s - mu
             var = float(ukf.Wc @ (ds * ds))
@@ -112,30 +143,7 @@ class UnscentedEstimator(Estimator):
             ukf.x = ukf.x + K * (mean - mu)
             ukf.P = ukf.P - np.outer(K, K) * (var - post_var)
             ukf.P = 0.5 * (ukf.P + ukf.P.T)
-            self.keep_considered(x0, P0)  # (roll taken as known: reading by reading)
+            keep_considered(ukf, est.estimated_states, x0, P0)  # (reading by reading)
         ukf.x_post, ukf.P_post = ukf.x.copy(), ukf.P.copy()
-        self._fresh = True
-        return float(nis)
-
-    def update(self, z, theta, l0, act):
-        """filterpy's ``update`` (the readings through ``hx`` at every sigma point), or with
-        ``gating.update = "censored"`` the Tobit update (:meth:`update_censored`); returns the
-        NIS and True (no reading is gated)."""
-        if self.censored:
-            nis = self.update_censored(z, theta, l0, act)
-            self.watch(nis, theta)
-            return nis, True
-        ukf = self.kf
-        x0, P0 = ukf.x.copy(), ukf.P.copy()
-        try:
-            if self._fresh:
-                ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
-            ukf.update(z, theta=theta, l0=l0, act=act)
-        except np.linalg.LinAlgError:
-            raise self._broken() from None
-        ukf.P = 0.5 * (ukf.P + ukf.P.T)
-        self.keep_considered(x0, P0)
-        self._fresh = True  # until the next predict, a further update draws afresh
-        nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))
-        self.watch(nis, theta)
-        return nis, True
+        est.divergence.add(float(nis), theta)
+        return float(nis), True

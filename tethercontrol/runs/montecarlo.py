@@ -29,7 +29,7 @@ from scipy.stats import chi2
 from .. import interrupts
 from ..design.files import load_estimator
 from ..errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError, TetherBroke
-from ..estimation.ekf import prior_sigmas
+from ..estimation.prior import prior_sigmas
 from ..model import kinematics
 from ..problem.build import build_problem
 from ..problem.casefile import load_case

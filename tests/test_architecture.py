@@ -158,3 +158,19 @@ def test_every_module_defines_all():
         names += [node.target.id for node in tree.body
                   if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)]
         assert "__all__" in names, f"{module} has no __all__"
+
+
+def test_every_function_and_module_can_be_read_at_once():
+    # a function of more than 100 lines (its docstring included), or a module of more than 600,
+    # is a sign to split
+    too_long = []
+    for module, path in MODULES.items():
+        src = path.read_text(encoding="utf-8")
+        if len(src.splitlines()) > 600:
+            too_long.append(f"{module}: {len(src.splitlines())} lines")
+        for node in ast.walk(ast.parse(src)):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                n = node.end_lineno - node.lineno + 1
+                if n > 100:
+                    too_long.append(f"{module}.{node.name}: {n} lines")
+    assert not too_long

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.app.report import modes_report
 from tethercontrol.errors import ConfigurationError
 from tethercontrol.linear import beadmodes
 from tethercontrol.linear.modal import bead_modes
+from tethercontrol.linear.report import modes_report
 from tethercontrol.model import beads, plant
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.casefile import load_case

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 import tethercontrol as tc
-from tethercontrol.app.report import modes_report
 from tethercontrol.design.files import load_design
 from tethercontrol.design.laws import bind_design, rate_damping_gain
+from tethercontrol.linear.report import modes_report
 
 LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")
 

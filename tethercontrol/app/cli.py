@@ -156,8 +156,8 @@ def _cmd_simulate(args) -> int:
 def _cmd_modes(args) -> int:
     from ..linear.equilibria import mode_names
     from ..linear.modal import Mode, mode_table
+    from ..linear.report import modes_report
     from ..problem.casefile import load_case
-    from .report import modes_report
 
     system = load_case(args.case, args.set)
     allowed = mode_names(system) + ["all"]
@@ -208,8 +208,8 @@ def _cmd_design(args) -> int:
     from ..design.files import load_design
     from ..design.laws import bind_design
     from ..design.margins import design_report
+    from ..design.report import design_text, loop_bode_figure
     from ..problem.casefile import load_case
-    from .report import design_text, loop_bode_figure
 
     system = load_case(args.case, args.set)
     design = load_design(args.controller)
@@ -230,7 +230,7 @@ def _cmd_design(args) -> int:
 
 
 def _print_schedule(report, out, as_json) -> int:
-    from .report import schedule_figure, schedule_text
+    from ..design.report import schedule_figure, schedule_text
 
     png = out / "schedule_gains.png"
     save_figure(png, schedule_figure(report), dpi=110)

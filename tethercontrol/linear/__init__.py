@@ -2,4 +2,4 @@
 controllability and named modes (massless and beaded tethers).
 """
 
-__all__ = ["beadmodes", "controllability", "equilibria", "linearization", "modal"]
+__all__ = ["beadmodes", "controllability", "equilibria", "linearization", "modal", "report"]

@@ -92,105 +92,124 @@ def plot_result(result, kind: str = "overview") -> Figure:
 
     Parameters
     ----------
+    result : SimulationResult
     kind : {"overview", "tension", "pitch", "actuators", "estimate", "shape"}
         ``overview``: tensions, pitch and roll, and distance ``L``, stacked. ``tension``: the
         tensions alone. ``pitch``: pitch alone. ``actuators``: commanded against delivered
         actuator values of a closed-loop run. ``estimate``: the estimator against the truth.
         ``shape``: each tether's in-plane and out-of-plane deflection from its chord at six
         instants (tethers with mass).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    if kind == "shape":
-        return _shape_figure(result)
+    if kind not in _FIGURES:
+        raise ConfigurationError(f"kind must be one of {', '.join(_FIGURES)}, got {kind!r}")
+    fig = _FIGURES[kind](result)
+    if kind != "shape":
+        fig.suptitle(f"{result.system.name}: {result.theta[-1] / (2 * math.pi):.3g} orbits")
+    return fig
+
+
+def _tension_rows(result) -> int:
     n = result.n_tethers
-    tension_rows = 1 + (n if n > 1 else 0)
-    if kind == "tension":
-        fig = Figure(figsize=(9, 2.4 * tension_rows + 0.6), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(tension_rows, 1, sharex=True))
-        _tension_panels(result, axes)
-    elif kind == "pitch":
-        fig = Figure(figsize=(9, 4), layout="constrained")
-        plot_pitch(result, fig.add_subplot())
-    elif kind == "overview":
-        fig = Figure(figsize=(9, 2.3 * (tension_rows + 2) + 0.6), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(tension_rows + 2, 1, sharex=True))
-        _tension_panels(result, axes[:tension_rows])
-        ax2, ax3 = axes[tension_rows:]
-        x = _orbits(result)
-        ax2.plot(x, np.degrees(result.alpha_rad), lw=0.8, label="pitch α")
-        ax2.plot(x, np.degrees(result.gamma_rad), lw=0.8, label="roll γ")
-        ax2.set_ylabel("angle [deg]")
-        ax2.grid(True, alpha=0.3)
-        ax2.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-        ax3.plot(x, result.length_m, lw=0.8, color="C2", label="distance L")
-        ax3.ticklabel_format(axis="y", useOffset=False)
-        ax3.set_ylabel("L [m]")
-        ax3.set_xlabel("orbit angle θ / 2π [orbits]")
-        ax3.grid(True, alpha=0.3)
-        ax3.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-        for ax in axes[:-1]:
-            ax.set_xlabel("")
-    elif kind == "estimate":
-        if "alpha_est_rad" not in result.extra:
-            raise ConfigurationError("kind='estimate' needs a run with an estimator")
-        e = result.extra
-        roll = "gamma_est_rad" in e  # roll estimated (an attachment out of the plane)
-        fig = Figure(figsize=(9, 10.5 if roll else 8), layout="constrained")
-        axes = fig.subplots(4 if roll else 3, 1, sharex=True)
-        a1, a2, a3 = axes[:3]
-        x = _orbits(result)
-        a1.plot(x, np.degrees(result.alpha_rad), color="k", lw=0.9, label="truth")
-        name = (result.estimator or {}).get("name", "filter")
-        a1.plot(x, np.degrees(e["alpha_est_rad"]), color="C3", lw=0.7, ls="--",
-                label=f"estimate ({name})")
-        a1.set_ylabel("pitch α [deg]")
-        err = e["alpha_est_rad"] - result.alpha_rad
-        a2.plot(x, np.degrees(err), color="C3", lw=0.6, label="estimate - truth")
-        a2.fill_between(x, -np.degrees(e["alpha_std_rad"]), np.degrees(e["alpha_std_rad"]),
-                        color="0.8", label="±1σ")
-        a2.set_ylabel("pitch error [deg]")
-        a2.set_yscale("symlog", linthresh=_decade(np.degrees(e["alpha_std_rad"]), 1e-4))
-        errd = e["alpha_dtheta_est"] - result.alpha_dtheta
-        a3.plot(x, errd, color="C0", lw=0.6, label="estimate - truth")
-        a3.fill_between(x, -e["alpha_dtheta_std"], e["alpha_dtheta_std"], color="0.8", label="±1σ")
-        a3.set_ylabel("pitch-rate error [orbital rates]")
-        a3.set_yscale("symlog", linthresh=_decade(e["alpha_dtheta_std"], 1e-6))
-        if roll:
-            a4 = axes[3]
-            a4.plot(x, np.degrees(e["gamma_est_rad"] - result.gamma_rad), color="C2", lw=0.6,
-                    label="estimate - truth")
-            a4.fill_between(x, -np.degrees(e["gamma_std_rad"]), np.degrees(e["gamma_std_rad"]),
-                            color="0.8", label="±1σ")
-            a4.set_ylabel("roll error [deg]")
-            a4.set_yscale("symlog", linthresh=_decade(np.degrees(e["gamma_std_rad"]), 1e-4))
-        axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
-        for ax in axes:
-            ax.grid(True, alpha=0.3)
-            ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-    elif kind == "actuators":
-        if not result.extra:
-            raise ConfigurationError("kind='actuators' needs a closed-loop result (no actuator columns)")
-        fig = Figure(figsize=(9, 2.6 * n + 0.6), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
-        x = _orbits(result)
-        for j, ax in enumerate(axes, start=1):
-            if f"tension_cmd_{j}_n" in result.extra:
-                ax.plot(x, result.extra[f"tension_cmd_{j}_n"], lw=0.6, color="0.6",
-                        label="commanded (before limits)")
-                ax.plot(x, result.tension_n[:, j - 1], lw=0.8, color=f"C{j - 1}", label="delivered")
-                ax.set_ylabel(f"tension {j} [N]")
-            else:
-                ax.plot(x, result.extra[f"reel_rate_cmd_{j}_m_s"], lw=0.6, color="0.6",
-                        label="commanded (before limits)")
-                ax.plot(x, result.extra[f"reel_rate_{j}_m_s"], lw=0.8, color=f"C{j - 1}",
-                        label="delivered")
-                ax.set_ylabel(f"reel rate {j} [m/s]")
-            ax.grid(True, alpha=0.3)
-            ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
-        axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
-    else:
-        raise ConfigurationError(
-            f"kind must be 'overview', 'tension', 'pitch', 'actuators' or 'estimate', got {kind!r}")
-    fig.suptitle(f"{result.system.name}: {result.theta[-1] / (2 * math.pi):.3g} orbits")
+    return 1 + (n if n > 1 else 0)
+
+
+def _tension_figure(result) -> Figure:
+    rows = _tension_rows(result)
+    fig = Figure(figsize=(9, 2.4 * rows + 0.6), layout="constrained")
+    _tension_panels(result, np.atleast_1d(fig.subplots(rows, 1, sharex=True)))
+    return fig
+
+
+def _pitch_figure(result) -> Figure:
+    fig = Figure(figsize=(9, 4), layout="constrained")
+    plot_pitch(result, fig.add_subplot())
+    return fig
+
+
+def _legend_right(ax):
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
+
+
+def _overview_figure(result) -> Figure:
+    rows = _tension_rows(result)
+    fig = Figure(figsize=(9, 2.3 * (rows + 2) + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows + 2, 1, sharex=True))
+    _tension_panels(result, axes[:rows])
+    ax2, ax3 = axes[rows:]
+    x = _orbits(result)
+    ax2.plot(x, np.degrees(result.alpha_rad), lw=0.8, label="pitch α")
+    ax2.plot(x, np.degrees(result.gamma_rad), lw=0.8, label="roll γ")
+    ax2.set_ylabel("angle [deg]")
+    _legend_right(ax2)
+    ax3.plot(x, result.length_m, lw=0.8, color="C2", label="distance L")
+    ax3.ticklabel_format(axis="y", useOffset=False)
+    ax3.set_ylabel("L [m]")
+    ax3.set_xlabel("orbit angle θ / 2π [orbits]")
+    _legend_right(ax3)
+    for ax in axes[:-1]:
+        ax.set_xlabel("")
+    return fig
+
+
+def _error_band(ax, x, err, std, scale, colour, label, least):
+    """An estimation error against its 1-sigma band, on a symlog axis."""
+    ax.plot(x, scale(err), color=colour, lw=0.6, label="estimate - truth")
+    ax.fill_between(x, -scale(std), scale(std), color="0.8", label="±1σ")
+    ax.set_ylabel(label)
+    ax.set_yscale("symlog", linthresh=_decade(scale(std), least))
+
+
+def _estimate_figure(result) -> Figure:
+    if "alpha_est_rad" not in result.extra:
+        raise ConfigurationError("kind='estimate' needs a run with an estimator")
+    e = result.extra
+    roll = "gamma_est_rad" in e  # roll estimated (an attachment out of the plane)
+    fig = Figure(figsize=(9, 10.5 if roll else 8), layout="constrained")
+    axes = fig.subplots(4 if roll else 3, 1, sharex=True)
+    x = _orbits(result)
+    axes[0].plot(x, np.degrees(result.alpha_rad), color="k", lw=0.9, label="truth")
+    name = (result.estimator or {}).get("name", "filter")
+    axes[0].plot(x, np.degrees(e["alpha_est_rad"]), color="C3", lw=0.7, ls="--",
+                 label=f"estimate ({name})")
+    axes[0].set_ylabel("pitch α [deg]")
+    _error_band(axes[1], x, e["alpha_est_rad"] - result.alpha_rad, e["alpha_std_rad"],
+                np.degrees, "C3", "pitch error [deg]", 1e-4)
+    _error_band(axes[2], x, e["alpha_dtheta_est"] - result.alpha_dtheta, e["alpha_dtheta_std"],
+                np.asarray, "C0", "pitch-rate error [orbital rates]", 1e-6)
+    if roll:
+        _error_band(axes[3], x, e["gamma_est_rad"] - result.gamma_rad, e["gamma_std_rad"],
+                    np.degrees, "C2", "roll error [deg]", 1e-4)
+    axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
+    for ax in axes:
+        _legend_right(ax)
+    return fig
+
+
+def _actuators_figure(result) -> Figure:
+    if not result.extra:
+        raise ConfigurationError("kind='actuators' needs a closed-loop result (no actuator "
+                                 "columns)")
+    n = result.n_tethers
+    fig = Figure(figsize=(9, 2.6 * n + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
+    x = _orbits(result)
+    for j, ax in enumerate(axes, start=1):
+        if f"tension_cmd_{j}_n" in result.extra:
+            cmd, got, what = (result.extra[f"tension_cmd_{j}_n"], result.tension_n[:, j - 1],
+                              f"tension {j} [N]")
+        else:
+            cmd, got, what = (result.extra[f"reel_rate_cmd_{j}_m_s"],
+                              result.extra[f"reel_rate_{j}_m_s"], f"reel rate {j} [m/s]")
+        ax.plot(x, cmd, lw=0.6, color="0.6", label="commanded (before limits)")
+        ax.plot(x, got, lw=0.8, color=f"C{j - 1}", label="delivered")
+        ax.set_ylabel(what)
+        _legend_right(ax)
+    axes[-1].set_xlabel("orbit angle θ / 2π [orbits]")
     return fig
 
 
@@ -219,3 +238,8 @@ def _shape_figure(result) -> Figure:
     axes[0, -1].legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     fig.suptitle(f"{result.system.name}: tether shape (deflection from the chord)")
     return fig
+
+
+#: the figure of each ``kind`` of :func:`plot_result`
+_FIGURES = {"overview": _overview_figure, "tension": _tension_figure, "pitch": _pitch_figure,
+            "actuators": _actuators_figure, "estimate": _estimate_figure, "shape": _shape_figure}

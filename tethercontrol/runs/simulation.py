@@ -79,47 +79,40 @@ def simulate(
     points_per_orbit : int
         Output samples per orbit (the integrator's steps are independent of it).
     method : {"auto", "compiled", "scipy"}
-        Open loop: ``compiled`` is the numba DOP853 with event restarts, ``scipy``
-        ``solve_ivp(DOP853)`` restarted at every located event (the reference), ``auto`` compiled
-        except for a user-function reel program. Closed loops run on the compiled core (a
-        continuous-time controller on ``solve_ivp``).
+        Open loop: the compiled DOP853 with event restarts, or ``solve_ivp(DOP853)`` restarted
+        at every located event (the reference; ``auto`` takes it for a user-function reel
+        program). Closed loops run on the compiled core.
     max_steps : int
-        Budget of accepted steps (compiled method).
+        Budget of accepted steps.
     progress : callable or None
         Called with the completed fraction in [0, 1] during the run.
     controller : optional
-        A shipped design name (``"lqr-reel-rate"``), a design file path or
-        :class:`~tethercontrol.design.files.Design`; a python-control LTI system; a numpy gain (with
-        ``inputs`` and ``units``); a :func:`~tethercontrol.design_lqr` result; or an object with
-        the controller interface (:mod:`tethercontrol.design.assembly`).
+        A shipped design name (``"lqr-reel-rate"``), a design file or
+        :class:`~tethercontrol.design.files.Design`, a python-control LTI system, a numpy gain,
+        a :func:`~tethercontrol.design_lqr` result, or an object with the controller interface
+        (:mod:`tethercontrol.design.assembly`).
     estimator : EstimatorDesign, str or None
-        An EKF design (``"ekf"`` or a file): sensors and the filter run in the loop, and the
-        controller, if any, acts on the estimate (and on the sensor readings).
+        An estimator design (``"ekf"``, ``"ukf"`` or a file): sensors and the filter run in the
+        loop, and the controller, if any, acts on the estimate and the readings.
     seed : int
         Seed of the sensor noise.
     estimate0 : array_like or None
-        The filter's initial state (alpha, gamma, l, alpha', gamma', l'), nondimensional; by
-        default the truth moved by the design's initial error in alpha and alpha'.
-    inputs, units : str
-        For a numpy gain: the actuator kind (``"tension"``, ``"reel-rate"``) and the units of the
-        gain (``"si"``, ``"nondimensional"``).
-    actuator : dict or None
-        Actuator limits of a user controller (the keys of a design file's ``[actuator]``).
-    sample_period_s : float or None
-        Sample period of a user controller: a continuous LTI system is discretized (ZOH) at it.
+        The filter's initial ``(alpha, gamma, l, alpha', gamma', l')``, nondimensional; by
+        default the truth moved by the design's initial error.
+    inputs, units, actuator, sample_period_s : optional
+        For a user's controller: a numpy gain's actuator kind (``"tension"``, ``"reel-rate"``)
+        and units (``"si"``, ``"nondimensional"``), the actuator's limits (a design file's
+        ``[actuator]`` keys), and the sample period a continuous LTI system is discretized at.
     loop : {"auto", "compiled", "python"}
-        How a linear controller's loop runs: ``compiled`` (no Python per sample; the default for
-        linear controllers, without an estimator or with the shipped kind of EKF: spherical
-        state, censored update, no bias states, on reel-rate actuators) or ``python`` (the
-        per-sample reference, around filterpy's EKF object). Other estimators (the UKF, the
-        EKF's other updates or states, tension servos) run in Python.
+        ``compiled`` runs a linear controller's loop with no Python per sample (with no
+        estimator, or the shipped kind of EKF on reels); ``python`` is the per-sample reference
+        around filterpy's objects (every other estimator runs there).
     check_strain : bool
-        Stop with a SimulationError where a tether's strain reaches its
-        ``tether.breaking_strain`` (default True; checked at the output samples). False runs on,
-        for studies beyond the material's limit; the summary reports the largest strain either way.
+        Stop with a :class:`~tethercontrol.TetherBroke` where a tether reaches its
+        ``tether.breaking_strain`` (default True); False runs on.
     force : bool
-        Allow more than :data:`~tethercontrol.problem.grid.MAX_SAMPLES` output samples (still refused
-        if they would not fit in half the machine's memory).
+        Allow more than :data:`~tethercontrol.problem.grid.MAX_SAMPLES` output samples (still
+        refused if they would not fit in half the machine's memory).
 
     Returns
     -------
@@ -130,14 +123,26 @@ def simulate(
     ConfigurationError
         For invalid arguments.
     SimulationError
-        If the integration fails, or a tether breaks; the message gives the reason and the
-        orbit angle.
+        If the integration fails, or a tether breaks; the message gives the reason and where.
     Interrupted
         On Ctrl-C (a ``KeyboardInterrupt``), at the next pause; it carries the orbit angle.
     """
+    _check_arguments(system, orbits, rtol, atol, points_per_orbit, method, loop, seed,
+                     max_steps, progress, check_strain, force)
+    t_eval = output_grid(float(orbits), points_per_orbit, system.n_tethers, force)
+    with interrupts.deferred():  # Ctrl-C: Interrupted at the next pause, never inside numba
+        return _dispatch(system, t_eval, Settings(float(rtol), float(atol), max_steps), method,
+                         progress, controller, estimator, seed, estimate0, loop, check_strain,
+                         dict(inputs=inputs, units=units, actuator=actuator,
+                              sample_period_s=sample_period_s))
+
+
+def _check_arguments(system, orbits, rtol, atol, points_per_orbit, method, loop, seed,
+                     max_steps, progress, check_strain, force):
+    """Refuse, with what is allowed, the arguments of :func:`simulate` that are not."""
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
-    orbits = _check_positive_number("orbits", orbits)
+    _check_positive_number("orbits", orbits)
     rtol = _check_positive_number("rtol", rtol)
     atol = _check_positive_number("atol", atol)
     if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:
@@ -163,12 +168,6 @@ def simulate(
     if not isinstance(check_strain, bool) or not isinstance(force, bool):
         raise ConfigurationError(f"check_strain and force must be True or False, got "
                                  f"{check_strain!r} and {force!r}")
-    t_eval = output_grid(orbits, points_per_orbit, system.n_tethers, force)
-    with interrupts.deferred():  # Ctrl-C: Interrupted at the next pause, never inside numba
-        return _dispatch(system, t_eval, Settings(rtol, atol, max_steps), method, progress,
-                         controller, estimator, seed, estimate0, loop, check_strain,
-                         dict(inputs=inputs, units=units, actuator=actuator,
-                              sample_period_s=sample_period_s))
 
 
 def _dispatch(system, t_eval, settings, method, progress, controller, estimator, seed,

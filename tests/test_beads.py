@@ -41,7 +41,7 @@ def test_density_zero_is_the_massless_model_bit_for_bit():
 def test_bad_mass_keys_are_refused():
     with pytest.raises(ConfigurationError, match=r"tether.1.beads = 4 needs tether.1.density_kg_m3 > 0"):
         load_case("paper-1km-two", ["tether.beads=4"])
-    with pytest.raises(ConfigurationError, match="beads must be a whole number from 1 to 100"):
+    with pytest.raises(ConfigurationError, match=r"beads must be a whole number in \[1, 100\]"):
         load_case("paper-1km-two", [STEEL, "tether.beads=0"])
     with pytest.raises(ConfigurationError, match="density_kg_m3 must be"):
         load_case("paper-1km-two", ["tether.density_kg_m3=-1"])

@@ -1,3 +1,5 @@
+import re
+
 import pytest
 
 import tethercontrol as tc
@@ -94,7 +96,7 @@ def test_overrides_all_tethers_and_one():
         ("orbits.rate_rad_s=1", "unknown section 'orbits'"),
         ("tether.3.length_m=4", "tether 3 does not exist"),
         ("tether.colour=red", "unknown key tether.colour"),
-        ("subsatellite.mass_kg=-5", "subsatellite.mass_kg must be > 0"),
+        ("subsatellite.mass_kg=-5", re.escape("subsatellite.mass_kg must be in [0.001, 1e+07] kg, got -5.0")),
         ("tether.length_m=abc", "tether.1.length_m must be a number"),
         ("tether.2.length_m=3", "not less than the tether length_m"),
         ("initial.length_m=far", "initial.length_m must be a length"),

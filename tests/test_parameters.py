@@ -1,9 +1,19 @@
 import math
+import re
 
 import pytest
 
 import tethercontrol as tc
-from tethercontrol import ConfigurationError, InitialState, Orbit, Reel, Subsatellite, Tether
+from tethercontrol import (
+    ConfigurationError,
+    InitialState,
+    Orbit,
+    Reel,
+    Subsatellite,
+    Tether,
+    load_case,
+)
+from tethercontrol.problem.keys import CASE_KEYS, check_number
 
 
 def steel(**kw):
@@ -28,13 +38,13 @@ def test_axial_stiffness_from_material():
 @pytest.mark.parametrize(
     "kw, fragment",
     [
-        (dict(length_m=0.0), "length_m must be > 0"),
-        (dict(length_m=-5.0), "length_m must be > 0"),
+        (dict(length_m=0.0), r"tether.length_m must be in \(0, 1e\+07\] m, got 0.0"),
+        (dict(length_m=-5.0), r"tether.length_m must be in \(0, 1e\+07\] m, got -5.0"),
         (dict(length_m=float("nan")), "length_m must be finite"),
-        (dict(youngs_modulus_pa=0.0), "youngs_modulus_pa must be > 0"),
-        (dict(diameter_m=-1e-3), "diameter_m must be > 0"),
-        (dict(area_factor=0.0), "area_factor must be > 0"),
-        (dict(damping_s=-1.0), "damping_s must be >= 0"),
+        (dict(youngs_modulus_pa=0.0), r"youngs_modulus_pa must be in \[1e\+06, 1e\+13\] Pa, got 0.0"),
+        (dict(diameter_m=-1e-3), r"diameter_m must be in \(0, 1\] m, got -0.001"),
+        (dict(area_factor=0.0), r"area_factor must be in \(0, 100\], got 0.0"),
+        (dict(damping_s=-1.0), r"damping_s must be in \[0, inf\) s, got -1.0"),
         (dict(attachment_m=(0.0, 0.0, 2000.0)), "not less than the tether length_m"),
         (dict(attachment_m=(0.0, 1.0)), "attachment_m must be three numbers"),
         (dict(attachment_m=(0.0, "x", 1.0)), "attachment_m must be a number"),
@@ -51,7 +61,7 @@ def test_tether_validation(kw, fragment):
 
 
 def test_ea_stiffness_must_be_positive_and_not_scaled():
-    with pytest.raises(ConfigurationError, match="ea_n must be > 0"):
+    with pytest.raises(ConfigurationError, match=r"ea_n must be in \(0, 1e\+12\] N, got -1.0"):
         Tether(attachment_m=(0, 0, 0), length_m=10.0, ea_n=-1.0)
     with pytest.raises(ConfigurationError, match="area_factor must be 1"):
         Tether(attachment_m=(0, 0, 0), length_m=10.0, ea_n=100.0, area_factor=0.5)
@@ -64,9 +74,10 @@ def test_mass_validation(mass):
 
 
 def test_orbit_validation():
-    with pytest.raises(ConfigurationError, match="orbit.rate_rad_s must be > 0"):
+    with pytest.raises(ConfigurationError, match=r"orbit.rate_rad_s must be in \[3.43662e-07, 0.01\) "
+                                                 r"rad/s, got 0.0"):
         Orbit(0.0)
-    with pytest.raises(ConfigurationError, match="orbit.altitude_m must be > 0"):
+    with pytest.raises(ConfigurationError, match=r"orbit.altitude_m must be in \(0, "):
         Orbit.from_altitude(-1.0)
     with pytest.raises(ConfigurationError, match="does not match orbit.altitude_m"):
         Orbit(rate_rad_s=1e-3, altitude_m=220e3)
@@ -87,11 +98,13 @@ def test_reel_validation():
 
 
 def test_initial_validation():
-    with pytest.raises(ConfigurationError, match="initial.gamma_rad must lie in"):
+    with pytest.raises(ConfigurationError, match=r"initial.gamma_rad must be in \(-pi/2, pi/2\) rad, "
+                                                 r"got 2.0"):
         InitialState(gamma_rad=2.0)
     with pytest.raises(ConfigurationError, match="initial.length_m must be a length"):
         InitialState(length_m="far")
-    with pytest.raises(ConfigurationError, match="initial.length_m must be > 0"):
+    with pytest.raises(ConfigurationError, match=r"initial.length_m must be in \(0, 2e\+07\] m, "
+                                                 r"got -3.0"):
         InitialState(length_m=-3.0)
     with pytest.raises(ConfigurationError, match="initial.alpha_dtheta must be finite"):
         InitialState(alpha_dtheta=float("nan"))
@@ -110,3 +123,40 @@ def test_parameters_are_frozen():
     s = tc.case("paper-1km-two")
     with pytest.raises(AttributeError):
         s.subsatellite.mass_kg = 1.0
+
+
+def _outside(k):
+    """Values just outside key ``k``'s range, one per bounded side."""
+    out = []
+    if k.low is not None:
+        out.append(k.low if k.low_open else k.low - max(1e-6 * abs(k.low), 1e-9))
+    if k.high is not None:
+        out.append(k.high if k.high_open else k.high + max(1e-6 * abs(k.high), 1e-9))
+    return out
+
+
+RANGED = [(section, k) for section, ks in CASE_KEYS.items() for k in ks
+          if (k.low is not None or k.high is not None) and k.name != "attachment_m"]
+
+
+@pytest.mark.parametrize("section, k", RANGED, ids=[f"{s}.{k.name}" for s, k in RANGED])
+def test_every_ranged_key_refuses_a_value_just_outside(section, k):
+    # the table in tethercontrol.problem.keys is the one the file-format docs show: every
+    # range in it must be the one the validators apply
+    owner = "tether.1" if section == "tether" else section
+    extra = {"rate_constant": ["reel.program=exponential"],
+             "beads": ["tether.density_kg_m3=7850"]}.get(k.name, [])
+    values = [0, 101] if k.name == "beads" else _outside(k)
+    for value in values:
+        must = "must be a whole number in" if k.name == "beads" else "must be in"
+        with pytest.raises(ConfigurationError,
+                           match=re.escape(f"{owner}.{k.name} {must} {k.allowed()}")):
+            load_case("paper-1km-two", extra + [f"{section}.{k.name}={value!r}"])
+
+
+def test_every_ranged_key_accepts_its_bounds():
+    for section, k in RANGED:
+        for v, is_open in ((k.low, k.low_open), (k.high, k.high_open)):
+            if v is None or is_open or section == "initial" and k.name == "length_m":
+                continue
+            check_number(section, section, k.name, v)

@@ -91,21 +91,21 @@ def test_bad_arguments(kw, fragment):
         tc.simulate(tc.case("paper-1km-two"), **args)
 
 
-def test_too_many_samples_and_absurd_initial_length():
+def test_too_many_samples_and_an_overstretched_start():
     with pytest.raises(ConfigurationError, match="at most 1e.07 without force=True"):
-        tc.simulate(tc.case("paper-1km-two"), orbits=1e7)
-    # force lifts the cap, not the memory check (1e10 samples are terabytes)
+        tc.simulate(tc.case("paper-1km-two"), orbits=1e5)
+    # force lifts the cap, not the memory check (2e11 samples are terabytes)
     with pytest.raises(ConfigurationError, match="more than half this machine's"):
-        tc.simulate(tc.case("paper-1km-two"), orbits=1e7, force=True)
-    s = tc.load_case("paper-1km-two", ["initial.length_m=1e9"])
+        tc.simulate(tc.case("paper-1km-two"), orbits=1e6, points_per_orbit=200000, force=True)
+    s = tc.load_case("paper-1km-two", ["initial.length_m=1500"])
     with pytest.raises(ConfigurationError, match="stretches tether 1 by strain .* beyond its "
                                                  "breaking_strain 0.01"):
         tc.simulate(s, orbits=0.1)
 
 
 def test_a_tether_past_its_breaking_strain_stops_the_run():
-    # 1e6 m/s outwards (issue 12's example) stretches tether 1 past 1 % within the first sample
-    s = tc.load_case("paper-1km-two", ["initial.length_rate_m_s=1e6"])
+    # 1 km/s outwards stretches tether 1 past 1 % within the first sample
+    s = tc.load_case("paper-1km-two", ["initial.length_rate_m_s=1e3"])
     with pytest.raises(tc.SimulationError, match=r"tether 1 exceeds its breaking strain 0.01 at "
                                                  r"theta = "):
         tc.simulate(s, orbits=1)

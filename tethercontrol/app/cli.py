@@ -100,11 +100,11 @@ def _cmd_simulate(args) -> int:
 
     system = load_case(args.case, args.set)
     controller = estimator = None
-    if args.controller:
+    if args.controller is not None:  # (an empty name is refused by the loader, not ignored)
         from ..design.files import load_design
 
         controller = load_design(args.controller)
-    if args.estimator:
+    if args.estimator is not None:
         from ..design.files import load_estimator
 
         estimator = load_estimator(args.estimator)

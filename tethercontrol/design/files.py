@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 
 from ..errors import ConfigurationError
-from ..problem.casefile import read_named_toml
+from ..problem.casefile import check_description, read_named_toml
 
 __all__ = [
     "number",
@@ -284,9 +284,8 @@ def design_from_dict(data: dict, name: str = "custom") -> Design:
         _check_schedule(clean)
     for key, default in optional.items():
         clean.setdefault(key, clean[default])
-    desc = data.get("description", "")
     return Design(name=name, law=law, sample_period_s=period, actuator=actuator, params=clean,
-                  description=str(desc))
+                  description=check_description(data, "controller"))
 
 
 _SECTIONS = {
@@ -427,7 +426,7 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
         clean[sec] = vals
     return EstimatorDesign(name=name, state=state, sensors=clean["sensors"], noise=clean["noise"],
                            initial=clean["initial"], gating=clean["gating"],
-                           description=str(data.get("description", "")), kind=kind,
+                           description=check_description(data, "estimator"), kind=kind,
                            sigma_points=_sigma_points(data, kind),
                            fading=_fading(data, kind, state, clean["gating"]["update"]))
 

@@ -183,8 +183,11 @@ def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si
     period = sc.theta(float(sample_period_s))
     A, B = np.asarray(plant_nd.A), np.asarray(plant_nd.B)
     try:
-        K, residual, w, flags = reduced_lqr(A, B, Q, R, period)
-    except np.linalg.LinAlgError as exc:
+        # an overflow or NaN inside the Riccati solver means the weights are out of scale;
+        # raise it here rather than warn and return a meaningless gain
+        with np.errstate(over="raise", invalid="raise"):
+            K, residual, w, flags = reduced_lqr(A, B, Q, R, period)
+    except (np.linalg.LinAlgError, FloatingPointError) as exc:
         raise ConfigurationError(f"the Riccati equation has no finite solution for these Q and R "
                                  f"({exc}); bring their scales closer") from None
     if residual > RICCATI_TOL:

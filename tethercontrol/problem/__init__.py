@@ -3,4 +3,4 @@ nondimensional problem; :mod:`~tethercontrol.problem.scaling` is the one SI <-> 
 boundary.
 """
 
-__all__ = ["build", "casefile", "grid", "initial", "parameters", "scaling", "signals"]
+__all__ = ["build", "casefile", "grid", "initial", "keys", "parameters", "scaling", "signals"]

@@ -25,6 +25,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigurationError
+from .keys import CASE_KEYS
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
 
 __all__ = [
@@ -37,16 +38,9 @@ __all__ = [
     "case",
 ]
 
-SECTIONS = ("orbit", "subsatellite", "tether", "reel", "initial")
-KEYS = {
-    "orbit": ("rate_rad_s", "altitude_m"),
-    "subsatellite": ("mass_kg",),
-    "tether": ("attachment_m", "length_m", "youngs_modulus_pa", "diameter_m", "area_factor",
-               "ea_n", "damping_s", "breaking_strain", "density_kg_m3", "beads"),
-    "reel": ("program", "rate_constant"),
-    "initial": ("alpha_rad", "gamma_rad", "alpha_dtheta", "gamma_dtheta", "length_m",
-                "length_rate_m_s"),
-}
+SECTIONS = tuple(CASE_KEYS)
+#: the key names allowed in each section, from the one table in :mod:`.keys`
+KEYS = {section: tuple(k.name for k in CASE_KEYS[section]) for section in SECTIONS}
 TOP_LEVEL_KEYS = ("description",)
 
 
@@ -74,8 +68,18 @@ def _check_keys(where: str, table, allowed) -> None:
             )
 
 
+def check_description(data: dict, kind: str) -> str:
+    """The file's optional top-level ``description``: a string of one line (``""`` without
+    one)."""
+    desc = data.get("description", "")
+    if not isinstance(desc, str) or "\n" in desc:
+        raise ConfigurationError(f"{kind} description must be a one-line string, got {desc!r}")
+    return desc
+
+
 def system_from_dict(data: dict, name: str = "custom") -> System:
     """Build and validate a :class:`System` from a parsed case file."""
+    check_description(data, "case")
     for key in data:
         if key not in SECTIONS and key not in TOP_LEVEL_KEYS:
             raise ConfigurationError(

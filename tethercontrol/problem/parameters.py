@@ -17,52 +17,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 
 from ..errors import ConfigurationError
+from .keys import MU_EARTH_M3_S2, R_EARTH_M, check_number, key
 from .scaling import Scaling
 
 __all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 
-#: Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS Conventions 2010, GM incl. atmosphere).
-MU_EARTH_M3_S2 = 3.986004418e14
-#: Earth's equatorial radius [m] (WGS 84); the model takes the Earth spherical with this radius.
-R_EARTH_M = 6378137.0
-
-
-def _check_finite(owner: str, name: str, value) -> float:
-    # a bool or a string is not a number here, even where float() would take it
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigurationError(f"{owner}.{name} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigurationError(f"{owner}.{name} must be finite, got {value!r}")
-    return v
-
-
-def _check_positive(owner: str, name: str, value) -> float:
-    v = _check_finite(owner, name, value)
-    if v <= 0.0:
-        raise ConfigurationError(f"{owner}.{name} must be > 0, got {v!r}")
-    return v
-
-
-def _check_nonnegative(owner: str, name: str, value) -> float:
-    v = _check_finite(owner, name, value)
-    if v < 0.0:
-        raise ConfigurationError(f"{owner}.{name} must be >= 0, got {v!r}")
-    return v
-
-
-#: fastest orbit accepted [rad/s]: grazing the Earth is 1.24e-3 rad/s, a dense rocky body similar
-MAX_ORBITAL_RATE_RAD_S = 1e-2
-#: Earth's Hill sphere [m]: beyond it the Sun, not the Earth, holds an orbit
-HILL_SPHERE_M = 1.5e9
-
-
-def _check_altitude(value) -> float:
-    h = _check_positive("orbit", "altitude_m", value)
-    if h >= HILL_SPHERE_M:
-        raise ConfigurationError(f"orbit.altitude_m must be below {HILL_SPHERE_M:g} m (Earth's Hill "
-                                 f"sphere; farther out there is no Earth orbit), got {h!r}")
-    return h
+def _check(owner: str, section: str, name: str, value) -> float:
+    """A case-file number, checked against its range in :mod:`tethercontrol.problem.keys`."""
+    return check_number(owner, section, name, value)
 
 
 @dataclass(frozen=True)
@@ -82,13 +44,10 @@ class Orbit:
     altitude_m: float | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "rate_rad_s", _check_positive("orbit", "rate_rad_s", self.rate_rad_s))
-        if self.rate_rad_s >= MAX_ORBITAL_RATE_RAD_S:
-            raise ConfigurationError(
-                f"orbit.rate_rad_s must be below {MAX_ORBITAL_RATE_RAD_S:g} rad/s (a circular orbit "
-                f"grazing the Earth has 1.24e-3 rad/s), got {self.rate_rad_s!r}")
+        object.__setattr__(self, "rate_rad_s", _check("orbit", "orbit", "rate_rad_s",
+                                                      self.rate_rad_s))
         if self.altitude_m is not None:
-            h = _check_altitude(self.altitude_m)
+            h = _check("orbit", "orbit", "altitude_m", self.altitude_m)
             object.__setattr__(self, "altitude_m", h)
             rate = math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3)
             if abs(rate - self.rate_rad_s) > 1e-12 * rate:
@@ -104,7 +63,7 @@ class Orbit:
         ``Omega = sqrt(mu / (R_E + h)^3)`` with :data:`MU_EARTH_M3_S2` and :data:`R_EARTH_M`.
         The paper's 220 km gives 1.178e-3 rad/s (the paper rounds it to 1.18e-3).
         """
-        h = _check_altitude(altitude_m)
+        h = _check("orbit", "orbit", "altitude_m", altitude_m)
         return cls(rate_rad_s=math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3), altitude_m=h)
 
     @property
@@ -126,7 +85,8 @@ class Subsatellite:
     mass_kg: float
 
     def __post_init__(self):
-        object.__setattr__(self, "mass_kg", _check_positive("subsatellite", "mass_kg", self.mass_kg))
+        object.__setattr__(self, "mass_kg", _check("subsatellite", "subsatellite", "mass_kg",
+                                                   self.mass_kg))
 
 
 #: default :attr:`Tether.breaking_strain`: high-strength steel wire (ultimate strength about
@@ -138,7 +98,7 @@ STEEL_BREAKING_STRAIN = 0.01
 #: (``analyses/study_bead_convergence.py``); the segments' axial modes, which set the explicit
 #: integrator's step, speed up in proportion to beads + 1
 DEFAULT_BEADS = 8
-MAX_BEADS = 100
+MAX_BEADS = int(key("tether", "beads").high)
 
 
 @dataclass(frozen=True)
@@ -206,9 +166,9 @@ class Tether:
             raise ConfigurationError(
                 f"{o}.attachment_m must be three numbers [a, b, c] in m, got {self.attachment_m!r}"
             )
-        p = tuple(_check_finite(o, "attachment_m", v) for v in p)
+        p = tuple(_check(o, "tether", "attachment_m", v) for v in p)
         object.__setattr__(self, "attachment_m", p)
-        length = _check_positive(o, "length_m", self.length_m)
+        length = _check(o, "tether", "length_m", self.length_m)
         object.__setattr__(self, "length_m", length)
         reach = math.sqrt(sum(v * v for v in p))
         if reach >= length:
@@ -222,7 +182,7 @@ class Tether:
                 raise ConfigurationError(
                     f"{o}: give either ea_n or youngs_modulus_pa with diameter_m, not both"
                 )
-            object.__setattr__(self, "ea_n", _check_positive(o, "ea_n", self.ea_n))
+            object.__setattr__(self, "ea_n", _check(o, "tether", "ea_n", self.ea_n))
             if self.area_factor != 1.0:
                 raise ConfigurationError(
                     f"{o}: area_factor={self.area_factor!r} scales a material cross-section; with "
@@ -234,26 +194,21 @@ class Tether:
                     f"{o}: stiffness missing; give ea_n [N], or youngs_modulus_pa [Pa] and "
                     f"diameter_m [m]"
                 )
-            object.__setattr__(
-                self, "youngs_modulus_pa", _check_positive(o, "youngs_modulus_pa", self.youngs_modulus_pa)
-            )
-            object.__setattr__(self, "diameter_m", _check_positive(o, "diameter_m", self.diameter_m))
-        object.__setattr__(self, "area_factor", _check_positive(o, "area_factor", self.area_factor))
-        object.__setattr__(self, "damping_s", _check_nonnegative(o, "damping_s", self.damping_s))
+            for name in ("youngs_modulus_pa", "diameter_m"):
+                object.__setattr__(self, name, _check(o, "tether", name, getattr(self, name)))
+        for name in ("area_factor", "damping_s"):
+            object.__setattr__(self, name, _check(o, "tether", name, getattr(self, name)))
         if not math.isfinite(self.axial_stiffness_n):
             raise ConfigurationError(f"{o}: youngs_modulus_pa * area = EA overflows (got "
                                      f"youngs_modulus_pa={self.youngs_modulus_pa!r}, "
                                      f"diameter_m={self.diameter_m!r})")
-        eps = _check_positive(o, "breaking_strain", self.breaking_strain)
-        if eps >= 1.0:
-            raise ConfigurationError(f"{o}.breaking_strain must be in (0, 1) (a strain, not a "
-                                     f"percentage), got {eps!r}")
-        object.__setattr__(self, "breaking_strain", eps)
+        object.__setattr__(self, "breaking_strain",
+                           _check(o, "tether", "breaking_strain", self.breaking_strain))
         self._check_mass()
 
     def _check_mass(self):
         o = self.label
-        rho = _check_nonnegative(o, "density_kg_m3", self.density_kg_m3)
+        rho = _check(o, "tether", "density_kg_m3", self.density_kg_m3)
         object.__setattr__(self, "density_kg_m3", rho)
         n = self.beads
         if rho == 0.0:
@@ -271,7 +226,7 @@ class Tether:
             n = DEFAULT_BEADS
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or not 1 <= n <= MAX_BEADS:
             raise ConfigurationError(
-                f"{o}.beads must be a whole number from 1 to {MAX_BEADS}, got {n!r}")
+                f"{o}.beads must be a whole number in [1, {MAX_BEADS}], got {n!r}")
         object.__setattr__(self, "beads", int(n))
 
     @property
@@ -329,7 +284,7 @@ class Reel:
             raise ConfigurationError(
                 f"reel.program must be one of {', '.join(self.PROGRAMS)}, got {self.program!r}"
             )
-        k = _check_finite("reel", "rate_constant", self.rate_constant)
+        k = _check("reel", "reel", "rate_constant", self.rate_constant)
         object.__setattr__(self, "rate_constant", k)
         if self.program != "exponential" and k != 0.0:
             raise ConfigurationError(
@@ -375,22 +330,15 @@ class InitialState:
 
     def __post_init__(self):
         for name in ("alpha_rad", "gamma_rad", "alpha_dtheta", "gamma_dtheta", "length_rate_m_s"):
-            object.__setattr__(self, name, _check_finite("initial", name, getattr(self, name)))
-        if abs(self.alpha_rad) > math.pi:
-            raise ConfigurationError(f"initial.alpha_rad must lie in [-pi, pi], got {self.alpha_rad!r}")
-        if abs(self.gamma_rad) >= math.pi / 2:
-            raise ConfigurationError(
-                f"initial.gamma_rad must lie in (-pi/2, pi/2), got {self.gamma_rad!r}"
-            )
+            object.__setattr__(self, name, _check("initial", "initial", name, getattr(self, name)))
         if isinstance(self.length_m, str):
             if self.length_m != "equilibrium":
                 raise ConfigurationError(
                     f"initial.length_m must be a length in m or 'equilibrium', got {self.length_m!r}"
                 )
         else:
-            object.__setattr__(
-                self, "length_m", _check_positive("initial", "length_m", self.length_m)
-            )
+            object.__setattr__(self, "length_m",
+                               _check("initial", "initial", "length_m", self.length_m))
 
 
 @dataclass(frozen=True)
@@ -412,11 +360,25 @@ class System:
             if not isinstance(t, Tether):
                 raise ConfigurationError(f"tethers must be Tether objects, got {type(t).__name__}")
         object.__setattr__(self, "tethers", tethers)
+        self._check_length(tethers)
         if self.reel.program == "function" and self.reel.rates_m is None:
             if any(t.damping_s > 0 for t in tethers):
                 raise ConfigurationError(
                     "reel.rates_m is required with program='function' when a tether has damping_s > 0"
                 )
+
+    def _check_length(self, tethers):
+        """A numeric initial distance must lie beyond the attachment points and within twice the
+        longest tether (farther, every tether would be stretched past any material)."""
+        length = self.initial.length_m
+        if isinstance(length, str):
+            return
+        reach = max(math.sqrt(sum(v * v for v in t.attachment_m)) for t in tethers)
+        longest = max(t.length_m for t in tethers)
+        if not reach < length <= 2.0 * longest:
+            raise ConfigurationError(
+                f"initial.length_m must be in ({reach:g}, {2.0 * longest:g}] m (beyond the "
+                f"attachment points, within twice the longest tether), got {length!r}")
 
     @property
     def n_tethers(self) -> int:

@@ -35,7 +35,7 @@ from ..problem.build import build_problem
 from ..problem.casefile import load_case
 from ..problem.grid import MEMORY_SHARE, physical_memory_bytes
 from ..problem.parameters import InitialState
-from .simulation import simulate
+from .simulation import MAX_ORBITS, simulate
 
 __all__ = ["run_one", "run_montecarlo", "summarize", "figures"]
 
@@ -60,8 +60,8 @@ _BYTES_PER_SAMPLE = 9 * 8
 def _check_memory(system, est_design, runs, orbits):
     """Refuse, before any run starts, a Monte Carlo whose traces would not fit in memory."""
     if not (isinstance(orbits, int | float) and not isinstance(orbits, bool) and math.isfinite(orbits)
-            and orbits > 0):
-        raise ConfigurationError(f"orbits must be a finite number > 0, got {orbits!r}")
+            and 0 < orbits <= MAX_ORBITS):
+        raise ConfigurationError(f"orbits must be a number in (0, {MAX_ORBITS:g}], got {orbits!r}")
     samples = orbits * system.orbit.period_s / est_design.sensor_period_s
     need = runs * samples * _BYTES_PER_SAMPLE
     total = physical_memory_bytes()

@@ -27,6 +27,8 @@ from .paths import PATHS, LoopParts, choose_path
 __all__ = ["simulate"]
 
 LOOPS = ("auto", "compiled", "python")
+#: the longest run, in orbits (a million orbits of a low Earth orbit are 170 years)
+MAX_ORBITS = 1e6
 #: tolerances accepted by :func:`simulate`: below 100 eps the error estimate is round-off; above
 #: 1e-3 (rtol) or 1e-6 (atol, 1e-6 L_ref) the elastic vibration and the slack/taut events are no
 #: longer resolved and a run can "succeed" with a meaningless history
@@ -142,7 +144,8 @@ def _check_arguments(system, orbits, rtol, atol, points_per_orbit, method, loop,
     """Refuse, with what is allowed, the arguments of :func:`simulate` that are not."""
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
-    _check_positive_number("orbits", orbits)
+    if _check_positive_number("orbits", orbits) > MAX_ORBITS:
+        raise ConfigurationError(f"orbits must be in (0, {MAX_ORBITS:g}], got {orbits!r}")
     rtol = _check_positive_number("rtol", rtol)
     atol = _check_positive_number("atol", atol)
     if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:

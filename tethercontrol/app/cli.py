@@ -313,7 +313,6 @@ def _cmd_report(args) -> int:
 
     system = load_case(args.case, args.set)
     out = Path(args.out) if args.out else Path("out") / system.name
-    out.mkdir(parents=True, exist_ok=True)
     write_report(system, out / "report.html", orbits=args.orbits)
     print(f"wrote {out / 'report.html'}")
     return 0

@@ -14,6 +14,7 @@ import base64
 import html
 import io
 import math
+from pathlib import Path
 
 import control
 import numpy as np
@@ -29,7 +30,7 @@ from ..linear.modal import MARGINAL_TOL, modes
 from ..linear.report import modes_report
 from ..problem.parameters import System
 from ..results.outputs import write_text
-from ..runs.simulation import simulate
+from ..runs.simulation import check_orbits, simulate
 
 __all__ = ["bode_figure", "eigenvalue_figure", "eigenvalue_sets", "write_report"]
 
@@ -286,7 +287,9 @@ def _eigen_section(system: System) -> tuple[list[str], Figure]:
 
 
 def write_report(system: System, path, orbits: float = 1.0) -> dict:
-    """Write the HTML report to ``path``; returns the ``modes_report`` it tabulates."""
+    """Write the HTML report to ``path`` (making its folder); returns the ``modes_report`` it
+    tabulates. Nothing is written if an argument is refused or the run fails."""
+    check_orbits(orbits)
     data = modes_report(system, "all", branch_only=True)
     existing = [e for e in equilibria(system) if e.exists]
     parts = [f"<h1>tethercontrol report: {html.escape(system.name)}</h1>"]
@@ -323,6 +326,7 @@ def write_report(system: System, path, orbits: float = 1.0) -> dict:
     doc = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>tethercontrol: "
            f"{html.escape(system.name)}</title><style>{style}</style></head><body>"
            + "\n".join(parts) + "</body></html>\n")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     write_text(path, doc)  # under a temporary name, renamed: never a half-written report
     return data
 

@@ -24,7 +24,7 @@ from ..problem.parameters import Reel, System
 from ..results.result import SimulationResult, make_result
 from .paths import PATHS, LoopParts, choose_path
 
-__all__ = ["simulate"]
+__all__ = ["check_orbits", "simulate"]
 
 LOOPS = ("auto", "compiled", "python")
 #: the longest run, in orbits (a million orbits of a low Earth orbit are 170 years)
@@ -139,13 +139,19 @@ def simulate(
                               sample_period_s=sample_period_s))
 
 
+def check_orbits(orbits) -> float:
+    """``orbits`` as a float, refused unless a number in ``(0, MAX_ORBITS]``."""
+    if _check_positive_number("orbits", orbits) > MAX_ORBITS:
+        raise ConfigurationError(f"orbits must be in (0, {MAX_ORBITS:g}], got {orbits!r}")
+    return float(orbits)
+
+
 def _check_arguments(system, orbits, rtol, atol, points_per_orbit, method, loop, seed,
                      max_steps, progress, check_strain, force):
     """Refuse, with what is allowed, the arguments of :func:`simulate` that are not."""
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
-    if _check_positive_number("orbits", orbits) > MAX_ORBITS:
-        raise ConfigurationError(f"orbits must be in (0, {MAX_ORBITS:g}], got {orbits!r}")
+    check_orbits(orbits)
     rtol = _check_positive_number("rtol", rtol)
     atol = _check_positive_number("atol", atol)
     if not RTOL_RANGE[0] <= rtol <= RTOL_RANGE[1]:

@@ -15,7 +15,7 @@ _LAZY = {
     "Mode": "linear.modal", "modal_analysis": "linear.modal", "modes": "linear.modal",
     "InitialState": "problem.parameters", "Orbit": "problem.parameters", "Reel": "problem.parameters",
     "Subsatellite": "problem.parameters", "System": "problem.parameters", "Tether": "problem.parameters",
-    "equilibrium_length_m": "problem.build",
+    "equilibrium_length_m": "problem.initial",
     "SimulationResult": "results.result",
     "Scaling": "problem.scaling",
     "simulate": "runs.simulation",

@@ -8,8 +8,8 @@ from tethercontrol import case, load_case, simulate
 def matched_start_overrides(name: str) -> list[str]:
     """``--set`` overrides that start a retrieval preset moving with its reel.
 
-    The presets start with dL/dt = 0 (as the issue specifies) while the reel already runs at
-    dL0/dtheta = -K L0; the tether then takes up the difference with a jerk. Starting at
+    The presets start with dL/dt = 0 (``initial.length_rate_m_s = 0``) while the reel already
+    runs at dL0/dtheta = -K L0; the tether then takes up the difference with a jerk. Starting at
     dL/dt = -K Omega L(0) removes that jerk.
     """
     s = case(name)

@@ -92,8 +92,9 @@ evenly by the two tethers, as the paper says.
 
 Where we differ. The paper sees significant high-frequency elastic oscillations only in the
 two-tether case; we see them in both, of about the same relative size. In our runs they are
-excited by the initial condition: the issue fixes L(0) at the static stretch while α' = γ' = 0.1 at
-θ = 0 add about 7 % to the radial load ((1 + α')² + γ'² - 1 = 0.22 against 3), so the subsatellite
+excited by the initial condition: the presets fix L(0) at the static stretch
+(`length_m = "equilibrium"`) while α' = γ' = 0.1 at θ = 0 add about 7 % to the radial load
+((1 + α')² + γ'² - 1 = 0.22 against 3), so the subsatellite
 starts off its equilibrium length in both systems. Started at the length that carries that load
 (last row), the elastic part almost vanishes in both. In a point-mass model on massless tethers,
 10 m offsets at 100 km change the longitudinal dynamics by terms of order (5 m / 100 km)², so we

@@ -116,7 +116,7 @@ exp(Kθ), and in both systems the subsatellite starts to tumble after about 1.6 
 `--orbits 2` to see it), which is why we stop at {m['orbits']:g} orbits. The growth rates above are
 fitted to the libration cycles of the whole run.
 
-Start of the retrieval. The presets start at rest in length (dL/dt = 0, as the issue fixes) while
+Start of the retrieval. The presets start at rest in length (dL/dt = 0 in `[initial]`) while
 the reel already retrieves at dL0/dθ = -K L0, so the tether first takes up that velocity with a
 jerk; the paper does not state its initial length rate. The second row starts moving with the reel.
 The pitch histories of the two starts differ little (panels a and b): the jerk is a longitudinal

@@ -21,7 +21,7 @@ from ._common import cli, fmt
 STEM = "fig7_pitch_roll_four_tethers"
 CASE = "four-tether-1km"
 LAWS = ("onoff", "rate-damping", "lqr-tension", "lqr-reel-rate")
-#: issue 10's bound on (largest in orbit 4) / (largest in orbit 1), pitch and roll alike
+#: the required bound on (largest in orbit 4) / (largest in orbit 1), pitch and roll alike
 BOUND = {"onoff": 0.3, "rate-damping": 0.1, "lqr-tension": 0.1, "lqr-reel-rate": 0.1}
 
 
@@ -91,7 +91,7 @@ says so); with a = ±5 m it is controllable (PBH test with tension inputs:
 and {fmt(math.degrees(u['alpha'][-1]), 3)} and {fmt(math.degrees(u['gamma'][-1]), 3)} deg in the
 last orbit.
 
-| law | max \\|α\\| orbit 1 [deg] | last orbit [deg] | ratio | max \\|γ\\| orbit 1 [deg] | last orbit [deg] | ratio | bound (issue 10) | met | tensions [N] |
+| law | max \\|α\\| orbit 1 [deg] | last orbit [deg] | ratio | max \\|γ\\| orbit 1 [deg] | last orbit [deg] | ratio | required bound | met | tensions [N] |
 |---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(rows)}
 

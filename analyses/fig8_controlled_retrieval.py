@@ -5,7 +5,7 @@ it tumbles, two tethers or one. The paper asks how effective the two-tether syst
 stationkeeping as well as retrieval phases". Here the shipped `retrieval-lqr` (a gain-scheduled
 LQR on the common reel rate, tethercontrol/laws.py) runs the paper's 1 km and 100 km retrievals
 and two deployments (K = -0.2) from the presets' own start, for 2 orbits (deployments: 1.83, the
-time the program takes to go tenfold). Issue 10's bounds: max |alpha| <= 0.15 rad, max |gamma| <=
+time the program takes to go tenfold). The required bounds: max |alpha| <= 0.15 rad, max |gamma| <=
 0.3 rad, tensions >= 0 and within the actuator limits, final length within 3x of the program's.
 """
 
@@ -96,7 +96,7 @@ def _figure(runs, free, base):
         ax3.plot(xo, np.exp(-s.reel.rate_constant * r.theta), color=f"C{k}", lw=0.6, ls=":")
     for ax, lim in ((ax1, ALPHA_MAX), (ax2, GAMMA_MAX)):
         ax.axhline(lim, color="k", lw=0.6, ls="-.")
-        ax.axhline(-lim, color="k", lw=0.6, ls="-.", label=f"issue 10's bound ±{lim:g} rad")
+        ax.axhline(-lim, color="k", lw=0.6, ls="-.", label=f"required bound ±{lim:g} rad")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize="small")
     ax1.set_ylim(-0.5, 0.5)
@@ -132,7 +132,7 @@ Made by `python -m analyses.fig8_controlled_retrieval` (the shipped `retrieval-l
 from its preset's start). Figure: `{STEM}_retrieval.png`. Uncontrolled, the 1 km retrieval of
 Fig. 4 passes |α| = 0.5 rad {leaves} and reaches {fmt(u['max_alpha_rad'], 3)} rad: it tumbles.
 
-| case | law | orbits | max \\|α\\| [rad] | max \\|γ\\| [rad] | tensions [N] | max reel command [m/s] | final L [m] | program's L [m] | factor | time a tether is slack | issue 10's bounds met |
+| case | law | orbits | max \\|α\\| [rad] | max \\|γ\\| [rad] | tensions [N] | max reel command [m/s] | final L [m] | program's L [m] | factor | time a tether is slack | bounds met |
 |---|---|---|---|---|---|---|---|---|---|---|---|
 {chr(10).join(rows)}
 
@@ -143,19 +143,22 @@ actuator's {fmt(m['runs'][RUNS[0][0]]['reel_rate_limit_m_s'], 3)} m/s (never cli
 How it works, and what it gives up:
 
 - A steady retrieval at rate k holds pitch where the Coriolis torque balances the gravity
-  gradient, 3 sin α cos α = 2k (0.14 rad at the program's K = 0.2, the issue's 0.13), and
+  gradient, 3 sin α cos α = 2k (0.14 rad at the program's K = 0.2; 0.13 from the small-angle
+  form 3α = 2k), and
   anti-damps pitch and roll by 2k α'. The law follows Eq. (17) at k = min(K, 0.75 sin 2α₀), the
   fastest rate whose Coriolis pitch stays at α₀ (`pitch_offset_rad` = 0.09 for retrieval,
   k = 0.134; `deployment_pitch_offset_rad` = 0.12 for deployment, which damps pitch instead): it
   gives up a third of the retrieval speed to keep the margin to 0.15 rad for the swing.
 - The common reel rate is the actuator: moving the load from one tether to the other gives a
-  torque of a few N m against a Coriolis torque of about 80 N m at 1 km (the issue's numbers), so
+  torque of a few N m (at most the 0.63 N tension, 3 m Ω² L, times the 5 m offset) against a
+  Coriolis torque of about 80 N m at 1 km (2 m Ω |dL/dt| L = 84 N m at K = 0.2), so
   the LQR acts through the common rate, on the frozen-length model linearized about the
   retrieving state (`laws.retrieval_terms`, tested against the spherical equations), with gains
   scheduled on the distance over 16 lengths. A differential part keeps every tether at its rest
   strain where the subsatellite is, so both stay taut.
 - Roll: with in-plane attachments it is out of reach of the linear law; at a constant rate its
-  amplitude grows like L(0)/L, which is why the issue's roll bound is looser. Deployment damps it.
+  amplitude grows like L(0)/L, which is why the roll bound ({GAMMA_MAX:g} rad) is looser than the
+  pitch bound ({ALPHA_MAX:g} rad). Deployment damps it.
 - The baseline, Rupp's tension law (`controllers/rupp.toml`: the total tension tracks the
   program's distance with a radial PD, no pitch feedback), follows the program but lets pitch
   and roll grow past the bounds: a tension acts along the tether and cannot oppose the Coriolis

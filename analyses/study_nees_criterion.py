@@ -1,6 +1,6 @@
 """Study: how often a consistent filter passes the Monte Carlo's NEES test.
 
-Issue 9's test: in a Monte Carlo of ``paper-1km-two`` (``lqr-reel-rate`` on the estimate, 50 runs
+The required test: in a Monte Carlo of ``paper-1km-two`` (``lqr-reel-rate`` on the estimate, 50 runs
 of 2 orbits), the average NEES over the runs stays inside its 95 % chi-square bounds at >= 90 %
 of times. If each time's average were a fresh draw, a consistent filter would be inside at 95 %
 of them give or take 0.2 %. But a run's estimation error is not white in time: the NEES of a run
@@ -40,7 +40,7 @@ from ._common import cli, fmt
 STEM = "study_nees_criterion"
 CASE, LAW, ESTIMATOR = "paper-1km-two", "lqr-reel-rate", "ekf-fading"
 START = 0.04  # orbits: the filter's first transient, left out of the persistence
-PASS = 0.90  # issue 9: inside at >= 90 % of times
+PASS = 0.90  # the requirement: inside at >= 90 % of times
 
 
 def measured_runs(runs: int, orbits: float, seed: int = 0):
@@ -136,7 +136,7 @@ def run(orbits: float = 2.0, runs: int = 24, seeds: int = 400):
     ax1.legend(fontsize="small")
     ax2.hist(100 * frac, bins=np.linspace(100 * frac.min(), 100.0, 30), color="C2",
              label=f"consistent filter, NEES half-correlation {half:.2f} orbit")
-    ax2.axvline(100 * PASS, color="k", lw=1, label="issue 9's threshold, 90 %")
+    ax2.axvline(100 * PASS, color="k", lw=1, label="required threshold, 90 %")
     ax2.set_xlabel("times the 50-run average NEES is inside its 95 % bounds [%]")
     ax2.set_ylabel(f"seeds (of {seeds})")
     ax2.set_title("The test on a filter consistent by construction")
@@ -171,7 +171,7 @@ docstring.
   (`{ESTIMATOR}` on `{CASE}`, after the first {START} orbit; these runs' mean NEES there
   {fmt(m['mean_nees'], 3)}, against 6: with this persistence, few runs say little about the
   mean).
-- A filter consistent by construction with that persistence passes issue 9's test (the 50-run
+- A filter consistent by construction with that persistence passes the required test (the 50-run
   average inside its 95 % bounds at >= 90 % of times) on {fmt(100 * m['pass_share'], 3)} % of
   seeds (median share of times inside {fmt(100 * m['median_fraction'], 3)} %, 5th percentile
   {fmt(100 * m['p05_fraction'], 3)} %).

@@ -1,13 +1,13 @@
 """Benchmark: the compiled closed loop against the open loop and the per-sample Python loop.
 
-Issue 8's target: 4 orbits of ``paper-1km-two`` with ``lqr-reel-rate`` at 1 Hz within 20x of the
+The target: 4 orbits of ``paper-1km-two`` with ``lqr-reel-rate`` at 1 Hz within 20x of the
 uncontrolled 4-orbit run, measured in one process. Three runs of the same case, same tolerances
 (rtol 1e-9, atol 1e-11) and output grid (2000 points per orbit):
 
 * baseline: ``tc.simulate(s, 4)``, the uncontrolled run (compiled integrator);
 * project: ``tc.simulate(s, 4, controller="lqr-reel-rate")``, the sampled loop compiled
   (``loop="compiled"``, no Python per sample);
-* reference: the same with ``loop="python"`` (Python at every sample, as before issue 8).
+* reference: the same with ``loop="python"`` (Python at every sample: the uncompiled loop).
 
 Each is warmed up once (numba's compilation is cached across processes) and timed as the best of
 ``--repeat`` runs (the open loop, about 20 ms, as the best of at least 30: its spread on this

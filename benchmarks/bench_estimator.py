@@ -1,6 +1,6 @@
 """Benchmark: the EKF-fed closed loop against the truth-fed one, in one process.
 
-Issue 9's target: the EKF-fed loop at most 3x the truth-fed loop, for 4 orbits at 1 Hz. Runs, on
+The target: the EKF-fed loop at most 3x the truth-fed loop, for 4 orbits at 1 Hz. Runs, on
 the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``):
 
 * truth-fed, compiled loop (the default for a linear law without an estimator);

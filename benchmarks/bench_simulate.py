@@ -1,6 +1,6 @@
 """Benchmark: the compiled simulator against scipy's solve_ivp(DOP853) with a plain-Python RHS.
 
-Case ``paper-1km-two`` for 2 orbits at rtol 1e-9, atol 1e-11 (the issue's target: >= 100x faster at
+Case ``paper-1km-two`` for 2 orbits at rtol 1e-9, atol 1e-11 (the target: >= 100x faster at
 equal or better accuracy, pitch error against a tight-tolerance solution <= 1e-6 rad).
 
 Both run in this process on the same right-hand side: the baseline is the plain-Python source of

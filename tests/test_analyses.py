@@ -179,7 +179,7 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
 
 
 def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():
-    # short: 2 orbits (the 4-orbit bounds of issue 10 are in tests/test_roll_control.py)
+    # short: 2 orbits (the required 4-orbit bounds are tested in tests/test_roll_control.py)
     m, figs = fig7_pitch_roll_four_tethers.run(orbits=2.0, points_per_orbit=300)
     assert m["roll_controllable_tension"] is True
     for law in fig7_pitch_roll_four_tethers.LAWS:

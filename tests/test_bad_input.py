@@ -1,4 +1,4 @@
-"""A table of bad inputs across the CLI and the API, each refused cleanly (issue 12).
+"""A table of bad inputs across the CLI and the API, each refused cleanly.
 
 CLI: exit status 2 (argparse's own errors included), one line on stderr that names what was
 wrong, no traceback. API: a ConfigurationError (a ValueError) with a one-line message, never a
@@ -95,6 +95,8 @@ CLI_CASES = [
     (["design", "nonexistent", "--case", "paper-1km-two"], "unknown controller"),
     (["design", "lqr-tension"], "--case"),
     (["report", "paper-1km-two", "--orbits", "-1"], "--orbits"),
+    (["report", "paper-1km-two", "--orbits", "1e308"], "orbits must be in (0, 1e+06]"),
+    (["simulate", "paper-1km-two", "--orbits", "1e308"], "orbits must be in (0, 1e+06]"),
     # montecarlo
     (["montecarlo", "paper-1km-two", "--runs", "1"], "--runs"),
     (["montecarlo", "paper-1km-two", "--runs", "1e9"], "--runs"),
@@ -148,6 +150,7 @@ def _refused_cleanly(code, err, fragment):
 @pytest.mark.parametrize("argv, fragment", CLI_CASES, ids=[" ".join(a[2:] or a) for a, _ in CLI_CASES])
 def test_cli_refuses_cleanly(argv, fragment, capsys, tmp_path):
     _refused_cleanly(*_run_cli(argv, capsys, tmp_path), fragment)
+    assert not (tmp_path / "out").exists(), "a refused command made its output folder"
 
 
 @pytest.mark.parametrize("kind, values, fragment", FILE_CASES,
@@ -158,6 +161,7 @@ def test_design_files_with_absurd_values_are_refused(kind, values, fragment, cap
     else:
         argv = S + ["--estimator", _estimator(tmp_path, **values)]
     _refused_cleanly(*_run_cli(argv, capsys, tmp_path), fragment)
+    assert not (tmp_path / "out").exists(), "a refused command made its output folder"
 
 
 def _system():
@@ -240,7 +244,7 @@ def test_api_refuses_with_a_configuration_error(call, fragment):
 
 
 def test_the_table_is_large():
-    # issue 12 asks for at least 60 bad inputs across the CLI and the API
+    # the table covers at least 60 bad inputs across the CLI and the API
     assert len(CLI_CASES) + len(FILE_CASES) + len(API_CASES) >= 60
 
 
@@ -285,7 +289,7 @@ def test_a_dask_scheduler_that_is_wrong_or_silent_gives_one_line(monkeypatch):
             with pytest.raises(ConfigurationError, match=fragment) as info:
                 run_montecarlo("paper-1km-two", runs=2, orbits=0.01, scheduler=address)
             assert len(str(info.value).splitlines()) == 1
-            assert time.perf_counter() - t0 < 30  # the issue's bound: one line within 30 s
+            assert time.perf_counter() - t0 < 30  # the required bound: one line within 30 s
     finally:
         srv.close()
         closed.close()

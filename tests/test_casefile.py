@@ -10,17 +10,17 @@ PRESETS = [
     "paper-retrieval-1km-single", "paper-retrieval-1km-two", "paper-retrieval-100km-single",
     "paper-retrieval-100km-two",
 ]
-#: issue 10's multi-tether presets: name -> (length, attachment points)
+#: the multi-tether presets, attachments out of the orbital plane: name -> (length, points)
 MULTI = {
     "four-tether-1km": (1000.0, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0), (-5.0, 0.0, 0.0)]),
     "four-tether-100km": (100e3, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0), (-5.0, 0.0, 0.0)]),
     "three-tether-1km": (1000.0, [(0.0, 0.0, 5.0), (0.0, 0.0, -5.0), (5.0, 0.0, 0.0)]),
 }
-#: issue 10's deployment presets: the paper's two-tether case, Eq. (17) with K = -0.2
+#: the deployment presets: the paper's two-tether case, Eq. (17) with K = -0.2
 DEPLOYMENT = {"deployment-300m-two": 300.0, "deployment-1km-two": 1000.0}
 
 
-def test_presets_are_exactly_the_papers_and_issue_10s_cases():
+def test_presets_are_exactly_the_papers_and_the_multi_tether_cases():
     assert sorted(tc.cases()) == sorted(PRESETS + list(MULTI) + list(DEPLOYMENT))
     assert all(desc for desc in tc.cases().values())
 
@@ -36,7 +36,7 @@ def test_deployment_presets(name):
 
 @pytest.mark.parametrize("name", sorted(MULTI))
 def test_multi_tether_presets(name):
-    # issue 10: the paper's steel tethers, 150 kg and initial rates, with attachments out of the
+    # the paper's steel tethers, 150 kg and initial rates, with attachments out of the
     # orbital plane (a = attachment_m[0] along the orbit normal)
     s = tc.case(name)
     length, points = MULTI[name]

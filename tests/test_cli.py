@@ -12,7 +12,7 @@ from tethercontrol.app.cli import main
 def test_cases_lists_every_preset(capsys):
     assert main(["cases"]) == 0
     out = capsys.readouterr().out.splitlines()
-    # the paper's eight cases (README "Cases") and issue 10's multi-tether and deployment ones
+    # the paper's eight cases (README "Cases") and the multi-tether and deployment ones
     names = sorted(line.split()[0] for line in out)
     assert names == sorted(
         [f"paper-{r}{d}-{n}" for r in ("", "retrieval-") for d in ("1km", "100km")
@@ -109,8 +109,9 @@ def test_console_script_is_installed(tmp_path):
 
 
 def test_the_monte_carlo_prints_shares_of_times_rounded_down():
-    # seed 5 of issue 9's Monte Carlo is inside its NEES bounds at 89.95 % of times, which the
-    # command printed as "90 %", the test's own threshold: shares are printed to 0.1, rounded down
+    # seed 5 of the 50-run, 2-orbit ekf-fading Monte Carlo at 1 km is inside its NEES bounds at
+    # 89.95 % of times; rounded to the nearest 0.1 that would print as the required 90 % it misses,
+    # so shares are printed to 0.1, rounded down
     from tethercontrol.app.cli import _share
 
     assert _share(0.8995305164319248) == "89.9"

@@ -212,14 +212,15 @@ def test_fading_is_refused_where_it_is_not_built(tmp_path, old, new):
 
 
 def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
-    # Issue 9's 1 km Monte Carlo, short: 8 runs of 1 orbit, seed 0 (the default; not chosen),
-    # the truth drawn from the shipped prior (0.02 rad, 0.05), lqr-reel-rate acting on the
-    # estimate. Consistency after Bar-Shalom et al. 2001, Sec. 5.4: the average NEES (6 states)
-    # and NIS (2 readings) over the runs against the chi-square bounds of 8 x 6 and 8 x 2
-    # degrees of freedom. Measured: NEES inside at 96 % of times (issue 9: 90 %; with 6 and 10
-    # runs, 88 % and 94 %: a few runs move it; the 50-run figures are in the README), NIS at
-    # 94 %, no divergence, last half-orbit RMS pitch error 2.3e-6 rad (issue 9: 2e-4), median
-    # swing 1.002 times the truth-fed loop's from the same starts (issue 9: within 20 %). The
+    # The 1 km estimation Monte Carlo (50 runs of 2 orbits), short: 8 runs of 1 orbit, seed 0
+    # (the default; not chosen), the truth drawn from the shipped prior (0.02 rad, 0.05),
+    # lqr-reel-rate acting on the estimate. Consistency after Bar-Shalom et al. 2001, Sec. 5.4:
+    # the average NEES (6 states) and NIS (2 readings) over the runs against the chi-square
+    # bounds of 8 x 6 and 8 x 2 degrees of freedom. Measured: NEES inside at 96 % of times (the
+    # requirement: 90 %; with 6 and 10 runs, 88 % and 94 %: a few runs move it; the 50-run
+    # figures are in the README), NIS at 94 %, no divergence, last half-orbit RMS pitch error
+    # 2.3e-6 rad (the requirement: 2e-4), median swing 1.002 times the truth-fed loop's from the
+    # same starts (the requirement: within 20 %). The
     # same Monte Carlo with the plain ekf is inside at 0 % of times with runs diverged: what
     # fading fixes.
     from tethercontrol.runs.montecarlo import run_montecarlo

@@ -80,7 +80,7 @@ def test_zero_noise_converges_to_the_truth():
 
 @pytest.mark.parametrize("case", ["paper-100km-two", "paper-1km-two"])
 def test_converges_from_a_wrong_initial_estimate(case):
-    # the design starts 0.02 rad and 0.05 orbital rates off (the issue's figures)
+    # the design starts 0.02 rad and 0.05 orbital rates off, the error it must converge from
     assert EKF.initial["alpha_error_rad"] == 0.02 and EKF.initial["alpha_dtheta_error"] == 0.05
     r = tc.simulate(tc.case(case), orbits=0.5, estimator="ekf", seed=4)
     tr = r.estimator_trace
@@ -253,7 +253,8 @@ def test_monte_carlo_reports_each_completed_run_on_a_pool():
 
 
 def test_monte_carlo_refuses_more_workers_than_cores_and_runs_that_do_not_fit(tmp_path, capsys):
-    # issue 12: --workers 1e6 started thousands of processes, --runs 1e9 grew to 16 GB
+    # more workers than cores, or runs whose traces would not fit in memory, are refused before
+    # any run starts (--workers 1e6 would start a million processes, --runs 1e9 fill the memory)
     import os
 
     from tethercontrol.app.cli import main

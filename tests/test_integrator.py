@@ -77,7 +77,7 @@ def test_every_transition_in_the_output_is_an_event(run_1km_two):
 
 
 def test_accuracy_against_tight_tolerance():
-    # The accuracy target: pitch error <= 1e-6 rad at rtol 1e-9 against a tight solution.
+    # The accuracy requirement: pitch error <= 1e-6 rad at rtol 1e-9 against a tight solution.
     s = tc.case("paper-1km-two")
     r = tc.simulate(s, orbits=2.0)
     tight = tc.simulate(s, orbits=2.0, rtol=1e-12, atol=1e-14)

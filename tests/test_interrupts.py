@@ -1,4 +1,4 @@
-"""Ctrl-C at several moments of a command, and the output folder afterwards (issue 12).
+"""Ctrl-C at several moments of a command, and the output folder afterwards.
 
 Each test starts the CLI in a subprocess, sends SIGINT at a chosen moment and checks: the exit
 status is 130 with a one-line message (no traceback, no segmentation fault), the process stops

@@ -1,4 +1,4 @@
-"""SimulationResult as python-control, pandas and scipy users read it (issue 8, section 5)."""
+"""SimulationResult as python-control, pandas and scipy users read it."""
 
 import csv
 import json

@@ -1,8 +1,8 @@
-"""Retrieval and deployment under control (issue 10, part 3): ``retrieval-lqr``.
+"""Retrieval and deployment under control: ``retrieval-lqr``.
 
 Physics from the paper's Eqs. (11)-(13) (corrected, :mod:`tethercontrol.model.paper_equations`): at a constant
 retrieval rate K the Coriolis force holds pitch near 3 sin(alpha) cos(alpha) = 2 K and anti-damps
-pitch and roll by 2 K alpha' (issue 10, "Physics to respect"); uncontrolled, the 1 km retrieval
+pitch and roll by 2 K alpha'; uncontrolled, the 1 km retrieval
 tumbles within two orbits (the paper's Fig. 4).
 """
 
@@ -81,7 +81,7 @@ def retrieval_1km():
 def test_retrieval_lqr_keeps_pitch_bounded_from_1km(retrieval_1km):
     r = retrieval_1km
     free = tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=1.0)
-    # issue 10's bounds (its 2-orbit measure is in the README and fig8): |alpha| <= 0.15 rad,
+    # the required bounds (measured over 2 orbits in the README and fig8): |alpha| <= 0.15 rad,
     # |gamma| <= 0.3 rad; uncontrolled the pitch has already passed them
     assert np.max(np.abs(r.alpha_rad)) <= 0.15 < np.max(np.abs(free.alpha_rad))
     assert np.max(np.abs(r.gamma_rad)) <= 0.3
@@ -187,7 +187,7 @@ def test_design_prints_and_draws_the_schedule(tmp_path, capsys):
 
 def test_rupps_tension_law_follows_the_program_and_lets_pitch_grow():
     # the classic baseline: the total tension tracks the program's distance (Eq. 17), no pitch
-    # feedback, so the retrieval's Coriolis torque drives pitch past issue 10's bound
+    # feedback, so the retrieval's Coriolis torque drives pitch past the required 0.15 rad
     r = tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=1.0, controller="rupp")
     program = 1000.0 * math.exp(-0.2 * 2 * math.pi)
     assert r.length_m[-1] == pytest.approx(program, rel=0.2)

@@ -1,4 +1,4 @@
-"""Roll with attachment points out of the orbital plane (issue 10, part 2).
+"""Roll with attachment points out of the orbital plane.
 
 The paper: "the roll motion can also be damped using a similar procedure if the offsets are not
 confined to the orbital plane". The four-tether preset puts two attachments at a = +-5 m along
@@ -76,7 +76,7 @@ def four_tether_runs():
 
 @pytest.mark.parametrize("law", LAWS)
 def test_each_law_damps_pitch_and_roll_on_four_tethers(four_tether_runs, law):
-    # issue 10's measure: the largest |alpha| and |gamma| in orbit 4 at most 10 % of orbit 1 for
+    # the requirement: the largest |alpha| and |gamma| in orbit 4 at most 10 % of orbit 1 for
     # the LQRs (and rate-damping), 30 % for onoff
     r = four_tether_runs[law]
     a1, g1 = _largest(r, 1)

@@ -1,5 +1,5 @@
-"""The unscented estimator (``controllers/ukf.toml``) and roll estimation where roll is observable
-(issue 9, items 2 and 3).
+"""The unscented estimator (``controllers/ukf.toml``) and roll estimation where roll is
+observable.
 
 Consistency is judged as for the EKF: Bar-Shalom, Li and Kirubarajan (2001), Sec. 5.4, the
 average NEES of N runs times N is chi-square with N n degrees of freedom.
@@ -194,13 +194,13 @@ def prob_length():
 
 
 def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
-    # Issue 9's 1 km Monte Carlo, short: 4 runs of 1 orbit, seed 0 (the default; not chosen), the
-    # truth drawn from the shipped prior (0.02 rad, 0.05) and lqr-reel-rate acting on the
-    # estimate. The NIS is consistent (Bar-Shalom et al. 2001, Sec. 5.4: its average inside the
-    # chi-square bounds of 4 x 2 degrees of freedom at >= 90 % of times), no run diverges, and
-    # the RMS pitch error in the second half-orbit is within issue 9's 2e-4 rad (it is about
-    # 2e-5 rad: Monte Carlo in the README). The NEES is not tested: it is
-    # above its bounds in the first quarter orbit (README, "Estimation").
+    # The 1 km estimation Monte Carlo (50 runs of 2 orbits), short: 4 runs of 1 orbit, seed 0 (the
+    # default; not chosen), the truth drawn from the shipped prior (0.02 rad, 0.05) and
+    # lqr-reel-rate acting on the estimate. The NIS is consistent (Bar-Shalom et al. 2001,
+    # Sec. 5.4: its average inside the chi-square bounds of 4 x 2 degrees of freedom at >= 90 % of
+    # times), no run diverges, and the RMS pitch error in the second half-orbit is within the
+    # required 2e-4 rad (it is about 2e-5 rad: Monte Carlo in the README). The NEES is not
+    # tested: it is above its bounds in the first quarter orbit (README, "Estimation").
     from tethercontrol.runs.montecarlo import run_montecarlo
 
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=1.0, seed=0,

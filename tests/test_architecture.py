@@ -174,3 +174,23 @@ def test_every_function_and_module_can_be_read_at_once():
                 if n > 100:
                     too_long.append(f"{module}.{node.name}: {n} lines")
     assert not too_long
+
+
+def _is_kernel(node) -> bool:
+    return any("kernel" in ast.unparse(d) for d in node.decorator_list)
+
+
+def test_compiled_functions_take_records_not_dozens_of_arguments():
+    # a new model parameter goes into a record (model.records, loop.records, estimation.core),
+    # not into every compiled signature on the way down
+    wide, kernels = [], 0
+    for module, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.FunctionDef) and _is_kernel(node):
+                kernels += 1
+                a = node.args
+                n = len(a.posonlyargs) + len(a.args) + len(a.kwonlyargs)
+                if n > 15:
+                    wide.append(f"{module}.{node.name}: {n} arguments")
+    assert kernels > 50  # the check sees the compiled functions
+    assert not wide

@@ -182,11 +182,13 @@ def test_compiled_loop_with_fading_is_the_python_loop():
 
 
 @pytest.mark.parametrize("table, fragment", [
-    ("[fading]\nmemory_samples = 20\nthreshold = 1.6", "missing: max_factor"),
-    ("[fading]\nmemory_samples = 20\nthreshold = 1.0\nmax_factor = 2", "fading.threshold must be > 1"),
+    ("[fading]\nmemory_samples = 20\nthreshold = 1.6", "needs fading.max_factor"),
+    ("[fading]\nmemory_samples = 20\nthreshold = 1.0\nmax_factor = 2",
+     r"fading.threshold must be in \(1, 100\)"),
     ("[fading]\nmemory_samples = 0.5\nthreshold = 1.6\nmax_factor = 2",
-     "fading.memory_samples must be >= 1"),
-    ("[fading]\nmemory_samples = 20\nthreshold = 1.6\nmax_factor = 2\nwindow = 3", "unknown: window"),
+     r"fading.memory_samples must be in \[1, 10000\)"),
+    ("[fading]\nmemory_samples = 20\nthreshold = 1.6\nmax_factor = 2\nwindow = 3",
+     "unknown key fading.window"),
 ])
 def test_bad_fading_tables_are_refused(tmp_path, table, fragment):
     from importlib import resources

@@ -13,7 +13,7 @@ from tethercontrol import (
     Tether,
     load_case,
 )
-from tethercontrol.problem.keys import CASE_KEYS, check_number
+from tethercontrol.problem.case_keys import CASE_KEYS, check_number
 
 
 def steel(**kw):
@@ -141,7 +141,7 @@ RANGED = [(section, k) for section, ks in CASE_KEYS.items() for k in ks
 
 @pytest.mark.parametrize("section, k", RANGED, ids=[f"{s}.{k.name}" for s, k in RANGED])
 def test_every_ranged_key_refuses_a_value_just_outside(section, k):
-    # the table in tethercontrol.problem.keys is the one the file-format docs show: every
+    # the table in tethercontrol.problem.case_keys is the one the file-format docs show: every
     # range in it must be the one the validators apply
     owner = "tether.1" if section == "tether" else section
     extra = {"rate_constant": ["reel.program=exponential"],

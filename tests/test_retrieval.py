@@ -132,8 +132,8 @@ def test_leaving_the_schedule_stops_the_run_with_a_message():
 
 
 @pytest.mark.parametrize("key,value,allowed", [
-    ("pitch_offset_rad", 1.0, "< 0.785"), ("schedule_points", 2.5, "whole number"),
-    ("schedule_length_ratio", 1.0, "> 1"), ("sharing_time_s", 0.0, "> 0"),
+    ("pitch_offset_rad", 1.0, r"in \(0, pi/4\) rad"), ("schedule_points", 2.5, "whole number"),
+    ("schedule_length_ratio", 1.0, r"in \(1, inf\)"), ("sharing_time_s", 0.0, r"in \(0, inf\) s"),
 ])
 def test_bad_schedule_parameters_are_refused(key, value, allowed):
     design = load_design("retrieval-lqr")

@@ -50,9 +50,9 @@ def test_roll_is_estimated_where_an_attachment_is_out_of_the_plane():
 @pytest.mark.parametrize("edit,message", [
     (lambda d: d.pop("sigma_points"), "needs a \\[sigma_points\\] table"),
     (lambda d: d["sigma_points"].update(alpha=1.5), "alpha must be in \\(0, 1\\]"),
-    (lambda d: d["sigma_points"].update(spread=1.0), "unknown: spread"),
-    (lambda d: d["sigma_points"].pop("beta"), "missing: beta"),
-    (lambda d: d["sigma_points"].update(kappa=-6.0), "kappa must be > -6"),
+    (lambda d: d["sigma_points"].update(spread=1.0), "unknown key sigma_points.spread"),
+    (lambda d: d["sigma_points"].pop("beta"), "needs sigma_points.beta"),
+    (lambda d: d["sigma_points"].update(kappa=-6.0), r"kappa must be in \(-6, inf\)"),
     (lambda d: d.update(state="cartesian"), "spherical"),
     (lambda d: d.update(state="polar"), "state must be one of"),
     (lambda d: d["gating"].update(gate_probability=0.99), "is for the ekf only"),

@@ -2,4 +2,4 @@
 reports, and the assembly of what a user passes as a controller into loop parts.
 """
 
-__all__ = ["assembly", "files", "laws", "lqr", "margins", "report"]
+__all__ = ["assembly", "files", "keys", "laws", "lqr", "margins", "report"]

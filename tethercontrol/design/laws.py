@@ -82,7 +82,8 @@ from ..loop.actuators import Reel, TensionServo
 from ..loop.controllers import OnOffController, RuppController, ScheduledReelController
 from ..problem.parameters import Reel as ReelProgram
 from ..problem.parameters import System
-from .files import PROGRAM_LAWS, Design
+from .files import Design
+from .keys import PROGRAM_LAWS
 from .lqr import RICCATI_TOL, design_lqr, equilibrium_signals, gain_controller, reduced_lqr, zoh
 
 __all__ = [

@@ -3,4 +3,5 @@ nondimensional problem; :mod:`~tethercontrol.problem.scaling` is the one SI <-> 
 boundary.
 """
 
-__all__ = ["build", "casefile", "grid", "initial", "keys", "parameters", "scaling", "signals"]
+__all__ = ["build", "case_keys", "casefile", "grid", "initial", "keys", "parameters", "scaling",
+           "signals"]

@@ -25,7 +25,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigurationError
-from .keys import CASE_KEYS
+from .case_keys import CASE_KEYS
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
 
 __all__ = [

@@ -1,9 +1,10 @@
-"""The case file's keys: unit, default and allowed range of every one, in one table.
+"""Keys of a TOML file as a table: name, unit, default, meaning and what is allowed.
 
-The validators of :mod:`tethercontrol.problem.parameters` read their ranges here, and the
-documentation's file-format page is generated from this table, so that the two cannot drift.
-A range is where the model means something: a value outside it is refused with a message that
-names the key, the value and the range, never clipped.
+Every file a user writes (case, controller design, estimator design) is read through tables of
+:class:`Key`: the readers check each value with :func:`check_value` and each table with
+:func:`read_table`, and the documentation's file-format pages are generated from the same
+tables, so that what is documented is what is checked. A value outside its range is refused with
+a one-line message that names the key, the value and what is allowed; nothing is clipped.
 """
 
 from __future__ import annotations
@@ -14,29 +15,22 @@ from dataclasses import dataclass
 
 from ..errors import ConfigurationError
 
-__all__ = ["CASE_KEYS", "Key", "check_number", "key"]
+__all__ = ["KINDS", "REQUIRED", "Key", "check_value", "read_table"]
 
-#: Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS Conventions 2010, GM incl. atmosphere)
-MU_EARTH_M3_S2 = 3.986004418e14
-#: Earth's equatorial radius [m] (WGS 84); the model takes the Earth spherical with this radius
-R_EARTH_M = 6378137.0
-#: Earth's Hill sphere [m]: beyond it the Sun, not the Earth, holds an orbit
-HILL_SPHERE_M = 1.5e9
-#: the slowest Earth orbit [rad/s]: a circular one at the Hill sphere
-MIN_ORBITAL_RATE_RAD_S = math.sqrt(MU_EARTH_M3_S2 / HILL_SPHERE_M**3)
-#: the fastest orbit accepted [rad/s]: grazing the Earth is 1.24e-3 rad/s
-MAX_ORBITAL_RATE_RAD_S = 1e-2
-
+#: the default of a key that must be given
 REQUIRED = object()
+#: what a key's value is: a real number, a whole number, true/false, one of ``choices``, or text
+KINDS = ("number", "integer", "boolean", "choice", "text")
 
 
 @dataclass(frozen=True)
 class Key:
-    """One key of a case file.
+    """One key of a file.
 
-    ``low``/``high`` bound the value (``None``: unbounded), open where ``low_open``/``high_open``.
-    ``default`` is :data:`REQUIRED` for a key that must be given, or ``None`` where leaving it out
-    has a meaning that ``text`` says.
+    ``low``/``high`` bound a number (``None``: unbounded), open where ``low_open``/``high_open``;
+    ``zero`` also allows 0 outside the range (a sample period of 0 is a continuous-time law) and
+    ``infinite`` allows ``inf`` (no limit). ``default`` is :data:`REQUIRED` for a key that must
+    be given, or ``None`` where leaving it out has a meaning that ``text`` says.
     """
 
     name: str
@@ -47,100 +41,113 @@ class Key:
     high: float | None = None
     low_open: bool = False
     high_open: bool = False
+    kind: str = "number"
+    choices: tuple = ()
+    zero: bool = False
+    infinite: bool = False
 
     def allowed(self) -> str:
-        """The range as text: ``"(0, 1)"``, ``"[-pi, pi]"``, ``"any number"``."""
+        """What the key allows, as text: ``"(0, 1)"``, ``"[-pi, pi]"``, ``"true or false"``."""
+        if self.kind == "boolean":
+            return "true or false"
+        if self.kind == "choice":
+            return " | ".join(f'"{c}"' for c in self.choices)
+        if self.kind == "text":
+            return "one line of text"
         if self.low is None and self.high is None:
-            return "any number"
-        lo = "-inf" if self.low is None else _fmt(self.low)
-        hi = "inf" if self.high is None else _fmt(self.high)
-        return (f"{'(' if self.low_open or self.low is None else '['}{lo}, "
-                f"{hi}{')' if self.high_open or self.high is None else ']'}")
+            text = "any number"
+        else:
+            lo = "-inf" if self.low is None else _fmt(self.low)
+            hi = "inf" if self.high is None else _fmt(self.high)
+            text = (f"{'(' if self.low_open or self.low is None else '['}{lo}, "
+                    f"{hi}{')' if self.high_open or self.high is None else ']'}")
+        if self.zero:
+            text = f"0 or {text}"
+        if self.infinite:
+            text = f"{text} or inf"
+        return text
+
+    def default_text(self) -> str:
+        """The default as the documentation shows it: ``required``, ``-`` (none), or the value."""
+        if self.default is REQUIRED:
+            return "required"
+        if self.default is None:
+            return "-"
+        if isinstance(self.default, bool):
+            return "true" if self.default else "false"
+        if isinstance(self.default, str):
+            return f'"{self.default}"'
+        return f"{self.default:g}"
 
 
 def _fmt(v: float) -> str:
-    for name, val in (("pi", math.pi), ("pi/2", math.pi / 2), ("-pi", -math.pi),
-                      ("-pi/2", -math.pi / 2)):
+    for name, val in (("pi", math.pi), ("pi/2", math.pi / 2), ("pi/4", math.pi / 4),
+                      ("-pi", -math.pi), ("-pi/2", -math.pi / 2)):
         if v == val:
             return name
     return f"{v:g}"
 
 
-#: every key of a case file, by section (``[[tether]]`` is ``"tether"``)
-CASE_KEYS = {
-    "orbit": [
-        Key("rate_rad_s", "rad/s", None, "orbital rate Omega (give it or altitude_m)",
-           MIN_ORBITAL_RATE_RAD_S, MAX_ORBITAL_RATE_RAD_S, high_open=True),
-        Key("altitude_m", "m", None, "altitude of a circular orbit over a spherical Earth (gives "
-           "Omega = sqrt(mu / (R_E + h)^3); give it or rate_rad_s)", 0.0, HILL_SPHERE_M - R_EARTH_M,
-           low_open=True, high_open=True),
-    ],
-    "subsatellite": [
-        Key("mass_kg", "kg", REQUIRED, "subsatellite mass m", 1e-3, 1e7),
-    ],
-    "tether": [
-        Key("attachment_m", "m", REQUIRED, "attachment point (a, b, c) in the orbital frame: x0 "
-           "orbit normal, y0 up, z0 along the flight; each coordinate in the range", -1e4, 1e4),
-        Key("length_m", "m", REQUIRED, "unstretched length at theta = 0 (longer than the "
-           "attachment's distance from the centre of mass)", 0.0, 1e7, low_open=True),
-        Key("youngs_modulus_pa", "Pa", None, "Young's modulus (with diameter_m; or ea_n)", 1e6,
-           1e13),
-        Key("diameter_m", "m", None, "diameter of the circular cross-section", 0.0, 1.0,
-           low_open=True),
-        Key("area_factor", "-", 1.0, "scales the material cross-section (0.5 in the paper's "
-           "single-tether cases); not with ea_n", 0.0, 100.0, low_open=True),
-        Key("ea_n", "N", None, "axial stiffness EA given directly (instead of the material)", 0.0,
-           1e12, low_open=True),
-        Key("damping_s", "s", 0.0, "Kelvin-Voigt retardation time: T = EA (eps + damping_s "
-           "deps/dt); at most 1/Omega", 0.0, None),
-        Key("breaking_strain", "-", 0.01, "strain at which the tether breaks (0.01: steel wire)",
-           0.0, 1.0, low_open=True, high_open=True),
-        Key("density_kg_m3", "kg/m^3", 0.0, "density of the material; 0: massless (the paper), "
-           "> 0: a chain of beads (steel 7850, Kevlar 1440, Dyneema 970)", 0.0, 3e4),
-        Key("beads", "-", None, "interior point masses of a tether with mass (default 8)", 1, 100),
-    ],
-    "reel": [
-        Key("program", "-", "constant", '"constant" or "exponential" (paper Eq. 17)'),
-        Key("rate_constant", "1/rad", 0.0, "K of Eq. 17, dL0/dtheta = -K L0: > 0 retrieves, < 0 "
-           "deploys (exponential program only)", -10.0, 10.0),
-    ],
-    "initial": [
-        Key("alpha_rad", "rad", 0.0, "pitch (paper Eq. 1)", -math.pi, math.pi),
-        Key("gamma_rad", "rad", 0.0, "roll (paper Eq. 1)", -math.pi / 2, math.pi / 2,
-           low_open=True, high_open=True),
-        Key("alpha_dtheta", "orbital rates", 0.0, "pitch rate d(alpha)/d(theta)", -100.0,
-           100.0),
-        Key("gamma_dtheta", "orbital rates", 0.0, "roll rate d(gamma)/d(theta)", -100.0,
-           100.0),
-        Key("length_m", "m", "equilibrium", 'distance L from the orbiter\'s centre of mass, or '
-           '"equilibrium" (the static stretch at the initial attitude); beyond the attachment '
-           "points and within twice the longest tether", 0.0, 2e7, low_open=True),
-        Key("length_rate_m_s", "m/s", 0.0, "dL/dt", -1e3, 1e3),
-    ],
-}
+def _must(owner: str, k: Key, what: str, value) -> ConfigurationError:
+    unit = "" if k.unit in ("-", "") else f" {k.unit}"
+    return ConfigurationError(f"{owner}.{k.name} must be {what}{unit}, got {value!r}")
 
 
-def key(section: str, name: str) -> Key:
-    """The :class:`Key` ``section.name``."""
-    for k in CASE_KEYS[section]:
-        if k.name == name:
-            return k
-    raise KeyError(f"{section}.{name}")
-
-
-def check_number(owner: str, section: str, name: str, value) -> float:
-    """``value`` as a float, checked against the table: a finite number (not a bool) in the
-    key's range. The error names ``owner.name`` (``owner`` is the section, or ``tether.2``), the
-    value and the range."""
+def check_value(owner: str, k: Key, value):
+    """``value`` checked against key ``k``, as the type its kind says (float for a number, int
+    for a whole number). The error names ``owner.name`` (``owner`` is the section, or
+    ``tether.2``), the value and what is allowed."""
+    if k.kind == "boolean":
+        if not isinstance(value, bool):
+            raise _must(owner, k, "true or false", value)
+        return value
+    if k.kind == "choice":
+        if value not in k.choices:
+            raise ConfigurationError(f"{owner}.{k.name} must be one of {', '.join(k.choices)}, "
+                                     f"got {value!r}")
+        return value
+    if k.kind == "text":
+        if not isinstance(value, str) or "\n" in value:
+            raise ConfigurationError(f"{owner}.{k.name} must be one line of text, got {value!r}")
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigurationError(f"{owner}.{name} must be a number, got {value!r}")
+        raise ConfigurationError(f"{owner}.{k.name} must be a number, got {value!r}")
+    if k.kind == "integer" and not isinstance(value, numbers.Integral):
+        raise _must(owner, k, f"a whole number in {k.allowed()}", value)
     v = float(value)
+    if k.infinite and v == math.inf:
+        return v
     if not math.isfinite(v):
-        raise ConfigurationError(f"{owner}.{name} must be finite, got {value!r}")
-    k = key(section, name)
+        raise ConfigurationError(f"{owner}.{k.name} must be finite, got {value!r}")
+    if k.zero and v == 0.0:
+        return v
     below = k.low is not None and (v < k.low or (k.low_open and v == k.low))
     above = k.high is not None and (v > k.high or (k.high_open and v == k.high))
     if below or above:
-        unit = "" if k.unit in ("-", "") else f" {k.unit}"
-        raise ConfigurationError(f"{owner}.{name} must be in {k.allowed()}{unit}, got {v!r}")
-    return v
+        what = "a whole number in" if k.kind == "integer" else "in"
+        if k.zero:
+            what = f"0 or {what}"
+        raise _must(owner, k, f"{what} {k.allowed()[len('0 or '):] if k.zero else k.allowed()}",
+                    int(value) if k.kind == "integer" else v)
+    return int(value) if k.kind == "integer" else v
+
+
+def read_table(where: str, table, keys: list[Key]) -> dict:
+    """The table ``[where]`` read against ``keys``: unknown keys and missing required ones are
+    refused, each value checked, and defaults filled in (``None`` defaults stay out)."""
+    if not isinstance(table, dict):
+        raise ConfigurationError(f"[{where}] must be a table of keys, got {table!r}")
+    names = [k.name for k in keys]
+    for name in table:
+        if name not in names:
+            raise ConfigurationError(f"unknown key {where}.{name}; allowed: {', '.join(names)}")
+    missing = [k.name for k in keys if k.default is REQUIRED and k.name not in table]
+    if missing:
+        raise ConfigurationError(f"[{where}] needs {', '.join(f'{where}.{m}' for m in missing)}")
+    out = {}
+    for k in keys:
+        if k.name in table:
+            out[k.name] = check_value(where, k, table[k.name])
+        elif k.default is not None and k.default is not REQUIRED:
+            out[k.name] = k.default
+    return out

@@ -17,13 +17,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 
 from ..errors import ConfigurationError
-from .keys import MU_EARTH_M3_S2, R_EARTH_M, check_number, key
+from .case_keys import MU_EARTH_M3_S2, R_EARTH_M, check_number, key
 from .scaling import Scaling
 
 __all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 
 def _check(owner: str, section: str, name: str, value) -> float:
-    """A case-file number, checked against its range in :mod:`tethercontrol.problem.keys`."""
+    """A case-file number, checked against its range in :mod:`tethercontrol.problem.case_keys`."""
     return check_number(owner, section, name, value)
 
 

@@ -1,0 +1,94 @@
+"""The case file's keys: unit, default and allowed range of every one, in one table.
+
+The validators of :mod:`tethercontrol.problem.parameters` read their ranges here, the case-file
+reader takes its key names from here, and the documentation's file-format page is generated from
+this table, so that the three cannot drift. A range is where the model means something: a value
+outside it is refused with a message that names the key, the value and the range, never clipped.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .keys import REQUIRED, Key, check_value
+
+__all__ = ["CASE_KEYS", "HILL_SPHERE_M", "MU_EARTH_M3_S2", "R_EARTH_M", "check_number", "key"]
+
+#: Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS Conventions 2010, GM incl. atmosphere)
+MU_EARTH_M3_S2 = 3.986004418e14
+#: Earth's equatorial radius [m] (WGS 84); the model takes the Earth spherical with this radius
+R_EARTH_M = 6378137.0
+#: Earth's Hill sphere [m]: beyond it the Sun, not the Earth, holds an orbit
+HILL_SPHERE_M = 1.5e9
+#: the slowest Earth orbit [rad/s]: a circular one at the Hill sphere
+MIN_ORBITAL_RATE_RAD_S = math.sqrt(MU_EARTH_M3_S2 / HILL_SPHERE_M**3)
+#: the fastest orbit accepted [rad/s]: grazing the Earth is 1.24e-3 rad/s
+MAX_ORBITAL_RATE_RAD_S = 1e-2
+
+#: every key of a case file, by section (``[[tether]]`` is ``"tether"``)
+CASE_KEYS = {
+    "orbit": [
+        Key("rate_rad_s", "rad/s", None, "orbital rate Omega (give it or altitude_m)",
+           MIN_ORBITAL_RATE_RAD_S, MAX_ORBITAL_RATE_RAD_S, high_open=True),
+        Key("altitude_m", "m", None, "altitude of a circular orbit over a spherical Earth (gives "
+           "Omega = sqrt(mu / (R_E + h)^3); give it or rate_rad_s)", 0.0, HILL_SPHERE_M - R_EARTH_M,
+           low_open=True, high_open=True),
+    ],
+    "subsatellite": [
+        Key("mass_kg", "kg", REQUIRED, "subsatellite mass m", 1e-3, 1e7),
+    ],
+    "tether": [
+        Key("attachment_m", "m", REQUIRED, "attachment point (a, b, c) in the orbital frame: x0 "
+           "orbit normal, y0 up, z0 along the flight; each coordinate in the range", -1e4, 1e4),
+        Key("length_m", "m", REQUIRED, "unstretched length at theta = 0 (longer than the "
+           "attachment's distance from the centre of mass)", 0.0, 1e7, low_open=True),
+        Key("youngs_modulus_pa", "Pa", None, "Young's modulus (with diameter_m; or ea_n)", 1e6,
+           1e13),
+        Key("diameter_m", "m", None, "diameter of the circular cross-section", 0.0, 1.0,
+           low_open=True),
+        Key("area_factor", "-", 1.0, "scales the material cross-section (0.5 in the paper's "
+           "single-tether cases); not with ea_n", 0.0, 100.0, low_open=True),
+        Key("ea_n", "N", None, "axial stiffness EA given directly (instead of the material)", 0.0,
+           1e12, low_open=True),
+        Key("damping_s", "s", 0.0, "Kelvin-Voigt retardation time: T = EA (eps + damping_s "
+           "deps/dt); at most 1/Omega", 0.0, None),
+        Key("breaking_strain", "-", 0.01, "strain at which the tether breaks (0.01: steel wire)",
+           0.0, 1.0, low_open=True, high_open=True),
+        Key("density_kg_m3", "kg/m^3", 0.0, "density of the material; 0: massless (the paper), "
+           "> 0: a chain of beads (steel 7850, Kevlar 1440, Dyneema 970)", 0.0, 3e4),
+        Key("beads", "-", None, "interior point masses of a tether with mass (default 8)", 1, 100),
+    ],
+    "reel": [
+        Key("program", "-", "constant", "constant unstretched lengths, or the exponential "
+            "program of paper Eq. 17", kind="choice", choices=("constant", "exponential")),
+        Key("rate_constant", "1/rad", 0.0, "K of Eq. 17, dL0/dtheta = -K L0: > 0 retrieves, < 0 "
+           "deploys (exponential program only)", -10.0, 10.0),
+    ],
+    "initial": [
+        Key("alpha_rad", "rad", 0.0, "pitch (paper Eq. 1)", -math.pi, math.pi),
+        Key("gamma_rad", "rad", 0.0, "roll (paper Eq. 1)", -math.pi / 2, math.pi / 2,
+           low_open=True, high_open=True),
+        Key("alpha_dtheta", "orbital rates", 0.0, "pitch rate d(alpha)/d(theta)", -100.0,
+           100.0),
+        Key("gamma_dtheta", "orbital rates", 0.0, "roll rate d(gamma)/d(theta)", -100.0,
+           100.0),
+        Key("length_m", "m", "equilibrium", 'distance L from the orbiter\'s centre of mass, or '
+           '"equilibrium" (the static stretch at the initial attitude); beyond the attachment '
+           "points and within twice the longest tether", 0.0, 2e7, low_open=True),
+        Key("length_rate_m_s", "m/s", 0.0, "dL/dt", -1e3, 1e3),
+    ],
+}
+
+
+def key(section: str, name: str) -> Key:
+    """The :class:`~tethercontrol.problem.keys.Key` ``section.name`` of a case file."""
+    for k in CASE_KEYS[section]:
+        if k.name == name:
+            return k
+    raise KeyError(f"{section}.{name}")
+
+
+def check_number(owner: str, section: str, name: str, value) -> float:
+    """``value`` checked against the case table's key ``section.name``; the error names
+    ``owner.name`` (``owner`` is the section, or ``tether.2``)."""
+    return check_value(owner, key(section, name), value)

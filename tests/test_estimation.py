@@ -168,12 +168,15 @@ def test_dask_gives_the_same_numbers_as_the_local_pool():
 
 BAD = [
     ("rate_hz = 1.0", "rate_hz = 0.0", r"sensors.rate_hz must be in \(0.001, 1000\] Hz"),
-    ("tension_sigma_n = 0.01", "tension_sigma_n = -0.01", r"sensors.tension_sigma_n must be in \[0, 1000\) N"),
-    ("measurement_sigma_n = 0.01", "measurement_sigma_n = 0.0", r"noise.measurement_sigma_n must be in \(0, 1000\) N"),
+    ("tension_sigma_n = 0.01", "tension_sigma_n = -0.01",
+     r"sensors.tension_sigma_n must be in \[0, 1000\) N"),
+    ("measurement_sigma_n = 0.01", "measurement_sigma_n = 0.0",
+     r"noise.measurement_sigma_n must be in \(0, 1000\) N"),
     ("gate_probability = 0.9999", "gate_probability = 1.5", r"gating.gate_probability must be in \(0, 1\)"),
     ('state = "spherical"', 'state = "polar"', "state must be one of"),
     ("encoders = true", "encoders = 1", "sensors.encoders must be true or false"),
-    ("divergence_window = 60", "divergence_window = 1", r"divergence_window must be a whole number in \[2, inf\)"),
+    ("divergence_window = 60", "divergence_window = 1",
+     r"divergence_window must be a whole number in \[2, inf\)"),
     ("iterations = 5", "iterations = 0", r"iterations must be a whole number in \[1, 50\]"),
     ("[gating]", "[gating]\ncolour = 3", "unknown key gating.colour"),
 ]

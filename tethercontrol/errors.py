@@ -18,12 +18,19 @@ __all__ = [
 class ConfigurationError(ValueError):
     """A parameter, case file, override or argument is invalid.
 
-    The message names the offending field, its value and what is allowed.
+    The message names the offending field, its value and what is allowed. A subclass of
+    ``ValueError``, so ``except ValueError`` catches it too; it takes the message as its only
+    argument.
     """
 
 
 class SimulationError(RuntimeError):
-    """A numerical integration failed; the message gives the reason and where it happened."""
+    """A numerical integration failed; the message gives the reason and where it happened.
+
+    A subclass of ``RuntimeError`` that takes the message as its only argument.
+    :class:`TetherBroke` (a tether reached its breaking strain) and the estimator's divergence
+    are subclasses of it.
+    """
 
 
 class EstimateDiverged(SimulationError):
@@ -43,8 +50,28 @@ class EstimateDiverged(SimulationError):
 
 
 class TetherBroke(SimulationError):
-    """A tether reached its breaking strain (``tether.breaking_strain``): tether ``tether``
-    (from 0) at orbit angle ``theta`` [rad], with ``strain`` against ``limit``."""
+    """A tether reached its breaking strain (``tether.breaking_strain``).
+
+    The message counts the tethers from 1 and gives the orbit angle also in orbits.
+    ``simulate(..., check_strain=False)`` (``--no-strain-limit`` on the command line) runs on
+    instead.
+
+    Parameters
+    ----------
+    tether : int
+        Index of the tether that broke, counted from 0.
+    theta : float
+        Orbit angle [rad] at which it reached its breaking strain.
+    strain : float
+        Its strain there [-].
+    limit : float
+        Its breaking strain ``tether.breaking_strain`` [-].
+
+    Notes
+    -----
+    The four arguments are kept as attributes of the same names, and the error pickles (it
+    crosses from a Monte Carlo worker process to the parent).
+    """
 
     def __init__(self, tether, theta, strain, limit):
         self.tether, self.theta, self.strain, self.limit = tether, theta, strain, limit
@@ -59,8 +86,24 @@ class TetherBroke(SimulationError):
 
 
 class Interrupted(KeyboardInterrupt):
-    """Ctrl-C stopped a run at a safe point; ``theta`` is the orbit angle reached (or None), and
-    ``detail`` says how far other work got (``"after 3 of 50 runs"``)."""
+    """Ctrl-C stopped a run at a safe point.
+
+    A subclass of ``KeyboardInterrupt``. The message is ``"interrupted at theta = ... rad (...
+    orbits)"`` when ``theta`` is given, otherwise ``"interrupted"`` followed by ``detail``.
+
+    Parameters
+    ----------
+    theta : float or None, optional
+        Orbit angle [rad] the run reached; None (the default) where there is no single run.
+    detail : str or None, optional
+        How far other work got, e.g. ``"after 3 of 50 runs"``; None (the default) for nothing
+        more to say. Used in the message only when ``theta`` is None.
+
+    Notes
+    -----
+    Both arguments are kept as attributes of the same names, and the exception pickles (a
+    worker process's ``Interrupted`` crosses to the parent).
+    """
 
     def __init__(self, theta=None, detail=None):
         self.theta = theta

@@ -100,7 +100,7 @@ def eigenvalue_sets(system: System) -> tuple[list[dict], list[str]]:
         sets.append({"label": f"{eq.name}, no inputs" + ("" if eq.exists else
                                                          " (branch only: cannot rest)"),
                      "group": "free", "eigenvalues": w, "exists": eq.exists, "equilibrium": eq.name,
-                     "modes": modes(system, eq, branch_only=True)})
+                     "modes": modes(system, eq, branch_only=not system.has_mass)})
     taut = equilibria(system, "taut")[0]
     notes = []
     if taut.exists:

@@ -115,12 +115,38 @@ def _designs_dir():
 
 
 def designs() -> dict[str, str]:
-    """The shipped controller designs: ``{name: description}``."""
+    """The shipped controller designs.
+
+    Returns
+    -------
+    dict of str to str
+        ``{name: one-line description}``, sorted by name; each name loads with
+        :func:`load_design` or runs as ``simulate(..., controller=name)``.
+    """
     return _shipped("law")
 
 
 def load_design(name_or_path) -> Design:
-    """A shipped design by name (``onoff``, ...) or a design file by path."""
+    """A shipped controller design by name (``onoff``, ...) or a design file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        A shipped design's name (see :func:`designs`) or the path of a TOML design file. It is
+        taken as a path if it names a file or ends in ``.toml``.
+
+    Returns
+    -------
+    Design
+        The validated design, named after the shipped design or the file's stem; bind it to a
+        case with :func:`~tethercontrol.bind_design`.
+
+    Raises
+    ------
+    ConfigurationError
+        If the name is not a shipped design, the file is missing, not UTF-8 or not valid TOML,
+        or a key is unknown or missing, or a value out of range (the message names the key).
+    """
     data, name = read_named_toml(name_or_path, _designs_dir(), designs(), "controller")
     return design_from_dict(data, name)
 
@@ -211,12 +237,39 @@ class EstimatorDesign:
 
 
 def estimator_designs() -> dict[str, str]:
-    """The shipped estimator designs: ``{name: description}``."""
+    """The shipped estimator designs.
+
+    Returns
+    -------
+    dict of str to str
+        ``{name: one-line description}``, sorted by name; each name loads with
+        :func:`load_estimator` or runs as ``simulate(..., estimator=name)``.
+    """
     return _shipped("estimator")
 
 
 def load_estimator(name_or_path) -> EstimatorDesign:
-    """A shipped estimator design by name (``ekf``) or a file by path."""
+    """A shipped estimator design by name (``ekf``, ...) or an estimator file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        A shipped estimator's name (see :func:`estimator_designs`) or the path of a TOML
+        estimator file. It is taken as a path if it names a file or ends in ``.toml``.
+
+    Returns
+    -------
+    EstimatorDesign
+        The validated estimator design (SI), named after the shipped design or the file's
+        stem.
+
+    Raises
+    ------
+    ConfigurationError
+        If the name is not a shipped estimator, the file is missing, not UTF-8 or not valid
+        TOML, or a key is unknown or missing, a table is missing, or a value out of range (the
+        message names the key).
+    """
     data, name = read_named_toml(name_or_path, _designs_dir(),
                                  estimator_designs(), "estimator")
     return estimator_from_dict(data, name)

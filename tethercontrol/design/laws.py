@@ -417,8 +417,31 @@ def bind_design(design: Design, system: System) -> Law:
     A linear law whose closed loop is unstable on the controllable modes is refused, and so is a
     tension limit below what the system needs at rest, and a sample period longer than a tenth
     of the case's orbital period (pitch swings at 1.7 to 3.5 orbital rates: a hold that slow
-    cannot follow it). ``retrieval-lqr`` needs a case with an exponential reel program; the other
-    laws a constant-length one.
+    cannot follow it). ``retrieval-lqr`` and ``rupp`` follow the case's reel program, which must
+    be exponential (the paper's Eq. (17) with ``K != 0``); the other laws need a constant-length
+    case.
+
+    Parameters
+    ----------
+    design : Design
+        A controller design, from :func:`tethercontrol.load_design`.
+    system : System
+        The case to control.
+
+    Returns
+    -------
+    Law
+        The design bound to the case, all nondimensional: its equilibrium, linear model and
+        gain (for a linear law), derived parameters, and ``controller``, the loop part that
+        :func:`tethercontrol.simulate` runs.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``design`` is not a :class:`~tethercontrol.design.files.Design` or ``system`` not a
+        :class:`~tethercontrol.System`, the sample period is too long, the law does not fit the
+        case's reel program, the case has no taut equilibrium, the tension limit is too low, or
+        the linear closed loop is unstable.
     """
     if not isinstance(design, Design):
         raise ConfigurationError(f"design must be a Design (tethercontrol.load_design(name)), got "

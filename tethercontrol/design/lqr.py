@@ -50,11 +50,14 @@ RICCATI_TOL = 1e-6
 class LQRDesign:
     """The result of :func:`design_lqr`.
 
+    The fields below are its constructor's arguments; pass the whole object to
+    :func:`tethercontrol.simulate` as ``controller=`` to run it in closed loop.
+
     Attributes
     ----------
-    K : ndarray
+    K : ndarray, shape (N, nstates)
         Gain in the units asked for: ``u = u_eq - K (x - x_eq)`` on the states of ``plant``.
-    K_nondimensional, K_si : ndarray
+    K_nondimensional, K_si : ndarray, shape (N, nstates)
         The same gain in nondimensional and in SI units.
     plant : control.StateSpace
         The continuous linear model designed on (in the units asked for).
@@ -72,8 +75,12 @@ class LQRDesign:
     controller : LinearController
         The loop part that :func:`tethercontrol.simulate` runs (compiled).
     equilibrium : Equilibrium
+        The equilibrium designed about (``u_eq``, ``x_eq``).
     inputs, units : str
+        The actuator kind (``"reel-rate"`` or ``"tension"``) and the units (``"si"`` or
+        ``"nondimensional"``) of ``K``, ``plant``, ``closed_loop`` and ``uncontrollable``.
     sample_period_s : float
+        Zero-order-hold sample period [s] of the design; 0 for a continuous design.
     """
 
     K: np.ndarray
@@ -129,22 +136,42 @@ def _riccati_residual(Ad, Bd, Q, R, S, discrete):
 
 def design_lqr(system: System, Q, R, inputs: str = "reel-rate", units: str = "si",
                sample_period_s: float = 1.0, equilibrium: str | Equilibrium = "taut") -> LQRDesign:
-    """LQR gain for tension or reel-rate inputs about an equilibrium (see the module docstring).
+    """LQR gain for tension or reel-rate inputs about an equilibrium.
+
+    Solved on the controllable modes of ``linearize(system, eq, inputs)`` with python-control
+    (``control.dlqr`` on the zero-order-hold model, ``control.lqr`` for a period of 0); the
+    uncontrollable modes are reported, not refused (:mod:`tethercontrol.design.lqr`).
 
     Parameters
     ----------
     system : System
+        The case.
     Q, R : array_like
-        State and input weights, in the units of ``units`` (``Q`` on the states of
-        ``linearize(system, eq, inputs, units)``, ``R`` on its inputs); a 1-D array is a diagonal.
-        ``Q`` must be positive semidefinite, ``R`` positive definite.
-    inputs : {"reel-rate", "tension"}
-    units : {"si", "nondimensional"}
-    sample_period_s : float
-        Zero-order-hold sample period [s] of the discrete design (``control.dlqr``); 0 for the
-        continuous design (``control.lqr``).
-    equilibrium : str or Equilibrium
-        ``"taut"`` (default) or an :class:`~tethercontrol.linear.equilibria.Equilibrium`.
+        State and input weights in the units of ``units``, on the states and inputs of
+        ``linearize(system, eq, inputs, units)``; a 1-D array is a diagonal. ``Q`` must be
+        positive semidefinite, ``R`` positive definite.
+    inputs : {"reel-rate", "tension"}, optional
+        Reel rates (the default; the unstretched lengths become states) or tension servos.
+    units : {"si", "nondimensional"}, optional
+        Units of ``Q``, ``R`` and of the result's gain and models; default ``"si"``.
+    sample_period_s : float, optional
+        Zero-order-hold sample period [s] (default 1), at most a tenth of the orbital period;
+        0 for the continuous design.
+    equilibrium : str or Equilibrium, optional
+        ``"taut"`` (default), ``"slack-j"`` or an :class:`~tethercontrol.Equilibrium`.
+
+    Returns
+    -------
+    LQRDesign
+        The gain ``u = u_eq - K (x - x_eq)`` in both units, the models, the eigenvalues and
+        the loop part that :func:`tethercontrol.simulate` runs.
+
+    Raises
+    ------
+    ConfigurationError
+        If an argument is not allowed, the equilibrium does not exist, ``Q`` or ``R`` has the
+        wrong shape, non-finite entries or definiteness, or the Riccati equation has no finite
+        solution or a relative residual above 1e-6 (weights too far apart in scale).
     """
     if inputs not in ("reel-rate", "tension"):
         raise ConfigurationError(f"inputs must be 'reel-rate' or 'tension', got {inputs!r}")

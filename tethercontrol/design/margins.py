@@ -211,7 +211,7 @@ def loop_margin(loop, orbital_rate_rad_s: float) -> dict:
         ``gain_margin`` (with ``gain_margin_db`` and ``gain_margin_kind``: ``"increase"`` or
         ``"reduction"``), ``phase_margin_deg`` (with ``phase_margin_kind``: ``"lag"`` or
         ``"lead"``, and ``phase_at_gain_crossover_deg``), their crossover frequencies
-        (``*_omega`` in orbital rates, ``*_rad_s``), ``stability_margin`` = min |1 + L| with its
+        (``*_omega`` in orbital rates, ``*_rad_s``), ``stability_margin`` = ``min |1 + L|`` with its
         frequency and ``peak_sensitivity`` = 1 / it, ``stable_gain_range`` [lower, upper] (a
         factor on the loop gain; ``None`` for no upper limit; from every phase crossover, the
         Nyquist frequency included, where python-control's ``gain_margin`` does not look) and
@@ -370,16 +370,30 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
     Parameters
     ----------
     design : Design
+        The controller design, from :func:`tethercontrol.load_design`.
     system : System
-    law : Law, optional
-        ``bind_design(design, system)`` if already bound (it is computed otherwise).
+        The case it is bound to.
+    law : Law or None, optional
+        ``bind_design(design, system)`` if already bound; None (the default) binds it here.
 
     Returns
     -------
     dict
-        Strict JSON (no infinite or NaN values: ``None``). ``closed_loop`` has ``stable`` (every
-        mode) and ``stable_except_uncontrollable`` (the controllable ones); ``margins`` one entry
-        per plant input (:func:`loop_margin`); both ``None`` for a nonlinear law.
+        Strict JSON (no infinite or NaN values: ``None``): ``controller``, ``law``, ``case``,
+        ``sample_period_s`` [s], ``actuator``, ``equilibrium``, ``gain``, ``open_loop``,
+        ``closed_loop``, ``uncontrollable``, ``margins`` and ``notes``. ``closed_loop`` has
+        ``stable`` (every mode) and ``stable_except_uncontrollable`` (the controllable ones);
+        ``margins`` one entry per plant input
+        (:func:`~tethercontrol.design.margins.loop_margin`); both ``None`` for a nonlinear law
+        (``onoff``, ``rupp``), whose ``gain`` holds its derived parameters. A law scheduled along
+        a reel program (``retrieval-lqr``) gives
+        :func:`~tethercontrol.design.margins.schedule_report`'s object instead.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``law`` is None and :func:`~tethercontrol.bind_design` refuses the design for the
+        case.
     """
     ctrl = bind_design(design, system) if law is None else law
     if ctrl.schedule is not None:

@@ -159,7 +159,7 @@ def _phase_lines(m, stable) -> list[str]:
 def margin_lines(m: dict, stable: bool = False) -> list[str]:
     """The printed reading of one loop's margins (:func:`tethercontrol.design.margins.loop_margin`):
     python-control's numbers, with what a gain-reduction margin and a negative phase margin mean,
-    and min |1 + L| as the robust number. ``stable``: the closed loop is (said beside a negative
+    and ``min |1 + L|`` as the robust number. ``stable``: the closed loop is (said beside a negative
     phase margin)."""
     sm = m["stability_margin"]
     lines = [f"  {m['input']}:"] + ["    " + x for x in _gain_lines(m) + _phase_lines(m, stable)]

@@ -29,7 +29,7 @@ def matmul(A, B, out):
 @kernel
 def _matmul6(A, B, out):
     """:func:`matmul` of 6 x 6 matrices: with the bounds known to the compiler it unrolls the
-    loops, about a third faster than the general loops (timings in the docs' performance page)."""
+    loops, faster than the general loops at this size."""
     for i in range(6):
         for k in range(6):
             acc = 0.0

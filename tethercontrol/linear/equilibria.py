@@ -36,24 +36,31 @@ __all__ = ["Equilibrium", "mode_names", "equilibrium", "equilibria"]
 class Equilibrium:
     """An equilibrium (or the report that a requested one does not exist).
 
+    :func:`tethercontrol.equilibrium` builds it; the fields below are its constructor's
+    arguments.
+
     Attributes
     ----------
+    system : System
+        The case it was solved for (its unstretched lengths at ``theta = 0``).
     name : str
         ``"taut"`` or ``"slack-j"`` (only tether j taut).
     exists : bool
         False if the mode has no equilibrium for these parameters; then ``reason`` says why and
         the numbers below are those of the branch solution that failed the check (or NaN).
     reason : str or None
+        Why the mode does not exist (None when it does).
     taut : tuple of bool
         The branch: which tethers carry load.
-    state : ndarray
-        Nondimensional Cartesian state ``[r, v = 0, l0]``.
+    state : ndarray, shape (6 + N,)
+        Nondimensional Cartesian state ``[r, v = 0, l0]`` (lengths in units of ``L_ref``).
     alpha_rad, gamma_rad, length_m : float
-        Attitude and distance of the equilibrium.
+        Pitch and roll [rad] and distance ``L`` [m] of the equilibrium.
     tensions_n, strains : tuple of float
-        Tether tensions [N] and strains.
+        Tether tensions [N] and strains [-], one per tether.
     residual : float
-        Largest component of the nondimensional acceleration left at ``state``.
+        Largest component of the nondimensional acceleration (in units of
+        ``Omega^2 L_ref``) left at ``state``.
     """
 
     system: System
@@ -70,6 +77,15 @@ class Equilibrium:
     residual: float
 
     def to_dict(self) -> dict:
+        """The equilibrium as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``name``, ``exists``, ``reason``, ``taut``, ``alpha_rad``, ``gamma_rad``,
+            ``length_m``, ``tensions_n``, ``strains`` and ``residual`` (tuples as lists);
+            the system and the state are left out.
+        """
         return {
             "name": self.name,
             "exists": self.exists,
@@ -118,16 +134,26 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
     ----------
     system : System
         The case; its unstretched lengths at ``theta = 0`` are used (a retrieval case is frozen).
-    mode : str
-        ``"taut"`` (every tether taut) or ``"slack-j"`` (only tether j taut, j from 1).
-    tol : float
+    mode : str, optional
+        ``"taut"`` (the default: every tether taut) or ``"slack-j"`` (only tether j taut, j from
+        1; not for a single tether, nor for tethers with mass).
+    tol : float, optional
         Newton's method stops when a step moves the position by less than ``tol`` times the
-        length (the residual acceleration is then at round-off: ``delta`` times machine epsilon).
+        (mean unstretched taut) length; default 1e-13, where the residual acceleration is at
+        round-off (``delta`` times machine epsilon). At most 100 steps are taken.
 
     Returns
     -------
     Equilibrium
-        With ``exists=False`` and a ``reason`` if the mode has no equilibrium here.
+        With ``exists=False`` and a ``reason`` if the mode has no equilibrium here: Newton's
+        method did not converge, a tether assumed taut would be compressed, or one assumed
+        slack would be stretched.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``system`` is not a :class:`~tethercontrol.System` or ``mode`` is not one of its
+        modes.
     """
     taut = _branch(system, mode)
     prob = build_problem(system)
@@ -207,7 +233,29 @@ def _names(taut) -> str:
 
 
 def equilibria(system: System, which: str = "all") -> list[Equilibrium]:
-    """``which = "all"``: the taut and every one-slack equilibrium; otherwise the one named."""
+    """The taut and the one-slack equilibria of ``system``, or the one named.
+
+    Parameters
+    ----------
+    system : System
+        The case.
+    which : str, optional
+        ``"all"`` (the default): the taut equilibrium and every one-slack one (``"slack-1"`` ..
+        ``"slack-N"``; none for a single tether or for tethers with mass). Otherwise a mode name
+        as in :func:`equilibrium`.
+
+    Returns
+    -------
+    list of Equilibrium
+        Solved by :func:`equilibrium`, in that order; those that do not exist have
+        ``exists=False`` and a ``reason``.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``system`` is not a :class:`~tethercontrol.System` or ``which`` is not ``"all"`` or
+        one of its modes.
+    """
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
     if which == "all":

@@ -17,6 +17,14 @@ Inputs (``inputs=``):
 
 Outputs: ``alpha``, ``gamma``, ``l`` and each tether's tension.
 
+Labels (J from 1): in SI the states are ``alpha_rad``, ``gamma_rad``, ``length_m``,
+``alpha_rate_rad_s``, ``gamma_rate_rad_s``, ``length_rate_m_s`` (then ``unstretched_J_m`` with
+reel-rate inputs), the inputs ``tension_cmd_J_n`` or ``reel_rate_J_m_s`` and the outputs
+``alpha_rad``, ``gamma_rad``, ``length_m`` and ``tension_J_n``; nondimensional they are
+``alpha``, ``gamma``, ``l``, ``alpha_dtheta``, ``gamma_dtheta``, ``l_dtheta`` (``l0_J``), the
+inputs ``tension_cmd_J`` or ``reel_rate_J`` and the outputs ``alpha``, ``gamma``, ``l``,
+``tension_J``.
+
 Units (``units=``): ``"nondimensional"`` (default; time is the orbit angle theta, lengths in units
 of ``L_ref``, tensions in ``m Omega^2 L_ref``, rates per radian of theta) or ``"si"`` (time in s,
 lengths in m, tensions in N, rates per second, reel rates in m/s). The SI model is the
@@ -68,19 +76,30 @@ def linearize(
         The case (the one the equilibrium was computed for).
     equilibrium : Equilibrium
         From :func:`tethercontrol.equilibrium`.
-    inputs : {None, "tension", "reel-rate"}
-        See the module docstring.
-    units : {"nondimensional", "si"}
-        See the module docstring.
-    branch_only : bool
-        Allow an equilibrium that does not exist for the full system (``exists=False``): the model
-        is then that of the branch alone about its own rest position (for example the one-slack
-        limit of a system that cannot rest with a slack tether). Off by default.
+    inputs : {None, "tension", "reel-rate"}, optional
+        None (the default): the free elastic system. ``"tension"``: ideal tension servos, one
+        per tether (the elastic stiffness drops out). ``"reel-rate"``: the unstretched lengths
+        become states and their rates ``dL_j0/dt`` the inputs.
+    units : {"nondimensional", "si"}, optional
+        ``"nondimensional"`` (the default: time the orbit angle, lengths in ``L_ref``, tensions
+        in ``m Omega^2 L_ref``) or ``"si"`` (s, m, N, rad/s, m/s).
+    branch_only : bool, optional
+        Allow an equilibrium that does not exist for the full system (``exists=False``): the
+        model of the branch alone about its own rest position (for example the one-slack limit
+        of a system that cannot rest with a slack tether). Default False.
 
     Returns
     -------
     control.StateSpace
-        With named states, inputs and outputs (``sys.state_labels`` etc.).
+        Named ``"<case>:<equilibrium>"``, with named states, inputs and outputs
+        (``sys.state_labels`` etc.; :mod:`tethercontrol.linear.linearization` lists them).
+
+    Raises
+    ------
+    ConfigurationError
+        If ``inputs`` or ``units`` is unknown, ``equilibrium`` is not an
+        :class:`~tethercontrol.Equilibrium` of ``system``, or it does not exist and
+        ``branch_only`` is False.
     """
     if inputs not in INPUTS:
         raise ConfigurationError(f"inputs must be None, 'tension' or 'reel-rate', got {inputs!r}")

@@ -35,10 +35,15 @@ MARGINAL_TOL = 1e-10
 class Mode:
     """One mode of a linear model.
 
+    :func:`tethercontrol.modal_analysis` and :func:`tethercontrol.modes` build it; the fields
+    below are its constructor's arguments.
+
     Attributes
     ----------
     name : str
-        Dominant coordinate: pitch, roll, longitudinal or reel (with a suffix if repeated).
+        Dominant coordinate: ``pitch``, ``roll``, ``longitudinal`` or ``reel``, with a suffix if
+        repeated (``pitch-2``); the bead model of tethers with mass adds ``string-inplane-k``
+        and ``string-outofplane-k``, numbered from 1.
     kind : str
         ``"oscillatory"``, ``"growth"``, ``"decay"`` or ``"zero"``.
     eigenvalue : complex
@@ -46,24 +51,27 @@ class Mode:
     omega : float
         Natural frequency ``|lambda|`` in orbital rates (0 for real modes: see ``rate``).
     frequency_hz, period_s, period_orbits : float
-        ``omega Omega / 2 pi``, ``2 pi / (omega Omega)``, ``1 / omega`` (inf for real modes).
+        ``omega Omega / 2 pi`` [Hz], ``2 pi / (omega Omega)`` [s] and ``1 / omega`` [orbits];
+        for real and zero modes 0, inf and inf.
     damping_ratio : float
         ``-Re(lambda) / |lambda|`` (negative: unstable); NaN for real and zero modes.
     rate : float
         ``Re(lambda)`` in orbital rates (growth > 0, decay < 0).
     stability : str
         ``"stable"`` (Re < 0), ``"unstable"`` (Re > 0) or ``"marginal"``: ``|Re|`` below
-        :data:`MARGINAL_TOL` times ``|lambda|`` (round-off in an undamped model) or a zero mode.
+        :data:`~tethercontrol.linear.modal.MARGINAL_TOL` (1e-10; 1e-7 for the bead model of
+        tethers with mass) times ``|lambda|`` (round-off in an undamped model) or a zero mode.
     shape : dict
         ``{"alpha": ..., "gamma": ..., "l": ...}``: the magnitudes of the eigenvector's
         (alpha, gamma, dl / l_e) part, the largest scaled to 1.
     shape_phase_deg : dict
         The phase of each entry relative to the largest [deg]: the Coriolis coupling puts length
         and pitch in quadrature (+-90 deg) in the gyroscopic modes.
-    controllable : bool or None
+    controllable : bool or None, optional
         The PBH test (:func:`tethercontrol.linear.controllability.controllability`) for a model with
-        inputs; ``None`` for one without. With every attachment in the orbital plane roll is
-        uncontrollable; an attachment out of it (``a_j != 0``) makes roll controllable.
+        inputs; ``None`` (the default) for one without. With every attachment in the orbital
+        plane roll is uncontrollable; an attachment out of it (``a_j != 0``) makes roll
+        controllable.
     """
 
     name: str
@@ -82,7 +90,19 @@ class Mode:
 
     @classmethod
     def from_dict(cls, d: dict) -> Mode:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`.
+
+        Parameters
+        ----------
+        d : dict
+            A dict as :meth:`to_dict` writes it (``eigenvalue`` as ``[re, im]``, None for a
+            non-finite period or damping ratio).
+
+        Returns
+        -------
+        Mode
+            The mode, with inf periods and a NaN damping ratio where ``d`` has None.
+        """
         d = dict(d)
         d["eigenvalue"] = complex(*d["eigenvalue"])
         for k in ("period_s", "period_orbits", "damping_ratio"):
@@ -91,6 +111,15 @@ class Mode:
         return cls(**d)
 
     def to_dict(self) -> dict:
+        """The mode as a JSON-ready dict (strict JSON: no inf or NaN).
+
+        Returns
+        -------
+        dict
+            Every field by name; ``eigenvalue`` as ``[re, im]``, and ``period_s``,
+            ``period_orbits`` and ``damping_ratio`` as None where they are not finite.
+            :meth:`from_dict` reads it back.
+        """
         d = asdict(self)
         d["eigenvalue"] = [float(self.eigenvalue.real), float(self.eigenvalue.imag)]
         for k in ("period_s", "period_orbits", "damping_ratio"):
@@ -103,21 +132,34 @@ def modal_analysis(sys, orbital_rate_rad_s: float, length_eq: float,
                    time_unit: str = "theta") -> list[Mode]:
     """The modes of the linear model ``sys`` (a :class:`control.StateSpace` from ``linearize``).
 
+    Every eigenvalue of ``sys.A`` is reported: each complex pair once, each real eigenvalue as a
+    ``growth`` or ``decay`` mode, and eigenvalues below ``1e-9`` orbital rates as ``zero``
+    modes. With inputs, each mode carries the PBH controllability test.
+
     Parameters
     ----------
     sys : control.StateSpace
-        Linear model whose first three states are ``alpha, gamma, l``.
+        Linear model whose first six states are ``alpha, gamma, l`` and their rates (any further
+        states are the reels' unstretched lengths), as :func:`tethercontrol.linearize` returns.
     orbital_rate_rad_s : float
         ``Omega`` [rad/s], to convert to Hz and seconds.
     length_eq : float
-        Equilibrium distance in the model's length unit, to make ``l`` dimensionless in shapes.
-    time_unit : {"theta", "s"}
-        The model's time: orbit angle (the nondimensional default) or seconds (``units="si"``).
+        Equilibrium distance in the model's length unit (``L_ref`` or m), to make ``l``
+        dimensionless in shapes.
+    time_unit : {"theta", "s"}, optional
+        The model's time: orbit angle (``"theta"``, the default, for a nondimensional model) or
+        seconds (``"s"``, for ``units="si"``).
 
     Returns
     -------
     list of Mode
-        Oscillatory modes by increasing frequency, then real and zero modes.
+        Oscillatory modes by increasing frequency, then growing modes (fastest first), decaying
+        modes (slowest first) and zero modes.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``time_unit`` is not ``"theta"`` or ``"s"``.
     """
     if time_unit not in ("theta", "s"):
         raise ConfigurationError(f"time_unit must be 'theta' or 's', got {time_unit!r}")
@@ -258,29 +300,51 @@ def bead_modes(system, inputs=None) -> list[Mode]:
 
 
 def modes(system, equilibrium="taut", inputs=None, *, branch_only: bool = False) -> list[Mode]:
-    """The modes of ``system`` linearized about an equilibrium (for tethers with mass, the bead
-    model's about its taut equilibrium: :func:`tethercontrol.linear.beadmodes.bead_modes`).
+    """The modes of ``system`` linearized about an equilibrium.
+
+    For tethers with mass, the bead model's modes about its taut equilibrium
+    (:func:`tethercontrol.linear.modal.bead_modes`); otherwise :func:`modal_analysis` of
+    :func:`~tethercontrol.linearize` in nondimensional units.
 
     Parameters
     ----------
     system : System
-    equilibrium : str or Equilibrium
-        ``"taut"``, ``"slack-j"``, or an :class:`~tethercontrol.linear.equilibria.Equilibrium`.
-    inputs : {None, "tension", "reel-rate"}
-        As in :func:`~tethercontrol.linear.linearization.linearize` (inputs change the states: tension
-        actuators remove the elastic stiffness, reel-rate inputs add the unstretched lengths).
-    branch_only : bool
-        As in :func:`~tethercontrol.linear.linearization.linearize`.
+        The case.
+    equilibrium : str or Equilibrium, optional
+        ``"taut"`` (the default), ``"slack-j"``, or an
+        :class:`~tethercontrol.linear.equilibria.Equilibrium` of ``system``. Tethers with mass
+        have the taut one only.
+    inputs : {None, "tension", "reel-rate"}, optional
+        As in :func:`~tethercontrol.linearize` (inputs change the states: tension
+        actuators remove the elastic stiffness, reel-rate inputs add the unstretched lengths);
+        with inputs each mode carries the controllability test. Default None.
+    branch_only : bool, optional
+        As in :func:`~tethercontrol.linearize` (default False); refused for tethers with mass,
+        which have no slack branch.
 
     Returns
     -------
     list of Mode
+        Oscillatory modes by increasing frequency, then real and zero modes (see
+        :func:`modal_analysis`); eigenvalues in orbital rates.
+
+    Raises
+    ------
+    ConfigurationError
+        If a case with mass is asked for another equilibrium than the taut one or for
+        ``branch_only``, or
+        :func:`~tethercontrol.equilibrium` or :func:`~tethercontrol.linearize` refuse the
+        arguments (an unknown mode, an equilibrium that does not exist without
+        ``branch_only``, unknown inputs).
     """
     from .equilibria import Equilibrium
     from .equilibria import equilibrium as solve
     from .linearization import linearize
 
     if system.has_mass:
+        if branch_only:
+            raise ConfigurationError("branch_only is for massless tethers: a tether with mass "
+                                     "hangs taut under its own weight and has no slack branch")
         if not (equilibrium == "taut" or getattr(equilibrium, "name", None) == "taut"):
             raise ConfigurationError(
                 f"tethers with mass have the taut equilibrium only (a tether with mass hangs "

@@ -49,11 +49,17 @@ def _presets_dir():
 
 
 def cases() -> dict[str, str]:
-    """The preset cases: ``{name: one-line description}``, sorted by name."""
+    """The preset cases shipped with the package.
+
+    Returns
+    -------
+    dict of str to str
+        ``{name: one-line description}``, sorted by name; each name loads with :func:`case`.
+    """
     out = {}
     for entry in sorted(_presets_dir().iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".toml"):
-            data = tomllib.loads(entry.read_text())
+            data = tomllib.loads(entry.read_text(encoding="utf-8"))
             out[entry.name[:-5]] = data.get("description", "")
     return out
 
@@ -229,7 +235,7 @@ def read_named_toml(name_or_path, folder, shipped: dict, kind: str) -> tuple[dic
             raise ConfigurationError(
                 f"unknown {kind} {name_or_path!r}; shipped: {', '.join(shipped)} (or a path to a "
                 f".toml file)")
-        text, name = (folder / f"{name_or_path}.toml").read_text(), str(name_or_path)
+        text, name = (folder / f"{name_or_path}.toml").read_text(encoding="utf-8"), str(name_or_path)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -243,13 +249,63 @@ def read_case_data(name_or_path) -> tuple[dict, str]:
 
 
 def load_case(name_or_path, overrides=()) -> System:
-    """A preset by name, or a case file by path, with optional ``section.key=value`` overrides."""
+    """A preset by name, or a case file by path, with optional ``section.key=value`` overrides.
+
+    Parameters
+    ----------
+    name_or_path : str or path-like
+        A preset name (see :func:`cases`) or the path of a TOML case file. It is taken as a
+        path if it names a file or ends in ``.toml``.
+    overrides : sequence of str, optional
+        ``section.key=value`` strings applied to the file's data before it is validated (the
+        command line's ``--set``); ``tether.key=value`` sets the key on every tether,
+        ``tether.N.key=value`` on tether N (from 1). Values are read as TOML values; a bare
+        word is a string. Default ``()``: none.
+
+    Returns
+    -------
+    System
+        The validated case, named after the preset or the file's stem.
+
+    Raises
+    ------
+    ConfigurationError
+        If the name is not a preset, the file is missing, not UTF-8 or not valid TOML, an
+        override or the data has an unknown or missing section or key, or a value is invalid.
+    """
     data, name = read_case_data(name_or_path)
     return system_from_dict(apply_overrides(data, overrides), name=name)
 
 
 def case(name: str) -> System:
-    """The preset system ``name`` (see :func:`cases`)."""
+    """The preset system ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A preset name, one of :func:`cases` (e.g. ``"paper-1km-two"``).
+
+    Returns
+    -------
+    System
+        The validated case, named ``name``.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``name`` is not a preset; the message lists them.
+
+    See Also
+    --------
+    load_case : a preset or a case file, with overrides.
+
+    Examples
+    --------
+    >>> import tethercontrol as tc
+    >>> system = tc.case("paper-1km-two")
+    >>> system.n_tethers
+    2
+    """
     if name not in cases():
         raise ConfigurationError(f"unknown case {name!r}; presets: {', '.join(cases())}")
     return load_case(name)

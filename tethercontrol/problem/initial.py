@@ -30,11 +30,33 @@ def equilibrium_length_m(
 
     Solves, along the line of sight ``u(alpha, gamma)`` and with the initial unstretched lengths,
     ``l [(1 + alpha')^2 cos^2 gamma + gamma'^2 + 3 cos^2 alpha cos^2 gamma - 1] = sum_j lambda_j
-    (r - p_j).u / l_j`` (the paper's Eq. 13 with ``l'' = 0``). With the rates at their default 0 this
-    is the static stretch (used for ``initial.length_m = "equilibrium"``); at ``alpha = gamma = 0``
-    with a single tether it gives the paper's steady-state tension ``3 m Omega^2 L``. Passing the
-    initial rates gives the length that also carries their centrifugal load, which starts the run
-    without exciting the longitudinal elastic mode.
+    (r - p_j).u / l_j`` (the paper's Eq. (13) with ``l'' = 0``) for ``l`` with Brent's method.
+    With the rates at their default 0 this is the static stretch (used for
+    ``initial.length_m = "equilibrium"``); at ``alpha = gamma = 0`` with a single tether it gives
+    the paper's steady-state tension ``3 m Omega^2 L``. Passing the initial rates gives the
+    length that also carries their centrifugal load, which starts the run without exciting the
+    longitudinal elastic mode. The tethers are taken as massless.
+
+    Parameters
+    ----------
+    system : System
+        The case; its tethers' unstretched lengths at ``theta = 0`` and stiffnesses are used.
+    alpha_rad, gamma_rad : float, optional
+        Pitch and roll of the line of sight [rad]; default 0 (the local vertical).
+    alpha_dtheta, gamma_dtheta : float, optional
+        Pitch and roll rates in units of the orbital rate; default 0.
+
+    Returns
+    -------
+    float
+        The distance ``L`` of the subsatellite from the orbiter's centre of mass [m].
+
+    Raises
+    ------
+    ConfigurationError
+        If the attitude and rates give no outward load (the gravity-gradient and centrifugal
+        field there does not pull the subsatellite away from the orbiter), so that no static
+        length exists.
     """
     sc = system.scaling
     P = sc.length(np.array([t.attachment_m for t in system.tethers]))

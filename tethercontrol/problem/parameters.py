@@ -36,8 +36,15 @@ class Orbit:
     rate_rad_s : float
         Orbital angular rate ``Omega`` [rad/s]. Use :meth:`from_altitude` to derive it from an
         altitude over a spherical Earth.
-    altitude_m : float or None
-        Altitude [m] the rate was derived from (must agree with ``rate_rad_s``).
+    altitude_m : float or None, optional
+        Altitude [m] the rate was derived from; it must agree with ``rate_rad_s`` to a relative
+        1e-12. None (the default) when only the rate is known.
+
+    Raises
+    ------
+    ConfigurationError
+        If a value is out of its range (:mod:`tethercontrol.problem.case_keys`), or the
+        altitude does not give ``rate_rad_s``.
     """
 
     rate_rad_s: float
@@ -58,10 +65,28 @@ class Orbit:
 
     @classmethod
     def from_altitude(cls, altitude_m: float) -> Orbit:
-        """Circular orbit at ``altitude_m`` [m] over a spherical Earth.
+        """Circular orbit at ``altitude_m`` over a spherical Earth.
 
-        ``Omega = sqrt(mu / (R_E + h)^3)`` with :data:`MU_EARTH_M3_S2` and :data:`R_EARTH_M`.
-        The paper's 220 km gives 1.178e-3 rad/s (the paper rounds it to 1.18e-3).
+        ``Omega = sqrt(mu / (R_E + h)^3)`` with
+        :data:`~tethercontrol.problem.case_keys.MU_EARTH_M3_S2` and
+        :data:`~tethercontrol.problem.case_keys.R_EARTH_M`. The paper's 220 km gives
+        1.178e-3 rad/s (the paper rounds it to 1.18e-3).
+
+        Parameters
+        ----------
+        altitude_m : float
+            Altitude ``h`` above the spherical Earth's surface [m].
+
+        Returns
+        -------
+        Orbit
+            With ``rate_rad_s`` derived from the altitude and ``altitude_m`` kept.
+
+        Raises
+        ------
+        ConfigurationError
+            If ``altitude_m`` is not a number in its range
+            (:mod:`tethercontrol.problem.case_keys`).
         """
         h = _check("orbit", "orbit", "altitude_m", altitude_m)
         return cls(rate_rad_s=math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3), altitude_m=h)
@@ -80,6 +105,11 @@ class Subsatellite:
     ----------
     mass_kg : float
         Mass ``m`` [kg], > 0.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``mass_kg`` is not a number in its range (:mod:`tethercontrol.problem.case_keys`).
     """
 
     mass_kg: float
@@ -112,32 +142,48 @@ class Tether:
     Parameters
     ----------
     attachment_m : tuple of 3 floats
-        Attachment point ``P_j = (a, b, c)`` on the orbiter [m], orbital frame.
+        Attachment point ``P_j = (a, b, c)`` on the orbiter [m], in the orbital frame (x0 orbit
+        normal, y0 up, z0 along the flight) relative to the orbiter's centre of mass.
     length_m : float
         Unstretched length ``L_j0`` at ``theta = 0`` [m]; must exceed ``|P_j|``.
-    youngs_modulus_pa, diameter_m : float or None
-        Young's modulus [Pa] and diameter [m] (give both, or ``ea_n`` instead).
-    area_factor : float
-        Multiplies the circular cross-section area (default 1); only with the material.
-    ea_n : float or None
-        Axial stiffness ``EA`` [N] given directly (then ``area_factor`` must be 1).
-    damping_s : float
+    youngs_modulus_pa, diameter_m : float or None, optional
+        Young's modulus [Pa] and diameter [m] (give both, or ``ea_n`` instead). Default None.
+    area_factor : float, optional
+        Multiplies the circular cross-section area [-] (default 1); only with the material.
+    ea_n : float or None, optional
+        Axial stiffness ``EA`` [N] given directly (then ``area_factor`` must be 1). Default
+        None: from the material.
+    damping_s : float, optional
         Kelvin-Voigt retardation time ``eta`` [s]: tension ``EA (eps + eta deps/dt)``, never
-        negative; 0 (the paper's model) means purely elastic.
-    breaking_strain : float
-        Strain at which the tether breaks (or yields), in (0, 1). The default,
-        :data:`STEEL_BREAKING_STRAIN` = 0.01, is high-strength steel wire: an ultimate strength of
-        about 2 GPa over E = 200 GPa. A run that exceeds it stops with a SimulationError
+        negative; 0 (the default, the paper's model) means purely elastic.
+    breaking_strain : float, optional
+        Strain [-] at which the tether breaks (or yields), in (0, 1). The default,
+        :data:`~tethercontrol.problem.parameters.STEEL_BREAKING_STRAIN` = 0.01, is high-strength
+        steel wire: an ultimate strength of about 2 GPa over E = 200 GPa. A run that reaches it
+        stops with a :class:`~tethercontrol.TetherBroke`, a ``SimulationError``
         (``simulate(..., check_strain=False)`` runs on).
-    density_kg_m3 : float
+    density_kg_m3 : float, optional
         Density of the tether's material [kg/m^3] (steel: 7850). 0, the default, is the paper's
         massless tether. With mass, the tether is ``beads`` point masses joined by ``beads + 1``
         elastic segments (:mod:`tethercontrol.model.beads`); it needs the material cross-section
         (``youngs_modulus_pa`` and ``diameter_m``, not ``ea_n``).
-    beads : int or None
-        Interior point masses of a tether with mass, 1 to :data:`MAX_BEADS`; None (the default)
-        takes :data:`DEFAULT_BEADS` where ``density_kg_m3 > 0``. A massless tether has none (a
-        number here with density 0 is refused, not ignored).
+    beads : int or None, optional
+        Interior point masses of a tether with mass, 1 to
+        :data:`~tethercontrol.problem.parameters.MAX_BEADS`; None (the default) takes
+        :data:`~tethercontrol.problem.parameters.DEFAULT_BEADS` (8) where
+        ``density_kg_m3 > 0``. A massless tether has none (a number here with density 0 is
+        refused, not ignored); after construction it reads 0.
+    label : str, optional
+        Name of the tether in error messages (default ``"tether"``; a case file's tethers are
+        ``"tether.1"``, ``"tether.2"``, ...). It takes no part in comparisons.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``attachment_m`` is not three numbers, a value is out of its range
+        (:mod:`tethercontrol.problem.case_keys`), the tether is not longer than its attachment
+        point's distance from the centre of mass, the stiffness is given twice or not at all,
+        or ``beads`` does not fit ``density_kg_m3``.
     """
 
     attachment_m: tuple[float, float, float]
@@ -258,18 +304,31 @@ class Reel:
 
     Parameters
     ----------
-    program : {"constant", "exponential", "function"}
-        ``constant``: ``L_j0`` fixed. ``exponential``: the paper's Eq. (17),
+    program : {"constant", "exponential", "function"}, optional
+        ``constant`` (the default): ``L_j0`` fixed. ``exponential``: the paper's Eq. (17),
         ``dL_j0/dtheta = -K L_j0``. ``function``: ``L_j0 = lengths_m(theta)`` from a user callable.
-    rate_constant : float
-        ``K`` of Eq. (17) [1/rad of orbit angle]; > 0 retrieves, < 0 deploys. Only for
-        ``exponential``.
-    lengths_m : callable or None
-        For ``function``: ``lengths_m(theta) -> sequence`` of one unstretched length [m] per tether.
-        At ``theta = 0`` it must return each tether's ``length_m``.
-    rates_m : callable or None
+    rate_constant : float, optional
+        ``K`` of the paper's Eq. (17) [1/rad of orbit angle]; > 0 retrieves, < 0 deploys. Only
+        for ``exponential``; default 0.
+    lengths_m : callable or None, optional
+        For ``function``: ``lengths_m(theta) -> sequence`` of one unstretched length [m] per tether
+        (``theta`` the orbit angle [rad]). At ``theta = 0`` it must return each tether's
+        ``length_m``. Default None; it must be None for the other programs.
+    rates_m : callable or None, optional
         For ``function``: ``rates_m(theta) -> sequence`` of ``dL_j0/dtheta`` [m/rad]. Needed only
-        when a tether has material damping (the strain rate depends on it).
+        when a tether has material damping (the strain rate depends on it). Default None; it
+        must be None for the other programs.
+
+    Attributes
+    ----------
+    PROGRAMS : tuple of str
+        The allowed values of ``program``.
+
+    Raises
+    ------
+    ConfigurationError
+        If ``program`` is unknown, ``rate_constant`` is not 0 outside ``exponential``, or the
+        callables do not fit the program.
     """
 
     program: str = "constant"
@@ -309,16 +368,23 @@ class InitialState:
 
     Parameters
     ----------
-    alpha_rad, gamma_rad : float
-        Pitch and roll [rad] (paper's Eq. 1).
-    alpha_dtheta, gamma_dtheta : float
-        d(alpha)/d(theta), d(gamma)/d(theta), in units of the orbital rate.
-    length_m : float or "equilibrium"
+    alpha_rad, gamma_rad : float, optional
+        Pitch and roll [rad] as defined by the paper's Eq. (1); default 0.
+    alpha_dtheta, gamma_dtheta : float, optional
+        d(alpha)/d(theta), d(gamma)/d(theta), in units of the orbital rate; default 0.
+    length_m : float or "equilibrium", optional
         Distance ``L`` of the subsatellite from the orbiter's centre of mass [m], or
-        ``"equilibrium"``: the static stretch, where the tether forces balance the gravity-gradient
-        force along the line of sight at the initial attitude (the paper does not state ``L``).
-    length_rate_m_s : float
-        dL/dt [m/s].
+        ``"equilibrium"`` (the default): the static stretch, where the tether forces balance the
+        gravity-gradient force along the line of sight at the initial attitude
+        (:func:`~tethercontrol.equilibrium_length_m`; the paper does not state ``L``).
+    length_rate_m_s : float, optional
+        dL/dt [m/s]; default 0.
+
+    Raises
+    ------
+    ConfigurationError
+        If a value is out of its range (:mod:`tethercontrol.problem.case_keys`), or
+        ``length_m`` is a string other than ``"equilibrium"``.
     """
 
     alpha_rad: float = 0.0
@@ -343,7 +409,31 @@ class InitialState:
 
 @dataclass(frozen=True)
 class System:
-    """A complete case: orbit, subsatellite, tethers, reel program and initial state."""
+    """A complete case: orbit, subsatellite, tethers, reel program and initial state.
+
+    Parameters
+    ----------
+    orbit : Orbit
+        The orbiter's circular orbit.
+    subsatellite : Subsatellite
+        The point-mass subsatellite.
+    tethers : sequence of Tether
+        One or more tethers (kept as a tuple), numbered from 1 in that order.
+    reel : Reel, optional
+        The program of the unstretched lengths; default ``Reel()``, constant lengths.
+    initial : InitialState, optional
+        The state at ``theta = 0``; default ``InitialState()``, at rest at the static length.
+    name : str, optional
+        The case's name, shown in messages, titles and reports (default ``"custom"``; a preset
+        or case file gives its own).
+
+    Raises
+    ------
+    ConfigurationError
+        If there is no tether, an entry of ``tethers`` is not a :class:`Tether`, a numeric
+        ``initial.length_m`` is not beyond every attachment point and within twice the longest
+        tether, or a ``function`` reel program lacks ``rates_m`` while a tether has damping.
+    """
 
     orbit: Orbit
     subsatellite: Subsatellite
@@ -382,6 +472,7 @@ class System:
 
     @property
     def n_tethers(self) -> int:
+        """Number of tethers ``N``."""
         return len(self.tethers)
 
     @property
@@ -390,7 +481,14 @@ class System:
         return any(t.density_kg_m3 > 0.0 for t in self.tethers)
 
     def without_mass(self) -> System:
-        """This case with massless tethers: the model the designs are built on."""
+        """This case with massless tethers: the model the designs are built on.
+
+        Returns
+        -------
+        System
+            A copy whose tethers have ``density_kg_m3 = 0`` and no beads; everything else is
+            unchanged.
+        """
         return replace(self, tethers=tuple(replace(t, density_kg_m3=0.0, beads=None)
                                            for t in self.tethers))
 
@@ -404,7 +502,25 @@ class System:
         )
 
     def replace(self, **changes) -> System:
-        """A copy with fields replaced (validated again)."""
+        """A copy with fields replaced (validated again).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name (``orbit``, ``subsatellite``, ``tethers``, ``reel``,
+            ``initial``, ``name``).
+
+        Returns
+        -------
+        System
+            The copy, validated as a new :class:`System` is.
+
+        Raises
+        ------
+        ConfigurationError
+            If a name is not a field (the message lists the fields), or the new system is
+            invalid.
+        """
         unknown = sorted(set(changes) - {f.name for f in fields(self)})
         if unknown:
             raise ConfigurationError(f"System has no field {', '.join(unknown)}; its fields: "
@@ -412,9 +528,17 @@ class System:
         return replace(self, **changes)
 
     def to_dict(self) -> dict:
-        """Parameters as a JSON-ready dict in SI, in the case-file layout: it loads back with
-        :func:`tethercontrol.problem.casefile.system_from_dict` (except a ``function`` reel program,
-        which is Python code)."""
+        """Parameters as a JSON-ready dict in SI, in the case-file layout.
+
+        Returns
+        -------
+        dict
+            Sections ``orbit``, ``subsatellite``, ``tether`` (a list, one table per tether),
+            ``reel`` and ``initial``, keyed as in a case file. It loads back with
+            :func:`tethercontrol.problem.casefile.system_from_dict` (except a ``function`` reel
+            program, which is Python code); the case's ``name`` and the tethers' labels are not
+            part of it.
+        """
         d = {
             "orbit": ({"altitude_m": self.orbit.altitude_m} if self.orbit.altitude_m is not None
                       else {"rate_rad_s": self.orbit.rate_rad_s}),

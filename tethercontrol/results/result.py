@@ -38,26 +38,32 @@ _COMMAND_COLUMNS = {"tension": "tension_cmd_{j}_n", "reel-rate": "reel_rate_cmd_
 class SimulationResult:
     """Time history of a nonlinear simulation, in SI (angles in rad, rates per unit of theta).
 
+    :func:`tethercontrol.simulate` builds it; the fields below are its constructor's arguments
+    (``n`` output samples, ``N`` tethers).
+
     Attributes
     ----------
+    system : System
+        The case simulated.
     theta : ndarray, shape (n,)
         Orbit angle [rad] since the start.
-    time_s : ndarray
+    time_s : ndarray, shape (n,)
         Time [s].
-    alpha_rad, gamma_rad : ndarray
+    alpha_rad, gamma_rad : ndarray, shape (n,)
         Pitch (unwrapped) and roll [rad].
-    length_m : ndarray
+    length_m : ndarray, shape (n,)
         Distance ``L`` of the subsatellite from the orbiter's centre of mass [m].
-    alpha_dtheta, gamma_dtheta : ndarray
+    alpha_dtheta, gamma_dtheta : ndarray, shape (n,)
         Pitch and roll rates in units of the orbital rate.
-    length_rate_m_s : ndarray
+    length_rate_m_s : ndarray, shape (n,)
         dL/dt [m/s].
     tension_n, strain, unstretched_length_m : ndarray, shape (n, N)
         Tether tensions at the orbiter's attachment, where the reel and the load cell are [N],
         strains there [-] and unstretched lengths [m].
     tension_end_n : ndarray, shape (n, N)
         Tether tensions at the subsatellite [N]: the same as ``tension_n`` for a massless
-        tether; less by the tether's weight in the gravity gradient for one with mass.
+        tether; less by the tether's weight in the gravity gradient for one with mass. Passing
+        None (the default) makes it ``tension_n``.
     events : list of dict
         Every slack/taut transition: ``{"theta": ..., "time_s": ..., "tether": j (from 1),
         "kind": "slack" | "taut"}``, with ``"segment"`` (from 1 at the orbiter) on a tether with
@@ -68,6 +74,12 @@ class SimulationResult:
         Accepted steps (None with ``method="scipy"``: ``solve_ivp`` does not report them).
     wall_s : float
         Wall-clock time of the integration [s].
+    method : str
+        The integrator that ran: ``"compiled"`` (the compiled DOP853 with event restarts) or
+        ``"scipy"`` (``solve_ivp``'s DOP853, restarted at every located event).
+    rtol, atol : float
+        The relative and absolute tolerances of the run (``atol`` on the nondimensional
+        state).
     status : int
         How the integration ended, as in scipy's ``OdeResult``: 0 when it reached the end of the
         interval, otherwise one of the integrator's codes ``STATUS_*`` of
@@ -88,6 +100,17 @@ class SimulationResult:
         the controller's switching state), written to the CSV after the others.
     controller : dict or None
         For a closed-loop run: the design's name, law, actuator, switch count and reel travel.
+    estimator : dict or None
+        For a run with an estimator: its design's name and state, the seed, the number of
+        samples and of gated readings, whether (and where) it diverged, the mean NIS and NEES
+        with their dimensions, and the RMS pitch and pitch-rate errors.
+    estimator_trace : dict of ndarray or None
+        For a run with an estimator: its per-sample records (``theta``, ``nis``, ``nees``,
+        ``nees_pitch``, ``alpha_err``, ``alpha_dtheta_err``, ``alpha_std``, ``alpha_dtheta_std``,
+        ``used``, ``inflation``), nondimensional.
+    core_model : ndarray or None
+        The compiled model's tether records (:mod:`tethercontrol.model.records`) that the run
+        used; :meth:`bead_positions_m` reads the beads through it (None: massless tethers).
     """
 
     system: System
@@ -171,6 +194,8 @@ class SimulationResult:
 
     def to_csv(self, path) -> None:
         """Write :meth:`columns` to ``path`` as CSV with a header row (SI units in the names).
+
+        Every value is written in full precision (``repr`` of the float).
 
         Parameters
         ----------
@@ -280,7 +305,14 @@ class SimulationResult:
             plot_inputs=inputs is not None)
 
     def event_counts(self) -> dict[str, list[int]]:
-        """Number of slack and taut transitions per tether."""
+        """Number of slack and taut transitions per tether.
+
+        Returns
+        -------
+        dict of str to list of int
+            ``{"slack": [...], "taut": [...]}``, one count per tether (tether 1 first); on a
+            tether with mass every segment's transitions count.
+        """
         n = self.n_tethers
         slack = [0] * n
         taut = [0] * n
@@ -290,7 +322,19 @@ class SimulationResult:
 
     def summary(self) -> dict:
         """JSON-ready summary: case, parameters, tension and angle extremes, events, cost, and
-        how the integration ended (``status``, ``success``, ``message``)."""
+        how the integration ended (``status``, ``success``, ``message``).
+
+        Returns
+        -------
+        dict
+            ``case`` and ``parameters`` (:meth:`System.to_dict <tethercontrol.System.to_dict>`),
+            ``axial_stiffness_n``, ``orbits``, ``method``, ``rtol``, ``atol``, the mean, largest
+            and smallest tension per tether [N] and the mean total tension [N], the largest
+            ``|alpha|`` and ``|gamma|`` [rad], the smallest and largest distance [m],
+            :meth:`event_counts`, ``nfev``, ``nsteps``, ``wall_s`` [s], ``status``,
+            ``success``, ``message``, the largest strain per tether against its breaking
+            strain, and the ``controller`` and ``estimator`` dicts.
+        """
         return {
             "case": self.system.name,
             "parameters": self.system.to_dict(),
@@ -323,10 +367,26 @@ class SimulationResult:
         }
 
     def bead_positions_m(self, tether: int) -> np.ndarray:
-        """Positions [m] of tether ``tether``'s nodes (from 1), shape (n, beads + 2, 3): its
-        attachment point, its beads from the orbiter's end, and the subsatellite, in the orbital
-        frame (x0 orbit normal, y0 up, z0 along the flight) relative to the orbiter's centre of
-        mass. A massless tether has the two ends only (it is straight)."""
+        """Positions of a tether's nodes: its attachment point, its beads, the subsatellite.
+
+        Parameters
+        ----------
+        tether : int
+            The tether, counted from 1.
+
+        Returns
+        -------
+        ndarray, shape (n, beads + 2, 3)
+            Positions [m] of the attachment point, the beads from the orbiter's end, and the
+            subsatellite, in the orbital frame (x0 orbit normal, y0 up, z0 along the flight)
+            relative to the orbiter's centre of mass. A massless tether has the two ends only
+            (it is straight).
+
+        Raises
+        ------
+        ConfigurationError
+            If ``tether`` is not a whole number from 1 to ``N``.
+        """
         n = self.n_tethers
         if not (isinstance(tether, int | np.integer) and 1 <= tether <= n):
             raise ConfigurationError(f"tether must be a number from 1 to {n}, got {tether!r}")
@@ -339,15 +399,32 @@ class SimulationResult:
         return sc.length_m(nodes)
 
     def deflection_m(self, tether: int):
-        """The shape of tether ``tether`` (from 1) against its chord (attachment to subsatellite).
+        """The shape of a tether against its chord (attachment to subsatellite).
+
+        Parameters
+        ----------
+        tether : int
+            The tether, counted from 1.
 
         Returns
         -------
-        (fraction, in_plane_m, out_of_plane_m) : ndarrays, shape (n, beads + 2)
-            Each node's distance along the chord as a fraction of it, and its deflection from
-            the chord [m]: in the orbital plane (normal to the chord, positive along the flight
-            for a vertical tether) and along the orbit normal x0. A massless tether is straight
-            (its two ends only, both zero).
+        fraction : ndarray, shape (n, beads + 2)
+            Each node's distance along the chord as a fraction of it [-] (0 at the attachment,
+            1 at the subsatellite).
+        in_plane_m : ndarray, shape (n, beads + 2)
+            Each node's deflection from the chord in the orbital plane [m] (normal to the
+            chord, positive along the flight for a vertical tether).
+        out_of_plane_m : ndarray, shape (n, beads + 2)
+            Each node's deflection along the orbit normal x0 [m].
+
+        Raises
+        ------
+        ConfigurationError
+            If ``tether`` is not a whole number from 1 to ``N``.
+
+        Notes
+        -----
+        A massless tether is straight: its two ends only, both deflections zero.
         """
         nodes = self.bead_positions_m(tether)
         a, b = nodes[:, :1], nodes[:, -1:]
@@ -362,7 +439,27 @@ class SimulationResult:
         return frac, np.sum(off * e_in, axis=2), np.sum(off * e_out, axis=2)
 
     def plot(self, kind: str = "overview"):
-        """Plot the history; see :func:`tethercontrol.results.plotting.plot_result`. Returns the figure."""
+        """Plot the history (:func:`tethercontrol.results.plotting.plot_result`).
+
+        Parameters
+        ----------
+        kind : {"overview", "tension", "pitch", "actuators", "estimate", "shape"}, optional
+            ``overview`` (the default): tensions, pitch and roll, and distance ``L``, stacked.
+            ``tension``: the tensions alone. ``pitch``: pitch alone. ``actuators``: commanded
+            against delivered actuator values of a closed-loop run. ``estimate``: the estimator
+            against the truth. ``shape``: each tether's in-plane and out-of-plane deflection
+            from its chord at six instants (tethers with mass).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (not shown; save it with ``fig.savefig``).
+
+        Raises
+        ------
+        ConfigurationError
+            If ``kind`` is not one of the above.
+        """
         from .plotting import plot_result
 
         return plot_result(self, kind=kind)

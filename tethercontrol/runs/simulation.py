@@ -73,59 +73,65 @@ def simulate(
     ----------
     system : System
         The case (see :func:`tethercontrol.case`).
-    orbits : float
-        Duration in orbits (``theta`` runs from 0 to ``2 pi orbits``), > 0.
-    rtol, atol : float
-        Relative and absolute tolerances, as in :func:`scipy.integrate.solve_ivp`; ``atol``
+    orbits : float, optional
+        Duration in orbits (2 pi of orbit angle each), in ``(0, 1e6]``; default 2.
+    rtol, atol : float, optional
+        Tolerances as in :func:`scipy.integrate.solve_ivp` (defaults 1e-9, 1e-11); ``atol``
         applies to the nondimensional state (lengths in units of ``L_ref``).
-    points_per_orbit : int
-        Output samples per orbit (the integrator's steps are independent of it).
-    method : {"auto", "compiled", "scipy"}
+    points_per_orbit : int, optional
+        Output samples per orbit (the integrator's steps are independent of it); default 2000.
+    method : {"auto", "compiled", "scipy"}, optional
         Open loop: the compiled DOP853 with event restarts, or ``solve_ivp(DOP853)`` restarted
-        at every located event (the reference; ``auto`` takes it for a user-function reel
-        program). Closed loops run on the compiled core.
-    max_steps : int
-        Budget of accepted steps.
-    progress : callable or None
-        Called with the completed fraction in [0, 1] during the run.
-    controller : optional
+        at every located event (the reference; ``"auto"``, the default, takes it for a
+        user-function reel program only). A closed loop refuses ``"scipy"``.
+    max_steps : int, optional
+        Budget of accepted steps; default 5e7.
+    progress : callable or None, optional
+        Called with the completed fraction in [0, 1] during the run; default None.
+    controller : str, Design, control.LTI, ndarray, LQRDesign or object, optional
         A shipped design name (``"lqr-reel-rate"``), a design file or
         :class:`~tethercontrol.design.files.Design`, a python-control LTI system, a numpy gain,
         a :func:`~tethercontrol.design_lqr` result, or an object with the controller interface
-        (:mod:`tethercontrol.design.assembly`).
-    estimator : EstimatorDesign, str or None
+        (:mod:`tethercontrol.design.assembly`). Default None: open loop.
+    estimator : EstimatorDesign, str or None, optional
         An estimator design (``"ekf"``, ``"ukf"`` or a file): sensors and the filter run in the
         loop, and the controller, if any, acts on the estimate and the readings.
-    seed : int
-        Seed of the sensor noise.
-    estimate0 : array_like or None
+    seed : int, optional
+        Seed of the sensor noise, >= 0; default 0.
+    estimate0 : array_like or None, optional
         The filter's initial ``(alpha, gamma, l, alpha', gamma', l')``, nondimensional; by
         default the truth moved by the design's initial error.
-    inputs, units, actuator, sample_period_s : optional
-        For a user's controller: a numpy gain's actuator kind (``"tension"``, ``"reel-rate"``)
-        and units (``"si"``, ``"nondimensional"``), the actuator's limits (a design file's
-        ``[actuator]`` keys), and the sample period a continuous LTI system is discretized at.
-    loop : {"auto", "compiled", "python"}
+    inputs, units : str or None, optional
+        For a numpy gain: the actuator kind it commands (``"tension"``, ``"reel-rate"``) and
+        its units (``"si"``, the default, or ``"nondimensional"``).
+    actuator : dict or None, optional
+        For a user's controller: its actuator's limits (a design file's ``[actuator]`` keys, SI).
+    sample_period_s : float or None, optional
+        For a continuous LTI system: the sample period [s] it is discretized at (ZOH).
+    loop : {"auto", "compiled", "python"}, optional
         ``compiled`` runs a linear controller's loop with no Python per sample (with no
         estimator, or the shipped kind of EKF on reels); ``python`` is the per-sample reference
-        around filterpy's objects (every other estimator runs there).
-    check_strain : bool
+        around filterpy's objects (every other estimator runs there); ``auto`` (the default)
+        takes the compiled loop where it can. A continuous-time law runs on ``solve_ivp``.
+    check_strain : bool, optional
         Stop with a :class:`~tethercontrol.TetherBroke` where a tether reaches its
         ``tether.breaking_strain`` (default True); False runs on.
-    force : bool
+    force : bool, optional
         Allow more than :data:`~tethercontrol.problem.grid.MAX_SAMPLES` output samples (still
-        refused if they would not fit in half the machine's memory).
+        refused if they would not fit in half the machine's memory). Default False.
 
     Returns
     -------
     SimulationResult
+        The SI time history, the located slack/taut events and how the integration ended.
 
     Raises
     ------
     ConfigurationError
-        For invalid arguments.
+        For invalid arguments (the message names the argument and what is allowed).
     SimulationError
-        If the integration fails, or a tether breaks; the message gives the reason and where.
+        If the integration or the estimator's propagation fails, or a tether breaks
+        (:class:`~tethercontrol.TetherBroke`); the message gives the reason and where.
     Interrupted
         On Ctrl-C (a ``KeyboardInterrupt``), at the next pause; it carries the orbit angle.
     """

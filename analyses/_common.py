@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
+from tethercontrol.results.outputs import save_figure, write_text
+
 
 def orbits(theta):
     return np.asarray(theta) / (2.0 * math.pi)
@@ -85,17 +87,32 @@ def fmt(v, digits=3):
 
 
 def write_outputs(out: Path, stem: str, figures: dict, note: str) -> list[Path]:
-    """Save ``figures`` as ``out/stem_<name>.png`` and the note as ``out/stem.md``."""
+    """Save ``figures`` as ``out/stem_<name>.png`` and the note as ``out/stem.md``, each file
+    written whole or not at all (a Ctrl-C leaves no half-written file). The note shows its
+    figures after its first paragraph, so that it reads as a page (the docs' Validation pages
+    are these notes)."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, fig in figures.items():
         p = out / f"{stem}_{name}.png"
-        fig.savefig(p, dpi=110)
+        save_figure(p, fig, dpi=110)
         paths.append(p)
     p = out / f"{stem}.md"
-    p.write_text(note)
+    write_text(p, with_figures(note, [q.name for q in paths]))
     paths.append(p)
     return paths
+
+
+def with_figures(note: str, names: list[str]) -> str:
+    """``note`` with a Markdown image of each file in ``names`` after its first paragraph."""
+    if not names:
+        return note
+    lines = note.splitlines()
+    title = lines[0].lstrip("# ").strip()
+    # the first blank line after the first paragraph (the title is line 0, a blank line 1)
+    end = next((i for i in range(2, len(lines)) if not lines[i].strip()), len(lines))
+    images = [f"![{title}]({name})" for name in names]
+    return "\n".join(lines[:end] + [""] + images + lines[end:]) + "\n"
 
 
 def cli(run, note, stem, description, default_orbits=None):

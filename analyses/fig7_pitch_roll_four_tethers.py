@@ -111,7 +111,7 @@ How the laws reach roll:
 
 What this figure does not show: at 100 km the same 5 m offsets give roll a lever 100 times
 smaller against the same gravity gradient (torque per unit tension ∝ a/L), and no shipped law
-damps roll appreciably in 4 orbits there (`four-tether-100km`, README).
+damps roll appreciably in 4 orbits there (`four-tether-100km`).
 """
 
 

@@ -111,8 +111,8 @@ inputs does not depend on them (the separation principle; the same sensor seed g
 noise), so both see the same error history. With encoders the filter is conservative (mean NEES
 about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
 better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
-{_reel_rate_reading(nees, cost)} The Monte Carlo in the README gives the distributions, where the
-estimators differ: from random initial states at 1 km.
+{_reel_rate_reading(nees, cost)} A Monte Carlo (docs: "Estimation", "Monte Carlo and Dask") gives the
+distributions, where the estimators differ: from random initial states at 1 km.
 """
 
 
@@ -126,7 +126,7 @@ def _reel_rate_reading(nees, cost) -> str:
         return "lqr-reel-rate was not run."
     side = ("below" if max(nees) < 6 else "above" if min(nees) > 6 else "on either side of")
     text = (f"mean NEES is {_span(nees)} in these single runs, {side} its 6 degrees of freedom "
-            "(one run says little: the Monte Carlo in the README is the test of consistency).")
+            "(one run says little: a Monte Carlo is the test of consistency).")
     if cost:
         text += (f" The UKF costs {_span(cost)} times the EKF per sample (last column): the EKF on "
                  "reels runs inside the compiled loop, the UKF in Python per sample with 13 sigma "

@@ -181,8 +181,8 @@ docstring.
   {fmt(100 * m['model_share_above_max'], 2)} % of the model's): {_spread_reading(m)}
 - So the test on one seed is a noisy one, and passing on every one of 20 seeds is not what even a
   consistent filter does with errors this persistent. The model's one exponential is matched at
-  half correlation only (the figure shows the measured persistence beside it). The README's
-  Monte Carlo section sets the 20 measured seeds beside the pass share.
+  half correlation only (the figure shows the measured persistence beside it). The docs'
+  "Estimation" page sets the measured seeds beside the pass share.
 """
 
 

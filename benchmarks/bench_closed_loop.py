@@ -25,7 +25,8 @@ import os
 import platform
 
 import numpy as np
-from bench_simulate import best_of  # this folder is on sys.path when run as a script
+from _results import Results  # this folder is on sys.path when run as a script
+from bench_simulate import best_of
 
 import tethercontrol as tc
 
@@ -37,6 +38,7 @@ def main(argv=None):
     ap.add_argument("--orbits", type=float, default=4.0)
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
+    rec = Results("bench_closed_loop", argv)
     s = tc.case(args.case)
 
     def run(**kw):
@@ -59,6 +61,14 @@ def main(argv=None):
     print(f"  closed loop, Python loop    {t_py:8.3f} s   {t_py / t_open:6.1f}x the open loop; "
           f"{t_py / t_comp:.1f}x the compiled loop")
     print(f"  largest pitch difference compiled - Python: {diff:.2e} rad")
+    what = f"{args.case}, {args.orbits:g} orbits"
+    rec.figure("open_s", f"open loop, {what}", t_open, "s")
+    rec.figure("compiled_s", f"{args.controller}, compiled loop", t_comp, "s",
+               f"{r_comp.controller['samples']} samples")
+    rec.figure("compiled_ratio", "compiled loop / open loop", t_comp / t_open, "x", "target <= 20")
+    rec.figure("python_s", f"{args.controller}, Python at every sample", t_py, "s")
+    rec.figure("python_ratio", "Python loop / compiled loop", t_py / t_comp, "x")
+    rec.save()
 
 
 if __name__ == "__main__":

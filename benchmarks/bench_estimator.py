@@ -25,7 +25,8 @@ import argparse
 import os
 import platform
 
-from bench_simulate import best_of  # this folder is on sys.path when run as a script
+from _results import Results  # this folder is on sys.path when run as a script
+from bench_simulate import best_of
 
 import tethercontrol as tc
 
@@ -37,6 +38,7 @@ def main(argv=None):
     ap.add_argument("--orbits", type=float, default=4.0)
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
+    rec = Results("bench_estimator", argv)
     s = tc.case(args.case)
 
     def run(**kw):
@@ -74,6 +76,16 @@ def main(argv=None):
         print(f"  {name}: mean NEES {out.estimator['mean_nees']:.3g} (6 states), mean NIS "
               f"{out.estimator['mean_nis']:.3g} ({out.estimator['nis_dimension']} readings), "
               f"diverged {out.estimator['diverged']}")
+    what = f"{args.case}, {args.orbits:g} orbits, {args.controller}"
+    rec.figure("truth_s", f"truth-fed, compiled loop, {what}", base, "s")
+    rec.figure("truth_python_s", "truth-fed, Python at every sample", t["truth-py"], "s")
+    rec.figure("ekf_s", "EKF-fed, compiled loop (the default for ekf)", t["ekf"], "s")
+    rec.figure("ekf_ratio", "EKF-fed / truth-fed, compiled", t["ekf"] / base, "x", "target <= 3")
+    rec.figure("ekf_python_s", "EKF-fed, Python around filterpy's object", t["ekf-py"], "s")
+    rec.figure("ekf_python_ratio", "EKF-fed, Python / compiled", t["ekf-py"] / t["ekf"], "x")
+    rec.figure("ukf_s", "UKF-fed (shipped ukf)", t["ukf"], "s")
+    rec.figure("ukf_ratio", "UKF-fed / truth-fed, compiled", t["ukf"] / base, "x")
+    rec.save()
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ from pathlib import Path
 import numba
 import numpy as np
 import scipy
+from _results import Results, cpu_model  # this folder is on sys.path when run as a script
 from scipy.integrate import solve_ivp
 
 import tethercontrol as tc
@@ -56,22 +57,13 @@ def cli_seconds():
     return time.perf_counter() - t0
 
 
-def cpu_model():
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown cpu"
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default="paper-1km-two")
     ap.add_argument("--orbits", type=float, default=2.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
+    rec = Results("bench_simulate", argv)
 
     system = tc.case(args.case)
     rtol, atol = 1e-9, 1e-11
@@ -108,6 +100,16 @@ def main(argv=None):
     first, second = cli_seconds(), cli_seconds()
     print(f"CLI run in a fresh process (0.1 orbit): {first:.2f} s, again {second:.2f} s "
           f"(the compiled core is cached, not compiled again)")
+    what = f"{args.case}, {args.orbits:g} orbits"
+    rec.figure("baseline_s", f"solve_ivp(DOP853), plain-Python RHS, {what}", t_base, "s")
+    rec.figure("project_s", f"tethercontrol.simulate, compiled, {what}", t_proj, "s",
+               f"{len(res.events)} slack/taut events located")
+    rec.figure("speedup", "speed-up", t_base / t_proj, "x", "baseline / project (target >= 100)")
+    rec.figure("pitch_error_rad", "project's pitch error", err_proj, "rad",
+               f"baseline's {err_base:.2g} rad (target <= 1e-6)")
+    rec.figure("cli_s", "CLI run in a fresh process, 0.1 orbit", second, "s",
+               "imports, cache load, run, files")
+    rec.save()
 
 
 if __name__ == "__main__":

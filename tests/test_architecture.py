@@ -20,8 +20,7 @@ import tethercontrol as tc
 PACKAGE = Path(tc.__file__).parent
 
 #: the layers, lowest first (DESIGN.md); "" is the package root, the base beneath them all
-LAYERS = ["", "model", "problem", "integrate", "linear", "estimation", "results", "loop", "design",
-          "runs", "app"]
+LAYERS = ["", *tc._LAYERS]
 RANK = {name: k for k, name in enumerate(LAYERS)}
 #: the root modules, in the order in which they may import each other
 ROOT_ORDER = ["compiled", "errors", "interrupts"]

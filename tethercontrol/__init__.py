@@ -6,6 +6,11 @@ with slack/taut event location, and the paper's cases as presets.
 
 __version__ = "0.1.0"
 
+#: the package's layers, one folder each, lowest first: a module imports only from its own
+#: folder, the layers before it and the base modules at the root (tests/test_architecture.py)
+_LAYERS = ("model", "problem", "integrate", "linear", "estimation", "results", "loop", "design",
+           "runs", "app")
+
 # Every name is loaded when first used, so that the command line starts (and takes a Ctrl-C)
 # before numpy, scipy and numba are imported; python-control and filterpy cost another second.
 _LAZY = {

@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # when numba's cache was last made consistent with the package's sources (see clean-cache)
 CACHE  := $(VENV)/.numba-cache-fresh
 
-.PHONY: demo test bench lint clean clean-cache
+.PHONY: demo test bench docs lint clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,12 +14,19 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# the docs' own tools, on top of the package's install
+DOCS_STAMP := $(VENV)/.installed-docs
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
+
 $(CACHE): $(STAMP) $(shell find tethercontrol -name '*.py')
 	$(MAKE) clean-cache
 	touch $(CACHE)
 
+# the figures and notes go to docs/validation/, the docs' Validation pages
 demo: $(STAMP) $(CACHE)
-	$(BIN)/python -m analyses.run_all --out out
+	$(BIN)/python -m analyses.run_all --out docs/validation
 
 # the tests on every core (pytest-xdist); `.venv/bin/python -m pytest` runs them in one process
 test: $(STAMP) $(CACHE)
@@ -31,11 +38,16 @@ bench: $(STAMP) $(CACHE)
 	$(BIN)/python benchmarks/bench_estimator.py
 	$(BIN)/python benchmarks/bench_beads.py
 
+# the HTML documentation in docs/_build/html, warnings as errors; its figures are those that
+# make demo and make bench last wrote (docs/validation/, benchmarks/results.json)
+docs: $(DOCS_STAMP)
+	$(BIN)/python -m sphinx -W --keep-going -b html -q docs docs/_build/html
+
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
 clean:
-	rm -rf $(VENV) out build *.egg-info
+	rm -rf $(VENV) out build *.egg-info docs/_build docs/api
 	$(MAKE) clean-cache
 
 # numba's cache keys a compiled function on its own file only: after editing a core module,

@@ -191,7 +191,7 @@ def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():
 
 
 def test_fig8_retrieval_and_deployment_stay_inside_the_bounds_early():
-    # short: 0.5 orbit of each run (the 2-orbit table is in the README and the note)
+    # short: 0.5 orbit of each run (the 2-orbit table is in the note)
     m, figs = fig8_controlled_retrieval.run(orbits=0.5, points_per_orbit=300)
     for name, d in m["runs"].items():
         assert d["max_alpha_rad"] <= 0.15 and d["max_gamma_rad"] <= 0.3, name
@@ -233,7 +233,7 @@ def test_bead_robustness_study_reel_rate_law_and_its_operating_point():
     assert reel["beads"]["ratio"] == pytest.approx(reel["massless"]["ratio"], rel=0.05)
     assert reel["beads_as_designed"]["ratio"] > 1.5 * reel["beads"]["ratio"]
     assert c["ekf"]["beads"]["ratio"] < 0.6
-    # the tension law breaks a tether with mass (the study's finding, README)
+    # the tension law breaks a tether with mass (the study's finding; docs, "Tethers with mass")
     assert "breaking strain" in c["lqr-tension"]["beads"]["failed"]
     assert "breaking strain" not in str(c["lqr-tension"]["massless"]["failed"])
 

@@ -12,7 +12,7 @@ from tethercontrol.app.cli import main
 def test_cases_lists_every_preset(capsys):
     assert main(["cases"]) == 0
     out = capsys.readouterr().out.splitlines()
-    # the paper's eight cases (README "Cases") and the multi-tether and deployment ones
+    # the paper's eight cases (docs, "Cases and file formats") and the multi-tether and deployment ones
     names = sorted(line.split()[0] for line in out)
     assert names == sorted(
         [f"paper-{r}{d}-{n}" for r in ("", "retrieval-") for d in ("1km", "100km")

@@ -220,7 +220,7 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     # the average NEES (6 states) and NIS (2 readings) over the runs against the chi-square
     # bounds of 8 x 6 and 8 x 2 degrees of freedom. Measured: NEES inside at 96 % of times (the
     # requirement: 90 %; with 6 and 10 runs, 88 % and 94 %: a few runs move it; the 50-run
-    # figures are in the README), NIS at 94 %, no divergence, last half-orbit RMS pitch error
+    # figures are in the docs' "Estimation" page), NIS at 94 %, no divergence, last half-orbit RMS pitch error
     # 2.3e-6 rad (the requirement: 2e-4), median swing 1.002 times the truth-fed loop's from the
     # same starts (the requirement: within 20 %). The
     # same Monte Carlo with the plain ekf is inside at 0 % of times with runs diverged: what

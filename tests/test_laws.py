@@ -11,7 +11,7 @@ from tethercontrol.design.files import designs, load_design
 from tethercontrol.design.laws import bind_design
 
 LAWS = ["onoff", "rate-damping", "lqr-tension", "lqr-reel-rate"]
-# Pitch amplitude reduction at 1 km claimed in the README: first orbit's max |alpha| over the
+# Pitch amplitude reduction at 1 km stated in the study_controllers note: first orbit's max |alpha| over the
 # third orbit's, in the nonlinear closed loop from the paper's initial state.
 CLAIMED_FACTOR = {"onoff": 5.0, "rate-damping": 20.0, "lqr-tension": 20.0, "lqr-reel-rate": 20.0}
 

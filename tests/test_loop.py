@@ -89,7 +89,8 @@ def test_numpy_gain_in_si_and_nondimensional_units():
 
 
 def _lqg():
-    """A discrete LQG on tension readings (the README example), roll left out of the model."""
+    """A discrete LQG on tension readings (the example of the docs' "Control design" page),
+    roll left out of the model."""
     P = tc.linearize(S1, tc.equilibrium(S1), inputs="reel-rate", units="si")
     keep = [0, 2, 3, 5, 6, 7]  # without gamma and its rate: uncontrollable and unobservable
     ny = [3, 4]  # tension_1_n, tension_2_n

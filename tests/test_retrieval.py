@@ -81,11 +81,11 @@ def retrieval_1km():
 def test_retrieval_lqr_keeps_pitch_bounded_from_1km(retrieval_1km):
     r = retrieval_1km
     free = tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=1.0)
-    # the required bounds (measured over 2 orbits in the README and fig8): |alpha| <= 0.15 rad,
+    # the required bounds (measured over 2 orbits in the fig8 note): |alpha| <= 0.15 rad,
     # |gamma| <= 0.3 rad; uncontrolled the pitch has already passed them
     assert np.max(np.abs(r.alpha_rad)) <= 0.15 < np.max(np.abs(free.alpha_rad))
     assert np.max(np.abs(r.gamma_rad)) <= 0.3
-    # both tethers stay taut but for moments (README: 0.6 % of the time over 2 orbits), and the
+    # both tethers stay taut but for moments (the fig8 note: under 1 % of the time over 2 orbits), and the
     # reels never reach their rate limit (the actuator would clip the command silently)
     assert np.mean(r.tension_n == 0.0) < 0.02
     act = load_design("retrieval-lqr").actuator

@@ -31,7 +31,7 @@ def test_roll_is_estimated_where_an_attachment_is_out_of_the_plane():
     # taken as known: the prior is KNOWN_ROLL_SIGMA whatever the file says
     assert prior_sigmas(ukf, flat)[[1, 4]] == pytest.approx([KNOWN_ROLL_SIGMA] * 2)
     assert prior_sigmas(ukf, four)[[1, 4]] == pytest.approx([0.02, 0.05])
-    # the EKF ships with roll known (free, it is overconfident: README)
+    # the EKF ships with roll known (free, it is overconfident: docs, "Estimation")
     ekf = load_estimator("ekf")
     assert ekf.initial["roll"] == "known" and not roll_estimated(ekf, four)
     data = _data("ekf")
@@ -199,8 +199,8 @@ def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
     # lqr-reel-rate acting on the estimate. The NIS is consistent (Bar-Shalom et al. 2001,
     # Sec. 5.4: its average inside the chi-square bounds of 4 x 2 degrees of freedom at >= 90 % of
     # times), no run diverges, and the RMS pitch error in the second half-orbit is within the
-    # required 2e-4 rad (it is about 2e-5 rad: Monte Carlo in the README). The NEES is not
-    # tested: it is above its bounds in the first quarter orbit (README, "Estimation").
+    # required 2e-4 rad (it is about 2e-5 rad). The NEES is not
+    # tested: it is above its bounds in the first quarter orbit (docs, "Estimation").
     from tethercontrol.runs.montecarlo import run_montecarlo
 
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=1.0, seed=0,

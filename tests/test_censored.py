@@ -213,3 +213,33 @@ def test_the_cartesian_consider_states_are_the_out_of_plane_axis():
     d[1], d[4] = 1e-6, 1e-6  # roll and roll rate, a little
     moved = est.cartesian(q + d) - est.cartesian(q)
     assert np.all(np.abs(moved[[1, 2, 4, 5]]) < 1e-3 * np.abs(moved[[0, 3]]).min())
+
+
+@pytest.mark.parametrize("update", ["censored", "linearized"])
+def test_a_tether_predicted_deep_slack_leaves_the_kalman_update_of_the_other(update):
+    # An independent reference for the update of both readings when one tether is predicted
+    # slack: if tether 2 is slack by far more than the prior's spread of its tension and reads
+    # zero (plus noise), its reading carries no information, so the update must be the textbook
+    # Kalman update on tether 1's reading alone, written here with numpy (Joseph form), on the
+    # linearization of the unclipped tension (tested against central differences above)
+    est, prob = _estimator(update)
+    est.kf.P = np.diag([1e-7, 1e-7, 1e-9, 1e-6, 1e-6, 1e-8]) ** 2  # a tight prior
+    x = est.kf.x.copy()
+    l0 = prob.y0[6:] * np.array([1.0, 1.05])  # tether 2 five per cent too long: deep slack
+    s, H = core.stretch(x, True, 0.0, l0, est.model, prob.act)
+    sd = np.sqrt(np.einsum("ij,jk,ik->i", H, est.kf.P, H))
+    assert s[0] > 10 * sd[0] and s[1] < -100 * sd[1]  # taut, and deep slack
+    r = est.kf.R[0, 0]
+    z = np.array([s[0] + 3.0 * sd[0], 0.5 * np.sqrt(r)])  # tether 1 reads high; tether 2 ~ 0
+    # the reference: tether 1's reading alone
+    h = H[:1]
+    P = est.kf.P
+    K = P @ h.T / (h @ P @ h.T + r)
+    x_ref = x + (K * (z[0] - s[0])).ravel()
+    IKH = np.eye(6) - K @ h
+    P_ref = IKH @ P @ IKH.T + r * K @ K.T
+    est.update(z, 0.0, l0, prob.act)
+    step = np.abs(x_ref - x).max()
+    assert step > 0
+    np.testing.assert_allclose(est.kf.x, x_ref, rtol=0, atol=1e-6 * step)
+    np.testing.assert_allclose(est.kf.P, P_ref, rtol=1e-6, atol=1e-9 * np.abs(P).max())

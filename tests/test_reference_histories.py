@@ -5,7 +5,9 @@ The reference arrays (``tests/data/reference_histories.npz``) were recorded with
 ``tests/data/record_reference.py`` on the code before the move (the last single-folder layout);
 the same script, run here, must give them again to the bit: the move and the refactors of the
 compiled core that came with it (one Runge-Kutta stage loop, named records in place of
-positional arguments) keep every floating-point operation and its order.
+positional arguments) keep every floating-point operation and its order. The estimator runs
+were recorded again after one deliberate change of arithmetic (the censored update's moments,
+see the recording script); the rest are the recording from before the move.
 """
 
 from __future__ import annotations

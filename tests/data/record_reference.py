@@ -6,13 +6,19 @@ controllers, a few dozen output points) that still pass through slack/taut event
 public API only (``tethercontrol.case``, ``load_case``, ``simulate``), so that the same script
 records the histories of any version of the package; the file it writes,
 ``tests/data/reference_histories.npz``, was recorded before the package moved into its
-subpackages and is the yardstick the move is held to.
+subpackages and is the yardstick the move is held to. The estimator runs (``est-*``) were
+recorded again once, after the censored update's moments were made exact where a variance is
+small against the mean's square (they moved by about 1e-9 relative); every other run is the
+recording from before the move.
 
-Run: ``.venv/bin/python tests/data/record_reference.py`` (about a minute once compiled).
+Run: ``.venv/bin/python tests/data/record_reference.py [--only PREFIX]`` (about a minute once
+compiled); ``--only`` records the runs whose key starts with ``PREFIX`` again and keeps the
+others as they are in the file.
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -77,12 +83,19 @@ def record(key, case, overrides, kw):
     return {f"{key}/{k}": v for k, v in out.items()}
 
 
-def main():
-    arrays = {}
-    for key, case, overrides, kw in RUNS:
-        print(key, flush=True)
-        arrays.update(record(key, case, overrides, kw))
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", default="", help="record only the runs whose key starts with this")
+    args = ap.parse_args(argv)
     path = Path(__file__).with_name("reference_histories.npz")
+    arrays = {}
+    if args.only:
+        kept = np.load(path)
+        arrays = {k: kept[k] for k in kept.files if not k.startswith(args.only)}
+    for key, case, overrides, kw in RUNS:
+        if key.startswith(args.only):
+            print(key, flush=True)
+            arrays.update(record(key, case, overrides, kw))
     np.savez_compressed(path, **arrays)
     print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB, {len(RUNS)} runs)")
 

@@ -98,13 +98,23 @@ def censored_moments(mu, var, z, r):
     wa, wb = math.exp(la - top), math.exp(lb - top)
     wa, wb = wa / (wa + wb), wb / (wa + wb)
     mean = wa * m_a + wb * m_b
-    second = wa * (v_a + m_a**2) + wb * (v_b + m_b**2)
+    # the law of total variance, about the mean: the raw second moment minus mean^2 would lose
+    # every digit of a variance small against mean^2 (a tether slack by 1e7 sigmas)
+    post = wa * (v_a + (m_a - mean) ** 2) + wb * (v_b + (m_b - mean) ** 2)
     # predictive moments of z: those of max(0, s), plus the reading noise
     c = mu / sd
-    p, f = math.exp(log_ndtr(c)), math.exp(_std_logpdf(c))
-    ez = mu * p + sd * f
-    ez2 = (mu * mu + var) * p + mu * sd * f
-    return mean, max(second - mean * mean, 0.0), ez, max(ez2 - ez * ez, 0.0) + r
+    f = math.exp(_std_logpdf(c))
+    if c >= 0.0:
+        # written with the upper tail q = Phi(-c), for the same reason: taut, Var[max(0, s)]
+        # tends to var, and (mu^2 + var) p - E[z]^2 would cancel to nothing
+        q = math.exp(log_ndtr(-c))
+        ez = mu * (1.0 - q) + sd * f
+        g = 1.0 - q + c * c * q * (1.0 - q) - c * f * (1.0 - 2.0 * q) - f * f
+    else:
+        p = math.exp(log_ndtr(c))
+        ez = mu * p + sd * f
+        g = (c * c + 1.0) * p + c * f - (c * p + f) ** 2
+    return mean, max(post, 0.0), ez, var * max(g, 0.0) + r
 
 
 @kernel

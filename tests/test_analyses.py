@@ -227,12 +227,15 @@ def test_bead_robustness_study_reel_rate_law_and_its_operating_point():
                      cases=("100km",))
     c = m["cases"]["100km"]
     reel = c["lqr-reel-rate"]
-    # it still damps pitch with mass as it does without, once its operating point carries the
-    # tether's weight; bound to the massless model's it damps half as much
-    assert reel["beads"]["ratio"] < 0.5
+    # The study's findings, each against its own reference run rather than a recorded number:
+    # the law damps pitch with mass as it does on the massless plant (the reference), once its
+    # operating point carries the tether's weight; bound to the massless model's operating point
+    # it damps about half as well; fed by the massless EKF it damps nearly as well as fed by
+    # the truth (the estimate reads the weight as stretch, a bias the law tolerates)
+    assert reel["massless"]["ratio"] < 0.5  # the law itself damps (2 orbits, 100 km)
     assert reel["beads"]["ratio"] == pytest.approx(reel["massless"]["ratio"], rel=0.05)
     assert reel["beads_as_designed"]["ratio"] > 1.5 * reel["beads"]["ratio"]
-    assert c["ekf"]["beads"]["ratio"] < 0.6
+    assert c["ekf"]["beads"]["ratio"] < 1.25 * reel["beads"]["ratio"]
     # the tension law breaks a tether with mass (the study's finding; docs, "Tethers with mass")
     assert "breaking strain" in c["lqr-tension"]["beads"]["failed"]
     assert "breaking strain" not in str(c["lqr-tension"]["massless"]["failed"])

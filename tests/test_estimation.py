@@ -218,8 +218,13 @@ def test_servo_mode_needs_encoders_and_then_converges():
     r = tc.simulate(tc.case("paper-1km-two"), orbits=1.0, controller="lqr-tension", estimator="ekf",
                     seed=2)
     tr = r.estimator_trace
-    assert abs(tr["alpha_err"][-1]) < 1e-3 and not r.estimator["diverged"]
-    assert r.estimator["mean_nees"] < 20
+    # from 0.02 rad off, within an orbit to a few microradians (the 1 mm encoders and the
+    # dynamics pin the state): seeds 0 to 3 end at 2e-6 to 3e-6 rad
+    assert abs(tr["alpha_err"][-1]) < 1e-5 and not r.estimator["diverged"]
+    # the time-average NEES of one run: its errors persist for about half an orbit, so an
+    # orbit holds only a few independent draws and the average of a consistent filter lies
+    # within a factor of about 2 of the dimension (6); measured 3 to 7 on seeds 0 to 3
+    assert 6 / 2.5 < r.estimator["mean_nees"] < 6 * 2
 
 
 def test_the_controller_acts_on_the_estimate():

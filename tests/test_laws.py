@@ -147,12 +147,17 @@ def test_controllers_need_a_constant_length_case():
 
 def test_continuous_time_law_matches_the_fast_sampled_one(tmp_path, runs_1km, continuous_design_text):
     # a continuous LQR (control.lqr, evaluated in the right-hand side) against the 1 Hz dlqr:
-    # 1 s is 1/170 of the closed-loop pitch period, so the two must nearly coincide
+    # 1 s is 1/170 of the closed-loop pitch period, so the two must nearly coincide. A zero-order
+    # hold of period T delays the command by T/2: a phase of pi T / P = 2 % of the pitch swing
+    # at most, which bounds their difference over the whole run (measured: 0.8 %, in the first
+    # orbit), and each orbit's largest swing to a few tenths of that (measured: 0.2 %)
     r = tc.simulate(tc.case("paper-1km-two"), orbits=3.0, controller=_write(tmp_path, continuous_design_text))
+    d = runs_1km["lqr-tension"]
     assert r.controller["sample_period_s"] == 0.0 and r.method == "scipy"
-    a_c, a_d = amplitude_per_orbit(r), amplitude_per_orbit(runs_1km["lqr-tension"])
+    a_c, a_d = amplitude_per_orbit(r), amplitude_per_orbit(d)
     assert a_c[0] / a_c[2] >= CLAIMED_FACTOR["lqr-tension"]
-    assert a_c[2] == pytest.approx(a_d[2], rel=0.2)
+    np.testing.assert_allclose(a_c, a_d, rtol=0.02)
+    assert np.max(np.abs(r.alpha_rad - d.alpha_rad)) <= 0.02 * np.max(np.abs(d.alpha_rad))
     assert r.tension_n.min() >= 0.0
 
 

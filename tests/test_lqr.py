@@ -53,14 +53,12 @@ def test_in_plane_roll_is_reported_not_solved_into_a_bad_gain():
     # the closed loop keeps the roll pair on the unit circle and moves everything else inside
     mags = np.sort(np.abs(d.eigenvalues))
     assert mags[-1] == pytest.approx(1.0, abs=1e-9) and mags[-3] < 1.0
-    # python-control's dlqr on the whole model does not fail, but its Riccati equation is not
-    # solved at the scale of Q, and its cost matrix is huge: the undamped uncontrollable pair has
-    # no stabilizing solution
+    # python-control's dlqr on the whole model returns a gain without complaint (what the docs'
+    # "Control design" page says), but its Riccati equation is not solved at the scale of Q, and
+    # its cost matrix is huge: the undamped uncontrollable pair has no stabilizing solution. If a
+    # later python-control refuses instead, this fails, and that page must say so.
     pd = control.c2d(plant, s.scaling.theta(1.0), "zoh")
-    try:
-        K, S, _ = control.dlqr(pd.A, pd.B, Q, R)
-    except Exception:  # noqa: BLE001 - a solver that refuses is also fine
-        return
+    K, S, _ = control.dlqr(pd.A, pd.B, Q, R)
     A, B = np.asarray(pd.A), np.asarray(pd.B)
     G = R + B.T @ S @ B
     res = A.T @ S @ A - S - A.T @ S @ B @ np.linalg.solve(G, B.T @ S @ A) + Q

@@ -167,11 +167,15 @@ def test_design_prints_and_draws_the_schedule(tmp_path, capsys):
     for p in pts:
         assert len(p["gain_si"]) == 8
         # the loop that runs (linearized): roll anti-damped at the retrieval rate k, out of
-        # reach; the length follows the program at about -k; the rest decays
+        # reach; the length follows the program at -k (Eq. 17's own mode, dL0/dtheta = -k L0);
+        # the rest decays. Below a few hundred metres the program's mode mixes with the
+        # tether's (the two are within a decade), and its rate moves off -k: 15 % at 250 m
         roll = p["roll_mode"]
         assert roll["omega"] * roll["damping_ratio"] == pytest.approx(-k, rel=0.02)
-        if p["length_m"] > 200.0:  # shorter, the program's mode mixes with the tether's
-            assert p["program_rate"] == pytest.approx(-k, rel=0.5)
+        if p["length_m"] > 450.0:
+            assert p["program_rate"] == pytest.approx(-k, rel=0.02)
+        elif p["length_m"] > 200.0:
+            assert p["program_rate"] == pytest.approx(-k, rel=0.2)
         others = [e for e in p["closed_loop"]["eigenvalues"]
                   if abs(complex(*e) - complex(*roll["eigenvalue"])) > 1e-6
                   and abs(complex(*e) - complex(roll["eigenvalue"][0], -roll["eigenvalue"][1])) > 1e-6]

@@ -49,7 +49,6 @@ intersphinx_mapping = {}
 
 html_theme = "pydata_sphinx_theme"
 html_title = f"tethercontrol {release}"
-html_static_path = ["_static"]
 html_theme_options = {
     "navigation_depth": 2,
     "header_links_before_dropdown": 6,

@@ -1,6 +1,14 @@
+"""Shared fixtures; the project root on ``sys.path``, so that ``analyses`` imports whatever
+folder pytest runs from."""
+
+import os
+import sys
+from pathlib import Path
+
 import matplotlib
 import pytest
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 matplotlib.use("Agg")
 
 import tethercontrol as tc  # noqa: E402
@@ -36,3 +44,8 @@ max_gamma_dtheta = 0.02
 max_length_rate_fraction = 0.01
 max_tension_fraction = 0.5
 """
+
+
+#: local workers for the Monte Carlo tests: two where the machine has them (a Monte Carlo
+#: refuses more workers than cores)
+WORKERS = min(2, os.cpu_count() or 1)

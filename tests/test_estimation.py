@@ -7,6 +7,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from conftest import WORKERS
 
 import tethercontrol as tc
 from tethercontrol import ConfigurationError
@@ -143,7 +144,7 @@ def test_estimate_fed_controller_still_damps_pitch(case):
 def test_monte_carlo_nees_consistent_at_100km():
     # Bar-Shalom et al. (2001), Sec. 5.4: N * average NEES ~ chi-square(N n)
     summary, runs = run_montecarlo("paper-100km-two", "lqr-reel-rate", "ekf", runs=4, orbits=0.25,
-                                   seed=11, workers=2)
+                                   seed=11, workers=WORKERS)
     lo, hi = summary["nees"]["bounds_95"]
     assert lo <= summary["nees"]["average"] <= hi
     assert summary["nees"]["fraction_of_times_inside"] >= 0.8
@@ -255,7 +256,7 @@ def test_damped_tethers_are_refused_and_older_files_still_load(tmp_path):
 
 def test_monte_carlo_reports_each_completed_run_on_a_pool():
     seen = []
-    run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02, workers=2,
+    run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02, workers=WORKERS,
                    progress=seen.append)
     assert seen == [1 / 3, 2 / 3, 1.0]
 

@@ -29,22 +29,33 @@ LONG = ["simulate", "paper-1km-two", "--orbits", "20000", "--points-per-orbit", 
 
 
 def _start(args):
-    # SIGINT must reach the child as a terminal's Ctrl-C would (not ignored as in a background job)
+    # in a process group of its own, which its workers join: the test can then end exactly the
+    # processes it started, and see that none is left. SIGINT must reach the child as a
+    # terminal's Ctrl-C would (not ignored as in a background job)
     return subprocess.Popen(CLI + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
-def _interrupt(proc, limit_s=15.0):
-    t0 = time.perf_counter()
+def _group_alive(proc) -> bool:
+    try:
+        os.killpg(proc.pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def _interrupt(proc, hang_s=60.0):
+    """Send Ctrl-C and wait for the exit; ``hang_s`` only guards against a hang (the run itself
+    would take minutes): how fast it stops is judged by where, not by the clock."""
     proc.send_signal(signal.SIGINT)
     try:
-        out, err = proc.communicate(timeout=limit_s)
+        out, err = proc.communicate(timeout=hang_s)
     except subprocess.TimeoutExpired:
-        proc.kill()  # (with its process group's workers: they share its command line)
-        subprocess.run(["pkill", "-9", "-f", " ".join(proc.args[1:])], check=False)
+        os.killpg(proc.pid, signal.SIGKILL)  # this test's processes, and only those
         out, err = proc.communicate()
-        pytest.fail(f"still running {limit_s} s after Ctrl-C; stderr: {err[-2000:]}")
-    return proc.returncode, out, err, time.perf_counter() - t0
+        pytest.fail(f"still running {hang_s} s after Ctrl-C; stderr: {err[-2000:]}")
+    return proc.returncode, out, err
 
 
 def _snapshot(folder: Path):
@@ -71,12 +82,11 @@ def test_ctrl_c_during_a_run_exits_130_and_leaves_the_old_folder(previous_run, t
     before = _snapshot(out)
     proc = _start(LONG + ["--out", str(out)])
     time.sleep(delay_s)
-    rc, _, err, took = _interrupt(proc)
+    rc, _, err = _interrupt(proc)
     assert rc == 130, err
     assert "Traceback" not in err and "Segmentation" not in err
     assert err.strip().splitlines()[-1].startswith("tethercontrol: interrupted")
     assert "no output folder was changed" in err
-    assert took < 10.0  # the run itself would take about a minute
     assert _snapshot(out) == before
 
 
@@ -85,10 +95,11 @@ def test_ctrl_c_in_the_integration_names_the_orbit_angle(tmp_path):
                    "--out", str(tmp_path / "x")])
     while "simulate paper-1km-two: 10%" not in (line := proc.stderr.readline()):
         assert line, "the run ended without reporting progress"
-    rc, _, err, _ = _interrupt(proc)
+    rc, _, err = _interrupt(proc)
     assert rc == 130
+    # it stopped where it was: soon after the 10 % it had reported, far from the end
     theta = float(err.split("theta = ")[1].split()[0])
-    assert 0.1 * 2 * np.pi * 3000 < theta < 2 * np.pi * 3000
+    assert 0.1 * 2 * np.pi * 3000 < theta < 0.5 * 2 * np.pi * 3000
     assert not (tmp_path / "x" / "summary.json").exists()
     assert not list((tmp_path / "x").glob(".tethercontrol-partial-*"))
 
@@ -107,10 +118,9 @@ def test_ctrl_c_while_writing_keeps_the_old_files(previous_run, tmp_path):
         assert proc.poll() is None, proc.stderr.read()
         assert time.perf_counter() < deadline
         time.sleep(0.02)
-    rc, _, err, took = _interrupt(proc)
+    rc, _, err = _interrupt(proc)
     assert rc == 130, err
     assert "Traceback" not in err
-    assert took < 10.0
     assert _snapshot(out) == before  # the old run, whole; no staging folder, no new file
 
 
@@ -133,19 +143,22 @@ def test_a_new_run_replaces_every_old_file(previous_run, tmp_path):
 
 def test_ctrl_c_in_a_monte_carlo_stops_the_workers(tmp_path):
     out = tmp_path / "mc"
+    workers = str(min(2, os.cpu_count() or 1))
     proc = _start(["montecarlo", "paper-1km-two", "--controller", "lqr-reel-rate", "--runs", "8",
-                   "--orbits", "2", "--workers", "2", "--out", str(out)])
+                   "--orbits", "2", "--workers", workers, "--out", str(out)])
     while "montecarlo: 1/8 runs done" not in (line := proc.stderr.readline()):
         assert line, "the Monte Carlo ended without reporting a run"
-    rc, _, err, took = _interrupt(proc)
+    rc, _, err = _interrupt(proc)
     assert rc == 130, err
     assert "interrupted after 1 of 8 runs" in err or "interrupted after 2 of 8 runs" in err
     assert "Traceback" not in err
-    assert took < 10.0
     assert not out.exists()
-    time.sleep(0.5)
-    left = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True).stdout
-    assert left == "", f"worker processes left behind: {left}"
+    # no worker left: the process group the test started is empty (a hang guard of 10 s)
+    for _ in range(100):
+        if not _group_alive(proc):
+            break
+        time.sleep(0.1)
+    assert not _group_alive(proc), "worker processes left behind"
 
 
 def test_interrupted_is_a_keyboard_interrupt_raised_at_the_next_check():

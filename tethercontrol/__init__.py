@@ -34,6 +34,7 @@ _LAZY = {
     "designs": "design.files",
     "estimator_designs": "design.files",
     "design_report": "design.margins",
+    "run_montecarlo": "runs.montecarlo",
 }
 
 
@@ -83,5 +84,6 @@ __all__ = [
     "load_estimator",
     "modal_analysis",
     "modes",
+    "run_montecarlo",
     "simulate",
 ]

@@ -146,12 +146,14 @@ class MarginsDirective(Directive):
             report = tc.design_report(tc.load_design(design), tc.case(case))
             for m in report["margins"]:
                 lo, hi = m["stable_gain_range"]
+                pm = m["phase_margin_deg"]
+                phase = ("|L| < 1 throughout" if pm is None else
+                         f"{abs(pm):.3g} deg of {'lag' if pm >= 0 else 'lead'}")
                 rows.append([nodes.literal(text=design), case, m["input"],
-                             f"{_g(m['gain_margin'])} ({m['gain_margin_kind']})",
-                             f"{_g(lo)} to {_g(hi)}", f"{_g(m['phase_margin_deg'])} deg",
-                             _g(m["stability_margin"])])
-        return [_table(["design", "case", "loop", "gain margin", "stable gains", "phase margin",
-                        "min |1 + L|"], rows, [16, 18, 12, 16, 14, 12, 12])]
+                             f"{_g(lo)} to {_g(hi)}", phase, _g(m["stability_margin"])])
+        return [_table(["design", "case", "loop", "stable gains (times nominal)",
+                        "phase margin (to reach -1)", "min |1 + L|"], rows,
+                       [16, 18, 14, 18, 20, 12])]
 
 
 def _results() -> dict:
@@ -217,6 +219,8 @@ def bench_value_role(name, rawtext, text, lineno, inliner, options=None, content
     value, unit = fig["value"], fig.get("unit", "")
     if unit == "s" and value < 1:
         value, unit = value * 1e3, "ms"
+    if unit == "x":  # a ratio: "about 200 times"
+        unit = "times"
     return [nodes.Text(f"about {_round(value)} {unit}".rstrip())], []
 
 
@@ -235,9 +239,13 @@ def write_api_index(app, config=None) -> None:
     import tethercontrol as tc
 
     lines = ["API reference", "=============", "",
-             "Everything a user needs is a name of the top level, ``tethercontrol`` (``tc``); the",
-             "modules below are the package's layers, lowest first: each imports only the ones",
-             "before it.", "",
+             "What a user calls is a name of the top level, ``tethercontrol`` (``tc``). Below it",
+             "are the package's layers, lowest first, each importing only the ones before it; of",
+             "their modules a user meets the controller interface",
+             "(:class:`tethercontrol.loop.controller.Controller`, for a controller of one's own),",
+             "the tables of the files' keys (:mod:`tethercontrol.problem.case_keys`,",
+             ":mod:`tethercontrol.design.keys`) and the nondimensional scaling",
+             "(:mod:`tethercontrol.problem.scaling`).", "",
              "The top level", "-------------", "", ".. currentmodule:: tethercontrol", "",
              ".. autosummary::", "   :toctree: generated", ""]
     lines += [f"   {name}" for name in sorted(tc.__all__, key=str.lower)]

@@ -134,7 +134,8 @@ def _cmd_simulate(args) -> int:
               + f"  (total {summary['mean_total_tension_n']:.4g})")
         print(f"  max |pitch| {math.degrees(summary['max_abs_alpha_rad']):.3g} deg, "
               f"max |roll| {math.degrees(summary['max_abs_gamma_rad']):.3g} deg")
-        print(f"  slack events per tether {counts['slack']}, taut events {counts['taut']}")
+        print(f"  slack events per tether {counts['slack']}, taut events {counts['taut']}; slack "
+              + ", ".join(f"{100 * v:.3g} %" for v in summary["slack_fraction"]) + " of the time")
         print("  largest strain " + ", ".join(f"{v:.3g}" for v in summary["max_strain"])
               + f" ({100 * summary['max_strain_over_breaking']:.3g} % of the breaking strain)")
         if result.controller:
@@ -265,13 +266,13 @@ def _cmd_montecarlo(args) -> int:
         folder.commit(summary)
     ne, ni = summary["nees"], summary["nis"]
     print(f"{summary['runs']} runs of {summary['case']} ({summary['executor']}), "
-          f"{summary['orbits']:g} orbits each")
-    print(f"  average NEES {ne['average']:.3g} (dim {ne['dimension']}; 95 % bounds "
-          f"{ne['bounds_95'][0]:.3g}..{ne['bounds_95'][1]:.3g}; inside at "
-          f"{_share(ne['fraction_of_times_inside'])} % of times)")
-    print(f"  average NIS  {ni['average']:.3g} (dim {ni['dimension']}; 95 % bounds "
-          f"{ni['bounds_95'][0]:.3g}..{ni['bounds_95'][1]:.3g}; inside at "
-          f"{_share(ni['fraction_of_times_inside'])} % of times)")
+          f"{summary['orbits']:g} orbits each; estimator {summary['estimator']}, controller "
+          f"{summary['controller'] or 'none (open loop)'}")
+    for label, x in (("NEES", ne), ("NIS ", ni)):
+        print(f"  average {label} {x['average']:.3g} (dim {x['dimension']}; 95 % bounds "
+              f"{x['bounds_95'][0]:.3g}..{x['bounds_95'][1]:.3g}; inside at "
+              f"{_share(x['fraction_of_times_inside'])} % of times): "
+              + ("consistent" if x["consistent"] else "NOT consistent"))
     print(f"  RMS pitch error {summary['rms_alpha_error_rad']:.3g} rad, pitch rate "
           f"{summary['rms_alpha_dtheta_error']:.3g}; diverged runs {summary['diverged_runs']}")
     if summary.get("truth_fed_swing_rad"):

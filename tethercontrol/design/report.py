@@ -122,7 +122,10 @@ def _gain_lines(m) -> list[str]:
     gm = m["gain_margin"]
     if gm is None:
         band = " below the Nyquist frequency" if m["nyquist_omega"] else ""
-        out = [f"gain margin       inf (python-control: no phase crossover{band})"]
+        hi = m["stable_gain_range"][1]
+        limit = ("" if hi is None or not math.isfinite(hi) else
+                 f"; the gain that does reach -1 is {_factor(hi)} times nominal (below)")
+        out = [f"gain margin       inf (python-control: no phase crossover{band}){limit}"]
     else:
         out = [f"gain margin       {_factor(gm)} ({m['gain_margin_db']:+.3g} dB) "
                f"{_at(m['phase_crossover_omega'], m['phase_crossover_rad_s'])}"]

@@ -333,7 +333,9 @@ class SimulationResult:
             ``|alpha|`` and ``|gamma|`` [rad], the smallest and largest distance [m],
             :meth:`event_counts`, ``nfev``, ``nsteps``, ``wall_s`` [s], ``status``,
             ``success``, ``message``, the largest strain per tether against its breaking
-            strain, and the ``controller`` and ``estimator`` dicts.
+            strain, ``slack_fraction`` (the share of the output samples at which each tether
+            carries no tension: a tether that starts slack and stays so has no event, but 1
+            here), and the ``controller`` and ``estimator`` dicts.
         """
         return {
             "case": self.system.name,
@@ -362,6 +364,7 @@ class SimulationResult:
             "breaking_strain": [t.breaking_strain for t in self.system.tethers],
             "max_strain_over_breaking": float(np.max(
                 self.strain.max(axis=0) / np.array([t.breaking_strain for t in self.system.tethers]))),
+            "slack_fraction": (self.tension_n <= 0.0).mean(axis=0).tolist(),
             "controller": self.controller,
             "estimator": self.estimator,
         }

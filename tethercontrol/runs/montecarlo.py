@@ -125,31 +125,55 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
 
 def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, seed=0,
                    workers=None, scheduler=None, overrides=(), progress=None):
-    """Run ``runs`` seeded closed-loop runs and summarize their consistency.
+    """Run ``runs`` seeded closed-loop runs and summarize the estimator's consistency.
+
+    Run ``i`` draws its true initial state from the estimator's prior around the case's own and
+    seeds its sensor noise from ``numpy.random.SeedSequence(seed).spawn(runs)[i]``, so every
+    run is a pure function of the arguments, wherever it runs.
 
     Parameters
     ----------
-    case : str
-        Preset or case file.
-    controller, estimator : str or None
-        Design names or files (the estimator is required).
-    runs : int
-        Number of runs, >= 2.
-    orbits : float
-        Length of each run.
-    seed : int
-        Base seed (see the module docstring).
-    workers : int or None
-        Local processes (default: the number of cores); 1 runs in this process.
-    scheduler : str or None
-        Address of a Dask distributed scheduler (``tcp://SCHEDULER-HOST:8786``), or a
-        ``distributed.Client``; then the runs go there instead.
-    progress : callable or None
+    case : str or path-like
+        A preset name or a case file.
+    controller : str, path-like or None, optional
+        A shipped controller design or a design file; None (the default) runs open loop.
+    estimator : str or path-like, optional
+        A shipped estimator design or a file (required; default ``"ekf"``; at 1 km
+        ``"ekf-fading"``).
+    runs : int, optional
+        Number of runs, >= 2 (default 10).
+    orbits : float, optional
+        Length of each run in orbits (default 1).
+    seed : int, optional
+        Base seed, >= 0 (default 0).
+    workers : int or None, optional
+        Local processes, at most the number of cores (default: all of them); 1 runs in this
+        process.
+    scheduler : str, distributed.Client or None, optional
+        The address of a Dask distributed scheduler (``tcp://SCHEDULER-HOST:8786``) or a
+        ``distributed.Client``: the runs go there instead (needs ``tethercontrol[dask]``).
+    overrides : sequence of str, optional
+        ``section.key=value`` changes to the case, as ``--set``.
+    progress : callable or None, optional
         Called with the fraction of completed runs after each run completes.
 
     Returns
     -------
-    (summary, runs) : dict, list of dict
+    summary : dict
+        What ``montecarlo.json`` holds: the average NEES (``"nees"``, ``"nees_pitch"``) and NIS
+        (``"nis"``) with their 95 % chi-square bounds, the share of times inside and the
+        verdict ``consistent``; RMS pitch errors; each run's last-orbit swing on the estimate
+        and on the truth; the diverged and failed runs.
+    runs : list of dict
+        Each run's traces, in run order.
+
+    Raises
+    ------
+    ConfigurationError
+        For invalid arguments, or a Monte Carlo whose traces would not fit in half the
+        machine's memory, before any run starts.
+    Interrupted
+        On Ctrl-C: the workers stop at their next pause and nothing is returned.
     """
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 2:
         raise ConfigurationError(f"runs must be an integer >= 2, got {runs!r}")

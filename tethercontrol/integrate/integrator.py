@@ -182,8 +182,8 @@ def _drive(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, mode
     rhs(t, y, f, model, act)
     nfev = 1
     if not _finite(f):
-        return _result(STATUS_NOT_FINITE, t, y, h_abs, y_eval, 0, ev_theta, ev_tether,
-                       ev_direction, nfev, 0)
+        return _result(np.int64(STATUS_NOT_FINITE), t, y, h_abs, y_eval, np.int64(0), ev_theta,
+                       ev_tether, ev_direction, np.int64(nfev), np.int64(0))
     if h_abs <= 0.0:
         h_abs = initial_step(rhs, t0, y, f, t1, settings.rtol, settings.atol, model, act)
         nfev += 1

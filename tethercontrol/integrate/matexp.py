@@ -161,7 +161,7 @@ def expm(A):
     if not math.isfinite(norm1):  # (a diverged filter's matrix: its exponential is undefined)
         return np.full((n, n), np.nan)
     if norm1 <= _THETA_LOW[0]:  # (degree 3 already: nothing to gain)
-        return _pade_low(A, 0)
+        return _pade_low(A, np.int64(0))
     B, d = np.empty((n, n)), np.empty(n)
     balance(A, B, d)
     norm_b = _norm1(B)
@@ -191,9 +191,9 @@ def _scaled_pade(A, norm1):
     _mm(A2, A2, A4)
     _mm(A4, A2, A6)
     # U = X (A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I), V the even terms
-    _even_part(A2, A4, A6, 1, V, W)
+    _even_part(A2, A4, A6, np.int64(1), V, W)
     _mm(X, W, U)
-    _even_part(A2, A4, A6, 0, W, V)
+    _even_part(A2, A4, A6, np.int64(0), W, V)
     R = _ratio(V, U)
     for _ in range(s):
         _mm(R, R, W)

@@ -273,8 +273,8 @@ def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, settings, model, var):
     flow_jacobian(cuts[0], y0[:m], J, model, acts[0])
     grid = magnus_grid(cuts[0], cuts[-1], J, cuts)
     t_all, where = merge_points(t_eval, grid.t_pts)
-    first = _through(y0[:m].copy(), cuts, acts, t_all, h_abs, side, settings, model, False,
-                     np.empty((t_all.size, m)))
+    first = _through(y0[:m].copy(), cuts, acts, t_all, h_abs, side, settings, model,
+                     np.bool_(False), np.empty((t_all.size, m)))
     if first.status == STATUS_OK and first.ev_theta.size == 0:
         y_eval = np.empty((t_eval.size, m))
         k = g = 0
@@ -292,7 +292,7 @@ def flow_pieces(y0, cuts, acts, t_eval, h_abs, side, settings, model, var):
     # same start, with what is left of the step budget
     side[:] = side0
     left = Settings(settings.rtol, settings.atol, max(settings.max_steps - first.nsteps, 1))
-    again = _through(y0, cuts, acts, t_eval, h_abs, side, left, model, True,
+    again = _through(y0, cuts, acts, t_eval, h_abs, side, left, model, np.bool_(True),
                      np.empty((t_eval.size, y0.size)))
     return Integration(again.status, again.t, again.y, again.h_abs,
                        np.ascontiguousarray(again.y_eval[:, :m]), again.n_eval, again.ev_theta,
@@ -307,7 +307,7 @@ def _magnus_product(phi0, cuts, acts, grid, y_pts, model):
     piece's table: ``exp(int J + sqrt(3) h^2 [J2, J1] / 12)`` a step."""
     t_sub, t_pts, comm, w, row, start = grid
     Js = np.empty((t_pts.size, 6, 6))
-    q = 0
+    q = np.int64(0)
     for i in range(t_pts.size):
         q = _piece_of(t_pts[i], cuts, q)
         flow_jacobian(t_pts[i], y_pts[i], Js[i], model, acts[q])

@@ -71,8 +71,8 @@ def dop853_step(rhs, t, y, f, h, K, ynew, ytmp, model, act):
     stages and the slope at ``ynew`` (first same as last) into ``K``."""
     for i in range(y.size):
         K[0, i] = f[i]
-    rk_stages(rhs, t, y, h, K, ytmp, _A, _C, 1, N_STAGES, model, act)
-    combine(y, h, K, _B, N_STAGES, ynew)
+    rk_stages(rhs, t, y, h, K, ytmp, _A, _C, np.int64(1), np.int64(N_STAGES), model, act)
+    combine(y, h, K, _B, np.int64(N_STAGES), ynew)
     rhs(t + h, ynew, K[N_STAGES], model, act)
 
 
@@ -162,7 +162,8 @@ def bs23_step(rhs, t, y, h, K, ynew, rtol, atol, model, act):
     n = y.size
     ytmp = np.empty(n)
     rhs(t, y, K[0], model, act)
-    rk_stages(rhs, t, y, h, K, ytmp, _BS_A, _BS_C, 1, _bs.N_STAGES, model, act)
+    rk_stages(rhs, t, y, h, K, ytmp, _BS_A, _BS_C, np.int64(1), np.int64(_bs.N_STAGES), model,
+              act)
     for i in range(n):
         ynew[i] = y[i] + h * (_BS_B[0] * K[0, i] + _BS_B[1] * K[1, i] + _BS_B[2] * K[2, i])
     rhs(t + h, ynew, K[3], model, act)

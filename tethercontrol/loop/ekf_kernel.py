@@ -151,7 +151,7 @@ def _control(state, fstate, t, t_hold, z, loop, model, law, u):
     s = np.empty(6 + 2 * n)
     view[:6] = cartesian_state(fstate.x[:6])
     view[6:] = state.y[6:6 + n]
-    signal_vector(t, view, z, False, model, s)
+    signal_vector(t, view, z, np.bool_(False), model, s)
     if not command(s, state.xc, law, u, state.cmd):
         return False
     for j in range(n):
@@ -175,7 +175,7 @@ def _plant_sample(state, t, t_next, hold, out, settings, model, act, cuts, acts,
         cuts[n_pc + 1] = b
         acts[n_pc] = act
         n_pc += 1
-        integrate_piece(state, a, b, out, KIND_REEL, settings, model, act, events, peak)
+        integrate_piece(state, a, b, out, np.int64(KIND_REEL), settings, model, act, events, peak)
         if state.st[STATUS] != STATUS_OK:
             return -1
     return n_pc

@@ -198,7 +198,8 @@ def _reel_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
     for q in range(cs.size - 1):
         a, b = cs[q], cs[q + 1]
         set_reel(act, q, a, b, cs, u_a, slope, state.travel)
-        integrate_piece(state, a, b, out, KIND_REEL, settings, model, act, events, peak)
+        integrate_piece(state, a, b, out, np.int64(KIND_REEL), settings, model, act, events,
+                        peak)
         if state.st[STATUS] != STATUS_OK:
             return
     state.rate[:] = end
@@ -217,7 +218,8 @@ def _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
         act[j, LAM_START] = lam_del[j]
         act[j, TAU] = loop.tau
         lam_del[j] = target + (lam_del[j] - target) * decay
-    integrate_piece(state, t, t1, out, KIND_TENSION, settings, model, act, events, peak)
+    integrate_piece(state, t, t1, out, np.int64(KIND_TENSION), settings, model, act, events,
+                    peak)
 
 
 @kernel

@@ -185,7 +185,7 @@ def bead_derivative(theta, y, out, model, act):
         fs[1] += prev_y
         fs[2] += prev_z
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
-    _accelerate(out, 3, 0, y, fs[0], fs[1], fs[2], m_sub)
+    _accelerate(out, np.int64(3), np.int64(0), y, fs[0], fs[1], fs[2], m_sub)
 
 
 @kernel

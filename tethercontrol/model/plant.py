@@ -62,7 +62,7 @@ def attachment_tension(theta, y, j, model, act):
     """Tension of tether ``j`` at the orbiter (where the reel and the load cell are), its strain
     there, and the first segment's length and vector (pointing away from the orbiter)."""
     if model[j]["beads"] > 0:
-        return segment_tension(theta, y, j, 0, model, act)
+        return segment_tension(theta, y, j, np.int64(0), model, act)
     return tether_tension(theta, y, j, model, act)
 
 

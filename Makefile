@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # when numba's cache was last made consistent with the package's sources (see clean-cache)
 CACHE  := $(VENV)/.numba-cache-fresh
 
-.PHONY: demo test bench docs lint clean clean-cache
+.PHONY: demo test bench docs lint clean clean-cache compile
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,8 +20,11 @@ $(DOCS_STAMP): $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[docs]'
 	touch $(DOCS_STAMP)
 
+# after an install or an edit: numba's cache made consistent, then every run path compiled once,
+# in one process, before the tests' workers or the demo's runs would each compile their own
 $(CACHE): $(STAMP) $(shell find tethercontrol -name '*.py')
 	$(MAKE) clean-cache
+	$(BIN)/tethercontrol compile
 	touch $(CACHE)
 
 # the figures and notes go to docs/validation/, the docs' Validation pages
@@ -30,18 +33,21 @@ demo: $(STAMP) $(CACHE)
 
 # the tests on every core (pytest-xdist); `.venv/bin/python -m pytest` runs them in one process
 test: $(STAMP) $(CACHE)
-	$(BIN)/python -m pytest -n auto
+	$(BIN)/python -m pytest -n auto --dist loadgroup
 
 bench: $(STAMP) $(CACHE)
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_estimator.py
 	$(BIN)/python benchmarks/bench_beads.py
+	$(BIN)/python benchmarks/bench_compile.py
 
 # the HTML documentation in docs/_build/html, warnings as errors; its figures are those that
 # make demo and make bench last wrote (docs/validation/, benchmarks/results.json)
 docs: $(DOCS_STAMP)
 	$(BIN)/python -m sphinx -W --keep-going -b html -q docs docs/_build/html
+
+compile: $(CACHE)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -23,7 +23,7 @@ PACKAGE = Path(tc.__file__).parent
 LAYERS = ["", *tc._LAYERS]
 RANK = {name: k for k, name in enumerate(LAYERS)}
 #: the root modules, in the order in which they may import each other
-ROOT_ORDER = ["compiled", "errors", "interrupts"]
+ROOT_ORDER = ["numba_cache", "compiled", "errors", "interrupts"]
 #: data packages (TOML files), not code
 DATA = {"tethercontrol.controllers", "tethercontrol.problem.presets"}
 

@@ -4,6 +4,10 @@ Every function that runs once per integration step or per filter sample is compi
 numba through :data:`kernel`: cached on disk beside its source (``cache=True``), and with
 numpy's error model, so that a division by zero gives ``inf`` or ``nan`` (which the
 integrator checks for) instead of raising inside compiled code.
+
+The first run after an install or an update compiles (minutes for every path, once), and
+says so (:mod:`tethercontrol.numba_cache`); ``tethercontrol compile``
+(:mod:`tethercontrol.runs.ahead`) does it ahead.
 """
 
 from __future__ import annotations
@@ -13,13 +17,15 @@ import types
 from numba import njit
 from numba.core.registry import CPUDispatcher
 
+from .numba_cache import install_lock
+
 __all__ = ["kernel", "pure_python"]
 
 #: the decorator of every compiled function of the package
 kernel = njit(cache=True, error_model="numpy")
+install_lock()  # before any of them compiles: parallel processes may fill the cache
 
 _PURE: dict = {}
-
 
 def pure_python(func):
     """The plain-Python version of a compiled function, all the way down.

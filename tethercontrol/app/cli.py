@@ -1,4 +1,5 @@
-"""Command-line interface: ``tethercontrol cases | simulate | modes | design | montecarlo | report``.
+"""Command-line interface: ``tethercontrol cases | simulate | modes | design | montecarlo | report
+| compile``.
 
 Bad input (unknown case, bad number, unknown key, invalid value) prints one line on stderr and
 exits with status 2; nothing here prints a traceback for a user error. Ctrl-C prints
@@ -308,6 +309,13 @@ def _failed_line(summary) -> str:
             + f"; the averages are over the other {summary['averaged_runs']}")
 
 
+def _cmd_compile(args) -> int:
+    from ..runs.ahead import compile_ahead
+
+    compile_ahead(args.jobs)
+    return 0
+
+
 def _cmd_report(args) -> int:
     from ..problem.casefile import load_case
     from .report import write_report
@@ -403,6 +411,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a case value")
     r.set_defaults(func=_cmd_report)
+
+    k = sub.add_parser("compile", help="compile the numba kernels of every run path now, once "
+                                       "after an install or an update (make does it), so that "
+                                       "no first run waits")
+    k.add_argument("--jobs", type=int, choices=(1, 2),
+                   help="processes (default: 2 where there are two cores or more)")
+    k.set_defaults(func=_cmd_compile)
     return p
 
 

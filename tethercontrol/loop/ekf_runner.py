@@ -20,6 +20,7 @@ from ..estimation.ekf import Estimator
 from ..integrate.integrator import Settings
 from ..interrupts import Pacer
 from ..model import kinematics
+from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import ekf_kernel, linear_kernel
 from .linear_runner import loop_settings
@@ -58,6 +59,7 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
                      sensors, est_design, progress=None) -> LoopOutput:
     """The EKF-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
     (:func:`compiled_reason` must be ``None``)."""
+    announce(ekf_kernel.run_ekf_loop, "closed loop with the EKF")
     n = prob.n_tethers
     theta_end = float(t_eval[-1])
     base, ratio = base_period(controller, est_design, prob.scaling)

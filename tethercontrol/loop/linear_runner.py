@@ -14,6 +14,7 @@ from .. import interrupts
 from ..errors import SimulationError
 from ..integrate.integrator import Settings
 from ..interrupts import Pacer
+from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import linear_kernel
 from .output import (
@@ -44,6 +45,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                         progress=None, n_chunks=None) -> LoopOutput:
     """A linear controller's loop, compiled (:mod:`tethercontrol.loop.linear_kernel`), paused
     every ~0.1 s of wall time for progress and Ctrl-C (or at ``n_chunks`` equal pieces)."""
+    announce(linear_kernel.run_linear_loop, "closed loop")
     law = controller.linear_form()
     n = prob.n_tethers
     act = prob.act.copy()

@@ -18,6 +18,7 @@ from ..integrate import integrator, sampleflow
 from ..model import kinematics, plant
 from ..model.tension import servo_reel_lengths
 from ..model.transforms import spherical_state
+from ..numba_cache import announce
 from ..results.result import broken_error, strain_watch
 from .controller import measure
 from .ekf_kernel import TRACE
@@ -51,6 +52,7 @@ def base_period(controller, est_design, scaling):
 def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progress=None,
                 estimator=None, sensors=None, est_design=None) -> LoopOutput:
     """The sampled loop with Python at every sample (any controller; an estimator)."""
+    announce(integrator.integrate, "sampled loop in Python")
     loop = _PythonLoop(prob, t_eval, controller, actuator,
                        integrator.Settings(rtol, atol, max_steps), estimator, sensors,
                        est_design)

@@ -17,6 +17,7 @@ from ..errors import SimulationError
 from ..integrate import integrator
 from ..interrupts import Pacer
 from ..model import plant
+from ..numba_cache import announce
 from ..problem.build import Problem, function_actuators
 from .result import broken_error, strain_watch
 
@@ -42,6 +43,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     peak = strain_watch(prob)  # every accepted step is checked against the breaking strain
     # (each entry point compiles one model: a massless run does not compile the beads')
     step = integrator.integrate_beads if prob.n_beads else integrator.integrate_massless
+    announce(step, "bead model (tethers with mass)" if prob.n_beads else "open loop")
     while t < theta_end:
         k += 1
         t_pause = pacer.next_pause(t) if pacer else theta_end * min(1.0, k / n_chunks)

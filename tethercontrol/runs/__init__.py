@@ -1,5 +1,5 @@
 """The runs layer: :func:`~tethercontrol.runs.simulation.simulate`, the one entry point of a
-simulation, and the Monte Carlo (local processes or Dask).
+simulation, the Monte Carlo (local processes or Dask), and compiling every run path ahead.
 """
 
-__all__ = ["montecarlo", "paths", "simulation"]
+__all__ = ["ahead", "montecarlo", "paths", "simulation"]

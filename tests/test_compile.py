@@ -1,0 +1,137 @@
+"""Compiling ahead (``tethercontrol compile``) and the first-run notice."""
+
+import importlib.util
+import subprocess
+import sys
+
+import pytest
+from numba.core import event
+
+import tethercontrol as tc
+from tethercontrol import numba_cache
+from tethercontrol.app.cli import main
+from tethercontrol.runs import ahead
+
+_SOURCE = '''
+from tethercontrol.compiled import kernel
+
+
+@kernel
+def twice(x):
+    return 2.0 * x
+'''
+
+
+def _module(path):
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_an_uncompiled_entry_point_is_announced_once_then_loaded_from_the_cache(tmp_path, capsys):
+    path = tmp_path / "first_run_kernel.py"
+    path.write_text(_SOURCE)
+    mod = _module(path)
+    assert not numba_cache.is_cached(mod.twice)
+    numba_cache.announce(mod.twice, "open loop")
+    err = capsys.readouterr().err
+    assert err == ("tethercontrol: compiling the open loop (first run after an install or an "
+                   f"update: about {numba_cache.FIRST_COMPILE_S['open loop']} s, once; "
+                   "`tethercontrol compile` does it ahead)\n")
+    numba_cache.announce(mod.twice, "open loop")  # once per process
+    assert capsys.readouterr().err == ""
+    assert mod.twice(1.5) == 3.0
+    # another process finds it in numba's disk cache, for this source
+    code = ("import importlib.util, sys; from tethercontrol.numba_cache import is_cached; "
+            f"s = importlib.util.spec_from_file_location('first_run_kernel', {str(path)!r}); "
+            "m = importlib.util.module_from_spec(s); s.loader.exec_module(m); "
+            "print(is_cached(m.twice))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
+    path.write_text(_SOURCE.replace("2.0 * x", "3.0 * x"))  # an edit: the cache is stale
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_announcing_off_says_nothing(tmp_path, capsys):
+    path = tmp_path / "silent_kernel.py"
+    path.write_text(_SOURCE)
+    mod = _module(path)
+    with numba_cache.announcing(False):
+        numba_cache.announce(mod.twice, "closed loop")
+    assert capsys.readouterr().err == ""
+
+
+def test_the_cache_lock_serializes_numbas_cache_writes(tmp_path):
+    # numba's IndexDataCacheFile.save runs under the package's lock: while another holder has
+    # the folder's lock, a compile's cache write waits for it (a thread stands in for a second
+    # process: flock locks open files, so two opens in one process exclude each other too)
+    import threading
+
+    from numba.core.caching import IndexDataCacheFile
+
+    assert getattr(IndexDataCacheFile.save, "_tethercontrol_locked", False)
+    path = tmp_path / "locked_kernel.py"
+    path.write_text(_SOURCE)
+    mod = _module(path)
+    folder = tmp_path / "__pycache__"
+    folder.mkdir(exist_ok=True)
+    done = threading.Event()
+
+    def compile_it():
+        mod.twice(1.0)
+        done.set()
+
+    with numba_cache.cache_lock(str(folder)):
+        worker = threading.Thread(target=compile_it)
+        worker.start()
+        assert not done.wait(3.0)  # compiled, and waiting to write the cache
+        assert not list(folder.glob("*.nbi"))
+    worker.join(60)
+    assert done.is_set() and list(folder.glob("locked_kernel.twice-*.nbi"))
+
+
+class _Compiles(event.Listener):
+    def __init__(self):
+        self.names = []
+
+    def on_start(self, ev):
+        self.names.append(ev.data["dispatcher"].py_func.__qualname__)
+
+    def on_end(self, ev):
+        pass
+
+
+@pytest.mark.slow
+def test_after_compile_no_run_path_compiles_anything(capsys):
+    ahead.compile_ahead()
+    assert ahead.pending() == []
+    capsys.readouterr()
+    assert main(["compile"]) == 0
+    assert capsys.readouterr().err == "compile: every kernel is compiled and cached already\n"
+    listener = _Compiles()
+    event.register("numba:compile", listener)
+    try:
+        # other cases, laws and estimators than the compile groups run: the same compiled types
+        s = tc.load_case("four-tether-100km", ["tether.density_kg_m3=7850", "tether.beads=1"])
+        tc.simulate(s, 0.002)
+        s = tc.case("paper-100km-two")
+        tc.simulate(s, 0.002)
+        for law in ("rate-damping", "lqr-tension"):
+            tc.simulate(s, 0.003, controller=law)
+        tc.simulate(s, 0.003, controller="lqr-reel-rate", estimator="ekf-fading")
+        tc.simulate(s, 0.003, controller="onoff", estimator="ekf")
+    finally:
+        event.unregister("numba:compile", listener)
+    assert listener.names == [], f"compiled although tethercontrol compile ran: {listener.names}"
+
+
+def test_compile_is_listed_in_the_cli_help_and_every_group_has_its_times(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "compile" in capsys.readouterr().out
+    names = [g.name for g in ahead.GROUPS]
+    assert list(numba_cache.AHEAD_S) == names and list(numba_cache.FIRST_COMPILE_S) == names
+    # a path from a cold cache takes at least what compiling it after the others takes
+    assert all(numba_cache.FIRST_COMPILE_S[n] >= numba_cache.AHEAD_S[n] > 0 for n in names)

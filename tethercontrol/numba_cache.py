@@ -1,0 +1,128 @@
+"""numba's disk cache: what is in it, a first run that has to fill it, and writing it safely.
+
+The package's compiled functions (:data:`tethercontrol.compiled.kernel`) are cached on disk
+beside their sources. This module
+
+- tells whether an entry point is cached (:func:`is_cached`), and says on stderr when a run is
+  about to compile one (:func:`announce`), with the time it expects;
+- makes numba's cache safe to fill from several processes at once (:func:`install_lock`):
+  numba writes a function's cache index without a lock, and two processes adding different
+  versions of one function at the same time can leave the index naming one version's machine
+  code for the other, which crashes or computes the wrong thing when loaded (numba issue 4807,
+  "Cache causes segmentation faults when generated in parallel"). The lock serializes the
+  write of an index and its data file per cache folder, so that parallel compiles
+  (``tethercontrol compile``, pytest-xdist, a Monte Carlo's workers) can only duplicate work.
+
+Both reach into numba's cache objects (``Dispatcher._cache._cache_file``, an
+``IndexDataCacheFile``), for which numba has no public API; where those are missing the
+answer is "cached" and no lock is installed, which is numba's own behaviour.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import os
+import sys
+
+__all__ = ["FIRST_COMPILE_S", "AHEAD_S", "is_cached", "announce", "announcing", "install_lock",
+           "cache_lock"]
+
+#: rough time [s] numba takes to compile each run path from a cold cache, on one core of a
+#: 2020s laptop or CI machine (compiling is single-threaded): what :func:`announce` quotes
+FIRST_COMPILE_S = {"open loop": 15, "closed loop": 45, "sampled loop in Python": 65,
+                   "closed loop with the EKF": 105, "bead model (tethers with mass)": 15}
+
+#: the same, each path after those before it (in this order) are compiled: what ``tethercontrol
+#: compile`` (:mod:`tethercontrol.runs.ahead`) quotes
+AHEAD_S = {"open loop": 15, "closed loop": 30, "sampled loop in Python": 50,
+           "closed loop with the EKF": 40, "bead model (tethers with mass)": 1}
+
+_ANNOUNCED: set = set()
+_SILENT = [False]
+
+
+@contextlib.contextmanager
+def announcing(enabled: bool):
+    """Within the block, :func:`announce` says nothing unless ``enabled`` (the compile command
+    prints its own progress)."""
+    before = _SILENT[0]
+    _SILENT[0] = not enabled
+    try:
+        yield
+    finally:
+        _SILENT[0] = before
+
+
+def is_cached(dispatcher) -> bool:
+    """Whether ``dispatcher`` has a compiled version in this process or in numba's disk cache,
+    for its current source.
+
+    Reads numba's cache index (``Dispatcher._cache._cache_file._load_index``, not public API:
+    numba has none for this). Where that is missing, the answer is True: the worst case is a
+    first-run notice not shown, never a run refused.
+    """
+    if dispatcher.overloads:
+        return True
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    load_index = getattr(cache_file, "_load_index", None)
+    if load_index is None:
+        return True
+    return bool(load_index())
+
+
+def announce(dispatcher, group: str) -> None:
+    """Say on stderr, once per process, that ``dispatcher``, an entry point of ``group`` (a key
+    of :data:`FIRST_COMPILE_S`), is about to be compiled, and about how long that takes."""
+    if _SILENT[0] or dispatcher in _ANNOUNCED or is_cached(dispatcher):
+        return
+    _ANNOUNCED.add(dispatcher)
+    print(f"tethercontrol: compiling the {group} (first run after an install or an update: "
+          f"about {FIRST_COMPILE_S[group]} s, once; `tethercontrol compile` does it ahead)",
+          file=sys.stderr, flush=True)
+
+
+@contextlib.contextmanager
+def cache_lock(folder: str):
+    """An exclusive lock on numba's cache in ``folder`` between processes (``flock`` on a lock
+    file there; POSIX only: elsewhere, and where the file cannot be made, no lock)."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: numba's behaviour
+        yield
+        return
+    try:
+        fd = os.open(os.path.join(folder, "tethercontrol-cache.lock"), os.O_RDWR | os.O_CREAT,
+                     0o644)
+    except OSError:  # a read-only cache folder: numba's own save reports it
+        yield
+        return
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # (closing releases the lock)
+
+
+def install_lock() -> bool:
+    """Make numba's ``IndexDataCacheFile.save`` (read the index, name the data file, write
+    both) hold :func:`cache_lock` of its folder; True if installed (once per process)."""
+    try:
+        from numba.core.caching import IndexDataCacheFile
+    except ImportError:
+        return False
+    save = getattr(IndexDataCacheFile, "save", None)
+    if save is None or getattr(save, "_tethercontrol_locked", False):
+        return save is not None
+
+    @functools.wraps(save)
+    def locked_save(self, key, data):
+        folder = os.path.dirname(getattr(self, "_index_path", ""))
+        if not folder:
+            return save(self, key, data)
+        with cache_lock(folder):
+            return save(self, key, data)
+
+    locked_save._tethercontrol_locked = True
+    IndexDataCacheFile.save = locked_save
+    return True

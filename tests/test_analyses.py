@@ -1,5 +1,12 @@
-"""Each analysis run short, its metrics checked against the paper's statements it reproduces."""
+"""Each analysis run short, its metrics checked against the paper's statements it reproduces.
 
+Each analysis runs once per test process (:func:`_result`): its own test checks the metrics, and
+``run_all``'s test writes every note and figure from the same results. The file's tests run in
+one pytest-xdist worker (``make test`` passes ``--dist loadgroup``) so that they share them.
+"""
+
+import functools
+import importlib
 import math
 
 import numpy as np
@@ -7,17 +14,49 @@ import pytest
 
 from analyses import (
     fig2_tension_100km,
-    fig3_tension_1km,
-    fig4_pitch_retrieval_1km,
-    fig5_tension_retrieval_100km,
     fig7_pitch_roll_four_tethers,
     fig8_controlled_retrieval,
     run_all,
 )
 
+pytestmark = pytest.mark.xdist_group("analyses")
+
+#: each analysis's short run: as long as its test's assertions need
+SHORT = {
+    "fig2_tension_100km": {},  # the figure's own 2 orbits: the mean needs whole cycles
+    "fig3_tension_1km": {},
+    "fig4_pitch_retrieval_1km": dict(orbits=1.25, points_per_orbit=1000),
+    "fig5_tension_retrieval_100km": dict(orbits=0.5, points_per_orbit=1000),
+    "fig6_onoff_1km": dict(orbits=3.0, points_per_orbit=1000),
+    # short: 2 orbits (the required 4-orbit bounds are tested in tests/test_roll_control.py)
+    "fig7_pitch_roll_four_tethers": dict(orbits=2.0, points_per_orbit=300),
+    # short: 0.5 orbit of each run (the 2-orbit table is in the note)
+    "fig8_controlled_retrieval": dict(orbits=0.5, points_per_orbit=300),
+    "study_modes_vs_length": dict(lengths_m=np.logspace(1, 5, 9), offsets_m=np.logspace(-1, 2, 5)),
+    "study_pitch_vs_amplitude": dict(orbits=2.0, rates=np.array([1e-6, 1e-3, 0.03, 0.3])),
+    "study_retrieval_modes": dict(orbits=1.0, n_frozen=5),
+    "study_controllers": dict(orbits=4.0, points_per_orbit=2000, laws=("lqr-reel-rate",),
+                              cases=("paper-100km-two",)),
+    "study_estimation": dict(orbits=1.0, laws=("lqr-reel-rate",), cases=("paper-100km-two",)),
+    "study_nees_criterion": dict(orbits=2.0, runs=4, seeds=20),
+    "study_bead_convergence": dict(orbits=0.05),
+    "study_bead_robustness": dict(orbits=2.0, points_per_orbit=100,
+                                  laws=("lqr-reel-rate", "lqr-tension"), cases=("100km",)),
+}
+
+
+#: each analysis's own ``run`` (the run_all test replaces them with :func:`_result`)
+_RUN = {name: importlib.import_module(f"analyses.{name}").run for name in SHORT}
+
+
+@functools.cache
+def _result(name):
+    """``(metrics, figures)`` of analysis ``name`` run with :data:`SHORT`, once per process."""
+    return _RUN[name](**SHORT[name])
+
 
 def test_fig2_mean_tensions_and_sharing():
-    m, figs = fig2_tension_100km.run()  # the figure's own 2 orbits: the mean needs whole cycles
+    m, figs = _result("fig2_tension_100km")
     # Paper, Results: ~63 N single, ~31.5 N per tether (rounded 3 m Omega^2 L)
     assert m["single_mean_total_n"] == pytest.approx(63.0, rel=0.01)
     assert m["two_mean_per_tether_n"] == pytest.approx([31.5, 31.5], rel=0.01)
@@ -30,7 +69,7 @@ def test_fig2_mean_tensions_and_sharing():
 
 
 def test_fig3_load_transfers_match_twice_pitch_frequency():
-    m, _ = fig3_tension_1km.run()
+    m, _ = _result("fig3_tension_1km")
     # Paper, Results: 0.63 N mean; load wholly on one tether, transferred about twice per pitch
     # period; two-tether pitch frequency slightly higher, swing marginally smaller.
     assert m["two_mean_total_n"] == pytest.approx(0.63, rel=0.02)
@@ -46,7 +85,7 @@ def test_fig3_load_transfers_match_twice_pitch_frequency():
 
 
 def test_fig4_retrieval_pitch_grows():
-    m, _ = fig4_pitch_retrieval_1km.run(orbits=1.25, points_per_orbit=1000)
+    m, _ = _result("fig4_pitch_retrieval_1km")
     for tag in ("preset", "matched"):
         for kind in ("single", "two"):
             # Coriolis anti-damping 2 K alpha': the amplitude grows at a rate near K = 0.2
@@ -57,49 +96,48 @@ def test_fig4_retrieval_pitch_grows():
 
 
 def test_fig5_single_carries_twice_each_of_two():
-    m, _ = fig5_tension_retrieval_100km.run(orbits=0.5, points_per_orbit=1000)
+    m, _ = _result("fig5_tension_retrieval_100km")
     e1, e2 = m["matched_early_two_per_tether_n"]
     # Paper: initially the single-tether tension is twice that of each of the two tethers
     assert m["matched_early_single_n"] / ((e1 + e2) / 2) == pytest.approx(2.0, rel=0.02)
     assert e1 == pytest.approx(e2, rel=0.02)
 
 
-def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch):
-    import importlib
-
-    import numpy as np
-
-    # run_all runs each module's defaults; patch the runs small to keep the test quick
-    short = {"study_modes_vs_length": dict(lengths_m=np.array([1e3, 1e4]), offsets_m=np.array([5.0])),
-             "study_pitch_vs_amplitude": dict(orbits=1.0, rates=np.array([1e-3, 0.1])),
-             "study_retrieval_modes": dict(orbits=0.7, n_frozen=3),
-             "study_controllers": dict(orbits=1.0, points_per_orbit=500, laws=("onoff",),
-                                       cases=("paper-1km-two",)),
-             "fig6_onoff_1km": dict(orbits=2.0, points_per_orbit=500),
-             "fig8_controlled_retrieval": dict(orbits=0.2, points_per_orbit=500),
-             "study_estimation": dict(orbits=1.0, laws=("lqr-tension",), cases=("paper-1km-two",)),
-             "study_nees_criterion": dict(orbits=2.0, runs=4, seeds=20),
-             "study_bead_convergence": dict(orbits=0.05, beads=(2, 4)),
-             "study_bead_robustness": dict(orbits=0.1, points_per_orbit=100, laws=("onoff",),
-                                           cases=("100km",))}
+def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch, capsys):
+    assert set(SHORT) == set(run_all.MODULES)
     for name in run_all.MODULES:
         mod = importlib.import_module(f"analyses.{name}")
-        kw = short.get(name, dict(orbits=0.3, points_per_orbit=500))
-        monkeypatch.setattr(mod, "run", lambda original=mod.run, kw=kw: original(**kw))
-    run_all.main(["--out", str(tmp_path)])
+        monkeypatch.setattr(mod, "run", lambda name=name: _result(name))
+    run_all.main(["--out", str(tmp_path), "--jobs", "1"])
     names = {p.name for p in tmp_path.iterdir()}
+    index = (tmp_path / "index.md").read_text()
     for stem in run_all.MODULES:
         assert f"{stem}.md" in names
-        assert any(n.startswith(stem) and n.endswith(".png") for n in names)
-    assert "index.md" in names
+        pngs = [n for n in names if n.startswith(stem) and n.endswith(".png")]
+        assert pngs and f"({stem}.md)" in index
+        for png in pngs:  # every figure the note embeds is written
+            assert png in (tmp_path / f"{stem}.md").read_text() or png in index
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == f"[1/{len(run_all.MODULES)}] {run_all._LONG_FIRST[0]} ..."
+
+
+def test_run_all_in_parallel_processes_writes_the_index_in_the_modules_order(tmp_path,
+                                                                               monkeypatch):
+    # two of the quickest analyses at their own defaults, each in a worker process
+    monkeypatch.setattr(run_all, "MODULES", ("fig3_tension_1km", "fig2_tension_100km"))
+    run_all.main(["--out", str(tmp_path), "--jobs", "2"])
+    index = (tmp_path / "index.md").read_text().splitlines()
+    assert [line.split("](")[1].split(")")[0] for line in index[2:]] == [
+        "fig3_tension_1km.md", "fig2_tension_100km.md"]
+    for stem in run_all.MODULES:
+        assert (tmp_path / f"{stem}.md").read_text().startswith("# ")
+        assert (tmp_path / f"{stem}_tension.png").stat().st_size > 10_000
 
 
 def test_modes_vs_length_study():
-    import numpy as np
 
-    from analyses import study_modes_vs_length as st
 
-    m, figs = st.run(lengths_m=np.logspace(1, 5, 9), offsets_m=np.logspace(-1, 2, 5))
+    m, figs = _result("study_modes_vs_length")
     # single tether: sqrt(3) and 2 (classical), the taut two-tether pitch rises as L^-3/2 below
     # the crossover length (our estimate omega^2 = 3 + 2 EA c^2 / (m Omega^2 L^3))
     assert m["single_roll"] == pytest.approx([2.0] * 9, rel=1e-9)
@@ -113,11 +151,9 @@ def test_modes_vs_length_study():
 
 
 def test_pitch_vs_amplitude_study():
-    import numpy as np
 
-    from analyses import study_pitch_vs_amplitude as st
 
-    m, _ = st.run(orbits=2.0, rates=np.array([1e-6, 1e-3, 0.03, 0.3]))
+    m, _ = _result("study_pitch_vs_amplitude")
     # below alpha_c the taut linear frequency, above it towards the one-slack limit
     assert m["amplitude_rad"][0] < m["alpha_c_rad"]
     assert m["frequency"][0] == pytest.approx(m["taut_limit"], rel=1e-4)
@@ -129,9 +165,8 @@ def test_pitch_vs_amplitude_study():
 
 
 def test_retrieval_modes_study():
-    from analyses import study_retrieval_modes as st
 
-    m, _ = st.run(orbits=1.0, n_frozen=5)
+    m, _ = _result("study_retrieval_modes")
     assert m["frozen_taut_pitch"][-1] > 3 * m["frozen_taut_pitch"][0]
     assert m["frozen_single_pitch"] == pytest.approx([math.sqrt(3)] * 5, rel=2e-3)
     # the nonlinear runs stay near sqrt(3), far below the frozen taut curve
@@ -139,9 +174,8 @@ def test_retrieval_modes_study():
 
 
 def test_fig6_onoff_damps_pitch():
-    from analyses import fig6_onoff_1km as st
 
-    m, _ = st.run(orbits=3.0, points_per_orbit=1000)
+    m, _ = _result("fig6_onoff_1km")
     # Paper, Fig. 6: "can be damped quite effectively"; uncontrolled, the swing stays (no damping)
     assert m["uncontrolled_amplitude_rad"][2] == pytest.approx(m["uncontrolled_amplitude_rad"][0],
                                                                rel=0.02)
@@ -151,10 +185,8 @@ def test_fig6_onoff_damps_pitch():
 
 
 def test_controller_study_table():
-    from analyses import study_controllers as st
 
-    m, figs = st.run(orbits=4.0, points_per_orbit=2000, laws=("lqr-reel-rate",),
-                     cases=("paper-100km-two",))
+    m, figs = _result("study_controllers")
     free = m["table"]["paper-100km-two/uncontrolled"]
     ctl = m["table"]["paper-100km-two/lqr-reel-rate"]
     assert ctl["orbits_to_10pct"] is not None and free["orbits_to_10pct"] is None
@@ -165,22 +197,20 @@ def test_controller_study_table():
 
 
 def test_estimation_study_estimate_fed_matches_truth_fed():
-    from analyses import study_estimation as st
 
-    m, _ = st.run(orbits=1.0, laws=("lqr-reel-rate",), cases=("paper-100km-two",))
+    m, _ = _result("study_estimation")
     key = "paper-100km-two/lqr-reel-rate"
     t = m["table"][f"{key}/truth"]
     for fed in ("ekf", "ekf-fading", "ukf"):
         e = m["table"][f"{key}/{fed}"]
         assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
         assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
-        assert e["ms_per_sample"] > t["ms_per_sample"]
+        assert e["ms_per_sample"] > 0  # (timed, not compared: that is make bench's)
         assert e["loop"] == ("python" if fed == "ukf" else "compiled")
 
 
 def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():
-    # short: 2 orbits (the required 4-orbit bounds are tested in tests/test_roll_control.py)
-    m, figs = fig7_pitch_roll_four_tethers.run(orbits=2.0, points_per_orbit=300)
+    m, figs = _result("fig7_pitch_roll_four_tethers")
     assert m["roll_controllable_tension"] is True
     for law in fig7_pitch_roll_four_tethers.LAWS:
         assert m[law]["alpha_ratio"] < 0.5 and m[law]["gamma_ratio"] < 0.7, law
@@ -191,8 +221,7 @@ def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():
 
 
 def test_fig8_retrieval_and_deployment_stay_inside_the_bounds_early():
-    # short: 0.5 orbit of each run (the 2-orbit table is in the note)
-    m, figs = fig8_controlled_retrieval.run(orbits=0.5, points_per_orbit=300)
+    m, figs = _result("fig8_controlled_retrieval")
     for name, d in m["runs"].items():
         assert d["max_alpha_rad"] <= 0.15 and d["max_gamma_rad"] <= 0.3, name
         # taut but for moments (the start holds most of it: 3.6 % of the first half orbit, at
@@ -205,9 +234,8 @@ def test_fig8_retrieval_and_deployment_stay_inside_the_bounds_early():
 
 
 def test_bead_convergence_study():
-    from analyses import study_bead_convergence as sb
 
-    m, figs = sb.run(orbits=0.05)
+    m, figs = _result("study_bead_convergence")
     for c in m["convergence"].values():
         for p in ("inplane", "outofplane"):
             w, lim = np.array(c["omega"][p]), np.array(c["limit"][p])
@@ -221,10 +249,8 @@ def test_bead_convergence_study():
 
 
 def test_bead_robustness_study_reel_rate_law_and_its_operating_point():
-    from analyses import study_bead_robustness as sr
 
-    m, figs = sr.run(orbits=2.0, points_per_orbit=100, laws=("lqr-reel-rate", "lqr-tension"),
-                     cases=("100km",))
+    m, figs = _result("study_bead_robustness")
     c = m["cases"]["100km"]
     reel = c["lqr-reel-rate"]
     # The study's findings, each against its own reference run rather than a recorded number:
@@ -246,8 +272,6 @@ def test_nees_criterion_study_recovers_a_known_persistence():
     # correlation over 0.2 orbit): the study's measurement finds it, and its consistent model
     # filter is inside the 95 % bounds at 95 % of times when its errors are white, while with
     # persistence fewer seeds pass the >= 90 % test (the chi-square bounds are the reference)
-    import numpy as np
-
     from analyses import study_nees_criterion as st
 
     rng = np.random.default_rng(5)

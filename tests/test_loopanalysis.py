@@ -45,6 +45,17 @@ def _at(loop, omega):
     return np.array([complex(loop(v)) for v in x])
 
 
+def _modal_response(loop, omega):
+    """The loop's response from its eigendecomposition, vectorized over many frequencies and
+    independent of python-control's evaluation: L(z) = C V diag(1/(z - lambda)) V^-1 B + D."""
+    ss = control.ss(loop)
+    lam, V = np.linalg.eig(ss.A)
+    left = (ss.C @ V).ravel()
+    right = np.linalg.solve(V, ss.B).ravel()
+    x = np.exp(1j * np.asarray(omega, float) * loop.dt) if loop.dt else 1j * np.asarray(omega)
+    return (left * right) @ (1.0 / (x[None, :] - lam[:, None])) + ss.D[0, 0]
+
+
 def _none_if_inf(v):
     return None if not np.isfinite(v) else pytest.approx(float(v), rel=1e-12)
 
@@ -195,7 +206,9 @@ def test_stability_margin_is_the_minimum_of_1_plus_l_over_the_whole_axis(laws, l
         m = loop_margin(L, 1.18e-3)
         dense = np.concatenate([np.logspace(-6, np.log10(math.pi / L.dt), 200_000),
                                 [math.pi / L.dt]])
-        d = np.abs(1 + np.asarray(control.frequency_response(L, dense).complex).ravel())
+        d = np.abs(1 + _modal_response(L, dense))
+        probe = dense[::20_000]  # the modal form against a direct evaluation, a few points
+        np.testing.assert_allclose(_modal_response(L, probe), _at(L, probe), rtol=1e-8, atol=1e-12)
         assert m["stability_margin"] <= d.min() * (1 + 1e-9)
         assert m["stability_margin"] == pytest.approx(d.min(), rel=1e-5)
         assert m["peak_sensitivity"] == pytest.approx(1 / m["stability_margin"])

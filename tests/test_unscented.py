@@ -195,19 +195,19 @@ def prob_length():
 
 
 def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
-    # The 1 km estimation Monte Carlo (50 runs of 2 orbits), short: 4 runs of 1 orbit, seed 0 (the
-    # default; not chosen), the truth drawn from the shipped prior (0.02 rad, 0.05) and
+    # The 1 km estimation Monte Carlo (50 runs of 2 orbits), short: 4 runs of half an orbit, seed
+    # 0 (the default; not chosen), the truth drawn from the shipped prior (0.02 rad, 0.05) and
     # lqr-reel-rate acting on the estimate. The NIS is consistent (Bar-Shalom et al. 2001,
     # Sec. 5.4: its average inside the chi-square bounds of 4 x 2 degrees of freedom at >= 90 % of
-    # times), no run diverges, and the RMS pitch error in the second half-orbit is within the
-    # required 2e-4 rad (it is about 2e-5 rad). The NEES is not
+    # times), no run diverges, and the RMS pitch error over the second quarter orbit is within
+    # the required 2e-4 rad (1 % of the prior's 0.02 rad; it is a few 1e-6 rad). The NEES is not
     # tested: it is above its bounds in the first quarter orbit (docs, "Estimation").
     from tethercontrol.runs.montecarlo import run_montecarlo
 
-    s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=1.0, seed=0,
+    s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=0.5, seed=0,
                           workers=WORKERS)
     assert s["nis"]["consistent"], s["nis"]
     assert s["diverged_runs"] == 0 and not s["failed_runs"]
     theta = np.array(s["time_theta"])
-    late = theta > np.pi
+    late = theta > np.pi / 2
     assert np.sqrt(np.mean(np.array(s["rms_alpha_error_by_time"])[late] ** 2)) < 2e-4

@@ -1,6 +1,7 @@
 """``make demo``: reproduce the paper's figures (Figs. 2-6), Figs. 7 and 8 (beyond it), and the modal, controller and tether-mass studies.
 
-Usage: ``python -m analyses.run_all [--out out]``. Each figure's script writes its PNG and a
+Usage: ``python -m analyses.run_all [--out out] [--jobs N]``; the analyses run in parallel
+processes, one per core by default. Each figure's script writes its PNG and a
 Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
 """
 
@@ -8,10 +9,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from ._common import write_outputs
+from ._common import write_outputs, write_text
 
 MODULES = (
     "fig2_tension_100km",
@@ -32,25 +36,64 @@ MODULES = (
 )
 
 
+#: the analyses that take longest (tens of seconds each), started first so that the workers
+#: finish together
+_LONG_FIRST = ("study_estimation", "fig8_controlled_retrieval", "study_bead_robustness",
+               "study_nees_criterion", "study_controllers")
+
+
+def _one(name: str, out: Path) -> tuple[str, float, list[Path], str]:
+    """Run analysis ``name`` and write its figures and note into ``out`` (in a worker)."""
+    mod = importlib.import_module(f"analyses.{name}")
+    start = time.perf_counter()
+    metrics, figures = mod.run()
+    note = mod.note(metrics)
+    paths = write_outputs(out, mod.STEM, figures, note)
+    return name, time.perf_counter() - start, paths, note.splitlines()[0].lstrip("# ")
+
+
+def _index_line(stem: str, title: str, paths: list[Path]) -> str:
+    pngs = ", ".join(f"[{p.name}]({p.name})" for p in paths if p.suffix == ".png")
+    return f"- [{title}]({stem}.md); figure {pngs}"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="out", help="output folder (default out/)")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="analyses run at once, each in its own process (default: every core; "
+                         "1 runs them in this process)")
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs must be an integer >= 1, got {args.jobs}")
     out = Path(args.out)
-    lines = ["# tethercontrol: the paper's figures reproduced, and the modal and controller studies", ""]
-    for i, name in enumerate(MODULES, 1):
-        print(f"[{i}/{len(MODULES)}] {name} ...", flush=True)
-        mod = importlib.import_module(f"analyses.{name}")
-        start = time.perf_counter()
-        metrics, figures = mod.run()
-        paths = write_outputs(out, mod.STEM, figures, mod.note(metrics))
-        took = time.perf_counter() - start
-        print(f"[{i}/{len(MODULES)}] {name}: {took:.1f} s -> " + ", ".join(str(p) for p in paths),
+    order = [m for m in _LONG_FIRST if m in MODULES] + [m for m in MODULES if m not in _LONG_FIRST]
+    lines = {}
+    n = len(MODULES)
+
+    def done(result):
+        name, took, paths, title = result
+        lines[name] = _index_line(importlib.import_module(f"analyses.{name}").STEM, title, paths)
+        print(f"[{len(lines)}/{n}] {name}: {took:.1f} s -> " + ", ".join(str(p) for p in paths),
               flush=True)
-        title = mod.note(metrics).splitlines()[0].lstrip("# ")
-        pngs = ", ".join(f"[{p.name}]({p.name})" for p in paths if p.suffix == ".png")
-        lines.append(f"- [{title}]({mod.STEM}.md); figure {pngs}")
-    (out / "index.md").write_text("\n".join(lines) + "\n")
+
+    if args.jobs == 1:
+        for name in order:
+            print(f"[{len(lines) + 1}/{n}] {name} ...", flush=True)
+            done(_one(name, out))
+    else:
+        # (numba compiles nothing here when make has run `tethercontrol compile`; without it the
+        # first worker to reach a kernel compiles it, which numba's cache tolerates badly)
+        ctx = multiprocessing.get_context("spawn")
+        print(f"running {n} analyses on {args.jobs} processes, the longest first", flush=True)
+        with ProcessPoolExecutor(max_workers=args.jobs, mp_context=ctx) as pool:
+            futures = [pool.submit(_one, name, out) for name in order]
+            for fut in as_completed(futures):
+                done(fut.result())
+    # the index in the modules' order, whatever order they finished in
+    index = ["# tethercontrol: the paper's figures reproduced, and the modal and controller "
+             "studies", ""] + [lines[m] for m in MODULES]
+    write_text(out / "index.md", "\n".join(index) + "\n")
     print(f"wrote {out / 'index.md'}")
 
 

@@ -1,7 +1,8 @@
 """``make demo``: reproduce the paper's figures (Figs. 2-6), Figs. 7 and 8 (beyond it), and the modal, controller and tether-mass studies.
 
-Usage: ``python -m analyses.run_all [--out out] [--jobs N]``; the analyses run in parallel
-processes, one per core by default. Each figure's script writes its PNG and a
+Usage: ``python -m analyses.run_all [--out out] [--jobs N] [--only NAME ...]``; the analyses
+run in parallel processes, one per core by default. Ctrl-C ends them: the analyses finished
+by then are written whole, the index is not. Each figure's script writes its PNG and a
 Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
 """
 
@@ -11,8 +12,8 @@ import argparse
 import importlib
 import multiprocessing
 import os
+import signal
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from ._common import write_outputs, write_text
@@ -52,6 +53,30 @@ def _one(name: str, out: Path) -> tuple[str, float, list[Path], str]:
     return name, time.perf_counter() - start, paths, note.splitlines()[0].lstrip("# ")
 
 
+def _ignore_interrupt():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent takes Ctrl-C and ends the workers
+
+
+def _in_workers(order, out, jobs, done):
+    """Each analysis in a spawned worker, ``done(result)`` as each finishes. Ctrl-C ends the
+    workers at once (an analysis's files are written whole or not at all)."""
+    # (numba compiles nothing here when make has run `tethercontrol compile`; otherwise each
+    # worker compiles what it needs, safely, but twice)
+    print(f"running {len(order)} analyses on {jobs} processes, the longest first", flush=True)
+    pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=_ignore_interrupt)
+    try:
+        for result in pool.imap_unordered(_one_of, [(name, out) for name in order]):
+            done(result)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
+def _one_of(args):
+    return _one(*args)
+
+
 def _index_line(stem: str, title: str, paths: list[Path]) -> str:
     pngs = ", ".join(f"[{p.name}]({p.name})" for p in paths if p.suffix == ".png")
     return f"- [{title}]({stem}.md); figure {pngs}"
@@ -63,13 +88,16 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="analyses run at once, each in its own process (default: every core; "
                          "1 runs them in this process)")
+    ap.add_argument("--only", nargs="+", metavar="NAME", choices=MODULES,
+                    help="these analyses only (default: all)")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         ap.error(f"--jobs must be an integer >= 1, got {args.jobs}")
     out = Path(args.out)
-    order = [m for m in _LONG_FIRST if m in MODULES] + [m for m in MODULES if m not in _LONG_FIRST]
+    modules = [m for m in MODULES if args.only is None or m in args.only]
+    order = [m for m in _LONG_FIRST if m in modules] + [m for m in modules if m not in _LONG_FIRST]
     lines = {}
-    n = len(MODULES)
+    n = len(modules)
 
     def done(result):
         name, took, paths, title = result
@@ -77,22 +105,20 @@ def main(argv=None):
         print(f"[{len(lines)}/{n}] {name}: {took:.1f} s -> " + ", ".join(str(p) for p in paths),
               flush=True)
 
-    if args.jobs == 1:
-        for name in order:
-            print(f"[{len(lines) + 1}/{n}] {name} ...", flush=True)
-            done(_one(name, out))
-    else:
-        # (numba compiles nothing here when make has run `tethercontrol compile`; without it the
-        # first worker to reach a kernel compiles it, which numba's cache tolerates badly)
-        ctx = multiprocessing.get_context("spawn")
-        print(f"running {n} analyses on {args.jobs} processes, the longest first", flush=True)
-        with ProcessPoolExecutor(max_workers=args.jobs, mp_context=ctx) as pool:
-            futures = [pool.submit(_one, name, out) for name in order]
-            for fut in as_completed(futures):
-                done(fut.result())
+    try:
+        if args.jobs == 1:
+            for name in order:
+                print(f"[{len(lines) + 1}/{n}] {name} ...", flush=True)
+                done(_one(name, out))
+        else:
+            _in_workers(order, out, args.jobs, done)
+    except KeyboardInterrupt:
+        print(f"interrupted: {len(lines)} of {n} analyses written (each whole); "
+              f"{out / 'index.md'} not changed", flush=True)
+        raise SystemExit(130) from None
     # the index in the modules' order, whatever order they finished in
     index = ["# tethercontrol: the paper's figures reproduced, and the modal and controller "
-             "studies", ""] + [lines[m] for m in MODULES]
+             "studies", ""] + [lines[m] for m in modules]
     write_text(out / "index.md", "\n".join(index) + "\n")
     print(f"wrote {out / 'index.md'}")
 

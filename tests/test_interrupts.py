@@ -216,3 +216,28 @@ def test_a_run_in_another_thread_leaves_the_main_threads_ctrl_c_alone():
     finally:
         t.join()
     assert done["r"].success and done["r"].theta[-1] == pytest.approx(2 * np.pi * 300)
+
+
+def test_ctrl_c_in_the_demo_ends_its_workers_and_writes_no_index(tmp_path):
+    # make demo's runner: two long analyses, one per worker process; Ctrl-C (to the parent, as
+    # _interrupt sends it) ends the workers at once and leaves no index of a partial demo
+    out = tmp_path / "demo"
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.Popen([sys.executable, "-m", "analyses.run_all", "--out", str(out),
+                             "--jobs", "2", "--only", "study_estimation",
+                             "fig8_controlled_retrieval"], cwd=root, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stdout.readline() == "running 2 analyses on 2 processes, the longest first\n"
+    time.sleep(1.0)  # (the workers start; the analyses themselves take a minute)
+    rc, stdout, err = _interrupt(proc)
+    assert rc == 130, err
+    assert stdout == f"interrupted: 0 of 2 analyses written (each whole); {out / 'index.md'} " \
+                     "not changed\n"
+    assert "Traceback" not in err
+    assert not (out / "index.md").exists()
+    for _ in range(100):
+        if not _group_alive(proc):
+            break
+        time.sleep(0.1)
+    assert not _group_alive(proc), "worker processes left behind"

@@ -128,10 +128,10 @@ def _reel_rate_reading(nees, cost) -> str:
     text = (f"mean NEES is {_span(nees)} in these single runs, {side} its 6 degrees of freedom "
             "(one run says little: a Monte Carlo is the test of consistency).")
     if cost:
-        text += (f" The UKF costs {_span(cost)} times the EKF per sample (last column): the EKF on "
-                 "reels runs inside the compiled loop, the UKF in Python per sample with 13 sigma "
-                 "points propagated and drawn afresh for each reading. The tension-servo laws' EKF "
-                 "reads encoders through filterpy's update, in Python per sample too.")
+        text += (f" The UKF costs {_span(cost)} times the EKF per sample (last column): both run "
+                 "inside the compiled loop, the UKF with 13 sigma points propagated and drawn "
+                 "afresh for each reading. The tension-servo laws' EKF reads encoders through "
+                 "filterpy's update, in Python per sample.")
     return text
 
 

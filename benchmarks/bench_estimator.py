@@ -1,6 +1,7 @@
-"""Benchmark: the EKF-fed closed loop against the truth-fed one, in one process.
+"""Benchmark: the EKF- and UKF-fed closed loops against the truth-fed one, in one process.
 
-The target: the EKF-fed loop at most 3x the truth-fed loop, for 4 orbits at 1 Hz. Runs, on
+The targets: the EKF-fed loop at most 3x the truth-fed loop, the UKF-fed one at most 3x the
+EKF-fed one, for 4 orbits at 1 Hz. Runs, on
 the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``):
 
 * truth-fed, compiled loop (the default for a linear law without an estimator);
@@ -9,7 +10,9 @@ the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``
   :mod:`tethercontrol.loop.ekf_kernel`), the controller acting on the estimate;
 * EKF-fed, Python per sample around filterpy's EKF object (``loop="python"``, the reference the
   compiled loop is tested against);
-* UKF-fed: the shipped ``ukf`` (13 sigma points propagated per sample, Python per sample).
+* UKF-fed, compiled: the shipped ``ukf`` (13 sigma points propagated per sample,
+  :mod:`tethercontrol.loop.ukf_kernel`);
+* UKF-fed, Python per sample around filterpy's UKF object (``loop="python"``).
 
 Each is warmed up once; the two compiled loops are timed alternately, ``--repeat`` times each, and
 the best of each kept (so that a slow spell of the machine falls on both alike: on this shared
@@ -45,18 +48,20 @@ def main(argv=None):
         return tc.simulate(s, args.orbits, controller=args.controller, points_per_orbit=200, **kw)
 
     variants = {"truth": {}, "truth-py": {"loop": "python"}, "ekf": {"estimator": "ekf"},
-                "ekf-py": {"estimator": "ekf", "loop": "python"}, "ukf": {"estimator": "ukf"}}
+                "ekf-py": {"estimator": "ekf", "loop": "python"}, "ukf": {"estimator": "ukf"},
+                "ukf-py": {"estimator": "ukf", "loop": "python"}}
     for kw in variants.values():
         tc.simulate(s, 0.01, controller=args.controller, **kw)  # warm-up
-    t, res = {"truth": float("inf"), "ekf": float("inf")}, {}
+    t, res = {"truth": float("inf"), "ekf": float("inf"), "ukf": float("inf")}, {}
     for _ in range(args.repeat):  # the compiled loops, alternately: the best of each
-        for key in ("truth", "ekf"):
+        for key in ("truth", "ekf", "ukf"):
             dt, res[key] = best_of(1, lambda kw=variants[key]: run(**kw))
             t[key] = min(t[key], dt)
-    for key in ("truth-py", "ekf-py", "ukf"):
+    for key in ("truth-py", "ekf-py", "ukf-py"):
         t[key], res[key] = best_of(1, lambda kw=variants[key]: run(**kw))
     r, ru = res["ekf"], res["ukf"]
-    if r.controller["loop"] != "compiled" or res["ekf-py"].controller["loop"] != "python":
+    if {r.controller["loop"], ru.controller["loop"]} != {"compiled"} or {
+            res["ekf-py"].controller["loop"], res["ukf-py"].controller["loop"]} != {"python"}:
         raise RuntimeError("the EKF-fed runs did not take the loops this benchmark compares")
     print(f"{args.case}, {args.orbits:g} orbits at 1 Hz ({r.estimator['samples']} samples), "
           f"controller {args.controller}; compiled loops best of {args.repeat}")
@@ -70,8 +75,10 @@ def main(argv=None):
           "compiled loop (target <= 3x)")
     print(f"  EKF-fed, Python (filterpy)  {t['ekf-py']:8.3f} s   {t['ekf-py'] / base:6.1f}x; the "
           f"compiled EKF loop is {t['ekf-py'] / t['ekf']:.1f}x faster")
-    print(f"  UKF-fed (shipped ukf)       {t['ukf']:8.3f} s   {t['ukf'] / base:6.1f}x the truth-fed "
-          f"compiled loop, {t['ukf'] / t['ekf-py']:.1f}x the Python EKF-fed one")
+    print(f"  UKF-fed, compiled (default) {t['ukf']:8.3f} s   {t['ukf'] / t['ekf']:6.1f}x the EKF-fed "
+          "compiled loop (target <= 3x)")
+    print(f"  UKF-fed, Python (filterpy)  {t['ukf-py']:8.3f} s   the compiled UKF loop is "
+          f"{t['ukf-py'] / t['ukf']:.1f}x faster")
     for name, out in (("ekf", r), ("ukf", ru)):
         print(f"  {name}: mean NEES {out.estimator['mean_nees']:.3g} (6 states), mean NIS "
               f"{out.estimator['mean_nis']:.3g} ({out.estimator['nis_dimension']} readings), "
@@ -83,8 +90,11 @@ def main(argv=None):
     rec.figure("ekf_ratio", "EKF-fed / truth-fed, compiled", t["ekf"] / base, "x", "target <= 3")
     rec.figure("ekf_python_s", "EKF-fed, Python around filterpy's object", t["ekf-py"], "s")
     rec.figure("ekf_python_ratio", "EKF-fed, Python / compiled", t["ekf-py"] / t["ekf"], "x")
-    rec.figure("ukf_s", "UKF-fed (shipped ukf)", t["ukf"], "s")
-    rec.figure("ukf_ratio", "UKF-fed / truth-fed, compiled", t["ukf"] / base, "x")
+    rec.figure("ukf_s", "UKF-fed, compiled loop (the default for ukf)", t["ukf"], "s")
+    rec.figure("ukf_ekf_ratio", "UKF-fed / EKF-fed, compiled", t["ukf"] / t["ekf"], "x",
+               "target <= 3")
+    rec.figure("ukf_python_s", "UKF-fed, Python around filterpy's object", t["ukf-py"], "s")
+    rec.figure("ukf_python_ratio", "UKF-fed, Python / compiled", t["ukf-py"] / t["ukf"], "x")
     rec.save()
 
 

@@ -206,7 +206,7 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
         assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
         assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
         assert e["ms_per_sample"] > 0  # (timed, not compared: that is make bench's)
-        assert e["loop"] == ("python" if fed == "ukf" else "compiled")
+        assert e["loop"] == "compiled"
 
 
 def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():

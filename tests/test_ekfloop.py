@@ -1,5 +1,6 @@
-"""The compiled EKF-fed loop (tethercontrol.loop.ekf_kernel, .ekfcore, .estimatorloop) against the Python
-loop around filterpy's EKF object, and its pieces against the libraries they stand in for."""
+"""The compiled EKF-fed loop (tethercontrol.loop.ekf_kernel, tethercontrol.estimation.core)
+against the Python loop around filterpy's EKF object, and its pieces against the libraries they
+stand in for."""
 
 import dataclasses
 import math
@@ -96,7 +97,10 @@ def test_process_noise_is_filterpys_continuous_white_noise():
 
 
 @pytest.mark.parametrize("kw, reason", [
-    ({"estimator": "ukf"}, "ukf estimator runs in Python"),
+    ({"estimator": dataclasses.replace(load_estimator("ukf"),
+                                        gating={**load_estimator("ukf").gating,
+                                                "update": "unscented"})},
+     "gating.update = \"unscented\" runs in Python"),
     ({"estimator": dataclasses.replace(EKF, gating={**EKF.gating, "update": "linearized"})},
      "censored update"),
     ({"estimator": "ekf", "controller": "lqr-tension"}, "tension servos"),

@@ -346,8 +346,8 @@ def test_every_controller_kind_implements_the_interface(name, ctrl):
     ({"controller": "lqr-reel-rate"}, "linear-compiled"),
     ({"controller": "lqr-reel-rate", "loop": "python"}, "python"),
     ({"controller": "onoff"}, "python"),
-    ({"controller": "lqr-reel-rate", "estimator": "ekf"}, "ekf-compiled"),
-    ({"controller": "lqr-reel-rate", "estimator": "ukf"}, "python"),
+    ({"controller": "lqr-reel-rate", "estimator": "ekf"}, "filter-compiled"),
+    ({"controller": "lqr-reel-rate", "estimator": "ukf"}, "filter-compiled"),
     ({"estimator": "ekf"}, "python"),
 ])
 def test_the_run_path_comes_from_the_one_table(kw, path, monkeypatch):

@@ -31,12 +31,14 @@ __all__ = ["FIRST_COMPILE_S", "AHEAD_S", "is_cached", "announce", "announcing", 
 #: rough time [s] numba takes to compile each run path from a cold cache, on one core of a
 #: 2020s laptop or CI machine (compiling is single-threaded): what :func:`announce` quotes
 FIRST_COMPILE_S = {"open loop": 15, "closed loop": 45, "sampled loop in Python": 65,
-                   "closed loop with the EKF": 105, "bead model (tethers with mass)": 15}
+                   "closed loop with the EKF": 105, "closed loop with the UKF": 90,
+                   "bead model (tethers with mass)": 15}
 
 #: the same, each path after those before it (in this order) are compiled: what ``tethercontrol
 #: compile`` (:mod:`tethercontrol.runs.ahead`) quotes
 AHEAD_S = {"open loop": 15, "closed loop": 30, "sampled loop in Python": 50,
-           "closed loop with the EKF": 40, "bead model (tethers with mass)": 1}
+           "closed loop with the EKF": 40, "closed loop with the UKF": 30,
+           "bead model (tethers with mass)": 1}
 
 _ANNOUNCED: set = set()
 _SILENT = [False]

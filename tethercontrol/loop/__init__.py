@@ -3,4 +3,5 @@
 """
 
 __all__ = ["actuators", "continuous", "controller", "controllers", "ekf_kernel", "ekf_runner",
-           "linear_kernel", "linear_runner", "output", "python_loop", "records", "sensors"]
+           "linear_kernel", "linear_runner", "output", "python_loop", "records", "sensors",
+           "ukf_kernel"]

@@ -1,10 +1,11 @@
-"""The EKF-fed closed loop, compiled: the Python side of :mod:`tethercontrol.loop.ekf_kernel`.
+"""The estimator-fed closed loop, compiled: the Python side of :mod:`tethercontrol.loop.ekf_kernel`
+and :mod:`tethercontrol.loop.ukf_kernel`.
 
 :func:`compiled_reason` says whether a loop's parts run compiled (``None``) or why not;
-:func:`run_ekf_compiled` runs them, pausing about every 0.1 s of wall time for progress and
+:func:`run_filter_compiled` runs them, pausing about every 0.1 s of wall time for progress and
 Ctrl-C, and returns the :class:`~tethercontrol.loop.output.LoopOutput` that
-:func:`~tethercontrol.loop.python_loop.run_sampled` returns for the same parts. The filterpy EKF
-object is left holding the final prior (``x``, ``P``, ``x_prior``, ``P_prior``); its ``F``,
+:func:`~tethercontrol.loop.python_loop.run_sampled` returns for the same parts. The filterpy
+object (EKF or UKF) is left holding the final prior (``x``, ``P``, ``x_prior``, ``P_prior``); its ``F``,
 ``Q`` and the last posterior are not kept, as they live inside the compiled loop. The
 estimator's counters (gated readings, the divergence watch, the last inflation) are updated.
 A run stopped by an error or Ctrl-C hands nothing back.
@@ -17,23 +18,29 @@ import numpy as np
 from .. import interrupts
 from ..errors import SimulationError
 from ..estimation.ekf import Estimator
+from ..estimation.sigma import SigmaSettings
+from ..estimation.ukf import UnscentedCensoredUpdate, UnscentedEstimator
 from ..integrate.integrator import Settings
 from ..interrupts import Pacer
 from ..model import kinematics
 from ..numba_cache import announce
 from ..results.result import strain_watch
-from . import ekf_kernel, linear_kernel
+from . import ekf_kernel, linear_kernel, ukf_kernel
 from .linear_runner import loop_settings
 from .output import LoopOutput, actuator_columns, concatenate_events, initial_tensions, raise_for_status
 from .python_loop import base_period
 from .records import LoopState, Outputs, SensorDraws
 
-__all__ = ["compiled_reason", "run_ekf_compiled"]
+__all__ = ["compiled_reason", "run_filter_compiled"]
 
 
 def compiled_reason(estimator, controller, actuator) -> str | None:
-    """``None`` if the EKF-fed loop runs compiled; otherwise what keeps it in Python."""
-    if type(estimator) is not Estimator:
+    """``None`` if the estimator-fed loop runs compiled (the EKF's, or the UKF's); otherwise
+    what keeps it in Python."""
+    if type(estimator) is UnscentedEstimator:
+        if not isinstance(estimator.rule, UnscentedCensoredUpdate):
+            return "the unscented filter with gating.update = \"unscented\" runs in Python"
+    elif type(estimator) is not Estimator:
         return f"the {estimator.design.kind} estimator runs in Python"
     if controller is None or controller.linear_form() is None:
         return "the controller is not linear (or there is none)"
@@ -55,11 +62,16 @@ def _sample_count(theta_end, base):
     return k
 
 
-def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, estimator,
+def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, estimator,
                      sensors, est_design, progress=None) -> LoopOutput:
-    """The EKF-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
-    (:func:`compiled_reason` must be ``None``)."""
-    announce(ekf_kernel.run_ekf_loop, "closed loop with the EKF")
+    """The estimator-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
+    (:func:`compiled_reason` must be ``None``): the EKF's
+    (:mod:`~tethercontrol.loop.ekf_kernel`) or the UKF's (:mod:`~tethercontrol.loop.ukf_kernel`)."""
+    unscented = type(estimator) is UnscentedEstimator
+    if unscented:
+        announce(ukf_kernel.run_ukf_loop, "closed loop with the UKF")
+    else:
+        announce(ekf_kernel.run_ekf_loop, "closed loop with the EKF")
     n = prob.n_tethers
     theta_end = float(t_eval[-1])
     base, ratio = base_period(controller, est_design, prob.scaling)
@@ -86,10 +98,19 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
     pacer = Pacer(theta_end)
     evs = []
     st = state.st
+    sig = _sigma_settings(estimator) if unscented else None
     while st[linear_kernel.T] < theta_end:
-        evs.append(ekf_kernel.run_ekf_loop(state, fstate, pacer.next_pause(st[linear_kernel.T]),
-                                           out, draws, filt, loop, settings, prob.model,
-                                           estimator.model, act, law, peak))
+        t_pause = pacer.next_pause(st[linear_kernel.T])
+        if unscented:
+            evs.append(ukf_kernel.run_ukf_loop(state, fstate, t_pause, out, draws, filt, sig,
+                                               loop, settings, prob.model, estimator.model, act,
+                                               law, peak))
+            if int(st[linear_kernel.STATUS]) == ukf_kernel.STATUS_NOT_POSITIVE:
+                raise estimator._broken()
+        else:
+            evs.append(ekf_kernel.run_ekf_loop(state, fstate, t_pause, out, draws, filt, loop,
+                                               settings, prob.model, estimator.model, act, law,
+                                               peak))
         raise_for_status(st, peak, controller)
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
@@ -105,6 +126,14 @@ def run_ekf_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, 
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, state.travel.copy(),
                       _trace_dict(fstate.trace), _estimate_columns(fstate))
+
+
+def _sigma_settings(estimator):
+    """The UKF's weights and ``lambda``, as filterpy's ``MerweScaledSigmaPoints`` has them."""
+    ukf = estimator.kf
+    pts = ukf.points_fn
+    lam = pts.alpha ** 2 * (pts.n + pts.kappa) - pts.n
+    return SigmaSettings(np.asarray(ukf.Wm, float), np.asarray(ukf.Wc, float), float(lam))
 
 
 def _hand_back(estimator, fstate, st, actuator, state):

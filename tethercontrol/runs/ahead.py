@@ -74,6 +74,12 @@ def _ekf_entries():
     return (ekf_kernel.run_ekf_loop,)
 
 
+def _ukf_entries():
+    from ..loop import ukf_kernel
+
+    return (ukf_kernel.run_ukf_loop,)
+
+
 def _python_entries():
     from ..estimation import core
     from ..integrate import integrator, sampleflow
@@ -99,6 +105,8 @@ GROUPS = (
     Group("sampled loop in Python", _python_entries, _run_python),
     Group("closed loop with the EKF", _ekf_entries,
           lambda: _simulate(controller="lqr-reel-rate", estimator="ekf")),
+    Group("closed loop with the UKF", _ukf_entries,
+          lambda: _simulate(controller="lqr-reel-rate", estimator="ukf")),
     Group("bead model (tethers with mass)", _beads_entries, lambda: _simulate(_MASS)),
 )
 

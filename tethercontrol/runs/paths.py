@@ -9,9 +9,9 @@ What runs in the loop (:class:`LoopParts`) decides the path, chosen in one place
 ``open-scipy``        the same on ``solve_ivp`` (the reference; a user-function reel program)
 ``linear-compiled``   a linear controller, no estimator: the whole loop compiled
                       (:func:`tethercontrol.loop.linear_runner.run_linear_compiled`)
-``ekf-compiled``      a linear controller on reels fed by the shipped kind of EKF (spherical,
-                      censored update): the whole loop, filter included, compiled
-                      (:func:`tethercontrol.loop.ekf_runner.run_ekf_compiled`)
+``filter-compiled``   a linear controller on reels fed by the shipped kind of EKF or UKF
+                      (spherical, censored update): the whole loop, filter included, compiled
+                      (:func:`tethercontrol.loop.ekf_runner.run_filter_compiled`)
 ``python``            any other controller, or an estimator: Python at every sample
                       (:func:`tethercontrol.loop.python_loop.run_sampled`)
 ``continuous``        a continuous-time controller, inside the right-hand side on ``solve_ivp``
@@ -64,10 +64,10 @@ def _linear_compiled(prob, t_eval, parts, settings, progress):
                                settings.atol, settings.max_steps, progress)
 
 
-def _ekf_compiled(prob, t_eval, parts, settings, progress):
-    from ..loop.ekf_runner import run_ekf_compiled
+def _filter_compiled(prob, t_eval, parts, settings, progress):
+    from ..loop.ekf_runner import run_filter_compiled
 
-    return run_ekf_compiled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
+    return run_filter_compiled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
                             settings.atol, settings.max_steps, parts.estimator, parts.sensors,
                             parts.estimator_design, progress)
 
@@ -89,7 +89,7 @@ def _continuous(prob, t_eval, parts, settings, progress):
 
 #: the run paths, by name (the module docstring)
 PATHS = {"open-compiled": _open_compiled, "open-scipy": _open_scipy,
-         "linear-compiled": _linear_compiled, "ekf-compiled": _ekf_compiled, "python": _python,
+         "linear-compiled": _linear_compiled, "filter-compiled": _filter_compiled, "python": _python,
          "continuous": _continuous}
 
 
@@ -131,4 +131,4 @@ def choose_path(parts: LoopParts, method: str, loop: str, user_function: bool) -
         return "python"
     if est is None:
         return "linear-compiled" if linear else "python"
-    return "ekf-compiled" if why_python is None else "python"
+    return "filter-compiled" if why_python is None else "python"

@@ -194,7 +194,7 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
     path = choose_path(parts, method, loop, system.reel.program == "function")
-    if path in ("ekf-compiled", "python"):
+    if path in ("filter-compiled", "python"):
         est_design = parts.estimator_design
         _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s)
                        if est_design is not None else parts.controller.period)
@@ -212,7 +212,7 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
                              "reel_travel_m": prob.scaling.length_m(out.travel).tolist(),
                              "acts_on": "estimate" if est is not None else "truth",
                              "loop": {"linear-compiled": "compiled",
-                                      "ekf-compiled": "compiled"}.get(path, path)}
+                                      "filter-compiled": "compiled"}.get(path, path)}
         result.message += f"; closed loop with {info['name']!r}"
     if est is not None:
         _estimator_results(result, out, est, parts.estimator_design, seed)

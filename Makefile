@@ -20,8 +20,9 @@ $(DOCS_STAMP): $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[docs]'
 	touch $(DOCS_STAMP)
 
-# after an install or an edit: numba's cache made consistent, then every run path compiled once,
-# in one process, before the tests' workers or the demo's runs would each compile their own
+# after an install or an edit: numba's cache made consistent, then every run path compiled once
+# (tethercontrol compile: two processes on two cores), before the tests' workers or the demo's
+# processes would each compile their own
 $(CACHE): $(STAMP) $(shell find tethercontrol -name '*.py')
 	$(MAKE) clean-cache
 	$(BIN)/tethercontrol compile

@@ -68,13 +68,14 @@ def test_the_cache_lock_serializes_numbas_cache_writes(tmp_path):
     # the folder's lock, a compile's cache write waits for it (a thread stands in for a second
     # process: flock locks open files, so two opens in one process exclude each other too)
     import threading
+    import time
 
     from numba.core.caching import IndexDataCacheFile
 
-    assert getattr(IndexDataCacheFile.save, "_tethercontrol_locked", False)
     path = tmp_path / "locked_kernel.py"
     path.write_text(_SOURCE)
-    mod = _module(path)
+    mod = _module(path)  # (importing tethercontrol.compiled installs the lock)
+    assert getattr(IndexDataCacheFile.save, "_tethercontrol_locked", False)
     folder = tmp_path / "__pycache__"
     folder.mkdir(exist_ok=True)
     done = threading.Event()
@@ -86,7 +87,13 @@ def test_the_cache_lock_serializes_numbas_cache_writes(tmp_path):
     with numba_cache.cache_lock(str(folder)):
         worker = threading.Thread(target=compile_it)
         worker.start()
-        assert not done.wait(3.0)  # compiled, and waiting to write the cache
+        for _ in range(600):  # numba adds the compiled version, then writes the cache
+            if mod.twice.overloads:
+                break
+            time.sleep(0.05)
+        assert mod.twice.overloads, "the function did not compile within 30 s"
+        time.sleep(0.2)
+        assert not done.is_set()  # compiled, and waiting for the lock to write the cache
         assert not list(folder.glob("*.nbi"))
     worker.join(60)
     assert done.is_set() and list(folder.glob("locked_kernel.twice-*.nbi"))

@@ -22,6 +22,7 @@ import tethercontrol as tc
 from tethercontrol import interrupts
 from tethercontrol.errors import Interrupted
 from tethercontrol.results.outputs import OutputFolder
+from tethercontrol.runs import ahead
 
 CLI = [sys.executable, "-m", "tethercontrol.app.cli"]
 #: a run that takes about a minute here: far longer than any interrupt may take to act
@@ -236,6 +237,27 @@ def test_ctrl_c_in_the_demo_ends_its_workers_and_writes_no_index(tmp_path):
                      "not changed\n"
     assert "Traceback" not in err
     assert not (out / "index.md").exists()
+    for _ in range(100):
+        if not _group_alive(proc):
+            break
+        time.sleep(0.1)
+    assert not _group_alive(proc), "worker processes left behind"
+
+
+def test_ctrl_c_in_compile_ends_its_workers(tmp_path):
+    # tethercontrol compile into an empty cache of its own (NUMBA_CACHE_DIR: the package's cache
+    # is left alone), two processes on two cores: Ctrl-C, to the parent, ends the workers at
+    # once, mid-compile, and exits 130 saying that what was compiled stays cached
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    proc = subprocess.Popen(CLI + ["compile", "--jobs", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline().startswith(f"compile: {len(ahead.GROUPS)} groups of kernels in 2 ")
+    assert proc.stderr.readline().startswith("compile: ")  # a worker has started compiling
+    rc, _, err = _interrupt(proc)
+    assert rc == 130, err
+    assert "compile: interrupted; what was compiled stays cached" in err
+    assert "Traceback" not in err
     for _ in range(100):
         if not _group_alive(proc):
             break

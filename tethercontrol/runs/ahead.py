@@ -6,8 +6,8 @@ calls each of them once, through the public :func:`~tethercontrol.simulate` on a
 shipped case, so that exactly the types a user's run needs are compiled. ``make`` runs it
 after an install or an edit, before the tests' workers start.
 
-Compiling is single-threaded; with two cores the longest group (the EKF's loop) compiles in a
-second process beside the others. :mod:`tethercontrol.numba_cache` makes numba's cache safe to
+Compiling is single-threaded; with two cores the estimators' groups compile in a second
+process beside the others. :mod:`tethercontrol.numba_cache` makes numba's cache safe to
 fill from several processes at once.
 """
 
@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
+from .. import interrupts
 from ..numba_cache import AHEAD_S, announcing, is_cached
 
 __all__ = ["GROUPS", "Group", "compile_ahead", "pending"]
@@ -34,7 +35,7 @@ class Group:
     """What one compile step covers: ``name``, the entry points it compiles (``entries()``
     returns their dispatchers) and ``run()``, which calls them."""
 
-    name: str  # a key of tethercontrol.compiled.AHEAD_S
+    name: str  # a key of tethercontrol.numba_cache.AHEAD_S
     entries: Callable[[], tuple]
     run: Callable[[], None]
 
@@ -144,11 +145,35 @@ def _run_chain(names, out=None) -> None:
         print(f"compile: {name} done in {time.perf_counter() - t0:.1f} s", file=out, flush=True)
 
 
+def _ignore_interrupt():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent takes Ctrl-C and ends the workers
+
+
+def _in_workers(chains) -> None:
+    """Each chain in a spawned worker (which prints its lines to the stderr it inherits). On
+    Ctrl-C the workers are ended at once: numba writes each cache file whole, under the lock,
+    and a killed process releases the lock."""
+    pool = multiprocessing.get_context("spawn").Pool(len(chains), initializer=_ignore_interrupt)
+    try:
+        results = pool.imap_unordered(_run_chain, chains)
+        left = len(chains)
+        while left:
+            try:
+                results.next(timeout=0.2)
+                left -= 1
+            except multiprocessing.TimeoutError:
+                interrupts.check(None)  # (a Ctrl-C deferred by the command line: taken here)
+        pool.close()
+    finally:
+        pool.terminate()
+        pool.join()
+
+
 def compile_ahead(jobs: int | None = None, out=None) -> float:
     """Compile every group not yet cached, a line per group on ``out`` (stderr); returns the
-    seconds it took. With ``jobs`` >= 2 (default: two where there are two cores) the EKF's
-    loop compiles in a second process beside the others. A Ctrl-C stops it: what was
-    compiled stays cached, and the rest compiles at the next call."""
+    seconds it took. With ``jobs`` >= 2 (default: two where there are two cores) the
+    estimators' groups compile in a second process beside the others. A Ctrl-C stops it: what
+    was compiled stays cached, and the rest compiles at the next call."""
     out = sys.stderr if out is None else out
     if jobs is None:
         jobs = min(2, os.cpu_count() or 1)
@@ -163,14 +188,15 @@ def compile_ahead(jobs: int | None = None, out=None) -> float:
     print(f"compile: {len(todo)} groups of kernels in {len(chains)} process"
           f"{'es' if len(chains) > 1 else ''}, about {about} (once after an install or an "
           "update)", file=out, flush=True)
-    if len(chains) == 1:
-        _run_chain(chains[0], out)
-    else:
-        # spawned workers print their lines to the stderr they inherit
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=len(chains), mp_context=ctx) as pool:
-            for fut in [pool.submit(_run_chain, chain) for chain in chains]:
-                fut.result()
+    try:
+        if len(chains) == 1:
+            _run_chain(chains[0], out)
+        else:
+            _in_workers(chains)
+    except KeyboardInterrupt:
+        print("compile: interrupted; what was compiled stays cached, the rest compiles at the "
+              "next `tethercontrol compile` or first run", file=out, flush=True)
+        raise
     took = time.perf_counter() - start
     print(f"compile: done in {took:.0f} s; later runs load the compiled kernels from numba's "
           "cache", file=out, flush=True)

@@ -1,7 +1,8 @@
 """Benchmark: the compiled closed loop against the open loop and the per-sample Python loop.
 
-The target: 4 orbits of ``paper-1km-two`` with ``lqr-reel-rate`` at 1 Hz within 20x of the
-uncontrolled 4-orbit run, measured in one process. Three runs of the same case, same tolerances
+The target: 4 orbits of ``paper-1km-two`` with ``lqr-reel-rate`` at 1 Hz within 4x of the
+uncontrolled 4-orbit run (the loop evaluates the right-hand side 2.9 times as often), measured
+in one process. Three runs of the same case, same tolerances
 (rtol 1e-9, atol 1e-11) and output grid (2000 points per orbit):
 
 * baseline: ``tc.simulate(s, 4)``, the uncontrolled run (compiled integrator);
@@ -57,7 +58,7 @@ def main(argv=None):
           f"load average {os.getloadavg()[0]:.2f}")
     print(f"  open loop (baseline)        {t_open:8.3f} s")
     print(f"  closed loop, compiled       {t_comp:8.3f} s   {t_comp / t_open:6.1f}x the open loop "
-          f"(target <= 20x)")
+          f"(target <= 4x)")
     print(f"  closed loop, Python loop    {t_py:8.3f} s   {t_py / t_open:6.1f}x the open loop; "
           f"{t_py / t_comp:.1f}x the compiled loop")
     print(f"  largest pitch difference compiled - Python: {diff:.2e} rad")
@@ -65,7 +66,7 @@ def main(argv=None):
     rec.figure("open_s", f"open loop, {what}", t_open, "s")
     rec.figure("compiled_s", f"{args.controller}, compiled loop", t_comp, "s",
                f"{r_comp.controller['samples']} samples")
-    rec.figure("compiled_ratio", "compiled loop / open loop", t_comp / t_open, "x", "target <= 20")
+    rec.figure("compiled_ratio", "compiled loop / open loop", t_comp / t_open, "x", "target <= 4")
     rec.figure("python_s", f"{args.controller}, Python at every sample", t_py, "s")
     rec.figure("python_ratio", "Python loop / compiled loop", t_py / t_comp, "x")
     rec.save()

@@ -1,6 +1,6 @@
 """Benchmark: the EKF- and UKF-fed closed loops against the truth-fed one, in one process.
 
-The targets: the EKF-fed loop at most 3x the truth-fed loop, the UKF-fed one at most 3x the
+The targets: the EKF-fed loop at most 2x the truth-fed loop, the UKF-fed one at most 3x the
 EKF-fed one, for 4 orbits at 1 Hz. Runs, on
 the same case (``paper-100km-two`` by default) and controller (``lqr-reel-rate``):
 
@@ -72,7 +72,7 @@ def main(argv=None):
     print(f"  truth-fed, Python loop      {t['truth-py']:8.3f} s   {t['truth-py'] / base:6.1f}x the "
           "compiled loop")
     print(f"  EKF-fed, compiled (default) {t['ekf']:8.3f} s   {t['ekf'] / base:6.1f}x the truth-fed "
-          "compiled loop (target <= 3x)")
+          "compiled loop (target <= 2x)")
     print(f"  EKF-fed, Python (filterpy)  {t['ekf-py']:8.3f} s   {t['ekf-py'] / base:6.1f}x; the "
           f"compiled EKF loop is {t['ekf-py'] / t['ekf']:.1f}x faster")
     print(f"  UKF-fed, compiled (default) {t['ukf']:8.3f} s   {t['ukf'] / t['ekf']:6.1f}x the EKF-fed "
@@ -87,7 +87,7 @@ def main(argv=None):
     rec.figure("truth_s", f"truth-fed, compiled loop, {what}", base, "s")
     rec.figure("truth_python_s", "truth-fed, Python at every sample", t["truth-py"], "s")
     rec.figure("ekf_s", "EKF-fed, compiled loop (the default for ekf)", t["ekf"], "s")
-    rec.figure("ekf_ratio", "EKF-fed / truth-fed, compiled", t["ekf"] / base, "x", "target <= 3")
+    rec.figure("ekf_ratio", "EKF-fed / truth-fed, compiled", t["ekf"] / base, "x", "target <= 2")
     rec.figure("ekf_python_s", "EKF-fed, Python around filterpy's object", t["ekf-py"], "s")
     rec.figure("ekf_python_ratio", "EKF-fed, Python / compiled", t["ekf-py"] / t["ekf"], "x")
     rec.figure("ukf_s", "UKF-fed, compiled loop (the default for ukf)", t["ukf"], "s")

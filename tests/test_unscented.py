@@ -72,14 +72,15 @@ def test_an_ekf_file_may_not_carry_sigma_points():
         estimator_from_dict(data, "bad")
 
 
-def test_ukf_estimates_roll_consistently_on_four_tethers_at_100km():
+def test_ukf_estimates_roll_on_four_tethers_at_100km():
     # with roll estimated from its loose prior (0.02 rad, 0.05) and the estimate started 0.02 rad
-    # and 0.05 off in pitch and roll: NEES near its dimension (6), NIS near the readings' (4)
+    # and 0.05 off in pitch and roll, one run: the NIS near the readings' dimension (4), roll
+    # errors of about its 1-sigma. (Consistency is a Monte Carlo's question, and there this UKF
+    # is overconfident: the docs' "Which estimator"; no NEES bound is claimed here.)
     r = tc.simulate(tc.case("four-tether-100km"), orbits=0.3, controller="lqr-reel-rate",
                     estimator="ukf", seed=3)
     e = r.estimator
     assert e["name"] == "ukf" and not e["diverged"]
-    assert 2.0 < e["mean_nees"] < 12.0
     assert 2.5 < e["mean_nis"] < 6.0 and e["nis_dimension"] == 4
     assert e["rms_alpha_error_rad"] < 1e-3
     # roll is estimated, and logged with its 1-sigma: in the second half, errors of about 1 sigma

@@ -1,8 +1,10 @@
 """Compiling ahead (``tethercontrol compile``) and the first-run notice."""
 
 import importlib.util
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from numba.core import event
@@ -76,8 +78,9 @@ def test_the_cache_lock_serializes_numbas_cache_writes(tmp_path):
     path.write_text(_SOURCE)
     mod = _module(path)  # (importing tethercontrol.compiled installs the lock)
     assert getattr(IndexDataCacheFile.save, "_tethercontrol_locked", False)
-    folder = tmp_path / "__pycache__"
-    folder.mkdir(exist_ok=True)
+    # numba's cache folder for this source (beside it, or under NUMBA_CACHE_DIR where that is set)
+    folder = Path(mod.twice._cache._cache_file._index_path).parent
+    folder.mkdir(parents=True, exist_ok=True)
     done = threading.Event()
 
     def compile_it():
@@ -97,6 +100,27 @@ def test_the_cache_lock_serializes_numbas_cache_writes(tmp_path):
         assert not list(folder.glob("*.nbi"))
     worker.join(60)
     assert done.is_set() and list(folder.glob("locked_kernel.twice-*.nbi"))
+
+
+def test_the_cache_writes_the_data_before_the_index_names_it(tmp_path, monkeypatch):
+    # an index written first could name a data file not yet written (a process ended between
+    # the two writes, a reader between them): each time the index is written, every file it
+    # names exists already
+    from numba.core.caching import IndexDataCacheFile
+
+    seen = []
+    save_index = IndexDataCacheFile._save_index
+
+    def spy(self, overloads):
+        seen.append(sorted(os.path.exists(self._data_path(n)) for n in overloads.values()))
+        return save_index(self, overloads)
+
+    monkeypatch.setattr(IndexDataCacheFile, "_save_index", spy)
+    path = tmp_path / "ordered_kernel.py"
+    path.write_text(_SOURCE)
+    mod = _module(path)
+    assert mod.twice(1.5) == 3.0 and mod.twice(2) == 4  # two versions: float64 and int64
+    assert seen == [[True], [True, True]]
 
 
 class _Compiles(event.Listener):
@@ -128,6 +152,8 @@ def test_after_compile_no_run_path_compiles_anything(capsys):
         for law in ("rate-damping", "lqr-tension"):
             tc.simulate(s, 0.003, controller=law)
         tc.simulate(s, 0.003, controller="lqr-reel-rate", estimator="ekf-fading")
+        tc.simulate(tc.case("four-tether-100km"), 0.003, controller="rate-damping",
+                    estimator="ukf")
         tc.simulate(s, 0.003, controller="onoff", estimator="ekf")
     finally:
         event.unregister("numba:compile", listener)

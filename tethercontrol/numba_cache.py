@@ -10,8 +10,10 @@ beside their sources. This module
   versions of one function at the same time can leave the index naming one version's machine
   code for the other, which crashes or computes the wrong thing when loaded (numba issue 4807,
   "Cache causes segmentation faults when generated in parallel"). The lock serializes the
-  write of an index and its data file per cache folder, so that parallel compiles
-  (``tethercontrol compile``, pytest-xdist, a Monte Carlo's workers) can only duplicate work.
+  write of an index and its data file per cache folder, and the data file is written before
+  the index names it, so that parallel compiles (``tethercontrol compile``, pytest-xdist, a
+  Monte Carlo's workers), a reader between the writes or a process ended between them can
+  only cost a compile again.
 
 Both reach into numba's cache objects (``Dispatcher._cache._cache_file``, an
 ``IndexDataCacheFile``), for which numba has no public API; where those are missing the
@@ -106,16 +108,44 @@ def cache_lock(folder: str):
         os.close(fd)  # (closing releases the lock)
 
 
+_PARTS = ("_index_path", "_load_index", "_save_index", "_save_data", "_data_name")
+
+
+def _save_data_first(self, key, data):
+    """numba's ``IndexDataCacheFile.save`` with the data file written before the index names it:
+    numba writes the index first, so that a process ended between the two writes, or a reader
+    between them, could find the index naming a data file not yet written, or an older one of
+    the same number left from a previous version of the source."""
+    overloads = self._load_index()
+    name = overloads.get(key)
+    new = name is None
+    if new:
+        existing = set(overloads.values())
+        number = 1
+        while self._data_name(number) in existing:
+            number += 1
+        name = self._data_name(number)
+    self._save_data(name, data)
+    if new:
+        overloads[key] = name
+        self._save_index(overloads)
+
+
 def install_lock() -> bool:
     """Make numba's ``IndexDataCacheFile.save`` (read the index, name the data file, write
-    both) hold :func:`cache_lock` of its folder; True if installed (once per process)."""
+    both) hold :func:`cache_lock` of its folder and write the data file first; True if
+    installed (once per process). Where numba's class lacks the parts it uses, nothing is
+    changed."""
     try:
         from numba.core.caching import IndexDataCacheFile
     except ImportError:
         return False
     save = getattr(IndexDataCacheFile, "save", None)
-    if save is None or getattr(save, "_tethercontrol_locked", False):
-        return save is not None
+    if save is None or not all(hasattr(IndexDataCacheFile, p) or p == "_index_path"
+                               for p in _PARTS):
+        return False
+    if getattr(save, "_tethercontrol_locked", False):
+        return True
 
     @functools.wraps(save)
     def locked_save(self, key, data):
@@ -123,7 +153,7 @@ def install_lock() -> bool:
         if not folder:
             return save(self, key, data)
         with cache_lock(folder):
-            return save(self, key, data)
+            return _save_data_first(self, key, data)
 
     locked_save._tethercontrol_locked = True
     IndexDataCacheFile.save = locked_save

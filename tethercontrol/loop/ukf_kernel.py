@@ -165,6 +165,11 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
                 st[T] = t
                 break
             _predict(fstate, ends, y_end, t_next - t, filt.q_psd, sig)
+            # (filterpy's predict draws the points of the new prior at once: a prior that is not
+            # positive definite stops the run here, not at the next update)
+            if not sigma_points(fstate.x, fstate.P, sig.lam, pts):
+                st[STATUS] = STATUS_NOT_POSITIVE
+                break
             st[T] = t_next
             st[K] = k + 1
         if st[STATUS] != STATUS_OK:

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import multiprocessing
 import os
-import signal
 import time
 from pathlib import Path
+
+from tethercontrol.interrupts import in_workers
 
 from ._common import write_outputs, write_text
 
@@ -51,26 +51,6 @@ def _one(name: str, out: Path) -> tuple[str, float, list[Path], str]:
     note = mod.note(metrics)
     paths = write_outputs(out, mod.STEM, figures, note)
     return name, time.perf_counter() - start, paths, note.splitlines()[0].lstrip("# ")
-
-
-def _ignore_interrupt():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent takes Ctrl-C and ends the workers
-
-
-def _in_workers(order, out, jobs, done):
-    """Each analysis in a spawned worker, ``done(result)`` as each finishes. Ctrl-C ends the
-    workers at once (an analysis's files are written whole or not at all)."""
-    # (numba compiles nothing here when make has run `tethercontrol compile`; otherwise each
-    # worker compiles what it needs, safely, but twice)
-    print(f"running {len(order)} analyses on {jobs} processes, the longest first", flush=True)
-    pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=_ignore_interrupt)
-    try:
-        for result in pool.imap_unordered(_one_of, [(name, out) for name in order]):
-            done(result)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
 
 
 def _one_of(args):
@@ -111,7 +91,11 @@ def main(argv=None):
                 print(f"[{len(lines) + 1}/{n}] {name} ...", flush=True)
                 done(_one(name, out))
         else:
-            _in_workers(order, out, args.jobs, done)
+            # (numba compiles nothing here when make has run `tethercontrol compile`; otherwise
+            # each worker compiles what it needs, safely, but twice)
+            print(f"running {n} analyses on {min(args.jobs, n)} processes, the longest first",
+                  flush=True)
+            in_workers(_one_of, [(name, out) for name in order], min(args.jobs, n), done)
     except KeyboardInterrupt:
         print(f"interrupted: {len(lines)} of {n} analyses written (each whole); "
               f"{out / 'index.md'} not changed", flush=True)

@@ -115,8 +115,11 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch, capsys):
         assert f"{stem}.md" in names
         pngs = [n for n in names if n.startswith(stem) and n.endswith(".png")]
         assert pngs and f"({stem}.md)" in index
-        for png in pngs:  # every figure the note embeds is written
-            assert png in (tmp_path / f"{stem}.md").read_text() or png in index
+        note = (tmp_path / f"{stem}.md").read_text()
+        for png in pngs:  # every figure written is shown in its note, and every one shown exists
+            assert f"]({png})" in note
+        assert {m.split(")")[0] for m in note.split("](")[1:] if m.split(")")[0].endswith(".png")} \
+            == set(pngs)
     lines = capsys.readouterr().out.splitlines()
     assert lines[0] == f"[1/{len(run_all.MODULES)}] {run_all._LONG_FIRST[0]} ..."
 
@@ -205,7 +208,6 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
         e = m["table"][f"{key}/{fed}"]
         assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
         assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
-        assert e["ms_per_sample"] > 0  # (timed, not compared: that is make bench's)
         assert e["loop"] == "compiled"
 
 

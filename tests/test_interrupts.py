@@ -263,3 +263,11 @@ def test_ctrl_c_in_compile_ends_its_workers(tmp_path):
             break
         time.sleep(0.1)
     assert not _group_alive(proc), "worker processes left behind"
+
+
+def test_a_worker_that_dies_is_an_error_not_a_hang():
+    # a worker ended by a crash or the out-of-memory killer: the wait ends with an error
+    from concurrent.futures.process import BrokenProcessPool
+
+    with pytest.raises(BrokenProcessPool):
+        interrupts.in_workers(os._exit, [3, 3], 2, lambda result: None)

@@ -21,7 +21,7 @@ from contextlib import contextmanager
 
 from .errors import Interrupted
 
-__all__ = ["deferred", "check", "worker_init", "Pacer"]
+__all__ = ["deferred", "check", "worker_init", "in_workers", "Pacer"]
 
 _state = {"depth": 0, "flag": False, "theta": None, "event": None}
 
@@ -103,3 +103,40 @@ class Pacer:
             self.span *= min(4.0, max(0.25, self.target_s / (now - self.t_last)))
         self.t_last = now
         return min(self.theta_end, theta + self.span)
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent takes Ctrl-C and ends the workers
+
+
+def in_workers(func, items, jobs: int, done) -> None:
+    """``func(item)`` for each of ``items`` in ``jobs`` spawned worker processes, ``done(result)``
+    in this process as each finishes.
+
+    Ctrl-C (or any error here) ends the workers at once; a worker that dies (a crash, the
+    out-of-memory killer) raises ``BrokenProcessPool`` instead of leaving the wait hanging. The
+    workers ignore SIGINT: a terminal's Ctrl-C reaches the whole process group, and this process
+    decides. Inside :func:`deferred` it is taken here at the next poll, every 0.2 s.
+    """
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_ignore_sigint)
+    try:
+        pending = {pool.submit(func, item) for item in items}
+        while pending:
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                done(fut.result())
+            check(None)
+    except BaseException:
+        # the executor's worker processes: no public handle before Python 3.14
+        workers = list((getattr(pool, "_processes", None) or {}).values())
+        for p in workers:
+            p.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in workers:
+            p.join(5.0)
+        raise
+    pool.shutdown()

@@ -6,16 +6,14 @@ calls each of them once, through the public :func:`~tethercontrol.simulate` on a
 shipped case, so that exactly the types a user's run needs are compiled. ``make`` runs it
 after an install or an edit, before the tests' workers start.
 
-Compiling is single-threaded; with two cores the estimators' groups compile in a second
-process beside the others. :mod:`tethercontrol.numba_cache` makes numba's cache safe to
+Compiling is single-threaded; with two cores the Python loop's and the EKF's groups compile in a
+second process beside the others. :mod:`tethercontrol.numba_cache` makes numba's cache safe to
 fill from several processes at once.
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import os
-import signal
 import sys
 import time
 from collections.abc import Callable
@@ -117,9 +115,9 @@ def pending(groups=GROUPS) -> list[Group]:
     return [g for g in groups if not all(is_cached(d) for d in g.entries())]
 
 
-#: with two processes, the estimators' groups (the EKF's loop is the longest) compile in the
-#: second, beside the others; both compile the open loop's kernels they share (the cache's lock
-#: makes that safe, not shorter)
+#: with two processes, the Python loop's and the EKF's groups compile in the second, beside
+#: the others; both compile the open loop's kernels they share (the cache's lock makes that
+#: safe, not shorter)
 _BESIDE = ("sampled loop in Python", "closed loop with the EKF")
 
 
@@ -145,34 +143,10 @@ def _run_chain(names, out=None) -> None:
         print(f"compile: {name} done in {time.perf_counter() - t0:.1f} s", file=out, flush=True)
 
 
-def _ignore_interrupt():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent takes Ctrl-C and ends the workers
-
-
-def _in_workers(chains) -> None:
-    """Each chain in a spawned worker (which prints its lines to the stderr it inherits). On
-    Ctrl-C the workers are ended at once: numba writes each cache file whole, under the lock,
-    and a killed process releases the lock."""
-    pool = multiprocessing.get_context("spawn").Pool(len(chains), initializer=_ignore_interrupt)
-    try:
-        results = pool.imap_unordered(_run_chain, chains)
-        left = len(chains)
-        while left:
-            try:
-                results.next(timeout=0.2)
-                left -= 1
-            except multiprocessing.TimeoutError:
-                interrupts.check(None)  # (a Ctrl-C deferred by the command line: taken here)
-        pool.close()
-    finally:
-        pool.terminate()
-        pool.join()
-
-
 def compile_ahead(jobs: int | None = None, out=None) -> float:
     """Compile every group not yet cached, a line per group on ``out`` (stderr); returns the
     seconds it took. With ``jobs`` >= 2 (default: two where there are two cores) the
-    estimators' groups compile in a second process beside the others. A Ctrl-C stops it: what
+    Python loop's and the EKF's groups compile in a second process beside the others. A Ctrl-C stops it: what
     was compiled stays cached, and the rest compiles at the next call."""
     out = sys.stderr if out is None else out
     if jobs is None:
@@ -192,7 +166,10 @@ def compile_ahead(jobs: int | None = None, out=None) -> float:
         if len(chains) == 1:
             _run_chain(chains[0], out)
         else:
-            _in_workers(chains)
+            # (each worker prints its lines to the stderr it inherits; on Ctrl-C they are ended
+            # at once: each cache file is written whole, data before index, under the lock,
+            # which a killed process releases)
+            interrupts.in_workers(_run_chain, chains, len(chains), lambda result: None)
     except KeyboardInterrupt:
         print("compile: interrupted; what was compiled stays cached, the rest compiles at the "
               "next `tethercontrol compile` or first run", file=out, flush=True)

@@ -145,9 +145,9 @@ def _run_chain(names, out=None) -> None:
 
 def compile_ahead(jobs: int | None = None, out=None) -> float:
     """Compile every group not yet cached, a line per group on ``out`` (stderr); returns the
-    seconds it took. With ``jobs`` >= 2 (default: two where there are two cores) the
-    Python loop's and the EKF's groups compile in a second process beside the others. A Ctrl-C stops it: what
-    was compiled stays cached, and the rest compiles at the next call."""
+    seconds it took. With ``jobs`` >= 2 (default: two where there are two cores) the Python
+    loop's and the EKF's groups compile in a second process beside the others. A Ctrl-C stops
+    it: what was compiled stays cached, and the rest compiles at the next call."""
     out = sys.stderr if out is None else out
     if jobs is None:
         jobs = min(2, os.cpu_count() or 1)

@@ -52,7 +52,7 @@ from .linear_kernel import (
 )
 from .records import KIND_REEL
 
-__all__ = ["FilterState", "run_ekf_loop"]
+__all__ = ["FilterState", "law_hold", "run_ekf_loop"]
 
 #: entries of the loop's scalar state after :mod:`tethercontrol.loop.linear_kernel`'s: the
 #: filter's next step size, the readings rejected by the gate so far, and the filter's
@@ -160,6 +160,21 @@ def _control(state, fstate, t, t_hold, z, loop, model, law, u):
 
 
 @kernel
+def law_hold(state, fstate, t, t_hold, z, loop, model, law, u):
+    """The law on the estimate at a controller sample (:func:`_control`) and its reel hold over
+    ``[t, t_hold]``; the reels' rates at its end go into ``state.rate``. Returns False and
+    an empty hold where the law's command is not finite, else True and the hold ``(cs, u_a,
+    slope)`` of :func:`tethercontrol.loop.actuators.reel_ramp`. The EKF's and the UKF's loops
+    share it."""
+    n = model.size
+    if not _control(state, fstate, t, t_hold, z, loop, model, law, u):
+        return False, (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
+    cs, u_a, slope, end = reel_ramp(t, t_hold, state.rate, u, loop.a_max)
+    state.rate[:] = end
+    return True, (cs, u_a, slope)
+
+
+@kernel
 def _plant_sample(state, t, t_next, hold, out, settings, model, act, cuts, acts, events, peak):
     """The plant over the sensor sample ``[t, t_next]``, piece by piece through the part of the
     reel hold ``hold = (cs, u_a, slope)`` it covers; the pieces' ends and tables into ``cuts``
@@ -205,12 +220,10 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             t_next = min((k + 1) * loop.base, loop.t_end)
             _update(state, fstate, k, sensors, filt, model, est_model, act, z)
             if sub == 0:
-                if not _control(state, fstate, t, t_hold, z, loop, model, law, u):
+                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, law, u)
+                if not ok:
                     st[STATUS] = STATUS_BAD_COMMAND
                     break
-                cs, u_a, slope, end = reel_ramp(t, t_hold, state.rate, u, loop.a_max)
-                hold = (cs, u_a, slope)
-                state.rate[:] = end
             pts[:6] = cartesian_state(fstate.x[:6])
             pts[6:6 + n] = state.y[6:6 + n]
             pts[6 + n:] = np.eye(6).ravel()

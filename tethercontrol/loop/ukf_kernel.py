@@ -29,15 +29,14 @@ from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings
 from ..integrate.sampleflow import VAR_NONE, flow_pieces
 from ..integrate.smallmat import matmul
 from ..model.transforms import cartesian_state, spherical_jacobian, spherical_state
-from .actuators import reel_ramp
 from .ekf_kernel import (
     H_EST,
     NFEV_EST,
     STATUS_ESTIMATE_FAILED,
-    _control,
     _plant_sample,
     _readings,
     _record,
+    law_hold,
 )
 from .linear_kernel import I_EVAL, NSTEPS, STATUS, STATUS_BAD_COMMAND, K, T, event_lists
 
@@ -143,12 +142,10 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
                 st[STATUS] = STATUS_NOT_POSITIVE
                 break
             if sub == 0:
-                if not _control(state, fstate, t, t_hold, z, loop, model, law, u):
+                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, law, u)
+                if not ok:
                     st[STATUS] = STATUS_BAD_COMMAND
                     break
-                cs, u_a, slope, end = reel_ramp(t, t_hold, state.rate, u, loop.a_max)
-                hold = (cs, u_a, slope)
-                state.rate[:] = end
             l0 = state.y[6:6 + n].copy()
             i_s = int(st[I_EVAL])
             n_pc = _plant_sample(state, t, t_next, hold, out, settings, model, act, cuts, acts,

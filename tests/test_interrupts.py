@@ -46,6 +46,15 @@ def _group_alive(proc) -> bool:
     return True
 
 
+def _assert_no_process_left(proc):
+    """No worker left: the process group the test started is empty (a hang guard of 10 s)."""
+    for _ in range(100):
+        if not _group_alive(proc):
+            break
+        time.sleep(0.1)
+    assert not _group_alive(proc), "worker processes left behind"
+
+
 def _interrupt(proc, hang_s=60.0):
     """Send Ctrl-C and wait for the exit; ``hang_s`` only guards against a hang (the run itself
     would take minutes): how fast it stops is judged by where, not by the clock."""
@@ -154,12 +163,7 @@ def test_ctrl_c_in_a_monte_carlo_stops_the_workers(tmp_path):
     assert "interrupted after 1 of 8 runs" in err or "interrupted after 2 of 8 runs" in err
     assert "Traceback" not in err
     assert not out.exists()
-    # no worker left: the process group the test started is empty (a hang guard of 10 s)
-    for _ in range(100):
-        if not _group_alive(proc):
-            break
-        time.sleep(0.1)
-    assert not _group_alive(proc), "worker processes left behind"
+    _assert_no_process_left(proc)
 
 
 def test_interrupted_is_a_keyboard_interrupt_raised_at_the_next_check():
@@ -237,11 +241,7 @@ def test_ctrl_c_in_the_demo_ends_its_workers_and_writes_no_index(tmp_path):
                      "not changed\n"
     assert "Traceback" not in err
     assert not (out / "index.md").exists()
-    for _ in range(100):
-        if not _group_alive(proc):
-            break
-        time.sleep(0.1)
-    assert not _group_alive(proc), "worker processes left behind"
+    _assert_no_process_left(proc)
 
 
 def test_ctrl_c_in_compile_ends_its_workers(tmp_path):
@@ -258,11 +258,7 @@ def test_ctrl_c_in_compile_ends_its_workers(tmp_path):
     assert rc == 130, err
     assert "compile: interrupted; what was compiled stays cached" in err
     assert "Traceback" not in err
-    for _ in range(100):
-        if not _group_alive(proc):
-            break
-        time.sleep(0.1)
-    assert not _group_alive(proc), "worker processes left behind"
+    _assert_no_process_left(proc)
 
 
 def test_a_worker_that_dies_is_an_error_not_a_hang():

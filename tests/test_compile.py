@@ -155,6 +155,8 @@ def test_after_compile_no_run_path_compiles_anything(capsys):
         tc.simulate(tc.case("four-tether-100km"), 0.003, controller="rate-damping",
                     estimator="ukf")
         tc.simulate(s, 0.003, controller="onoff", estimator="ekf")
+        r = tc.simulate(s, 0.003, controller="lqr-tension", estimator="ekf")  # (the encoders')
+        assert r.controller["loop"] == "compiled"
     finally:
         event.unregister("numba:compile", listener)
     assert listener.names == [], f"compiled although tethercontrol compile ran: {listener.names}"

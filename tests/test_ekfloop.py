@@ -19,8 +19,8 @@ from tethercontrol.estimation import core
 EKF = load_estimator("ekf")
 
 
-def _pair(case, orbits, estimator=EKF, seed=0):
-    runs = [tc.simulate(tc.case(case), orbits, controller="lqr-reel-rate", estimator=estimator,
+def _pair(case, orbits, estimator=EKF, seed=0, controller="lqr-reel-rate"):
+    runs = [tc.simulate(tc.case(case), orbits, controller=controller, estimator=estimator,
                         seed=seed, points_per_orbit=400, loop=loop)
             for loop in ("python", "compiled")]
     assert [r.controller["loop"] for r in runs] == ["python", "compiled"]
@@ -44,8 +44,8 @@ def _assert_same(py, co, rtol=1e-7, scale=1e-9):
             r_key = 10 * rtol if key in ("nis", "nees", "nees_pitch") else rtol
             np.testing.assert_allclose(b, a, rtol=r_key, atol=scale * np.max(np.abs(a)),
                                        err_msg=key)
-    for key in ("alpha_est_rad", "alpha_dtheta_est", "alpha_std_rad", "tension_meas_1_n",
-                "reel_rate_cmd_1_m_s"):
+    assert sorted(co.extra) == sorted(py.extra)
+    for key in py.extra:  # (estimates, readings, commands and what the actuators delivered)
         a, b = py.extra[key], co.extra[key]
         np.testing.assert_allclose(b, a, rtol=rtol, atol=scale * np.max(np.abs(a)), err_msg=key)
     np.testing.assert_allclose(co.alpha_rad, py.alpha_rad, rtol=0, atol=1e-10)
@@ -80,6 +80,27 @@ def test_compiled_loop_with_faster_sensors_and_quantization():
     _assert_same(py, co)
 
 
+@pytest.mark.parametrize("case, orbits, seed", [("paper-100km-two", 0.1, 3),
+                                                ("paper-1km-two", 0.2, 1),
+                                                ("four-tether-100km", 0.05, 0)])
+def test_compiled_loop_on_tension_servos_is_the_python_loop(case, orbits, seed):
+    # the tension-servo laws' EKF reads the reel encoders through filterpy's linearized update
+    # with the gate (tethercontrol.estimation.encoders, tested against filterpy in
+    # test_encoders.py); here the whole loop against the Python one around filterpy's object.
+    # The encoders pin the estimate's length and pitch to a few 1e-9 of themselves, so the
+    # estimate's error (a difference of nearly equal numbers) and the NEES on it show the two
+    # orders of arithmetic at up to 2.4e-6 relative (measured, four-tether-100km); the
+    # commands, estimates and readings agree to 1e-9 of their largest values
+    py, co = _pair(case, orbits, seed=seed, controller="lqr-tension")
+    assert "tension_cmd_1_n" in py.extra and py.estimator["samples"] > 50
+    _assert_same(py, co, rtol=1e-5, scale=1e-7)
+    for key in py.extra:
+        np.testing.assert_allclose(co.extra[key], py.extra[key], rtol=1e-7,
+                                   atol=1e-9 * np.max(np.abs(py.extra[key])), err_msg=key)
+    np.testing.assert_allclose(co.tension_n, py.tension_n, rtol=1e-9)
+    np.testing.assert_allclose(co.unstretched_length_m, py.unstretched_length_m, rtol=1e-12)
+
+
 def test_log_ndtr_is_scipys_in_both_tails():
     a = np.concatenate([np.linspace(-60, 40, 2001), [-20.0, -19.999, 0.0, 6.0, 8.3]])
     ours = np.array([core.log_ndtr(v) for v in a])
@@ -103,7 +124,9 @@ def test_process_noise_is_filterpys_continuous_white_noise():
      "gating.update = \"unscented\" runs in Python"),
     ({"estimator": dataclasses.replace(EKF, gating={**EKF.gating, "update": "linearized"})},
      "censored update"),
-    ({"estimator": "ekf", "controller": "lqr-tension"}, "tension servos"),
+    ({"estimator": dataclasses.replace(EKF, gating={**EKF.gating, "update": "iterated"}),
+      "controller": "lqr-tension"}, "not the iterated one"),
+    ({"estimator": "ukf", "controller": "lqr-tension"}, "gating.update = \"unscented\""),
 ])
 def test_other_estimators_run_in_python_and_compiled_is_refused_for_them(kw, reason):
     kw = {"controller": "lqr-reel-rate", **kw}

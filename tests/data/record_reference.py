@@ -8,8 +8,11 @@ records the histories of any version of the package; the file it writes,
 ``tests/data/reference_histories.npz``, was recorded before the package moved into its
 subpackages and is the yardstick the move is held to. The estimator runs (``est-*``) were
 recorded again once, after the censored update's moments were made exact where a variance is
-small against the mean's square (they moved by about 1e-9 relative); every other run is the
-recording from before the move.
+small against the mean's square (they moved by about 1e-9 relative). Two ran on another path
+on purpose and were recorded again: ``est-ukf-*`` when the UKF-fed loop was compiled, and
+``est-ekf-lqr-tension-1km`` when the EKF of the tension servos was (the earlier recording of
+that run, the Python loop's, is kept to the bit as ``est-ekf-lqr-tension-python-loop-1km``).
+Every other run is the recording from before the move.
 
 Run: ``.venv/bin/python tests/data/record_reference.py [--only PREFIX]`` (about a minute once
 compiled); ``--only`` records the runs whose key starts with ``PREFIX`` again and keeps the
@@ -57,6 +60,8 @@ RUNS = [
      {"orbits": 0.02, "controller": "lqr-reel-rate", "estimator": "ekf", "loop": "python"}),
     ("est-ekf-lqr-tension-1km", "paper-1km-two", (),
      {"orbits": 0.02, "controller": "lqr-tension", "estimator": "ekf"}),
+    ("est-ekf-lqr-tension-python-loop-1km", "paper-1km-two", (),
+     {"orbits": 0.02, "controller": "lqr-tension", "estimator": "ekf", "loop": "python"}),
     ("est-ukf-lqr-reel-rate-100km", "paper-100km-two", (),
      {"orbits": 0.01, "controller": "lqr-reel-rate", "estimator": "ukf"}),
     ("est-ekf-open-100km", "paper-100km-two", (), {"orbits": 0.01, "estimator": "ekf"}),

@@ -188,7 +188,7 @@ class Estimator:
     def filter_settings(self) -> core.FilterSettings:
         """What the compiled update and prediction read besides the filter's state
         (:data:`tethercontrol.estimation.core.FilterSettings`)."""
-        return core.FilterSettings(np.diag(self.kf.R)[: self.n].copy(), float(self.gate1),
+        return core.FilterSettings(np.diag(self.kf.R).copy(), float(self.gate1),
                                    bool(self.spherical), self.fading, self.estimated_states,
                                    float(self.sc.accel_psd(self.design.noise["process_accel_psd"])))
 

@@ -1,16 +1,20 @@
 """The compiled sampled-data loop with the EKF in it (numba): no Python per sample.
 
-For the shipped EKF (spherical state, censored update, no bias states) feeding a linear
-controller on reel-rate actuators, this runs at every sensor sample ``theta_k = k T`` what
-:func:`tethercontrol.loop.python_loop.run_sampled` does with filterpy's EKF in Python:
+For the shipped EKF (spherical state, no bias states) feeding a linear controller, on
+reel-rate actuators or on tension servos, this runs at every sensor sample ``theta_k = k T``
+what :func:`tethercontrol.loop.python_loop.run_sampled` does with filterpy's EKF in Python:
 
 1. the readings: each tether's true tension plus the sensors' bias and noise (drawn beforehand
-   from the sensors' generator, in the order the Python loop draws them), quantized;
-2. the censored update (:func:`tethercontrol.estimation.core.censored_update`) and the sample's
-   trace (NIS, NEES, pitch error and 1-sigma);
+   from the sensors' generator, in the order the Python loop draws them), quantized; with
+   tension servos, then each reel encoder's length plus its noise;
+2. the update and the sample's trace (NIS, NEES, pitch error and 1-sigma): on reels the
+   censored update (:func:`tethercontrol.estimation.core.censored_update`), on tension servos
+   the linearized one with the gate on the encoders
+   (:func:`tethercontrol.estimation.encoders.linearized_update`);
 3. at every controller sample, the law on the estimate
    (:func:`tethercontrol.loop.linear_kernel.signal_vector` on the estimated state, the known reel
-   lengths and the readings) and the reel hold (:func:`tethercontrol.loop.actuators.reel_ramp`);
+   lengths, or a servo's reel length at the estimate, and the readings) and the actuator's hold
+   (:func:`tethercontrol.loop.actuators.reel_ramp`, or the servos' targets and lag);
 4. the plant, integrated over each piece of the hold, and then the filter's mean with its
    transition matrix through the same pieces (Magnus steps over a sample without a slack/taut
    transition of the mean, the variational equations through one;
@@ -32,6 +36,7 @@ import numpy as np
 
 from ..compiled import kernel
 from ..estimation.core import censored_update, predict, wrap
+from ..estimation.encoders import linearized_update
 from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
@@ -48,9 +53,10 @@ from .linear_kernel import (
     command,
     event_lists,
     integrate_piece,
+    servo_targets,
     signal_vector,
 )
-from .records import KIND_REEL
+from .records import KIND_REEL, KIND_TENSION
 
 __all__ = ["FilterState", "law_hold", "run_ekf_loop"]
 
@@ -74,13 +80,21 @@ FilterState = namedtuple("FilterState", ["x", "P", "memory", "trace", "est", "si
 
 @kernel
 def _readings(t, y, noise_k, sensors, model, act, z):
-    """The tension readings at ``t``: truth + bias + noise, quantized."""
-    for j in range(model.size):
+    """The tension readings at ``t``: truth + bias + noise, quantized; where ``z`` has room for
+    them (2N), then the reel encoders of servo-held tethers: the reel length that carries the
+    true tension, ``|r - p_j| / (1 + lambda_j / delta_j)``, plus noise."""
+    n = model.size
+    for j in range(n):
         lam = attachment_tension(t, y, j, model, act)[0]
         v = lam + sensors.bias + sensors.sigma * noise_k[j]
         if sensors.quant > 0.0:
             v = sensors.quant * np.rint(v / sensors.quant)
         z[j] = v
+        if z.size > n:
+            p = model[j]["P"]
+            dx, dy, dz = y[0] - p[0], y[1] - p[1], y[2] - p[2]
+            reel = math.sqrt(dx * dx + dy * dy + dz * dz) / (1.0 + lam / model[j]["delta"])
+            z[n + j] = reel + sensors.enc_sigma * noise_k[n + j]
 
 
 @kernel
@@ -125,72 +139,96 @@ def _estimate_sample(pts, cuts, acts, st, i0, n_ev, out, fstate, z, settings, es
         fstate.est[i0 + q] = res.y_eval[q, :6]
         for c in range(4):
             fstate.sig[i0 + q, c] = sig[c]
-        fstate.meas[i0 + q] = z
+        fstate.meas[i0 + q] = z[:fstate.meas.shape[1]]
     return True
 
 
 @kernel
-def _update(state, fstate, k, sensors, filt, model, est_model, act, z):
-    """The readings at sensor sample ``k`` and the censored update of the filter on them."""
+def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z):
+    """The readings at sensor sample ``k`` and the filter's update on them: the censored
+    update, or on tension servos (``servo``) the linearized one."""
     st, y = state.st, state.y
     n = model.size
     t = st[T]
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
-    nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, z, t,
-                                      y[6:6 + n].copy(), est_model, act, filt)
+    l0 = y[6:6 + n].copy()
+    if servo:
+        nis, n_rej = linearized_update(fstate.x, fstate.P, z, t, l0, est_model, act, filt)
+        lam = 1.0
+    else:
+        nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, z, t, l0,
+                                          est_model, act, filt)
     st[GATED] += n_rej
-    _record(fstate.trace[k], t, nis, n_rej < n, lam, fstate.x, fstate.P, y)
+    _record(fstate.trace[k], t, nis, n_rej < z.size, lam, fstate.x, fstate.P, y)
 
 
 @kernel
-def _control(state, fstate, t, t_hold, z, loop, model, law, u):
-    """The law on the estimate at a controller sample; its reel ramp over ``[t, t_hold]``.
-    Returns False where the law's command is not finite."""
+def _control(state, fstate, t, z, servo, model, law, u):
+    """The law on the estimate at a controller sample, its command into ``u``: the signal vector
+    of the estimated state with the known reel lengths (a servo's: the one that carries its
+    delivered tension at the estimate) and the tension readings. Returns False where the law's
+    command is not finite."""
     n = model.size
     view = np.empty(6 + n)
     s = np.empty(6 + 2 * n)
     view[:6] = cartesian_state(fstate.x[:6])
-    view[6:] = state.y[6:6 + n]
-    signal_vector(t, view, z, np.bool_(False), model, s)
-    if not command(s, state.xc, law, u, state.cmd):
-        return False
     for j in range(n):
-        u[j] = min(max(u[j], -loop.limit), loop.limit)
-    return True
+        if servo:
+            p = model[j]["P"]
+            dx, dy, dz = view[0] - p[0], view[1] - p[1], view[2] - p[2]
+            view[6 + j] = (math.sqrt(dx * dx + dy * dy + dz * dz)
+                           / (1.0 + state.lam_del[j] / model[j]["delta"]))
+        else:
+            view[6 + j] = state.y[6 + j]
+    signal_vector(t, view, z[:n], np.bool_(False), model, s)
+    return command(s, state.xc, law, u, state.cmd)
 
 
 @kernel
-def law_hold(state, fstate, t, t_hold, z, loop, model, law, u):
-    """The law on the estimate at a controller sample (:func:`_control`) and its reel hold over
-    ``[t, t_hold]``; the reels' rates at its end go into ``state.rate``. Returns False and
+def law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u):
+    """The law on the estimate at a controller sample (:func:`_control`) and its hold over
+    ``[t, t_hold]``: a reel ramp (:func:`tethercontrol.loop.actuators.reel_ramp`), the reels'
+    rates at its end into ``state.rate``, or the servos' targets and lag
+    (:func:`tethercontrol.loop.linear_kernel.servo_targets`, into ``act``). Returns False and
     an empty hold where the law's command is not finite, else True and the hold ``(cs, u_a,
-    slope)`` of :func:`tethercontrol.loop.actuators.reel_ramp`. The EKF's and the UKF's loops
-    share it."""
+    slope)`` (a servo's: one piece, no reel). The EKF's and the UKF's loops share it."""
     n = model.size
-    if not _control(state, fstate, t, t_hold, z, loop, model, law, u):
-        return False, (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
+    empty = (np.array([t, t_hold]), np.zeros((1, n)), np.zeros((1, n)))
+    servo = loop.kind == KIND_TENSION
+    if not _control(state, fstate, t, z, servo, model, law, u):
+        return False, empty
+    if servo:
+        servo_targets(state, t, t_hold, u, loop, act)
+        return True, empty
+    for j in range(n):
+        u[j] = min(max(u[j], -loop.limit), loop.limit)
     cs, u_a, slope, end = reel_ramp(t, t_hold, state.rate, u, loop.a_max)
     state.rate[:] = end
     return True, (cs, u_a, slope)
 
 
 @kernel
-def _plant_sample(state, t, t_next, hold, out, settings, model, act, cuts, acts, events, peak):
+def _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts, acts, events,
+                  peak):
     """The plant over the sensor sample ``[t, t_next]``, piece by piece through the part of the
-    reel hold ``hold = (cs, u_a, slope)`` it covers; the pieces' ends and tables into ``cuts``
-    and ``acts``. Returns the number of pieces (-1 if the integration failed)."""
+    reel hold ``hold = (cs, u_a, slope)`` it covers (tension servos: one piece, the table as
+    the hold set it); the pieces' ends and tables into ``cuts`` and ``acts``. Returns the
+    number of pieces (-1 if the integration failed)."""
     cs, u_a, slope = hold
+    servo = loop.kind == KIND_TENSION
+    kind = np.int64(KIND_TENSION if servo else KIND_REEL)
     n_pc = 0
     for q in range(cs.size - 1):
         a, b = max(cs[q], t), min(cs[q + 1], t_next)
         if not b > a:
             continue
-        set_reel(act, q, a, b, cs, u_a, slope, state.travel)
+        if not servo:
+            set_reel(act, q, a, b, cs, u_a, slope, state.travel)
         cuts[n_pc] = a
         cuts[n_pc + 1] = b
         acts[n_pc] = act
         n_pc += 1
-        integrate_piece(state, a, b, out, np.int64(KIND_REEL), settings, model, act, events, peak)
+        integrate_piece(state, a, b, out, kind, settings, model, act, events, peak)
         if state.st[STATUS] != STATUS_OK:
             return -1
     return n_pc
@@ -206,7 +244,8 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
     n = model.size
     st = state.st
     events = event_lists()
-    u, z = np.empty(n), np.empty(n)
+    servo = loop.kind == KIND_TENSION
+    u, z = np.empty(n), np.empty(sensors.noise.shape[1])
     pts = np.empty(6 + n + 36)
     cuts, acts = np.empty(n + 2), np.empty((n + 1, act.shape[0], act.shape[1]))
     hold = (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
@@ -218,9 +257,9 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             if t >= loop.t_end:
                 break
             t_next = min((k + 1) * loop.base, loop.t_end)
-            _update(state, fstate, k, sensors, filt, model, est_model, act, z)
+            _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z)
             if sub == 0:
-                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, law, u)
+                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u)
                 if not ok:
                     st[STATUS] = STATUS_BAD_COMMAND
                     break
@@ -229,8 +268,8 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             pts[6 + n:] = np.eye(6).ravel()
             y_start6 = pts[:6].copy()
             i_s = int(st[I_EVAL])
-            n_pc = _plant_sample(state, t, t_next, hold, out, settings, model, act, cuts, acts,
-                                 events, peak)
+            n_pc = _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
+                                 acts, events, peak)
             if n_pc < 0:
                 break
             if not _estimate_sample(pts, cuts[:n_pc + 1], acts[:n_pc], st, i_s,

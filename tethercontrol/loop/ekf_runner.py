@@ -20,6 +20,7 @@ from ..errors import SimulationError
 from ..estimation.ekf import Estimator
 from ..estimation.sigma import SigmaSettings
 from ..estimation.ukf import UnscentedCensoredUpdate, UnscentedEstimator
+from ..estimation.updates import LinearizedUpdate
 from ..integrate.integrator import Settings
 from ..interrupts import Pacer
 from ..model import kinematics
@@ -27,7 +28,14 @@ from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import ekf_kernel, linear_kernel, ukf_kernel
 from .linear_runner import loop_settings
-from .output import LoopOutput, actuator_columns, concatenate_events, initial_tensions, raise_for_status
+from .output import (
+    LoopOutput,
+    actuator_columns,
+    concatenate_events,
+    initial_tensions,
+    raise_for_status,
+    servo_outputs,
+)
 from .python_loop import base_period
 from .records import LoopState, Outputs, SensorDraws
 
@@ -37,18 +45,22 @@ __all__ = ["compiled_reason", "run_filter_compiled"]
 def compiled_reason(estimator, controller, actuator) -> str | None:
     """``None`` if the estimator-fed loop runs compiled (the EKF's, or the UKF's); otherwise
     what keeps it in Python."""
-    if type(estimator) is UnscentedEstimator:
+    unscented = type(estimator) is UnscentedEstimator
+    if unscented:
         if not isinstance(estimator.rule, UnscentedCensoredUpdate):
             return "the unscented filter with gating.update = \"unscented\" runs in Python"
     elif type(estimator) is not Estimator:
         return f"the {estimator.design.kind} estimator runs in Python"
     if controller is None or controller.linear_form() is None:
         return "the controller is not linear (or there is none)"
-    if actuator.kind != "reel-rate":
-        return "tension servos (the estimator reads encoders through filterpy's update)"
-    if not (estimator.spherical and estimator.censored and estimator.nx == 6):
-        return ("the estimator is not the spherical one with the censored update and no bias "
-                "states")
+    if not (estimator.spherical and estimator.nx == 6):
+        return "the estimator's state is not the spherical one without bias states"
+    if actuator.kind == "tension":  # (the unscented filter's update there is filterpy's)
+        if type(estimator.rule) is not LinearizedUpdate:
+            return ("on tension servos the compiled loop runs the linearized update of the "
+                    "encoders (gating.update = \"censored\" or \"linearized\"), not the iterated one")
+    elif not estimator.censored:
+        return "on reels the compiled loop runs the censored update (gating.update = \"censored\")"
     return None
 
 
@@ -73,24 +85,28 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     else:
         announce(ekf_kernel.run_ekf_loop, "closed loop with the EKF")
     n = prob.n_tethers
+    servo = actuator.kind == "tension"
     theta_end = float(t_eval[-1])
     base, ratio = base_period(controller, est_design, prob.scaling)
     law = controller.linear_form()
     act = prob.act.copy()
-    actuator.setup(act, initial_tensions(prob, act))
+    lam0 = initial_tensions(prob, act)
+    actuator.setup(act, lam0)
     n_samples = _sample_count(theta_end, base)
-    noise = sensors.rng.standard_normal((n_samples, n))  # the Python loop's draws, in order
+    nz = 2 * n if servo else n  # (with servos the estimator reads the encoders: est._check)
+    noise = sensors.rng.standard_normal((n_samples, nz))  # the Python loop's draws, in order
     ekf = estimator.kf
     m = t_eval.size
     state = LoopState(prob.y0.copy(), np.zeros(ekf_kernel.N_STATE), np.zeros(prob.n_events),
-                      np.zeros(law.A.shape[0]), actuator.rate_now.copy(), np.zeros(n),
-                      np.zeros(n), np.zeros(n))
+                      np.zeros(law.A.shape[0]), np.zeros(n) if servo else actuator.rate_now.copy(),
+                      lam0.copy(), np.zeros(n), np.zeros(n))
     fstate = ekf_kernel.FilterState(ekf.x.astype(float), ekf.P.astype(float),
                                     estimator.fade_memory, np.zeros((n_samples, len(ekf_kernel.TRACE))),
                                     np.empty((m, 6)), np.empty((m, 4)), np.empty((m, n)))
     out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),
                   np.empty((m, n)), np.empty((m, n)))
-    draws = SensorDraws(noise, float(sensors.bias), float(sensors.sigma), float(sensors.quant))
+    draws = SensorDraws(noise, float(sensors.bias), float(sensors.sigma), float(sensors.quant),
+                        float(sensors.enc_sigma))
     loop = loop_settings(actuator, controller.period, n, theta_end, base, ratio)
     settings = Settings(rtol, atol, max_steps)
     filt = estimator.filter_settings()
@@ -122,10 +138,15 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
     for j in range(n):
         extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(fstate.meas[:, j])
-    return LoopOutput(out.Y, out.lam, out.strain, concatenate_events(evs),
+    Y, strain, travel, unstretched = out.Y, out.strain, state.travel.copy(), None
+    if servo:
+        Y, strain, unstretched = servo_outputs(prob, Y, out.lam)
+        travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+    return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
-                      n_samples // ratio + (n_samples % ratio > 0), extra, state.travel.copy(),
-                      _trace_dict(fstate.trace), _estimate_columns(fstate))
+                      n_samples // ratio + (n_samples % ratio > 0), extra, travel,
+                      _trace_dict(fstate.trace), _estimate_columns(fstate),
+                      unstretched=unstretched)
 
 
 def _sigma_settings(estimator):
@@ -146,8 +167,11 @@ def _hand_back(estimator, fstate, st, actuator, state):
     estimator.inflation = (float(trace[-1, ekf_kernel.TRACE.index("inflation")]) if len(trace)
                            else 1.0)
     estimator.watch_many(trace[:, 1], trace[:, 0])
-    actuator.rate_now = state.rate.copy()
-    actuator.travel = state.travel.copy()
+    if actuator.kind == "tension":
+        actuator.delivered_now = state.lam_del.copy()
+    else:
+        actuator.rate_now = state.rate.copy()
+        actuator.travel = state.travel.copy()
 
 
 def _trace_dict(trace):

@@ -36,7 +36,7 @@ from .actuators import reel_ramp, set_reel
 from .records import KIND_REEL, KIND_TENSION
 
 __all__ = ["command", "event_lists", "integrate_piece", "linear_law", "run_linear_loop",
-           "signal_vector"]
+           "servo_targets", "signal_vector"]
 
 #: entries of the loop's scalar state ``st``
 T, H, K, I_EVAL, NFEV, NSTEPS, STATUS = range(7)
@@ -206,9 +206,10 @@ def _reel_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
 
 
 @kernel
-def _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
-    """Hold a tension command over ``[t, t1]``: the servos' targets in ``[0, limit]``, reached
-    through their lag (exactly, referred to the sample's start)."""
+def servo_targets(state, t, t1, u, loop, act):
+    """A tension command held over ``[t, t1]``: the servos' targets in ``[0, limit]`` into the
+    actuator table, reached through their lag (exactly, referred to the sample's start); the
+    tensions delivered at ``t1`` into ``state.lam_del``."""
     decay = math.exp(-(t1 - t) / loop.tau) if loop.tau > 0.0 else 0.0
     lam_del = state.lam_del
     for j in range(lam_del.size):
@@ -218,6 +219,12 @@ def _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
         act[j, LAM_START] = lam_del[j]
         act[j, TAU] = loop.tau
         lam_del[j] = target + (lam_del[j] - target) * decay
+
+
+@kernel
+def _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
+    """Hold a tension command over ``[t, t1]`` (:func:`servo_targets`), integrating it."""
+    servo_targets(state, t, t1, u, loop, act)
     integrate_piece(state, t, t1, out, np.int64(KIND_TENSION), settings, model, act, events,
                     peak)
 

@@ -39,10 +39,11 @@ LoopState = namedtuple("LoopState", ["y", "st", "side", "xc", "rate", "lam_del",
 #: strains at the orbiter, the commands and the delivered actuator values.
 Outputs = namedtuple("Outputs", ["t_eval", "Y", "lam", "strain", "cmd", "delivered"])
 
-#: The tension sensors' readings, drawn beforehand: the standard-normal ``noise`` of every
-#: sample (samples x N, in the order the Python loop draws it), and the sensors' ``bias``,
-#: ``sigma`` and quantization step ``quant`` (nondimensional).
-SensorDraws = namedtuple("SensorDraws", ["noise", "bias", "sigma", "quant"])
+#: The sensors' readings, drawn beforehand: the standard-normal ``noise`` of every sample
+#: (samples x N, or samples x 2N with the reel encoders of tension servos: tensions, then
+#: encoders, in the order the Python loop draws them), the tension sensors' ``bias``, ``sigma``
+#: and quantization step ``quant``, and the encoders' ``enc_sigma`` (nondimensional).
+SensorDraws = namedtuple("SensorDraws", ["noise", "bias", "sigma", "quant", "enc_sigma"])
 
 #: actuator kinds of :data:`LoopSettings`
 KIND_TENSION = 0

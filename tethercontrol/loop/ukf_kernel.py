@@ -142,14 +142,14 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
                 st[STATUS] = STATUS_NOT_POSITIVE
                 break
             if sub == 0:
-                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, law, u)
+                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u)
                 if not ok:
                     st[STATUS] = STATUS_BAD_COMMAND
                     break
             l0 = state.y[6:6 + n].copy()
             i_s = int(st[I_EVAL])
-            n_pc = _plant_sample(state, t, t_next, hold, out, settings, model, act, cuts, acts,
-                                 events, peak)
+            n_pc = _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
+                                 acts, events, peak)
             if n_pc < 0:
                 break
             if not sigma_points(fstate.x, fstate.P, sig.lam, pts):

@@ -1,0 +1,137 @@
+"""The EKF's update on tension servos, compiled (numba): the readings model with encoders and
+filterpy's linearized update with the gate.
+
+With tension servos a tension reading is the servo's delivered tension plus noise: it says
+nothing of the state (a zero row of ``H``), and the reel-length encoders carry the geometry,
+``L0_j = |r - p_j| / (1 + T_j / EA_j)`` (:mod:`tethercontrol.estimation.readings`, whose
+``hx`` and ``H`` :func:`servo_model` computes). :func:`linearized_update` is
+:class:`tethercontrol.estimation.updates.LinearizedUpdate` on them: the joint NIS, the
+per-reading gate, then filterpy's ``ExtendedKalmanFilter.update`` on the readings kept (gain
+``K = P H^T S^-1``, Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``), symmetrized, with
+the consider states put back (:func:`tethercontrol.estimation.updates.keep_considered`). The
+compiled estimator loop (:mod:`tethercontrol.loop.ekf_kernel`) runs it at every sample of a
+tension-servo run; the tests compare it with filterpy's update.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..compiled import kernel
+from ..integrate.smallmat import matmul, solve
+from ..model.plant import attachment_tension
+from ..model.transforms import cartesian_jacobian, cartesian_state
+
+__all__ = ["linearized_update", "servo_model"]
+
+
+@kernel
+def servo_model(x, theta, l0, model, act):
+    """The readings ``hx`` (tensions, then encoders: 2N) the spherical filter state ``x`` gives
+    on servo-held tethers (``act`` in tension mode), and their Jacobian ``H`` (2N x 6)."""
+    n = model.size
+    y = np.empty(6 + n)
+    y[:6] = cartesian_state(x[:6])
+    y[6:] = l0
+    hx = np.empty(2 * n)
+    Hc = np.zeros((2 * n, 6))
+    for j in range(n):
+        lam = attachment_tension(theta, y, j, model, act)[0]
+        hx[j] = lam
+        p = model[j]["P"]
+        d0, d1, d2 = y[0] - p[0], y[1] - p[1], y[2] - p[2]
+        dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        c = 1.0 + lam / model[j]["delta"]
+        hx[n + j] = dist / c
+        Hc[n + j, 0] = d0 / dist / c
+        Hc[n + j, 1] = d1 / dist / c
+        Hc[n + j, 2] = d2 / dist / c
+    Hm = np.empty((2 * n, 6))
+    matmul(Hc, cartesian_jacobian(x[:6]), Hm)
+    return hx, Hm
+
+
+@kernel
+def _joint(Hm, Pm, r, idx):
+    """``P H^T`` (6 x k) and ``S = H P H^T + R`` (k x k) of the readings ``idx``."""
+    k, m = idx.size, Pm.shape[0]
+    PHt = np.zeros((m, k))
+    for i in range(m):
+        for q in range(k):
+            acc = 0.0
+            for c in range(m):
+                acc += Pm[i, c] * Hm[idx[q], c]
+            PHt[i, q] = acc
+    S = np.empty((k, k))
+    for a in range(k):
+        for b in range(k):
+            acc = 0.0
+            for c in range(m):
+                acc += Hm[idx[a], c] * PHt[c, b]
+            S[a, b] = acc + (r[idx[a]] if a == b else 0.0)
+    return PHt, S
+
+
+@kernel
+def _kalman(x, Pm, Hm, inn, r, idx, mask):
+    """filterpy's update on the readings ``idx`` (innovations ``inn``), in place; the consider
+    states (``mask`` False) keep the prior's mean and own block."""
+    m, k = Pm.shape[0], idx.size
+    x0, P0 = x.copy(), Pm.copy()
+    PHt, S = _joint(Hm, Pm, r, idx)
+    K = solve(S, PHt.T.copy()).T.copy()  # P H^T S^-1 (S symmetric)
+    for i in range(m):
+        for q in range(k):
+            x[i] += K[i, q] * inn[idx[q]]
+    IKH = np.eye(m)
+    for i in range(m):
+        for c in range(m):
+            for q in range(k):
+                IKH[i, c] -= K[i, q] * Hm[idx[q], c]
+    W, Pn = np.empty((m, m)), np.empty((m, m))
+    matmul(IKH, Pm, W)
+    matmul(W, IKH.T, Pn)
+    for i in range(m):
+        for c in range(m):
+            acc = 0.0
+            for q in range(k):
+                acc += K[i, q] * r[idx[q]] * K[c, q]
+            Pn[i, c] += acc
+    for i in range(m):
+        for c in range(m):
+            Pm[i, c] = 0.5 * (Pn[i, c] + Pn[c, i])
+    for i in range(m):
+        if not mask[i]:
+            x[i] = x0[i]
+            for c in range(m):
+                if not mask[c]:
+                    Pm[i, c] = P0[i, c]
+
+
+@kernel
+def linearized_update(x, Pm, z, theta, l0, model, act, filt):
+    """The linearized update with the gate on the readings ``z`` (tensions, then encoders) of
+    servo-held tethers, on ``x`` (spherical) and ``Pm`` in place; ``filt`` is the
+    :data:`~tethercontrol.estimation.core.FilterSettings` (``r``: every reading's variance).
+    Returns the NIS of all the readings against the prior and the number the gate rejected
+    (all of them: no update)."""
+    nz = z.size
+    hx, Hm = servo_model(x, theta, l0, model, act)
+    inn = z - hx
+    every = np.arange(nz)
+    _, S = _joint(Hm, Pm, filt.r, every)
+    Si = solve(S, inn.reshape((nz, 1)))
+    nis = 0.0
+    for a in range(nz):
+        nis += inn[a] * Si[a, 0]
+    keep = np.empty(nz, dtype=np.int64)
+    nk = 0
+    for a in range(nz):
+        if not inn[a] * inn[a] / S[a, a] > filt.gate1:
+            keep[nk] = a
+            nk += 1
+    if nk:
+        _kalman(x, Pm, Hm, inn, filt.r, keep[:nk], filt.mask)
+    return nis, nz - nk

@@ -157,6 +157,8 @@ def test_after_compile_no_run_path_compiles_anything(capsys):
         tc.simulate(s, 0.003, controller="onoff", estimator="ekf")
         r = tc.simulate(s, 0.003, controller="lqr-tension", estimator="ekf")  # (the encoders')
         assert r.controller["loop"] == "compiled"
+        r = tc.simulate(tc.case("paper-retrieval-1km-two"), 0.003, controller="retrieval-lqr")
+        assert r.controller["loop"] == "compiled"  # (the scheduled law: the linear law's loop)
     finally:
         event.unregister("numba:compile", listener)
     assert listener.names == [], f"compiled although tethercontrol compile ran: {listener.names}"

@@ -101,6 +101,17 @@ def test_compiled_loop_on_tension_servos_is_the_python_loop(case, orbits, seed):
     np.testing.assert_allclose(co.unstretched_length_m, py.unstretched_length_m, rtol=1e-12)
 
 
+def test_compiled_loop_with_the_scheduled_retrieval_law_is_the_python_loop():
+    # retrieval-lqr's gain schedule on the estimate (its sample period, 0.25 s, needs the sensors
+    # at 4 Hz), along the 100 km retrieval: round-off as at 1 km (the NEES to 3e-7 of its
+    # largest value, measured)
+    est = dataclasses.replace(EKF, sensors={**EKF.sensors, "rate_hz": 4.0})
+    py, co = _pair("paper-retrieval-100km-two", 0.05, estimator=est, seed=2,
+                   controller="retrieval-lqr")
+    assert py.controller["samples"] > 1000
+    _assert_same(py, co, rtol=1e-5, scale=1e-7)
+
+
 def test_log_ndtr_is_scipys_in_both_tails():
     a = np.concatenate([np.linspace(-60, 40, 2001), [-20.0, -19.999, 0.0, 6.0, 8.3]])
     ours = np.array([core.log_ndtr(v) for v in a])

@@ -195,7 +195,7 @@ def test_actuator_argument_sets_the_limits():
     (dict(controller=object()), "controller must be"),
     (dict(loop="fast"), "loop must be one of"),
     (dict(units="nondimensional"), "need a controller"),
-    (dict(controller="onoff", loop="compiled"), "needs a linear controller"),
+    (dict(controller="onoff", loop="compiled"), "needs a law that runs compiled"),
 ])
 def test_bad_controllers_are_refused(kw, fragment):
     with pytest.raises(ConfigurationError, match=fragment.replace("(", r"\(").replace(")", r"\)")):

@@ -94,7 +94,27 @@ def test_retrieval_lqr_keeps_pitch_bounded_from_1km(retrieval_1km):
     # it retrieves, more slowly than the program where pitch needs it
     program = 1000.0 * math.exp(-0.2 * 2 * math.pi)
     assert program < r.length_m[-1] < 0.8 * r.length_m[0]
-    assert r.controller["loop"] == "python"
+    assert r.controller["loop"] == "compiled"
+
+
+@pytest.mark.parametrize("case", ["paper-retrieval-1km-two", "deployment-300m-two",
+                                  "paper-retrieval-100km-two"])
+def test_the_compiled_schedule_is_the_python_law(case):
+    # the scheduled reel law in the compiled loop (tethercontrol.loop.law_kernel.scheduled_law)
+    # against ScheduledReelController.command in the Python loop, through the start-up ramp and
+    # the slack/taut events: the same arithmetic in the same order (equal to the bit here,
+    # measured; held to 1e-12 because numpy's dot may sum in another order on another BLAS; a
+    # logic difference shows at O(1))
+    runs = [tc.simulate(tc.case(case), 0.2, controller="retrieval-lqr", loop=loop,
+                        points_per_orbit=200) for loop in ("python", "compiled")]
+    py, co = runs
+    assert [r.controller["loop"] for r in runs] == ["python", "compiled"]
+    assert py.controller["samples"] == co.controller["samples"] > 1000
+    np.testing.assert_allclose(co.state, py.state, rtol=1e-12, atol=1e-12 * np.abs(py.state).max())
+    for key in py.extra:
+        np.testing.assert_allclose(co.extra[key], py.extra[key], rtol=1e-12,
+                                   atol=1e-12 * np.abs(py.extra[key]).max(), err_msg=key)
+    assert len(co.events) == len(py.events)
 
 
 def test_retrieval_lqr_sets_its_rate_by_the_pitch_it_can_hold():
@@ -126,9 +146,14 @@ def test_leaving_the_schedule_stops_the_run_with_a_message():
     data = {"law": design.law, "sample_period_s": design.sample_period_s,
             "actuator": {"kind": "reel-rate", "reel_rate_max_m_s": 40.0, "reel_accel_max_m_s2": 1.0},
             "parameters": {**design.params, "schedule_length_ratio": 1.05}}
-    with pytest.raises(SimulationError, match="left its gain schedule"):
-        tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=0.5,
-                    controller=design_from_dict(data, "narrow"))
+    messages = []
+    for loop in ("python", "compiled"):
+        with pytest.raises(SimulationError, match="left its gain schedule") as err:
+            tc.simulate(tc.case("paper-retrieval-1km-two"), orbits=0.5, loop=loop,
+                        controller=design_from_dict(data, "narrow"))
+        messages.append(str(err.value))
+    # the compiled loop stops at the same sample, with the Python law's message
+    assert messages[0] == messages[1] and "widen parameters.schedule_length_ratio" in messages[0]
 
 
 @pytest.mark.parametrize("key,value,allowed", [

@@ -19,9 +19,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..model.transforms import spherical_state
-from .records import LinearForm
+from .records import LAW_LINEAR, LAW_SCHEDULED, LawForm, LinearForm, Schedule
 
-__all__ = ["Controller", "Measurement", "measure", "split_total"]
+__all__ = ["Controller", "Measurement", "law_form", "measure", "split_total"]
 
 
 @dataclass
@@ -83,7 +83,28 @@ class Controller(Protocol):
     def linear_form(self) -> LinearForm | None:
         """The law's :data:`~tethercontrol.loop.records.LinearForm` if it is linear (it then runs
         inside the compiled loop, with no Python per sample), or None (the loop calls
-        :meth:`command` at every sample)."""
+        :meth:`command` at every sample, unless the law has a ``schedule_form()``: below)."""
+
+
+def law_form(controller, n: int) -> LawForm | None:
+    """The law of ``controller`` (for ``n`` tethers) as a compiled loop runs it, or None if it
+    runs in Python at every sample: its :meth:`Controller.linear_form`, or the
+    :data:`~tethercontrol.loop.records.Schedule` of a law that has a ``schedule_form()`` (the
+    scheduled reel law of ``retrieval-lqr``)."""
+    if controller is None:
+        return None
+    linear = controller.linear_form()
+    schedule = getattr(controller, "schedule_form", None)
+    empty_s = Schedule(np.zeros(0), np.zeros((0, 6 + n)), np.zeros((0, n)), np.zeros(0),
+                       np.zeros((0, 3)), 0.0, 0.0, 0.0)
+    if linear is not None:
+        return LawForm(LAW_LINEAR, linear, empty_s)
+    if schedule is None:
+        return None
+    z2 = np.zeros((0, 0))
+    empty_l = LinearForm(z2, np.zeros((0, 0)), np.zeros((n, 0)), np.zeros((n, 0)), z2,
+                         np.zeros(0), np.zeros(n), False)
+    return LawForm(LAW_SCHEDULED, empty_l, schedule())
 
 
 def measure(theta, y, lam, l0=None) -> Measurement:

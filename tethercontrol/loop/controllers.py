@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ConfigurationError, SimulationError
 from .controller import Measurement, split_total
-from .records import LinearForm
+from .records import LinearForm, Schedule
 
 __all__ = [
     "LinearController",
@@ -232,19 +232,33 @@ class ScheduledReelController(_PerSampleLaw):
                             -math.sin(alpha) * math.cos(gamma)])
         return np.linalg.norm(r[None, :] - self.P, axis=1)
 
+    def schedule_form(self) -> Schedule:
+        """The law as the compiled loop runs it
+        (:func:`tethercontrol.loop.law_kernel.scheduled_law`)."""
+        return Schedule(np.ascontiguousarray(self.log_l), np.ascontiguousarray(self.gains),
+                        np.ascontiguousarray(self.strain_ratio),
+                        np.ascontiguousarray(self.gamma_ref), np.ascontiguousarray(self.P),
+                        self.k_eff, self.sharing_rate, self.ramp)
+
+    def schedule_error(self, ell) -> SimulationError:
+        """The error of a distance ``ell`` outside the gain schedule."""
+        lo, hi = self.log_l[0], self.log_l[-1]
+        # shorter in a deployment, longer in a retrieval
+        against = (math.log(ell) < lo) == (self.k_eff < 0)
+        return SimulationError(
+            f"controller {self.name!r}: the distance left its gain schedule "
+            f"(l = {ell:.6g}, schedule {math.exp(lo):.6g} to {math.exp(hi):.6g} in units of the "
+            "case's length); "
+            + ("it moved against the program: the law has lost the subsatellite (a tether "
+               "too short for the law to hold)" if against else
+               "widen parameters.schedule_length_ratio"))
+
     def _at(self, ell):
         """The table at distance ``ell``: ``(k, s, gamma_ref)``."""
         x = math.log(ell)
         lo, hi = self.log_l[0], self.log_l[-1]
         if not lo - 1e-12 <= x <= hi + 1e-12:
-            against = (x < lo) == (self.k_eff < 0)  # shorter in a deployment, longer in a retrieval
-            raise SimulationError(
-                f"controller {self.name!r}: the distance left its gain schedule "
-                f"(l = {ell:.6g}, schedule {math.exp(lo):.6g} to {math.exp(hi):.6g} in units of the "
-                "case's length); "
-                + ("it moved against the program: the law has lost the subsatellite (a tether "
-                   "too short for the law to hold)" if against else
-                   "widen parameters.schedule_length_ratio"))
+            raise self.schedule_error(ell)
         k = int(min(max(np.searchsorted(self.log_l, x) - 1, 0), self.log_l.size - 2))
         w = (x - self.log_l[k]) / (self.log_l[k + 1] - self.log_l[k])
         mix = lambda a: (1.0 - w) * a[k] + w * a[k + 1]  # noqa: E731

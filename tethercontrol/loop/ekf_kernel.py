@@ -1,8 +1,9 @@
 """The compiled sampled-data loop with the EKF in it (numba): no Python per sample.
 
-For the shipped EKF (spherical state, no bias states) feeding a linear controller, on
-reel-rate actuators or on tension servos, this runs at every sensor sample ``theta_k = k T``
-what :func:`tethercontrol.loop.python_loop.run_sampled` does with filterpy's EKF in Python:
+For the shipped EKF (spherical state, no bias states) feeding a law that runs compiled (a
+linear one or the scheduled reel law: :mod:`tethercontrol.loop.law_kernel`), on reel-rate
+actuators or on tension servos, this runs at every sensor sample ``theta_k = k T`` what
+:func:`tethercontrol.loop.python_loop.run_sampled` does with filterpy's EKF in Python:
 
 1. the readings: each tether's true tension plus the sensors' bias and noise (drawn beforehand
    from the sensors' generator, in the order the Python loop draws them), quantized; with
@@ -43,16 +44,16 @@ from ..integrate.smallmat import solve
 from ..model.plant import attachment_tension
 from ..model.transforms import cartesian_state, spherical_state
 from .actuators import reel_ramp, set_reel
+from .law_kernel import command
 from .linear_kernel import (
     I_EVAL,
     NSTEPS,
     STATUS,
-    STATUS_BAD_COMMAND,
     K,
     T,
-    command,
     event_lists,
     integrate_piece,
+    law_failed,
     servo_targets,
     signal_vector,
 )
@@ -63,8 +64,8 @@ __all__ = ["FilterState", "law_hold", "run_ekf_loop"]
 #: entries of the loop's scalar state after :mod:`tethercontrol.loop.linear_kernel`'s: the
 #: filter's next step size, the readings rejected by the gate so far, and the filter's
 #: right-hand-side calls
-H_EST, GATED, NFEV_EST = 7, 8, 9
-N_STATE = 10
+H_EST, GATED, NFEV_EST = 8, 9, 10
+N_STATE = 11
 #: ``st[STATUS]`` beside the linear loop's: the filter's mean could not be integrated
 STATUS_ESTIMATE_FAILED = -2
 #: columns of the per-sample trace
@@ -166,8 +167,8 @@ def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z):
 def _control(state, fstate, t, z, servo, model, law, u):
     """The law on the estimate at a controller sample, its command into ``u``: the signal vector
     of the estimated state with the known reel lengths (a servo's: the one that carries its
-    delivered tension at the estimate) and the tension readings. Returns False where the law's
-    command is not finite."""
+    delivered tension at the estimate) and the tension readings. Returns False where the law
+    failed (:func:`tethercontrol.loop.linear_kernel.law_failed`: ``st[STATUS]`` says why)."""
     n = model.size
     view = np.empty(6 + n)
     s = np.empty(6 + 2 * n)
@@ -181,7 +182,7 @@ def _control(state, fstate, t, z, servo, model, law, u):
         else:
             view[6 + j] = state.y[6 + j]
     signal_vector(t, view, z[:n], np.bool_(False), model, s)
-    return command(s, state.xc, law, u, state.cmd)
+    return not law_failed(state.st, command(t, s, state.xc, law, u, state.cmd), s)
 
 
 @kernel
@@ -190,7 +191,7 @@ def law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u):
     ``[t, t_hold]``: a reel ramp (:func:`tethercontrol.loop.actuators.reel_ramp`), the reels'
     rates at its end into ``state.rate``, or the servos' targets and lag
     (:func:`tethercontrol.loop.linear_kernel.servo_targets`, into ``act``). Returns False and
-    an empty hold where the law's command is not finite, else True and the hold ``(cs, u_a,
+    an empty hold where the law failed (``st[STATUS]`` says why), else True and the hold ``(cs, u_a,
     slope)`` (a servo's: one piece, no reel). The EKF's and the UKF's loops share it."""
     n = model.size
     empty = (np.array([t, t_hold]), np.zeros((1, n)), np.zeros((1, n)))
@@ -261,7 +262,6 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             if sub == 0:
                 ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u)
                 if not ok:
-                    st[STATUS] = STATUS_BAD_COMMAND
                     break
             pts[:6] = cartesian_state(fstate.x[:6])
             pts[6:6 + n] = state.y[6:6 + n]

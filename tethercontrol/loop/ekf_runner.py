@@ -27,6 +27,7 @@ from ..model import kinematics
 from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import ekf_kernel, linear_kernel, ukf_kernel
+from .controller import law_form
 from .linear_runner import loop_settings
 from .output import (
     LoopOutput,
@@ -51,8 +52,8 @@ def compiled_reason(estimator, controller, actuator) -> str | None:
             return "the unscented filter with gating.update = \"unscented\" runs in Python"
     elif type(estimator) is not Estimator:
         return f"the {estimator.design.kind} estimator runs in Python"
-    if controller is None or controller.linear_form() is None:
-        return "the controller is not linear (or there is none)"
+    if law_form(controller, estimator.n) is None:
+        return "the controller does not run compiled (or there is none)"
     if not (estimator.spherical and estimator.nx == 6):
         return "the estimator's state is not the spherical one without bias states"
     if actuator.kind == "tension":  # (the unscented filter's update there is filterpy's)
@@ -88,7 +89,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     servo = actuator.kind == "tension"
     theta_end = float(t_eval[-1])
     base, ratio = base_period(controller, est_design, prob.scaling)
-    law = controller.linear_form()
+    law = law_form(controller, n)
     act = prob.act.copy()
     lam0 = initial_tensions(prob, act)
     actuator.setup(act, lam0)
@@ -98,7 +99,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     ekf = estimator.kf
     m = t_eval.size
     state = LoopState(prob.y0.copy(), np.zeros(ekf_kernel.N_STATE), np.zeros(prob.n_events),
-                      np.zeros(law.A.shape[0]), np.zeros(n) if servo else actuator.rate_now.copy(),
+                      np.zeros(law.linear.A.shape[0]), np.zeros(n) if servo else actuator.rate_now.copy(),
                       lam0.copy(), np.zeros(n), np.zeros(n))
     fstate = ekf_kernel.FilterState(ekf.x.astype(float), ekf.P.astype(float),
                                     estimator.fade_memory, np.zeros((n_samples, len(ekf_kernel.TRACE))),

@@ -1,15 +1,15 @@
-"""The compiled sampled-data loop for linear controllers (numba): no Python per sample.
+"""The compiled sampled-data loop for the laws that run compiled (numba): no Python per sample.
 
-For a controller in the :data:`~tethercontrol.loop.records.LinearForm`
-``e = M (s - s_eq)``, ``u = u_eq + C xc + D e``, ``xc <- A xc + B e`` this runs, at every sample
+For a law in a :data:`~tethercontrol.loop.records.LawForm` (a linear controller
+``e = M (s - s_eq)``, ``u = u_eq + C xc + D e``, ``xc <- A xc + B e``, or the scheduled reel law
+of ``retrieval-lqr``: :mod:`tethercontrol.loop.law_kernel`) this runs, at every sample
 ``theta_k = k T`` between two returns to Python, what :mod:`tethercontrol.loop.python_loop` does
 with the same parts in Python:
 
 1. the signal vector ``s`` from the true state (:mod:`tethercontrol.problem.signals`: attitude,
    distance, rates, reel lengths and tensions; a servo-held tether's tension is what its servo
    delivers and its reel length the one that carries it);
-2. the law, and optionally the tension split of ``rate-damping``
-   (:func:`tethercontrol.loop.controller.split_total`);
+2. the law (:func:`tethercontrol.loop.law_kernel.command`);
 3. the actuator (:mod:`tethercontrol.loop.actuators`): a tension servo limited to
    ``[0, limit]`` with a first-order lag, or a reel limited to ``+-limit`` reached at the
    acceleration limit, the sample split where a ramp ends;
@@ -33,16 +33,19 @@ from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
 from .actuators import reel_ramp, set_reel
+from .law_kernel import COMMAND_OK, command
 from .records import KIND_REEL, KIND_TENSION
 
-__all__ = ["command", "event_lists", "integrate_piece", "linear_law", "run_linear_loop",
-           "servo_targets", "signal_vector"]
+__all__ = ["event_lists", "integrate_piece", "law_failed", "run_linear_loop", "servo_targets",
+           "signal_vector"]
 
-#: entries of the loop's scalar state ``st``
-T, H, K, I_EVAL, NFEV, NSTEPS, STATUS = range(7)
-N_STATE = 7
-#: ``st[STATUS]`` beside the integrator's codes: the controller gave a non-finite command
-STATUS_BAD_COMMAND = -1
+#: entries of the loop's scalar state ``st``: the sample's start, the next step size, the sample,
+#: the next output point, the right-hand-side calls and steps so far, the status
+#: (:data:`~tethercontrol.integrate.integrator.STATUS_OK`, an integrator's code or a law's:
+#: :mod:`tethercontrol.loop.law_kernel`) and the value the law failed on (a scheduled law's
+#: distance outside its table)
+T, H, K, I_EVAL, NFEV, NSTEPS, STATUS, LAW_VALUE = range(8)
+N_STATE = 8
 
 
 @kernel
@@ -66,68 +69,13 @@ def signal_vector(theta, y, lam, servo, model, out):
 
 
 @kernel
-def linear_law(s, xc, law, u):
-    """One sample of the linear law (a :data:`~tethercontrol.loop.records.LinearForm`): the
-    command into ``u``, the controller state ``xc`` advanced."""
-    A, B, C, D, M, s_eq, u_eq, split = law
-    n_e = M.shape[0]
-    e = np.zeros(n_e)
-    for i in range(n_e):
-        acc = 0.0
-        for k in range(s.size):
-            acc += M[i, k] * (s[k] - s_eq[k])
-        e[i] = acc
-    nc = xc.size
-    for j in range(u.size):
-        acc = u_eq[j]
-        for k in range(nc):
-            acc += C[j, k] * xc[k]
-        for k in range(n_e):
-            acc += D[j, k] * e[k]
-        u[j] = acc
-    if nc:
-        xn = np.zeros(nc)
-        for i in range(nc):
-            acc = 0.0
-            for k in range(nc):
-                acc += A[i, k] * xc[k]
-            for k in range(n_e):
-                acc += B[i, k] * e[k]
-            xn[i] = acc
-        for i in range(nc):
-            xc[i] = xn[i]
-    if split:
-        _split(u)
-
-
-@kernel
-def _split(u):
-    """Keep the total command (floored at 0) and move it between the tethers so that none is
-    negative (:func:`tethercontrol.loop.controller.split_total`)."""
-    total = 0.0
-    pos = 0.0
-    for j in range(u.size):
-        total += u[j]
-        if u[j] > 0.0:
-            pos += u[j]
-    if total < 0.0:
-        total = 0.0
-    for j in range(u.size):
-        if pos <= 0.0:
-            u[j] = total / u.size
-        else:
-            u[j] = (u[j] if u[j] > 0.0 else 0.0) * total / pos
-
-
-@kernel
-def command(s, xc, law, u, cmd):
-    """One sample of the law (:func:`linear_law`) into ``u``, copied into ``cmd`` (the command
-    as logged); False where an entry is not finite (``cmd`` then holds those up to it)."""
-    linear_law(s, xc, law, u)
-    for j in range(u.size):
-        cmd[j] = u[j]
-        if not math.isfinite(u[j]):
-            return False
+def law_failed(st, code, s):
+    """Whether the law's return ``code`` (:func:`tethercontrol.loop.law_kernel.command`) is a
+    failure; if so it goes into ``st[STATUS]``, with the distance ``s[2]`` it failed at."""
+    if code == COMMAND_OK:
+        return False
+    st[STATUS] = code
+    st[LAW_VALUE] = s[2]
     return True
 
 
@@ -251,8 +199,7 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
             for j in range(n):
                 lam[j] = attachment_tension(t, state.y, j, model, act)[0]
         signal_vector(t, state.y, lam, tension, model, s)
-        if not command(s, state.xc, law, u, state.cmd):
-            st[STATUS] = STATUS_BAD_COMMAND
+        if law_failed(st, command(t, s, state.xc, law, u, state.cmd), s):
             break
         if tension:
             _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak)

@@ -1,4 +1,4 @@
-"""The compiled loop of a linear controller, driven from Python: progress, Ctrl-C, outputs.
+"""The compiled loop of a law that runs compiled, driven from Python: progress, Ctrl-C, outputs.
 
 :func:`run_linear_compiled` sets up the loop's records (:mod:`tethercontrol.loop.records`),
 calls :func:`tethercontrol.loop.linear_kernel.run_linear_loop` in pieces of about 0.1 s of wall
@@ -25,6 +25,7 @@ from .output import (
     raise_for_status,
     servo_outputs,
 )
+from .controller import law_form
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
 __all__ = ["loop_settings", "run_linear_compiled"]
@@ -43,18 +44,20 @@ def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSet
 
 def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
                         progress=None, n_chunks=None) -> LoopOutput:
-    """A linear controller's loop, compiled (:mod:`tethercontrol.loop.linear_kernel`), paused
-    every ~0.1 s of wall time for progress and Ctrl-C (or at ``n_chunks`` equal pieces)."""
+    """The loop of a law that runs compiled (a linear controller, or the scheduled reel law:
+    :func:`~tethercontrol.loop.controller.law_form`), compiled
+    (:mod:`tethercontrol.loop.linear_kernel`), paused every ~0.1 s of wall time for progress and
+    Ctrl-C (or at ``n_chunks`` equal pieces)."""
     announce(linear_kernel.run_linear_loop, "closed loop")
-    law = controller.linear_form()
     n = prob.n_tethers
+    law = law_form(controller, n)
     act = prob.act.copy()
     lam0 = initial_tensions(prob, act)
     actuator.setup(act, lam0)
     theta_end = float(t_eval[-1])
     loop = loop_settings(actuator, controller.period, n, theta_end)
     state = LoopState(prob.y0.copy(), np.zeros(linear_kernel.N_STATE), np.zeros(prob.n_events),
-                      np.zeros(law.A.shape[0]), np.zeros(n), lam0.copy(), np.zeros(n),
+                      np.zeros(law.linear.A.shape[0]), np.zeros(n), lam0.copy(), np.zeros(n),
                       np.zeros(n))
     m = t_eval.size
     out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),

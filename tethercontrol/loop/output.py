@@ -17,7 +17,7 @@ from ..integrate import integrator
 from ..model import beads, plant
 from ..model.tension import servo_reel_lengths
 from ..results.result import broken_error
-from . import linear_kernel
+from . import law_kernel, linear_kernel
 
 __all__ = ["LoopOutput", "actuator_columns", "initial_tensions", "raise_for_status",
            "servo_outputs"]
@@ -102,7 +102,9 @@ def raise_for_status(st, peak, controller):
         raise broken_error(peak)
     if status == STATUS_ESTIMATE_FAILED:
         raise EstimateDiverged(theta)
-    if status == linear_kernel.STATUS_BAD_COMMAND:
+    if status == law_kernel.STATUS_OFF_SCHEDULE:
+        raise controller.schedule_error(float(st[linear_kernel.LAW_VALUE]))
+    if status == law_kernel.STATUS_BAD_COMMAND:
         raise SimulationError(f"controller {controller.name!r} returned a non-finite command "
                               f"at theta={theta:.6g}")
     raise SimulationError(f"closed-loop integration failed at theta={theta:.6g} rad: "

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-__all__ = ["LinearForm", "LoopSettings", "LoopState", "Outputs", "SensorDraws"]
+__all__ = ["LAW_LINEAR", "LAW_SCHEDULED", "LawForm", "LinearForm", "LoopSettings", "LoopState",
+           "Outputs", "Schedule", "SensorDraws"]
 
 #: The matrices of a linear controller for the compiled loop (nondimensional, discrete with the
 #: controller's period, or continuous if the period is 0)::
@@ -19,6 +20,23 @@ __all__ = ["LinearForm", "LoopSettings", "LoopState", "Outputs", "SensorDraws"]
 #: ``split`` (bool): after the linear law, keep the total tension and move it between the
 #: tethers so that none is negative (the saturation of ``rate-damping``).
 LinearForm = namedtuple("LinearForm", ["A", "B", "C", "D", "M", "s_eq", "u_eq", "split"])
+
+#: A gain-scheduled reel law for the compiled loop
+#: (:class:`~tethercontrol.loop.controllers.ScheduledReelController`, nondimensional): the
+#: table's ``log_l`` (M,), the common ``gains`` (M, 6 + N), the rest strain ratios
+#: ``strain_ratio`` (M, N) and rest roll ``gamma_ref`` (M,), the attachments ``P`` (N, 3), the
+#: law's rate ``k_eff``, its ``sharing_rate`` and the start-up ``ramp`` (theta).
+Schedule = namedtuple("Schedule", ["log_l", "gains", "strain_ratio", "gamma_ref", "P", "k_eff",
+                                   "sharing_rate", "ramp"])
+
+#: The law a compiled loop runs: its ``kind`` (:data:`LAW_LINEAR` or :data:`LAW_SCHEDULED`),
+#: a :data:`LinearForm` and a :data:`Schedule`, the one the kind does not use empty (so that
+#: every law compiles to one loop: :func:`tethercontrol.loop.controller.law_form`).
+LawForm = namedtuple("LawForm", ["kind", "linear", "schedule"])
+
+#: law kinds of :data:`LawForm`
+LAW_LINEAR = 0
+LAW_SCHEDULED = 1
 
 #: The loop's settings: the actuator ``kind`` (:data:`KIND_TENSION` or :data:`KIND_REEL`), the
 #: controller's ``period`` and the loop's ``base`` period (the sensors'; the controller samples

@@ -38,7 +38,7 @@ from .ekf_kernel import (
     _record,
     law_hold,
 )
-from .linear_kernel import I_EVAL, NSTEPS, STATUS, STATUS_BAD_COMMAND, K, T, event_lists
+from .linear_kernel import I_EVAL, NSTEPS, STATUS, K, T, event_lists
 
 __all__ = ["STATUS_NOT_POSITIVE", "run_ukf_loop"]
 
@@ -144,7 +144,6 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
             if sub == 0:
                 ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u)
                 if not ok:
-                    st[STATUS] = STATUS_BAD_COMMAND
                     break
             l0 = state.y[6:6 + n].copy()
             i_s = int(st[I_EVAL])

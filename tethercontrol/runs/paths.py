@@ -7,10 +7,13 @@ What runs in the loop (:class:`LoopParts`) decides the path, chosen in one place
 ``open-compiled``     no controller, no estimator: the compiled integrator
                       (:func:`tethercontrol.results.open_loop.run_compiled`)
 ``open-scipy``        the same on ``solve_ivp`` (the reference; a user-function reel program)
-``linear-compiled``   a linear controller, no estimator: the whole loop compiled
+``linear-compiled``   a law that runs compiled (a linear controller, or ``retrieval-lqr``'s
+                      schedule: :func:`tethercontrol.loop.controller.law_form`), no estimator:
+                      the whole loop compiled
                       (:func:`tethercontrol.loop.linear_runner.run_linear_compiled`)
-``filter-compiled``   a linear controller on reels fed by the shipped kind of EKF or UKF
-                      (spherical, censored update): the whole loop, filter included, compiled
+``filter-compiled``   such a law fed by the shipped kind of EKF or UKF (spherical; on reels the
+                      censored update, on tension servos the EKF's linearized one): the whole
+                      loop, filter included, compiled
                       (:func:`tethercontrol.loop.ekf_runner.run_filter_compiled`)
 ``python``            any other controller, or an estimator: Python at every sample
                       (:func:`tethercontrol.loop.python_loop.run_sampled`)
@@ -28,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ConfigurationError
+from ..loop.controller import law_form
 from ..loop.output import LoopOutput
 from ..results.open_loop import run_compiled, run_scipy
 
@@ -108,16 +112,17 @@ def choose_path(parts: LoopParts, method: str, loop: str, user_function: bool) -
         return "open-scipy" if method == "scipy" else "open-compiled"
     if method == "scipy":
         raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
-    linear = ctrl is not None and ctrl.linear_form() is not None
+    compiled_law = law_form(ctrl, parts.actuator.n) is not None if ctrl is not None else False
     why_python = None
     if est is not None:
         from ..loop.ekf_runner import compiled_reason
 
         why_python = compiled_reason(est, ctrl, parts.actuator)
-    if loop == "compiled" and (not linear or why_python is not None):
+    if loop == "compiled" and (not compiled_law or why_python is not None):
         raise ConfigurationError(
-            "loop='compiled' needs a linear controller, with no estimator or the EKF that runs "
-            f"compiled: {why_python or 'the controller is not linear'}")
+            "loop='compiled' needs a law that runs compiled (a linear one, or retrieval-lqr's "
+            "schedule), with no estimator or one that runs compiled: "
+            f"{why_python or 'the controller runs in Python'}")
     if ctrl is not None and ctrl.period == 0.0:
         if loop != "auto":
             raise ConfigurationError(f"loop={loop!r} is for a sampled controller; a "
@@ -130,5 +135,5 @@ def choose_path(parts: LoopParts, method: str, loop: str, user_function: bool) -
     if loop == "python":
         return "python"
     if est is None:
-        return "linear-compiled" if linear else "python"
+        return "linear-compiled" if compiled_law else "python"
     return "filter-compiled" if why_python is None else "python"

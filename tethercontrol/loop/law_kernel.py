@@ -1,0 +1,160 @@
+"""The laws the compiled loops run (numba): the linear law and the scheduled reel law.
+
+A compiled loop takes its law as a :data:`~tethercontrol.loop.records.LawForm`: the law's
+``kind`` and a record of each kind, the one not used empty, so that every law compiles to the
+same loop. :func:`command` runs one sample of it:
+
+* :data:`~tethercontrol.loop.records.LAW_LINEAR`: :func:`linear_law`, the
+  :data:`~tethercontrol.loop.records.LinearForm` ``e = M (s - s_eq)``,
+  ``u = u_eq + C xc + D e``, ``xc <- A xc + B e`` (optionally the tension split of
+  ``rate-damping``);
+* :data:`~tethercontrol.loop.records.LAW_SCHEDULED`: :func:`scheduled_law`, the gain-scheduled
+  reel law of ``retrieval-lqr``
+  (:class:`~tethercontrol.loop.controllers.ScheduledReelController`, whose ``command`` is the
+  Python reference it is tested against).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..compiled import kernel
+from .records import LAW_SCHEDULED
+
+__all__ = ["COMMAND_OK", "STATUS_BAD_COMMAND", "STATUS_OFF_SCHEDULE", "command", "linear_law",
+           "scheduled_law"]
+
+#: what :func:`command` returns: the command is good; it is not finite; the distance left the
+#: gain schedule (the loops' ``st[STATUS]`` codes beside the integrator's)
+COMMAND_OK = 0
+STATUS_BAD_COMMAND = -1
+STATUS_OFF_SCHEDULE = -4
+
+
+@kernel
+def linear_law(s, xc, law, u):
+    """One sample of the linear law (a :data:`~tethercontrol.loop.records.LinearForm`): the
+    command into ``u``, the controller state ``xc`` advanced."""
+    A, B, C, D, M, s_eq, u_eq, split = law
+    n_e = M.shape[0]
+    e = np.zeros(n_e)
+    for i in range(n_e):
+        acc = 0.0
+        for k in range(s.size):
+            acc += M[i, k] * (s[k] - s_eq[k])
+        e[i] = acc
+    nc = xc.size
+    for j in range(u.size):
+        acc = u_eq[j]
+        for k in range(nc):
+            acc += C[j, k] * xc[k]
+        for k in range(n_e):
+            acc += D[j, k] * e[k]
+        u[j] = acc
+    if nc:
+        xn = np.zeros(nc)
+        for i in range(nc):
+            acc = 0.0
+            for k in range(nc):
+                acc += A[i, k] * xc[k]
+            for k in range(n_e):
+                acc += B[i, k] * e[k]
+            xn[i] = acc
+        for i in range(nc):
+            xc[i] = xn[i]
+    if split:
+        _split(u)
+
+
+@kernel
+def _split(u):
+    """Keep the total command (floored at 0) and move it between the tethers so that none is
+    negative (:func:`tethercontrol.loop.controller.split_total`)."""
+    total = 0.0
+    pos = 0.0
+    for j in range(u.size):
+        total += u[j]
+        if u[j] > 0.0:
+            pos += u[j]
+    if total < 0.0:
+        total = 0.0
+    for j in range(u.size):
+        if pos <= 0.0:
+            u[j] = total / u.size
+        else:
+            u[j] = (u[j] if u[j] > 0.0 else 0.0) * total / pos
+
+
+@kernel
+def _lengths(alpha, gamma, ell, P, out):
+    """Tether lengths ``|r - P_j|`` at pitch ``alpha``, roll ``gamma`` and distance ``ell``, in
+    the order of :meth:`ScheduledReelController._lengths
+    <tethercontrol.loop.controllers.ScheduledReelController>`'s arithmetic."""
+    r0 = ell * math.sin(gamma)
+    r1 = ell * (-math.cos(alpha) * math.cos(gamma))
+    r2 = ell * (-math.sin(alpha) * math.cos(gamma))
+    for j in range(P.shape[0]):
+        dx, dy, dz = r0 - P[j, 0], r1 - P[j, 1], r2 - P[j, 2]
+        out[j] = math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@kernel
+def scheduled_law(theta, s, sched, u):
+    """One sample of the scheduled reel law at ``theta`` on the signal vector ``s`` into ``u``
+    (:class:`~tethercontrol.loop.controllers.ScheduledReelController`: the common gain, the rest
+    strains and the rest roll interpolated in ``log l``, the start-up ramp of the rate and the
+    pitch reference, the differential part). Returns False where the distance is outside the
+    schedule (``u`` is then not written)."""
+    n = u.size
+    alpha, gamma, ell = s[0], s[1], s[2]
+    log_l = sched.log_l
+    m = log_l.size
+    x = math.log(ell)
+    if not (log_l[0] - 1e-12 <= x <= log_l[m - 1] + 1e-12):
+        return False
+    f = 1.0 if theta >= sched.ramp else 0.5 * (1.0 - math.cos(math.pi * theta / sched.ramp))
+    k_now = f * sched.k_eff
+    a_ref = math.copysign(0.5 * math.asin(min(1.0, abs(k_now) / 0.75)), sched.k_eff)
+    k = min(max(np.searchsorted(log_l, x) - 1, 0), m - 2)
+    w = (x - log_l[k]) / (log_l[k + 1] - log_l[k])
+    g_ref = (1.0 - w) * sched.gamma_ref[k] + w * sched.gamma_ref[k + 1]
+    at_ref, at_now = np.empty(n), np.empty(n)
+    _lengths(a_ref, g_ref, ell, sched.P, at_ref)
+    _lengths(alpha, gamma, ell, sched.P, at_now)
+    ref = np.empty(6 + n)
+    ref[0], ref[1], ref[2], ref[3], ref[4], ref[5] = a_ref, g_ref, ell, 0.0, 0.0, -k_now * ell
+    e = np.empty(n)
+    e_mean = 0.0
+    for j in range(n):
+        s_j = (1.0 - w) * sched.strain_ratio[k, j] + w * sched.strain_ratio[k + 1, j]
+        ref[6 + j] = s_j * at_ref[j]
+        e[j] = s[6 + j] - s_j * at_now[j]
+        e_mean += e[j]
+    e_mean /= n
+    fb = 0.0
+    for i in range(6 + n):
+        fb += ((1.0 - w) * sched.gains[k, i] + w * sched.gains[k + 1, i]) * (s[i] - ref[i])
+    for j in range(n):
+        u[j] = -k_now * s[6 + j] - fb - sched.sharing_rate * (e[j] - e_mean)
+    return True
+
+
+@kernel
+def command(theta, s, xc, law, u, cmd):
+    """One sample of the law ``law`` (a :data:`~tethercontrol.loop.records.LawForm`) at
+    ``theta`` on the signal vector ``s`` into ``u``, copied into ``cmd`` (the command as
+    logged). Returns :data:`COMMAND_OK`, :data:`STATUS_BAD_COMMAND` where an entry is not
+    finite (``cmd`` then holds those up to it) or :data:`STATUS_OFF_SCHEDULE` where the distance
+    ``s[2]`` left a scheduled law's table."""
+    if law.kind == LAW_SCHEDULED:
+        if not scheduled_law(theta, s, law.schedule, u):
+            return STATUS_OFF_SCHEDULE
+    else:
+        linear_law(s, xc, law.linear, u)
+    for j in range(u.size):
+        cmd[j] = u[j]
+        if not math.isfinite(u[j]):
+            return STATUS_BAD_COMMAND
+    return COMMAND_OK

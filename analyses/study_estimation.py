@@ -89,6 +89,8 @@ def note(m) -> str:
     cost = [t[k.replace("/ekf", "/ukf")]["ms_per_sample"] / t[k]["ms_per_sample"]
             for k in t if k.endswith("lqr-reel-rate/ekf") and k.replace("/ekf", "/ukf") in t]
     nees = [t[k]["mean_nees"] for k in t if "lqr-reel-rate/" in k and "mean_nees" in t[k]]
+    servo = [t[k]["mean_nees"] for k in t
+             if k.endswith("/ekf") and "lqr-reel-rate/" not in k and "mean_nees" in t[k]]
     return f"""# Study: truth-fed against estimate-fed closed loops
 
 `python -m analyses.study_estimation` ({m['orbits']:g} orbits, sensor seed {m['seed']}). Figure:
@@ -108,10 +110,8 @@ Reading. Fed with the estimate, every law damps the pitch as it does fed with th
 reduction column): the estimate is good to microradians within a fraction of an orbit. The
 estimation columns of the two tension-servo laws coincide: the error of an estimator that knows the
 inputs does not depend on them (the separation principle; the same sensor seed gives the same
-noise), so both see the same error history. With encoders the filter is conservative (mean NEES
-about 1.2 against its 6 degrees of freedom): the 1 mm encoders and the dynamics pin the state
-better than its prior and process noise allow for. On tension readings alone (lqr-reel-rate) the
-{_reel_rate_reading(nees, cost)} A Monte Carlo (docs: "Estimation", "Monte Carlo and Dask") gives the
+noise), so both see the same error history. {_servo_reading(servo)} On tension readings alone
+(lqr-reel-rate) the {_reel_rate_reading(nees, cost)} A Monte Carlo (docs: "Estimation", "Monte Carlo and Dask") gives the
 distributions, where the estimators differ: from random initial states at 1 km.
 """
 
@@ -119,6 +119,16 @@ distributions, where the estimators differ: from random initial states at 1 km.
 def _span(values) -> str:
     lo, hi = fmt(min(values), 2), fmt(max(values), 2)
     return lo if lo == hi else f"{lo} to {hi}"
+
+
+def _servo_reading(nees) -> str:
+    if not nees:
+        return ""
+    if max(nees) < 6:
+        return (f"With encoders the filter is conservative (mean NEES {_span(nees)} against its 6 "
+                "degrees of freedom): the 1 mm encoders and the dynamics pin the state better "
+                "than its prior and process noise allow for.")
+    return f"With encoders the mean NEES is {_span(nees)} (6 degrees of freedom)."
 
 
 def _reel_rate_reading(nees, cost) -> str:

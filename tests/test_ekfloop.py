@@ -239,17 +239,29 @@ def test_bad_fading_tables_are_refused(tmp_path, table, fragment):
         load_estimator(p)
 
 
-@pytest.mark.parametrize("old, new", [('update = "censored"', 'update = "linearized"'),
-                                      ('state = "spherical"', 'state = "cartesian"')])
-def test_fading_is_refused_where_it_is_not_built(tmp_path, old, new):
+def test_fading_is_refused_for_the_ukf(tmp_path):
     from importlib import resources
 
-    text = (resources.files("tethercontrol.controllers") / "ekf.toml").read_text()
+    text = (resources.files("tethercontrol.controllers") / "ukf.toml").read_text()
     p = tmp_path / "bad.toml"
-    p.write_text(text.replace(old, new)
-                 + "\n[fading]\nmemory_samples = 20\nthreshold = 1.6\nmax_factor = 2\n")
+    p.write_text(text + "\n[fading]\nmemory_samples = 20\nthreshold = 1.6\nmax_factor = 2\n")
     with pytest.raises(ConfigurationError, match=r"\[fading\] is for the ekf"):
         load_estimator(p)
+
+
+@pytest.mark.parametrize("old, new", [('update = "censored"', 'update = "linearized"'),
+                                      ('state = "spherical"', 'state = "cartesian"')])
+def test_fading_acts_in_the_linearized_update_and_the_cartesian_state(old, new):
+    # the fading inflates the prior of every EKF update, not only the censored one: from 0.02
+    # rad off at 1 km the first innovations outgrow the prior, in the linearized update (filterpy's)
+    # and on the Cartesian state as on the spherical one
+    est = dataclasses.replace(EKF, fading=FADING,
+                              **({"gating": {**EKF.gating, "update": "linearized"}}
+                                 if "update" in old else {"state": "cartesian"}))
+    r = tc.simulate(tc.case("paper-1km-two"), 0.05, controller="lqr-reel-rate", estimator=est,
+                    seed=1, points_per_orbit=400)
+    assert r.controller["loop"] == "python"
+    assert r.estimator["inflated_samples"] > 0
 
 
 def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
@@ -296,12 +308,6 @@ def test_a_loop_of_too_many_samples_is_refused_before_it_starts(loop):
     with pytest.raises(ConfigurationError, match="samples requested; at most 5e7"):
         tc.simulate(tc.case("paper-100km-two"), 10.0, controller="lqr-reel-rate", estimator=est,
                     points_per_orbit=10, loop=loop)
-
-
-def test_fading_on_tension_servos_is_refused():
-    with pytest.raises(ConfigurationError, match=r"\[fading\] acts in the censored update"):
-        tc.simulate(tc.case("paper-100km-two"), 0.01, controller="lqr-tension",
-                    estimator="ekf-fading")
 
 
 def test_the_divergence_watch_over_a_trace_is_the_watch_sample_by_sample():

@@ -18,10 +18,10 @@ from tethercontrol.loop.sensors import TensionSensors
 from tethercontrol.problem.build import build_problem
 
 
-def _servo_estimator(case="paper-100km-two", roll="known"):
-    """The shipped EKF on tension servos, its estimate 0.02 rad off in pitch and rolled, with
+def _servo_estimator(case="paper-100km-two", roll="known", design="ekf"):
+    """A shipped EKF on tension servos, its estimate 0.02 rad off in pitch and rolled, with
     a covariance that couples pitch to roll (with roll known: a consider state)."""
-    d = load_estimator("ekf")
+    d = load_estimator(design)
     d = dataclasses.replace(d, initial={**d.initial, "roll": roll})
     prob = build_problem(tc.case(case))
     sensors = TensionSensors(d, prob.scaling, prob.n_tethers, np.random.default_rng(0))
@@ -71,7 +71,7 @@ def test_update_is_filterpys_with_the_gate(off, rejected):
     z = _readings(est, prob, act, theta, off)
     l0 = prob.y0[6:8].copy()
     x, P = est.kf.x.astype(float).copy(), est.kf.P.astype(float).copy()
-    nis, n_rej = encoders.linearized_update(x, P, z, theta, l0, est.model, act,
+    nis, n_rej, _ = encoders.linearized_update(x, P, est.fade_memory.copy(), z, theta, l0, est.model, act,
                                             est.filter_settings())
     x0 = est.kf.x.copy()
     nis_ref, used = est.update(z, theta, l0, act)  # filterpy's update, the gate, the consider states
@@ -92,7 +92,7 @@ def test_four_tethers_with_roll_estimated():
     z = _readings(est, prob, act, 0.0, [0.001, 0.0, -0.001, 0.002, 0.2, -0.3, 0.1, 0.4])
     l0 = prob.y0[6:10].copy()
     x, P = est.kf.x.astype(float).copy(), est.kf.P.astype(float).copy()
-    nis, n_rej = encoders.linearized_update(x, P, z, 0.0, l0, est.model, act,
+    nis, n_rej, _ = encoders.linearized_update(x, P, est.fade_memory.copy(), z, 0.0, l0, est.model, act,
                                             est.filter_settings())
     nis_ref, _ = est.update(z, 0.0, l0, act)
     # four encoders on three position coordinates: S's condition number is 2.3e9, so two
@@ -101,3 +101,29 @@ def test_four_tethers_with_roll_estimated():
     assert n_rej == 0 and nis == pytest.approx(nis_ref, rel=1e-9)
     np.testing.assert_allclose(x, est.kf.x, rtol=1e-9, atol=1e-15)
     np.testing.assert_allclose(P, est.kf.P, rtol=1e-9, atol=1e-12 * np.abs(est.kf.P).max())
+
+
+def test_fading_on_the_encoders_is_filterpys_update_on_the_inflated_prior():
+    # ekf-fading's fading on tension servos: encoder readings 3 m off, one way and then the
+    # other from sample to sample, outgrow the predicted variance; the compiled update inflates the prior as the Python rule
+    # does (tethercontrol.estimation.core.fade on h(x) and the diagonal of S) and updates on it
+    est, prob, act = _servo_estimator(design="ekf-fading")
+    assert est.fading[2] > 1.0
+    l0 = prob.y0[6:8].copy()
+    x, P = est.kf.x.astype(float).copy(), est.kf.P.astype(float).copy()
+    memory = est.fade_memory.copy()
+    inflations = []
+    for k in range(6):
+        theta = 0.002 * k
+        sign = (-1.0) ** k
+        z = _readings(est, prob, act, theta, [0.0, 0.0, 3.0 * sign, -3.0 * sign])
+        nis, _, lam = encoders.linearized_update(x, P, memory, z, theta, l0, est.model, act,
+                                                 est.filter_settings())
+        nis_ref, _ = est.update(z, theta, l0, act)
+        assert lam == pytest.approx(est.inflation, rel=1e-12)
+        assert nis == pytest.approx(nis_ref, rel=1e-10)
+        np.testing.assert_allclose(memory, est.fade_memory, rtol=1e-12)
+        np.testing.assert_allclose(x, est.kf.x, rtol=1e-10, atol=1e-15)
+        np.testing.assert_allclose(P, est.kf.P, rtol=1e-9, atol=1e-12 * np.abs(est.kf.P).max())
+        inflations.append(lam)
+    assert max(inflations) > 1.0  # (the offsets outgrow the prior: it inflates)

@@ -294,7 +294,7 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                            initial=clean["initial"], gating=clean["gating"],
                            description=top["description"], kind=kind,
                            sigma_points=_sigma_points(data, kind),
-                           fading=_fading(data, kind, state, clean["gating"]["update"]))
+                           fading=_fading(data, kind))
 
 
 def _ukf_gating(table: dict) -> dict:
@@ -307,14 +307,14 @@ def _ukf_gating(table: dict) -> dict:
     return {**_EKF_ONLY_GATING, **read_table("gating", table, UKF_GATING_KEYS)}
 
 
-def _fading(data, kind, state, update) -> dict | None:
+def _fading(data, kind) -> dict | None:
     """The EKF's optional ``[fading]`` table (all three keys), validated; None without one."""
     table = data.get("fading")
     if table is None:
         return None
-    if kind != "ekf" or state != "spherical" or update != "censored":
-        raise ConfigurationError("[fading] is for the ekf with state = \"spherical\" and "
-                                 f"gating.update = \"censored\", got {kind}, {state!r}, {update!r}")
+    if kind != "ekf":
+        raise ConfigurationError(f"[fading] is for the ekf (it inflates the EKF's prior), got "
+                                 f"estimator = {kind!r}")
     return read_table("fading", table, FADING_KEYS)
 
 

@@ -222,7 +222,7 @@ SIGMA_POINT_KEYS = [
         None, low_open=True),
 ]
 
-#: the EKF's optional ``[fading]`` (censored update on the spherical state only): all three
+#: the EKF's optional ``[fading]`` (any update and state; the ukf has none): all three
 FADING_KEYS = [
     Key("memory_samples", "samples", REQUIRED, "the squared innovations are averaged with "
         "weight 1/memory_samples on the newest", 1.0, 1e4, high_open=True),

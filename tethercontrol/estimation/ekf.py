@@ -114,15 +114,10 @@ class Estimator:
         self.gate = Gate(design.gating["gate_probability"])
         self.divergence = DivergenceWatch(design.gating["divergence_window"], self.nz)
         # the censored update models elastic tethers' readings; servo-held tethers and bias
-        # states use the linearized (or iterated) update
+        # states use the linearized (or iterated) update; the fading acts in either
         self.censored = (design.gating["update"] == "censored" and not tension_mode
                          and not self.bias_states)
-        if design.fading is not None and not self.censored:
-            raise ConfigurationError(
-                f"estimator {design.name!r}: [fading] acts in the censored update of elastic "
-                "tethers' readings; with tension servos the filter reads the encoders through "
-                "filterpy's update, where it would do nothing (use an estimator without [fading])")
-        self.fading_part = Fading(design.fading, self.n)
+        self.fading_part = Fading(design.fading, self.n)  # (on the tensions, or the encoders)
         self.rule = _update_rule(design, self.censored)
         #: which of the six position and velocity states the filter estimates (False: consider)
         self.estimated_states = estimated_mask(self.spherical, self.roll_estimated)

@@ -5,8 +5,9 @@ With tension servos a tension reading is the servo's delivered tension plus nois
 nothing of the state (a zero row of ``H``), and the reel-length encoders carry the geometry,
 ``L0_j = |r - p_j| / (1 + T_j / EA_j)`` (:mod:`tethercontrol.estimation.readings`, whose
 ``hx`` and ``H`` :func:`servo_model` computes). :func:`linearized_update` is
-:class:`tethercontrol.estimation.updates.LinearizedUpdate` on them: the joint NIS, the
-per-reading gate, then filterpy's ``ExtendedKalmanFilter.update`` on the readings kept (gain
+:class:`tethercontrol.estimation.updates.LinearizedUpdate` on them: the fading's inflation of
+the prior (:func:`tethercontrol.estimation.core.fade`, on the encoders), the joint NIS, the per-reading gate,
+then filterpy's ``ExtendedKalmanFilter.update`` on the readings kept (gain
 ``K = P H^T S^-1``, Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``), symmetrized, with
 the consider states put back (:func:`tethercontrol.estimation.updates.keep_considered`). The
 compiled estimator loop (:mod:`tethercontrol.loop.ekf_kernel`) runs it at every sample of a
@@ -21,6 +22,7 @@ import numpy as np
 
 from ..compiled import kernel
 from ..integrate.smallmat import matmul, solve
+from .core import fade
 from ..model.plant import attachment_tension
 from ..model.transforms import cartesian_jacobian, cartesian_state
 
@@ -111,17 +113,25 @@ def _kalman(x, Pm, Hm, inn, r, idx, mask):
 
 
 @kernel
-def linearized_update(x, Pm, z, theta, l0, model, act, filt):
+def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt):
     """The linearized update with the gate on the readings ``z`` (tensions, then encoders) of
-    servo-held tethers, on ``x`` (spherical) and ``Pm`` in place; ``filt`` is the
+    servo-held tethers, on ``x`` (spherical) and ``Pm`` in place, after the prior's inflation
+    (``memory``, ``filt.fading``: ``fading[2] <= 1`` turns it off); ``filt`` is the
     :data:`~tethercontrol.estimation.core.FilterSettings` (``r``: every reading's variance).
-    Returns the NIS of all the readings against the prior and the number the gate rejected
-    (all of them: no update)."""
+    Returns the NIS of all the readings against the prior the update uses, the number the gate
+    rejected (all of them: no update) and the inflation factor."""
     nz = z.size
     hx, Hm = servo_model(x, theta, l0, model, act)
     inn = z - hx
     every = np.arange(nz)
     _, S = _joint(Hm, Pm, filt.r, every)
+    lam = 1.0
+    if filt.fading[2] > 1.0:  # on the encoders: a servo's tension reading carries no state
+        n = model.size
+        lam = fade(Pm, z[n:].copy(), filt.r[n:].copy(), hx[n:].copy(), np.diag(S)[n:].copy(),
+                   memory, filt.fading, filt.mask)
+        if lam > 1.0:  # the prior moved: the readings' covariance with it
+            _, S = _joint(Hm, Pm, filt.r, every)
     Si = solve(S, inn.reshape((nz, 1)))
     nis = 0.0
     for a in range(nz):
@@ -134,4 +144,4 @@ def linearized_update(x, Pm, z, theta, l0, model, act, filt):
             nk += 1
     if nk:
         _kalman(x, Pm, Hm, inn, filt.r, keep[:nk], filt.mask)
-    return nis, nz - nk
+    return nis, nz - nk, lam

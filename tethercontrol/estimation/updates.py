@@ -10,15 +10,21 @@
     filterpy's ``update``). Servo-held tethers and bias states use the linearized update.
 ``linearized`` (:class:`LinearizedUpdate`)
     filterpy's ``update`` with the tension model on its unilateral branch: a tether that is
-    slack at the estimate predicts zero tension with zero slope.
+    slack at the estimate predicts zero tension with zero slope. The rule of tension servos'
+    encoders and of bias states whatever the design's ``update``.
 ``iterated`` (:class:`IteratedUpdate`)
     The iterated EKF: the model is relinearized at the updated estimate up to ``iterations``
     times, and filterpy's update is given the model about the last iterate.
 
 Each is called as ``rule(est, z, theta, l0, act)`` on an
 :class:`~tethercontrol.estimation.ekf.Estimator` and returns the NIS of the readings against
-the prior the update uses and whether any reading was used. Every rule leaves the consider
-states (roll taken as known) where the prior had them (:func:`keep_considered`).
+the prior the update uses and whether any reading was used. Every rule inflates the prior
+first where the design has ``[fading]`` (:func:`tethercontrol.estimation.core.fade`, on the
+readings' predictive moments: the censored ones, or ``h(x)`` and the diagonal of ``S``; on
+tension servos on the encoders' alone, as a servo's tension reading says nothing of the state
+and its variance, a force's, is not to be summed with a length's), and
+leaves the consider states (roll taken as known) where the prior had them
+(:func:`keep_considered`).
 """
 
 from __future__ import annotations
@@ -83,6 +89,17 @@ class LinearizedUpdate:
         hx = est.readings.hx(kf.x, theta, l0, act)
         y = z - hx
         S = Hm @ kf.P @ Hm.T + kf.R
+        fading = est.fading_part
+        if fading.table[2] > 1.0:  # inflate the prior where the innovations outgrow it
+            P = np.array(kf.P, float)
+            f = slice(est.n, None) if est.tension_mode else slice(0, est.n)  # (the informative)
+            fading.inflation = core.fade(P, np.asarray(z, float)[f].copy(),
+                                         np.diag(kf.R)[f].copy(), hx[f].copy(),
+                                         np.diag(S)[f].copy(), fading.memory, fading.table,
+                                         est.estimated_states)
+            if fading.inflation > 1.0:
+                kf.P = P
+                S = Hm @ kf.P @ Hm.T + kf.R
         nis = float(y @ np.linalg.solve(S, y))
         est.divergence.add(nis, theta)
         reject = est.gate.reject(y, np.diag(S))

@@ -154,8 +154,8 @@ def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z):
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
     l0 = y[6:6 + n].copy()
     if servo:
-        nis, n_rej = linearized_update(fstate.x, fstate.P, z, t, l0, est_model, act, filt)
-        lam = 1.0
+        nis, n_rej, lam = linearized_update(fstate.x, fstate.P, fstate.memory, z, t, l0,
+                                            est_model, act, filt)
     else:
         nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, z, t, l0,
                                           est_model, act, filt)

@@ -93,7 +93,8 @@ def _run_linear():
 
 def _run_python():
     _simulate(controller="onoff")
-    _simulate(controller="lqr-tension", estimator="ekf")
+    _simulate(controller="lqr-tension", estimator="ekf", loop="python")  # (filterpy's update)
+    _simulate(controller="lqr-reel-rate", estimator="ekf", loop="python")  # (the censored one)
 
 
 #: the compile steps, in the order :func:`compile_ahead` takes them (each reuses what the ones

@@ -26,6 +26,7 @@ MODULES = (
     "fig6_onoff_1km",
     "fig7_pitch_roll_four_tethers",
     "fig8_controlled_retrieval",
+    "fig9_tether_cut",
     "study_modes_vs_length",
     "study_pitch_vs_amplitude",
     "study_retrieval_modes",

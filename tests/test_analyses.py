@@ -32,6 +32,10 @@ SHORT = {
     "fig7_pitch_roll_four_tethers": dict(orbits=2.0, points_per_orbit=300),
     # short: 0.5 orbit of each run (the 2-orbit table is in the note)
     "fig8_controlled_retrieval": dict(orbits=0.5, points_per_orbit=300),
+    # short: 2 orbits, the cut at 0.5, two laws (every law is held to the guide's bounds for 3
+    # orbits in tests/test_faults.py)
+    "fig9_tether_cut": dict(orbits=2.0, points_per_orbit=300,
+                            laws=(None, "lqr-reel-rate", "onoff")),
     "study_modes_vs_length": dict(lengths_m=np.logspace(1, 5, 9), offsets_m=np.logspace(-1, 2, 5)),
     "study_pitch_vs_amplitude": dict(orbits=2.0, rates=np.array([1e-6, 1e-3, 0.03, 0.3])),
     "study_retrieval_modes": dict(orbits=1.0, n_frozen=5),
@@ -209,6 +213,23 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
         assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
         assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
         assert e["loop"] == "compiled"
+
+
+def test_fig9_every_law_holds_the_subsatellite_through_the_cut():
+    m, figs = _result("fig9_tether_cut")
+    assert set(m["table"]) == {"uncontrolled", "lqr-reel-rate", "onoff"}
+    for name, t in m["table"].items():
+        assert t["cut_tension_after_n"] == 0.0
+        assert t["remaining_strain_over_breaking"] < 1.0
+        lo, hi = t["distance_after_over_rest"]
+        assert 0.9 < lo <= hi < 1.1
+        # (closed loop: at the first 1 s controller sample at or after 0.5 orbit)
+        assert 0.5 <= t["cut_at_orbits"] < 0.5 + 1.0 / 5300.0
+    # the laws damp what the one tether reaches: the last swing is a fraction of the first
+    for law in ("lqr-reel-rate", "onoff"):
+        t = m["table"][law]
+        assert t["last_orbit_swing_rad"] < 0.5 * t["first_orbit_swing_rad"]
+    assert "cut" in figs
 
 
 def test_fig7_every_law_reduces_pitch_and_roll_on_four_tethers():

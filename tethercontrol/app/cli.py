@@ -100,6 +100,10 @@ def _cmd_simulate(args) -> int:
     from ..runs.simulation import simulate
 
     system = load_case(args.case, args.set)
+    if args.fault:
+        from ..problem.faults import parse_fault
+
+        system = system.replace(faults=system.faults + tuple(parse_fault(f) for f in args.fault))
     controller = estimator = None
     if args.controller is not None:  # (an empty name is refused by the loader, not ignored)
         from ..design.files import load_design
@@ -139,6 +143,9 @@ def _cmd_simulate(args) -> int:
               + ", ".join(f"{100 * v:.3g} %" for v in summary["slack_fraction"]) + " of the time")
         print("  largest strain " + ", ".join(f"{v:.3g}" for v in summary["max_strain"])
               + f" ({100 * summary['max_strain_over_breaking']:.3g} % of the breaking strain)")
+        for f in summary["faults"]:
+            print(f"  tether {f['tether']} cut at {f['time_s']:.6g} s "
+                  f"({f['theta'] / (2 * math.pi):.4g} orbits)")
         if result.controller:
             c = result.controller
             print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "
@@ -339,6 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--orbits", type=_positive_float, default=2.0, help="duration in orbits (default 2)")
     s.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a case value, e.g. subsatellite.mass_kg=300, tether.2.length_m=900")
+    s.add_argument("--fault", action="append", default=[], metavar="KIND:TETHER@ORBITS",
+                   help="add a fault to the case's, e.g. tether-cut:2@0.5 (tether 2 cut at 0.5 "
+                        "orbit; @2650s for seconds); may be given more than once")
     s.add_argument("--out", help="output folder (default out/CASE)")
     s.add_argument("--rtol", type=_positive_float, default=1e-9, help="relative tolerance (1e-9)")
     s.add_argument("--atol", type=_positive_float, default=1e-11, help="absolute tolerance (1e-11)")

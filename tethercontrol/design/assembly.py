@@ -73,9 +73,11 @@ def _period(sample_period_s):
 
 
 def assemble_controller(controller, system: System, *, inputs=None, units="si", actuator=None,
-                        sample_period_s=None):
+                        sample_period_s=None, remaining=False):
     """``(controller part, actuator part, info)`` for ``controller`` on ``system``
-    (``(None, None, None)`` for ``None``). ``info`` describes it for the result's summary."""
+    (``(None, None, None)`` for ``None``). ``info`` describes it for the result's summary.
+    ``remaining``: ``system`` holds the tethers that remain after a cut
+    (:func:`~tethercontrol.design.laws.bind_design`)."""
     if controller is None:
         if actuator is not None or inputs is not None:
             raise ConfigurationError("actuator= and inputs= need a controller")
@@ -87,7 +89,7 @@ def assemble_controller(controller, system: System, *, inputs=None, units="si", 
                                      "actuator=, inputs=, units= and sample_period_s= are for "
                                      "user controllers")
         design = controller if isinstance(controller, Design) else load_design(controller)
-        law = bind_design(design, system)
+        law = bind_design(design, system, remaining=remaining)
         info = {"name": design.name, "law": design.law, "actuator": design.actuator.kind,
                 "sample_period_s": design.sample_period_s}
         return law.controller, actuator_part(design.actuator, system.n_tethers, system.scaling), info

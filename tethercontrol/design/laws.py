@@ -134,6 +134,8 @@ class Law:
     gain: np.ndarray | None = None
     params: dict = field(default_factory=dict)
     schedule: dict | None = None
+    #: bound to the tethers that remain after a cut (:func:`bind_design`'s ``remaining``)
+    remaining: bool = False
 
     @property
     def scaling(self):
@@ -151,10 +153,11 @@ def _radial_pd(params):
 
 def _levers(law: Law) -> np.ndarray:
     """``(c_j, a_j)`` of each attachment point (nondimensional): the lever arms of tether j's
-    tension on pitch and roll at the vertical. Refused unless some tension can damp pitch."""
+    tension on pitch and roll at the vertical. Refused unless some tension can damp pitch (but
+    for the tethers that remain after a cut: the law then keeps its radial part)."""
     lev = np.array([[law.scaling.length(t.attachment_m[2]), law.scaling.length(t.attachment_m[0])]
                     for t in law.system.tethers])
-    if law.system.n_tethers < 2 or np.ptp(lev[:, 0]) == 0.0:
+    if (law.system.n_tethers < 2 or np.ptp(lev[:, 0]) == 0.0) and not law.remaining:
         raise ConfigurationError(
             f"{law.design.law} needs two or more tethers with attachment points at different "
             f"along-track offsets c (attachment_m[2]); case {law.system.name!r} has "
@@ -411,7 +414,7 @@ def _rupp(design: Design, system: System) -> Law:
     return law
 
 
-def bind_design(design: Design, system: System) -> Law:
+def bind_design(design: Design, system: System, *, remaining: bool = False) -> Law:
     """Bind ``design`` to ``system``: equilibrium, linear model, gains and the loop part.
 
     A linear law whose closed loop is unstable on the controllable modes is refused, and so is a
@@ -427,6 +430,10 @@ def bind_design(design: Design, system: System) -> Law:
         A controller design, from :func:`tethercontrol.load_design`.
     system : System
         The case to control.
+    remaining : bool, optional
+        ``system`` holds the tethers that remain after a cut (default False): ``onoff`` and
+        ``rate-damping`` are then bound even where no tension difference reaches pitch (one
+        tether, or equal along-track offsets), and keep their radial part.
 
     Returns
     -------
@@ -465,6 +472,7 @@ def bind_design(design: Design, system: System) -> Law:
         raise ConfigurationError(f"case {system.name!r} has no taut equilibrium to control "
                                  f"about: {eq.reason}")
     law = _law_at(design, system, eq)
+    law.remaining = bool(remaining)
     _BUILDERS[design.law](law)
     if design.actuator.kind == "tension":
         rest = system.scaling.force_n(law.lam_eq)  # (with a tether's weight, if it has mass)

@@ -42,6 +42,8 @@ class TensionServo:
         self.tau = float(tau)
         self.delivered_now = np.zeros(n)
         self.travel = np.zeros(n)
+        #: 1 per tether, 0 for one that has been cut (its target is zero from then on)
+        self.live = np.ones(n)
 
     def setup(self, act, lam0):
         act[:, TENSION_MODE] = 1.0
@@ -53,7 +55,7 @@ class TensionServo:
         return np.clip(cmd, 0.0, self.tension_max)
 
     def plan(self, t0, t1, cmd, act):
-        target = self.limit(cmd)
+        target = self.limit(cmd) * self.live
         act[:, U_REF] = 0.0
         act[:, THETA_REF] = t0
         act[:, LAM_TARGET] = target

@@ -155,13 +155,14 @@ def _reel_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
 
 @kernel
 def servo_targets(state, t, t1, u, loop, act):
-    """A tension command held over ``[t, t1]``: the servos' targets in ``[0, limit]`` into the
-    actuator table, reached through their lag (exactly, referred to the sample's start); the
-    tensions delivered at ``t1`` into ``state.lam_del``."""
+    """A tension command held over ``[t, t1]``: the servos' targets in ``[0, limit]`` (zero for
+    a tether that has been cut, ``loop.live``) into the actuator table, reached through their lag
+    (exactly, referred to the sample's start); the tensions delivered at ``t1`` into
+    ``state.lam_del``."""
     decay = math.exp(-(t1 - t) / loop.tau) if loop.tau > 0.0 else 0.0
     lam_del = state.lam_del
     for j in range(lam_del.size):
-        target = min(max(u[j], 0.0), loop.limit)
+        target = min(max(u[j], 0.0), loop.limit) * loop.live[j]
         act[j, THETA_REF] = t
         act[j, LAM_TARGET] = target
         act[j, LAM_START] = lam_del[j]

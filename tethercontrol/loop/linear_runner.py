@@ -25,6 +25,7 @@ from .output import (
     raise_for_status,
     servo_outputs,
 )
+from ..model.records import cut_tether
 from .controller import law_form
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
@@ -39,15 +40,18 @@ def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSet
                         float(period if base is None else base), int(ratio),
                         float(actuator.tension_max if tension else actuator.rate_max),
                         float(actuator.tau if tension else 0.0),
-                        np.zeros(n) if tension else actuator.accel_max.copy(), float(theta_end))
+                        np.zeros(n) if tension else actuator.accel_max.copy(), float(theta_end),
+                        np.ones(n))
 
 
 def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
-                        progress=None, n_chunks=None) -> LoopOutput:
+                        progress=None, n_chunks=None, cuts=()) -> LoopOutput:
     """The loop of a law that runs compiled (a linear controller, or the scheduled reel law:
     :func:`~tethercontrol.loop.controller.law_form`), compiled
     (:mod:`tethercontrol.loop.linear_kernel`), paused every ~0.1 s of wall time for progress and
-    Ctrl-C (or at ``n_chunks`` equal pieces)."""
+    Ctrl-C (or at ``n_chunks`` equal pieces). ``cuts``
+    (:data:`~tethercontrol.loop.reconfigure.Cut`, by time) take effect at the first controller
+    sample at or after their time, with their controller from then on."""
     announce(linear_kernel.run_linear_loop, "closed loop")
     n = prob.n_tethers
     law = law_form(controller, n)
@@ -68,13 +72,20 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     k = 0
     peak = strain_watch(prob)  # every accepted step checked (a servo's strain: at the end)
     st = state.st
+    todo, applied = list(cuts), []
     while st[linear_kernel.T] < theta_end:
         k += 1
         t_pause = (pacer.next_pause(st[linear_kernel.T]) if pacer
                    else theta_end * min(1.0, k / n_chunks))
+        if todo:
+            t_pause = min(t_pause, todo[0].theta)
         evs.append(linear_kernel.run_linear_loop(state, t_pause, out, loop, settings, prob.model,
                                                  act, law, peak))
         raise_for_status(st, peak, controller)
+        while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
+            cut = todo.pop(0)
+            state, loop, law, controller = _cut(prob, cut, state, loop, act, n)
+            applied.append(float(st[linear_kernel.T]))
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
         interrupts.check(st[linear_kernel.T])
@@ -85,7 +96,23 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     if actuator.kind == "tension":
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam)
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+    for c, theta in zip(cuts, applied, strict=False):  # (a cut tether: no load, no strain)
+        strain[t_eval > theta, c.tether] = 0.0
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs), int(st[linear_kernel.NFEV]),
                       int(st[linear_kernel.NSTEPS]), int(st[linear_kernel.K]),
                       actuator_columns(prob, actuator.kind, out.cmd, out.delivered), travel,
-                      unstretched=unstretched)
+                      unstretched=unstretched, cuts=applied)
+
+
+def _cut(prob, cut, state, loop, act, n):
+    """The loop's records after ``cut`` (:data:`~tethercontrol.loop.reconfigure.Cut`): the
+    tether's actuator row and side, its servo's delivered tension and target zero, and the law
+    and controller state of the cut's controller."""
+    cut_tether(act, state.side, prob.model, cut.tether)
+    state.lam_del[cut.tether] = 0.0
+    live = loop.live.copy()
+    live[cut.tether] = 0.0
+    cut.controller.reset()
+    law = law_form(cut.controller, n)
+    state = state._replace(xc=np.zeros(law.linear.A.shape[0]))
+    return state, loop._replace(live=live), law, cut.controller

@@ -47,6 +47,8 @@ class LoopOutput:
     #: the unstretched lengths deployed (N columns), where they are not the states' (servos)
     unstretched: np.ndarray | None = None
     method: str = "compiled"
+    #: the orbit angles at which the run's tether cuts took effect (in the order of the cuts)
+    cuts: list = field(default_factory=list)
 
 
 def actuator_columns(prob, kind, cmd, delivered):

@@ -16,6 +16,7 @@ from .. import interrupts
 from ..errors import ConfigurationError, EstimateDiverged, SimulationError
 from ..integrate import integrator, sampleflow
 from ..model import kinematics, plant
+from ..model.records import cut_tether
 from ..model.tension import servo_reel_lengths
 from ..model.transforms import spherical_state
 from ..numba_cache import announce
@@ -50,12 +51,15 @@ def base_period(controller, est_design, scaling):
 
 
 def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progress=None,
-                estimator=None, sensors=None, est_design=None) -> LoopOutput:
-    """The sampled loop with Python at every sample (any controller; an estimator)."""
+                estimator=None, sensors=None, est_design=None, cuts=()) -> LoopOutput:
+    """The sampled loop with Python at every sample (any controller; an estimator). ``cuts``
+    (:data:`~tethercontrol.loop.reconfigure.Cut`, by time, without an estimator) take effect at
+    the first controller sample at or after their time, with their controller from then on."""
     announce(integrator.integrate, "sampled loop in Python")
     loop = _PythonLoop(prob, t_eval, controller, actuator,
                        integrator.Settings(rtol, atol, max_steps), estimator, sensors,
                        est_design)
+    loop.cuts = list(cuts)
     return loop.run(progress)
 
 
@@ -99,12 +103,15 @@ class _PythonLoop:
         self.cmd = np.zeros(prob.n_tethers)
         self.plan = []
         self.z = np.full(prob.n_tethers, np.nan)
+        self.cuts, self.applied = [], []
 
     def run(self, progress):
         theta_end = float(self.t_eval[-1])
         t, k = 0.0, 0
         while t < theta_end:
             t_next = min((k + 1) * self.base, theta_end)
+            while self.cuts and t >= self.cuts[0].theta and k % self.ratio == 0:
+                self._cut(self.cuts.pop(0), t)
             self._sample(t, t_next, k, theta_end)
             t = t_next
             k += 1
@@ -114,6 +121,17 @@ class _PythonLoop:
         if progress is not None:
             progress(1.0)
         return self._finish()
+
+    def _cut(self, cut, t):
+        """Tether ``cut.tether`` cut from ``t`` on (a controller sample): its actuator row and
+        side, its servo's target zero, and the cut's controller from now on."""
+        cut_tether(self.act, self.side, self.prob.model, cut.tether)
+        if self.kind == "tension":
+            self.actuator.live[cut.tether] = 0.0
+            self.actuator.delivered_now[cut.tether] = 0.0
+        self.controller = cut.controller
+        self.controller.reset()
+        self.applied.append((float(t), cut.tether))
 
     def _sample(self, t, t_next, k, theta_end):
         """One base period: the readings and the update, the law (every ``ratio`` samples), the
@@ -279,5 +297,8 @@ class _PythonLoop:
             for j in range(prob.n_tethers):
                 extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(meas[:, j])
             trace = {k: np.asarray(v) for k, v in self.trace.items()}
+        for theta, j in self.applied:  # (a cut tether: no load, no strain)
+            strain[self.t_eval > theta, j] = 0.0
         return LoopOutput(Y, lam, strain, concatenate_events(log.ev), self.nfev, self.nsteps,
-                          self.samples, extra, travel, trace, estimate, unstretched=unstretched)
+                          self.samples, extra, travel, trace, estimate, unstretched=unstretched,
+                          cuts=[theta for theta, _ in self.applied])

@@ -42,9 +42,10 @@ LAW_SCHEDULED = 1
 #: controller's ``period`` and the loop's ``base`` period (the sensors'; the controller samples
 #: every ``ratio`` base periods), the actuator's ``limit`` (tension servo: the largest tension;
 #: reel: the largest rate), the servo's lag ``tau``, the reels' acceleration limits ``a_max``
-#: (N,) and the run's end ``t_end``; all in orbit angle and nondimensional units.
+#: (N,), the run's end ``t_end`` and ``live`` (N,): 1 for a tether, 0 for one that has been cut
+#: (a servo's target is multiplied by it); all in orbit angle and nondimensional units.
 LoopSettings = namedtuple("LoopSettings", ["kind", "period", "base", "ratio", "limit", "tau",
-                                           "a_max", "t_end"])
+                                           "a_max", "t_end", "live"])
 
 #: The loop's state, updated in place: the plant's state ``y``, the scalars ``st`` (the entries
 #: of :mod:`tethercontrol.loop.linear_kernel`), the tethers' sides ``side``, the controller's

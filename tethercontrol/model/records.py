@@ -33,8 +33,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TETHER", "actuator_table", "event_segments", "massless", "model_record", "n_beads",
-           "n_events", "without_program"]
+__all__ = ["TETHER", "actuator_table", "cut_tether", "event_segments", "massless",
+           "model_record", "n_beads", "n_events", "without_program"]
 
 #: the record of one tether in a model (see the module docstring)
 TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.float64),
@@ -96,6 +96,19 @@ def event_segments(model: np.ndarray):
     tether = np.repeat(np.arange(model.size), model["beads"] + 1)
     segment = np.concatenate([np.arange(b + 1) for b in model["beads"]])
     return tether.astype(np.int64), segment.astype(np.int64)
+
+
+def cut_tether(act: np.ndarray, side: np.ndarray, model: np.ndarray, j: int) -> None:
+    """Tether ``j`` cut at the orbiter, in place: its row of the actuator table ``act`` an ideal
+    tension servo delivering zero with no lag (so the core gives it no tension, no slack/taut
+    event and no strain to watch; with beads, its first segment, and the beads hang on from the
+    subsatellite), and its first slack function's side in ``side`` (the integrator's) cleared,
+    to be taken again from the state."""
+    act[j, TENSION_MODE] = 1.0
+    act[j, LAM_TARGET] = act[j, LAM_START] = act[j, TAU] = 0.0
+    act[j, U_REF] = act[j, U_SLOPE] = 0.0
+    tether, segment = event_segments(model)
+    side[(tether == j) & (segment == 0)] = 0.0
 
 
 def actuator_table(n_tethers: int, reel_rate=None) -> np.ndarray:

@@ -12,9 +12,11 @@ A case file has exactly these sections (unknown sections and keys are errors)::
     [reel]          program = "constant" | "exponential", rate_constant (K of Eq. 17)
     [initial]       alpha_rad, gamma_rad, alpha_dtheta, gamma_dtheta,
                     length_m (number or "equilibrium"), length_rate_m_s
+    [[fault]]       kind = "tether-cut", tether, at_orbits (or at_time_s)  -- optional, any number
 
-Every section is required (with at least one ``[[tether]]``); keys inside ``[reel]`` and
-``[initial]`` have defaults (constant lengths; rest at the static equilibrium length).
+Every section but ``[[fault]]`` is required (with at least one ``[[tether]]``); keys inside
+``[reel]`` and ``[initial]`` have defaults (constant lengths; rest at the static equilibrium
+length).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from pathlib import Path
 
 from ..errors import ConfigurationError
 from .case_keys import CASE_KEYS
+from .faults import fault_from_table
 from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
 
 __all__ = [
@@ -42,6 +45,8 @@ SECTIONS = tuple(CASE_KEYS)
 #: the key names allowed in each section, from the one table in :mod:`.keys`
 KEYS = {section: tuple(k.name for k in CASE_KEYS[section]) for section in SECTIONS}
 TOP_LEVEL_KEYS = ("description",)
+#: optional arrays of tables (:mod:`tethercontrol.problem.faults`)
+OPTIONAL_SECTIONS = ("fault",)
 
 
 def _presets_dir():
@@ -87,10 +92,10 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
     """Build and validate a :class:`System` from a parsed case file."""
     check_description(data, "case")
     for key in data:
-        if key not in SECTIONS and key not in TOP_LEVEL_KEYS:
+        if key not in SECTIONS and key not in TOP_LEVEL_KEYS and key not in OPTIONAL_SECTIONS:
             raise ConfigurationError(
-                f"unknown section or key {key!r}; allowed sections: {', '.join(SECTIONS)}"
-                f" (and top-level 'description')"
+                f"unknown section or key {key!r}; allowed sections: {', '.join(SECTIONS)}, "
+                f"optional [[fault]] (and top-level 'description')"
             )
     for sec in SECTIONS:
         if sec not in data:
@@ -126,6 +131,9 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
         )
     ini = data["initial"]
     _check_keys("initial", ini, KEYS["initial"])
+    faults_data = data.get("fault", [])
+    if not isinstance(faults_data, list):
+        raise ConfigurationError("[[fault]] must be tables (write [[fault]], not [fault])")
     return System(
         orbit=orbit_obj,
         subsatellite=Subsatellite(**sub),
@@ -133,6 +141,7 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
         reel=Reel(**reel),
         initial=InitialState(**ini),
         name=name,
+        faults=tuple(fault_from_table(t, i) for i, t in enumerate(faults_data, start=1)),
     )
 
 

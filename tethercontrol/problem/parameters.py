@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, fields, replace
 from ..errors import ConfigurationError
 from .case_keys import MU_EARTH_M3_S2, R_EARTH_M, check_number, key
 from .scaling import Scaling
+from .faults import Fault
 
 __all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 
@@ -426,13 +427,16 @@ class System:
     name : str, optional
         The case's name, shown in messages, titles and reports (default ``"custom"``; a preset
         or case file gives its own).
+    faults : sequence of Fault, optional
+        What fails during a run, and when (:mod:`tethercontrol.problem.faults`); default none.
 
     Raises
     ------
     ConfigurationError
         If there is no tether, an entry of ``tethers`` is not a :class:`Tether`, a numeric
         ``initial.length_m`` is not beyond every attachment point and within twice the longest
-        tether, or a ``function`` reel program lacks ``rates_m`` while a tether has damping.
+        tether, a ``function`` reel program lacks ``rates_m`` while a tether has damping, or a
+        fault names a tether the case does not have.
     """
 
     orbit: Orbit
@@ -441,8 +445,17 @@ class System:
     reel: Reel = Reel()
     initial: InitialState = InitialState()
     name: str = "custom"
+    faults: tuple = ()
 
     def __post_init__(self):
+        faults = tuple(self.faults)
+        for f in faults:
+            if not isinstance(f, Fault):
+                raise ConfigurationError(f"faults must be Fault objects, got {type(f).__name__}")
+            if f.tether > len(tuple(self.tethers)):
+                raise ConfigurationError(f"fault.tether must be in [1, {len(tuple(self.tethers))}] "
+                                         f"(the case's tethers), got {f.tether}")
+        object.__setattr__(self, "faults", faults)
         tethers = tuple(self.tethers)
         if len(tethers) < 1:
             raise ConfigurationError("a system needs at least one [[tether]], got 0")
@@ -508,7 +521,7 @@ class System:
         ----------
         **changes
             New values of fields, by name (``orbit``, ``subsatellite``, ``tethers``, ``reel``,
-            ``initial``, ``name``).
+            ``initial``, ``name``, ``faults``).
 
         Returns
         -------

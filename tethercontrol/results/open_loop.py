@@ -16,7 +16,7 @@ from .. import interrupts
 from ..errors import SimulationError
 from ..integrate import integrator
 from ..interrupts import Pacer
-from ..model import plant
+from ..model import plant, records
 from ..numba_cache import announce
 from ..problem.build import Problem, function_actuators
 from .result import broken_error, strain_watch
@@ -24,13 +24,21 @@ from .result import broken_error, strain_watch
 __all__ = ["run_compiled", "scipy_rhs", "scipy_events", "run_scipy"]
 
 
-def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
+def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, cuts=()):
     """The compiled integrator over ``t_eval``, paused every ~0.1 s of wall time to report
     ``progress`` and to take a Ctrl-C (within :func:`tethercontrol.interrupts.deferred`, which
     :func:`~tethercontrol.simulate` sets up), or at ``n_chunks`` equal pieces if given.
-    Pausing does not change a single step: the integrator resumes where it stopped."""
+    Pausing does not change a single step: the integrator resumes where it stopped.
+
+    ``cuts``: ``(theta, tether)`` pairs (tether from 0), at which the integration stops exactly
+    and goes on with that tether cut (:func:`tethercontrol.model.records.cut_tether`). Returns
+    the outputs, the events, the counts, and the tensions and strains at the orbiter (each
+    output with the actuator table of its time: a cut tether's strain is 0)."""
     theta_end = t_eval[-1]
     pacer = Pacer(theta_end) if n_chunks is None else None
+    act = prob.act.copy()
+    todo = sorted((float(c[0]), int(c[1])) for c in cuts)
+    lams, strains = [], []
     y = prob.y0.copy()
     t = 0.0
     h = 0.0
@@ -47,9 +55,10 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
     while t < theta_end:
         k += 1
         t_pause = pacer.next_pause(t) if pacer else theta_end * min(1.0, k / n_chunks)
+        t_stop = todo[0][0] if todo else theta_end
         status, t, y, h, ye, n_filled, et, ej, ed, nf, ns = step(
-            y, t, theta_end, t_pause, h, side, t_eval[i_done:],
-            integrator.Settings(rtol, atol, max_steps - nsteps), prob.model, prob.act, peak)
+            y, t, t_stop, min(t_pause, t_stop), h, side, t_eval[i_done:],
+            integrator.Settings(rtol, atol, max_steps - nsteps), prob.model, act, peak)
         nfev += nf
         nsteps += ns
         if status == integrator.STATUS_BROKEN:
@@ -62,16 +71,23 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None):
         ye = ye[:n_filled].copy()  # (frees the rest of the call's output buffer)
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
+        lam, strain = plant.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye,
+                                                 prob.model, act)
+        strain[:, act[:, records.TENSION_MODE] != 0.0] = 0.0  # (cut: no load, no strain)
+        lams.append(lam)
+        strains.append(strain)
         i_done += n_filled
         Ys.append(ye)
         ev_t.append(et)
         ev_j.append(ej)
         ev_d.append(ed)
+        while todo and t >= todo[0][0]:
+            records.cut_tether(act, side, prob.model, todo.pop(0)[1])
         if progress is not None:
             progress(min(1.0, t / theta_end))
         interrupts.check(t)
     events = (np.concatenate(ev_t), np.concatenate(ev_j), np.concatenate(ev_d))
-    return np.concatenate(Ys), events, nfev, nsteps
+    return np.concatenate(Ys), events, nfev, nsteps, np.concatenate(lams), np.concatenate(strains)
 
 
 def scipy_rhs(prob: Problem, rhs=None, size=None):

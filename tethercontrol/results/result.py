@@ -67,7 +67,8 @@ class SimulationResult:
     events : list of dict
         Every slack/taut transition: ``{"theta": ..., "time_s": ..., "tether": j (from 1),
         "kind": "slack" | "taut"}``, with ``"segment"`` (from 1 at the orbiter) on a tether with
-        mass, where each segment goes slack and taut on its own.
+        mass, where each segment goes slack and taut on its own; and every tether cut, with
+        ``"kind": "cut"``.
     nfev : int
         Right-hand-side evaluations.
     nsteps : int or None
@@ -108,6 +109,10 @@ class SimulationResult:
         For a run with an estimator: its per-sample records (``theta``, ``nis``, ``nees``,
         ``nees_pitch``, ``alpha_err``, ``alpha_dtheta_err``, ``alpha_std``, ``alpha_dtheta_std``,
         ``used``, ``inflation``), nondimensional.
+    faults : list of dict
+        The faults that took effect (:mod:`tethercontrol.problem.faults`): a tether cut as
+        ``{"kind": "tether-cut", "tether", "theta", "time_s", "requested_theta"}`` (in closed
+        loop it takes effect at the first controller sample at or after the requested time).
     core_model : ndarray or None
         The compiled model's tether records (:mod:`tethercontrol.model.records`) that the run
         used; :meth:`bead_positions_m` reads the beads through it (None: massless tethers).
@@ -139,6 +144,7 @@ class SimulationResult:
     controller: dict | None = None
     estimator: dict | None = None
     estimator_trace: dict | None = field(default=None, repr=False)
+    faults: list = field(default_factory=list)
     tension_end_n: np.ndarray | None = None
     core_model: Model | None = field(default=None, repr=False)
 
@@ -317,7 +323,8 @@ class SimulationResult:
         slack = [0] * n
         taut = [0] * n
         for e in self.events:
-            (slack if e["kind"] == "slack" else taut)[e["tether"] - 1] += 1
+            if e["kind"] in ("slack", "taut"):  # (a tether cut is an event of another kind)
+                (slack if e["kind"] == "slack" else taut)[e["tether"] - 1] += 1
         return {"slack": slack, "taut": taut}
 
     def summary(self) -> dict:
@@ -335,7 +342,8 @@ class SimulationResult:
             ``success``, ``message``, the largest strain per tether against its breaking
             strain, ``slack_fraction`` (the share of the output samples at which each tether
             carries no tension: a tether that starts slack and stays so has no event, but 1
-            here), and the ``controller`` and ``estimator`` dicts.
+            here), the ``controller`` and ``estimator`` dicts, and the ``faults`` that took effect
+            (a tether cut: ``{"kind", "tether", "theta", "time_s", "requested_theta"}``).
         """
         return {
             "case": self.system.name,
@@ -367,6 +375,7 @@ class SimulationResult:
             "slack_fraction": (self.tension_n <= 0.0).mean(axis=0).tolist(),
             "controller": self.controller,
             "estimator": self.estimator,
+            "faults": self.faults,
         }
 
     def bead_positions_m(self, tether: int) -> np.ndarray:

@@ -41,19 +41,26 @@ __all__ = ["PATHS", "LoopParts", "choose_path"]
 @dataclass(frozen=True)
 class LoopParts:
     """What runs in a loop: the controller (:class:`~tethercontrol.loop.controller.Controller`)
-    and its actuator, and the estimator with its sensors and design; any of them None."""
+    and its actuator, and the estimator with its sensors and design; any of them None. ``cuts``:
+    the tether cuts of the run (:data:`tethercontrol.loop.reconfigure.Cut`), by time."""
 
     controller: Any = None
     actuator: Any = None
     estimator: Any = None
     sensors: Any = None
     estimator_design: Any = None
+    cuts: tuple = ()
 
 
 def _open_compiled(prob, t_eval, parts, settings, progress):
-    Y, events, nfev, nsteps = run_compiled(prob, t_eval, settings.rtol, settings.atol,
-                                           settings.max_steps, progress)
-    return LoopOutput(Y, None, None, events, nfev, nsteps, 0, method="compiled")
+    cuts = [(c.theta, c.tether) for c in parts.cuts]
+    Y, events, nfev, nsteps, lam, strain = run_compiled(prob, t_eval, settings.rtol,
+                                                        settings.atol, settings.max_steps,
+                                                        progress, cuts=cuts)
+    if not cuts:  # (the tensions from the states, as every open-loop run's)
+        lam = strain = None
+    return LoopOutput(Y, lam, strain, events, nfev, nsteps, 0, method="compiled",
+                      cuts=[c.theta for c in parts.cuts])
 
 
 def _open_scipy(prob, t_eval, parts, settings, progress):
@@ -65,7 +72,7 @@ def _linear_compiled(prob, t_eval, parts, settings, progress):
     from ..loop.linear_runner import run_linear_compiled
 
     return run_linear_compiled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
-                               settings.atol, settings.max_steps, progress)
+                               settings.atol, settings.max_steps, progress, cuts=parts.cuts)
 
 
 def _filter_compiled(prob, t_eval, parts, settings, progress):
@@ -81,7 +88,7 @@ def _python(prob, t_eval, parts, settings, progress):
 
     return run_sampled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
                        settings.atol, settings.max_steps, progress, parts.estimator,
-                       parts.sensors, parts.estimator_design)
+                       parts.sensors, parts.estimator_design, cuts=parts.cuts)
 
 
 def _continuous(prob, t_eval, parts, settings, progress):

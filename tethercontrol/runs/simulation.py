@@ -9,6 +9,7 @@ fits them (:mod:`tethercontrol.runs.paths`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -22,6 +23,7 @@ from ..problem.build import build_problem
 from ..problem.grid import output_grid
 from ..problem.parameters import Reel, System
 from ..results.result import SimulationResult, make_result
+from .cuts import plan_cuts, record_cuts
 from .paths import PATHS, LoopParts, choose_path
 
 __all__ = ["check_orbits", "simulate"]
@@ -193,7 +195,13 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
             or user["units"] != "si"):
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
+    cuts = plan_cuts(system, t_eval[-1], controller, estimator, parts)
+    parts = dataclasses.replace(parts, cuts=cuts)
     path = choose_path(parts, method, loop, system.reel.program == "function")
+    if cuts and path not in ("open-compiled", "linear-compiled", "python"):
+        raise ConfigurationError(f"a tether cut runs on the compiled integrator or a sampled "
+                                 f"loop, not on the {path!r} path (method='scipy' or a "
+                                 "continuous-time law)")
     if path in ("filter-compiled", "python"):
         est_design = parts.estimator_design
         _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s)
@@ -205,10 +213,13 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
                          out.method, settings.rtol, settings.atol, lam=out.lam,
                          strain=out.strain, unstretched=out.unstretched)
     result.extra.update(out.extra)
+    if cuts:
+        record_cuts(result, cuts, out.cuts, prob.scaling)
     ctrl, est = parts.controller, parts.estimator
     if ctrl is not None:
+        switches = int(ctrl.switches) + sum(int(c.controller.switches) for c in cuts)
         result.controller = {**info, "samples": out.samples or None,
-                             "switches": int(ctrl.switches),
+                             "switches": switches,
                              "reel_travel_m": prob.scaling.length_m(out.travel).tolist(),
                              "acts_on": "estimate" if est is not None else "truth",
                              "loop": {"linear-compiled": "compiled",

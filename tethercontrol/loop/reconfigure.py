@@ -1,0 +1,95 @@
+"""A tether cut in the loop: what the actuator table and the controller become.
+
+From a cut on, tether ``j`` carries no tension: its row of the actuator table becomes an ideal
+tension servo delivering zero with no lag (:func:`tethercontrol.model.records.cut_tether`),
+which the core already treats as a tether with no slack/taut events and no strain to watch; a
+tether with mass then parts at its first segment, at the orbiter, and its beads hang on from the
+subsatellite. Whatever the
+loop's actuator is, nothing it writes later brings the tension back: a reel writes only its
+rate columns, and a tension servo's targets are multiplied by the loop's ``live`` mask.
+
+The law carries on with the tethers that remain: a controller designed for the case without
+the cut tethers (the ``runs`` layer designs it) is embedded into the loop's ``N`` tethers
+(:class:`Reduced`): it reads the remaining tethers' signals and commands nothing to the cut
+ones. A linear law stays linear (its matrices embedded), so it keeps running compiled.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+from .controller import Measurement
+from .controllers import LinearController
+
+__all__ = ["Cut", "Reduced", "embed_linear", "signal_selection"]
+
+#: A cut in a run: the orbit angle ``theta`` from which tether ``tether`` (from 0) is cut, and
+#: the ``controller`` the loop runs from then on (None in open loop).
+Cut = namedtuple("Cut", ["theta", "tether", "controller"])
+
+
+def signal_selection(keep, n) -> np.ndarray:
+    """The matrix that takes the ``N``-tether signal vector ``[q (6), l0 (N), lambda (N)]`` to
+    the one of the tethers ``keep`` (indices from 0, in order)."""
+    keep = list(keep)
+    m = len(keep)
+    sel = np.zeros((6 + 2 * m, 6 + 2 * n))
+    sel[:6, :6] = np.eye(6)
+    for a, j in enumerate(keep):
+        sel[6 + a, 6 + j] = 1.0
+        sel[6 + m + a, 6 + n + j] = 1.0
+    return sel
+
+
+def embed_linear(inner: LinearController, keep, n) -> LinearController:
+    """A linear controller of the tethers ``keep`` as one of all ``n``: it reads their signals
+    and commands zero to the others (a tension servo's target, or a reel's rate)."""
+    sel = signal_selection(keep, n)
+    keep = list(keep)
+    C = np.zeros((n, inner.C.shape[1]))
+    D = np.zeros((n, inner.D.shape[1]))
+    u_eq = np.zeros(n)
+    C[keep], D[keep], u_eq[keep] = inner.C, inner.D, inner.u_eq
+    return LinearController(inner.kind, inner.period, inner.A, inner.B, C, D, inner.M @ sel,
+                            sel.T @ inner.s_eq, u_eq, split=inner.split, name=inner.name,
+                            system=inner.system)
+
+
+class Reduced:
+    """A controller of the tethers ``keep`` run on all ``n`` (see the module docstring): its
+    measurement cut down to them, its commands to the others zero."""
+
+    def __init__(self, inner, keep, n):
+        self.inner = inner
+        self.keep = list(keep)
+        self.n = int(n)
+        self.kind, self.period = inner.kind, inner.period
+        self.name = getattr(inner, "name", "controller")
+        self.switching = getattr(inner, "switching", False)
+        lin = inner.linear_form()
+        self._linear = (embed_linear(inner, self.keep, self.n)
+                        if isinstance(inner, LinearController) and lin is not None else None)
+
+    @property
+    def switches(self) -> int:
+        return self.inner.switches
+
+    @property
+    def switch_state(self) -> int:
+        return self.inner.switch_state
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def linear_form(self):
+        return None if self._linear is None else self._linear.linear_form()
+
+    def command(self, meas: Measurement) -> np.ndarray:
+        n, keep = self.n, self.keep
+        x = np.concatenate([meas.x[:6], meas.x[6:6 + n][keep]])
+        u = np.asarray(self.inner.command(Measurement(meas.theta, x, meas.tension[keep])), float)
+        out = np.zeros(n)
+        out[keep] = u
+        return out

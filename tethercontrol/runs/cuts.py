@@ -1,0 +1,96 @@
+"""The tether cuts of a run: when they happen, the laws after them, and what the result records.
+
+A case's ``tether-cut`` faults (:mod:`tethercontrol.problem.faults`) become the loop's
+:data:`~tethercontrol.loop.reconfigure.Cut` records: the orbit angle, the tether, and the
+controller from then on, which is the run's design bound again to the case without the tethers
+cut so far (its equilibrium, gains and limits are those of the tethers that remain) and embedded
+into the loop's tethers (:class:`~tethercontrol.loop.reconfigure.Reduced`). In open loop a cut
+takes effect at its time exactly; in closed loop at the first controller sample at or after it.
+The result lists each cut among its events (``kind = "cut"``) and in ``r.faults``.
+"""
+
+from __future__ import annotations
+
+from ..errors import ConfigurationError
+from ..loop.controller import law_form
+from ..loop.reconfigure import Cut, Reduced
+
+__all__ = ["plan_cuts", "record_cuts"]
+
+
+def _check_supported(system, controller, estimator):
+    if estimator is not None:
+        raise ConfigurationError("a tether cut with an estimator in the loop is not supported "
+                                 "yet (the filter's model would keep the cut tether); run the "
+                                 "law on the truth")
+    if system.reel.program == "function":
+        raise ConfigurationError("a tether cut needs a constant or exponential reel program, "
+                                 "not a Python function")
+    if controller is not None and not _is_design(controller):
+        raise ConfigurationError("a tether cut in closed loop needs a shipped design or a design "
+                                 "file: the law is designed again for the tethers that remain")
+
+
+def _is_design(controller) -> bool:
+    from ..design.files import Design
+
+    return isinstance(controller, Design | str) or hasattr(controller, "__fspath__")
+
+
+def plan_cuts(system, theta_end, controller, estimator, parts) -> tuple:
+    """The :data:`~tethercontrol.loop.reconfigure.Cut` records of ``system``'s faults, by time
+    (``theta_end``: the run's end; ``controller``: what the user passed, ``parts`` the loop's
+    parts for the whole case). Refuses what a cut cannot run with, saying why."""
+    faults = sorted(system.faults, key=lambda f: f.theta(system.orbit.rate_rad_s))
+    if not faults:
+        return ()
+    _check_supported(system, controller, estimator)
+    n = system.n_tethers
+    cut, out = set(), []
+    for f in faults:
+        f.check(n, theta_end, system.orbit.rate_rad_s)
+        if f.tether - 1 in cut:
+            raise ConfigurationError(f"fault: tether {f.tether} is cut twice")
+        cut.add(f.tether - 1)
+        if len(cut) == n:
+            raise ConfigurationError("the faults cut every tether; at least one must remain")
+        ctrl = None
+        if controller is not None:
+            ctrl = _after(system, controller, sorted(set(range(n)) - cut), parts)
+        out.append(Cut(f.theta(system.orbit.rate_rad_s), f.tether - 1, ctrl))
+    return tuple(out)
+
+
+def _after(system, controller, keep, parts):
+    """The run's design bound to the case with the tethers ``keep`` alone, embedded."""
+    from ..design.assembly import assemble_controller
+
+    reduced = system.replace(tethers=tuple(system.tethers[j] for j in keep), faults=(),
+                             name=f"{system.name} (tethers {', '.join(str(j + 1) for j in keep)})")
+    if reduced.scaling != system.scaling:
+        raise ConfigurationError("a tether cut needs the longest tether to remain (the law after "
+                                 "the cut is designed in the case's own units)")
+    inner, act, _ = assemble_controller(controller, reduced, remaining=True)
+    if getattr(inner, "schedule_form", None) is not None:
+        raise ConfigurationError(f"a tether cut under {getattr(inner, 'name', 'the law')!r} (a "
+                                 "gain schedule) is not supported yet")
+    if inner.kind != parts.controller.kind:
+        raise ConfigurationError("internal error: the law after the cut commands another "
+                                 "actuator")
+    reduced_ctrl = Reduced(inner, keep, system.n_tethers)
+    if (law_form(parts.controller, system.n_tethers) is not None) != (
+            law_form(reduced_ctrl, system.n_tethers) is not None):
+        raise ConfigurationError("internal error: the law after the cut runs on another path")
+    return reduced_ctrl
+
+
+def record_cuts(result, cuts, applied, scaling) -> None:
+    """The cuts as they took effect (``applied``: their orbit angles) in ``result``'s events
+    (``kind = "cut"``) and ``result.faults``."""
+    records = [{"kind": "tether-cut", "tether": c.tether + 1, "theta": float(theta),
+                "time_s": float(scaling.time_s(theta)),
+                "requested_theta": float(c.theta)} for c, theta in zip(cuts, applied, strict=True)]
+    result.faults = records
+    result.events = sorted(result.events + [{"theta": r["theta"], "time_s": r["time_s"],
+                                             "tether": r["tether"], "kind": "cut"}
+                                            for r in records], key=lambda e: e["theta"])

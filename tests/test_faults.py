@@ -207,3 +207,16 @@ def test_the_embedded_law_is_the_law_of_the_tethers_that_remain():
         want[keep] = inner.command(Measurement(0.0, small[:9], small[9:]))
         np.testing.assert_allclose(outer.command(meas), want, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(wrapped.command(meas), want, rtol=1e-12, atol=1e-15)
+
+
+def test_a_cut_in_the_last_sample_of_a_run_is_listed_as_not_taking_effect():
+    # the cut's controller sample (the first at or after it) comes after the run's end
+    s = tc.case("paper-1km-two")
+    end_s = 10.5  # a 1 s law samples at 10 s, then ends at 10.5 s
+    orbits = end_s * s.orbit.rate_rad_s / (2 * math.pi)
+    r = tc.simulate(s.replace(faults=(Fault("tether-cut", 2, at_time_s=10.2),)), orbits,
+                    controller="lqr-reel-rate", points_per_orbit=5000)
+    assert r.faults[0]["theta"] is None and r.faults[0]["requested_theta"] > 0
+    assert "cut" not in [e["kind"] for e in r.events]
+    uncut = tc.simulate(s, orbits, controller="lqr-reel-rate", points_per_orbit=5000)
+    np.testing.assert_array_equal(r.state, uncut.state)

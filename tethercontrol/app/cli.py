@@ -145,7 +145,8 @@ def _cmd_simulate(args) -> int:
               + f" ({100 * summary['max_strain_over_breaking']:.3g} % of the breaking strain)")
         for f in summary["faults"]:
             print(f"  tether {f['tether']} cut at {f['time_s']:.6g} s "
-                  f"({f['theta'] / (2 * math.pi):.4g} orbits)")
+                  f"({f['theta'] / (2 * math.pi):.4g} orbits)" if f["theta"] is not None else
+                  f"  tether {f['tether']}: the run ended before its cut's controller sample")
         if result.controller:
             c = result.controller
             print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "

@@ -85,12 +85,16 @@ def _after(system, controller, keep, parts):
 
 
 def record_cuts(result, cuts, applied, scaling) -> None:
-    """The cuts as they took effect (``applied``: their orbit angles) in ``result``'s events
-    (``kind = "cut"``) and ``result.faults``."""
-    records = [{"kind": "tether-cut", "tether": c.tether + 1, "theta": float(theta),
-                "time_s": float(scaling.time_s(theta)),
+    """The cuts as they took effect (``applied``: their orbit angles, in order) in ``result``'s
+    events (``kind = "cut"``) and ``result.faults``. A cut whose controller sample came after
+    the run's end did not take effect: its ``theta`` and ``time_s`` are None."""
+    applied = list(applied) + [None] * (len(cuts) - len(applied))
+    records = [{"kind": "tether-cut", "tether": c.tether + 1,
+                "theta": None if theta is None else float(theta),
+                "time_s": None if theta is None else float(scaling.time_s(theta)),
                 "requested_theta": float(c.theta)} for c, theta in zip(cuts, applied, strict=True)]
     result.faults = records
     result.events = sorted(result.events + [{"theta": r["theta"], "time_s": r["time_s"],
                                              "tether": r["tether"], "kind": "cut"}
-                                            for r in records], key=lambda e: e["theta"])
+                                            for r in records if r["theta"] is not None],
+                           key=lambda e: e["theta"])

@@ -141,8 +141,8 @@ def _reel_rate_reading(nees, cost) -> str:
         text += (f" The UKF costs {_span(cost)} times the EKF per sample (last column): both run "
                  "inside the compiled loop, the UKF with 13 sigma points propagated and drawn "
                  "afresh for each reading. The tension-servo laws' EKF, which reads the reel "
-                 "encoders through filterpy's linearized update, runs compiled too; the on-off "
-                 "law is a Python object, so its loop calls Python at every sample.")
+                 "encoders through filterpy's linearized update, runs compiled too, the on-off "
+                 "law's as well.")
     return text
 
 

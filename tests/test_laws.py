@@ -166,3 +166,31 @@ def test_continuous_time_refusals(tmp_path, continuous_design_text):
         load_design(_write(tmp_path, continuous_design_text.replace("lag_s = 0.0", "lag_s = 2.0")))
     with pytest.raises(ConfigurationError, match="needs sample_period_s > 0"):
         load_design(_write(tmp_path, GOOD.replace("sample_period_s = 1.0", "sample_period_s = 0.0")))
+
+
+@pytest.mark.parametrize("case, orbits", [("paper-1km-two", 1.0), ("four-tether-1km", 0.5)])
+def test_the_compiled_onoff_law_is_the_python_one(case, orbits):
+    # tethercontrol.loop.law_kernel.onoff_law against OnOffController.command in the Python
+    # loop: the same comparisons and sums in the same order (no dot product), so the same run
+    # to the bit, switch for switch
+    py, co = [tc.simulate(tc.case(case), orbits, controller="onoff", loop=loop,
+                          points_per_orbit=400) for loop in ("python", "compiled")]
+    assert (py.controller["loop"], co.controller["loop"]) == ("python", "compiled")
+    assert py.controller["switches"] == co.controller["switches"] >= 2
+    np.testing.assert_array_equal(co.state, py.state)
+    for key in py.extra:
+        np.testing.assert_array_equal(co.extra[key], py.extra[key], err_msg=key)
+
+
+def test_the_compiled_onoff_law_on_the_ekf_is_the_python_loop():
+    # onoff on tension servos reads the EKF's estimate (the encoders' update): compiled against
+    # the Python loop around filterpy, to the round-off the estimate carries (test_ekfloop)
+    py, co = [tc.simulate(tc.case("paper-1km-two"), 0.2, controller="onoff", estimator="ekf",
+                          loop=loop, seed=2, points_per_orbit=400)
+              for loop in ("python", "compiled")]
+    assert (py.controller["loop"], co.controller["loop"]) == ("python", "compiled")
+    assert py.controller["switches"] == co.controller["switches"]
+    np.testing.assert_array_equal(co.extra["switch_state"], py.extra["switch_state"])
+    np.testing.assert_allclose(co.alpha_rad, py.alpha_rad, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(co.extra["alpha_est_rad"], py.extra["alpha_est_rad"], rtol=0,
+                               atol=1e-9)

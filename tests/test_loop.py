@@ -195,7 +195,8 @@ def test_actuator_argument_sets_the_limits():
     (dict(controller=object()), "controller must be"),
     (dict(loop="fast"), "loop must be one of"),
     (dict(units="nondimensional"), "need a controller"),
-    (dict(controller="onoff", loop="compiled"), "needs a law that runs compiled"),
+    (dict(controller="lqr-tension", estimator="ukf", loop="compiled"),
+     "needs a law that runs compiled"),
 ])
 def test_bad_controllers_are_refused(kw, fragment):
     with pytest.raises(ConfigurationError, match=fragment.replace("(", r"\(").replace(")", r"\)")):
@@ -345,7 +346,8 @@ def test_every_controller_kind_implements_the_interface(name, ctrl):
     ({}, "open-compiled"), ({"method": "scipy"}, "open-scipy"),
     ({"controller": "lqr-reel-rate"}, "linear-compiled"),
     ({"controller": "lqr-reel-rate", "loop": "python"}, "python"),
-    ({"controller": "onoff"}, "python"),
+    ({"controller": "onoff"}, "linear-compiled"),
+    ({"controller": "rupp", "case": "paper-retrieval-1km-two"}, "python"),
     ({"controller": "lqr-reel-rate", "estimator": "ekf"}, "filter-compiled"),
     ({"controller": "lqr-reel-rate", "estimator": "ukf"}, "filter-compiled"),
     ({"estimator": "ekf"}, "python"),
@@ -363,5 +365,6 @@ def test_the_run_path_comes_from_the_one_table(kw, path, monkeypatch):
             taken.append((_name, type(out)))
             return out
         monkeypatch.setitem(paths.PATHS, name, spy)
-    tc.simulate(tc.case("paper-1km-two"), orbits=0.002, points_per_orbit=1000, **kw)
+    name = kw.pop("case", "paper-1km-two")
+    tc.simulate(tc.case(name), orbits=0.002, points_per_orbit=1000, **kw)
     assert taken == [(path, LoopOutput)]

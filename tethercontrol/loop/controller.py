@@ -19,9 +19,17 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ..model.transforms import spherical_state
-from .records import LAW_LINEAR, LAW_SCHEDULED, LawForm, LinearForm, Schedule
+from .records import (
+    LAW_LINEAR,
+    LAW_SCHEDULED,
+    LAW_SWITCHING,
+    LawForm,
+    LinearForm,
+    Schedule,
+    Switching,
+)
 
-__all__ = ["Controller", "Measurement", "law_form", "measure", "split_total"]
+__all__ = ["Controller", "Measurement", "law_form", "law_state", "measure", "split_total"]
 
 
 @dataclass
@@ -88,23 +96,37 @@ class Controller(Protocol):
 
 def law_form(controller, n: int) -> LawForm | None:
     """The law of ``controller`` (for ``n`` tethers) as a compiled loop runs it, or None if it
-    runs in Python at every sample: its :meth:`Controller.linear_form`, or the
+    runs in Python at every sample: its :meth:`Controller.linear_form`, the
     :data:`~tethercontrol.loop.records.Schedule` of a law that has a ``schedule_form()`` (the
-    scheduled reel law of ``retrieval-lqr``)."""
+    scheduled reel law of ``retrieval-lqr``), or the
+    :data:`~tethercontrol.loop.records.Switching` of one that has a ``switching_form()`` (the
+    on-off law)."""
     if controller is None:
         return None
-    linear = controller.linear_form()
-    schedule = getattr(controller, "schedule_form", None)
-    empty_s = Schedule(np.zeros(0), np.zeros((0, 6 + n)), np.zeros((0, n)), np.zeros(0),
-                       np.zeros((0, 3)), 0.0, 0.0, 0.0)
-    if linear is not None:
-        return LawForm(LAW_LINEAR, linear, empty_s)
-    if schedule is None:
-        return None
     z2 = np.zeros((0, 0))
-    empty_l = LinearForm(z2, np.zeros((0, 0)), np.zeros((n, 0)), np.zeros((n, 0)), z2,
-                         np.zeros(0), np.zeros(n), False)
-    return LawForm(LAW_SCHEDULED, empty_l, schedule())
+    empty = (LinearForm(z2, np.zeros((0, 0)), np.zeros((n, 0)), np.zeros((n, 0)), z2,
+                        np.zeros(0), np.zeros(n), False),
+             Schedule(np.zeros(0), np.zeros((0, 6 + n)), np.zeros((0, n)), np.zeros(0),
+                      np.zeros((0, 3)), 0.0, 0.0, 0.0),
+             Switching(np.zeros((n, 2)), np.ones(n), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    linear = controller.linear_form()
+    if linear is not None:
+        return LawForm(LAW_LINEAR, linear, empty[1], empty[2])
+    schedule = getattr(controller, "schedule_form", None)
+    if schedule is not None:
+        return LawForm(LAW_SCHEDULED, empty[0], schedule(), empty[2])
+    switching = getattr(controller, "switching_form", None)
+    if switching is not None:
+        return LawForm(LAW_SWITCHING, empty[0], empty[1], switching())
+    return None
+
+
+def law_state(law: LawForm) -> np.ndarray:
+    """A compiled law's controller state at the start of a run: the linear law's (zeros), none
+    for the schedule, and the switching law's ``[0, -inf, 0]`` (no tether loaded yet)."""
+    if law.kind == LAW_SWITCHING:
+        return np.array([0.0, -np.inf, 0.0])
+    return np.zeros(law.linear.A.shape[0])
 
 
 def measure(theta, y, lam, l0=None) -> Measurement:

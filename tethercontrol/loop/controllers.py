@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import ConfigurationError, SimulationError
 from .controller import Measurement, split_total
-from .records import LinearForm, Schedule
+from .records import LinearForm, Schedule, Switching
 
 __all__ = [
     "LinearController",
@@ -129,6 +129,20 @@ class OnOffController:
 
     def linear_form(self):
         return None
+
+    def switching_form(self) -> Switching:
+        """The law as the compiled loop runs it (:func:`tethercontrol.loop.law_kernel.onoff_law`;
+        its discrete state goes in and out through :meth:`state` and :meth:`set_state`)."""
+        return Switching(np.ascontiguousarray(self.levers), np.ones(self.n), self.lam_total,
+                         self.l_eq, self.kp, self.kd, self.band * self.span, self.dwell)
+
+    def state(self) -> np.ndarray:
+        """The discrete state ``[loaded tether, last switch, switches]``."""
+        return np.array([float(self.switch_state), self.last_switch, float(self.switches)])
+
+    def set_state(self, xc) -> None:
+        """The discrete state after a compiled run (:meth:`state`'s form)."""
+        self.switch_state, self.last_switch, self.switches = int(xc[0]), float(xc[1]), int(xc[2])
 
     def total(self, meas):
         return float(self.lam_total + self.kp * (meas.x[2] - self.l_eq) + self.kd * meas.x[5])

@@ -44,7 +44,7 @@ from ..integrate.smallmat import solve
 from ..model.plant import attachment_tension
 from ..model.transforms import cartesian_state, spherical_state
 from .actuators import reel_ramp, set_reel
-from .law_kernel import command
+from .law_kernel import command, logged_mode
 from .linear_kernel import (
     I_EVAL,
     NSTEPS,
@@ -182,7 +182,10 @@ def _control(state, fstate, t, z, servo, model, law, u):
         else:
             view[6 + j] = state.y[6 + j]
     signal_vector(t, view, z[:n], np.bool_(False), model, s)
-    return not law_failed(state.st, command(t, s, state.xc, law, u, state.cmd), s)
+    if law_failed(state.st, command(t, s, state.xc, law, u, state.cmd), s):
+        return False
+    state.mode[0] = logged_mode(law, state.xc)
+    return True
 
 
 @kernel

@@ -27,8 +27,8 @@ from ..model import kinematics
 from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import ekf_kernel, linear_kernel, ukf_kernel
-from .controller import law_form
-from .linear_runner import loop_settings
+from .controller import law_form, law_state
+from .linear_runner import hand_back_switching, loop_settings
 from .output import (
     LoopOutput,
     actuator_columns,
@@ -99,13 +99,13 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     ekf = estimator.kf
     m = t_eval.size
     state = LoopState(prob.y0.copy(), np.zeros(ekf_kernel.N_STATE), np.zeros(prob.n_events),
-                      np.zeros(law.linear.A.shape[0]), np.zeros(n) if servo else actuator.rate_now.copy(),
-                      lam0.copy(), np.zeros(n), np.zeros(n))
+                      law_state(law), np.zeros(n) if servo else actuator.rate_now.copy(),
+                      lam0.copy(), np.zeros(n), np.zeros(n), np.zeros(1))
     fstate = ekf_kernel.FilterState(ekf.x.astype(float), ekf.P.astype(float),
                                     estimator.fade_memory, np.zeros((n_samples, len(ekf_kernel.TRACE))),
                                     np.empty((m, 6)), np.empty((m, 4)), np.empty((m, n)))
     out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),
-                  np.empty((m, n)), np.empty((m, n)))
+                  np.empty((m, n)), np.empty((m, n)), np.zeros(m))
     draws = SensorDraws(noise, float(sensors.bias), float(sensors.sigma), float(sensors.quant),
                         float(sensors.enc_sigma))
     loop = loop_settings(actuator, controller.period, n, theta_end, base, ratio)
@@ -137,6 +137,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                               "samples")
     _hand_back(estimator, fstate, st, actuator, state)
     extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
+    hand_back_switching(controller, state, out, extra)
     for j in range(n):
         extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(fstate.meas[:, j])
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel.copy(), None

@@ -1,4 +1,5 @@
-"""The laws the compiled loops run (numba): the linear law and the scheduled reel law.
+"""The laws the compiled loops run (numba): the linear law, the scheduled reel law and the
+paper's on-off law.
 
 A compiled loop takes its law as a :data:`~tethercontrol.loop.records.LawForm`: the law's
 ``kind`` and a record of each kind, the one not used empty, so that every law compiles to the
@@ -11,7 +12,10 @@ same loop. :func:`command` runs one sample of it:
 * :data:`~tethercontrol.loop.records.LAW_SCHEDULED`: :func:`scheduled_law`, the gain-scheduled
   reel law of ``retrieval-lqr``
   (:class:`~tethercontrol.loop.controllers.ScheduledReelController`, whose ``command`` is the
-  Python reference it is tested against).
+  Python reference it is tested against);
+* :data:`~tethercontrol.loop.records.LAW_SWITCHING`: :func:`onoff_law`, the paper's Eq. (18)
+  with hysteresis, dwell and the radial PD
+  (:class:`~tethercontrol.loop.controllers.OnOffController`, likewise).
 """
 
 from __future__ import annotations
@@ -21,10 +25,10 @@ import math
 import numpy as np
 
 from ..compiled import kernel
-from .records import LAW_SCHEDULED
+from .records import LAW_SCHEDULED, LAW_SWITCHING
 
 __all__ = ["COMMAND_OK", "STATUS_BAD_COMMAND", "STATUS_OFF_SCHEDULE", "command", "linear_law",
-           "scheduled_law"]
+           "logged_mode", "onoff_law", "scheduled_law"]
 
 #: what :func:`command` returns: the command is good; it is not finite; the distance left the
 #: gain schedule (the loops' ``st[STATUS]`` codes beside the integrator's)
@@ -142,6 +146,41 @@ def scheduled_law(theta, s, sched, u):
 
 
 @kernel
+def onoff_law(theta, s, sw, xc, u):
+    """One sample of the on-off law at ``theta`` on the signal vector ``s`` into ``u``, its
+    discrete state ``xc = [loaded tether (from 1), last switch, switches]`` advanced
+    (:class:`~tethercontrol.loop.controllers.OnOffController`'s ``command``, in its order): the
+    whole tension on the tether whose lever ``c_j alpha' - a_j gamma'`` is largest, switched
+    only past the hysteresis and after the dwell, the total the radial PD's."""
+    n = u.size
+    best = -1
+    w_best = 0.0
+    for j in range(n):
+        if sw.live[j] == 0.0:
+            continue
+        w = sw.levers[j, 0] * s[3] - sw.levers[j, 1] * s[4]
+        if best < 0 or w > w_best:
+            best, w_best = j, w
+    state = int(xc[0])
+    if state == 0:
+        xc[0], xc[1] = best + 1, theta
+    else:
+        w_now = sw.levers[state - 1, 0] * s[3] - sw.levers[state - 1, 1] * s[4]
+        if w_best - w_now > sw.band_span and theta - xc[1] >= sw.dwell:
+            xc[2] += 1
+            xc[0], xc[1] = best + 1, theta
+    for j in range(n):
+        u[j] = 0.0
+    u[int(xc[0]) - 1] = sw.lam_total + sw.kp * (s[2] - sw.l_eq) + sw.kd * s[5]
+
+
+@kernel
+def logged_mode(law, xc):
+    """The law's discrete state as the outputs log it: a switching law's loaded tether, else 0."""
+    return xc[0] if law.kind == LAW_SWITCHING else 0.0
+
+
+@kernel
 def command(theta, s, xc, law, u, cmd):
     """One sample of the law ``law`` (a :data:`~tethercontrol.loop.records.LawForm`) at
     ``theta`` on the signal vector ``s`` into ``u``, copied into ``cmd`` (the command as
@@ -151,6 +190,8 @@ def command(theta, s, xc, law, u, cmd):
     if law.kind == LAW_SCHEDULED:
         if not scheduled_law(theta, s, law.schedule, u):
             return STATUS_OFF_SCHEDULE
+    elif law.kind == LAW_SWITCHING:
+        onoff_law(theta, s, law.switching, xc, u)
     else:
         linear_law(s, xc, law.linear, u)
     for j in range(u.size):

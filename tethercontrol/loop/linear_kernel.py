@@ -33,7 +33,7 @@ from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
 from .actuators import reel_ramp, set_reel
-from .law_kernel import COMMAND_OK, command
+from .law_kernel import COMMAND_OK, command, logged_mode
 from .records import KIND_REEL, KIND_TENSION
 
 __all__ = ["event_lists", "integrate_piece", "law_failed", "run_linear_loop", "servo_targets",
@@ -114,19 +114,20 @@ def integrate_piece(state, a, b, out, kind, settings, model, act, events, peak):
         ev_t.append(res.ev_theta[q])
         ev_j.append(res.ev_tether[q])
         ev_d.append(res.ev_direction[q])
-    _record(res, i0, out, kind, state.cmd, model, act)
+    _record(res, i0, out, kind, state.cmd, state.mode[0], model, act)
     st[I_EVAL] = i0 + res.n_eval
 
 
 @kernel
-def _record(res, i0, out, kind, cmd, model, act):
+def _record(res, i0, out, kind, cmd, mode, model, act):
     """The outputs of one integrated piece: states, tensions and strains at the orbiter, the
-    command and what the actuator delivered."""
+    command, what the actuator delivered and the law's discrete state ``mode``."""
     n = model.size
     for q in range(res.n_eval):
         i = i0 + q
         te = out.t_eval[i]
         out.Y[i] = res.y_eval[q]
+        out.mode[i] = mode
         for j in range(n):
             lam, eps, lj, dx, dy, dz = attachment_tension(te, res.y_eval[q], j, model, act)
             out.lam[i, j] = lam
@@ -202,6 +203,7 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
         signal_vector(t, state.y, lam, tension, model, s)
         if law_failed(st, command(t, s, state.xc, law, u, state.cmd), s):
             break
+        state.mode[0] = logged_mode(law, state.xc)
         if tension:
             _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak)
         else:

@@ -26,10 +26,10 @@ from .output import (
     servo_outputs,
 )
 from ..model.records import cut_tether
-from .controller import law_form
+from .controller import law_form, law_state
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
-__all__ = ["loop_settings", "run_linear_compiled"]
+__all__ = ["hand_back_switching", "loop_settings", "run_linear_compiled"]
 
 
 def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSettings:
@@ -61,11 +61,11 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     theta_end = float(t_eval[-1])
     loop = loop_settings(actuator, controller.period, n, theta_end)
     state = LoopState(prob.y0.copy(), np.zeros(linear_kernel.N_STATE), np.zeros(prob.n_events),
-                      np.zeros(law.linear.A.shape[0]), np.zeros(n), lam0.copy(), np.zeros(n),
-                      np.zeros(n))
+                      law_state(law), np.zeros(n), lam0.copy(), np.zeros(n), np.zeros(n),
+                      np.zeros(1))
     m = t_eval.size
     out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),
-                  np.empty((m, n)), np.empty((m, n)))
+                  np.empty((m, n)), np.empty((m, n)), np.zeros(m))
     settings = Settings(rtol, atol, max_steps)
     evs = []
     pacer = Pacer(theta_end) if n_chunks is None else None
@@ -84,7 +84,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         raise_for_status(st, peak, controller)
         while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
             cut = todo.pop(0)
-            state, loop, law, controller = _cut(prob, cut, state, loop, act, n)
+            state, loop, law, controller = _cut(prob, cut, state, loop, act, n, controller)
             applied.append(float(st[linear_kernel.T]))
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
@@ -98,21 +98,33 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
     for c, theta in zip(cuts, applied, strict=False):  # (a cut tether: no load, no strain)
         strain[t_eval > theta, c.tether] = 0.0
+    extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
+    hand_back_switching(controller, state, out, extra)
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs), int(st[linear_kernel.NFEV]),
-                      int(st[linear_kernel.NSTEPS]), int(st[linear_kernel.K]),
-                      actuator_columns(prob, actuator.kind, out.cmd, out.delivered), travel,
+                      int(st[linear_kernel.NSTEPS]), int(st[linear_kernel.K]), extra, travel,
                       unstretched=unstretched, cuts=applied)
 
 
-def _cut(prob, cut, state, loop, act, n):
+def hand_back_switching(controller, state, out, extra) -> None:
+    """A switching law's discrete state back into its object after a compiled run, and its
+    logged state as the ``switch_state`` column (as the Python loop logs it)."""
+    if getattr(controller, "switching", False):
+        controller.set_state(state.xc)
+        extra["switch_state"] = out.mode.copy()
+
+
+def _cut(prob, cut, state, loop, act, n, before):
     """The loop's records after ``cut`` (:data:`~tethercontrol.loop.reconfigure.Cut`): the
     tether's actuator row and side, its servo's delivered tension and target zero, and the law
-    and controller state of the cut's controller."""
+    and controller state of the cut's controller (a switching law ``before`` it gets its state
+    back: its switches count)."""
+    if getattr(before, "switching", False):
+        before.set_state(state.xc)
     cut_tether(act, state.side, prob.model, cut.tether)
     state.lam_del[cut.tether] = 0.0
     live = loop.live.copy()
     live[cut.tether] = 0.0
     cut.controller.reset()
     law = law_form(cut.controller, n)
-    state = state._replace(xc=np.zeros(law.linear.A.shape[0]))
+    state = state._replace(xc=law_state(law))
     return state, loop._replace(live=live), law, cut.controller

@@ -11,7 +11,9 @@ rate columns, and a tension servo's targets are multiplied by the loop's ``live`
 The law carries on with the tethers that remain: a controller designed for the case without
 the cut tethers (the ``runs`` layer designs it) is embedded into the loop's ``N`` tethers
 (:class:`Reduced`): it reads the remaining tethers' signals and commands nothing to the cut
-ones. A linear law stays linear (its matrices embedded), so it keeps running compiled.
+ones. A linear law stays linear (its matrices embedded), and the on-off law switching (the cut
+tethers out of its choice), so both keep running compiled; its loaded tether is reported in the
+loop's numbering.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import numpy as np
 
 from .controller import Measurement
 from .controllers import LinearController
+from .records import Switching
 
 __all__ = ["Cut", "Reduced", "embed_linear", "signal_selection"]
 
@@ -78,13 +81,37 @@ class Reduced:
 
     @property
     def switch_state(self) -> int:
-        return self.inner.switch_state
+        s = self.inner.switch_state
+        return self.keep[s - 1] + 1 if s else 0
 
     def reset(self) -> None:
         self.inner.reset()
 
     def linear_form(self):
         return None if self._linear is None else self._linear.linear_form()
+
+    def __getattr__(self, name):
+        # the switching law's compiled form and state, where the inner law has them
+        if name in ("switching_form", "state", "set_state") and hasattr(self.inner, name):
+            return getattr(self, f"_{name}")
+        raise AttributeError(name)
+
+    def _switching_form(self) -> Switching:
+        sw = self.inner.switching_form()
+        levers = np.zeros((self.n, 2))
+        live = np.zeros(self.n)
+        levers[self.keep], live[self.keep] = sw.levers, 1.0
+        return sw._replace(levers=levers, live=live)
+
+    def _state(self) -> np.ndarray:
+        xc = self.inner.state()
+        xc[0] = self.keep[int(xc[0]) - 1] + 1 if xc[0] else 0.0
+        return xc
+
+    def _set_state(self, xc) -> None:
+        xc = np.array(xc, float)
+        xc[0] = self.keep.index(int(xc[0]) - 1) + 1 if xc[0] else 0.0
+        self.inner.set_state(xc)
 
     def command(self, meas: Measurement) -> np.ndarray:
         n, keep = self.n, self.keep

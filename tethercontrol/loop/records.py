@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-__all__ = ["LAW_LINEAR", "LAW_SCHEDULED", "LawForm", "LinearForm", "LoopSettings", "LoopState",
-           "Outputs", "Schedule", "SensorDraws"]
+__all__ = ["LAW_LINEAR", "LAW_SCHEDULED", "LAW_SWITCHING", "LawForm", "LinearForm",
+           "LoopSettings", "LoopState", "Outputs", "Schedule", "SensorDraws", "Switching"]
 
 #: The matrices of a linear controller for the compiled loop (nondimensional, discrete with the
 #: controller's period, or continuous if the period is 0)::
@@ -29,14 +29,26 @@ LinearForm = namedtuple("LinearForm", ["A", "B", "C", "D", "M", "s_eq", "u_eq", 
 Schedule = namedtuple("Schedule", ["log_l", "gains", "strain_ratio", "gamma_ref", "P", "k_eff",
                                    "sharing_rate", "ramp"])
 
-#: The law a compiled loop runs: its ``kind`` (:data:`LAW_LINEAR` or :data:`LAW_SCHEDULED`),
-#: a :data:`LinearForm` and a :data:`Schedule`, the one the kind does not use empty (so that
-#: every law compiles to one loop: :func:`tethercontrol.loop.controller.law_form`).
-LawForm = namedtuple("LawForm", ["kind", "linear", "schedule"])
+#: The paper's on-off law for the compiled loop
+#: (:class:`~tethercontrol.loop.controllers.OnOffController`, nondimensional): the attachments'
+#: ``levers`` (N, 2: ``c_j, a_j``), ``live`` (N,: 0 for a tether that has been cut), the radial
+#: PD's ``lam_total``, ``l_eq``, ``kp``, ``kd``, the switch threshold ``band_span`` (the
+#: hysteresis times the attachments' span) and the minimum ``dwell`` (theta). Its discrete state
+#: is the controller state ``xc = [loaded tether (from 1; 0 before the first sample), last
+#: switch's theta, switches]``.
+Switching = namedtuple("Switching", ["levers", "live", "lam_total", "l_eq", "kp", "kd",
+                                     "band_span", "dwell"])
+
+#: The law a compiled loop runs: its ``kind`` (:data:`LAW_LINEAR`, :data:`LAW_SCHEDULED` or
+#: :data:`LAW_SWITCHING`), a :data:`LinearForm`, a :data:`Schedule` and a :data:`Switching`,
+#: those the kind does not use empty (so that every law compiles to one loop:
+#: :func:`tethercontrol.loop.controller.law_form`).
+LawForm = namedtuple("LawForm", ["kind", "linear", "schedule", "switching"])
 
 #: law kinds of :data:`LawForm`
 LAW_LINEAR = 0
 LAW_SCHEDULED = 1
+LAW_SWITCHING = 2
 
 #: The loop's settings: the actuator ``kind`` (:data:`KIND_TENSION` or :data:`KIND_REEL`), the
 #: controller's ``period`` and the loop's ``base`` period (the sensors'; the controller samples
@@ -50,13 +62,15 @@ LoopSettings = namedtuple("LoopSettings", ["kind", "period", "base", "ratio", "l
 #: The loop's state, updated in place: the plant's state ``y``, the scalars ``st`` (the entries
 #: of :mod:`tethercontrol.loop.linear_kernel`), the tethers' sides ``side``, the controller's
 #: state ``xc``, the reels' rates ``rate``, the servos' delivered tensions ``lam_del``, the reel
-#: travel ``travel`` and the last command ``cmd``.
+#: travel ``travel``, the last command ``cmd`` and ``mode`` (1,), the law's discrete state as
+#: logged (a switching law's loaded tether; 0 for the others).
 LoopState = namedtuple("LoopState", ["y", "st", "side", "xc", "rate", "lam_del", "travel",
-                                     "cmd"])
+                                     "cmd", "mode"])
 
 #: The outputs a loop fills at the output points ``t_eval``: states ``Y``, tensions ``lam`` and
-#: strains at the orbiter, the commands and the delivered actuator values.
-Outputs = namedtuple("Outputs", ["t_eval", "Y", "lam", "strain", "cmd", "delivered"])
+#: strains at the orbiter, the commands, the delivered actuator values and the law's logged
+#: discrete state ``mode``.
+Outputs = namedtuple("Outputs", ["t_eval", "Y", "lam", "strain", "cmd", "delivered", "mode"])
 
 #: The sensors' readings, drawn beforehand: the standard-normal ``noise`` of every sample
 #: (samples x N, or samples x 2N with the reel encoders of tension servos: tensions, then

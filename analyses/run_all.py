@@ -40,8 +40,8 @@ MODULES = (
 
 #: the analyses that take longest (tens of seconds each), started first so that the workers
 #: finish together
-_LONG_FIRST = ("study_estimation", "study_bead_robustness", "study_nees_criterion",
-               "study_controllers", "study_bead_convergence", "fig8_controlled_retrieval")
+_LONG_FIRST = ("study_bead_robustness", "study_nees_criterion", "study_estimation",
+               "study_bead_convergence", "fig8_controlled_retrieval", "study_controllers")
 
 
 def _one(name: str, out: Path) -> tuple[str, float, list[Path], str]:

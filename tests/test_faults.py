@@ -174,17 +174,45 @@ def load_period(law):
     return tc.load_design(law).sample_period_s
 
 
-@pytest.mark.parametrize("law", ["lqr-reel-rate", "lqr-tension"])
-def test_the_compiled_cut_is_the_python_one(law):
-    s = _cut("paper-1km-two", Fault("tether-cut", 2, at_orbits=0.1))
+@pytest.mark.parametrize("law, case", [("lqr-reel-rate", "paper-1km-two"),
+                                       ("lqr-tension", "paper-1km-two"),
+                                       ("rate-damping", "four-tether-1km"),
+                                       ("onoff", "four-tether-1km")])
+def test_the_compiled_cut_is_the_python_one(law, case):
+    # (four tethers: the reduced on-off law still switches, among three, in the loop's numbering)
+    s = _cut(case, Fault("tether-cut", 2, at_orbits=0.1))
     py, co = [tc.simulate(s, 0.2, controller=law, loop=loop, points_per_orbit=500)
               for loop in ("python", "compiled")]
     assert (py.controller["loop"], co.controller["loop"]) == ("python", "compiled")
     assert py.faults == co.faults
+    assert py.controller["switches"] == co.controller["switches"]
+    if law == "onoff":
+        after = py.theta > py.faults[0]["theta"]
+        assert set(np.unique(py.extra["switch_state"][after])) <= {1.0, 3.0, 4.0}
+        assert len(np.unique(py.extra["switch_state"][after])) >= 2  # (it switches after the cut)
     np.testing.assert_allclose(co.state, py.state, rtol=1e-9, atol=1e-12)
     for key in py.extra:
         np.testing.assert_allclose(co.extra[key], py.extra[key], rtol=1e-7,
                                    atol=1e-9 * np.abs(py.extra[key]).max(), err_msg=key)
+
+
+@pytest.mark.parametrize("law", ["lqr-tension", "lqr-reel-rate"])
+def test_a_cut_tethers_reel_stops_and_its_length_stays(law):
+    # after the cut the tether is gone: its reel no longer turns, its length stays what it was
+    # (a servo's reel length is not the distance that no tension stretches), and no reel travel
+    # is counted for it
+    s = _cut("paper-1km-two", Fault("tether-cut", 2, at_orbits=0.1))
+    r = tc.simulate(s, 0.3, controller=law, points_per_orbit=500)
+    after = r.theta > r.faults[0]["theta"] + s.orbit.rate_rad_s * 1.0  # (one sample on)
+    assert np.ptp(r.unstretched_length_m[after, 1]) == 0.0
+    before = tc.simulate(s.replace(faults=()), 0.1 + 1.0 / 5300, controller=law,
+                         points_per_orbit=500)
+    assert r.controller["reel_travel_m"][1] <= before.controller["reel_travel_m"][1] + 1e-6
+
+
+def test_a_saved_case_keeps_its_faults():
+    s = _cut("paper-1km-two")
+    assert system_from_dict(s.to_dict()).faults == s.faults
 
 
 def test_the_embedded_law_is_the_law_of_the_tethers_that_remain():

@@ -132,16 +132,13 @@ class OnOffController:
 
     def switching_form(self) -> Switching:
         """The law as the compiled loop runs it (:func:`tethercontrol.loop.law_kernel.onoff_law`;
-        its discrete state goes in and out through :meth:`state` and :meth:`set_state`)."""
+        its discrete state comes back through :meth:`set_state`)."""
         return Switching(np.ascontiguousarray(self.levers), np.ones(self.n), self.lam_total,
                          self.l_eq, self.kp, self.kd, self.band * self.span, self.dwell)
 
-    def state(self) -> np.ndarray:
-        """The discrete state ``[loaded tether, last switch, switches]``."""
-        return np.array([float(self.switch_state), self.last_switch, float(self.switches)])
-
     def set_state(self, xc) -> None:
-        """The discrete state after a compiled run (:meth:`state`'s form)."""
+        """The discrete state after a compiled run, ``[loaded tether, last switch, switches]``
+        (:func:`tethercontrol.loop.controller.law_state`'s form)."""
         self.switch_state, self.last_switch, self.switches = int(xc[0]), float(xc[1]), int(xc[2])
 
     def total(self, meas):

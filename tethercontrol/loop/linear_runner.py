@@ -94,7 +94,9 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                               "samples")
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel, None
     if actuator.kind == "tension":
-        Y, strain, unstretched = servo_outputs(prob, Y, out.lam)
+        Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
+                                               [(th, c.tether) for c, th in zip(cuts, applied,
+                                                                                strict=False)])
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
     for c, theta in zip(cuts, applied, strict=False):  # (a cut tether: no load, no strain)
         strain[t_eval > theta, c.tether] = 0.0
@@ -122,6 +124,7 @@ def _cut(prob, cut, state, loop, act, n, before):
         before.set_state(state.xc)
     cut_tether(act, state.side, prob.model, cut.tether)
     state.lam_del[cut.tether] = 0.0
+    state.rate[cut.tether] = 0.0  # (a reel: its tether is gone; it stops)
     live = loop.live.copy()
     live[cut.tether] = 0.0
     cut.controller.reset()

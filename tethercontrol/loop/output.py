@@ -70,14 +70,16 @@ def initial_tensions(prob, act):
     return lam0[0].copy()
 
 
-def servo_outputs(prob, Y, lam):
+def servo_outputs(prob, Y, lam, t_eval=None, cuts=()):
     """Servo-held tethers: strain from the tension, and the unstretched length deployed.
 
     Returns ``(Y, strain, unstretched)``. A massless tether's reel length is the one that
     carries its tension, written into the output states. A beaded tether's states are left
     alone (its interior segments keep the start's length, which the output tensions need): its
     deployed length, the first segment's unstretched length plus the interior segments', comes
-    back in ``unstretched`` (N columns)."""
+    back in ``unstretched`` (N columns). ``cuts``: ``(theta, tether)`` pairs of the tethers cut
+    (at the output points ``t_eval``): from then on a cut tether's servo no longer turns its
+    reel, whose length stays what it was at the cut."""
     Y = Y.copy()
     n = prob.n_tethers
     reel = servo_reel_lengths(Y[:, :3], prob.P, lam, prob.delta)
@@ -90,6 +92,13 @@ def servo_outputs(prob, Y, lam):
         nodes = beads.bead_positions(Y, prob.model, j)
         first = np.linalg.norm(nodes[:, 1] - prob.P[j], axis=1)
         unstretched[:, j] = first / (1.0 + lam[:, j] / prob.delta[j]) + nj * Y[:, 6 + j] / (nj + 1)
+    for theta, j in cuts:
+        after = t_eval > theta
+        if after.any() and not after.all():
+            held = unstretched[np.argmax(after) - 1, j]
+            unstretched[after, j] = held
+            if int(prob.model[j]["beads"]) == 0:
+                Y[after, 6 + j] = held
     return Y, lam / prob.delta, unstretched
 
 

@@ -129,6 +129,8 @@ class _PythonLoop:
         if self.kind == "tension":
             self.actuator.live[cut.tether] = 0.0
             self.actuator.delivered_now[cut.tether] = 0.0
+        else:  # (a reel: its tether is gone; it stops)
+            self.actuator.rate_now[cut.tether] = 0.0
         self.controller = cut.controller
         self.controller.reset()
         self.applied.append((float(t), cut.tether))
@@ -283,7 +285,7 @@ class _PythonLoop:
         travel = unstretched = None
         if kind is not None:
             if kind == "tension":
-                Y, strain, unstretched = servo_outputs(prob, Y, lam)
+                Y, strain, unstretched = servo_outputs(prob, Y, lam, self.t_eval, self.applied)
                 travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
             else:
                 travel = self.actuator.travel.copy()

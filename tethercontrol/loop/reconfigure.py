@@ -92,7 +92,7 @@ class Reduced:
 
     def __getattr__(self, name):
         # the switching law's compiled form and state, where the inner law has them
-        if name in ("switching_form", "state", "set_state") and hasattr(self.inner, name):
+        if name in ("switching_form", "set_state") and hasattr(self.inner, name):
             return getattr(self, f"_{name}")
         raise AttributeError(name)
 
@@ -102,11 +102,6 @@ class Reduced:
         live = np.zeros(self.n)
         levers[self.keep], live[self.keep] = sw.levers, 1.0
         return sw._replace(levers=levers, live=live)
-
-    def _state(self) -> np.ndarray:
-        xc = self.inner.state()
-        xc[0] = self.keep[int(xc[0]) - 1] + 1 if xc[0] else 0.0
-        return xc
 
     def _set_state(self, xc) -> None:
         xc = np.array(xc, float)

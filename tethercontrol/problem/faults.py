@@ -82,11 +82,13 @@ class Fault:
                                      f"tethers), got {self.tether}")
         when = self.theta(rate_rad_s)
         if when >= theta_end:
-            key = "at_orbits" if self.at_orbits is not None else "at_time_s"
-            value = self.at_orbits if self.at_orbits is not None else self.at_time_s
+            if self.at_orbits is not None:
+                raise ConfigurationError(
+                    f"fault.at_orbits must be before the run's end ({theta_end / (2 * math.pi):g} "
+                    f"orbits), got {self.at_orbits:g}")
             raise ConfigurationError(
-                f"fault.{key} must be before the run's end ({theta_end / (2 * math.pi):g} "
-                f"orbits), got {value:g}")
+                f"fault.at_time_s must be before the run's end ({theta_end / rate_rad_s:g} s), "
+                f"got {self.at_time_s:g}")
 
     def describe(self) -> str:
         """``tether-cut:2@0.5`` (orbits) or ``tether-cut:2@2650s``."""

@@ -547,7 +547,8 @@ class System:
         -------
         dict
             Sections ``orbit``, ``subsatellite``, ``tether`` (a list, one table per tether),
-            ``reel`` and ``initial``, keyed as in a case file. It loads back with
+            ``reel`` and ``initial``, and ``fault`` (a list) where the case has faults, keyed as
+            in a case file. It loads back with
             :func:`tethercontrol.problem.casefile.system_from_dict` (except a ``function`` reel
             program, which is Python code); the case's ``name`` and the tethers' labels are not
             part of it.
@@ -583,4 +584,9 @@ class System:
                 td["density_kg_m3"] = t.density_kg_m3
                 td["beads"] = t.beads
             d["tether"].append(td)
+        if self.faults:
+            d["fault"] = [{k: v for k, v in (("kind", f.kind), ("tether", f.tether),
+                                             ("at_orbits", f.at_orbits),
+                                             ("at_time_s", f.at_time_s)) if v is not None}
+                          for f in self.faults]
         return d

@@ -110,9 +110,10 @@ class SimulationResult:
         ``nees_pitch``, ``alpha_err``, ``alpha_dtheta_err``, ``alpha_std``, ``alpha_dtheta_std``,
         ``used``, ``inflation``), nondimensional.
     faults : list of dict
-        The faults that took effect (:mod:`tethercontrol.problem.faults`): a tether cut as
-        ``{"kind": "tether-cut", "tether", "theta", "time_s", "requested_theta"}`` (in closed
-        loop it takes effect at the first controller sample at or after the requested time).
+        The run's faults (:mod:`tethercontrol.problem.faults`) as they took effect: a tether cut
+        as ``{"kind": "tether-cut", "tether", "theta", "time_s", "requested_theta"}`` (in closed
+        loop at the first controller sample at or after the requested time; ``theta`` and
+        ``time_s`` None where that sample came after the run's end).
     core_model : ndarray or None
         The compiled model's tether records (:mod:`tethercontrol.model.records`) that the run
         used; :meth:`bead_positions_m` reads the beads through it (None: massless tethers).
@@ -342,8 +343,9 @@ class SimulationResult:
             ``success``, ``message``, the largest strain per tether against its breaking
             strain, ``slack_fraction`` (the share of the output samples at which each tether
             carries no tension: a tether that starts slack and stays so has no event, but 1
-            here), the ``controller`` and ``estimator`` dicts, and the ``faults`` that took effect
-            (a tether cut: ``{"kind", "tether", "theta", "time_s", "requested_theta"}``).
+            here), the ``controller`` and ``estimator`` dicts, and the ``faults`` as they took
+            effect (a tether cut: ``{"kind", "tether", "theta", "time_s", "requested_theta"}``;
+            ``theta`` None for one that came after the run's end).
         """
         return {
             "case": self.system.name,

@@ -50,10 +50,12 @@ def plan_cuts(system, theta_end, controller, estimator, parts) -> tuple:
     for f in faults:
         f.check(n, theta_end, system.orbit.rate_rad_s)
         if f.tether - 1 in cut:
-            raise ConfigurationError(f"fault: tether {f.tether} is cut twice")
+            raise ConfigurationError(f"fault.tether: tether {f.tether} is cut twice (each tether "
+                                     "at most once)")
         cut.add(f.tether - 1)
         if len(cut) == n:
-            raise ConfigurationError("the faults cut every tether; at least one must remain")
+            raise ConfigurationError(f"fault.tether: the faults cut every tether (1 to {n}); at "
+                                     "least one must remain")
         ctrl = None
         if controller is not None:
             ctrl = _after(system, controller, sorted(set(range(n)) - cut), parts)

@@ -111,9 +111,10 @@ def simulate(
     sample_period_s : float or None, optional
         For a continuous LTI system: the sample period [s] it is discretized at (ZOH).
     loop : {"auto", "compiled", "python"}, optional
-        ``compiled`` runs a linear controller's loop with no Python per sample (with no
-        estimator, or the shipped kind of EKF on reels); ``python`` is the per-sample reference
-        around filterpy's objects (every other estimator runs there); ``auto`` (the default)
+        ``compiled`` runs the loop with no Python per sample: a linear controller, ``onoff`` or
+        ``retrieval-lqr``'s schedule, with no estimator, the shipped EKF or UKF on reels, or the
+        EKF on tension servos; ``python`` is the per-sample reference around filterpy's objects
+        (every other law and estimator runs there); ``auto`` (the default)
         takes the compiled loop where it can. A continuous-time law runs on ``solve_ivp``.
     check_strain : bool, optional
         Stop with a :class:`~tethercontrol.TetherBroke` where a tether reaches its

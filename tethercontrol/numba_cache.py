@@ -32,14 +32,14 @@ __all__ = ["FIRST_COMPILE_S", "AHEAD_S", "is_cached", "announce", "announcing", 
 
 #: rough time [s] numba takes to compile each run path from a cold cache, on one core of a
 #: 2020s laptop or CI machine (compiling is single-threaded): what :func:`announce` quotes
-FIRST_COMPILE_S = {"open loop": 15, "closed loop": 45, "sampled loop in Python": 65,
-                   "closed loop with the EKF": 105, "closed loop with the UKF": 90,
-                   "bead model (tethers with mass)": 15}
+FIRST_COMPILE_S = {"open loop": 20, "closed loop": 75, "sampled loop in Python": 110,
+                   "closed loop with the EKF": 170, "closed loop with the UKF": 160,
+                   "bead model (tethers with mass)": 20}
 
 #: the same, each path after those before it (in this order) are compiled: what ``tethercontrol
 #: compile`` (:mod:`tethercontrol.runs.ahead`) quotes
-AHEAD_S = {"open loop": 15, "closed loop": 30, "sampled loop in Python": 50,
-           "closed loop with the EKF": 40, "closed loop with the UKF": 30,
+AHEAD_S = {"open loop": 15, "closed loop": 40, "sampled loop in Python": 85,
+           "closed loop with the EKF": 45, "closed loop with the UKF": 50,
            "bead model (tethers with mass)": 1}
 
 _ANNOUNCED: set = set()

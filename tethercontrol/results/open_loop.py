@@ -32,8 +32,9 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
 
     ``cuts``: ``(theta, tether)`` pairs (tether from 0), at which the integration stops exactly
     and goes on with that tether cut (:func:`tethercontrol.model.records.cut_tether`). Returns
-    the outputs, the events, the counts, and the tensions and strains at the orbiter (each
-    output with the actuator table of its time: a cut tether's strain is 0)."""
+    the outputs, the events, the counts, and with cuts the tensions and strains at the orbiter
+    (each output with the actuator table of its time: a cut tether's strain is 0; None
+    without)."""
     theta_end = t_eval[-1]
     pacer = Pacer(theta_end) if n_chunks is None else None
     act = prob.act.copy()
@@ -71,11 +72,12 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
         ye = ye[:n_filled].copy()  # (frees the rest of the call's output buffer)
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
-        lam, strain = plant.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye,
-                                                 prob.model, act)
-        strain[:, act[:, records.TENSION_MODE] != 0.0] = 0.0  # (cut: no load, no strain)
-        lams.append(lam)
-        strains.append(strain)
+        if cuts:  # (without, the result takes the tensions from the states, all at once)
+            lam, strain = plant.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye,
+                                                     prob.model, act)
+            strain[:, act[:, records.TENSION_MODE] != 0.0] = 0.0  # (cut: no load, no strain)
+            lams.append(lam)
+            strains.append(strain)
         i_done += n_filled
         Ys.append(ye)
         ev_t.append(et)
@@ -87,6 +89,8 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
             progress(min(1.0, t / theta_end))
         interrupts.check(t)
     events = (np.concatenate(ev_t), np.concatenate(ev_j), np.concatenate(ev_d))
+    if not cuts:
+        return np.concatenate(Ys), events, nfev, nsteps, None, None
     return np.concatenate(Ys), events, nfev, nsteps, np.concatenate(lams), np.concatenate(strains)
 
 

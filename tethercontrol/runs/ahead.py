@@ -92,7 +92,7 @@ def _run_linear():
 
 
 def _run_python():
-    _simulate(controller="onoff")
+    _simulate(controller="onoff", loop="python")  # (onoff runs compiled by default)
     _simulate(controller="lqr-tension", estimator="ekf", loop="python")  # (filterpy's update)
     _simulate(controller="lqr-reel-rate", estimator="ekf", loop="python")  # (the censored one)
 

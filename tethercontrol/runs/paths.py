@@ -57,8 +57,6 @@ def _open_compiled(prob, t_eval, parts, settings, progress):
     Y, events, nfev, nsteps, lam, strain = run_compiled(prob, t_eval, settings.rtol,
                                                         settings.atol, settings.max_steps,
                                                         progress, cuts=cuts)
-    if not cuts:  # (the tensions from the states, as every open-loop run's)
-        lam = strain = None
     return LoopOutput(Y, lam, strain, events, nfev, nsteps, 0, method="compiled",
                       cuts=[c.theta for c in parts.cuts])
 

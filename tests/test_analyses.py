@@ -218,7 +218,7 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
 def test_fig9_every_law_holds_the_subsatellite_through_the_cut():
     m, figs = _result("fig9_tether_cut")
     assert set(m["table"]) == {"uncontrolled", "lqr-reel-rate", "onoff"}
-    for name, t in m["table"].items():
+    for t in m["table"].values():
         assert t["cut_tension_after_n"] == 0.0
         assert t["remaining_strain_over_breaking"] < 1.0
         lo, hi = t["distance_after_over_rest"]

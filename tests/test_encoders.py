@@ -105,8 +105,9 @@ def test_four_tethers_with_roll_estimated():
 
 def test_fading_on_the_encoders_is_filterpys_update_on_the_inflated_prior():
     # ekf-fading's fading on tension servos: encoder readings 3 m off, one way and then the
-    # other from sample to sample, outgrow the predicted variance; the compiled update inflates the prior as the Python rule
-    # does (tethercontrol.estimation.core.fade on h(x) and the diagonal of S) and updates on it
+    # other from sample to sample, outgrow the predicted variance; the compiled update inflates
+    # the prior as the Python rule does (tethercontrol.estimation.core.fade on h(x) and the
+    # diagonal of S) and updates on it
     est, prob, act = _servo_estimator(design="ekf-fading")
     assert est.fading[2] > 1.0
     l0 = prob.y0[6:8].copy()

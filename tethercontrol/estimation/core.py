@@ -29,8 +29,9 @@ __all__ = ["FilterSettings", "accel_noise", "censored_moments", "censored_update
            "log_ndtr", "predict", "stretch", "wrap"]
 
 #: What the filter's compiled update and prediction read besides its state: each reading's
-#: variance ``r`` (nondimensional; the tensions, then any encoders), the gate ``gate1`` on a reading's normalized
-#: innovation squared, whether the state is ``spherical`` (else Cartesian), the fading table
+#: variance ``r`` (nondimensional; the tensions, then any encoders), the gate ``gate1`` on a
+#: reading's normalized innovation squared, whether the state is ``spherical`` (else
+#: Cartesian), the fading table
 #: ``(rho, threshold, max_factor)`` (:func:`fade`), the ``mask`` of the states it estimates (the
 #: others are consider states) and the process noise's acceleration PSD ``q_psd``.
 FilterSettings = namedtuple("FilterSettings", ["r", "gate1", "spherical", "fading", "mask",

@@ -22,9 +22,9 @@ import numpy as np
 
 from ..compiled import kernel
 from ..integrate.smallmat import matmul, solve
-from .core import fade
 from ..model.plant import attachment_tension
 from ..model.transforms import cartesian_jacobian, cartesian_state
+from .core import fade
 
 __all__ = ["linearized_update", "servo_model"]
 

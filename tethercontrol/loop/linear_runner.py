@@ -14,9 +14,11 @@ from .. import interrupts
 from ..errors import SimulationError
 from ..integrate.integrator import Settings
 from ..interrupts import Pacer
+from ..model.records import cut_tether
 from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import linear_kernel
+from .controller import law_form, law_state
 from .output import (
     LoopOutput,
     actuator_columns,
@@ -25,8 +27,6 @@ from .output import (
     raise_for_status,
     servo_outputs,
 )
-from ..model.records import cut_tether
-from .controller import law_form, law_state
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
 __all__ = ["hand_back_switching", "loop_settings", "run_linear_compiled"]

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field, fields, replace
 
 from ..errors import ConfigurationError
 from .case_keys import MU_EARTH_M3_S2, R_EARTH_M, check_number, key
-from .scaling import Scaling
 from .faults import Fault
+from .scaling import Scaling
 
 __all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 

@@ -148,6 +148,7 @@ def test_other_estimators_run_in_python_and_compiled_is_refused_for_them(kw, rea
 
 
 FADING = {"memory_samples": 20.0, "threshold": 1.6, "max_factor": 2.0}
+ALL2 = np.ones(2, bool)  # (both readings looked at: no tether cut)
 
 
 def test_fading_factor_matches_the_innovations_it_sees_and_leaves_known_roll_alone():
@@ -161,17 +162,19 @@ def test_fading_factor_matches_the_innovations_it_sees_and_leaves_known_roll_alo
     mask = np.array([True, False, True, True, False, True])
     P0 = np.full((6, 6), 0.1) + np.eye(6)
     P = P0.copy()
-    lam = core.fade(P, z, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask)
+    lam = core.fade(P, z, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask, ALL2)
     assert lam == pytest.approx(1.5, rel=1e-12)
     d = np.where(mask, np.sqrt(1.5), 1.0)
     np.testing.assert_allclose(P, P0 * np.outer(d, d), rtol=1e-14)
     # innovations as predicted: under the threshold, nothing changes; far above: capped
     P = P0.copy()
     z_ok = ez + np.sqrt(vz)
-    assert core.fade(P, z_ok, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 1.0
+    assert core.fade(P, z_ok, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask,
+                     ALL2) == 1.0
     np.testing.assert_array_equal(P, P0)
     big = ez + 10 * np.sqrt(vz)
-    assert core.fade(P, big, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask) == 2.0
+    assert core.fade(P, big, r, ez, vz, np.zeros(3), np.array([0.0, 1.2, 2.0]), mask,
+                     ALL2) == 2.0
 
 
 def test_fading_memory_is_an_exponential_average():
@@ -181,7 +184,8 @@ def test_fading_memory_is_an_exponential_average():
     fading = np.array([0.9, 1e9, 2.0])  # threshold out of reach: only the memory moves
     expected = None
     for inn in (0.01, 0.02, 0.03):
-        core.fade(P, np.array([inn]), r, ez, vz, memory, fading, np.ones(6, bool))
+        core.fade(P, np.array([inn]), r, ez, vz, memory, fading, np.ones(6, bool),
+                  np.ones(1, bool))
         expected = inn**2 if expected is None else 0.9 * expected + 0.1 * inn**2
         assert memory[0] == pytest.approx(expected, rel=1e-14)
 

@@ -76,7 +76,7 @@ def test_the_command_line_refuses_a_bad_fault_in_one_line(spec, fragment, capsys
 
 
 @pytest.mark.parametrize("kw, fragment", [
-    (dict(controller="lqr-reel-rate", estimator="ekf"), "with an estimator in the loop"),
+    (dict(controller="lqr-reel-rate", estimator="ukf"), "with the ukf in the loop"),
     (dict(method="scipy"), "not on the 'open-scipy' path"),
 ])
 def test_what_a_cut_cannot_run_with_is_refused(kw, fragment):
@@ -213,6 +213,31 @@ def test_a_cut_tethers_reel_stops_and_its_length_stays(law):
 def test_a_saved_case_keeps_its_faults():
     s = _cut("paper-1km-two")
     assert system_from_dict(s.to_dict()).faults == s.faults
+
+
+@pytest.mark.parametrize("case, law", [("paper-100km-two", "lqr-reel-rate"),
+                                       ("paper-100km-two", "lqr-tension"),
+                                       ("paper-1km-two", "lqr-reel-rate")])
+def test_the_ekf_carries_on_through_a_cut_compiled_as_in_python(case, law):
+    # from the cut on, the filter's model has the tether cut (the same actuator table) and its
+    # update leaves out the cut tether's load cell (and encoder): the compiled loop against the
+    # Python one around filterpy, to the round-off the estimate carries (test_ekfloop), and the
+    # filter stays consistent after the cut (mean NEES of the 6 states within [1, 12] over the
+    # 0.2 orbit after it, from these seeds: 6.1, 4.2 and 1.5 measured)
+    s = _cut(case, Fault("tether-cut", 2, at_orbits=0.1))
+    py, co = [tc.simulate(s, 0.3, controller=law, estimator="ekf", loop=loop, seed=3,
+                          points_per_orbit=400) for loop in ("python", "compiled")]
+    assert (py.controller["loop"], co.controller["loop"]) == ("python", "compiled")
+    assert py.faults == co.faults and py.faults[0]["theta"] is not None
+    np.testing.assert_allclose(co.alpha_rad, py.alpha_rad, rtol=0, atol=1e-10)
+    for key in ("nis", "alpha_err"):
+        a, b = py.estimator_trace[key], co.estimator_trace[key]
+        np.testing.assert_allclose(b, a, rtol=1e-5, atol=1e-7 * np.abs(a).max(), err_msg=key)
+    assert co.estimator["gated"] == py.estimator["gated"] and not co.estimator["diverged"]
+    tr = co.estimator_trace
+    after = tr["theta"] > co.faults[0]["theta"]
+    assert 1.0 < np.mean(tr["nees"][after]) < 12.0
+    assert np.all(tr["used"][after])
 
 
 def test_the_embedded_law_is_the_law_of_the_tethers_that_remain():

@@ -22,6 +22,7 @@ import numpy as np
 
 from ..compiled import kernel
 from ..integrate.smallmat import matmul
+from ..model.records import CUT_MODE
 from ..model.tension import unclipped_tensions
 from ..model.transforms import cartesian_jacobian, cartesian_state, spherical_jacobian, spherical_state
 
@@ -165,7 +166,7 @@ def _predictive(s, Hs, Pm, z, r):
 
 
 @kernel
-def fade(Pm, z, r, ez, vz, memory, fading, mask):
+def fade(Pm, z, r, ez, vz, memory, fading, mask, use):
     """Innovation-driven inflation of the prior (a fading-memory filter with an adaptive factor,
     after Xia, Rao, Ying & Shen 1994 and Zhou & Frank's strong tracking filter 1996), in place.
 
@@ -180,12 +181,15 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask):
     less. It acts from the first sample on, while the average holds few innovations, where a
     prior far off (the case it is for) needs it most; the threshold is set so that a
     consistent filter's average seldom crosses it by chance once the average holds its memory
-    (the estimation guide gives the rates). Returns ``lam`` (1: no inflation)."""
+    (the estimation guide gives the rates). ``use`` marks the readings it looks at (False: a
+    cut tether's, which says nothing). Returns ``lam`` (1: no inflation)."""
     n = z.size
     rho, threshold, max_factor = fading[0], fading[1], fading[2]
     seen = memory[n]
     c_tot = v_tot = num = den = 0.0
     for j in range(n):
+        if not use[j]:
+            continue
         inn2 = (z[j] - ez[j]) ** 2
         memory[j] = inn2 if seen == 0.0 else rho * memory[j] + (1.0 - rho) * inn2
         c_tot += memory[j]
@@ -215,18 +219,22 @@ def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
     :data:`FilterSettings`: its ``mask`` marks the states the filter estimates; the others are
     Schmidt's consider states (roll taken as known,
     :func:`tethercontrol.estimation.prior.estimated_mask`), which no reading moves or shrinks.
-    Returns the NIS (the sum of the readings' squared standardized innovations under the
+    A cut tether's reading (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) is left
+    out of everything. Returns the NIS (the sum of the readings' squared standardized innovations under the
     censored predictive of the prior the update uses, the inflated one where it faded), the
     number of readings rejected by the gate and the inflation factor."""
     n = model.size
     r, mask, spherical = filt.r, filt.mask, filt.spherical
     if mask.size != Pm.shape[0]:
         raise ValueError("censored_update: mask must have one entry per state")
+    use = np.empty(n, dtype=np.bool_)  # (a cut tether's load cell reads nothing of the state)
+    for j in range(n):
+        use[j] = act[j, 3] != CUT_MODE
     s, Hs = stretch(x, spherical, theta, l0, model, act)
     ez, vz = _predictive(s, Hs, Pm, z, r)
     lam = 1.0
     if filt.fading[2] > 1.0:
-        lam = fade(Pm, z, r, ez, vz, memory, filt.fading, mask)
+        lam = fade(Pm, z, r, ez, vz, memory, filt.fading, mask, use)
         if lam > 1.0:  # the prior moved: its predictive with it
             ez, vz = _predictive(s, Hs, Pm, z, r)
     m = Pm.shape[0]
@@ -235,13 +243,15 @@ def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
     nis = 0.0
     n_rej = 0
     for j in range(n):
+        if not use[j]:
+            continue
         nis_j = (z[j] - ez[j]) ** 2 / vz[j]
         nis += nis_j
         if nis_j > filt.gate1:
             reject[j] = True
             n_rej += 1
     for j in range(n):
-        if reject[j]:
+        if reject[j] or not use[j]:
             continue
         if j:
             s, Hs = stretch(x, spherical, theta, l0, model, act)

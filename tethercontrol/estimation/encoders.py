@@ -23,6 +23,7 @@ import numpy as np
 from ..compiled import kernel
 from ..integrate.smallmat import matmul, solve
 from ..model.plant import attachment_tension
+from ..model.records import CUT_MODE
 from ..model.transforms import cartesian_jacobian, cartesian_state
 from .core import fade
 
@@ -118,30 +119,46 @@ def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt):
     servo-held tethers, on ``x`` (spherical) and ``Pm`` in place, after the prior's inflation
     (``memory``, ``filt.fading``: ``fading[2] <= 1`` turns it off); ``filt`` is the
     :data:`~tethercontrol.estimation.core.FilterSettings` (``r``: every reading's variance).
-    Returns the NIS of all the readings against the prior the update uses, the number the gate
-    rejected (all of them: no update) and the inflation factor."""
-    nz = z.size
+    Returns the NIS of the readings against the prior the update uses, the number the gate
+    rejected (all of them: no update) and the inflation factor. A cut tether's two readings
+    (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) are left out of everything."""
+    n = model.size
     hx, Hm = servo_model(x, theta, l0, model, act)
     inn = z - hx
-    every = np.arange(nz)
-    _, S = _joint(Hm, Pm, filt.r, every)
+    use = np.empty(n, dtype=np.bool_)
+    live = np.empty(2 * n, dtype=np.int64)  # the readings of tethers not cut, in order
+    nl = 0
+    for a in range(2 * n):
+        if act[a % n, 3] != CUT_MODE:
+            live[nl] = a
+            nl += 1
+    for j in range(n):
+        use[j] = act[j, 3] != CUT_MODE
+    live = live[:nl]
+    _, S = _joint(Hm, Pm, filt.r, live)
     lam = 1.0
     if filt.fading[2] > 1.0:  # on the encoders: a servo's tension reading carries no state
-        n = model.size
-        lam = fade(Pm, z[n:].copy(), filt.r[n:].copy(), hx[n:].copy(), np.diag(S)[n:].copy(),
-                   memory, filt.fading, filt.mask)
+        vz = np.zeros(n)
+        for q in range(nl):
+            if live[q] >= n:
+                vz[live[q] - n] = S[q, q]
+        lam = fade(Pm, z[n:].copy(), filt.r[n:].copy(), hx[n:].copy(), vz, memory,
+                   filt.fading, filt.mask, use)
         if lam > 1.0:  # the prior moved: the readings' covariance with it
-            _, S = _joint(Hm, Pm, filt.r, every)
-    Si = solve(S, inn.reshape((nz, 1)))
+            _, S = _joint(Hm, Pm, filt.r, live)
+    inn_l = np.empty(nl)
+    for q in range(nl):
+        inn_l[q] = inn[live[q]]
+    Si = solve(S, inn_l.reshape((nl, 1)))
     nis = 0.0
-    for a in range(nz):
-        nis += inn[a] * Si[a, 0]
-    keep = np.empty(nz, dtype=np.int64)
+    for q in range(nl):
+        nis += inn_l[q] * Si[q, 0]
+    keep = np.empty(nl, dtype=np.int64)
     nk = 0
-    for a in range(nz):
-        if not inn[a] * inn[a] / S[a, a] > filt.gate1:
-            keep[nk] = a
+    for q in range(nl):
+        if not inn_l[q] * inn_l[q] / S[q, q] > filt.gate1:
+            keep[nk] = live[q]
             nk += 1
     if nk:
         _kalman(x, Pm, Hm, inn, filt.r, keep[:nk], filt.mask)
-    return nis, nz - nk, lam
+    return nis, nl - nk, lam

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.records import CUT_MODE, TENSION_MODE
 from . import core
 
 __all__ = ["CensoredUpdate", "IteratedUpdate", "LinearizedUpdate", "keep_considered"]
@@ -72,7 +73,7 @@ class CensoredUpdate:
         kf.x_post, kf.P_post = kf.x.copy(), kf.P.copy()
         est.divergence.add(nis, theta)
         est.gate.rejected += n_rej
-        return nis, n_rej < est.n
+        return nis, n_rej < int(np.sum(act[:, TENSION_MODE] != CUT_MODE))  # (cut: no reading)
 
 
 class LinearizedUpdate:
@@ -85,6 +86,8 @@ class LinearizedUpdate:
 
     def __call__(self, est, z, theta, l0, act):
         kf = est.kf
+        use = act[:, TENSION_MODE] != CUT_MODE  # (a cut tether's readings say nothing)
+        live = np.tile(use, est.readings.nz // est.n)
         Hm = est.readings.H(kf.x, theta, l0, act)
         hx = est.readings.hx(kf.x, theta, l0, act)
         y = z - hx
@@ -96,13 +99,15 @@ class LinearizedUpdate:
             fading.inflation = core.fade(P, np.asarray(z, float)[f].copy(),
                                          np.diag(kf.R)[f].copy(), hx[f].copy(),
                                          np.diag(S)[f].copy(), fading.memory, fading.table,
-                                         est.estimated_states)
+                                         est.estimated_states, use)
             if fading.inflation > 1.0:
                 kf.P = P
                 S = Hm @ kf.P @ Hm.T + kf.R
-        nis = float(y @ np.linalg.solve(S, y))
+        S_l = S[np.ix_(live, live)]
+        nis = float(y[live] @ np.linalg.solve(S_l, y[live]))
         est.divergence.add(nis, theta)
-        reject = est.gate.reject(y, np.diag(S))
+        reject = ~live
+        reject[live] = est.gate.reject(y[live], np.diag(S_l))
         if reject.all():
             return nis, False
         keep = ~reject

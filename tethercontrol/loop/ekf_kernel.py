@@ -42,6 +42,7 @@ from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
 from ..model.plant import attachment_tension
+from ..model.records import CUT_MODE
 from ..model.transforms import cartesian_state, spherical_state
 from .actuators import reel_ramp, set_reel
 from .law_kernel import command, logged_mode
@@ -160,7 +161,11 @@ def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z):
         nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, z, t, l0,
                                           est_model, act, filt)
     st[GATED] += n_rej
-    _record(fstate.trace[k], t, nis, n_rej < z.size, lam, fstate.x, fstate.P, y)
+    n_live = 0  # (the readings of the tethers not cut)
+    for j in range(n):
+        if act[j, 3] != CUT_MODE:
+            n_live += z.size // n
+    _record(fstate.trace[k], t, nis, n_rej < n_live, lam, fstate.x, fstate.P, y)
 
 
 @kernel

@@ -28,7 +28,7 @@ from ..numba_cache import announce
 from ..results.result import strain_watch
 from . import ekf_kernel, linear_kernel, ukf_kernel
 from .controller import law_form, law_state
-from .linear_runner import hand_back_switching, loop_settings
+from .linear_runner import apply_cut, hand_back_switching, loop_settings
 from .output import (
     LoopOutput,
     actuator_columns,
@@ -76,10 +76,11 @@ def _sample_count(theta_end, base):
 
 
 def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, estimator,
-                     sensors, est_design, progress=None) -> LoopOutput:
+                     sensors, est_design, progress=None, cuts=()) -> LoopOutput:
     """The estimator-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
     (:func:`compiled_reason` must be ``None``): the EKF's
-    (:mod:`~tethercontrol.loop.ekf_kernel`) or the UKF's (:mod:`~tethercontrol.loop.ukf_kernel`)."""
+    (:mod:`~tethercontrol.loop.ekf_kernel`) or the UKF's (:mod:`~tethercontrol.loop.ukf_kernel`).
+    ``cuts`` (EKF only) as :func:`~tethercontrol.loop.linear_runner.run_linear_compiled`'s."""
     unscented = type(estimator) is UnscentedEstimator
     if unscented:
         announce(ukf_kernel.run_ukf_loop, "closed loop with the UKF")
@@ -116,8 +117,11 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     evs = []
     st = state.st
     sig = _sigma_settings(estimator) if unscented else None
+    todo, applied = list(cuts), []
     while st[linear_kernel.T] < theta_end:
         t_pause = pacer.next_pause(st[linear_kernel.T])
+        if todo:
+            t_pause = min(t_pause, todo[0].theta)
         if unscented:
             evs.append(ukf_kernel.run_ukf_loop(state, fstate, t_pause, out, draws, filt, sig,
                                                loop, settings, prob.model, estimator.model, act,
@@ -129,6 +133,10 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                                                settings, prob.model, estimator.model, act, law,
                                                peak))
         raise_for_status(st, peak, controller)
+        while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
+            state, loop, law, controller = apply_cut(prob, todo.pop(0), state, loop, act, n,
+                                                     controller)
+            applied.append(float(st[linear_kernel.T]))
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
         interrupts.check(st[linear_kernel.T])
@@ -140,15 +148,18 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     hand_back_switching(controller, state, out, extra)
     for j in range(n):
         extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(fstate.meas[:, j])
+    pairs = [(theta, c.tether) for c, theta in zip(cuts, applied, strict=False)]
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel.copy(), None
     if servo:
-        Y, strain, unstretched = servo_outputs(prob, Y, out.lam)
+        Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval, pairs)
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+    for theta, j in pairs:  # (a cut tether: no load, no strain)
+        strain[t_eval > theta, j] = 0.0
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, travel,
                       _trace_dict(fstate.trace), _estimate_columns(fstate),
-                      unstretched=unstretched)
+                      unstretched=unstretched, cuts=[theta for theta, _ in pairs])
 
 
 def _sigma_settings(estimator):

@@ -29,7 +29,7 @@ from .output import (
 )
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
-__all__ = ["hand_back_switching", "loop_settings", "run_linear_compiled"]
+__all__ = ["apply_cut", "hand_back_switching", "loop_settings", "run_linear_compiled"]
 
 
 def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSettings:
@@ -84,7 +84,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         raise_for_status(st, peak, controller)
         while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
             cut = todo.pop(0)
-            state, loop, law, controller = _cut(prob, cut, state, loop, act, n, controller)
+            state, loop, law, controller = apply_cut(prob, cut, state, loop, act, n, controller)
             applied.append(float(st[linear_kernel.T]))
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
@@ -115,7 +115,7 @@ def hand_back_switching(controller, state, out, extra) -> None:
         extra["switch_state"] = out.mode.copy()
 
 
-def _cut(prob, cut, state, loop, act, n, before):
+def apply_cut(prob, cut, state, loop, act, n, before):
     """The loop's records after ``cut`` (:data:`~tethercontrol.loop.reconfigure.Cut`): the
     tether's actuator row and side, its servo's delivered tension and target zero, and the law
     and controller state of the cut's controller (a switching law ``before`` it gets its state

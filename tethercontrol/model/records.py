@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TETHER", "actuator_table", "cut_tether", "event_segments", "massless",
+__all__ = ["CUT_MODE", "TETHER", "actuator_table", "cut_tether", "event_segments", "massless",
            "model_record", "n_beads", "n_events", "without_program"]
 
 #: the record of one tether in a model (see the module docstring)
@@ -46,6 +46,9 @@ Model = np.ndarray
 #: columns of the actuator table
 U_REF, U_SLOPE, THETA_REF, TENSION_MODE, LAM_TARGET, LAM_START, TAU = range(7)
 N_ACT = 7
+#: ``act[j, TENSION_MODE]`` of a tether that has been cut (:func:`cut_tether`): a tension servo
+#: (any value but 0 is one, to the core) that the estimators' reading models leave out
+CUT_MODE = 2.0
 
 
 def model_record(P, delta, eta, kreel=None, beads=None, sigma=None) -> np.ndarray:
@@ -102,9 +105,10 @@ def cut_tether(act: np.ndarray, side: np.ndarray, model: np.ndarray, j: int) -> 
     """Tether ``j`` cut at the orbiter, in place: its row of the actuator table ``act`` an ideal
     tension servo delivering zero with no lag (so the core gives it no tension, no slack/taut
     event and no strain to watch; with beads, its first segment, and the beads hang on from the
-    subsatellite), and its first slack function's side in ``side`` (the integrator's) cleared,
-    to be taken again from the state."""
-    act[j, TENSION_MODE] = 1.0
+    subsatellite), marked :data:`CUT_MODE` (its load cell and encoder read nothing the
+    estimators use), and its first slack function's side in ``side`` (the integrator's)
+    cleared, to be taken again from the state."""
+    act[j, TENSION_MODE] = CUT_MODE
     act[j, LAM_TARGET] = act[j, LAM_START] = act[j, TAU] = 0.0
     act[j, U_REF] = act[j, U_SLOPE] = 0.0
     tether, segment = event_segments(model)

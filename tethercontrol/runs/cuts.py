@@ -19,16 +19,23 @@ __all__ = ["plan_cuts", "record_cuts"]
 
 
 def _check_supported(system, controller, estimator):
-    if estimator is not None:
-        raise ConfigurationError("a tether cut with an estimator in the loop is not supported "
-                                 "yet (the filter's model would keep the cut tether); run the "
-                                 "law on the truth")
+    if estimator is not None and _estimator_kind(estimator) != "ekf":
+        raise ConfigurationError("a tether cut with the ukf in the loop is not supported yet "
+                                 "(its update would read the cut tether's load cell); use the "
+                                 "ekf")
     if system.reel.program == "function":
         raise ConfigurationError("a tether cut needs a constant or exponential reel program, "
                                  "not a Python function")
     if controller is not None and not _is_design(controller):
         raise ConfigurationError("a tether cut in closed loop needs a shipped design or a design "
                                  "file: the law is designed again for the tethers that remain")
+
+
+def _estimator_kind(estimator) -> str:
+    from ..design.files import EstimatorDesign, load_estimator
+
+    design = estimator if isinstance(estimator, EstimatorDesign) else load_estimator(estimator)
+    return design.kind
 
 
 def _is_design(controller) -> bool:

@@ -78,7 +78,7 @@ def _filter_compiled(prob, t_eval, parts, settings, progress):
 
     return run_filter_compiled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
                             settings.atol, settings.max_steps, parts.estimator, parts.sensors,
-                            parts.estimator_design, progress)
+                            parts.estimator_design, progress, cuts=parts.cuts)
 
 
 def _python(prob, t_eval, parts, settings, progress):

@@ -199,7 +199,7 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     cuts = plan_cuts(system, t_eval[-1], controller, estimator, parts)
     parts = dataclasses.replace(parts, cuts=cuts)
     path = choose_path(parts, method, loop, system.reel.program == "function")
-    if cuts and path not in ("open-compiled", "linear-compiled", "python"):
+    if cuts and path not in ("open-compiled", "linear-compiled", "filter-compiled", "python"):
         raise ConfigurationError(f"a tether cut runs on the compiled integrator or a sampled "
                                  f"loop, not on the {path!r} path (method='scipy' or a "
                                  "continuous-time law)")

@@ -212,3 +212,18 @@ def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
     theta = np.array(s["time_theta"])
     late = theta > np.pi / 2
     assert np.sqrt(np.mean(np.array(s["rms_alpha_error_by_time"])[late] ** 2)) < 2e-4
+
+
+def test_a_covariance_gone_non_finite_is_a_divergence_not_a_value_error():
+    # scipy's Cholesky raises ValueError (not LinAlgError) on NaN: the filter has diverged, and
+    # says so, in each step that draws sigma points; a finite covariance that is not positive
+    # definite was already a divergence
+    from tethercontrol.errors import EstimateDiverged
+
+    est, prob = _ukf("censored")
+    for bad in (np.nan, -1.0):
+        est.kf.P = np.eye(6) * bad
+        with pytest.raises(EstimateDiverged, match="no longer positive definite"):
+            est.points(prob.y0[6:])
+        with pytest.raises(EstimateDiverged, match="no longer positive definite"):
+            est.update(np.zeros(2), 0.0, prob.y0[6:], prob.act)

@@ -52,12 +52,23 @@ class UnscentedEstimator(Estimator):
             "filter has diverged, or its sigma points' negative centre weights broke P: raise "
             "sigma_points.alpha towards 1)")
 
+    def _not_finite(self, err) -> bool:
+        """Whether ``err`` is scipy's Cholesky refusing a covariance that is no longer finite (a
+        ``ValueError``, where a covariance that is not positive definite is a ``LinAlgError``):
+        the filter has diverged. Any other ``ValueError`` is not taken for that."""
+        return isinstance(err, ValueError) and not (np.all(np.isfinite(self.kf.P))
+                                                    and np.all(np.isfinite(self.kf.x)))
+
     def points(self, l0):
         """The sigma points as Cartesian states with the reel lengths (no variational part)."""
         try:
             sig = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         except np.linalg.LinAlgError:
             raise self._broken() from None
+        except ValueError as err:
+            if self._not_finite(err):
+                raise self._broken() from None
+            raise
         return [np.concatenate([self.cartesian(s), l0]) for s in sig], VAR_NONE
 
     def predict_from(self, start, end, T):
@@ -74,6 +85,10 @@ class UnscentedEstimator(Estimator):
             self.kf.predict(dt=T)
         except np.linalg.LinAlgError:
             raise self._broken() from None
+        except ValueError as err:
+            if self._not_finite(err):
+                raise self._broken() from None
+            raise
         self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
         self._fresh = False
 
@@ -89,6 +104,10 @@ class UnscentedEstimator(Estimator):
             out = self.rule(self, z, theta, l0, act)
         except np.linalg.LinAlgError:
             raise self._broken() from None
+        except ValueError as err:
+            if self._not_finite(err):
+                raise self._broken() from None
+            raise
         self._fresh = True
         return out
 

@@ -153,8 +153,6 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     if servo:
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval, pairs)
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
-    for theta, j in pairs:  # (a cut tether: no load, no strain)
-        strain[t_eval > theta, j] = 0.0
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, travel,

@@ -98,8 +98,6 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                                                [(th, c.tether) for c, th in zip(cuts, applied,
                                                                                 strict=False)])
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
-    for c, theta in zip(cuts, applied, strict=False):  # (a cut tether: no load, no strain)
-        strain[t_eval > theta, c.tether] = 0.0
     extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
     hand_back_switching(controller, state, out, extra)
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs), int(st[linear_kernel.NFEV]),

@@ -299,8 +299,6 @@ class _PythonLoop:
             for j in range(prob.n_tethers):
                 extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(meas[:, j])
             trace = {k: np.asarray(v) for k, v in self.trace.items()}
-        for theta, j in self.applied:  # (a cut tether: no load, no strain)
-            strain[self.t_eval > theta, j] = 0.0
         return LoopOutput(Y, lam, strain, concatenate_events(log.ev), self.nfev, self.nsteps,
                           self.samples, extra, travel, trace, estimate, unstretched=unstretched,
                           cuts=[theta for theta, _ in self.applied])

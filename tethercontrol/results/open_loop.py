@@ -33,8 +33,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
     ``cuts``: ``(theta, tether)`` pairs (tether from 0), at which the integration stops exactly
     and goes on with that tether cut (:func:`tethercontrol.model.records.cut_tether`). Returns
     the outputs, the events, the counts, and with cuts the tensions and strains at the orbiter
-    (each output with the actuator table of its time: a cut tether's strain is 0; None
-    without)."""
+    (each output with the actuator table of its time; None without)."""
     theta_end = t_eval[-1]
     pacer = Pacer(theta_end) if n_chunks is None else None
     act = prob.act.copy()
@@ -75,7 +74,6 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
         if cuts:  # (without, the result takes the tensions from the states, all at once)
             lam, strain = plant.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye,
                                                      prob.model, act)
-            strain[:, act[:, records.TENSION_MODE] != 0.0] = 0.0  # (cut: no load, no strain)
             lams.append(lam)
             strains.append(strain)
         i_done += n_filled

@@ -15,7 +15,7 @@ from ..errors import ConfigurationError
 from ..loop.controller import law_form
 from ..loop.reconfigure import Cut, Reduced
 
-__all__ = ["plan_cuts", "record_cuts"]
+__all__ = ["clear_cut_strains", "plan_cuts", "record_cuts"]
 
 
 def _check_supported(system, controller, estimator):
@@ -91,6 +91,14 @@ def _after(system, controller, keep, parts):
             law_form(reduced_ctrl, system.n_tethers) is not None):
         raise ConfigurationError("internal error: the law after the cut runs on another path")
     return reduced_ctrl
+
+
+def clear_cut_strains(strain, t_eval, cuts, applied) -> None:
+    """A cut tether's strain after its cut (``applied``: the orbit angles the cuts took effect
+    at), in place: zero, as it carries no load (the loops report a geometric strain for it, or
+    a servo's of zero tension). Before the result checks strains against the breaking one."""
+    for c, theta in zip(cuts, applied, strict=False):
+        strain[t_eval > theta, c.tether] = 0.0
 
 
 def record_cuts(result, cuts, applied, scaling) -> None:

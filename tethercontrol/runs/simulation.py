@@ -23,7 +23,7 @@ from ..problem.build import build_problem
 from ..problem.grid import output_grid
 from ..problem.parameters import Reel, System
 from ..results.result import SimulationResult, make_result
-from .cuts import plan_cuts, record_cuts
+from .cuts import clear_cut_strains, plan_cuts, record_cuts
 from .paths import PATHS, LoopParts, choose_path
 
 __all__ = ["check_orbits", "simulate"]
@@ -210,6 +210,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     start = time.perf_counter()
     out = PATHS[path](prob, t_eval, parts, settings, progress)
     wall = time.perf_counter() - start
+    if cuts:
+        clear_cut_strains(out.strain, t_eval, cuts, out.cuts)
     result = make_result(system, prob, t_eval, out.Y, out.events, out.nfev, out.nsteps, wall,
                          out.method, settings.rtol, settings.atol, lam=out.lam,
                          strain=out.strain, unstretched=out.unstretched)

@@ -114,7 +114,7 @@ def test_roll_taken_as_known_is_a_consider_state():
     z = stretch(x)[0] + np.array([0.02, -0.01]) / prob.scaling.force_ref_n
     xs, Ps = x.copy(), P0.copy()
     filt = core.FilterSettings(r, 1e9, True, np.array([0.0, 0.0, 1.0]), est.estimated_states,
-                               0.0)
+                               0.0, np.zeros(3))
     core.censored_update(xs, Ps, np.zeros(3), z, 0.0, l0, est.model, prob.act, filt)
     xr, Pr = x.copy(), P0.copy()  # reference: the Joseph form with the roll rows of k zeroed
     m = est.estimated_states.astype(float)

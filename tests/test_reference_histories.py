@@ -7,7 +7,9 @@ the same script, run here, must give them again to the bit: the move and the ref
 compiled core that came with it (one Runge-Kutta stage loop, named records in place of
 positional arguments) keep every floating-point operation and its order. The estimator runs
 were recorded again after one deliberate change of arithmetic (the censored update's moments,
-see the recording script); the rest are the recording from before the move.
+see the recording script); the rest are the recording from before the move. The sensor watch's
+arrays (``sensor_J_flagged``, ``trace:flags``) were added when the watch came, every other
+array of those runs checked to the bit against the recording before it.
 """
 
 from __future__ import annotations

@@ -95,15 +95,46 @@ def _cmd_cases(args) -> int:
     return 0
 
 
+def _with_sensor_faults(estimator, faults):
+    """``estimator`` with the command line's sensor faults added to its file's."""
+    import dataclasses
+
+    from ..problem.faults import SensorFault
+
+    sensor = tuple(f for f in faults if isinstance(f, SensorFault))
+    if not sensor:
+        return estimator
+    if estimator is None:
+        raise ConfigurationError(f"--fault {sensor[0].describe()}: a sensor fault needs an "
+                                 "estimator (--estimator NAME): the sensors are the estimator's")
+    return dataclasses.replace(estimator, faults=estimator.faults + sensor)
+
+
+def _fault_line(f) -> str:
+    """One line of the summary on a fault as it took effect."""
+    if f["kind"] == "tether-cut":
+        if f["theta"] is None:
+            return f"  tether {f['tether']}: the run ended before its cut's controller sample"
+        return (f"  tether {f['tether']} cut at {f['time_s']:.6g} s "
+                f"({f['theta'] / (2 * math.pi):.4g} orbits)")
+    when = (f"flagged {f['flagged_after_s']:.4g} s after it began" if f["flagged_theta"] is not None
+            else "never flagged")
+    return (f"  {f['kind']} on sensor {f['sensor']} from {f['time_s']:.6g} s: {when}, left out "
+            f"{100 * f['flagged_fraction']:.3g} % of its span")
+
+
 def _cmd_simulate(args) -> int:
     from ..problem.casefile import load_case
     from ..runs.simulation import simulate
 
     system = load_case(args.case, args.set)
+    faults = ()
     if args.fault:
-        from ..problem.faults import parse_fault
+        from ..problem.faults import Fault, parse_fault
 
-        system = system.replace(faults=system.faults + tuple(parse_fault(f) for f in args.fault))
+        faults = tuple(parse_fault(f) for f in args.fault)
+        system = system.replace(faults=system.faults
+                                + tuple(f for f in faults if isinstance(f, Fault)))
     controller = estimator = None
     if args.controller is not None:  # (an empty name is refused by the loader, not ignored)
         from ..design.files import load_design
@@ -113,6 +144,7 @@ def _cmd_simulate(args) -> int:
         from ..design.files import load_estimator
 
         estimator = load_estimator(args.estimator)
+    estimator = _with_sensor_faults(estimator, faults)
     default = (system.name + (f"-{controller.name}" if controller else "")
                + (f"-{estimator.name}" if estimator else ""))
     out = Path(args.out) if args.out else Path("out") / default
@@ -144,9 +176,7 @@ def _cmd_simulate(args) -> int:
         print("  largest strain " + ", ".join(f"{v:.3g}" for v in summary["max_strain"])
               + f" ({100 * summary['max_strain_over_breaking']:.3g} % of the breaking strain)")
         for f in summary["faults"]:
-            print(f"  tether {f['tether']} cut at {f['time_s']:.6g} s "
-                  f"({f['theta'] / (2 * math.pi):.4g} orbits)" if f["theta"] is not None else
-                  f"  tether {f['tether']}: the run ended before its cut's controller sample")
+            print(_fault_line(f))
         if result.controller:
             c = result.controller
             print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "
@@ -347,9 +377,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--orbits", type=_positive_float, default=2.0, help="duration in orbits (default 2)")
     s.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a case value, e.g. subsatellite.mass_kg=300, tether.2.length_m=900")
-    s.add_argument("--fault", action="append", default=[], metavar="KIND:TETHER@ORBITS",
-                   help="add a fault to the case's, e.g. tether-cut:2@0.5 (tether 2 cut at 0.5 "
-                        "orbit; @2650s for seconds); may be given more than once")
+    s.add_argument("--fault", action="append", default=[], metavar="KIND:N@ORBITS",
+                   help="add a fault: tether-cut:2@0.5 (tether 2 cut at 0.5 orbit; @2650s for "
+                        "seconds), or a sensor's, with --estimator: KIND:SENSOR@ORBITS[-ORBITS]"
+                        "[=VALUE], KIND sensor-stuck, -bias (VALUE N), -dropout, -noise (VALUE "
+                        "times); may be given more than once")
     s.add_argument("--out", help="output folder (default out/CASE)")
     s.add_argument("--rtol", type=_positive_float, default=1e-9, help="relative tolerance (1e-9)")
     s.add_argument("--atol", type=_positive_float, default=1e-11, help="absolute tolerance (1e-11)")

@@ -11,7 +11,9 @@ A controller design is ``description``, ``law``, ``sample_period_s``, an ``[actu
 (by its ``kind``) and a ``[parameters]`` table (by the law; the laws are described in
 :mod:`tethercontrol.design.laws`). An estimator design is ``description``, ``estimator``,
 ``state`` and the tables ``[sensors]``, ``[noise]``, ``[initial]``, ``[gating]``, with
-``[sigma_points]`` for the ``ukf`` and an optional ``[fading]`` for the ``ekf``.
+``[sigma_points]`` for the ``ukf``, an optional ``[fading]`` for the ``ekf``, an optional
+``[isolation]`` (the watch for faulty sensors; on by default) and any number of ``[[fault]]``
+tables (the sensors' faults, :class:`~tethercontrol.problem.faults.SensorFault`).
 """
 
 from __future__ import annotations
@@ -23,12 +25,14 @@ from importlib import resources
 
 from ..errors import ConfigurationError
 from ..problem.casefile import read_named_toml
+from ..problem.faults import sensor_fault_from_table
 from ..problem.keys import read_table
 from .keys import (
     ACTUATOR_KEYS,
     DESIGN_KEYS,
     ESTIMATOR_KEYS,
     FADING_KEYS,
+    ISOLATION_KEYS,
     LAW_ACTUATOR,
     LAW_KEYS,
     PROGRAM_LAWS,
@@ -230,6 +234,10 @@ class EstimatorDesign:
     sigma_points: dict | None = None
     #: ``[fading]``: ``memory_samples``, ``threshold``, ``max_factor``; None: no inflation
     fading: dict | None = None
+    #: ``[isolation]``: ``enabled``, ``window_samples``, ``false_alarm_probability``
+    isolation: dict = field(default_factory=lambda: read_table("isolation", {}, ISOLATION_KEYS))
+    #: the sensors' faults (``[[fault]]``, or ``--fault`` on the command line)
+    faults: tuple = ()
 
     @property
     def sensor_period_s(self) -> float:
@@ -277,8 +285,8 @@ def load_estimator(name_or_path) -> EstimatorDesign:
 
 def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
     """Validate parsed estimator data; unknown keys, bad values and missing keys are errors."""
-    top = _top(data, ESTIMATOR_KEYS[""], (*_SECTIONS, "sigma_points", "fading"), "estimator",
-               name)
+    top = _top(data, ESTIMATOR_KEYS[""], (*_SECTIONS, "sigma_points", "fading", "isolation",
+                                          "fault"), "estimator", name)
     kind, state = top["estimator"], top["state"]
     if kind == "ukf" and state != "spherical":
         raise ConfigurationError(f"the ukf estimator runs on state = \"spherical\" only, got {state!r}")
@@ -294,7 +302,24 @@ def estimator_from_dict(data: dict, name: str = "custom") -> EstimatorDesign:
                            initial=clean["initial"], gating=clean["gating"],
                            description=top["description"], kind=kind,
                            sigma_points=_sigma_points(data, kind),
-                           fading=_fading(data, kind))
+                           fading=_fading(data, kind), isolation=_isolation(data),
+                           faults=_faults(data))
+
+
+def _isolation(data) -> dict:
+    """The optional ``[isolation]`` table, its defaults filled in."""
+    table = data.get("isolation", {})
+    if not isinstance(table, dict):
+        raise ConfigurationError("[isolation] must be a table")
+    return read_table("isolation", table, ISOLATION_KEYS)
+
+
+def _faults(data) -> tuple:
+    """The sensors' ``[[fault]]`` tables."""
+    tables = data.get("fault", [])
+    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
+        raise ConfigurationError("[[fault]] must be tables (write [[fault]], not [fault])")
+    return tuple(sensor_fault_from_table(t, i) for i, t in enumerate(tables, start=1))
 
 
 def _ukf_gating(table: dict) -> dict:

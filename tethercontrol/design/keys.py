@@ -13,6 +13,7 @@ import math
 from ..problem.keys import REQUIRED, Key
 
 __all__ = ["ACTUATOR_KEYS", "BRYSON_RANGE", "DESIGN_KEYS", "ESTIMATOR_KEYS", "FADING_KEYS",
+           "ISOLATION_KEYS",
            "LAW_ACTUATOR", "LAW_KEYS", "LAWS", "PROGRAM_LAWS", "SAMPLE_PERIOD_RANGE_S",
            "SIGMA_POINT_KEYS", "UKF_GATING_KEYS"]
 
@@ -230,4 +231,15 @@ FADING_KEYS = [
         "many times the predicted variance", 1.0, 100.0, low_open=True, high_open=True),
     Key("max_factor", "-", REQUIRED, "largest inflation per sample", 1.0, 100.0,
         low_open=True, high_open=True),
+]
+
+#: ``[isolation]``: the watch that finds a faulty tension sensor from its innovations
+#: (:mod:`tethercontrol.estimation.isolation`); without the table, these defaults
+ISOLATION_KEYS = [
+    Key("enabled", "-", True, "watch the sensors and leave a faulty one out of the updates",
+        kind="boolean"),
+    Key("window_samples", "samples", 30, "readings per block of the two tests", 10, 10000,
+        kind="integer"),
+    Key("false_alarm_probability", "-", 1e-6, "chance per block and test that a sound sensor "
+        "fails it, for a consistent filter", 0.0, 0.01, low_open=True),
 ]

@@ -34,9 +34,11 @@ __all__ = ["FilterSettings", "accel_noise", "censored_moments", "censored_update
 #: reading's normalized innovation squared, whether the state is ``spherical`` (else
 #: Cartesian), the fading table
 #: ``(rho, threshold, max_factor)`` (:func:`fade`), the ``mask`` of the states it estimates (the
-#: others are consider states) and the process noise's acceleration PSD ``q_psd``.
+#: others are consider states), the process noise's acceleration PSD ``q_psd`` and the sensor
+#: watch's ``iso = (window, upper, lower)``
+#: (:class:`tethercontrol.estimation.isolation.Isolation`).
 FilterSettings = namedtuple("FilterSettings", ["r", "gate1", "spherical", "fading", "mask",
-                                               "q_psd"])
+                                               "q_psd", "iso"])
 
 _SQRT2 = math.sqrt(2.0)
 _LOG_2PI = math.log(2.0 * math.pi)
@@ -219,17 +221,18 @@ def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
     :data:`FilterSettings`: its ``mask`` marks the states the filter estimates; the others are
     Schmidt's consider states (roll taken as known,
     :func:`tethercontrol.estimation.prior.estimated_mask`), which no reading moves or shrinks.
-    A cut tether's reading (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) is left
-    out of everything. Returns the NIS (the sum of the readings' squared standardized innovations under the
-    censored predictive of the prior the update uses, the inflated one where it faded), the
-    number of readings rejected by the gate and the inflation factor."""
+    A cut tether's reading (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) and a
+    reading that is not there (NaN: a sensor left out, :mod:`tethercontrol.estimation.isolation`)
+    are left out of everything. Returns the NIS (the sum of the readings' squared standardized
+    innovations under the censored predictive of the prior the update uses, the inflated one
+    where it faded), the number of readings rejected by the gate and the inflation factor."""
     n = model.size
     r, mask, spherical = filt.r, filt.mask, filt.spherical
     if mask.size != Pm.shape[0]:
         raise ValueError("censored_update: mask must have one entry per state")
     use = np.empty(n, dtype=np.bool_)  # (a cut tether's load cell reads nothing of the state)
     for j in range(n):
-        use[j] = act[j, 3] != CUT_MODE
+        use[j] = act[j, 3] != CUT_MODE and not math.isnan(z[j])
     s, Hs = stretch(x, spherical, theta, l0, model, act)
     ez, vz = _predictive(s, Hs, Pm, z, r)
     lam = 1.0

@@ -37,6 +37,7 @@ from ..integrate.sampleflow import VAR_MAGNUS
 from ..model.transforms import spherical_jacobian, spherical_state
 from . import core
 from .coordinates import FilterCoordinates
+from .isolation import Isolation, censored_predictive, screen, servo_predictive
 from .prior import estimated_mask, initial_covariance, initial_estimate, roll_estimated
 from .readings import ReadingModel
 from .updates import CensoredUpdate, IteratedUpdate, LinearizedUpdate
@@ -118,6 +119,7 @@ class Estimator:
         self.censored = (design.gating["update"] == "censored" and not tension_mode
                          and not self.bias_states)
         self.fading_part = Fading(design.fading, self.n)  # (on the tensions, or the encoders)
+        self.isolation = Isolation(design.isolation, self.n)  # (the tension sensors' watch)
         self.rule = _update_rule(design, self.censored)
         #: which of the six position and velocity states the filter estimates (False: consider)
         self.estimated_states = estimated_mask(self.spherical, self.roll_estimated)
@@ -185,7 +187,8 @@ class Estimator:
         (:data:`tethercontrol.estimation.core.FilterSettings`)."""
         return core.FilterSettings(np.diag(self.kf.R).copy(), float(self.gate1),
                                    bool(self.spherical), self.fading, self.estimated_states,
-                                   float(self.sc.accel_psd(self.design.noise["process_accel_psd"])))
+                                   float(self.sc.accel_psd(self.design.noise["process_accel_psd"])),
+                                   self.isolation.iso)
 
     # ---------------------------------------------------------------- coordinates, readings
 
@@ -213,6 +216,30 @@ class Estimator:
         return self.readings.unclipped(x, theta, l0, act)
 
     # ---------------------------------------------------------------- filter steps
+
+    def screen(self, z, theta, l0, act):
+        """The sensor watch on the readings ``z`` at ``theta`` against the prior
+        (:mod:`tethercontrol.estimation.isolation`): returns the readings for the update (NaN
+        where a sensor is left out) and for the law (the predicted tension there). The
+        predictive is the compiled loop's (censored on reels, the delivered tension on servos)
+        for the spherical state without bias states, else the linearized ``h(x), H P H^T + R``."""
+        x, P, n = np.asarray(self.kf.x, float), np.asarray(self.kf.P, float), self.n
+        r = np.diag(self.kf.R).copy()
+        l0 = np.asarray(l0, float)
+        if self.spherical and self.nx == 6 and self.tension_mode:
+            ez, vz = servo_predictive(x, P, float(theta), l0, self.model, act, r)
+        elif self.nx == 6 and not self.tension_mode:
+            ez, vz = censored_predictive(x, P, float(theta), l0, self.model, act,
+                                         bool(self.spherical), r)
+        else:
+            Hm = self.H(x, theta, l0, act)
+            ez = self.hx(x, theta, l0, act)[:n]
+            vz = np.diag(Hm @ P @ Hm.T)[:n] + r[:n]
+        z = np.asarray(z, float)
+        zf, zl = np.empty_like(z), np.empty_like(z)
+        screen(z, np.ascontiguousarray(ez), np.ascontiguousarray(vz), act, self.isolation.watch,
+               self.isolation.iso, zf, zl)
+        return zf, zl
 
     def update(self, z, theta, l0, act):
         """The readings ``z`` at ``theta`` through the update rule

@@ -121,7 +121,8 @@ def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt):
     :data:`~tethercontrol.estimation.core.FilterSettings` (``r``: every reading's variance).
     Returns the NIS of the readings against the prior the update uses, the number the gate
     rejected (all of them: no update) and the inflation factor. A cut tether's two readings
-    (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) are left out of everything."""
+    (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) and a reading that is not there
+    (NaN) are left out of everything."""
     n = model.size
     hx, Hm = servo_model(x, theta, l0, model, act)
     inn = z - hx
@@ -129,11 +130,11 @@ def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt):
     live = np.empty(2 * n, dtype=np.int64)  # the readings of tethers not cut, in order
     nl = 0
     for a in range(2 * n):
-        if act[a % n, 3] != CUT_MODE:
+        if act[a % n, 3] != CUT_MODE and not math.isnan(z[a]):
             live[nl] = a
             nl += 1
     for j in range(n):
-        use[j] = act[j, 3] != CUT_MODE
+        use[j] = act[j, 3] != CUT_MODE and not math.isnan(z[n + j])
     live = live[:nl]
     _, S = _joint(Hm, Pm, filt.r, live)
     lam = 1.0

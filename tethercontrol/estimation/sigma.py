@@ -110,7 +110,8 @@ def censored_sigma_update(x, P, z, theta, l0, model, act, r, mask, sig, pts):
     P`` (:class:`~tethercontrol.estimation.ukf.UnscentedCensoredUpdate`), in place; ``mask``
     False marks the consider states, whose mean and own covariance block each reading leaves
     as they were; ``pts`` is a work array of the points. Returns the NIS and False if a ``P``
-    was not positive definite (``x, P`` then as they were before that reading)."""
+    was not positive definite (``x, P`` then as they were before that reading). A reading
+    that is not there (NaN: a sensor left out) is skipped."""
     n_t = z.size
     m, nx = pts.shape
     s = np.empty(m)
@@ -118,6 +119,8 @@ def censored_sigma_update(x, P, z, theta, l0, model, act, r, mask, sig, pts):
     K = np.empty(nx)
     nis = 0.0
     for j in range(n_t):
+        if math.isnan(z[j]):
+            continue
         if not sigma_points(x, P, sig.lam, pts):
             return nis, False
         _unclipped_at(pts, j, theta, l0, model, act, s)

@@ -113,14 +113,24 @@ class UnscentedEstimator(Estimator):
 
 
 class UnscentedUpdate:
-    """filterpy's ``update``: the readings through ``hx`` at every sigma point."""
+    """filterpy's ``update``: the readings through ``hx`` at every sigma point (those that are
+    there: a reading left out, NaN, is not in ``z``, ``hx`` or ``R``)."""
 
     def __call__(self, est, z, theta, l0, act):
         ukf = est.kf
         x0, P0 = ukf.x.copy(), ukf.P.copy()
         if est._fresh:
             ukf.sigmas_f = ukf.points_fn.sigma_points(ukf.x, ukf.P)
-        ukf.update(z, theta=theta, l0=l0, act=act)
+        there = ~np.isnan(z)
+        if not there.any():
+            ukf.x_post, ukf.P_post = ukf.x.copy(), ukf.P.copy()
+            est.divergence.add(0.0, theta)
+            return 0.0, False
+        if there.all():
+            ukf.update(z, theta=theta, l0=l0, act=act)
+        else:
+            ukf.update(z[there], R=ukf.R[np.ix_(there, there)],
+                       hx=lambda x, **kw: est.hx(x, **kw)[there], theta=theta, l0=l0, act=act)
         ukf.P = 0.5 * (ukf.P + ukf.P.T)
         keep_considered(ukf, est.estimated_states, x0, P0)
         nis = float(ukf.y @ np.linalg.solve(ukf.S, ukf.y))
@@ -148,6 +158,8 @@ class UnscentedCensoredUpdate:
         r = np.diag(ukf.R)[: est.n]
         nis = 0.0
         for j in range(est.n):
+            if np.isnan(z[j]):  # (a reading left out)
+                continue
             sig = ukf.points_fn.sigma_points(ukf.x, ukf.P)
             s = np.array([est.unclipped(p, theta, l0, act)[0][j] for p in sig])
             mu = float(ukf.Wm @ s)
@@ -165,4 +177,4 @@ class UnscentedCensoredUpdate:
             keep_considered(ukf, est.estimated_states, x0, P0)  # (reading by reading)
         ukf.x_post, ukf.P_post = ukf.x.copy(), ukf.P.copy()
         est.divergence.add(float(nis), theta)
-        return float(nis), True
+        return float(nis), bool(np.any(~np.isnan(z[:est.n])))

@@ -73,7 +73,8 @@ class CensoredUpdate:
         kf.x_post, kf.P_post = kf.x.copy(), kf.P.copy()
         est.divergence.add(nis, theta)
         est.gate.rejected += n_rej
-        return nis, n_rej < int(np.sum(act[:, TENSION_MODE] != CUT_MODE))  # (cut: no reading)
+        there = (act[:, TENSION_MODE] != CUT_MODE) & ~np.isnan(z)  # (cut, left out: none)
+        return nis, n_rej < int(np.sum(there))
 
 
 class LinearizedUpdate:
@@ -87,7 +88,8 @@ class LinearizedUpdate:
     def __call__(self, est, z, theta, l0, act):
         kf = est.kf
         use = act[:, TENSION_MODE] != CUT_MODE  # (a cut tether's readings say nothing)
-        live = np.tile(use, est.readings.nz // est.n)
+        live = np.tile(use, est.readings.nz // est.n) & ~np.isnan(z)  # (NaN: left out)
+        use = use & ~np.isnan(z[est.n:] if est.tension_mode else z[:est.n])
         Hm = est.readings.H(kf.x, theta, l0, act)
         hx = est.readings.hx(kf.x, theta, l0, act)
         y = z - hx

@@ -6,9 +6,11 @@ actuators or on tension servos, this runs at every sensor sample ``theta_k = k T
 :func:`tethercontrol.loop.python_loop.run_sampled` does with filterpy's EKF in Python:
 
 1. the readings: each tether's true tension plus the sensors' bias and noise (drawn beforehand
-   from the sensors' generator, in the order the Python loop draws them), quantized; with
+   from the sensors' generator, in the order the Python loop draws them), quantized, through
+   the sensors' faults (:func:`tethercontrol.estimation.isolation.tension_readings`); with
    tension servos, then each reel encoder's length plus its noise;
-2. the update and the sample's trace (NIS, NEES, pitch error and 1-sigma): on reels the
+2. the sensor watch (:func:`tethercontrol.estimation.isolation.screen`), which leaves a faulty
+   sensor out, the update and the sample's trace (NIS, NEES, pitch error and 1-sigma): on reels the
    censored update (:func:`tethercontrol.estimation.core.censored_update`), on tension servos
    the linearized one with the gate on the encoders
    (:func:`tethercontrol.estimation.encoders.linearized_update`);
@@ -38,6 +40,7 @@ import numpy as np
 from ..compiled import kernel
 from ..estimation.core import censored_update, predict, wrap
 from ..estimation.encoders import linearized_update
+from ..estimation.isolation import W_FLAG, censored_predictive, screen, servo_predictive, tension_readings
 from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
@@ -75,27 +78,31 @@ TRACE = ("theta", "nis", "nees", "nees_pitch", "alpha_err", "alpha_dtheta_err", 
 
 #: The filter's state, updated in place: its mean ``x`` and covariance ``P`` (spherical), the
 #: fading's averaged innovations ``memory``, the per-sample ``trace`` (columns :data:`TRACE`),
-#: and what it writes at the output points: the estimate ``est`` (Cartesian, 6), its 1-sigma
-#: ``sig`` (alpha, alpha', gamma, gamma') and the readings ``meas``.
-FilterState = namedtuple("FilterState", ["x", "P", "memory", "trace", "est", "sig", "meas"])
+#: the sensor watch ``watch`` (:class:`tethercontrol.estimation.isolation.Isolation`'s) and the
+#: sensors left out at each sample ``flags`` (samples x N, 0 or 1), and what it writes at the
+#: output points: the estimate ``est`` (Cartesian, 6), its 1-sigma ``sig`` (alpha, alpha',
+#: gamma, gamma') and the readings ``meas``.
+FilterState = namedtuple("FilterState", ["x", "P", "memory", "trace", "watch", "flags", "est",
+                                         "sig", "meas"])
 
 
 @kernel
 def _readings(t, y, noise_k, sensors, model, act, z):
-    """The tension readings at ``t``: truth + bias + noise, quantized; where ``z`` has room for
-    them (2N), then the reel encoders of servo-held tethers: the reel length that carries the
-    true tension, ``|r - p_j| / (1 + lambda_j / delta_j)``, plus noise."""
+    """The tension readings at ``t``: truth + bias + noise, quantized, through the sensors'
+    faults; where ``z`` has room for them (2N), then the reel encoders of servo-held tethers:
+    the reel length that carries the true tension, ``|r - p_j| / (1 + lambda_j / delta_j)``,
+    plus noise."""
     n = model.size
+    lam = np.empty(n)
     for j in range(n):
-        lam = attachment_tension(t, y, j, model, act)[0]
-        v = lam + sensors.bias + sensors.sigma * noise_k[j]
-        if sensors.quant > 0.0:
-            v = sensors.quant * np.rint(v / sensors.quant)
-        z[j] = v
-        if z.size > n:
+        lam[j] = attachment_tension(t, y, j, model, act)[0]
+    tension_readings(t, lam, noise_k, sensors.bias, sensors.sigma, sensors.quant, sensors.faults,
+                     sensors.held, z)
+    if z.size > n:
+        for j in range(n):
             p = model[j]["P"]
             dx, dy, dz = y[0] - p[0], y[1] - p[1], y[2] - p[2]
-            reel = math.sqrt(dx * dx + dy * dy + dz * dz) / (1.0 + lam / model[j]["delta"])
+            reel = math.sqrt(dx * dx + dy * dy + dz * dz) / (1.0 + lam[j] / model[j]["delta"])
             z[n + j] = reel + sensors.enc_sigma * noise_k[n + j]
 
 
@@ -146,25 +153,42 @@ def _estimate_sample(pts, cuts, acts, st, i0, n_ev, out, fstate, z, settings, es
 
 
 @kernel
-def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z):
-    """The readings at sensor sample ``k`` and the filter's update on them: the censored
-    update, or on tension servos (``servo``) the linearized one."""
+def watch_readings(fstate, k, z, t, l0, servo, est_model, act, filt, zf, zl):
+    """The sensor watch at sample ``k`` on the prior (:func:`~tethercontrol.estimation.isolation.
+    screen`): the filter's readings into ``zf``, the law's into ``zl``, the sensors left out
+    into ``fstate.flags[k]``. The EKF's and the UKF's loops share it."""
+    if servo:
+        ez, vz = servo_predictive(fstate.x, fstate.P, t, l0, est_model, act, filt.r)
+    else:
+        ez, vz = censored_predictive(fstate.x, fstate.P, t, l0, est_model, act, filt.spherical,
+                                     filt.r)
+    screen(z, ez, vz, act, fstate.watch, filt.iso, zf, zl)
+    for j in range(ez.size):
+        fstate.flags[k, j] = 1.0 if (fstate.watch[j, W_FLAG] == 1.0 or math.isnan(z[j])) else 0.0
+
+
+@kernel
+def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z, zf, zl):
+    """The readings at sensor sample ``k`` (into ``z``), the watch (the filter's readings into
+    ``zf``, the law's into ``zl``) and the filter's update: the censored update, or on tension
+    servos (``servo``) the linearized one."""
     st, y = state.st, state.y
     n = model.size
     t = st[T]
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
     l0 = y[6:6 + n].copy()
+    watch_readings(fstate, k, z, t, l0, servo, est_model, act, filt, zf, zl)
     if servo:
-        nis, n_rej, lam = linearized_update(fstate.x, fstate.P, fstate.memory, z, t, l0,
+        nis, n_rej, lam = linearized_update(fstate.x, fstate.P, fstate.memory, zf, t, l0,
                                             est_model, act, filt)
     else:
-        nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, z, t, l0,
+        nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, zf, t, l0,
                                           est_model, act, filt)
     st[GATED] += n_rej
-    n_live = 0  # (the readings of the tethers not cut)
-    for j in range(n):
-        if act[j, 3] != CUT_MODE:
-            n_live += z.size // n
+    n_live = 0  # (the readings there are: of the tethers not cut, of the sensors not left out)
+    for a in range(zf.size):
+        if act[a % n, 3] != CUT_MODE and not math.isnan(zf[a]):
+            n_live += 1
     _record(fstate.trace[k], t, nis, n_rej < n_live, lam, fstate.x, fstate.P, y)
 
 
@@ -255,6 +279,7 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
     events = event_lists()
     servo = loop.kind == KIND_TENSION
     u, z = np.empty(n), np.empty(sensors.noise.shape[1])
+    zf, zl = np.empty(z.size), np.empty(z.size)
     pts = np.empty(6 + n + 36)
     cuts, acts = np.empty(n + 2), np.empty((n + 1, act.shape[0], act.shape[1]))
     hold = (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
@@ -266,9 +291,9 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             if t >= loop.t_end:
                 break
             t_next = min((k + 1) * loop.base, loop.t_end)
-            _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z)
+            _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z, zf, zl)
             if sub == 0:
-                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u)
+                ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u)
                 if not ok:
                     break
             pts[:6] = cartesian_state(fstate.x[:6])

@@ -104,11 +104,12 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                       lam0.copy(), np.zeros(n), np.zeros(n), np.zeros(1))
     fstate = ekf_kernel.FilterState(ekf.x.astype(float), ekf.P.astype(float),
                                     estimator.fade_memory, np.zeros((n_samples, len(ekf_kernel.TRACE))),
+                                    estimator.isolation.watch, np.zeros((n_samples, n)),
                                     np.empty((m, 6)), np.empty((m, 4)), np.empty((m, n)))
     out = Outputs(t_eval, np.empty((m, prob.y0.size)), np.empty((m, n)), np.empty((m, n)),
                   np.empty((m, n)), np.empty((m, n)), np.zeros(m))
     draws = SensorDraws(noise, float(sensors.bias), float(sensors.sigma), float(sensors.quant),
-                        float(sensors.enc_sigma))
+                        float(sensors.enc_sigma), sensors.faults, sensors.held)
     loop = loop_settings(actuator, controller.period, n, theta_end, base, ratio)
     settings = Settings(rtol, atol, max_steps)
     filt = estimator.filter_settings()
@@ -156,7 +157,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, travel,
-                      _trace_dict(fstate.trace), _estimate_columns(fstate),
+                      _trace_dict(fstate), _estimate_columns(fstate),
                       unstretched=unstretched, cuts=[theta for theta, _ in pairs])
 
 
@@ -185,9 +186,11 @@ def _hand_back(estimator, fstate, st, actuator, state):
         actuator.travel = state.travel.copy()
 
 
-def _trace_dict(trace):
+def _trace_dict(fstate):
+    trace = fstate.trace
     d = {k: trace[:, c].copy() for c, k in enumerate(ekf_kernel.TRACE)}
     d["used"] = d["used"] > 0.5
+    d["flags"] = fstate.flags.copy()
     return d
 
 

@@ -102,7 +102,9 @@ class _PythonLoop:
         self.peak = strain_watch(prob)  # the truth's strain, checked at every accepted step
         self.cmd = np.zeros(prob.n_tethers)
         self.plan = []
-        self.z = np.full(prob.n_tethers, np.nan)
+        self.z = np.full(prob.n_tethers, np.nan)  # (the readings the law sees)
+        self.z_read = self.z  # (and the sensors gave)
+        self.flags = []
         self.cuts, self.applied = [], []
 
     def run(self, progress):
@@ -197,8 +199,11 @@ class _PythonLoop:
         reel_true = None
         if self.kind == "tension":
             reel_true = servo_reel_lengths(y[:3], prob.P, lam_true, prob.delta)
-        z = self.sensors.measure(lam_true, reel_true)
-        nis, used = est.update(z, t, y[6:6 + prob.n_tethers], self.act)
+        z = self.sensors.measure(lam_true, reel_true, t)
+        l0 = y[6:6 + prob.n_tethers]
+        zf, zl = est.screen(z, t, l0, self.act)
+        self.flags.append(est.isolation.flags(z))
+        nis, used = est.update(zf, t, l0, self.act)
         a_h, da_h, sa_h, sda_h = est.pitch()
         err = est.error(y[:6])
         a_t, _, _, da_t, _, _ = spherical_state(y[:6])
@@ -210,7 +215,8 @@ class _PythonLoop:
                        ("alpha_dtheta_std", sda_h), ("used", bool(used)),
                        ("inflation", est.inflation)):
             self.trace[key].append(v)
-        return z
+        self.z_read = z
+        return zl
 
     def _propagate(self, done, l0):
         """What the estimator propagates over a sample (the EKF its mean with the transition
@@ -276,7 +282,7 @@ class _PythonLoop:
             _, _, s_g, s_dg = est.roll()
             log.add(est=np.column_stack([a_e, da_e, np.full(m, s_a), np.full(m, s_da),
                                          g_e, dg_e, np.full(m, s_g), np.full(m, s_dg)]),
-                    meas=np.broadcast_to(self.z[:n], (m, n)).copy())
+                    meas=np.broadcast_to(self.z_read[:n], (m, n)).copy())
 
     def _finish(self):
         prob, log, kind = self.prob, self.log, self.kind
@@ -299,6 +305,7 @@ class _PythonLoop:
             for j in range(prob.n_tethers):
                 extra[f"tension_meas_{j + 1}_n"] = prob.scaling.force_n(meas[:, j])
             trace = {k: np.asarray(v) for k, v in self.trace.items()}
+            trace["flags"] = np.array(self.flags).reshape(-1, prob.n_tethers)
         return LoopOutput(Y, lam, strain, concatenate_events(log.ev), self.nfev, self.nsteps,
                           self.samples, extra, travel, trace, estimate, unstretched=unstretched,
                           cuts=[theta for theta, _ in self.applied])

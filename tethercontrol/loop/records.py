@@ -75,8 +75,11 @@ Outputs = namedtuple("Outputs", ["t_eval", "Y", "lam", "strain", "cmd", "deliver
 #: The sensors' readings, drawn beforehand: the standard-normal ``noise`` of every sample
 #: (samples x N, or samples x 2N with the reel encoders of tension servos: tensions, then
 #: encoders, in the order the Python loop draws them), the tension sensors' ``bias``, ``sigma``
-#: and quantization step ``quant``, and the encoders' ``enc_sigma`` (nondimensional).
-SensorDraws = namedtuple("SensorDraws", ["noise", "bias", "sigma", "quant", "enc_sigma"])
+#: and quantization step ``quant``, the encoders' ``enc_sigma`` (nondimensional), and the
+#: sensors' fault table ``faults`` with each sensor's last reading ``held``
+#: (:func:`tethercontrol.estimation.isolation.tension_readings`).
+SensorDraws = namedtuple("SensorDraws", ["noise", "bias", "sigma", "quant", "enc_sigma",
+                                         "faults", "held"])
 
 #: actuator kinds of :data:`LoopSettings`
 KIND_TENSION = 0

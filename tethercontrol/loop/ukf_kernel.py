@@ -6,7 +6,9 @@ controller on reel-rate actuators, this runs at every sensor sample what
 :class:`~tethercontrol.estimation.ukf.UnscentedEstimator` around filterpy's filter, in the
 order of :mod:`tethercontrol.loop.ekf_kernel` (whose readings, trace, law and plant it shares):
 
-1. the readings and the censored update on sigma points drawn afresh for each reading
+1. the readings, the sensor watch
+   (:func:`tethercontrol.loop.ekf_kernel.watch_readings`), and the censored update on sigma
+   points drawn afresh for each reading
    (:func:`tethercontrol.estimation.sigma.censored_sigma_update`), and the sample's trace;
 2. at every controller sample, the law on the estimate and the reel hold;
 3. the plant through the hold's pieces, then each of the ``2 n + 1`` sigma points of the
@@ -37,6 +39,7 @@ from .ekf_kernel import (
     _readings,
     _record,
     law_hold,
+    watch_readings,
 )
 from .linear_kernel import I_EVAL, NSTEPS, STATUS, K, T, event_lists
 
@@ -47,16 +50,22 @@ STATUS_NOT_POSITIVE = -3
 
 
 @kernel
-def _update(state, fstate, k, sensors, filt, sig, model, est_model, act, z, pts):
-    """The readings at sensor sample ``k`` and the censored update on them; False if the
-    covariance was no longer positive definite."""
+def _update(state, fstate, k, sensors, filt, sig, model, est_model, act, z, zf, zl, pts):
+    """The readings at sensor sample ``k`` (into ``z``), the watch (the filter's readings into
+    ``zf``, the law's into ``zl``) and the censored update; False if the covariance was no
+    longer positive definite."""
     st, y = state.st, state.y
     n = model.size
     t = st[T]
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
-    nis, ok = censored_sigma_update(fstate.x, fstate.P, z, t, y[6:6 + n].copy(), est_model, act,
-                                    filt.r, filt.mask, sig, pts)
-    _record(fstate.trace[k], t, nis, True, 1.0, fstate.x, fstate.P, y)
+    l0 = y[6:6 + n].copy()
+    watch_readings(fstate, k, z, t, l0, False, est_model, act, filt, zf, zl)
+    nis, ok = censored_sigma_update(fstate.x, fstate.P, zf, t, l0, est_model, act, filt.r,
+                                    filt.mask, sig, pts)
+    used = False
+    for j in range(n):
+        used = used or not np.isnan(zf[j])
+    _record(fstate.trace[k], t, nis, used, 1.0, fstate.x, fstate.P, y)
     return ok
 
 
@@ -126,7 +135,7 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
     nx = fstate.x.size
     st = state.st
     events = event_lists()
-    u, z = np.empty(n), np.empty(n)
+    u, z, zf, zl = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     pts, ends = np.empty((2 * nx + 1, nx)), np.empty((2 * nx + 1, nx))
     cuts, acts = np.empty(n + 2), np.empty((n + 1, act.shape[0], act.shape[1]))
     hold = (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
@@ -138,11 +147,12 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
             if t >= loop.t_end:
                 break
             t_next = min((k + 1) * loop.base, loop.t_end)
-            if not _update(state, fstate, k, sensors, filt, sig, model, est_model, act, z, pts):
+            if not _update(state, fstate, k, sensors, filt, sig, model, est_model, act, z, zf, zl,
+                           pts):
                 st[STATUS] = STATUS_NOT_POSITIVE
                 break
             if sub == 0:
-                ok, hold = law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u)
+                ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u)
                 if not ok:
                     break
             l0 = state.y[6:6 + n].copy()

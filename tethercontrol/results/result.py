@@ -202,17 +202,27 @@ class SimulationResult:
     def to_csv(self, path) -> None:
         """Write :meth:`columns` to ``path`` as CSV with a header row (SI units in the names).
 
-        Every value is written in full precision (``repr`` of the float).
+        Every value is written in full precision (``repr`` of the float). A reading a sensor
+        did not give (a ``sensor-dropout``: NaN in ``tension_meas_J_n``) is an empty field;
+        NaN anywhere else is an error, not written.
 
         Parameters
         ----------
         path : str or path-like
             The file to write: written under a temporary name and renamed over any old one,
             so that it is never left half-written.
+
+        Raises
+        ------
+        SimulationError
+            If a column other than a tension reading holds NaN (nothing is written).
         """
         cols = self.columns()
         names = list(cols)
         data = np.column_stack([cols[k] for k in names])
+        bad = [k for k in names if not k.startswith("tension_meas_") and np.isnan(cols[k]).any()]
+        if bad:
+            raise SimulationError(f"internal error: NaN in the history's {', '.join(bad)}")
 
         def write(tmp):
             with open(tmp, "w", newline="", encoding="utf-8") as fh:
@@ -221,7 +231,7 @@ class SimulationResult:
                 for i, row in enumerate(data):
                     if i % 20000 == 0:
                         interrupts.check(None)
-                    w.writerow([repr(float(v)) for v in row])
+                    w.writerow(["" if v != v else repr(float(v)) for v in row])
 
         atomic_write(path, write)
 

@@ -25,6 +25,7 @@ from ..problem.parameters import Reel, System
 from ..results.result import SimulationResult, make_result
 from .cuts import clear_cut_strains, plan_cuts, record_cuts
 from .paths import PATHS, LoopParts, choose_path
+from .sensor_faults import plan_sensor_faults, record_sensor_faults
 
 __all__ = ["check_orbits", "simulate"]
 
@@ -198,6 +199,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
     cuts = plan_cuts(system, t_eval[-1], controller, estimator, parts)
     parts = dataclasses.replace(parts, cuts=cuts)
+    if parts.estimator_design is not None:
+        plan_sensor_faults(parts.estimator_design, parts.sensors, system, prob, t_eval[-1])
     path = choose_path(parts, method, loop, system.reel.program == "function")
     if cuts and path not in ("open-compiled", "linear-compiled", "filter-compiled", "python"):
         raise ConfigurationError(f"a tether cut runs on the compiled integrator or a sampled "
@@ -230,6 +233,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
         result.message += f"; closed loop with {info['name']!r}"
     if est is not None:
         _estimator_results(result, out, est, parts.estimator_design, seed)
+        record_sensor_faults(result, parts.estimator_design, out.trace, t_eval, prob.scaling,
+                             system.orbit.rate_rad_s)
     return result
 
 

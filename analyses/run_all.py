@@ -35,6 +35,7 @@ MODULES = (
     "study_nees_criterion",
     "study_bead_convergence",
     "study_bead_robustness",
+    "study_sensor_faults",
 )
 
 

@@ -44,6 +44,9 @@ SHORT = {
     "study_estimation": dict(orbits=1.0, laws=("lqr-reel-rate",), cases=("paper-100km-two",)),
     "study_nees_criterion": dict(orbits=2.0, runs=4, seeds=20),
     "study_bead_convergence": dict(orbits=0.05),
+    # short: two faults (each kind is held to the guide's bounds in tests/test_sensor_faults.py)
+    "study_sensor_faults": dict(orbits=1.2, points_per_orbit=200, faults=("stuck", "bias 0.05 N"),
+                                ukf=False),
     "study_bead_robustness": dict(orbits=2.0, points_per_orbit=100,
                                   laws=("lqr-reel-rate", "lqr-tension"), cases=("100km",)),
 }
@@ -323,3 +326,19 @@ def test_nees_criterion_note_reads_the_spread_against_the_model():
     assert "not told apart" in st._spread_reading(m)
     assert "overconfident" in st._spread_reading({**m, "model_p_spread": 0.01})
     assert "overconfident" in st._spread_reading({**m, "model_p_max": 0.04})
+
+
+def test_sensor_faults_are_flagged_and_the_watch_keeps_the_estimate():
+    m, figs = _result("study_sensor_faults")
+    t = m["table"]
+    clean = t["fault-free"]["on"]
+    for label in ("stuck", "bias 0.05 N"):
+        on, off = t[label]["on"], t[label]["off"]
+        # the guide's bounds: flagged within 0.1 orbit, no divergence, the swing held
+        assert 0.0 < on["flagged_after_s"] <= 0.1 * m["period_s"] and not on["diverged"]
+        assert on["swing_over_fault_free"] <= 1.5
+        # without the watch the faulty readings are taken: flagged never, the estimate worse
+        assert off["flagged_after_s"] is None
+        assert off["rms_alpha_error_last_rad"] > 2 * on["rms_alpha_error_last_rad"]
+        assert on["rms_alpha_error_last_rad"] < 1.5 * clean["rms_alpha_error_last_rad"]
+    assert set(figs) == {"faults"}

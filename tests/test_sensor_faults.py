@@ -260,6 +260,17 @@ def test_a_stuck_sensor_is_flagged_and_the_loop_holds(fault_free):
 
 
 @pytest.mark.xdist_group("sensor-faults")
+@pytest.mark.parametrize("case", ["paper-1km-two", "paper-100km-two"])
+def test_no_sound_sensor_is_flagged(case):
+    # the watch's false alarms on the shipped filters, fault-free, from the paper's start
+    for estimator in ("ekf", "ukf"):
+        for seed in (1, 2, 3):
+            r = tc.simulate(tc.case(case), 2.0, controller="lqr-reel-rate", estimator=estimator,
+                            seed=seed, points_per_orbit=100)
+            assert r.estimator["flagged_samples"] == [0, 0], (estimator, seed)
+
+
+@pytest.mark.xdist_group("sensor-faults")
 def test_without_the_watch_a_stuck_sensor_drags_the_estimate_off():
     # the same run with [isolation] enabled = false: the filter takes the stuck readings
     on = tc.simulate(tc.case("paper-1km-two"), 1.2, controller="lqr-reel-rate",

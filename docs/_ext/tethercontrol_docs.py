@@ -55,10 +55,11 @@ def _keys(spec: str):
         "estimator": {("top" if k == "" else k): v for k, v in dk.ESTIMATOR_KEYS.items()},
         "ukf": {"gating": dk.UKF_GATING_KEYS},
     }
-    from tethercontrol.problem.faults import FAULT_KEYS
+    from tethercontrol.problem.faults import FAULT_KEYS, SENSOR_FAULT_KEYS
 
     single = {"design": dk.DESIGN_KEYS, "sigma_points": dk.SIGMA_POINT_KEYS,
-              "fading": dk.FADING_KEYS, "fault": FAULT_KEYS}
+              "fading": dk.FADING_KEYS, "fault": FAULT_KEYS, "sensor_fault": SENSOR_FAULT_KEYS,
+              "isolation": dk.ISOLATION_KEYS}
     if family in single and not name:
         return single[family]
     try:

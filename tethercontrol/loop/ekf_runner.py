@@ -25,7 +25,7 @@ from ..integrate.integrator import Settings
 from ..interrupts import Pacer
 from ..model import kinematics
 from ..numba_cache import announce
-from ..results.result import strain_watch
+from ..results.breaking import strain_watch
 from . import ekf_kernel, linear_kernel, ukf_kernel
 from .controller import law_form, law_state
 from .linear_runner import apply_cut, hand_back_switching, loop_settings

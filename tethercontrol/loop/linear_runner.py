@@ -16,7 +16,7 @@ from ..integrate.integrator import Settings
 from ..interrupts import Pacer
 from ..model.records import cut_tether
 from ..numba_cache import announce
-from ..results.result import strain_watch
+from ..results.breaking import strain_watch
 from . import linear_kernel
 from .controller import law_form, law_state
 from .output import (

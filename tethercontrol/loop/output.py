@@ -16,7 +16,7 @@ from ..errors import EstimateDiverged, SimulationError
 from ..integrate import integrator
 from ..model import beads, plant
 from ..model.tension import servo_reel_lengths
-from ..results.result import broken_error
+from ..results.breaking import broken_error
 from . import law_kernel, linear_kernel
 
 __all__ = ["LoopOutput", "actuator_columns", "initial_tensions", "raise_for_status",

@@ -20,7 +20,7 @@ from ..model.records import cut_tether
 from ..model.tension import servo_reel_lengths
 from ..model.transforms import spherical_state
 from ..numba_cache import announce
-from ..results.result import broken_error, strain_watch
+from ..results.breaking import broken_error, strain_watch
 from .controller import measure
 from .ekf_kernel import TRACE
 from .output import (

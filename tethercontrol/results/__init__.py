@@ -1,5 +1,5 @@
-"""The results layer: the simulation result, atomic output files, plots and the open-loop
-runner.
+"""The results layer: the simulation result, the breaking-strain watch, atomic output files,
+plots and the open-loop runner.
 """
 
-__all__ = ["open_loop", "outputs", "plotting", "result"]
+__all__ = ["breaking", "open_loop", "outputs", "plotting", "result"]

@@ -19,7 +19,7 @@ from ..interrupts import Pacer
 from ..model import plant, records
 from ..numba_cache import announce
 from ..problem.build import Problem, function_actuators
-from .result import broken_error, strain_watch
+from .breaking import broken_error, strain_watch
 
 __all__ = ["run_compiled", "scipy_rhs", "scipy_events", "run_scipy"]
 

@@ -16,17 +16,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import interrupts
-from ..errors import ConfigurationError, SimulationError, TetherBroke
+from ..errors import ConfigurationError, SimulationError
 from ..integrate import integrator
-from ..integrate.integrator import no_watch
 from ..model import beads, kinematics, plant, records
 from ..model.records import Model
 from ..problem import signals
 from ..problem.build import function_actuators
 from ..problem.parameters import System
+from .breaking import check_strain
 from .outputs import atomic_write
 
-__all__ = ["SimulationResult", "check_strain", "strain_watch", "broken_error", "make_result"]
+__all__ = ["SimulationResult", "make_result"]
 
 #: The closed loop's columns (in ``extra``) of the commanded value to tether J, by actuator kind.
 #: The reel's column is not the command label of :mod:`tethercontrol.problem.signals`: in ``extra``,
@@ -487,34 +487,6 @@ class SimulationResult:
         from .plotting import plot_result
 
         return plot_result(self, kind=kind)
-
-
-def check_strain(theta, strain, limit) -> None:
-    """Raise :class:`TetherBroke` at the first sample where a tether's strain reaches its breaking
-    strain ``limit`` (``theta``: (M,) orbit angles, ``strain``: (M, N))."""
-    over = np.asarray(strain) >= np.asarray(limit)
-    if not over.any():
-        return
-    i = int(np.argmax(over.any(axis=1)))
-    j = int(np.argmax(over[i]))
-    raise TetherBroke(j, float(np.asarray(theta)[i]), float(strain[i, j]), float(limit[j]))
-
-
-def strain_watch(prob):
-    """The compiled integrator's strain watch for ``prob`` (``peak`` of
-    :func:`tethercontrol.integrate.integrator.integrate`: largest strain, angle of the first breach,
-    breaking strain; per tether), or :func:`~tethercontrol.integrate.integrator.no_watch` where
-    the strain is not checked."""
-    if prob.strain_limit is None:
-        return no_watch()
-    n = prob.n_tethers
-    return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float)])
-
-
-def broken_error(peak) -> TetherBroke:
-    """The error for a strain watch that stopped the integrator: the first tether to break."""
-    j = int(np.nanargmin(peak[1]))
-    return TetherBroke(j, float(peak[1, j]), float(peak[0, j]), float(peak[2, j]))
 
 
 def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rtol, atol,

@@ -36,12 +36,13 @@ MODULES = (
     "study_bead_convergence",
     "study_bead_robustness",
     "study_sensor_faults",
+    "study_mpc",
 )
 
 
 #: the analyses that take longest (tens of seconds each), started first so that the workers
 #: finish together
-_LONG_FIRST = ("study_bead_robustness", "study_nees_criterion", "study_estimation",
+_LONG_FIRST = ("study_mpc", "study_bead_robustness", "study_nees_criterion", "study_estimation",
                "study_bead_convergence", "fig8_controlled_retrieval", "study_controllers")
 
 

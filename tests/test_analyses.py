@@ -47,6 +47,10 @@ SHORT = {
     # short: two faults (each kind is held to the guide's bounds in tests/test_sensor_faults.py)
     "study_sensor_faults": dict(orbits=1.2, points_per_orbit=200, faults=("stuck", "bias 0.05 N"),
                                 ukf=False),
+    # short: 2 orbits at 1 km, the tension pair and the tightest limit (the reel pair is held to
+    # its LQR in tests/test_mpc.py)
+    "study_mpc": dict(orbits=2.0, points_per_orbit=200, cases=("paper-1km-two",),
+                      pairs=(("lqr-tension", "mpc-tension"),), tight=(0.35,)),
     "study_bead_robustness": dict(orbits=2.0, points_per_orbit=100,
                                   laws=("lqr-reel-rate", "lqr-tension"), cases=("100km",)),
 }
@@ -342,3 +346,16 @@ def test_sensor_faults_are_flagged_and_the_watch_keeps_the_estimate():
         assert off["rms_alpha_error_last_rad"] > 2 * on["rms_alpha_error_last_rad"]
         assert on["rms_alpha_error_last_rad"] < 1.5 * clean["rms_alpha_error_last_rad"]
     assert set(figs) == {"faults"}
+
+
+def test_mpc_holds_its_limits_and_damps_as_the_lqr():
+    m, figs = _result("study_mpc")
+    t = m["table"]
+    for key in ("paper-1km-two mpc-tension", "paper-1km-two mpc-tension, 0.35 N"):
+        assert t[key]["commands_outside_limits"] == 0 and t[key]["mpc"]["fallbacks"] == 0
+    # from the paper's start the LQR commands a tether below zero, which the servo clips
+    assert t["paper-1km-two lqr-tension"]["commands_outside_limits"] > 0
+    a, b = t["paper-1km-two lqr-tension"], t["paper-1km-two mpc-tension"]
+    assert b["last_orbit_swing_rad"] <= a["last_orbit_swing_rad"] * (1 + 1e-3)
+    assert t["paper-1km-two mpc-tension, 0.35 N"]["decay"] < 0.5
+    assert set(figs) == {"mpc"}

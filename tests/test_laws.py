@@ -28,8 +28,10 @@ def amplitude_per_orbit(r):
 
 
 def test_shipped_designs_are_found_by_name():
-    # the fixed-length laws, and the two that follow a program (tests/test_retrieval.py)
-    assert sorted(designs()) == sorted(LAWS + ["retrieval-lqr", "rupp"])
+    # the fixed-length laws, the two that follow a program (tests/test_retrieval.py) and the
+    # model-predictive ones (tests/test_mpc.py)
+    assert sorted(designs()) == sorted(LAWS + ["retrieval-lqr", "rupp", "mpc-tension",
+                                               "mpc-reel-rate"])
     for name in LAWS:
         d = load_design(name)
         assert d.law == name and d.sample_period_s == 1.0

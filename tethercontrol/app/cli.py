@@ -255,6 +255,8 @@ def _cmd_design(args) -> int:
     design = load_design(args.controller)
     law = bind_design(design, system)
     report = design_report(design, system, law)
+    if "mpc" in report:
+        report["mpc"]["nominal_run"] = _nominal_mpc_run(design, system)
     out = Path(args.out) if args.out else Path("out") / f"design-{design.name}-{system.name}"
     out.mkdir(parents=True, exist_ok=True)
     if law.schedule is not None:
@@ -267,6 +269,15 @@ def _cmd_design(args) -> int:
     print(design_text(report, design))
     print(f"\nwrote {out / 'loop_bode.png'}")
     return 0
+
+
+def _nominal_mpc_run(design, system, orbits=0.5) -> dict:
+    """Half an orbit of ``system`` from its start under the model-predictive ``design``: where
+    the constraints bound and what the programs cost (the controller's ``mpc`` record)."""
+    from ..runs.simulation import simulate
+
+    r = simulate(system, orbits=orbits, controller=design, points_per_orbit=200)
+    return {"case": system.name, "orbits": orbits, "stats": r.controller["mpc"]}
 
 
 def _print_schedule(report, out, as_json) -> int:

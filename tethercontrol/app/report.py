@@ -110,6 +110,10 @@ def eigenvalue_sets(system: System) -> tuple[list[dict], list[str]]:
                          "eigenvalues": w, "exists": True})
     for name in designs():
         design = load_design(name)
+        if design.law.startswith("mpc-"):
+            notes.append(f"{name}: where no constraint binds its closed loop is the LQR's with the "
+                         "same weights (drawn as that)")
+            continue
         try:
             law = bind_design(design, system)
         except ConfigurationError as exc:

@@ -19,7 +19,8 @@ __all__ = ["ACTUATOR_KEYS", "BRYSON_RANGE", "DESIGN_KEYS", "ESTIMATOR_KEYS", "FA
 
 #: the shipped laws, and the actuator each drives
 LAW_ACTUATOR = {"onoff": "tension", "rate-damping": "tension", "lqr-tension": "tension",
-                "lqr-reel-rate": "reel-rate", "retrieval-lqr": "reel-rate", "rupp": "tension"}
+                "lqr-reel-rate": "reel-rate", "retrieval-lqr": "reel-rate", "rupp": "tension",
+                "mpc-tension": "tension", "mpc-reel-rate": "reel-rate"}
 LAWS = tuple(LAW_ACTUATOR)
 #: laws that follow the case's reel program (the others hold a fixed-length equilibrium)
 PROGRAM_LAWS = ("retrieval-lqr", "rupp")
@@ -91,6 +92,18 @@ _LQR_REEL = _LQR_TENSION + [
     _bryson("max_reel_rate_fraction", "-", "reel rate (dL0/dtheta) / L"),
 ]
 
+_MPC = [
+    Key("horizon_samples", "samples", REQUIRED, "prediction horizon N, in sample periods", 1,
+        10000, kind="integer"),
+    Key("terminal_cost", "-", "lqr", "cost of the last predicted state: the LQR's Riccati "
+        "solution (the program is then the LQR where no constraint binds) or none",
+        kind="choice", choices=("lqr", "none")),
+    Key("max_strain_fraction", "-", None, "keep each tether's strain below this fraction of "
+        "its breaking strain (none: no strain bound)", 0.0, 1.0, low_open=True),
+    Key("soft_weight", "-", 1e6, "weight of a softened constraint's violation, relative to the "
+        "rest tension, against Bryson's weights", 0.0, 1e12, low_open=True),
+]
+
 #: ``[parameters]`` by law
 LAW_KEYS = {
     "onoff": [
@@ -128,6 +141,15 @@ LAW_KEYS = {
             2, 200, kind="integer"),
     ],
     "rupp": list(_RADIAL),
+    "mpc-tension": _LQR_TENSION + [
+        _bryson("max_tension_fraction", "-", "tension command of each tether, as a fraction of "
+                "the static total tension"),
+    ] + _MPC,
+    "mpc-reel-rate": _LQR_REEL + _MPC + [
+        Key("tension_max_n", "N", None, "largest tension of each tether (softened; none: no "
+            "bound but the strain's); above the rest tension", 0.0, None, low_open=True,
+            infinite=True),
+    ],
 }
 
 _ESTIMATOR_TOP = [

@@ -34,6 +34,9 @@ Laws about the taut equilibrium of a constant-length case, for two or more tethe
 ``lqr-reel-rate``
     LQR on the taut linearization with reel-rate inputs and the unstretched lengths as states;
     it damps the longitudinal (elastic) mode as well as pitch.
+``mpc-tension``, ``mpc-reel-rate``
+    Model-predictive laws on the same models and weights, with the tensions' and the actuators'
+    limits as constraints (:mod:`tethercontrol.design.mpc`), one OSQP program a sample.
 
 And along an exponential reel program (Eq. 17; retrieval K > 0, deployment K < 0):
 
@@ -85,6 +88,7 @@ from ..problem.parameters import System
 from .files import Design
 from .keys import PROGRAM_LAWS
 from .lqr import RICCATI_TOL, design_lqr, equilibrium_signals, gain_controller, reduced_lqr, zoh
+from .mpc import build_mpc
 
 __all__ = [
     "Law",
@@ -305,9 +309,18 @@ def _lqr_along(law: Law, k: float, alpha_ref: float):
                                  f"{residual:.3g}; change its [parameters]")
 
 
+def _mpc(law: Law, inputs: str):
+    """The model-predictive laws (:mod:`tethercontrol.design.mpc`), on the LQR's weights."""
+    law.plant = linearize(law.system, law.eq, inputs=inputs)
+    Q, R = _lqr_weights(law, inputs)
+    build_mpc(law, inputs, Q, R)
+
+
 _BUILDERS = {"onoff": _onoff, "rate-damping": _rate_damping,
              "lqr-tension": lambda law: _lqr(law, "tension"),
-             "lqr-reel-rate": lambda law: _lqr(law, "reel-rate")}
+             "lqr-reel-rate": lambda law: _lqr(law, "reel-rate"),
+             "mpc-tension": lambda law: _mpc(law, "tension"),
+             "mpc-reel-rate": lambda law: _mpc(law, "reel-rate")}
 
 
 def _law_at(design: Design, system: System, eq: Equilibrium) -> Law:

@@ -432,6 +432,12 @@ def design_report(design: Design, system: System, law: Law | None = None) -> dic
                       "law": "u = u_eq - K (x - x_eq), nondimensional"}
     report["closed_loop"] = _closed_loop(ctrl, unc, l_eq)
     report["margins"], _ = loop_margins(ctrl)
+    if ctrl.design.law.startswith("mpc-"):
+        from .mpc import mpc_report
+
+        report["mpc"] = mpc_report(ctrl)
+        report["notes"].append("model-predictive: the gain, closed loop and margins are the "
+                               "program's where no constraint binds (its equivalent gain)")
     bad = [m["input"] for m in report["margins"] if not m["crossings_verified"]]
     if bad:
         report["notes"].append("python-control's crossover frequencies for " + ", ".join(bad)

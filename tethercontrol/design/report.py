@@ -203,6 +203,8 @@ def design_text(report: dict, design) -> str:
         what = "continuous equivalent" if design.sample_period_s > 0 else "continuous"
         out += ["", f"closed loop ({what}; {verdict}):",
                 mode_table([Mode.from_dict(m) for m in cl["modes"]])]
+    if report.get("mpc"):
+        out += [""] + mpc_lines(report["mpc"])
     if report["margins"]:
         sampled = design.sample_period_s > 0
         out += ["", "loop-at-a-time margins at the plant inputs (the other loops closed), "
@@ -212,6 +214,32 @@ def design_text(report: dict, design) -> str:
         for m in report["margins"]:
             out += margin_lines(m, cl["stable_except_uncontrollable"])
     return "\n".join(out)
+
+
+def mpc_lines(m: dict) -> list[str]:
+    """The model-predictive program: horizon, constraints, the equivalent gain's check and,
+    where the command line ran one, what bound along a nominal run and what a solve cost."""
+    out = [f"model-predictive program ({m['solver']}): horizon {m['horizon_samples']} samples "
+           f"({m['horizon_s']:g} s), terminal cost {m['terminal_cost']}, {m['qp_variables']} "
+           f"variables on {m['controllable_states']} controllable states"]
+    for name, b in m["constraints"].items():
+        if isinstance(b, list):
+            out.append(f"  {name}: {b[0]:g} to " + ", ".join(f"{v:.4g}" for v in b[1]))
+        else:
+            out.append(f"  |{name}| <= {b:g}")
+    out.append(f"  unconstrained equivalent gain: the LQR's to {m['equivalent_gain_vs_lqr']:.2g} "
+               "(relative, largest entry): the gain above")
+    run = m.get("nominal_run")
+    if run:
+        s = run["stats"]
+        out += [f"  nominal run ({run['orbits']:g} orbit of {run['case']} from its start, "
+                f"{s['solves']} samples): an input bound binds at {s['input_bound_samples']}, "
+                f"the step limit at {s['rate_bound_samples']}, a softened bound is exceeded at "
+                f"{s['softened_samples']} (largest {s['max_slack']:.3g} of the rest tension), "
+                f"{s['fallbacks']} fallbacks",
+                f"  solve time per sample: median {s['solve_ms_median']:.3g} ms, largest "
+                f"{s['solve_ms_max']:.3g} ms (Python per sample)"]
+    return out
 
 
 def _fmt(v, digits=4):

@@ -1,8 +1,8 @@
 """The loop layer: controllers, actuators and sensors as loop parts, the laws as the compiled
-loops run them, a law's reconfiguration after a tether cut, and the sampled-data loops
-(compiled kernels and their Python drivers).
+loops run them, the model-predictive laws' programs, a law's reconfiguration after a tether
+cut, and the sampled-data loops (compiled kernels and their Python drivers).
 """
 
 __all__ = ["actuators", "continuous", "controller", "controllers", "ekf_kernel", "ekf_runner",
-           "law_kernel", "linear_kernel", "linear_runner", "output", "python_loop",
+           "law_kernel", "linear_kernel", "linear_runner", "mpc", "output", "python_loop",
            "reconfigure", "records", "sensors", "ukf_kernel"]

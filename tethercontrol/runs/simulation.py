@@ -19,6 +19,7 @@ import numpy as np
 from .. import interrupts
 from ..errors import ConfigurationError
 from ..integrate.integrator import Settings
+from ..loop.mpc import merged_stats
 from ..problem.build import build_problem
 from ..problem.grid import output_grid
 from ..problem.parameters import Reel, System
@@ -230,6 +231,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
                              "acts_on": "estimate" if est is not None else "truth",
                              "loop": {"linear-compiled": "compiled",
                                       "filter-compiled": "compiled"}.get(path, path)}
+        if hasattr(ctrl, "stats"):  # (a model-predictive law: its programs' record)
+            result.controller["mpc"] = merged_stats([ctrl] + [c.controller for c in cuts])
         result.message += f"; closed loop with {info['name']!r}"
     if est is not None:
         _estimator_results(result, out, est, parts.estimator_design, seed)

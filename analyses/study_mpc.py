@@ -125,7 +125,8 @@ def _figure(runs, tight):
                   "LQR's commands beyond it)")
     for ax in (ax1, ax2, ax3, ax4):
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize="small")
+        if ax.get_legend_handles_labels()[0]:  # (a short run may leave a panel empty)
+            ax.legend(loc="upper right", fontsize="small")
     fig.suptitle("Model-predictive laws against the LQRs with the same weights")
     return fig
 

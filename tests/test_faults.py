@@ -76,7 +76,6 @@ def test_the_command_line_refuses_a_bad_fault_in_one_line(spec, fragment, capsys
 
 
 @pytest.mark.parametrize("kw, fragment", [
-    (dict(controller="lqr-reel-rate", estimator="ukf"), "with the ukf in the loop"),
     (dict(method="scipy"), "not on the 'open-scipy' path"),
 ])
 def test_what_a_cut_cannot_run_with_is_refused(kw, fragment):
@@ -238,6 +237,26 @@ def test_the_ekf_carries_on_through_a_cut_compiled_as_in_python(case, law):
     after = tr["theta"] > co.faults[0]["theta"]
     assert 1.0 < np.mean(tr["nees"][after]) < 12.0
     assert np.all(tr["used"][after])
+
+
+@pytest.mark.parametrize("case", ["paper-1km-two", "paper-100km-two"])
+def test_the_ukf_carries_on_through_a_cut_compiled_as_in_python(case):
+    # the unscented filter's points run on the same actuator table (the tether cut from the cut
+    # on) and its update leaves the cut tether's load cell out (a NaN reading, skipped): the
+    # compiled loop against the Python one around filterpy's UKF, and the one reading left
+    # consistent with its predicted variance (mean NIS of one reading: 1)
+    s = _cut(case, Fault("tether-cut", 2, at_orbits=0.1))
+    py, co = [tc.simulate(s, 0.3, controller="lqr-reel-rate", estimator="ukf", loop=loop,
+                          seed=2, points_per_orbit=400) for loop in ("python", "compiled")]
+    assert (py.controller["loop"], co.controller["loop"]) == ("python", "compiled")
+    np.testing.assert_allclose(co.alpha_rad, py.alpha_rad, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(co.extra["alpha_est_rad"], py.extra["alpha_est_rad"], rtol=0,
+                               atol=1e-9)
+    tr = co.estimator_trace
+    after = tr["theta"] > co.faults[0]["theta"]
+    # NIS of one reading over about a thousand samples: mean 1, sd about 0.05
+    assert np.mean(tr["nis"][after]) == pytest.approx(1.0, abs=0.25)
+    assert not co.estimator["diverged"] and co.estimator["flagged_samples"] == [0, 0]
 
 
 def test_the_embedded_law_is_the_law_of_the_tethers_that_remain():

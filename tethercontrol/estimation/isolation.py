@@ -27,9 +27,10 @@ it). A flagged sensor whose block passes is taken back. With one tension sensor 
 isolated. ``p`` is the design's ``false_alarm_probability`` per block and test. A reading that
 is not there (a dropout) is flagged while it is missing.
 
-The filter's update then reads ``zf`` (NaN where flagged or missing) and the law ``zl`` (the
-prior's predicted tension there, so that a law that reads a tension never reads a faulty one
-once it is flagged, nor a NaN).
+The filter's update then reads ``zf`` (NaN where flagged or missing, and for a cut tether's load
+cell and encoder, which read nothing of the state) and the law ``zl`` (the prior's predicted
+tension where a sensor is flagged or missing, so that a law that reads a tension never reads a
+faulty one once it is flagged, nor a NaN).
 """
 
 from __future__ import annotations
@@ -105,6 +106,16 @@ def tension_readings(theta, lam, noise, bias, sigma, quant, faults, held, z):
 
 
 @kernel
+def _row_variance(H, j, Pm):
+    """``h P h^T`` of row ``j`` of ``H`` on the six states of ``Pm``."""
+    var = 0.0
+    for i in range(6):
+        for k in range(6):
+            var += H[j, i] * Pm[i, k] * H[j, k]
+    return var
+
+
+@kernel
 def censored_predictive(x, Pm, theta, l0, model, act, spherical, r):
     """Each tension reading's censored predictive mean and variance at the prior ``x, Pm``
     (six states; the readings' variances ``r``), as the censored update has them."""
@@ -112,11 +123,8 @@ def censored_predictive(x, Pm, theta, l0, model, act, spherical, r):
     s, Hs = stretch(x, spherical, theta, l0, model, act)
     ez, vz = np.empty(n), np.empty(n)
     for j in range(n):
-        var = 0.0
-        for i in range(6):
-            for k in range(6):
-                var += Hs[j, i] * Pm[i, k] * Hs[j, k]
-        _, _, ez[j], vz[j] = censored_moments(s[j], max(var, 1e-300), 0.0, r[j])
+        var = max(_row_variance(Hs, j, Pm), 1e-300)
+        _, _, ez[j], vz[j] = censored_moments(s[j], var, 0.0, r[j])
     return ez, vz
 
 
@@ -128,12 +136,8 @@ def servo_predictive(x, Pm, theta, l0, model, act, r):
     hx, Hm = servo_model(x, theta, l0, model, act)
     ez, vz = np.empty(n), np.empty(n)
     for j in range(n):
-        var = 0.0
-        for i in range(6):
-            for k in range(6):
-                var += Hm[j, i] * Pm[i, k] * Hm[j, k]
         ez[j] = hx[j]
-        vz[j] = var + r[j]
+        vz[j] = _row_variance(Hm, j, Pm) + r[j]
     return ez, vz
 
 
@@ -152,7 +156,8 @@ def screen(z, ez, vz, act, watch, iso, zf, zl):
     """The watch of the tension readings ``z[:n]`` against their predictive ``ez, vz`` (the
     module's docstring), in place in ``watch`` (n x :data:`N_WATCH`); ``iso = (window, upper,
     lower)`` (window 0: no watch). Writes the filter's readings ``zf`` and the law's ``zl``
-    (``z`` beyond the tensions is copied to both) and returns how many sensors are left out."""
+    (``z`` beyond the tensions is copied to both; a cut tether's readings are NaN in ``zf``) and
+    returns how many sensors are left out (flagged or missing)."""
     n = ez.size
     zf[:] = z
     zl[:] = z
@@ -186,6 +191,9 @@ def screen(z, ez, vz, act, watch, iso, zf, zl):
             zf[j] = math.nan
             zl[j] = ez[j]
             out += 1
+        if act[j, 3] == CUT_MODE:  # (its load cell, and its encoder, read nothing any more)
+            for a in range(j, z.size, n):
+                zf[a] = math.nan
     return out
 
 

@@ -80,7 +80,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     """The estimator-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
     (:func:`compiled_reason` must be ``None``): the EKF's
     (:mod:`~tethercontrol.loop.ekf_kernel`) or the UKF's (:mod:`~tethercontrol.loop.ukf_kernel`).
-    ``cuts`` (EKF only) as :func:`~tethercontrol.loop.linear_runner.run_linear_compiled`'s."""
+    ``cuts`` as :func:`~tethercontrol.loop.linear_runner.run_linear_compiled`'s."""
     unscented = type(estimator) is UnscentedEstimator
     if unscented:
         announce(ukf_kernel.run_ukf_loop, "closed loop with the UKF")

@@ -18,11 +18,7 @@ from ..loop.reconfigure import Cut, Reduced
 __all__ = ["clear_cut_strains", "plan_cuts", "record_cuts"]
 
 
-def _check_supported(system, controller, estimator):
-    if estimator is not None and _estimator_kind(estimator) != "ekf":
-        raise ConfigurationError("a tether cut with the ukf in the loop is not supported yet "
-                                 "(its update would read the cut tether's load cell); use the "
-                                 "ekf")
+def _check_supported(system, controller):
     if system.reel.program == "function":
         raise ConfigurationError("a tether cut needs a constant or exponential reel program, "
                                  "not a Python function")
@@ -31,27 +27,20 @@ def _check_supported(system, controller, estimator):
                                  "file: the law is designed again for the tethers that remain")
 
 
-def _estimator_kind(estimator) -> str:
-    from ..design.files import EstimatorDesign, load_estimator
-
-    design = estimator if isinstance(estimator, EstimatorDesign) else load_estimator(estimator)
-    return design.kind
-
-
 def _is_design(controller) -> bool:
     from ..design.files import Design
 
     return isinstance(controller, Design | str) or hasattr(controller, "__fspath__")
 
 
-def plan_cuts(system, theta_end, controller, estimator, parts) -> tuple:
+def plan_cuts(system, theta_end, controller, parts) -> tuple:
     """The :data:`~tethercontrol.loop.reconfigure.Cut` records of ``system``'s faults, by time
     (``theta_end``: the run's end; ``controller``: what the user passed, ``parts`` the loop's
     parts for the whole case). Refuses what a cut cannot run with, saying why."""
     faults = sorted(system.faults, key=lambda f: f.theta(system.orbit.rate_rad_s))
     if not faults:
         return ()
-    _check_supported(system, controller, estimator)
+    _check_supported(system, controller)
     n = system.n_tethers
     cut, out = set(), []
     for f in faults:

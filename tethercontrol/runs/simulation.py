@@ -198,7 +198,7 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
             or user["units"] != "si"):
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
-    cuts = plan_cuts(system, t_eval[-1], controller, estimator, parts)
+    cuts = plan_cuts(system, t_eval[-1], controller, parts)
     parts = dataclasses.replace(parts, cuts=cuts)
     if parts.estimator_design is not None:
         plan_sensor_faults(parts.estimator_design, parts.sensors, system, prob, t_eval[-1])

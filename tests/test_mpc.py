@@ -42,10 +42,12 @@ def test_unconstrained_the_program_is_the_lqr(name, case):
     short = bind_design(_design(name, horizon_samples=2), tc.case(case))
     assert np.max(np.abs(short.controller.equivalent_gain() - lqr.gain)) <= 1e-6 * np.max(
         np.abs(lqr.gain))
-    # without a terminal cost a short horizon is not the LQR: the check above can fail
-    blind = bind_design(_design(name, horizon_samples=2, terminal_cost="none"), tc.case(case))
-    assert np.max(np.abs(blind.controller.equivalent_gain() - lqr.gain)) > 1e-3 * np.max(
-        np.abs(lqr.gain))
+    # without a terminal cost a short horizon is not the LQR (the check above can fail): its
+    # gain, read from the program, does not even stabilize the model, and the design says so
+    with pytest.raises(ConfigurationError, match="gives an unstable closed loop"):
+        bind_design(_design(name, horizon_samples=2, terminal_cost="none"), tc.case(case))
+    longer = bind_design(_design(name, horizon_samples=200, terminal_cost="none"), tc.case(case))
+    assert np.max(np.abs(longer.gain - lqr.gain)) > 1e-4 * np.max(np.abs(lqr.gain))
 
 
 def test_the_program_is_python_controls_optimal_control():

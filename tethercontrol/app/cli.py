@@ -181,6 +181,11 @@ def _cmd_simulate(args) -> int:
             c = result.controller
             print(f"  controller {c['name']} ({c['law']}, {c['actuator']}): {c['switches']} switches, "
                   f"reel travel " + ", ".join(f"{v:.4g}" for v in c["reel_travel_m"]) + " m")
+            if c.get("mpc"):
+                m = c["mpc"]
+                print(f"  programs: {m['solves']}, median {m['solve_ms_median']:.3g} ms; an input "
+                      f"bound bound at {m['input_bound_samples']}, a softened bound exceeded at "
+                      f"{m['softened_samples']}, {m['fallbacks']} fallbacks")
         if result.estimator:
             e = result.estimator
             state = (f"DIVERGED at theta={e['diverged_theta']:.4g}" if e["diverged"]

@@ -58,8 +58,8 @@ def _upper_tension(law, limit_n, key) -> np.ndarray:
 def build_mpc(law, inputs: str, Q, R) -> None:
     """``law``'s program (horizon, weights ``Q, R`` on the plant ``law.plant``, constraints) and
     its loop part, in place: ``law.controller`` the :class:`~tethercontrol.loop.mpc.MpcController`,
-    ``law.gain`` the unconstrained equivalent gain (the LQR's), ``law.params`` the program's
-    sizes."""
+    ``law.gain`` the unconstrained equivalent gain (read from the program; the LQR's with the
+    Riccati terminal cost), ``law.params`` the program's sizes."""
     p, sc, n = law.design.params, law.scaling, law.system.n_tethers
     act = law.design.actuator
     A, B = np.asarray(law.plant.A), np.asarray(law.plant.B)
@@ -84,30 +84,31 @@ def build_mpc(law, inputs: str, Q, R) -> None:
         y_lo, y_hi, y_scale = -lam, upper - lam, lam
     qp = ConstrainedQP(Ad, Bd, Qc, R, terminal, p["horizon_samples"], u_lo, u_hi, du, Cy, y_lo,
                        y_hi, y_scale, p["soft_weight"])
-    law.gain = Kc @ Pc
     law.controller = MpcController(inputs, law.period, qp, Pc, equilibrium_signals(law.eq),
                                    equilibrium_commands(law.eq, inputs), Kc, law.design.name,
                                    system=law.system)
+    # the gain the design reports (margins, closed loop) is the program's own, read from its
+    # solutions; with the Riccati terminal cost it is the LQR's
+    law.gain = law.controller.equivalent_gain()
+    lqr = Kc @ Pc
     law.params = {"horizon_samples": int(p["horizon_samples"]),
                   "horizon_s": float(p["horizon_samples"] * law.design.sample_period_s),
                   "terminal_cost": p["terminal_cost"], "qp_variables": int(qp.i_s + qp.ny * qp.N),
                   "controllable_states": int(Ac.shape[0]),
-                  "upper_tension_n": [float(v) for v in sc.force_n(upper)]}
+                  "upper_tension_n": [float(v) for v in sc.force_n(upper)],
+                  "equivalent_gain_vs_lqr": float(np.max(np.abs(law.gain - lqr))
+                                                  / np.max(np.abs(lqr)))}
 
 
 def mpc_report(law) -> dict:
     """The program of a model-predictive ``law`` for ``design --json``: horizon and sizes, the
-    constraints in SI, and the unconstrained equivalent gain read from the program's own
-    solutions, with its largest difference from the LQR's (relative to the LQR's largest
-    entry)."""
-    K = law.controller.equivalent_gain()
+    constraints in SI, and how far its unconstrained equivalent gain (``law.gain``, read from
+    the program's own solutions) is from the LQR's, relative to the LQR's largest entry."""
     act = law.design.actuator
     bounds = {"tension_n": [0.0, law.params["upper_tension_n"]]}
     if act.kind == "reel-rate":
         bounds = {"tension_n (softened)": bounds["tension_n"],
                   "reel_rate_m_s": act.reel_rate_max_m_s,
                   "reel_rate_step_m_s": act.reel_accel_max_m_s2 * law.design.sample_period_s}
-    return {**law.params, "constraints": bounds,
-            "equivalent_gain": K.tolist(),
-            "equivalent_gain_vs_lqr": float(np.max(np.abs(K - law.gain)) / np.max(np.abs(law.gain))),
-            "solver": "OSQP", "soft_weight": law.design.params["soft_weight"]}
+    return {**law.params, "constraints": bounds, "solver": "OSQP",
+            "soft_weight": law.design.params["soft_weight"]}

@@ -227,8 +227,8 @@ def mpc_lines(m: dict) -> list[str]:
             out.append(f"  {name}: {b[0]:g} to " + ", ".join(f"{v:.4g}" for v in b[1]))
         else:
             out.append(f"  |{name}| <= {b:g}")
-    out.append(f"  unconstrained equivalent gain: the LQR's to {m['equivalent_gain_vs_lqr']:.2g} "
-               "(relative, largest entry): the gain above")
+    out.append("  the gain above is the program's where no constraint binds (read from its "
+               f"solutions): the LQR's to {m['equivalent_gain_vs_lqr']:.2g} (relative)")
     run = m.get("nominal_run")
     if run:
         s = run["stats"]

@@ -41,6 +41,7 @@ bench: $(STAMP) $(CACHE)
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_estimator.py
 	$(BIN)/python benchmarks/bench_beads.py
+	$(BIN)/python benchmarks/bench_mpc.py
 	$(BIN)/python benchmarks/bench_compile.py
 
 # the HTML documentation in docs/_build/html, warnings as errors; its figures are those that

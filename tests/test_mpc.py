@@ -141,11 +141,30 @@ def test_a_limit_below_the_rest_tension_is_refused(design, fragment):
         bind_design(design, KM1)
 
 
+def test_the_step_limit_binds_from_the_last_command():
+    # one integrator, one input: the unconstrained program wants a command far below the last
+    # one; with a step of 0.1 from u_prev = 0.5 the first command is 0.4 exactly
+    Ad, Bd = np.array([[1.0]]), np.array([[1.0]])
+    qp = ConstrainedQP(Ad, Bd, np.eye(1), 1e-3 * np.eye(1), np.eye(1), 6, [-10.0], [10.0],
+                       [0.1], np.zeros((0, 1)), [], [], [], 1.0)
+    u, status, _, _ = qp.solve(np.array([5.0]), np.array([0.5]))
+    assert status == "solved" and u[0] == pytest.approx(0.4, abs=1e-6)
+    u, _, _, _ = qp.solve(np.array([5.0]), np.array([3.0]))  # (z grows for samples yet)
+    assert u[0] == pytest.approx(2.9, abs=1e-6)
+    free = ConstrainedQP(Ad, Bd, np.eye(1), 1e-3 * np.eye(1), np.eye(1), 6, [-10.0], [10.0],
+                         [np.inf], np.zeros((0, 1)), [], [], [], 1.0)
+    assert free.solve(np.array([5.0]), np.array([0.5]))[0][0] < -4.0  # (without: far below)
+
+
 @pytest.mark.parametrize("name", ["mpc-tension", "mpc-reel-rate"])
 def test_in_the_loop_the_commands_keep_every_limit(name):
-    design = _design(name, actuator=dict(tension_max_n=0.5)) if name == "mpc-tension" else \
-        load_design(name)
-    r = tc.simulate(KM1, 0.3, controller=design, points_per_orbit=400)
+    # a tight tension limit on the servos; a reel's step limit of 1 mm/s per sample (the
+    # commands at 1 km reach tens of mm/s): both bind from the paper's start
+    design = (_design(name, actuator=dict(tension_max_n=0.5)) if name == "mpc-tension" else
+              _design(name, actuator=dict(reel_accel_max_m_s2=0.001)))
+    ppo = 20000 if name == "mpc-reel-rate" else 400  # (several output rows per sample)
+    r = tc.simulate(KM1, 0.05 if name == "mpc-reel-rate" else 0.3, controller=design,
+                    points_per_orbit=ppo)
     m = r.controller["mpc"]
     assert r.controller["loop"] == "python" and m["solves"] == r.controller["samples"]
     assert m["fallbacks"] == 0 and m["softened_samples"] == 0
@@ -157,8 +176,10 @@ def test_in_the_loop_the_commands_keep_every_limit(name):
         rate = design.actuator.reel_rate_max_m_s
         step = design.actuator.reel_accel_max_m_s2 * design.sample_period_s
         assert np.abs(cmd).max() <= rate * (1 + 1e-6)
-        assert np.abs(np.diff(cmd[::2], axis=0)).max() <= step * (1 + 1e-6) + 1e-12
-        assert r.summary()["slack_fraction"] == [0.0, 0.0]
+        # the command is held over a sample: its changes from row to row are its steps
+        steps = np.abs(np.diff(cmd, axis=0))
+        assert steps.max() <= step * (1 + 1e-6)
+        assert m["rate_bound_samples"] > 0 and steps.max() >= 0.99 * step
     assert m["solve_ms_median"] > 0.0
 
 
@@ -204,3 +225,15 @@ def test_after_a_cut_the_program_is_bound_again_to_the_tether_that_remains():
     assert np.all(r.tension_n[after, 1] == 0.0)
     m = r.controller["mpc"]
     assert m["solves"] == r.controller["samples"] and m["fallbacks"] == 0
+
+
+def test_design_prints_a_reel_program_with_no_upper_tension(tmp_path, capsys):
+    from importlib import resources
+
+    text = (resources.files("tethercontrol.controllers") / "mpc-reel-rate.toml").read_text()
+    path = tmp_path / "free.toml"
+    path.write_text("\n".join(line for line in text.splitlines()
+                               if not line.startswith("max_strain_fraction")))
+    code = main(["design", str(path), "--case", "paper-1km-two", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr().out
+    assert code == 0 and "tension_n (softened): 0 to no limit, no limit" in out

@@ -81,7 +81,10 @@ def test_an_estimator_file_schedules_its_sensors_faults_and_the_watch():
     (dict(fault=[{"kind": "tether-cut", "tether": 1, "at_orbits": 0.5}]),
      "is the plant's fault: it goes in the case file"),
     (dict(fault={"kind": "sensor-stuck", "sensor": 1, "at_orbits": 0.5}), "must be tables"),
-    (dict(fault=[{"kind": "sensor-stuck", "sensor": 1}]), "exactly one of fault.at_orbits"),
+    (dict(fault=[{"kind": "sensor-stuck", "sensor": 1}]), "exactly one of fault.1.at_orbits"),
+    (dict(fault=[{"kind": "sensor-stuck", "sensor": 1, "at_orbits": 0.1},
+                 {"kind": "sensor-bias", "sensor": 2, "at_orbits": 0.1}]),
+     r"needs fault.2.value \(the bias \[N\]\)"),
     (dict(isolation={"window_samples": 5}), r"isolation.window_samples must be a whole number "
      r"in \[10, 10000\] samples, got 5"),
     (dict(isolation={"false_alarm_probability": 0.5}), r"isolation.false_alarm_probability must "
@@ -106,8 +109,12 @@ def test_a_case_file_refuses_a_sensors_fault_and_says_where_it_goes():
 
 @pytest.mark.parametrize("fault, fragment", [
     (SensorFault("sensor-stuck", 3, at_orbits=0.5), r"fault.sensor must be in \[1, 2\]"),
-    (SensorFault("sensor-stuck", 1, at_orbits=1.5), "starts after the run's end"),
-    (SensorFault("sensor-dropout", 1, at_orbits=0.5, until_orbits=0.4), "ends before it starts"),
+    (SensorFault("sensor-stuck", 1, at_orbits=1.5),
+     r"fault.at_orbits of sensor-stuck:1@1.5 must be before the run's end \(1 orbits, .* s\), "
+     "got 1.5"),
+    (SensorFault("sensor-dropout", 1, at_orbits=0.5, until_orbits=0.4),
+     r"fault.until_orbits of sensor-dropout:1@0.5-0.4 must be after fault.at_orbits \(0.5\), "
+     "got 0.4"),
 ])
 def test_a_fault_the_run_cannot_have_is_refused(fault, fragment):
     with pytest.raises(ConfigurationError, match=fragment):
@@ -220,6 +227,25 @@ def test_a_failure_of_every_sensor_at_once_is_the_filters_and_flags_none():
     assert not one.any()
 
 
+def test_a_sensor_without_a_reading_is_no_partner_to_isolate_against():
+    # sensor 2 drops out; sensor 1's innovations then fail: with no sound sensor reading beside
+    # it, the failure cannot be told from the filter's, so sensor 1 is not flagged (the filter
+    # keeps a reading)
+    rng = np.random.default_rng(4)
+    u = rng.standard_normal((300, 2))
+    u[120:, 1] = np.nan
+    u[150:, 0] += 5.0
+    flags, _ = _watch(u)
+    assert not flags[:120].any()
+    assert flags[120:, 1].all() and not flags[:, 0].any()
+
+
+def test_coarse_quantization_turns_the_too_steady_test_off():
+    table = {"enabled": True, "window_samples": 30, "false_alarm_probability": 1e-6}
+    assert isolation.Isolation(table, 2, coarse=True).iso[2] == 0.0
+    assert isolation.Isolation(table, 2).iso[2] > 0.0
+
+
 def test_a_missing_reading_is_left_out_and_the_law_gets_the_prediction():
     iso = isolation.Isolation({"enabled": True, "window_samples": 30,
                                "false_alarm_probability": 1e-6}, 2)
@@ -330,7 +356,10 @@ def test_the_history_summary_and_events_record_the_faults(tmp_path, capsys):
     kinds = [f["kind"] for f in summary["faults"]]
     assert kinds == ["sensor-dropout", "sensor-bias"]
     bias = summary["faults"][1]
-    assert bias["value"] == 0.05 and 0.0 < bias["flagged_after_s"] <= 60.0
+    # sensor 1's bias cannot be told from the filter's error while sensor 2 gives no reading:
+    # it is flagged within two blocks (60 s) of sensor 2's return at 0.2 orbit
+    back_s = (0.2 - 0.15) * 2 * math.pi / rate
+    assert bias["value"] == 0.05 and back_s < bias["flagged_after_s"] <= back_s + 60.0
     assert summary["estimator"]["flagged_samples"][0] > 0
 
 

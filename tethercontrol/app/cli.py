@@ -185,7 +185,8 @@ def _cmd_simulate(args) -> int:
                 m = c["mpc"]
                 print(f"  programs: {m['solves']}, median {m['solve_ms_median']:.3g} ms; an input "
                       f"bound bound at {m['input_bound_samples']}, a softened bound exceeded at "
-                      f"{m['softened_samples']}, {m['fallbacks']} fallbacks")
+                      f"{m['softened_samples']}, {m['fallbacks']} fallbacks, {m['inaccurate']} "
+                      "solved inaccurate")
         if result.estimator:
             e = result.estimator
             state = (f"DIVERGED at theta={e['diverged_theta']:.4g}" if e["diverged"]

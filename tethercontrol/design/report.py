@@ -223,8 +223,9 @@ def mpc_lines(m: dict) -> list[str]:
            f"({m['horizon_s']:g} s), terminal cost {m['terminal_cost']}, {m['qp_variables']} "
            f"variables on {m['controllable_states']} controllable states"]
     for name, b in m["constraints"].items():
-        if isinstance(b, list):
-            out.append(f"  {name}: {b[0]:g} to " + ", ".join(f"{v:.4g}" for v in b[1]))
+        if isinstance(b, list):  # (an upper bound of None: there is none)
+            out.append(f"  {name}: {b[0]:g} to " + ", ".join(
+                "no limit" if v is None else f"{v:.4g}" for v in b[1]))
         else:
             out.append(f"  |{name}| <= {b:g}")
     out.append("  the gain above is the program's where no constraint binds (read from its "
@@ -236,7 +237,7 @@ def mpc_lines(m: dict) -> list[str]:
                 f"{s['solves']} samples): an input bound binds at {s['input_bound_samples']}, "
                 f"the step limit at {s['rate_bound_samples']}, a softened bound is exceeded at "
                 f"{s['softened_samples']} (largest {s['max_slack']:.3g} of the rest tension), "
-                f"{s['fallbacks']} fallbacks",
+                f"{s['fallbacks']} fallbacks, {s['inaccurate']} solved inaccurate",
                 f"  solve time per sample: median {s['solve_ms_median']:.3g} ms, largest "
                 f"{s['solve_ms_max']:.3g} ms (Python per sample)"]
     return out

@@ -119,7 +119,8 @@ class Estimator:
         self.censored = (design.gating["update"] == "censored" and not tension_mode
                          and not self.bias_states)
         self.fading_part = Fading(design.fading, self.n)  # (on the tensions, or the encoders)
-        self.isolation = Isolation(design.isolation, self.n)  # (the tension sensors' watch)
+        # the tension sensors' watch (readings quantized coarser than their noise repeat)
+        self.isolation = Isolation(design.isolation, self.n, sensors.quant > sensors.sigma)
         self.rule = _update_rule(design, self.censored)
         #: which of the six position and velocity states the filter estimates (False: consider)
         self.estimated_states = estimated_mask(self.spherical, self.roll_estimated)

@@ -21,11 +21,15 @@ sensor sound. Per sensor, over blocks of ``window`` readings, two tests of that:
   stuck reading has no noise at all; its innovation follows only the prediction).
 
 A sensor whose block fails is **flagged** (left out of the updates) only if another sensor,
-not flagged, passed its last block: the failure is then the sensor's own, not the filter's (a
-filter off its truth fails every sensor's test at once, and must not lose its readings for
-it). A flagged sensor whose block passes is taken back. With one tension sensor nothing is
-isolated. ``p`` is the design's ``false_alarm_probability`` per block and test. A reading that
-is not there (a dropout) is flagged while it is missing.
+with a reading now and not flagged, passed its last block: the failure is then the sensor's
+own, not the filter's (a filter off its truth fails every sensor's test at once, and must not
+lose its readings for it). A flagged sensor whose block passes is taken back (before the
+flags of that sample are decided). With one tension sensor nothing is isolated. ``p`` is the
+design's ``false_alarm_probability`` per block and test. A reading that is not there (a
+dropout) is flagged while it is missing. Where the sensors' quantization step exceeds their
+noise, a sound sensor's reading repeats by itself while the tension changes by less than a
+step: the too-steady test is then off (``lower`` 0), and a stuck sensor is found by the other
+test only, once the truth has moved away from its reading.
 
 The filter's update then reads ``zf`` (NaN where flagged or missing, and for a cut tether's load
 cell and encoder, which read nothing of the state) and the law ``zl`` (the prior's predicted
@@ -174,15 +178,15 @@ def screen(z, ez, vz, act, watch, iso, zf, zl):
         if row[W_COUNT] >= window:
             row[W_VERDICT] = _verdict(row, window, iso[1], iso[2])
             done[j] = True
-    for j in range(n):
-        if not done[j]:
-            continue
-        if watch[j, W_VERDICT] == 1.0:
+    for j in range(n):  # a sensor whose block passed is taken back (first: it may be a partner)
+        if done[j] and watch[j, W_VERDICT] == 1.0:
             watch[j, W_FLAG] = 0.0
+    for j in range(n):
+        if not done[j] or watch[j, W_VERDICT] == 1.0:
             continue
-        for k in range(n):  # isolated: another sensor, not flagged, passed its last block
+        for k in range(n):  # isolated: another sensor reading now, not flagged, passed its last
             if (k != j and watch[k, W_FLAG] == 0.0 and watch[k, W_VERDICT] == 1.0
-                    and act[k, 3] != CUT_MODE):
+                    and act[k, 3] != CUT_MODE and not math.isnan(z[k])):
                 watch[j, W_FLAG] = 1.0
                 break
     out = 0
@@ -199,14 +203,16 @@ def screen(z, ez, vz, act, watch, iso, zf, zl):
 
 class Isolation:
     """The watch of one filter: its settings ``iso`` (window, upper, lower) from the design's
-    ``[isolation]`` table, and its state ``watch`` (one row per tension sensor)."""
+    ``[isolation]`` table, and its state ``watch`` (one row per tension sensor). ``coarse``:
+    the sensors' quantization step exceeds their noise (the too-steady test is off)."""
 
-    def __init__(self, table: dict | None, n: int):
+    def __init__(self, table: dict | None, n: int, coarse: bool = False):
         if table is None or not table["enabled"]:
             self.iso = np.zeros(3)
         else:
             w, p = int(table["window_samples"]), float(table["false_alarm_probability"])
-            self.iso = np.array([w, chi2.ppf(1.0 - p, w) / w, chi2.ppf(p, w - 1) / (w - 1)])
+            lower = 0.0 if coarse else chi2.ppf(p, w - 1) / (w - 1)
+            self.iso = np.array([w, chi2.ppf(1.0 - p, w) / w, lower])
         self.watch = np.zeros((n, N_WATCH))
         self.watch[:, W_VERDICT] = -1.0
 

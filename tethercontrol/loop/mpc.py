@@ -15,7 +15,9 @@ the slack ``s`` with the weight ``w``: where no command can keep them, the progr
 least violation instead of failing, and the law counts the samples. The matrices are built once
 (:class:`ConstrainedQP`); a sample changes only the bounds of ``z_0`` and ``u_0``, and OSQP
 starts from the last solution. Should OSQP stop short of its tolerances, the law takes the
-unconstrained gain's command, limited to the input bounds, and counts that too.
+unconstrained gain's command, limited to the input bounds and step, and counts that too; a
+solution OSQP marks "solved inaccurate" is used, limited likewise (a solved program's command
+meets them to its tolerance already), and counted.
 """
 
 from __future__ import annotations
@@ -62,7 +64,7 @@ class ConstrainedQP:
                                sparse.diags(w / ys**2) if ny else sparse.csc_matrix((0, 0))],
                               format="csc")
         q = np.zeros(n_var)
-        q[self.i_s:] = w / ys
+        q[self.i_s:] = 0.5 * w / ys  # (OSQP minimizes x'Px / 2 + q'x: the objective halved)
         rows, lo, hi = self._constraints(Ad, Bd, u_lo, u_hi, du, Cy, y_lo, y_hi)
         A = sparse.vstack(rows, format="csc")
         self.l, self.u = _finite(np.concatenate(lo)), _finite(np.concatenate(hi))
@@ -166,13 +168,14 @@ class MpcController:
         self._times.append(seconds)
         if u is None:
             self.fallbacks += 1
-            u = np.clip(-self.K @ z, self.qp.u_lo, self.qp.u_hi)
-            if self.qp.has_rate:
-                u = np.clip(u, self.u_prev - self.qp.du, self.u_prev + self.qp.du)
+            u = -self.K @ z
         else:
             self.inaccurate += status != "solved"
             self._soft += slack > SOFT_TOL
             self.max_slack = max(self.max_slack, slack)
+        u = np.clip(u, self.qp.u_lo, self.qp.u_hi)  # (a solved program's holds them to eps)
+        if self.qp.has_rate:
+            u = np.clip(u, self.u_prev - self.qp.du, self.u_prev + self.qp.du)
         tol = 1e-6 * (1.0 + np.abs(u))
         self._bound += bool(np.any((u <= self.qp.u_lo + tol) | (u >= self.qp.u_hi - tol)))
         if self.qp.has_rate:
@@ -192,7 +195,7 @@ class MpcController:
         cols = []
         for i in range(nz):
             h = 1e-4
-            for _ in range(3):
+            for _ in range(4):
                 u, _, _, _ = qp.solve(h * np.eye(nz)[i], np.zeros(nu))
                 if u is None:
                     raise SimulationError(f"{self.name}: OSQP did not solve the unconstrained "
@@ -201,6 +204,9 @@ class MpcController:
                 if big <= 1e-2 * room:
                     break
                 h *= 1e-3 * room / big
+            else:
+                raise SimulationError(f"{self.name}: no state small enough keeps the program's "
+                                      "command off its bounds")
             cols.append(-u / h)
         return np.column_stack(cols) @ self.Pc
 

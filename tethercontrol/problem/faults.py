@@ -260,12 +260,18 @@ class SensorFault:
             raise ConfigurationError(f"fault.sensor must be in [1, {n_tethers}] (the case's "
                                      f"tension sensors), got {self.sensor}")
         start, end = self.span(rate_rad_s, theta_end)
+        at = ("at_orbits", self.at_orbits) if self.at_orbits is not None else ("at_time_s",
+                                                                               self.at_time_s)
         if start >= theta_end:
-            raise ConfigurationError(f"a {self.describe()} fault starts after the run's end "
-                                     f"({theta_end / (2 * math.pi):g} orbits)")
+            raise ConfigurationError(
+                f"fault.{at[0]} of {self.describe()} must be before the run's end "
+                f"({theta_end / (2 * math.pi):g} orbits, {theta_end / rate_rad_s:g} s), got "
+                f"{at[1]:g}")
         if end <= start:
-            raise ConfigurationError(f"a {self.describe()} fault ends before it starts "
-                                     "(fault.until_* must be after fault.at_*)")
+            until = ("until_orbits", self.until_orbits) if self.until_orbits is not None else (
+                "until_time_s", self.until_time_s)
+            raise ConfigurationError(f"fault.{until[0]} of {self.describe()} must be after "
+                                     f"fault.{at[0]} ({at[1]:g}), got {until[1]:g}")
 
     def describe(self) -> str:
         """``sensor-bias:1@0.5-1=0.05`` (orbits) or ``sensor-stuck:1@2650s``."""
@@ -288,4 +294,7 @@ def sensor_fault_from_table(table: dict, index: int) -> SensorFault:
                                  "goes in the case file's [[fault]]; an estimator file allows "
                                  f"kind = {' | '.join(SENSOR_FAULT_KINDS)}")
     clean = read_table(f"fault.{index}", table, SENSOR_FAULT_KEYS)
-    return SensorFault(**clean)
+    try:
+        return SensorFault(**clean)
+    except ConfigurationError as err:  # (name the table: "fault.2.value", not "fault.value")
+        raise ConfigurationError(str(err).replace("fault.", f"fault.{index}.")) from None

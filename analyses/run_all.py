@@ -27,6 +27,7 @@ MODULES = (
     "fig7_pitch_roll_four_tethers",
     "fig8_controlled_retrieval",
     "fig9_tether_cut",
+    "fig10_eccentric",
     "study_modes_vs_length",
     "study_pitch_vs_amplitude",
     "study_retrieval_modes",

@@ -36,6 +36,8 @@ SHORT = {
     # orbits in tests/test_faults.py)
     "fig9_tether_cut": dict(orbits=2.0, points_per_orbit=300,
                             laws=(None, "lqr-reel-rate", "onoff")),
+    # short: 1 orbit, two eccentricities (tests/test_eccentric.py holds the dumbbell to 1 %)
+    "fig10_eccentric": dict(orbits=1.0, points_per_orbit=300, eccentricities=(0.0, 0.05)),
     "study_modes_vs_length": dict(lengths_m=np.logspace(1, 5, 9), offsets_m=np.logspace(-1, 2, 5)),
     "study_pitch_vs_amplitude": dict(orbits=2.0, rates=np.array([1e-6, 1e-3, 0.03, 0.3])),
     "study_retrieval_modes": dict(orbits=1.0, n_frozen=5),
@@ -359,3 +361,14 @@ def test_mpc_holds_its_limits_and_damps_as_the_lqr():
     assert b["last_orbit_swing_rad"] <= a["last_orbit_swing_rad"] * (1 + 1e-3)
     assert t["paper-1km-two mpc-tension, 0.35 N"]["decay"] < 0.5
     assert set(figs) == {"mpc"}
+
+
+def test_fig10_eccentricity_drives_pitch_as_the_dumbbell_and_the_law_takes_part_out():
+    m, figs = _result("fig10_eccentric")
+    t = m["table"]
+    assert t["0"]["free_max_rad"] < 1e-9  # circular, from rest at the vertical: no swing
+    e5 = t["0.05"]
+    assert e5["free_vs_dumbbell_rad"] <= 0.01 * e5["dumbbell_max_rad"]
+    assert 0.07 < e5["free_max_rad"] < 0.085  # (Modi and Brereton's dumbbell: about 0.08 rad)
+    assert e5["lqr_last_orbit_rad"] < e5["free_last_orbit_rad"]
+    assert set(figs) == {"pitch"}

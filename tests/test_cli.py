@@ -29,7 +29,8 @@ def test_simulate_end_to_end(tmp_path, capsys):
     with open(out / "history.csv") as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == [
-        "theta_rad", "time_s", "alpha_rad", "gamma_rad", "length_m", "alpha_dtheta",
+        "theta_rad", "time_s", "true_anomaly_rad", "alpha_rad", "gamma_rad", "length_m",
+        "alpha_dtheta",
         "gamma_dtheta", "length_rate_m_s", "tension_1_n", "tension_2_n", "strain_1", "strain_2",
         "unstretched_1_m", "unstretched_2_m",
     ]

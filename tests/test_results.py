@@ -37,9 +37,9 @@ def _linear_model(inputs):
 
 def test_length_rate_column_follows_the_angle_rates(open_loop, tmp_path):
     cols = list(open_loop.columns())
-    assert cols[:8] == ["theta_rad", "time_s", "alpha_rad", "gamma_rad", "length_m",
-                        "alpha_dtheta", "gamma_dtheta", "length_rate_m_s"]
-    assert cols[8:] == ["tension_1_n", "tension_2_n", "strain_1", "strain_2",
+    assert cols[:9] == ["theta_rad", "time_s", "true_anomaly_rad", "alpha_rad", "gamma_rad",
+                        "length_m", "alpha_dtheta", "gamma_dtheta", "length_rate_m_s"]
+    assert cols[9:] == ["tension_1_n", "tension_2_n", "strain_1", "strain_2",
                         "unstretched_1_m", "unstretched_2_m"]
     p = tmp_path / "h.csv"
     open_loop.to_csv(p)
@@ -62,7 +62,7 @@ def test_length_rate_is_the_derivative_of_the_distance():
 
 def test_closed_loop_columns_keep_their_order_after_the_others(reel_loop):
     cols = list(reel_loop.columns())
-    assert cols.index("length_rate_m_s") == 7
+    assert cols.index("length_rate_m_s") == 8
     assert cols[-4:] == list(reel_loop.extra)
 
 

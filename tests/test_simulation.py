@@ -31,12 +31,13 @@ def test_csv_and_summary(run_1km_two, tmp_path):
     with open(p) as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == [
-        "theta_rad", "time_s", "alpha_rad", "gamma_rad", "length_m", "alpha_dtheta",
+        "theta_rad", "time_s", "true_anomaly_rad", "alpha_rad", "gamma_rad", "length_m",
+        "alpha_dtheta",
         "gamma_dtheta", "length_rate_m_s", "tension_1_n", "tension_2_n", "strain_1", "strain_2",
         "unstretched_1_m", "unstretched_2_m",
     ]
     assert len(rows) == 4002
-    assert float(rows[-1][2]) == run_1km_two.alpha_rad[-1]
+    assert float(rows[-1][3]) == run_1km_two.alpha_rad[-1]
     summary = run_1km_two.summary()
     json.dumps(summary)
     assert summary["event_counts"]["slack"] == [

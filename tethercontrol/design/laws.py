@@ -468,6 +468,8 @@ def bind_design(design: Design, system: System, *, remaining: bool = False) -> L
                                  f"{type(design).__name__}")
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
+    if system.orbit.eccentricity > 0.0:  # designed on the orbit-averaged (circular) model
+        system = system.replace(orbit=system.orbit.circular())
     if design.sample_period_s > 0.1 * system.orbit.period_s:
         raise ConfigurationError(
             f"design.sample_period_s = {design.sample_period_s:g} s is longer than a tenth of "

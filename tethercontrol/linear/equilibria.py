@@ -29,7 +29,7 @@ from ..model.plant import tensions_and_strains
 from ..problem.build import build_problem
 from ..problem.parameters import System
 
-__all__ = ["Equilibrium", "mode_names", "equilibrium", "equilibria"]
+__all__ = ["Equilibrium", "mode_names", "equilibrium", "equilibria", "refuse_eccentric"]
 
 
 @dataclass(frozen=True)
@@ -156,6 +156,7 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
         modes.
     """
     taut = _branch(system, mode)
+    refuse_eccentric(system)
     prob = build_problem(system)
     P, delta, eta = prob.P, prob.delta, prob.eta
     n = prob.n_tethers
@@ -263,3 +264,13 @@ def equilibria(system: System, which: str = "all") -> list[Equilibrium]:
     return [equilibrium(system, which)]
 
 
+
+def refuse_eccentric(system: System) -> None:
+    """The rest state and the linear models are the circular orbit's: refuse an eccentric one,
+    saying what to do."""
+    if system.orbit.eccentricity > 0.0:
+        raise ConfigurationError(
+            f"case {system.name!r} is on an eccentric orbit (orbit.eccentricity = "
+            f"{system.orbit.eccentricity:g}): its rest state is periodic: Floquet analysis is not "
+            "built yet; the circular orbit of the same mean motion has one (--set "
+            "orbit.eccentricity=0, or system.replace(orbit=system.orbit.circular()))")

@@ -42,7 +42,7 @@ from ..model.jacobians import branch_jacobians, tension_actuator_jacobians
 from ..problem import signals
 from ..problem.build import build_problem
 from ..problem.parameters import System
-from .equilibria import Equilibrium
+from .equilibria import Equilibrium, refuse_eccentric
 
 __all__ = ["linearize"]
 
@@ -107,13 +107,13 @@ def linearize(
         raise ConfigurationError(f"units must be 'nondimensional' or 'si', got {units!r}")
     if not isinstance(equilibrium, Equilibrium):
         raise ConfigurationError("equilibrium must come from tethercontrol.equilibrium(system, mode)")
+    refuse_eccentric(system)
     if equilibrium.system != system:
         raise ConfigurationError("the equilibrium was computed for a different system")
     if not equilibrium.exists and not branch_only:
         raise ConfigurationError(
             f"equilibrium {equilibrium.name!r} does not exist: {equilibrium.reason}; pass "
-            "branch_only=True for the linear model of that branch alone"
-        )
+            "branch_only=True for the linear model of that branch alone")
     prob = build_problem(system)
     n = prob.n_tethers
     y = equilibrium.state

@@ -40,6 +40,7 @@ import math
 import numpy as np
 
 from ..compiled import kernel
+from .orbit import eccentric_acceleration, frame_terms
 from .records import n_beads
 from .tension import actuator_tension, reel_rate, slack_function, tension_law
 
@@ -149,15 +150,23 @@ def segment_tension(theta, y, j, k, model, act):
 
 
 @kernel
-def _accelerate(out, iv, ip, y, fx, fy, fz, mass):
+def _accelerate(out, iv, ip, y, fx, fy, fz, mass, terms):
     """Hill's equations for the node at position index ``ip`` (velocity ``iv``) with the force
-    ``f`` on a mass ratio ``mass``."""
+    ``f`` on a mass ratio ``mass``; on an eccentric orbit (``terms = (w, w', k)``, with ``w``
+    not 0) the frame's terms of :mod:`tethercontrol.model.orbit`."""
     out[ip] = y[iv]
     out[ip + 1] = y[iv + 1]
     out[ip + 2] = y[iv + 2]
-    out[iv] = -y[ip] + fx / mass
-    out[iv + 1] = 2.0 * y[iv + 2] + 3.0 * y[ip + 1] + fy / mass
-    out[iv + 2] = -2.0 * y[iv + 1] + fz / mass
+    if terms[0] == 0.0:  # (a circular orbit: as it always was, to the bit)
+        out[iv] = -y[ip] + fx / mass
+        out[iv + 1] = 2.0 * y[iv + 2] + 3.0 * y[ip + 1] + fy / mass
+        out[iv + 2] = -2.0 * y[iv + 1] + fz / mass
+        return
+    ax, ay, az = eccentric_acceleration(terms, y[ip], y[ip + 1], y[ip + 2], y[iv], y[iv + 1],
+                                        y[iv + 2])
+    out[iv] = ax + fx / mass
+    out[iv + 1] = ay + fy / mass
+    out[iv + 2] = az + fz / mass
 
 
 @kernel
@@ -167,6 +176,9 @@ def bead_derivative(theta, y, out, model, act):
     b_all = _total_beads(model)
     fs = np.zeros(3)  # the force on the subsatellite
     m_sub = subsatellite_mass(y, model)
+    terms = (0.0, 0.0, 0.0)  # (a circular orbit: Hill's equations)
+    if model[0]["ecc"] != 0.0:
+        terms = frame_terms(theta, model[0]["ecc"], model[0]["m0"])
     for j in range(n_t):
         nj = model[j]["beads"]
         mu = model[j]["sigma"] * y[6 + j] / (nj + 1)
@@ -179,13 +191,13 @@ def bead_derivative(theta, y, out, model, act):
             if k > 0:
                 ip = _node(j, k, n_t, model)
                 _accelerate(out, ip + 3 * b_all, ip, y, prev_x + s * dx, prev_y + s * dy,
-                            prev_z + s * dz, mu)
+                            prev_z + s * dz, mu, terms)
             prev_x, prev_y, prev_z = -s * dx, -s * dy, -s * dz
         fs[0] += prev_x
         fs[1] += prev_y
         fs[2] += prev_z
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
-    _accelerate(out, np.int64(3), np.int64(0), y, fs[0], fs[1], fs[2], m_sub)
+    _accelerate(out, np.int64(3), np.int64(0), y, fs[0], fs[1], fs[2], m_sub, terms)
 
 
 @kernel

@@ -26,9 +26,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..compiled import kernel
+from .orbit import eccentric_acceleration, frame_terms
 from .tension import reel_rate, slack_function, tether_strain, tether_tension
 
-__all__ = ["jacobi_integral", "orbital_motion", "slack_functions", "state_derivative"]
+__all__ = ["eccentric_motion", "jacobi_integral", "orbital_motion", "slack_functions",
+           "state_derivative"]
 
 
 @kernel
@@ -46,7 +48,10 @@ def state_derivative(theta, y, out, model, act):
             fy -= s * dy
             fz -= s * dz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
-    orbital_motion(y, fx, fy, fz, out)
+    if model[0]["ecc"] == 0.0:
+        orbital_motion(y, fx, fy, fz, out)
+    else:
+        eccentric_motion(theta, y, fx, fy, fz, out, model)
 
 
 @kernel
@@ -59,6 +64,19 @@ def orbital_motion(y, fx, fy, fz, out):
     out[3] = -y[0] + fx
     out[4] = 2.0 * y[5] + 3.0 * y[1] + fy
     out[5] = -2.0 * y[4] + fz
+
+
+@kernel
+def eccentric_motion(theta, y, fx, fy, fz, out, model):
+    """:func:`orbital_motion` on an eccentric orbit (:mod:`tethercontrol.model.orbit`)."""
+    terms = frame_terms(theta, model[0]["ecc"], model[0]["m0"])
+    ax, ay, az = eccentric_acceleration(terms, y[0], y[1], y[2], y[3], y[4], y[5])
+    out[0] = y[3]
+    out[1] = y[4]
+    out[2] = y[5]
+    out[3] = ax + fx
+    out[4] = ay + fy
+    out[5] = az + fz
 
 
 @kernel

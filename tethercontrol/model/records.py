@@ -20,7 +20,10 @@ of arrays costs on every call of the right-hand side). The fields of tether ``j`
 ``sigma``
     mass per unstretched length ``rho A L_ref / m`` (0 for a massless tether);
 ``first`` (int)
-    index of the tether's first bead among all beads (the beads are numbered tether by tether).
+    index of the tether's first bead among all beads (the beads are numbered tether by tether);
+``ecc``, ``m0``
+    the orbit's eccentricity and its mean anomaly at ``theta = 0`` (the same in every record;
+    :mod:`tethercontrol.model.orbit`; 0 and 0: a circular orbit, Hill's equations).
 
 The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
 tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau]``: a
@@ -39,7 +42,7 @@ __all__ = ["CUT_MODE", "TETHER", "actuator_table", "cut_tether", "event_segments
 #: the record of one tether in a model (see the module docstring)
 TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.float64),
                    ("kreel", np.float64), ("beads", np.int64), ("sigma", np.float64),
-                   ("first", np.int64)], align=True)
+                   ("first", np.int64), ("ecc", np.float64), ("m0", np.float64)], align=True)
 #: a model: a structured array of :data:`TETHER` records (type alias for annotations)
 Model = np.ndarray
 
@@ -51,9 +54,10 @@ N_ACT = 7
 CUT_MODE = 2.0
 
 
-def model_record(P, delta, eta, kreel=None, beads=None, sigma=None) -> np.ndarray:
+def model_record(P, delta, eta, kreel=None, beads=None, sigma=None, orbit=(0.0, 0.0)) -> np.ndarray:
     """A model of ``N = len(P)`` tethers: no reel program, no beads and no mass unless given
-    (``kreel``, ``beads``, ``sigma`` per tether; see the module docstring)."""
+    (``kreel``, ``beads``, ``sigma`` per tether; see the module docstring), on a circular orbit
+    unless ``orbit = (ecc, m0)`` says otherwise."""
     P = np.asarray(P, float).reshape(-1, 3)
     model = np.zeros(P.shape[0], TETHER)
     model["P"] = P
@@ -66,6 +70,7 @@ def model_record(P, delta, eta, kreel=None, beads=None, sigma=None) -> np.ndarra
         model["first"] = np.concatenate([[0], np.cumsum(model["beads"])[:-1]])
     if sigma is not None:
         model["sigma"] = sigma
+    model["ecc"], model["m0"] = orbit
     return model
 
 

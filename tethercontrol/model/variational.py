@@ -26,7 +26,8 @@ import math
 import numpy as np
 
 from ..compiled import kernel
-from .massless import orbital_motion
+from .massless import eccentric_motion, orbital_motion
+from .orbit import frame_terms
 from .records import TENSION_MODE
 from .tension import reel_rate, tether_tension
 
@@ -45,10 +46,20 @@ def flow_jacobian(theta, y, J, model, act):
             J[i, k] = 0.0
     for i in range(3):
         J[i, 3 + i] = 1.0
-    J[3, 0] = -1.0
-    J[4, 1] = 3.0
-    J[4, 5] = 2.0
-    J[5, 4] = -2.0
+    if model[0]["ecc"] == 0.0:  # Hill's equations
+        J[3, 0] = -1.0
+        J[4, 1] = 3.0
+        J[4, 5] = 2.0
+        J[5, 4] = -2.0
+    else:  # the eccentric orbit's frame (tethercontrol.model.orbit)
+        w, dw, k = frame_terms(theta, model[0]["ecc"], model[0]["m0"])
+        J[3, 0] = -k
+        J[4, 1] = w * w + 2.0 * k
+        J[4, 2] = dw
+        J[4, 5] = 2.0 * w
+        J[5, 1] = -dw
+        J[5, 2] = w * w - k
+        J[5, 4] = -2.0 * w
     fx = fy = fz = 0.0
     for j in range(model.size):
         lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, model, act)
@@ -96,7 +107,10 @@ def state_derivative_var(theta, y, out, model, act):
     m = 6 + n
     J = np.empty((6, 6))
     fx, fy, fz = flow_jacobian(theta, y, J, model, act)
-    orbital_motion(y, fx, fy, fz, out)
+    if model[0]["ecc"] == 0.0:
+        orbital_motion(y, fx, fy, fz, out)
+    else:
+        eccentric_motion(theta, y, fx, fy, fz, out, model)
     for j in range(n):
         out[6 + j] = 0.0 if act[j, TENSION_MODE] != 0.0 else reel_rate(theta, j, y, model, act)
     for i in range(3):

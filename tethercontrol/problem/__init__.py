@@ -1,7 +1,7 @@
-"""The case layer: physical parameters (SI), case files and presets, the fault schedule, the
-signal names, and the nondimensional problem; :mod:`~tethercontrol.problem.scaling` is the one
-SI <-> nondimensional boundary.
+"""The case layer: physical parameters (SI) and the orbit, case files and presets, the fault
+schedule, the signal names, and the nondimensional problem;
+:mod:`~tethercontrol.problem.scaling` is the one SI <-> nondimensional boundary.
 """
 
-__all__ = ["build", "case_keys", "casefile", "faults", "grid", "initial", "keys", "parameters",
-           "scaling", "signals"]
+__all__ = ["build", "case_keys", "casefile", "faults", "grid", "initial", "keys", "orbits",
+           "parameters", "scaling", "signals"]

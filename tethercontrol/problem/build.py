@@ -160,7 +160,8 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     reel = system.reel
     kreel = np.full(n, reel.rate_constant if reel.program == "exponential" else 0.0)
     sigma = np.array([t.mass_per_length_kg_m for t in tethers]) * sc.length_ref_m / sc.mass_kg
-    model = records.model_record(P, delta, eta, kreel, [t.beads for t in tethers], sigma)
+    model = records.model_record(P, delta, eta, kreel, [t.beads for t in tethers], sigma,
+                                 (system.orbit.eccentricity, system.orbit.mean_anomaly0_rad))
     act = records.actuator_table(n)
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
     _check_scales(system, delta, eta, check_strain)

@@ -30,9 +30,13 @@ CASE_KEYS = {
     "orbit": [
         Key("rate_rad_s", "rad/s", None, "orbital rate Omega (give it or altitude_m)",
            MIN_ORBITAL_RATE_RAD_S, MAX_ORBITAL_RATE_RAD_S, high_open=True),
-        Key("altitude_m", "m", None, "altitude of a circular orbit over a spherical Earth (gives "
-           "Omega = sqrt(mu / (R_E + h)^3); give it or rate_rad_s)", 0.0, HILL_SPHERE_M - R_EARTH_M,
-           low_open=True, high_open=True),
+        Key("altitude_m", "m", None, "altitude of a circular orbit over a spherical Earth, or an "
+           "eccentric one's perigee (gives Omega = sqrt(mu / a^3), a = (R_E + h) / (1 - e); give "
+           "it or rate_rad_s)", 0.0, HILL_SPHERE_M - R_EARTH_M, low_open=True, high_open=True),
+        Key("eccentricity", "-", 0.0, "e of the orbiter's orbit (0: circular; then rate_rad_s is "
+           "the mean motion); the perigee must be above the surface", 0.0, 1.0, high_open=True),
+        Key("true_anomaly_rad", "rad", 0.0, "the orbiter's true anomaly at the start (0: "
+           "perigee)", -math.pi, math.pi),
     ],
     "subsatellite": [
         Key("mass_kg", "kg", REQUIRED, "subsatellite mass m", 1e-3, 1e7),

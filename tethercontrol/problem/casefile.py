@@ -3,7 +3,7 @@
 A case file has exactly these sections (unknown sections and keys are errors)::
 
     description = "one line shown by `tethercontrol cases`"   # optional
-    [orbit]         rate_rad_s = ...   or   altitude_m = ...
+    [orbit]         rate_rad_s = ...   or   altitude_m = ...; eccentricity, true_anomaly_rad
     [subsatellite]  mass_kg = ...
     [[tether]]      attachment_m = [a, b, c], length_m, youngs_modulus_pa + diameter_m (or ea_n),
                     area_factor (default 1), damping_s (default 0), breaking_strain
@@ -105,9 +105,10 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
     _check_keys("orbit", orbit, KEYS["orbit"])
     if ("rate_rad_s" in orbit) == ("altitude_m" in orbit):
         raise ConfigurationError("[orbit] needs exactly one of rate_rad_s or altitude_m")
+    shape = {k: orbit[k] for k in ("eccentricity", "true_anomaly_rad") if k in orbit}
     orbit_obj = (
-        Orbit(rate_rad_s=orbit["rate_rad_s"]) if "rate_rad_s" in orbit
-        else Orbit.from_altitude(orbit["altitude_m"])
+        Orbit(rate_rad_s=orbit["rate_rad_s"], **shape) if "rate_rad_s" in orbit
+        else Orbit.from_altitude(orbit["altitude_m"], **shape)
     )
     sub = data["subsatellite"]
     _check_keys("subsatellite", sub, KEYS["subsatellite"])
@@ -215,7 +216,7 @@ def apply_overrides(data: dict, overrides) -> dict:
                 )
             table = data.setdefault(section, {})
             table[key] = value
-            if section == "orbit":  # rate and altitude are alternatives
+            if section == "orbit" and key in ("rate_rad_s", "altitude_m"):  # (alternatives)
                 table.pop("altitude_m" if key == "rate_rad_s" else "rate_rad_s", None)
     return data
 

@@ -17,8 +17,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 
 from ..errors import ConfigurationError
-from .case_keys import MU_EARTH_M3_S2, R_EARTH_M, check_number, key
+from .case_keys import check_number, key
 from .faults import Fault
+from .orbits import Orbit
 from .scaling import Scaling
 
 __all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
@@ -26,76 +27,6 @@ __all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 def _check(owner: str, section: str, name: str, value) -> float:
     """A case-file number, checked against its range in :mod:`tethercontrol.problem.case_keys`."""
     return check_number(owner, section, name, value)
-
-
-@dataclass(frozen=True)
-class Orbit:
-    """Circular orbit of the main orbiter.
-
-    Parameters
-    ----------
-    rate_rad_s : float
-        Orbital angular rate ``Omega`` [rad/s]. Use :meth:`from_altitude` to derive it from an
-        altitude over a spherical Earth.
-    altitude_m : float or None, optional
-        Altitude [m] the rate was derived from; it must agree with ``rate_rad_s`` to a relative
-        1e-12. None (the default) when only the rate is known.
-
-    Raises
-    ------
-    ConfigurationError
-        If a value is out of its range (:mod:`tethercontrol.problem.case_keys`), or the
-        altitude does not give ``rate_rad_s``.
-    """
-
-    rate_rad_s: float
-    altitude_m: float | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "rate_rad_s", _check("orbit", "orbit", "rate_rad_s",
-                                                      self.rate_rad_s))
-        if self.altitude_m is not None:
-            h = _check("orbit", "orbit", "altitude_m", self.altitude_m)
-            object.__setattr__(self, "altitude_m", h)
-            rate = math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3)
-            if abs(rate - self.rate_rad_s) > 1e-12 * rate:
-                raise ConfigurationError(
-                    f"orbit.rate_rad_s={self.rate_rad_s!r} does not match orbit.altitude_m={h!r} "
-                    f"(which gives {rate!r} rad/s); give one of them"
-                )
-
-    @classmethod
-    def from_altitude(cls, altitude_m: float) -> Orbit:
-        """Circular orbit at ``altitude_m`` over a spherical Earth.
-
-        ``Omega = sqrt(mu / (R_E + h)^3)`` with
-        :data:`~tethercontrol.problem.case_keys.MU_EARTH_M3_S2` and
-        :data:`~tethercontrol.problem.case_keys.R_EARTH_M`. The paper's 220 km gives
-        1.178e-3 rad/s (the paper rounds it to 1.18e-3).
-
-        Parameters
-        ----------
-        altitude_m : float
-            Altitude ``h`` above the spherical Earth's surface [m].
-
-        Returns
-        -------
-        Orbit
-            With ``rate_rad_s`` derived from the altitude and ``altitude_m`` kept.
-
-        Raises
-        ------
-        ConfigurationError
-            If ``altitude_m`` is not a number in its range
-            (:mod:`tethercontrol.problem.case_keys`).
-        """
-        h = _check("orbit", "orbit", "altitude_m", altitude_m)
-        return cls(rate_rad_s=math.sqrt(MU_EARTH_M3_S2 / (R_EARTH_M + h) ** 3), altitude_m=h)
-
-    @property
-    def period_s(self) -> float:
-        """Orbital period [s]."""
-        return 2.0 * math.pi / self.rate_rad_s
 
 
 @dataclass(frozen=True)
@@ -555,7 +486,11 @@ class System:
         """
         d = {
             "orbit": ({"altitude_m": self.orbit.altitude_m} if self.orbit.altitude_m is not None
-                      else {"rate_rad_s": self.orbit.rate_rad_s}),
+                      else {"rate_rad_s": self.orbit.rate_rad_s})
+                     | ({"eccentricity": self.orbit.eccentricity,
+                         "true_anomaly_rad": self.orbit.true_anomaly_rad}
+                        if self.orbit.eccentricity != 0.0 or self.orbit.true_anomaly_rad != 0.0
+                        else {}),
             "subsatellite": {"mass_kg": self.subsatellite.mass_kg},
             "tether": [],
             "reel": {"program": self.reel.program},

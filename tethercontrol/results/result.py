@@ -19,6 +19,7 @@ from .. import interrupts
 from ..errors import ConfigurationError, SimulationError
 from ..integrate import integrator
 from ..model import beads, kinematics, plant, records
+from ..model.orbit import true_anomalies
 from ..model.records import Model
 from ..problem import signals
 from ..problem.build import function_actuators
@@ -159,6 +160,16 @@ class SimulationResult:
         return self.tension_n.shape[1]
 
     @property
+    def true_anomaly_rad(self) -> np.ndarray:
+        """The orbiter's true anomaly [rad] at each output sample, continuous (on a circular
+        orbit the orbit angle plus its start)."""
+        o = self.system.orbit
+        if o.eccentricity == 0.0:
+            return self.theta + o.true_anomaly_rad
+        return true_anomalies(np.ascontiguousarray(self.theta, float), o.eccentricity,
+                              o.mean_anomaly0_rad)
+
+    @property
     def success(self) -> bool:
         """True if the integration reached the end of the interval (``status == 0``)."""
         return self.status == integrator.STATUS_OK
@@ -169,7 +180,8 @@ class SimulationResult:
         Returns
         -------
         dict of str to ndarray
-            In this order: ``theta_rad`` [rad], ``time_s`` [s], ``alpha_rad``, ``gamma_rad``
+            In this order: ``theta_rad`` [rad], ``time_s`` [s], ``true_anomaly_rad`` [rad] (the
+            orbiter's, continuous; ``theta`` plus its start on a circular orbit), ``alpha_rad``, ``gamma_rad``
             [rad], ``length_m`` [m], ``alpha_dtheta``, ``gamma_dtheta`` [orbital rates],
             ``length_rate_m_s`` [m/s], ``tension_J_n`` [N] (at the orbiter),
             ``tension_end_J_n`` [N] (at the subsatellite; only for tethers with mass),
@@ -179,6 +191,7 @@ class SimulationResult:
         cols = {
             "theta_rad": self.theta,
             "time_s": self.time_s,
+            "true_anomaly_rad": self.true_anomaly_rad,
             "alpha_rad": self.alpha_rad,
             "gamma_rad": self.gamma_rad,
             "length_m": self.length_m,

@@ -3,6 +3,7 @@ inertial-frame formulation and against the rigid dumbbell's pitch equation."""
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -154,10 +155,54 @@ def test_bad_orbits_are_refused_in_one_line(sets, fragment, capsys, tmp_path):
     assert code == 2 and len(err.strip().splitlines()) == 1
 
 
-def test_linear_models_of_an_eccentric_orbit_are_refused_saying_why(capsys):
+def test_linear_models_of_an_eccentric_orbit_are_refused_saying_why():
     s = _case("paper-1km-two", 0.05)
     with pytest.raises(ConfigurationError, match="periodic: Floquet"):
         tc.modes(s)
-    assert main(["modes", "paper-1km-two", "--set", "orbit.altitude_m=220e3", "--set",
-                 "orbit.eccentricity=0.05"]) == 2
+    with pytest.raises(ConfigurationError, match="periodic: Floquet"):
+        tc.equilibrium(s)
     assert Orbit.from_altitude(220e3, 0.05).circular().eccentricity == 0.0
+
+
+@pytest.mark.parametrize("case", ["paper-1km-two", "paper-100km-two"])
+def test_on_a_circular_orbit_the_multipliers_are_exp_lambda_T(case):
+    s = tc.case(case)
+    sol = tc.periodic_solution(s)
+    assert sol.exists and sol.iterations == 1  # (the rest state is the periodic solution)
+    for m, ref in zip(tc.floquet(s, sol), tc.modes(s), strict=True):
+        assert m.name == ref.name
+        assert m.multiplier == pytest.approx(np.exp(ref.eigenvalue * 2 * math.pi), abs=1e-8)
+        assert m.exponent == pytest.approx(ref.eigenvalue, abs=1e-8)
+
+
+def test_the_forced_libration_and_its_floquet_modes_at_100km():
+    # the linearized dumbbell's forced libration is alpha = e sin(nu) to first order in e
+    # ((1 + e cos nu) a'' - 2 e sin nu (1 + a') + 3 a = 0: a'' + 3 a = 2 e sin nu); undamped,
+    # the flow keeps volume (det Phi = 1, Liouville) and a stable libration has every
+    # multiplier on the unit circle
+    e = 0.01
+    s = _case("paper-100km-two", e)
+    sol = tc.periodic_solution(s)
+    assert sol.exists and sol.residual <= 1e-11
+    assert np.max(np.abs(sol.alpha_rad)) == pytest.approx(e, rel=0.02)
+    nu = np.array([_kepler_nu(t, e) for t in sol.theta])
+    assert np.max(np.abs(sol.alpha_rad - e * np.sin(nu))) <= 0.03 * e
+    assert np.linalg.det(sol.monodromy) == pytest.approx(1.0, abs=1e-8)
+    modes = tc.floquet(s, sol)
+    assert [m.name for m in modes] == [m.name for m in tc.modes(_case("paper-100km-two", 0.0))]
+    for m in modes:
+        assert abs(m.multiplier) == pytest.approx(1.0, abs=1e-8) and m.to_dict()["stable"]
+    pitch = next(m for m in modes if m.name == "pitch")
+    assert abs(pitch.exponent.imag - pitch.circular.imag) < 0.01  # (continued from e = 0)
+
+
+def test_modes_prints_the_floquet_modes_or_says_why_there_are_none(capsys):
+    sets = ["--set", "orbit.altitude_m=220e3", "--set", "orbit.eccentricity=0.05"]
+    assert main(["modes", "paper-100km-two", *sets, "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["periodic"]["exists"] and [m["name"] for m in rep["floquet"]] == [
+        "pitch", "roll", "longitudinal"]
+    assert all(len(m["multiplier"]) == 2 and len(m["exponent"]) == 2 for m in rep["floquet"])
+    assert main(["modes", "paper-1km-two", *sets]) == 0
+    out = capsys.readouterr().out
+    assert "no periodic solution: none found on the taut branch" in out

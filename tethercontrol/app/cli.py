@@ -216,6 +216,8 @@ def _cmd_modes(args) -> int:
     if args.json:
         print(json.dumps(report, allow_nan=False))
         return 0
+    if "floquet" in report:
+        return _print_floquet(report, system)
     print(f"{system.name}: modes about the vertical equilibria"
           + (f", inputs: {inputs}" if inputs else "") + " (omega in orbital rates, "
           f"Omega = {system.orbit.rate_rad_s:.6g} rad/s)")
@@ -239,6 +241,27 @@ def _cmd_modes(args) -> int:
             print("controllability: not computed for tethers with mass (see beadmodes)")
         else:
             print(_controllability_line(eq["uncontrollable"]))
+    return 0
+
+
+def _print_floquet(report, system) -> int:
+    """``modes`` on an eccentric orbit: the periodic solution and its Floquet modes."""
+    p = report["periodic"]
+    print(f"{system.name}: eccentric orbit (e = {report['eccentricity']:g}); the rest state is "
+          "a periodic libration over one orbit (Floquet analysis; exponents in orbital rates)")
+    if not p["exists"]:
+        print(f"  no periodic solution: {p['reason']}")
+        return 0
+    print(f"  periodic solution: largest pitch {p['max_abs_alpha_rad']:.4g} rad, roll "
+          f"{p['max_abs_gamma_rad']:.3g} rad, distance {p['length_m'][0]:.9g} to "
+          f"{p['length_m'][1]:.9g} m, smallest tension {p['min_tension_n']:.4g} N "
+          f"({p['iterations']} Newton steps, residual {p['residual']:.2g})")
+    print(f"  {'mode':<14}{'|multiplier|':>14}{'arg [rad]':>12}{'exponent re':>14}"
+          f"{'exponent im':>14}  stable")
+    for m in report["floquet"]:
+        mu = complex(*m["multiplier"])
+        print(f"  {m['name']:<14}{abs(mu):>14.10f}{math.atan2(mu.imag, mu.real):>12.5f}"
+              f"{m['exponent'][0]:>14.3e}{m['exponent'][1]:>14.6f}  {m['stable']}")
     return 0
 
 

@@ -1,5 +1,7 @@
 """The linear layer: equilibria, linearization into python-control ``StateSpace`` models,
-controllability and named modes (massless and beaded tethers).
+controllability and named modes (massless and beaded tethers), and on an eccentric orbit the
+periodic solution with its Floquet modes.
 """
 
-__all__ = ["beadmodes", "controllability", "equilibria", "linearization", "modal", "report"]
+__all__ = ["beadmodes", "controllability", "equilibria", "floquet", "linearization", "modal",
+           "report"]

@@ -4,14 +4,35 @@ report's mode tables are built from.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ConfigurationError
 from ..problem.parameters import System
 from .equilibria import equilibria
+from .floquet import floquet, periodic_solution
 from .modal import modes
 
-__all__ = ["modes_report"]
+__all__ = ["floquet_report", "modes_report"]
+
+
+def floquet_report(system: System) -> dict:
+    """On an eccentric orbit: the periodic solution (``periodic``: ``exists``, ``reason``, the
+    largest pitch and roll [rad] on it, its distance range [m] and smallest tension [N]) and
+    its Floquet modes (``floquet``: ``{"name", "multiplier": [re, im], "exponent": [re, im],
+    "stable"}``, exponents in orbital-rate units); ``floquet`` is empty where there is no
+    periodic solution."""
+    sol = periodic_solution(system)
+    periodic = {"exists": sol.exists, "reason": sol.reason, "iterations": sol.iterations,
+                "residual": sol.residual if math.isfinite(sol.residual) else None}
+    if sol.theta.size:
+        periodic.update(max_abs_alpha_rad=float(np.max(np.abs(sol.alpha_rad))),
+                        max_abs_gamma_rad=float(np.max(np.abs(sol.gamma_rad))),
+                        length_m=[float(sol.length_m.min()), float(sol.length_m.max())],
+                        min_tension_n=float(sol.tensions_n.min()))
+    modes_ = [m.to_dict() for m in floquet(system, sol)] if sol.exists else []
+    return {"eccentricity": system.orbit.eccentricity, "periodic": periodic, "floquet": modes_}
 
 
 def modes_report(system: System, which: str = "all", inputs=None, branch_only: bool = False) -> dict:
@@ -37,6 +58,8 @@ def modes_report(system: System, which: str = "all", inputs=None, branch_only: b
         Strict JSON: infinite or undefined values are ``None``.
     """
     out = {"case": system.name, "inputs": inputs, "equilibria": []}
+    if system.orbit.eccentricity > 0.0:
+        return {**out, **floquet_report(system)}
     if system.has_mass:
         out["equilibria"].append(_bead_equilibrium_entry(system, which, inputs))
         return out

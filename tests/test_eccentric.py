@@ -206,3 +206,30 @@ def test_modes_prints_the_floquet_modes_or_says_why_there_are_none(capsys):
     assert main(["modes", "paper-1km-two", *sets]) == 0
     out = capsys.readouterr().out
     assert "no periodic solution: none found on the taut branch" in out
+
+
+def test_a_reel_law_about_the_libration_follows_it_and_reels_less():
+    # (measured, 3 orbits from the paper's start at e = 0.05: 0.021 rad off the libration about
+    # the vertical, 0.0006 about it; reel travel 30 km against 7 km)
+    import dataclasses
+
+    s = _case("paper-100km-two", 0.05)
+    d = tc.load_design("lqr-reel-rate")
+    about = dataclasses.replace(d, params={**d.params, "reference": "periodic"})
+    sol = tc.periodic_solution(s)
+    runs = [tc.simulate(s, 2.0, controller=x, points_per_orbit=200) for x in (d, about)]
+    off = []
+    for r in runs:
+        last = r.theta > 2 * math.pi
+        ref = np.interp(np.mod(r.theta, 2 * math.pi), sol.theta, sol.alpha_rad)
+        off.append(float(np.max(np.abs((r.alpha_rad - ref)[last]))))
+    assert off[1] < 0.2 * off[0]
+    assert sum(runs[1].controller["reel_travel_m"]) < 0.5 * sum(runs[0].controller["reel_travel_m"])
+    assert runs[1].controller["loop"] == "python" and runs[0].controller["loop"] == "compiled"
+    law = tc.bind_design(about, s)
+    assert law.params["reference"] == "periodic"
+    with pytest.raises(ConfigurationError, match="has no periodic solution"):
+        tc.bind_design(about, _case("paper-1km-two", 0.05))
+    # on a circular orbit the libration is the rest state: the law is the plain one, compiled
+    assert tc.simulate(tc.case("paper-1km-two"), 0.05, controller=about).controller["loop"] == \
+        "compiled"

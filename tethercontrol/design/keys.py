@@ -124,7 +124,12 @@ LAW_KEYS = {
         _bryson("max_tension_fraction", "-", "tension command of each tether, as a fraction of "
                 "the static total tension"),
     ],
-    "lqr-reel-rate": _LQR_REEL,
+    "lqr-reel-rate": _LQR_REEL + [
+        Key("reference", "-", "vertical", "on an eccentric orbit, regulate about the local "
+            "vertical (the rest state the law is designed about) or about the periodic "
+            "libration (tethercontrol.linear.floquet; the same on a circular orbit)",
+            kind="choice", choices=("vertical", "periodic")),
+    ],
     "retrieval-lqr": _LQR_REEL + [
         Key("pitch_offset_rad", "rad", REQUIRED, "retrieval: the pitch at which the Coriolis "
             "torque is held; caps the program's rate at 0.75 sin(2 offset)", 0.0, math.pi / 4,

@@ -80,9 +80,12 @@ import numpy as np
 from ..errors import ConfigurationError
 from ..linear.controllability import controllable_part
 from ..linear.equilibria import Equilibrium, equilibrium
+from ..linear.floquet import periodic_solution
 from ..linear.linearization import linearize
 from ..loop.actuators import Reel, TensionServo
 from ..loop.controllers import OnOffController, RuppController, ScheduledReelController
+from ..loop.reference import PeriodicReference
+from ..model.transforms import spherical_state
 from ..problem.parameters import Reel as ReelProgram
 from ..problem.parameters import System
 from .files import Design
@@ -468,7 +471,8 @@ def bind_design(design: Design, system: System, *, remaining: bool = False) -> L
                                  f"{type(design).__name__}")
     if not isinstance(system, System):
         raise ConfigurationError(f"system must be a tethercontrol.System, got {type(system).__name__}")
-    if system.orbit.eccentricity > 0.0:  # designed on the orbit-averaged (circular) model
+    eccentric = system if system.orbit.eccentricity > 0.0 else None
+    if eccentric is not None:  # designed on the orbit-averaged (circular) model
         system = system.replace(orbit=system.orbit.circular())
     if design.sample_period_s > 0.1 * system.orbit.period_s:
         raise ConfigurationError(
@@ -489,6 +493,8 @@ def bind_design(design: Design, system: System, *, remaining: bool = False) -> L
     law = _law_at(design, system, eq)
     law.remaining = bool(remaining)
     _BUILDERS[design.law](law)
+    if design.params.get("reference") == "periodic" and eccentric is not None:
+        _periodic_reference(law, eccentric)
     if design.actuator.kind == "tension":
         rest = system.scaling.force_n(law.lam_eq)  # (with a tether's weight, if it has mass)
         need = float(np.sum(rest)) if design.law == "onoff" else float(np.max(rest))
@@ -500,6 +506,23 @@ def bind_design(design: Design, system: System, *, remaining: bool = False) -> L
     if law.linear:
         _check_stable(law)
     return law
+
+
+def _periodic_reference(law: Law, eccentric: System):
+    """The law about the periodic libration of ``eccentric``
+    (:class:`~tethercontrol.loop.reference.PeriodicReference`)."""
+    sol = periodic_solution(eccentric)
+    if not sol.exists:
+        raise ConfigurationError(f"parameters.reference = \"periodic\": case {eccentric.name!r} "
+                                 f"has no periodic solution: {sol.reason}")
+    n = eccentric.n_tethers
+    s_ref = np.array([np.concatenate([spherical_state(np.ascontiguousarray(y[:6])), y[6:6 + n],
+                                      lam]) for y, lam in zip(sol.states, sol.tensions,
+                                                              strict=True)])
+    law.controller = PeriodicReference(law.controller, sol.theta, s_ref,
+                                       equilibrium_signals(law.eq))
+    law.params = {**law.params, "reference": "periodic",
+                  "periodic_max_alpha_rad": float(np.max(np.abs(sol.alpha_rad)))}
 
 
 def _check_stable(law: Law):

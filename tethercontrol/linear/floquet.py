@@ -21,6 +21,7 @@ own frequency. At ``e = 0`` the multipliers are ``exp(lambda T)`` of the modes (
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -57,7 +58,8 @@ class PeriodicSolution:
         Nondimensional Cartesian state at ``theta = 0`` (the reels' lengths last).
     theta : ndarray
         Orbit angles over one period [rad], and ``alpha_rad``, ``gamma_rad``, ``length_m``,
-        ``tensions_n`` (theta x N) along it.
+        ``tensions_n`` (theta x N) along it, with the nondimensional ``states`` (theta x
+        (6 + N)) and ``tensions`` (theta x N).
     monodromy : ndarray, shape (6, 6)
         ``Phi(T)`` on the Cartesian position and velocity.
     residual : float
@@ -74,6 +76,8 @@ class PeriodicSolution:
     gamma_rad: np.ndarray
     length_m: np.ndarray
     tensions_n: np.ndarray
+    states: np.ndarray
+    tensions: np.ndarray
     monodromy: np.ndarray
     residual: float
     iterations: int
@@ -146,27 +150,17 @@ def periodic_solution(system: System, *, tol: float = 1e-11, max_iter: int = 20)
     circ = equilibrium(system.replace(orbit=system.orbit.circular()), "taut")
     if not circ.exists:
         raise ConfigurationError(f"no taut rest state to start the shooting from: {circ.reason}")
-    prob = build_problem(system)
     y = np.array(circ.state, float)
     n = system.n_tethers
-    residual, it, reason = math.inf, 0, None
-    ell = float(np.linalg.norm(y[:3]))
-    for it in range(1, max_iter + 1):  # noqa: B007 (the count is returned)
-        try:
-            end, _ = _flow(prob, y, np.zeros(0))
-        except ConfigurationError as err:
-            return _failed(system, y, f"none found on the taut branch (at Newton step {it} the "
-                                      f"orbit's integration failed: {err})", it)
-        F = end[:6] - y[:6]
-        residual = float(np.max(np.abs(F)))
-        if residual <= tol:
-            break
-        Phi = end[6 + n:].reshape(6, 6)
-        step = np.linalg.solve(Phi - np.eye(6), -F)
-        size = float(np.linalg.norm(step[:3]))  # (steps damped to a tenth of the distance)
-        y[:6] += step * min(1.0, 0.1 * ell / size) if size > 0 else step
-    else:
-        reason = f"the shooting did not converge in {max_iter} steps (residual {residual:.3g})"
+    # continuation in e: from the circular rest state through eccentricities a quarter apart
+    e_end = system.orbit.eccentricity
+    steps = [e_end] if e_end <= 0.02 else list(np.linspace(e_end / 4.0, e_end, 4))
+    for e_k in steps:
+        orbit = dataclasses.replace(system.orbit, eccentricity=float(e_k), altitude_m=None)
+        prob = build_problem(system.replace(orbit=orbit))
+        y, residual, it, reason = _shoot(prob, y, n, tol, max_iter)
+        if reason is not None:
+            return _failed(system, y, reason, it)
     theta = np.linspace(0.0, PERIOD, 721)
     try:
         end, Y = _flow(prob, y, theta)
@@ -181,13 +175,38 @@ def periodic_solution(system: System, *, tol: float = 1e-11, max_iter: int = 20)
     a, g, ell = kinematics.angles(Y[:, :3])
     return PeriodicSolution(system, reason is None, reason, y.copy(), theta, np.asarray(a),
                             np.asarray(g), sc.length_m(np.asarray(ell)), sc.force_n(lam),
-                            end[6 + n:].reshape(6, 6).copy(), residual, it)
+                            np.array(Y), np.array(lam), end[6 + n:].reshape(6, 6).copy(),
+                            residual, it)
+
+
+def _shoot(prob, y, n, tol, max_iter):
+    """Newton's method on ``y(T) - y(0)`` from ``y``: ``(y, residual, steps, reason)``, the
+    reason None where it converged."""
+    y = y.copy()
+    ell = float(np.linalg.norm(y[:3]))
+    residual = math.inf
+    for it in range(1, max_iter + 1):
+        try:
+            end, _ = _flow(prob, y, np.zeros(0))
+        except ConfigurationError as err:
+            return y, residual, it, (f"none found on the taut branch (at Newton step {it} the "
+                                     f"orbit's integration failed: {err})")
+        F = end[:6] - y[:6]
+        residual = float(np.max(np.abs(F)))
+        if residual <= tol:
+            return y, residual, it, None
+        step = np.linalg.solve(end[6 + n:].reshape(6, 6) - np.eye(6), -F)
+        size = float(np.linalg.norm(step[:3]))  # (steps damped to a tenth of the distance)
+        y[:6] += step * min(1.0, 0.1 * ell / size) if size > 0 else step
+    return y, residual, max_iter, (f"the shooting did not converge in {max_iter} steps "
+                                   f"(residual {residual:.3g})")
 
 
 def _failed(system, y, reason, it) -> PeriodicSolution:
     empty = np.zeros(0)
-    return PeriodicSolution(system, False, reason, y.copy(), empty, empty, empty, empty,
-                            np.zeros((0, system.n_tethers)), np.full((6, 6), np.nan), math.inf, it)
+    none = np.zeros((0, system.n_tethers))
+    return PeriodicSolution(system, False, reason, y.copy(), empty, empty, empty, empty, none,
+                            np.zeros((0, y.size)), none, np.full((6, 6), np.nan), math.inf, it)
 
 
 def floquet(system: System, solution: PeriodicSolution | None = None) -> list[FloquetMode]:

@@ -233,3 +233,20 @@ def test_a_reel_law_about_the_libration_follows_it_and_reels_less():
     # on a circular orbit the libration is the rest state: the law is the plain one, compiled
     assert tc.simulate(tc.case("paper-1km-two"), 0.05, controller=about).controller["loop"] == \
         "compiled"
+
+
+def test_the_beads_run_the_same_frame():
+    # tethers of very little mass (1 kg/m^3, 4 beads) against the massless model, both on the
+    # eccentric orbit: the beads' own frame terms are those of the subsatellite's (a bead model
+    # whose beads kept Hill's equations would feel a different gravity gradient)
+    e = 0.05
+    light = _case("paper-100km-two", e, "tether.1.density_kg_m3=1", "tether.2.density_kg_m3=1",
+                  "tether.1.beads=4", "tether.2.beads=4")
+    a = tc.simulate(light, 0.3, points_per_orbit=300)
+    b = tc.simulate(_case("paper-100km-two", e), 0.3, points_per_orbit=300)
+    assert np.max(np.abs(a.alpha_rad - b.alpha_rad)) <= 1e-3 * np.max(np.abs(b.alpha_rad))
+    c = tc.simulate(tc.load_case("paper-100km-two", ["tether.1.density_kg_m3=1",
+                                                     "tether.2.density_kg_m3=1",
+                                                     "tether.1.beads=4", "tether.2.beads=4"]),
+                    0.3, points_per_orbit=300)
+    assert np.max(np.abs(a.alpha_rad - c.alpha_rad)) > 0.05 * np.max(np.abs(b.alpha_rad))

@@ -173,7 +173,12 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
 
 def _initial_state(system, model, act, l0, check_strain) -> np.ndarray:
     """The initial state: the case's attitude, distance and rates (the beads at rest or on the
-    chords), refused where it puts the subsatellite on an attachment or breaks a tether."""
+    chords), refused where it puts the subsatellite on an attachment or breaks a tether. On an
+    eccentric orbit, the circular orbit's (of the same mean motion): its static balances."""
+    if system.orbit.eccentricity > 0.0:
+        model = model.copy()
+        model["ecc"] = model["m0"] = 0.0
+        system = system.replace(orbit=system.orbit.circular())
     sc = system.scaling
     ini = system.initial
     P = model["P"]

@@ -43,7 +43,7 @@ def dumbbell(nu, e):
                      atol=1e-13).y[0]
 
 
-def run(orbits: float = 3.0, points_per_orbit: int = 600, eccentricities=ECCENTRICITIES):
+def run(orbits: float = 2.0, points_per_orbit: int = 600, eccentricities=ECCENTRICITIES):
     table, runs = {}, {}
     d = load_design(LAW)
     about = dataclasses.replace(d, params={**d.params, "reference": "periodic"})
@@ -140,7 +140,7 @@ It leaves the libration alone and damps what is not it, with less reeling.
 """
 
 
-main = cli(run, note, STEM, "Pitch on an eccentric orbit, against the rigid dumbbell.", 3.0)
+main = cli(run, note, STEM, "Pitch on an eccentric orbit, against the rigid dumbbell.", 2.0)
 
 if __name__ == "__main__":
     main()

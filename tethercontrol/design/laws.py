@@ -438,7 +438,10 @@ def bind_design(design: Design, system: System, *, remaining: bool = False) -> L
     of the case's orbital period (pitch swings at 1.7 to 3.5 orbital rates: a hold that slow
     cannot follow it). ``retrieval-lqr`` and ``rupp`` follow the case's reel program, which must
     be exponential (the paper's Eq. (17) with ``K != 0``); the other laws need a constant-length
-    case.
+    case. On an eccentric orbit a law is designed on the circular orbit of the same mean motion
+    (``law.system`` is that case) and regulates about the local vertical, or, for
+    ``lqr-reel-rate`` with ``reference = "periodic"``, about the periodic libration
+    (:class:`~tethercontrol.loop.reference.PeriodicReference`).
 
     Parameters
     ----------

@@ -11,11 +11,6 @@ from .case_keys import MU_EARTH_M3_S2, R_EARTH_M, check_number
 __all__ = ["Orbit"]
 
 
-def _check(owner: str, section: str, name: str, value) -> float:
-    """A case-file number, checked against its range in :mod:`tethercontrol.problem.case_keys`."""
-    return check_number(owner, section, name, value)
-
-
 @dataclass(frozen=True)
 class Orbit:
     """The main orbiter's orbit: circular, or eccentric (:mod:`tethercontrol.model.orbit`).
@@ -48,14 +43,14 @@ class Orbit:
     true_anomaly_rad: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "rate_rad_s", _check("orbit", "orbit", "rate_rad_s",
+        object.__setattr__(self, "rate_rad_s", check_number("orbit", "orbit", "rate_rad_s",
                                                       self.rate_rad_s))
-        e = _check("orbit", "orbit", "eccentricity", self.eccentricity)
+        e = check_number("orbit", "orbit", "eccentricity", self.eccentricity)
         object.__setattr__(self, "eccentricity", e)
-        object.__setattr__(self, "true_anomaly_rad", _check("orbit", "orbit", "true_anomaly_rad",
+        object.__setattr__(self, "true_anomaly_rad", check_number("orbit", "orbit", "true_anomaly_rad",
                                                             self.true_anomaly_rad))
         if self.altitude_m is not None:
-            h = _check("orbit", "orbit", "altitude_m", self.altitude_m)
+            h = check_number("orbit", "orbit", "altitude_m", self.altitude_m)
             object.__setattr__(self, "altitude_m", h)
             rate = _mean_motion(h, e)
             if abs(rate - self.rate_rad_s) > 1e-12 * rate:
@@ -97,8 +92,8 @@ class Orbit:
         ConfigurationError
             If a value is not a number in its range (:mod:`tethercontrol.problem.case_keys`).
         """
-        h = _check("orbit", "orbit", "altitude_m", altitude_m)
-        e = _check("orbit", "orbit", "eccentricity", eccentricity)
+        h = check_number("orbit", "orbit", "altitude_m", altitude_m)
+        e = check_number("orbit", "orbit", "eccentricity", eccentricity)
         return cls(rate_rad_s=_mean_motion(h, e), altitude_m=h, eccentricity=e,
                    true_anomaly_rad=true_anomaly_rad)
 

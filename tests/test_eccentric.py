@@ -157,9 +157,9 @@ def test_bad_orbits_are_refused_in_one_line(sets, fragment, capsys, tmp_path):
 
 def test_linear_models_of_an_eccentric_orbit_are_refused_saying_why():
     s = _case("paper-1km-two", 0.05)
-    with pytest.raises(ConfigurationError, match="periodic: Floquet"):
+    with pytest.raises(ConfigurationError, match="a periodic libration, not an equilibrium"):
         tc.modes(s)
-    with pytest.raises(ConfigurationError, match="periodic: Floquet"):
+    with pytest.raises(ConfigurationError, match="a periodic libration, not an equilibrium"):
         tc.equilibrium(s)
     assert Orbit.from_altitude(220e3, 0.05).circular().eccentricity == 0.0
 

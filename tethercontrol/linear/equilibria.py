@@ -271,6 +271,7 @@ def refuse_eccentric(system: System) -> None:
     if system.orbit.eccentricity > 0.0:
         raise ConfigurationError(
             f"case {system.name!r} is on an eccentric orbit (orbit.eccentricity = "
-            f"{system.orbit.eccentricity:g}): its rest state is periodic: Floquet analysis is not "
-            "built yet; the circular orbit of the same mean motion has one (--set "
-            "orbit.eccentricity=0, or system.replace(orbit=system.orbit.circular()))")
+            f"{system.orbit.eccentricity:g}): its rest state is a periodic libration, not an "
+            "equilibrium (its Floquet modes: tethercontrol modes, tc.floquet); the circular "
+            "orbit of the same mean motion has one (--set orbit.eccentricity=0, or "
+            "system.replace(orbit=system.orbit.circular()))")

@@ -83,9 +83,9 @@ from ..linear.equilibria import Equilibrium, equilibrium
 from ..linear.floquet import periodic_solution
 from ..linear.linearization import linearize
 from ..loop.actuators import Reel, TensionServo
+from ..loop.controller import measure
 from ..loop.controllers import OnOffController, RuppController, ScheduledReelController
 from ..loop.reference import PeriodicReference
-from ..model.transforms import spherical_state
 from ..problem.parameters import Reel as ReelProgram
 from ..problem.parameters import System
 from .files import Design
@@ -518,10 +518,8 @@ def _periodic_reference(law: Law, eccentric: System):
     if not sol.exists:
         raise ConfigurationError(f"parameters.reference = \"periodic\": case {eccentric.name!r} "
                                  f"has no periodic solution: {sol.reason}")
-    n = eccentric.n_tethers
-    s_ref = np.array([np.concatenate([spherical_state(np.ascontiguousarray(y[:6])), y[6:6 + n],
-                                      lam]) for y, lam in zip(sol.states, sol.tensions,
-                                                              strict=True)])
+    s_ref = np.array([measure(t, y, lam).signals
+                      for t, y, lam in zip(sol.theta, sol.states, sol.tensions, strict=True)])
     law.controller = PeriodicReference(law.controller, sol.theta, s_ref,
                                        equilibrium_signals(law.eq))
     law.params = {**law.params, "reference": "periodic",

@@ -125,6 +125,17 @@ def test_parameters_are_frozen():
         s.subsatellite.mass_kg = 1.0
 
 
+#: what a case needs before an atmosphere key is read: the model that takes it, and its other
+#: required keys
+_EXPONENTIAL = ["atmosphere.model=exponential", "atmosphere.density_kg_m3=2e-8",
+                "atmosphere.reference_altitude_m=120e3", "atmosphere.scale_height_m=8e3"]
+_NRLMSIS = ["atmosphere.model=nrlmsis", 'atmosphere.date="2026-06-21T12:00"', "atmosphere.f107=150",
+            "atmosphere.ap=15"]
+ATMOSPHERE_NEEDS = {"density_kg_m3": _EXPONENTIAL, "reference_altitude_m": _EXPONENTIAL,
+                    "scale_height_m": _EXPONENTIAL, "f107": _NRLMSIS, "f107a": _NRLMSIS,
+                    "ap": _NRLMSIS, "latitude_deg": _NRLMSIS, "longitude_deg": _NRLMSIS}
+
+
 def _outside(k):
     """Values just outside key ``k``'s range, one per bounded side."""
     out = []
@@ -146,6 +157,8 @@ def test_every_ranged_key_refuses_a_value_just_outside(section, k):
     owner = "tether.1" if section == "tether" else section
     extra = {"rate_constant": ["reel.program=exponential"],
              "beads": ["tether.density_kg_m3=7850"]}.get(k.name, [])
+    if section == "atmosphere":
+        extra = ATMOSPHERE_NEEDS[k.name]
     values = [0, 101] if k.name == "beads" else _outside(k)
     for value in values:
         must = "must be a whole number in" if k.name == "beads" else "must be in"

@@ -18,6 +18,7 @@ _LAZY = {
     "ConfigurationError": "errors", "SimulationError": "errors", "Interrupted": "errors",
     "TetherBroke": "errors",
     "Mode": "linear.modal", "modal_analysis": "linear.modal", "modes": "linear.modal",
+    "Atmosphere": "problem.atmosphere",
     "InitialState": "problem.parameters", "Orbit": "problem.orbits", "Reel": "problem.parameters",
     "Subsatellite": "problem.parameters", "System": "problem.parameters", "Tether": "problem.parameters",
     "equilibrium_length_m": "problem.initial",
@@ -54,6 +55,7 @@ def __dir__():
 
 
 __all__ = [
+    "Atmosphere",
     "ConfigurationError",
     "Interrupted",
     "LQRDesign",

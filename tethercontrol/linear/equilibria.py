@@ -2,12 +2,14 @@
 
 At rest in the orbital frame (``v = 0``) the Coriolis force vanishes and an equilibrium is a
 position ``r`` where the tether forces balance the gravity-gradient and centrifugal force
-``(-x, 3 y, 0)`` (per unit ``m Omega^2 L_ref``). For a branch (a set of taut tethers) that is a
-smooth system of three equations, solved here with Newton's method on the analytic Jacobian from
-:mod:`tethercontrol.model.jacobians`; the solution is then checked against the branch: every tether
-assumed taut must be stretched, every tether assumed slack must be shorter than its unstretched
-length. If the check fails the mode does not exist for these parameters, and the result says so
-and why. It is never replaced by another equilibrium.
+``(-x, 3 y, 0)`` (per unit ``m Omega^2 L_ref``) and, in air, the drag
+(:mod:`tethercontrol.model.drag`): the subsatellite then trails behind the vertical. For a
+branch (a set of taut tethers) that is a smooth system of three equations, solved here with
+Newton's method on the analytic Jacobian from :mod:`tethercontrol.model.jacobians`; the solution
+is then checked against the branch: every tether assumed taut must be stretched, every tether
+assumed slack must be shorter than its unstretched length. If the check fails the mode does
+not exist for these parameters, and the result says so and why. It is never replaced by another
+equilibrium.
 
 Note: a one-slack rest state needs unequal tethers. Hanging at rest from tether j alone, the
 subsatellite sits straight below ``P_j``, and another tether of the same unstretched length
@@ -24,12 +26,15 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..model import kinematics, records
+from ..model.drag import drag_force, drag_jacobian
 from ..model.jacobians import branch_jacobians, static_branch_acceleration
 from ..model.plant import tensions_and_strains
+from ..problem.atmosphere import orbit_averaged
 from ..problem.build import build_problem
 from ..problem.parameters import System
 
-__all__ = ["Equilibrium", "mode_names", "equilibrium", "equilibria", "refuse_eccentric"]
+__all__ = ["Equilibrium", "drag_terms", "mode_names", "equilibrium", "equilibria",
+           "refuse_eccentric"]
 
 
 @dataclass(frozen=True)
@@ -162,6 +167,7 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
     n = prob.n_tethers
     zeros = np.zeros(n)
     l0 = prob.y0[6:6 + n].copy()
+    air = drag_terms(prob)
     act = np.array(taut)
     # start straight below the taut attachment points, stretched by the single-tether static load
     below = P[act].mean(axis=0)
@@ -171,13 +177,18 @@ def equilibrium(system: System, mode: str = "taut", *, tol: float = 1e-13) -> Eq
     converged = False
     for _ in range(100):
         A, *_ = branch_jacobians(y, taut, P, delta, eta, prob.kreel, zeros)
-        step = np.linalg.solve(A[3:6, 0:3], -static_branch_acceleration(y[:3], taut, P, delta, l0))
+        acc = static_branch_acceleration(y[:3], taut, P, delta, l0)
+        if air is not None:
+            f, D = air(y)
+            acc, A[3:6, 0:3] = acc + f, A[3:6, 0:3] + D[:, :3]
+        step = np.linalg.solve(A[3:6, 0:3], -acc)
         # damp steps that would move more than 10 % of the length (far from the solution)
         y[:3] += min(1.0, 0.1 * ell0 / max(float(np.linalg.norm(step)), 1e-300)) * step
         if np.linalg.norm(step) <= tol * ell0:
             converged = True
             break
-    residual = float(np.max(np.abs(static_branch_acceleration(y[:3], taut, P, delta, l0))))
+    acc = static_branch_acceleration(y[:3], taut, P, delta, l0)
+    residual = float(np.max(np.abs(acc if air is None else acc + air(y)[0])))
 
     # (the reels held: at rest the strain rate of a damped tether is zero)
     lam, strain = tensions_and_strains(np.zeros(1), y[None, :], records.model_record(P, delta, eta),
@@ -263,6 +274,22 @@ def equilibria(system: System, which: str = "all") -> list[Equilibrium]:
         return [equilibrium(system, m) for m in mode_names(system)]
     return [equilibrium(system, which)]
 
+
+
+def drag_terms(prob):
+    """``y -> (f, D)``: the drag on the subsatellite at state ``y`` and its slope ``d f / d(r,
+    v)`` (3 x 6), in the orbit-averaged air (:func:`tethercontrol.problem.atmosphere.orbit_averaged`),
+    where ``prob`` has an atmosphere; None where it has none."""
+    if not prob.model[0]["drag"]:
+        return None
+    model = orbit_averaged(prob.model)
+
+    def terms(y):
+        D = np.empty((3, 6))
+        drag_jacobian(0.0, y, D, model, prob.act)
+        return np.array(drag_force(0.0, y, model, prob.act)), D
+
+    return terms
 
 
 def refuse_eccentric(system: System) -> None:

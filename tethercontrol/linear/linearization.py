@@ -1,7 +1,8 @@
 """Linear models about an equilibrium, as python-control :class:`control.StateSpace` objects.
 
 States are the paper's coordinates (pitch, roll, distance and their rates), obtained from the exact
-Cartesian Jacobians of :mod:`tethercontrol.model.jacobians` by the change of coordinates
+Cartesian Jacobians of :mod:`tethercontrol.model.jacobians` (with, in air, the drag's slope by
+central differences, :func:`tethercontrol.model.drag.drag_jacobian`) by the change of coordinates
 ``r = l (sin g, -cos a cos g, -sin a cos g)``: at rest ``dr = J dq`` and ``dv = J dq'`` with
 ``J = dr/dq``, so ``A_q = T^-1 A_r T`` with ``T = diag(J, J, I)``.
 
@@ -42,7 +43,7 @@ from ..model.jacobians import branch_jacobians, tension_actuator_jacobians
 from ..problem import signals
 from ..problem.build import build_problem
 from ..problem.parameters import System
-from .equilibria import Equilibrium, refuse_eccentric
+from .equilibria import Equilibrium, drag_terms, refuse_eccentric
 
 __all__ = ["linearize"]
 
@@ -120,14 +121,32 @@ def linearize(
     zeros = np.zeros(n)
     taut = equilibrium.taut
     A_c, B_reel, C_t, D_t = branch_jacobians(y, taut, prob.P, prob.delta, prob.eta, zeros, zeros)
+    air = drag_terms(prob)
+    D_air = np.zeros((3, 6)) if air is None else air(y)[1]
+    A_c[3:6, 0:6] += D_air
+    A, B, C, D, m_extra = _paper_coordinates(prob, equilibrium, inputs, A_c, B_reel, C_t, D_t,
+                                             D_air)
+    labels = _labels(n, inputs, m_extra, units)
+    if units == "si":
+        A, B, C, D = _to_si(A, B, C, D, prob.scaling, n, inputs, m_extra)
+    return control.ss(A, B, C, D, states=labels[0], inputs=labels[1], outputs=labels[2],
+                      name=f"{system.name}:{equilibrium.name}")
+
+
+def _paper_coordinates(prob, equilibrium, inputs, A_c, B_reel, C_t, D_t, D_air):
+    """``(A, B, C, D, m_extra)`` in the paper's coordinates from the Cartesian Jacobians at the
+    equilibrium (``D_air`` the drag's slope, added to the tension servos' model too)."""
+    n = prob.n_tethers
+    y = equilibrium.state
+    taut = equilibrium.taut
     alpha, gamma, ell = kinematics.angles(y[:3])
     J = _position_jacobian(float(alpha), float(gamma), float(ell))
-
     if inputs == "tension":
         lam = np.array([prob.scaling.force(t) for t in equilibrium.tensions_n])
         if not all(taut):
             lam = np.where(taut, lam, 0.0)
         A6, B6 = tension_actuator_jacobians(y, lam, prob.P)
+        A6[3:6] += D_air
         T = np.zeros((6, 6))
         T[:3, :3] = J
         T[3:, 3:] = J
@@ -154,12 +173,7 @@ def linearize(
         else:
             B = np.zeros((m, 0))
             D = np.zeros((3 + n, 0))
-
-    labels = _labels(n, inputs, m_extra, units)
-    if units == "si":
-        A, B, C, D = _to_si(A, B, C, D, prob.scaling, n, inputs, m_extra)
-    return control.ss(A, B, C, D, states=labels[0], inputs=labels[1], outputs=labels[2],
-                      name=f"{system.name}:{equilibrium.name}")
+    return A, B, C, D, m_extra
 
 
 def _labels(n, inputs, m_extra, units):

@@ -16,7 +16,8 @@ validation pages).
 Per unit ``m`` and in units of ``L_ref`` and ``theta``, a bead of mass ratio ``mu = sigma_j
 l_j0 / (n_j + 1)`` (``sigma_j = rho A L_ref / m``) moves as the subsatellite does (Hill's
 equations of :mod:`tethercontrol.model.massless`) under the forces of its two segments divided
-by ``mu``.
+by ``mu``; in air, with the drag of the half segments on either side of it (the subsatellite
+with that of its last half segment and its own: :mod:`tethercontrol.model.drag`).
 
 Reeling at the orbiter end. With a reel-rate (or the exponential program) all segments keep
 equal unstretched lengths ``l_j0 / (n_j + 1)`` and the beads' masses follow ``l_j0``: the mass
@@ -40,8 +41,9 @@ import math
 import numpy as np
 
 from ..compiled import kernel
+from .drag import air_state, bead_drag, density, lumped_tether_drag, point_drag, relative_velocity
 from .orbit import eccentric_acceleration, frame_terms
-from .records import n_beads
+from .records import CUT_MODE, TENSION_MODE, n_beads
 from .tension import actuator_tension, reel_rate, slack_function, tension_law
 
 __all__ = ["bead_derivative", "bead_masses", "bead_positions", "bead_slices", "has_beads",
@@ -179,25 +181,64 @@ def bead_derivative(theta, y, out, model, act):
     terms = (0.0, 0.0, 0.0)  # (a circular orbit: Hill's equations)
     if model[0]["ecc"] != 0.0:
         terms = frame_terms(theta, model[0]["ecc"], model[0]["m0"])
+    air = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if model[0]["drag"] != 0:
+        air = air_state(theta, model)
+        _body_drag(air, y, fs, model)
     for j in range(n_t):
         nj = model[j]["beads"]
         mu = model[j]["sigma"] * y[6 + j] / (nj + 1)
-        # the force on node k of the segment on its orbiter side, carried along the chain
+        c = model[j]["cd_tether"] if model[0]["drag"] != 0 else 0.0
+        cut = act[j, TENSION_MODE] == CUT_MODE
+        # the force on node k of the segment on its orbiter side, carried along the chain, and
+        # that segment's vector and length (the tangent and share of the node's drag)
         prev_x = prev_y = prev_z = 0.0
+        px = py = pz = pl = 0.0
         for k in range(nj + 1):
             lam, eps, ell, dx, dy, dz = segment_tension(theta, y, j, k, model, act)
             s = lam / ell if lam != 0.0 else 0.0
             # segment k pulls node k + 1 towards node k and node k towards node k + 1
             if k > 0:
                 ip = _node(j, k, n_t, model)
-                _accelerate(out, ip + 3 * b_all, ip, y, prev_x + s * dx, prev_y + s * dy,
-                            prev_z + s * dz, mu, terms)
+                iv = ip + 3 * b_all
+                gx, gy, gz = prev_x + s * dx, prev_y + s * dy, prev_z + s * dz
+                if c != 0.0:
+                    # (a cut tether's first segment is gone: bead 1 ends the chain)
+                    first_cut = cut and k == 1
+                    bx, by, bz = bead_drag(air, c, y[ip], y[ip + 1], y[ip + 2], y[iv], y[iv + 1],
+                                           y[iv + 2], dx if first_cut else px + dx,
+                                           dy if first_cut else py + dy,
+                                           dz if first_cut else pz + dz,
+                                           0.5 * (ell if first_cut else pl + ell), model)
+                    gx, gy, gz = gx + bx, gy + by, gz + bz
+                _accelerate(out, iv, ip, y, gx, gy, gz, mu, terms)
             prev_x, prev_y, prev_z = -s * dx, -s * dy, -s * dz
+            px, py, pz, pl = dx, dy, dz, ell
         fs[0] += prev_x
         fs[1] += prev_y
         fs[2] += prev_z
+        if c != 0.0 and not (cut and nj == 0):
+            if nj == 0:  # a massless tether among beaded ones: its lumped share
+                bx, by, bz = lumped_tether_drag(j, y, air, model)
+            else:  # the last half segment's
+                bx, by, bz = bead_drag(air, c, y[0], y[1], y[2], y[3], y[4], y[5], px, py, pz,
+                                       0.5 * pl, model)
+            fs[0] += bx
+            fs[1] += by
+            fs[2] += bz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
     _accelerate(out, np.int64(3), np.int64(0), y, fs[0], fs[1], fs[2], m_sub, terms)
+
+
+@kernel
+def _body_drag(air, y, fs, model):
+    """The subsatellite's own drag, added to ``fs``."""
+    V = relative_velocity(air, y[0], y[1], y[2], y[3], y[4], y[5])
+    h = air[0] - model[0]["r_earth"] + y[1]
+    bx, by, bz = point_drag(model[0]["cd_sub"], density(h, model), V[0], V[1], V[2])
+    fs[0] += bx
+    fs[1] += by
+    fs[2] += bz
 
 
 @kernel

@@ -13,7 +13,8 @@ quadratic gravity-gradient field. In units of ``L_ref`` and of ``theta = Omega t
 
 with the tether force per unit ``m Omega^2 L_ref`` ``f = -sum_j lambda_j (r - p_j) / l_j``
 (:mod:`tethercontrol.model.tension`: the paper's unilateral law ``U(eps)``, Eq. 3 and 7, with
-optional Kelvin-Voigt damping). There is no singularity at gamma = +-90 deg. The unstretched
+optional Kelvin-Voigt damping), plus the air's drag where the case has an atmosphere
+(:mod:`tethercontrol.model.drag`). There is no singularity at gamma = +-90 deg. The unstretched
 lengths are states as well, ``l_j0' = -K_j l_j0 + u_j(theta)``; a tether on a tension servo has
 no slack events and its unstretched-length state is not used.
 
@@ -26,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..compiled import kernel
+from .drag import drag_force
 from .orbit import eccentric_acceleration, frame_terms
 from .tension import reel_rate, slack_function, tether_strain, tether_tension
 
@@ -48,6 +50,11 @@ def state_derivative(theta, y, out, model, act):
             fy -= s * dy
             fz -= s * dz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
+    if model[0]["drag"] != 0:
+        gx, gy, gz = drag_force(theta, y, model, act)
+        fx += gx
+        fy += gy
+        fz += gz
     if model[0]["ecc"] == 0.0:
         orbital_motion(y, fx, fy, fz, out)
     else:

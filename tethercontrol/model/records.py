@@ -23,7 +23,17 @@ of arrays costs on every call of the right-hand side). The fields of tether ``j`
     index of the tether's first bead among all beads (the beads are numbered tether by tether);
 ``ecc``, ``m0``
     the orbit's eccentricity and its mean anomaly at ``theta = 0`` (the same in every record;
-    :mod:`tethercontrol.model.orbit`; 0 and 0: a circular orbit, Hill's equations).
+    :mod:`tethercontrol.model.orbit`; 0 and 0: a circular orbit, Hill's equations);
+``cd_tether``
+    the tether's drag coefficient ``Cd d L_ref^2 / (2 m)`` [m^3/kg] (0: no drag on it);
+``drag`` (int), ``cd_sub``, ``radius``, ``r_earth``, ``earth_rate``, ``incl``, ``argp``
+    the air, the same in every record (:mod:`tethercontrol.model.drag`; ``drag = 0``: none):
+    the subsatellite's ``Cd A L_ref / (2 m)`` [m^3/kg], the orbit's semi-major axis and the
+    Earth's radius [L_ref], the air's rotation rate [Omega] (0: at rest in the inertial frame),
+    the inclination and argument of perigee [rad];
+``atm_n`` (int), ``atm_h`` (:data:`N_KNOTS`,), ``atm_lnrho`` (:data:`N_KNOTS`,)
+    the air's density profile, the same in every record: ``atm_n`` knots of altitude [L_ref]
+    and ``ln rho`` [kg/m^3].
 
 The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
 tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau]``: a
@@ -36,13 +46,20 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["CUT_MODE", "TETHER", "actuator_table", "cut_tether", "event_segments", "massless",
+__all__ = ["CUT_MODE", "N_KNOTS", "TETHER", "actuator_table", "cut_tether", "event_segments", "massless",
            "model_record", "n_beads", "n_events", "without_program"]
 
+#: the most knots of a density profile in a record
+N_KNOTS = 200
 #: the record of one tether in a model (see the module docstring)
 TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.float64),
                    ("kreel", np.float64), ("beads", np.int64), ("sigma", np.float64),
-                   ("first", np.int64), ("ecc", np.float64), ("m0", np.float64)], align=True)
+                   ("first", np.int64), ("ecc", np.float64), ("m0", np.float64),
+                   ("cd_tether", np.float64), ("drag", np.int64), ("cd_sub", np.float64),
+                   ("radius", np.float64), ("r_earth", np.float64), ("earth_rate", np.float64),
+                   ("incl", np.float64), ("argp", np.float64), ("atm_n", np.int64),
+                   ("atm_h", np.float64, (N_KNOTS,)), ("atm_lnrho", np.float64, (N_KNOTS,))],
+                  align=True)
 #: a model: a structured array of :data:`TETHER` records (type alias for annotations)
 Model = np.ndarray
 

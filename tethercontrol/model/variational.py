@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from ..compiled import kernel
+from .drag import drag_force, drag_jacobian
 from .massless import eccentric_motion, orbital_motion
 from .orbit import frame_terms
 from .records import TENSION_MODE
@@ -90,6 +91,16 @@ def flow_jacobian(theta, y, J, model, act):
             for a in range(3):
                 J[3 + a, b] -= e[a] * dlam_dr
                 J[3 + a, 3 + b] -= e[a] * dlam_dv
+    if model[0]["drag"] != 0:  # (added last, as massless.state_derivative adds it)
+        gx, gy, gz = drag_force(theta, y, model, act)
+        fx += gx
+        fy += gy
+        fz += gz
+        D = np.empty((3, 6))
+        drag_jacobian(theta, y, D, model, act)
+        for a in range(3):
+            for b in range(6):
+                J[3 + a, b] += D[a, b]
     return fx, fy, fz
 
 

@@ -1,7 +1,7 @@
-"""The case layer: physical parameters (SI) and the orbit, case files and presets, the fault
+"""The case layer: physical parameters (SI), the orbit and the air, case files and presets, the fault
 schedule, the signal names, and the nondimensional problem;
 :mod:`~tethercontrol.problem.scaling` is the one SI <-> nondimensional boundary.
 """
 
-__all__ = ["build", "case_keys", "casefile", "faults", "grid", "initial", "keys", "orbits",
+__all__ = ["atmosphere", "build", "case_keys", "casefile", "faults", "grid", "initial", "keys", "orbits",
            "parameters", "scaling", "signals"]

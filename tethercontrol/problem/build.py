@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..model import kinematics, records
+from .atmosphere import air_fields
 from .initial import equilibrium_length_m, initial_beads
 from .parameters import System
 from .scaling import Scaling
@@ -162,6 +163,7 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     sigma = np.array([t.mass_per_length_kg_m for t in tethers]) * sc.length_ref_m / sc.mass_kg
     model = records.model_record(P, delta, eta, kreel, [t.beads for t in tethers], sigma,
                                  (system.orbit.eccentricity, system.orbit.mean_anomaly0_rad))
+    air_fields(model, system)
     act = records.actuator_table(n)
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
     _check_scales(system, delta, eta, check_strain)

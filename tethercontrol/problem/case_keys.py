@@ -12,12 +12,15 @@ import math
 
 from .keys import REQUIRED, Key, check_value
 
-__all__ = ["CASE_KEYS", "HILL_SPHERE_M", "MU_EARTH_M3_S2", "R_EARTH_M", "check_number", "key"]
+__all__ = ["CASE_KEYS", "EARTH_ROTATION_RAD_S", "HILL_SPHERE_M", "MU_EARTH_M3_S2", "R_EARTH_M",
+           "check_number", "key"]
 
 #: Earth's gravitational parameter [m^3/s^2] (WGS 84 / IERS Conventions 2010, GM incl. atmosphere)
 MU_EARTH_M3_S2 = 3.986004418e14
 #: Earth's equatorial radius [m] (WGS 84); the model takes the Earth spherical with this radius
 R_EARTH_M = 6378137.0
+#: Earth's rotation rate [rad/s] (IERS Conventions 2010, the nominal mean angular velocity)
+EARTH_ROTATION_RAD_S = 7.292115e-5
 #: Earth's Hill sphere [m]: beyond it the Sun, not the Earth, holds an orbit
 HILL_SPHERE_M = 1.5e9
 #: the slowest Earth orbit [rad/s]: a circular one at the Hill sphere
@@ -37,9 +40,18 @@ CASE_KEYS = {
            "the mean motion); the perigee must be above the surface", 0.0, 1.0, high_open=True),
         Key("true_anomaly_rad", "rad", 0.0, "the orbiter's true anomaly at the start (0: "
            "perigee)", -math.pi, math.pi),
+        Key("inclination_rad", "rad", None, "the orbit's inclination to the equator (needed by "
+           "an atmosphere that co-rotates with the Earth)", 0.0, math.pi),
+        Key("argument_of_perigee_rad", "rad", 0.0, "from the ascending node to the perigee "
+           "(on a circular orbit, to where the true anomaly is 0); with the inclination it places "
+           "a co-rotating atmosphere's wind", -math.pi, math.pi),
     ],
     "subsatellite": [
         Key("mass_kg", "kg", REQUIRED, "subsatellite mass m", 1e-3, 1e7),
+        Key("drag_area_m2", "m^2", 0.0, "area the drag coefficient refers to (0: no drag on "
+           "the subsatellite)", 0.0, 1e4),
+        Key("drag_coefficient", "-", 2.2, "Cd of the subsatellite on drag_area_m2 (2.2: a "
+           "compact satellite in free-molecular flow)", 0.0, 10.0),
     ],
     "tether": [
         Key("attachment_m", "m", REQUIRED, "attachment point (a, b, c) in the orbital frame: x0 "
@@ -61,6 +73,9 @@ CASE_KEYS = {
         Key("density_kg_m3", "kg/m^3", 0.0, "density of the material; 0: massless (the paper), "
            "> 0: a chain of beads (steel 7850, Kevlar 1440, Dyneema 970)", 0.0, 3e4),
         Key("beads", "-", None, "interior point masses of a tether with mass (default 8)", 1, 100),
+        Key("drag_coefficient", "-", 2.2, "Cd of the flow normal to the tether, on its diameter "
+           "times area_factor (2.2: a wire in free-molecular flow; 0: no drag on the tether)",
+           0.0, 10.0),
     ],
     "reel": [
         Key("program", "-", "constant", "constant unstretched lengths, or the exponential "
@@ -80,6 +95,27 @@ CASE_KEYS = {
            '"equilibrium" (the static stretch at the initial attitude); beyond the attachment '
            "points and within twice the longest tether", 0.0, 2e7, low_open=True),
         Key("length_rate_m_s", "m/s", 0.0, "dL/dt", -1e3, 1e3),
+    ],
+    "atmosphere": [
+        Key("model", "-", "none", "no air; an exponential density; or the NRLMSIS 2.1 profile "
+            "(the pymsis package)", kind="choice", choices=("none", "exponential", "nrlmsis")),
+        Key("density_kg_m3", "kg/m^3", None, "exponential: the density at reference_altitude_m "
+           "(required)", 0.0, 10.0, low_open=True),
+        Key("reference_altitude_m", "m", None, "exponential: the altitude of density_kg_m3 "
+           "(required)", -1e5, 1e7),
+        Key("scale_height_m", "m", None, "exponential: the altitude over which the density "
+           "falls by e (required)", 0.0, 1e7, low_open=True),
+        Key("date", "-", None, 'nrlmsis: the UTC date and time of the profile, ISO 8601 '
+            '("2026-06-21T12:00"; required)', kind="text"),
+        Key("f107", "sfu", None, "nrlmsis: the day's F10.7 solar flux (required)", 0.0, 1000.0),
+        Key("f107a", "sfu", None, "nrlmsis: F10.7 averaged over 81 days (default: f107)", 0.0,
+           1000.0),
+        Key("ap", "-", None, "nrlmsis: the day's Ap geomagnetic index (required)", 0.0, 400.0),
+        Key("latitude_deg", "deg", 0.0, "nrlmsis: the latitude of the profile", -90.0, 90.0),
+        Key("longitude_deg", "deg", 0.0, "nrlmsis: the longitude of the profile (with the "
+           "date, its local time)", -180.0, 360.0),
+        Key("corotating", "-", False, "the air turns with the Earth (needs "
+            "orbit.inclination_rad); false: at rest in the inertial frame", kind="boolean"),
     ],
 }
 

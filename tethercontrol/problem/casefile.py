@@ -13,10 +13,11 @@ A case file has exactly these sections (unknown sections and keys are errors)::
     [initial]       alpha_rad, gamma_rad, alpha_dtheta, gamma_dtheta,
                     length_m (number or "equilibrium"), length_rate_m_s
     [[fault]]       kind = "tether-cut", tether, at_orbits (or at_time_s)  -- optional, any number
+    [atmosphere]    model = "none" | "exponential" | "nrlmsis", its keys, corotating -- optional
 
-Every section but ``[[fault]]`` is required (with at least one ``[[tether]]``); keys inside
-``[reel]`` and ``[initial]`` have defaults (constant lengths; rest at the static equilibrium
-length).
+Every section but ``[[fault]]`` and ``[atmosphere]`` is required (with at least one
+``[[tether]]``); keys inside ``[reel]`` and ``[initial]`` have defaults (constant lengths; rest at
+the static equilibrium length).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from pathlib import Path
 from ..errors import ConfigurationError
 from .case_keys import CASE_KEYS
 from .faults import fault_from_table
-from .parameters import InitialState, Orbit, Reel, Subsatellite, System, Tether
+from .parameters import Atmosphere, InitialState, Orbit, Reel, Subsatellite, System, Tether
 
 __all__ = [
     "cases",
@@ -41,9 +42,11 @@ __all__ = [
     "case",
 ]
 
-SECTIONS = tuple(CASE_KEYS)
+#: the optional single tables (``--set`` may add one to a case that has none)
+OPTIONAL_TABLES = ("atmosphere",)
+SECTIONS = tuple(s for s in CASE_KEYS if s not in OPTIONAL_TABLES)
 #: the key names allowed in each section, from the one table in :mod:`.keys`
-KEYS = {section: tuple(k.name for k in CASE_KEYS[section]) for section in SECTIONS}
+KEYS = {section: tuple(k.name for k in CASE_KEYS[section]) for section in CASE_KEYS}
 TOP_LEVEL_KEYS = ("description",)
 #: optional arrays of tables (:mod:`tethercontrol.problem.faults`)
 OPTIONAL_SECTIONS = ("fault",)
@@ -92,10 +95,11 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
     """Build and validate a :class:`System` from a parsed case file."""
     check_description(data, "case")
     for key in data:
-        if key not in SECTIONS and key not in TOP_LEVEL_KEYS and key not in OPTIONAL_SECTIONS:
+        if (key not in SECTIONS and key not in TOP_LEVEL_KEYS and key not in OPTIONAL_SECTIONS
+                and key not in OPTIONAL_TABLES):
             raise ConfigurationError(
                 f"unknown section or key {key!r}; allowed sections: {', '.join(SECTIONS)}, "
-                f"optional [[fault]] (and top-level 'description')"
+                f"optional [atmosphere] and [[fault]] (and top-level 'description')"
             )
     for sec in SECTIONS:
         if sec not in data:
@@ -105,7 +109,8 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
     _check_keys("orbit", orbit, KEYS["orbit"])
     if ("rate_rad_s" in orbit) == ("altitude_m" in orbit):
         raise ConfigurationError("[orbit] needs exactly one of rate_rad_s or altitude_m")
-    shape = {k: orbit[k] for k in ("eccentricity", "true_anomaly_rad") if k in orbit}
+    shape = {k: orbit[k] for k in ("eccentricity", "true_anomaly_rad", "inclination_rad",
+                                   "argument_of_perigee_rad") if k in orbit}
     orbit_obj = (
         Orbit(rate_rad_s=orbit["rate_rad_s"], **shape) if "rate_rad_s" in orbit
         else Orbit.from_altitude(orbit["altitude_m"], **shape)
@@ -132,6 +137,8 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
         )
     ini = data["initial"]
     _check_keys("initial", ini, KEYS["initial"])
+    atm = data.get("atmosphere", {})
+    _check_keys("atmosphere", atm, KEYS["atmosphere"])
     faults_data = data.get("fault", [])
     if not isinstance(faults_data, list):
         raise ConfigurationError("[[fault]] must be tables (write [[fault]], not [fault])")
@@ -143,6 +150,7 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
         initial=InitialState(**ini),
         name=name,
         faults=tuple(fault_from_table(t, i) for i, t in enumerate(faults_data, start=1)),
+        atmosphere=Atmosphere(**atm),
     )
 
 
@@ -171,9 +179,10 @@ def apply_overrides(data: dict, overrides) -> dict:
         parts = lhs.strip().split(".")
         value = _parse_value(rhs.strip())
         section = parts[0]
-        if section not in SECTIONS:
+        if section not in SECTIONS and section not in OPTIONAL_TABLES:
             raise ConfigurationError(
-                f"--set {item!r}: unknown section {section!r}; allowed: {', '.join(SECTIONS)}"
+                f"--set {item!r}: unknown section {section!r}; allowed: "
+                f"{', '.join(SECTIONS + OPTIONAL_TABLES)}"
             )
         if section == "tether":
             tethers = data.get("tether", [])

@@ -29,6 +29,13 @@ class Orbit:
         ``e``, in ``[0, 1)``; default 0 (circular). The perigee must be above the Earth's surface.
     true_anomaly_rad : float, optional
         The orbiter's true anomaly at the start [rad], in ``[-pi, pi]``; default 0 (perigee).
+    inclination_rad : float or None, optional
+        The orbit's inclination to the equator [rad], in ``[0, pi]``; default None (not known).
+        Only an atmosphere that co-rotates with the Earth needs it.
+    argument_of_perigee_rad : float, optional
+        From the ascending node to the perigee [rad] (on a circular orbit, to where the true
+        anomaly is 0), in ``[-pi, pi]``; default 0. It places a co-rotating atmosphere's wind
+        along the orbit.
 
     Raises
     ------
@@ -41,8 +48,15 @@ class Orbit:
     altitude_m: float | None = None
     eccentricity: float = 0.0
     true_anomaly_rad: float = 0.0
+    inclination_rad: float | None = None
+    argument_of_perigee_rad: float = 0.0
 
     def __post_init__(self):
+        if self.inclination_rad is not None:
+            object.__setattr__(self, "inclination_rad", check_number(
+                "orbit", "orbit", "inclination_rad", self.inclination_rad))
+        object.__setattr__(self, "argument_of_perigee_rad", check_number(
+            "orbit", "orbit", "argument_of_perigee_rad", self.argument_of_perigee_rad))
         object.__setattr__(self, "rate_rad_s", check_number("orbit", "orbit", "rate_rad_s",
                                                       self.rate_rad_s))
         e = check_number("orbit", "orbit", "eccentricity", self.eccentricity)
@@ -66,7 +80,7 @@ class Orbit:
 
     @classmethod
     def from_altitude(cls, altitude_m: float, eccentricity: float = 0.0,
-                      true_anomaly_rad: float = 0.0) -> Orbit:
+                      true_anomaly_rad: float = 0.0, **placement) -> Orbit:
         """The orbit whose perigee is at ``altitude_m`` over a spherical Earth.
 
         ``Omega = sqrt(mu / a^3)`` with ``a = (R_E + h) / (1 - e)``,
@@ -81,6 +95,8 @@ class Orbit:
             Earth's surface [m].
         eccentricity, true_anomaly_rad : float, optional
             As the class's; default 0 and 0.
+        **placement
+            ``inclination_rad`` and ``argument_of_perigee_rad``, as the class's.
 
         Returns
         -------
@@ -95,7 +111,7 @@ class Orbit:
         h = check_number("orbit", "orbit", "altitude_m", altitude_m)
         e = check_number("orbit", "orbit", "eccentricity", eccentricity)
         return cls(rate_rad_s=_mean_motion(h, e), altitude_m=h, eccentricity=e,
-                   true_anomaly_rad=true_anomaly_rad)
+                   true_anomaly_rad=true_anomaly_rad, **placement)
 
     @property
     def period_s(self) -> float:
@@ -122,9 +138,11 @@ class Orbit:
         Returns
         -------
         Orbit
-            ``Orbit(rate_rad_s)``: eccentricity 0, true anomaly 0.
+            ``Orbit(rate_rad_s)``: eccentricity 0, true anomaly 0, the same inclination and
+            argument of perigee.
         """
-        return Orbit(rate_rad_s=self.rate_rad_s)
+        return Orbit(rate_rad_s=self.rate_rad_s, inclination_rad=self.inclination_rad,
+                     argument_of_perigee_rad=self.argument_of_perigee_rad)
 
 
 def _mean_motion(perigee_altitude_m: float, e: float) -> float:

@@ -17,12 +17,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 
 from ..errors import ConfigurationError
+from .atmosphere import Atmosphere
 from .case_keys import check_number, key
 from .faults import Fault
 from .orbits import Orbit
 from .scaling import Scaling
 
-__all__ = ["Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
+__all__ = ["Atmosphere", "Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 
 def _check(owner: str, section: str, name: str, value) -> float:
     """A case-file number, checked against its range in :mod:`tethercontrol.problem.case_keys`."""
@@ -37,18 +38,27 @@ class Subsatellite:
     ----------
     mass_kg : float
         Mass ``m`` [kg], > 0.
+    drag_area_m2 : float, optional
+        The area [m^2] its drag coefficient refers to; default 0 (no drag on it). Only a case
+        with an atmosphere reads it.
+    drag_coefficient : float, optional
+        Its drag coefficient ``Cd`` on ``drag_area_m2`` [-]; default 2.2, a compact satellite in
+        free-molecular flow.
 
     Raises
     ------
     ConfigurationError
-        If ``mass_kg`` is not a number in its range (:mod:`tethercontrol.problem.case_keys`).
+        If a value is not a number in its range (:mod:`tethercontrol.problem.case_keys`).
     """
 
     mass_kg: float
+    drag_area_m2: float = 0.0
+    drag_coefficient: float = 2.2
 
     def __post_init__(self):
-        object.__setattr__(self, "mass_kg", _check("subsatellite", "subsatellite", "mass_kg",
-                                                   self.mass_kg))
+        for name in ("mass_kg", "drag_area_m2", "drag_coefficient"):
+            object.__setattr__(self, name, _check("subsatellite", "subsatellite", name,
+                                                  getattr(self, name)))
 
 
 #: default :attr:`Tether.breaking_strain`: high-strength steel wire (ultimate strength about
@@ -105,6 +115,11 @@ class Tether:
         :data:`~tethercontrol.problem.parameters.DEFAULT_BEADS` (8) where
         ``density_kg_m3 > 0``. A massless tether has none (a number here with density 0 is
         refused, not ignored); after construction it reads 0.
+    drag_coefficient : float, optional
+        ``Cd`` of the flow normal to the tether, on its diameter times ``area_factor`` [-]
+        (the paper's coincident half tethers share one tether's drag); default 2.2, a wire in
+        free-molecular flow; 0 turns the tether's drag off. Only a case with an atmosphere reads
+        it (:mod:`tethercontrol.model.drag`).
     label : str, optional
         Name of the tether in error messages (default ``"tether"``; a case file's tethers are
         ``"tether.1"``, ``"tether.2"``, ...). It takes no part in comparisons.
@@ -128,6 +143,7 @@ class Tether:
     breaking_strain: float = STEEL_BREAKING_STRAIN
     density_kg_m3: float = 0.0
     beads: int | None = None
+    drag_coefficient: float = 2.2
     label: str = field(default="tether", compare=False)
 
     def __post_init__(self):
@@ -174,7 +190,7 @@ class Tether:
                 )
             for name in ("youngs_modulus_pa", "diameter_m"):
                 object.__setattr__(self, name, _check(o, "tether", name, getattr(self, name)))
-        for name in ("area_factor", "damping_s"):
+        for name in ("area_factor", "damping_s", "drag_coefficient"):
             object.__setattr__(self, name, _check(o, "tether", name, getattr(self, name)))
         if not math.isfinite(self.axial_stiffness_n):
             raise ConfigurationError(f"{o}: youngs_modulus_pa * area = EA overflows (got "
@@ -360,6 +376,8 @@ class System:
         or case file gives its own).
     faults : sequence of Fault, optional
         What fails during a run, and when (:mod:`tethercontrol.problem.faults`); default none.
+    atmosphere : Atmosphere, optional
+        The air (:mod:`tethercontrol.problem.atmosphere`); default ``Atmosphere()``, none.
 
     Raises
     ------
@@ -377,8 +395,12 @@ class System:
     initial: InitialState = InitialState()
     name: str = "custom"
     faults: tuple = ()
+    atmosphere: Atmosphere = Atmosphere()
 
     def __post_init__(self):
+        if not isinstance(self.atmosphere, Atmosphere):
+            raise ConfigurationError(f"atmosphere must be an Atmosphere, got "
+                                     f"{type(self.atmosphere).__name__}")
         faults = tuple(self.faults)
         for f in faults:
             if not isinstance(f, Fault):
@@ -478,8 +500,8 @@ class System:
         -------
         dict
             Sections ``orbit``, ``subsatellite``, ``tether`` (a list, one table per tether),
-            ``reel`` and ``initial``, and ``fault`` (a list) where the case has faults, keyed as
-            in a case file. It loads back with
+            ``reel`` and ``initial``, ``fault`` (a list) where the case has faults, and
+            ``atmosphere`` with the drag keys where it has air, keyed as in a case file. It loads back with
             :func:`tethercontrol.problem.casefile.system_from_dict` (except a ``function`` reel
             program, which is Python code); the case's ``name`` and the tethers' labels are not
             part of it.
@@ -490,8 +512,15 @@ class System:
                      | ({"eccentricity": self.orbit.eccentricity,
                          "true_anomaly_rad": self.orbit.true_anomaly_rad}
                         if self.orbit.eccentricity != 0.0 or self.orbit.true_anomaly_rad != 0.0
-                        else {}),
-            "subsatellite": {"mass_kg": self.subsatellite.mass_kg},
+                        else {})
+                     | ({"inclination_rad": self.orbit.inclination_rad}
+                        if self.orbit.inclination_rad is not None else {})
+                     | ({"argument_of_perigee_rad": self.orbit.argument_of_perigee_rad}
+                        if self.orbit.argument_of_perigee_rad != 0.0 else {}),
+            "subsatellite": {"mass_kg": self.subsatellite.mass_kg}
+                            | ({"drag_area_m2": self.subsatellite.drag_area_m2,
+                                "drag_coefficient": self.subsatellite.drag_coefficient}
+                               if self.atmosphere.on else {}),
             "tether": [],
             "reel": {"program": self.reel.program},
             "initial": {
@@ -518,7 +547,11 @@ class System:
             if t.density_kg_m3 > 0.0:
                 td["density_kg_m3"] = t.density_kg_m3
                 td["beads"] = t.beads
+            if self.atmosphere.on:
+                td["drag_coefficient"] = t.drag_coefficient
             d["tether"].append(td)
+        if self.atmosphere.on:
+            d["atmosphere"] = self.atmosphere.to_dict()
         if self.faults:
             d["fault"] = [{k: v for k, v in (("kind", f.kind), ("tether", f.tether),
                                              ("at_orbits", f.at_orbits),

@@ -28,6 +28,7 @@ MODULES = (
     "fig8_controlled_retrieval",
     "fig9_tether_cut",
     "fig10_eccentric",
+    "study_drag",
     "study_modes_vs_length",
     "study_pitch_vs_amplitude",
     "study_retrieval_modes",

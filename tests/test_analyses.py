@@ -38,6 +38,7 @@ SHORT = {
                             laws=(None, "lqr-reel-rate", "onoff")),
     # short: 1 orbit, two eccentricities (tests/test_eccentric.py holds the dumbbell to 1 %)
     "fig10_eccentric": dict(orbits=1.0, points_per_orbit=300, eccentricities=(0.0, 0.05)),
+    "study_drag": dict(altitudes_m=np.array([100e3, 150e3, 200e3])),
     "study_modes_vs_length": dict(lengths_m=np.logspace(1, 5, 9), offsets_m=np.logspace(-1, 2, 5)),
     "study_pitch_vs_amplitude": dict(orbits=2.0, rates=np.array([1e-6, 1e-3, 0.03, 0.3])),
     "study_retrieval_modes": dict(orbits=1.0, n_frozen=5),
@@ -372,3 +373,15 @@ def test_fig10_eccentricity_drives_pitch_as_the_dumbbell_and_the_law_takes_part_
     assert 0.07 < e5["free_max_rad"] < 0.085  # (Modi and Brereton's dumbbell: about 0.08 rad)
     assert e5["lqr_last_orbit_rad"] < e5["free_last_orbit_rad"]
     assert set(figs) == {"pitch"}
+
+
+def test_drag_study_trails_more_as_the_air_thickens():
+    m, figs = _result("study_drag")
+    rows = m["rows"]
+    alpha = [r["massless"]["alpha_rad"] for r in rows]
+    assert alpha[0] > alpha[1] > alpha[2] > 0.0
+    # with mass, the tethers' weight holds them nearer the vertical
+    assert all(r["mass"]["alpha_rad"] < r["massless"]["alpha_rad"] for r in rows)
+    # the tethers carry most of the drag (their lowest scale height: square metres of area)
+    assert 0.5 < m["share_100"] < 1.0 and 0.5 < m["share_200"] < 1.0
+    assert m["missing"] == [] and set(figs) == {"trailing"}

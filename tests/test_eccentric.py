@@ -235,6 +235,35 @@ def test_a_reel_law_about_the_libration_follows_it_and_reels_less():
         "compiled"
 
 
+def test_a_tension_law_about_the_libration_feeds_its_tensions_forward():
+    # the tension LQR about the libration commands the libration's tensions plus its feedback:
+    # along the libration it holds the subsatellite on it (measured, 2 orbits from rest at
+    # perigee at e = 0.05, last orbit: 0.024 rad off the libration about the vertical, 0.0010
+    # about it)
+    import dataclasses
+
+    s = tc.load_case("paper-100km-two", ["orbit.altitude_m=220e3", "orbit.eccentricity=0.05",
+                                         "initial.alpha_dtheta=0", "initial.gamma_dtheta=0"])
+    d = tc.load_design("lqr-tension")
+    about = dataclasses.replace(d, params={**d.params, "reference": "periodic"})
+    sol = tc.periodic_solution(s)
+    off = []
+    for x in (d, about):
+        r = tc.simulate(s, 2.0, controller=x, points_per_orbit=200)
+        last = r.theta > 2 * math.pi
+        ref = np.interp(np.mod(r.theta, 2 * math.pi), sol.theta, sol.alpha_rad)
+        off.append(float(np.max(np.abs((r.alpha_rad - ref)[last]))))
+    assert off[1] < 0.1 * off[0]
+    # the command along the libration is its tension: the law at the libration's own signals
+    law = tc.bind_design(about, s)
+    from tethercontrol.loop.controller import measure
+
+    k = 37
+    m = measure(sol.theta[k], sol.states[k], sol.tensions[k])
+    law.controller.reset()
+    np.testing.assert_allclose(law.controller.command(m), sol.tensions[k], rtol=1e-9)
+
+
 def test_the_beads_run_the_same_frame():
     # tethers of very little mass (1 kg/m^3, 4 beads) against the massless model, both on the
     # eccentric orbit: the beads' own frame terms are those of the subsatellite's (a bead model

@@ -104,6 +104,13 @@ _MPC = [
         "rest tension, against Bryson's weights", 0.0, 1e12, low_open=True),
 ]
 
+#: where an LQR regulates on an eccentric orbit (:mod:`tethercontrol.loop.reference`)
+_REFERENCE = Key("reference", "-", "vertical", "on an eccentric orbit, regulate about the local "
+                 "vertical (the rest state the law is designed about) or about the periodic "
+                 "libration (tethercontrol.linear.floquet; a tension law then adds the "
+                 "libration's tensions as a feedforward; the same on a circular orbit)",
+                 kind="choice", choices=("vertical", "periodic"))
+
 #: ``[parameters]`` by law
 LAW_KEYS = {
     "onoff": [
@@ -123,13 +130,9 @@ LAW_KEYS = {
     "lqr-tension": _LQR_TENSION + [
         _bryson("max_tension_fraction", "-", "tension command of each tether, as a fraction of "
                 "the static total tension"),
+        _REFERENCE,
     ],
-    "lqr-reel-rate": _LQR_REEL + [
-        Key("reference", "-", "vertical", "on an eccentric orbit, regulate about the local "
-            "vertical (the rest state the law is designed about) or about the periodic "
-            "libration (tethercontrol.linear.floquet; the same on a circular orbit)",
-            kind="choice", choices=("vertical", "periodic")),
-    ],
+    "lqr-reel-rate": _LQR_REEL + [_REFERENCE],
     "retrieval-lqr": _LQR_REEL + [
         Key("pitch_offset_rad", "rad", REQUIRED, "retrieval: the pitch at which the Coriolis "
             "torque is held; caps the program's rate at 0.75 sin(2 offset)", 0.0, math.pi / 4,

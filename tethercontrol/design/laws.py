@@ -440,8 +440,8 @@ def bind_design(design: Design, system: System, *, remaining: bool = False) -> L
     be exponential (the paper's Eq. (17) with ``K != 0``); the other laws need a constant-length
     case. On an eccentric orbit a law is designed on the circular orbit of the same mean motion
     (``law.system`` is that case) and regulates about the local vertical, or, for
-    ``lqr-reel-rate`` with ``reference = "periodic"``, about the periodic libration
-    (:class:`~tethercontrol.loop.reference.PeriodicReference`).
+    ``lqr-reel-rate`` and ``lqr-tension`` with ``reference = "periodic"``, about the periodic
+    libration (:class:`~tethercontrol.loop.reference.PeriodicReference`).
 
     Parameters
     ----------

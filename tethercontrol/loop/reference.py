@@ -6,10 +6,12 @@ fights that libration at the orbital rate; :class:`PeriodicReference` has it reg
 libration instead: at each sample it hands the law the signal vector moved by the reference's
 deviation from the law's rest state, ``s - (s_ref(theta) - s_eq)``, so that along the
 libration the law sees its rest state and commands its rest command. The libration is a
-solution of the uncontrolled plant with the reels held, so that rest command (zero reel rate)
-keeps it: only a reel-rate law fits (a tension servo's constant tension is not the elastic
-tether's along it). The reference is interpolated linearly in ``theta`` (mod one orbit) on the
-periodic solution's grid.
+solution of the uncontrolled plant with the reels held: a reel-rate law's rest command (zero
+reel rate) keeps it. A tension law's rest tension does not (the elastic tethers' tension changes
+along the libration), so its command gains the libration's tensions as a feedforward,
+``u + (lambda_ref(theta) - lambda_eq)``: servos delivering the tensions the elastic tethers
+carry along the libration hold the subsatellite on it. The reference is interpolated linearly
+in ``theta`` (mod one orbit) on the periodic solution's grid.
 """
 
 from __future__ import annotations
@@ -59,4 +61,5 @@ class PeriodicReference:
     def command(self, meas):
         d = self.deviation(meas.theta)
         nx = meas.x.size
-        return self.inner.command(Measurement(meas.theta, meas.x - d[:nx], meas.tension - d[nx:]))
+        u = self.inner.command(Measurement(meas.theta, meas.x - d[:nx], meas.tension - d[nx:]))
+        return u + d[nx:] if self.kind == "tension" else u

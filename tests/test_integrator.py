@@ -124,7 +124,8 @@ def test_the_strain_watch_sees_every_step_and_stops_at_a_breach():
     t_eval = np.linspace(0.0, T, 51)
 
     def run(limit):
-        peak = np.vstack([np.full(2, -np.inf), np.full(2, np.nan), np.full(2, limit)])
+        peak = np.vstack([np.full(2, -np.inf), np.full(2, np.nan), np.full(2, limit),
+                          np.full(2, integrator.ON_BREAK_STOP)])
         res = integrator.integrate(prob.y0.copy(), 0.0, T, T, 0.0, np.zeros(2), t_eval,
                                    integrator.Settings(1e-9, 1e-11, 10**7), prob.model, prob.act,
                                    peak)

@@ -34,11 +34,12 @@ from ..model import beads, massless, variational
 from ..model.beads import has_beads, segment_events
 from ..model.massless import slack_functions
 from ..model.plant import event_function, max_strain
+from ..model.records import CUT_MODE
 from .dense import EXTRA_STAGES, dop853_coefficients, dop853_eval
 from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
-__all__ = ["Integration", "Settings", "integrate", "integrate_beads", "integrate_massless",
-           "integrate_variational", "no_watch"]
+__all__ = ["Integration", "Settings", "cut_pending", "cut_row", "integrate", "integrate_beads",
+           "integrate_massless", "integrate_variational", "no_watch", "pending_break"]
 
 #: status codes of an :data:`Integration`
 STATUS_OK = 0
@@ -46,6 +47,8 @@ STATUS_MAX_STEPS = 1
 STATUS_STEP_TOO_SMALL = 2
 STATUS_NOT_FINITE = 3
 STATUS_BROKEN = 4
+#: a tether cut where it breaks broke: the call stopped there (see :func:`integrate`)
+STATUS_CUT = 5
 
 STATUS_MESSAGES = {
     STATUS_OK: "the integration reached the end of the interval",
@@ -54,11 +57,17 @@ STATUS_MESSAGES = {
     "singular, e.g. the subsatellite reached an attachment point)",
     STATUS_NOT_FINITE: "the right-hand side was not finite at the initial state",
     STATUS_BROKEN: "a tether reached its breaking strain",
+    STATUS_CUT: "a tether that is cut where it breaks broke",
 }
 
 #: The integrator's settings: tolerances as in ``solve_ivp`` (``atol`` on the nondimensional
 #: state) and the budget of accepted steps.
 Settings = namedtuple("Settings", ["rtol", "atol", "max_steps"])
+
+#: row 3 of the strain watch, per tether: a break stops the run; the tether is cut where it
+#: breaks (and the run goes on); it has been, and the caller has not yet taken the cut up; it
+#: has (:func:`integrate`)
+ON_BREAK_STOP, ON_BREAK_CUT, ON_BREAK_PENDING, ON_BREAK_DONE = 0.0, 1.0, 2.0, 3.0
 
 #: What :func:`integrate` returns. ``t``/``y`` are where the integration stopped, ``h_abs`` the
 #: next step size to try, ``y_eval[:n_eval]`` the filled outputs; events are listed by orbit
@@ -72,7 +81,7 @@ Integration = namedtuple("Integration", ["status", "t", "y", "h_abs", "y_eval", 
 @kernel
 def no_watch():
     """A strain watch (``peak`` of :func:`integrate`) that watches no tether."""
-    return np.empty((3, 0))
+    return np.empty((4, 0))
 
 
 @kernel
@@ -101,13 +110,19 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, pe
         The model's parameters (:mod:`tethercontrol.model.records`).
     act : ndarray
         The actuator table.
-    peak : ndarray, shape (3, N) or (3, 0)
-        In/out: the strain watch. Row 2 holds each tether's breaking strain. At the end of every
-        accepted step (and at every event) row 0 takes the largest strain so far; where a
-        tether reaches row 2 its orbit angle goes into row 1 and the call returns with
-        ``STATUS_BROKEN`` at that step's end. Massless tethers held by a tension servo are
-        skipped (their strain follows the servo); on a beaded one the servo's first segment
-        is. :func:`no_watch` watches none.
+    peak : ndarray, shape (4, N) or (4, 0)
+        In/out: the strain watch. Row 2 holds each tether's breaking strain and row 3 what a
+        break does (:data:`ON_BREAK_STOP` or :data:`ON_BREAK_CUT`). At the end of every
+        accepted step (and at every event) row 0 takes the largest strain so far. Where a
+        tether that stops the run reaches row 2, its orbit angle goes into row 1 and the call
+        returns with ``STATUS_BROKEN`` at that step's end. A tether that is cut where it breaks
+        is watched within each step: its crossing is located on the dense output like a
+        slack/taut transition, and the call returns there with ``STATUS_CUT`` (outputs filled
+        up to it), row 1 holding the angle and row 3 :data:`ON_BREAK_PENDING`. The caller cuts
+        the tether (:func:`cut_row`) and goes on from there; it marks the row
+        :data:`ON_BREAK_DONE` once its law is bound again to the tethers that remain. Massless
+        tethers held by a tension servo are skipped (their strain follows the servo); on a
+        beaded one the servo's first segment is. :func:`no_watch` watches none.
 
     Returns
     -------
@@ -163,6 +178,9 @@ def _copy(src, dst):
 @kernel
 def _drive(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, peak):
     """The integration loop of :func:`integrate` for the model whose right-hand side is ``rhs``."""
+    if peak.shape[0] != 4:
+        raise ValueError("the strain watch must have 4 rows (integrator.no_watch, "
+                         "results.breaking.strain_watch)")
     n = y0.size
     K = np.empty((16, n))
     F = np.empty((7, n))
@@ -211,10 +229,26 @@ def _drive(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, mode
             break
         nsteps += 1
         _slack(beaded, t_new, ynew, g_new, model, act)
-        if _needs_dense(g_old, g_new, t_eval, i_eval, t_new):
+        breach = _breach(t_new, ynew, peak, model, act)
+        if breach or _needs_dense(g_old, g_new, t_eval, i_eval, t_new):
             dop853_coefficients(rhs, t, y, f, ynew, K[N_STAGES], h, K, F, ytmp, model, act)
             nfev += EXTRA_STAGES
         j_event, t_event = _locate(t, y, h, t_new, F, ytmp, g_old, g_new, model, act)
+        j_break = -1
+        if breach:  # a tether that is cut where it breaks: the crossing, if it comes first
+            j_break, t_break = _locate_break(t, y, h, t_event, F, ytmp, peak, model, act)
+        if j_break >= 0:  # (the caller cuts it and goes on from here)
+            i_eval = _fill(t_eval, i_eval, t_break, t_new, t, y, ynew, h, F, y_eval)
+            dop853_eval(t_break, t, h, y, F, ytmp)
+            t = t_break
+            _copy(ytmp, y)
+            _slack(beaded, t, y, g_old, model, act)
+            eps = max_strain(t, y, j_break, model, act)
+            peak[0, j_break] = max(peak[0, j_break], eps)
+            peak[1, j_break] = t
+            peak[3, j_break] = ON_BREAK_PENDING
+            status = STATUS_CUT
+            break
         i_eval = _fill(t_eval, i_eval, t_new if j_event < 0 else t_event, t_new, t, y, ynew, h,
                        F, y_eval)
         if j_event >= 0:
@@ -341,8 +375,9 @@ def _fill(t_eval, i_eval, t_stop, t_new, t, y, ynew, h, F, y_eval):
 @kernel
 def _watch_strain(t, y, peak, model, act):
     """Update the strain watch ``peak`` (see :func:`integrate`) at ``(t, y)``; True if a tether
-    reached its breaking strain (its first such angle is kept in row 1). A beaded tether's is
-    its largest segment strain (a servo-held one's, the servo's segment left out)."""
+    that stops the run reached its breaking strain (its first such angle is kept in row 1). A
+    beaded tether's is its largest segment strain (a servo-held one's, the servo's segment left
+    out)."""
     broken = False
     for j in range(peak.shape[1]):
         if act[j, 3] != 0.0 and model[j]["beads"] == 0:  # a massless tether on a tension servo
@@ -350,9 +385,80 @@ def _watch_strain(t, y, peak, model, act):
         eps = max_strain(t, y, j, model, act)
         if eps > peak[0, j]:
             peak[0, j] = eps
-        if eps >= peak[2, j]:
+        if eps >= peak[2, j] and peak[3, j] == ON_BREAK_STOP:
             if math.isnan(peak[1, j]):  # the first crossing
                 peak[1, j] = t
             broken = True
     return broken
+
+
+@kernel
+def _breach(t, y, peak, model, act):
+    """True if a tether that is cut where it breaks (row 3 :data:`ON_BREAK_CUT`) is at or past
+    its breaking strain at ``(t, y)``."""
+    for j in range(peak.shape[1]):
+        if peak[3, j] == ON_BREAK_CUT and max_strain(t, y, j, model, act) >= peak[2, j]:
+            return True
+    return False
+
+
+@kernel
+def _locate_break(t, y, h, t_end, F, ytmp, peak, model, act):
+    """The earliest crossing of a breaking strain by a tether cut where it breaks, in the step
+    ``[t, t_end]`` (dense output ``F``), bisected on the interpolant to round-off, keeping the
+    end at or past the limit. Returns ``(tether or -1, angle)``."""
+    j_break = -1
+    t_break = t_end
+    for j in range(peak.shape[1]):
+        if peak[3, j] != ON_BREAK_CUT:
+            continue
+        dop853_eval(t_end, t, h, y, F, ytmp)
+        if max_strain(t_end, ytmp, j, model, act) < peak[2, j]:
+            continue  # (a located slack/taut transition comes first)
+        a = t
+        b = t_end
+        for _ in range(200):
+            m = 0.5 * (a + b)
+            if m <= a or m >= b:
+                break
+            dop853_eval(m, t, h, y, F, ytmp)
+            if max_strain(m, ytmp, j, model, act) >= peak[2, j]:
+                b = m
+            else:
+                a = m
+        if b < t_break or j_break < 0:
+            t_break = b
+            j_break = j
+    return j_break, t_break
+
+
+@kernel
+def pending_break(peak, t):
+    """The tether the strain watch marked as broken (and to be cut) at angle ``t``, or -1."""
+    for j in range(peak.shape[1]):
+        if peak[3, j] == ON_BREAK_PENDING and peak[1, j] == t:
+            return j
+    return -1
+
+
+@kernel
+def cut_pending(peak):
+    """True if a tether broke and was cut, and the caller has not yet bound its law again."""
+    for j in range(peak.shape[1]):
+        if peak[3, j] == ON_BREAK_PENDING:
+            return True
+    return False
+
+
+@kernel
+def cut_row(act, side, model, j):
+    """Tether ``j`` cut, in place: the compiled :func:`tethercontrol.model.records.cut_tether`
+    (its actuator row a cut tether's, its first slack function's side cleared)."""
+    act[j, 3] = CUT_MODE
+    act[j, 0] = act[j, 1] = 0.0
+    act[j, 4] = act[j, 5] = act[j, 6] = 0.0
+    first = 0
+    for k in range(j):
+        first += model[k]["beads"] + 1
+    side[first] = 0.0
 

@@ -41,7 +41,7 @@ from ..compiled import kernel
 from ..estimation.core import censored_update, predict, wrap
 from ..estimation.encoders import linearized_update
 from ..estimation.isolation import W_FLAG, censored_predictive, screen, servo_predictive, tension_readings
-from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings
+from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
 from ..model.plant import attachment_tension
@@ -316,6 +316,8 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             st[T] = t_next
             st[K] = k + 1
         if st[STATUS] != STATUS_OK:
+            break
+        if cut_pending(peak):  # (a tether broke and was cut: the runner binds the law again)
             break
         if st[NSTEPS] >= settings.max_steps and st[T] < loop.t_end:  # (at the end: done)
             st[STATUS] = STATUS_MAX_STEPS

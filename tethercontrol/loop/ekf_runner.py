@@ -38,6 +38,7 @@ from .output import (
     servo_outputs,
 )
 from .python_loop import base_period
+from .reconfigure import take_breaks
 from .records import LoopState, Outputs, SensorDraws
 
 __all__ = ["compiled_reason", "run_filter_compiled"]
@@ -76,11 +77,11 @@ def _sample_count(theta_end, base):
 
 
 def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps, estimator,
-                     sensors, est_design, progress=None, cuts=()) -> LoopOutput:
+                     sensors, est_design, progress=None, cuts=(), rebind=None) -> LoopOutput:
     """The estimator-fed loop of :func:`~tethercontrol.loop.python_loop.run_sampled`, compiled
     (:func:`compiled_reason` must be ``None``): the EKF's
     (:mod:`~tethercontrol.loop.ekf_kernel`) or the UKF's (:mod:`~tethercontrol.loop.ukf_kernel`).
-    ``cuts`` as :func:`~tethercontrol.loop.linear_runner.run_linear_compiled`'s."""
+    ``cuts`` and ``rebind`` as :func:`~tethercontrol.loop.linear_runner.run_linear_compiled`'s."""
     unscented = type(estimator) is UnscentedEstimator
     if unscented:
         announce(ukf_kernel.run_ukf_loop, "closed loop with the UKF")
@@ -118,7 +119,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     evs = []
     st = state.st
     sig = _sigma_settings(estimator) if unscented else None
-    todo, applied = list(cuts), []
+    todo, applied, breaks, cut = list(cuts), [], [], set()
     while st[linear_kernel.T] < theta_end:
         t_pause = pacer.next_pause(st[linear_kernel.T])
         if todo:
@@ -134,9 +135,13 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                                                settings, prob.model, estimator.model, act, law,
                                                peak))
         raise_for_status(st, peak, controller)
+        for c in take_breaks(peak, rebind, cut):
+            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
+            breaks.append(c)
         while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
-            state, loop, law, controller = apply_cut(prob, todo.pop(0), state, loop, act, n,
-                                                     controller)
+            c = todo.pop(0)
+            cut.add(c.tether)
+            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
             applied.append(float(st[linear_kernel.T]))
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
@@ -152,13 +157,14 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     pairs = [(theta, c.tether) for c, theta in zip(cuts, applied, strict=False)]
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel.copy(), None
     if servo:
-        Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval, pairs)
+        Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
+                                               pairs + [(c.theta, c.tether) for c in breaks])
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, travel,
                       _trace_dict(fstate), _estimate_columns(fstate),
-                      unstretched=unstretched, cuts=[theta for theta, _ in pairs])
+                      unstretched=unstretched, cuts=[theta for theta, _ in pairs], breaks=breaks)
 
 
 def _sigma_settings(estimator):

@@ -28,7 +28,16 @@ import math
 import numpy as np
 
 from ..compiled import kernel
-from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings, integrate
+from ..integrate.integrator import (
+    STATUS_CUT,
+    STATUS_MAX_STEPS,
+    STATUS_OK,
+    Settings,
+    cut_pending,
+    cut_row,
+    integrate,
+    pending_break,
+)
 from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
@@ -92,30 +101,36 @@ def event_lists():
 @kernel
 def integrate_piece(state, a, b, out, kind, settings, model, act, events, peak):
     """Integrate ``[a, b]`` with the actuator table as set, fill the outputs inside it and add
-    its located events to ``events`` (three lists)."""
+    its located events to ``events`` (three lists). A tether cut where it breaks is cut there
+    (:func:`~tethercontrol.integrate.integrator.cut_row`) and the piece goes on without it."""
     st = state.st
-    i0 = int(st[I_EVAL])
-    i1 = i0
-    while i1 < out.t_eval.size and out.t_eval[i1] <= b:
-        i1 += 1
-    left = Settings(settings.rtol, settings.atol, int(settings.max_steps - st[NSTEPS]))
-    res = integrate(state.y, a, b, b, st[H], state.side, out.t_eval[i0:i1], left, model, act,
-                    peak)
-    st[NFEV] += res.nfev
-    st[NSTEPS] += res.nsteps
-    if res.status != STATUS_OK:
-        st[STATUS] = res.status
-        st[T] = res.t
-        return
-    state.y[:] = res.y
-    st[H] = res.h_abs
-    ev_t, ev_j, ev_d = events
-    for q in range(res.ev_theta.size):
-        ev_t.append(res.ev_theta[q])
-        ev_j.append(res.ev_tether[q])
-        ev_d.append(res.ev_direction[q])
-    _record(res, i0, out, kind, state.cmd, state.mode[0], model, act)
-    st[I_EVAL] = i0 + res.n_eval
+    while True:
+        i0 = int(st[I_EVAL])
+        i1 = i0
+        while i1 < out.t_eval.size and out.t_eval[i1] <= b:
+            i1 += 1
+        left = Settings(settings.rtol, settings.atol, int(settings.max_steps - st[NSTEPS]))
+        res = integrate(state.y, a, b, b, st[H], state.side, out.t_eval[i0:i1], left, model,
+                        act, peak)
+        st[NFEV] += res.nfev
+        st[NSTEPS] += res.nsteps
+        if res.status != STATUS_OK and res.status != STATUS_CUT:
+            st[STATUS] = res.status
+            st[T] = res.t
+            return
+        state.y[:] = res.y
+        st[H] = res.h_abs
+        ev_t, ev_j, ev_d = events
+        for q in range(res.ev_theta.size):
+            ev_t.append(res.ev_theta[q])
+            ev_j.append(res.ev_tether[q])
+            ev_d.append(res.ev_direction[q])
+        _record(res, i0, out, kind, state.cmd, state.mode[0], model, act)
+        st[I_EVAL] = i0 + res.n_eval
+        if res.status == STATUS_OK:
+            return
+        cut_row(act, state.side, model, pending_break(peak, res.t))
+        a = res.t
 
 
 @kernel
@@ -217,5 +232,7 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
             break
         st[T] = t1
         st[K] = k + 1
+        if cut_pending(peak):  # (a tether broke and was cut: the runner binds the law again)
+            break
     ev_t, ev_j, ev_d = events
     return np.array(ev_t), np.array(ev_j), np.array(ev_d)

@@ -27,6 +27,7 @@ from .output import (
     raise_for_status,
     servo_outputs,
 )
+from .reconfigure import take_breaks
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
 __all__ = ["apply_cut", "hand_back_switching", "loop_settings", "run_linear_compiled"]
@@ -45,13 +46,15 @@ def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSet
 
 
 def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
-                        progress=None, n_chunks=None, cuts=()) -> LoopOutput:
+                        progress=None, n_chunks=None, cuts=(), rebind=None) -> LoopOutput:
     """The loop of a law that runs compiled (a linear controller, or the scheduled reel law:
     :func:`~tethercontrol.loop.controller.law_form`), compiled
     (:mod:`tethercontrol.loop.linear_kernel`), paused every ~0.1 s of wall time for progress and
     Ctrl-C (or at ``n_chunks`` equal pieces). ``cuts``
     (:data:`~tethercontrol.loop.reconfigure.Cut`, by time) take effect at the first controller
-    sample at or after their time, with their controller from then on."""
+    sample at or after their time, with their controller from then on. A tether that breaks
+    where it is cut (``on_break = "cut"``) is cut there, and at the end of that sample the law
+    becomes ``rebind``'s for the tethers that remain."""
     announce(linear_kernel.run_linear_loop, "closed loop")
     n = prob.n_tethers
     law = law_form(controller, n)
@@ -72,7 +75,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     k = 0
     peak = strain_watch(prob)  # every accepted step checked (a servo's strain: at the end)
     st = state.st
-    todo, applied = list(cuts), []
+    todo, applied, breaks, cut = list(cuts), [], [], set()
     while st[linear_kernel.T] < theta_end:
         k += 1
         t_pause = (pacer.next_pause(st[linear_kernel.T]) if pacer
@@ -82,9 +85,13 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         evs.append(linear_kernel.run_linear_loop(state, t_pause, out, loop, settings, prob.model,
                                                  act, law, peak))
         raise_for_status(st, peak, controller)
+        for c in take_breaks(peak, rebind, cut):
+            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
+            breaks.append(c)
         while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
-            cut = todo.pop(0)
-            state, loop, law, controller = apply_cut(prob, cut, state, loop, act, n, controller)
+            c = todo.pop(0)
+            cut.add(c.tether)
+            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
             applied.append(float(st[linear_kernel.T]))
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
@@ -94,15 +101,15 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                               "samples")
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel, None
     if actuator.kind == "tension":
+        pairs = [(th, c.tether) for c, th in zip(cuts, applied, strict=False)]
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
-                                               [(th, c.tether) for c, th in zip(cuts, applied,
-                                                                                strict=False)])
+                                               pairs + [(c.theta, c.tether) for c in breaks])
         travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
     extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
     hand_back_switching(controller, state, out, extra)
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs), int(st[linear_kernel.NFEV]),
                       int(st[linear_kernel.NSTEPS]), int(st[linear_kernel.K]), extra, travel,
-                      unstretched=unstretched, cuts=applied)
+                      unstretched=unstretched, cuts=applied, breaks=breaks)
 
 
 def hand_back_switching(controller, state, out, extra) -> None:

@@ -49,6 +49,9 @@ class LoopOutput:
     method: str = "compiled"
     #: the orbit angles at which the run's tether cuts took effect (in the order of the cuts)
     cuts: list = field(default_factory=list)
+    #: the tethers that broke and were cut there (``on_break = "cut"``), as
+    #: :data:`~tethercontrol.loop.reconfigure.Cut` records at their breaking angles, in order
+    breaks: list = field(default_factory=list)
 
 
 def actuator_columns(prob, kind, cmd, delivered):

@@ -30,6 +30,7 @@ from .output import (
     initial_tensions,
     servo_outputs,
 )
+from .reconfigure import take_breaks
 
 __all__ = ["base_period", "run_sampled"]
 
@@ -51,15 +52,18 @@ def base_period(controller, est_design, scaling):
 
 
 def run_sampled(prob, t_eval, controller, actuator, rtol, atol, max_steps, progress=None,
-                estimator=None, sensors=None, est_design=None, cuts=()) -> LoopOutput:
+                estimator=None, sensors=None, est_design=None, cuts=(), rebind=None) -> LoopOutput:
     """The sampled loop with Python at every sample (any controller; an estimator). ``cuts``
     (:data:`~tethercontrol.loop.reconfigure.Cut`, by time, without an estimator) take effect at
-    the first controller sample at or after their time, with their controller from then on."""
+    the first controller sample at or after their time, with their controller from then on. A
+    tether that breaks where it is cut (``on_break = "cut"``) is cut there, and from the next
+    controller sample the law is ``rebind``'s for the tethers that remain."""
     announce(integrator.integrate, "sampled loop in Python")
     loop = _PythonLoop(prob, t_eval, controller, actuator,
                        integrator.Settings(rtol, atol, max_steps), estimator, sensors,
                        est_design)
     loop.cuts = list(cuts)
+    loop.rebind = rebind
     return loop.run(progress)
 
 
@@ -106,13 +110,19 @@ class _PythonLoop:
         self.z_read = self.z  # (and the sensors gave)
         self.flags = []
         self.cuts, self.applied = [], []
+        self.rebind, self.breaks, self.cut = None, [], set()
 
     def run(self, progress):
         theta_end = float(self.t_eval[-1])
         t, k = 0.0, 0
         while t < theta_end:
             t_next = min((k + 1) * self.base, theta_end)
+            if k % self.ratio == 0:
+                for c in take_breaks(self.peak, self.rebind, self.cut):
+                    self._cut(c, t, planned=False)  # (it took effect where it broke)
+                    self.breaks.append(c)
             while self.cuts and t >= self.cuts[0].theta and k % self.ratio == 0:
+                self.cut.add(self.cuts[0].tether)
                 self._cut(self.cuts.pop(0), t)
             self._sample(t, t_next, k, theta_end)
             t = t_next
@@ -124,9 +134,10 @@ class _PythonLoop:
             progress(1.0)
         return self._finish()
 
-    def _cut(self, cut, t):
+    def _cut(self, cut, t, planned=True):
         """Tether ``cut.tether`` cut from ``t`` on (a controller sample): its actuator row and
-        side, its servo's target zero, and the cut's controller from now on."""
+        side, its servo's target zero, and the cut's controller from now on (a ``planned`` cut
+        is recorded as taking effect at ``t``)."""
         cut_tether(self.act, self.side, self.prob.model, cut.tether)
         if self.kind == "tension":
             self.actuator.live[cut.tether] = 0.0
@@ -135,7 +146,8 @@ class _PythonLoop:
             self.actuator.rate_now[cut.tether] = 0.0
         self.controller = cut.controller
         self.controller.reset()
-        self.applied.append((float(t), cut.tether))
+        if planned:
+            self.applied.append((float(t), cut.tether))
 
     def _sample(self, t, t_next, k, theta_end):
         """One base period: the readings and the update, the law (every ``ratio`` samples), the
@@ -172,23 +184,30 @@ class _PythonLoop:
                 self.actuator.apply(piece, a, b, act)
             j_end = int(np.searchsorted(self.t_eval, b, side="right"))
             s = self.settings
-            res = integrator.integrate(self.y, a, b, b, self.h, self.side,
-                                       self.t_eval[self.i_done:j_end],
-                                       integrator.Settings(s.rtol, s.atol,
-                                                           s.max_steps - self.nsteps),
-                                       prob.model, act, self.peak)
-            self.nfev += res.nfev
-            self.nsteps += res.nsteps
-            if res.status == integrator.STATUS_BROKEN:
-                raise broken_error(self.peak)
-            if res.status != integrator.STATUS_OK:
-                raise SimulationError(f"closed-loop integration failed at theta={res.t:.6g} rad: "
-                                      f"{integrator.STATUS_MESSAGES[res.status]}")
-            self.y, self.h = res.y, res.h_abs
-            done.append((a, b, act.copy(), self.t_eval[self.i_done:self.i_done + res.n_eval],
-                         res.y_eval[:res.n_eval]))
-            self.i_done += res.n_eval
-            self.log.ev.append((res.ev_theta, res.ev_tether, res.ev_direction))
+            while True:
+                res = integrator.integrate(self.y, a, b, b, self.h, self.side,
+                                           self.t_eval[self.i_done:j_end],
+                                           integrator.Settings(s.rtol, s.atol,
+                                                               s.max_steps - self.nsteps),
+                                           prob.model, act, self.peak)
+                self.nfev += res.nfev
+                self.nsteps += res.nsteps
+                if res.status == integrator.STATUS_BROKEN:
+                    raise broken_error(self.peak)
+                if res.status not in (integrator.STATUS_OK, integrator.STATUS_CUT):
+                    raise SimulationError(f"closed-loop integration failed at theta={res.t:.6g} "
+                                          f"rad: {integrator.STATUS_MESSAGES[res.status]}")
+                self.y, self.h = res.y, res.h_abs
+                end = b if res.status == integrator.STATUS_OK else res.t
+                done.append((a, end, act.copy(), self.t_eval[self.i_done:self.i_done + res.n_eval],
+                             res.y_eval[:res.n_eval]))
+                self.i_done += res.n_eval
+                self.log.ev.append((res.ev_theta, res.ev_tether, res.ev_direction))
+                if res.status == integrator.STATUS_OK:
+                    break
+                # a tether broke where it is cut: the piece goes on without it
+                cut_tether(act, self.side, prob.model, integrator.pending_break(self.peak, res.t))
+                a = res.t
         return done
 
     def _readings_and_update(self, t):
@@ -291,7 +310,8 @@ class _PythonLoop:
         travel = unstretched = None
         if kind is not None:
             if kind == "tension":
-                Y, strain, unstretched = servo_outputs(prob, Y, lam, self.t_eval, self.applied)
+                Y, strain, unstretched = servo_outputs(prob, Y, lam, self.t_eval, self.applied
+                                                       + [(c.theta, c.tether) for c in self.breaks])
                 travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
             else:
                 travel = self.actuator.travel.copy()
@@ -308,4 +328,4 @@ class _PythonLoop:
             trace["flags"] = np.array(self.flags).reshape(-1, prob.n_tethers)
         return LoopOutput(Y, lam, strain, concatenate_events(log.ev), self.nfev, self.nsteps,
                           self.samples, extra, travel, trace, estimate, unstretched=unstretched,
-                          cuts=[theta for theta, _ in self.applied])
+                          cuts=[theta for theta, _ in self.applied], breaks=self.breaks)

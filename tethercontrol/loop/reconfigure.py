@@ -22,15 +22,32 @@ from collections import namedtuple
 
 import numpy as np
 
+from ..integrate.integrator import ON_BREAK_DONE, ON_BREAK_PENDING
 from .controller import Measurement
 from .controllers import LinearController
 from .records import Switching
 
-__all__ = ["Cut", "Reduced", "embed_linear", "signal_selection"]
+__all__ = ["Cut", "Reduced", "embed_linear", "signal_selection", "take_breaks"]
 
 #: A cut in a run: the orbit angle ``theta`` from which tether ``tether`` (from 0) is cut, and
 #: the ``controller`` the loop runs from then on (None in open loop).
 Cut = namedtuple("Cut", ["theta", "tether", "controller"])
+
+
+def take_breaks(peak, rebind, cut: set) -> list:
+    """The tethers the integrator cut where they broke since the last call (the strain watch
+    ``peak``'s row 3, :func:`tethercontrol.integrate.integrator.integrate`), as :data:`Cut`
+    records at their breaking angles, in order, each with ``rebind``'s controller for the
+    tethers that remain (None without ``rebind``); marks them taken and adds them to ``cut``,
+    the set of tethers cut so far."""
+    out = []
+    pending = [j for j in range(peak.shape[1]) if peak[3, j] == ON_BREAK_PENDING]
+    for j in sorted(pending, key=lambda j: peak[1, j]):
+        peak[3, j] = ON_BREAK_DONE
+        cut.add(j)
+        keep = [k for k in range(peak.shape[1]) if k not in cut]
+        out.append(Cut(float(peak[1, j]), j, None if rebind is None else rebind(keep)))
+    return out
 
 
 def signal_selection(keep, n) -> np.ndarray:

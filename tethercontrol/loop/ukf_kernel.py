@@ -27,7 +27,7 @@ import numpy as np
 from ..compiled import kernel
 from ..estimation.core import accel_noise, wrap
 from ..estimation.sigma import censored_sigma_update, sigma_points, unscented_moments
-from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings
+from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
 from ..integrate.sampleflow import VAR_NONE, flow_pieces
 from ..integrate.smallmat import matmul
 from ..model.transforms import cartesian_state, spherical_jacobian, spherical_state
@@ -179,6 +179,8 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
             st[T] = t_next
             st[K] = k + 1
         if st[STATUS] != STATUS_OK:
+            break
+        if cut_pending(peak):  # (a tether broke and was cut: the runner binds the law again)
             break
         if st[NSTEPS] >= settings.max_steps and st[T] < loop.t_end:  # (at the end: done)
             st[STATUS] = STATUS_MAX_STEPS

@@ -42,6 +42,9 @@ class Problem:
         A user-function reel program: ``theta -> l0`` and its rate (nondimensional).
     strain_limit : ndarray or None
         The tethers' breaking strains (None: not checked).
+    cut_on_break : ndarray of bool or None
+        Per tether: a break cuts it and the run goes on (``on_break = "cut"``), instead of
+        stopping the run.
     """
 
     scaling: Scaling
@@ -51,6 +54,7 @@ class Problem:
     length_function: Callable | None = None
     rate_function: Callable | None = None
     strain_limit: np.ndarray | None = None
+    cut_on_break: np.ndarray | None = None
 
     @cached_property
     def P(self) -> np.ndarray:
@@ -170,7 +174,8 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     y0 = _initial_state(system, model, act, l0, check_strain)
     length_function, rate_function = _length_program(system)
     limit = np.array([t.breaking_strain for t in tethers]) if check_strain else None
-    return Problem(sc, model, act, y0, length_function, rate_function, limit)
+    cut = np.array([t.on_break == "cut" for t in tethers])
+    return Problem(sc, model, act, y0, length_function, rate_function, limit, cut)
 
 
 def _initial_state(system, model, act, l0, check_strain) -> np.ndarray:

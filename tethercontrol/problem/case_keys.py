@@ -70,6 +70,9 @@ CASE_KEYS = {
            "deps/dt); at most 1/Omega", 0.0, None),
         Key("breaking_strain", "-", 0.01, "strain at which the tether breaks (0.01: steel wire)",
            0.0, 1.0, low_open=True, high_open=True),
+        Key("on_break", "-", "stop", "what a break at breaking_strain does: stop the run with "
+            "an error, or cut the tether there (located within the step) and run on",
+            kind="choice", choices=("stop", "cut")),
         Key("density_kg_m3", "kg/m^3", 0.0, "density of the material; 0: massless (the paper), "
            "> 0: a chain of beads (steel 7850, Kevlar 1440, Dyneema 970)", 0.0, 3e4),
         Key("beads", "-", None, "interior point masses of a tether with mass (default 8)", 1, 100),

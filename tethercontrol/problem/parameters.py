@@ -20,6 +20,7 @@ from ..errors import ConfigurationError
 from .atmosphere import Atmosphere
 from .case_keys import check_number, key
 from .faults import Fault
+from .keys import check_value
 from .orbits import Orbit
 from .scaling import Scaling
 
@@ -103,7 +104,12 @@ class Tether:
         :data:`~tethercontrol.problem.parameters.STEEL_BREAKING_STRAIN` = 0.01, is high-strength
         steel wire: an ultimate strength of about 2 GPa over E = 200 GPa. A run that reaches it
         stops with a :class:`~tethercontrol.TetherBroke`, a ``SimulationError``
-        (``simulate(..., check_strain=False)`` runs on).
+        (``simulate(..., check_strain=False)`` runs on), unless ``on_break = "cut"``.
+    on_break : {"stop", "cut"}, optional
+        What a break does: ``"stop"`` (the default) ends the run with the error; ``"cut"`` cuts
+        the tether where its strain crosses ``breaking_strain`` (located within the integrator's
+        step) and the run goes on, as after a ``tether-cut`` fault at that time
+        (:mod:`tethercontrol.runs.cuts`; the laws are bound again to the tethers that remain).
     density_kg_m3 : float, optional
         Density of the tether's material [kg/m^3] (steel: 7850). 0, the default, is the paper's
         massless tether. With mass, the tether is ``beads`` point masses joined by ``beads + 1``
@@ -141,6 +147,7 @@ class Tether:
     ea_n: float | None = None
     damping_s: float = 0.0
     breaking_strain: float = STEEL_BREAKING_STRAIN
+    on_break: str = "stop"
     density_kg_m3: float = 0.0
     beads: int | None = None
     drag_coefficient: float = 2.2
@@ -198,6 +205,7 @@ class Tether:
                                      f"diameter_m={self.diameter_m!r})")
         object.__setattr__(self, "breaking_strain",
                            _check(o, "tether", "breaking_strain", self.breaking_strain))
+        object.__setattr__(self, "on_break", check_value(o, key("tether", "on_break"), self.on_break))
         self._check_mass()
 
     def _check_mass(self):
@@ -544,6 +552,8 @@ class System:
                 td["area_factor"] = t.area_factor
             td["damping_s"] = t.damping_s
             td["breaking_strain"] = t.breaking_strain
+            if t.on_break != "stop":
+                td["on_break"] = t.on_break
             if t.density_kg_m3 > 0.0:
                 td["density_kg_m3"] = t.density_kg_m3
                 td["beads"] = t.beads

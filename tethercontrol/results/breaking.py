@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import TetherBroke
-from ..integrate.integrator import no_watch
+from ..integrate.integrator import ON_BREAK_CUT, ON_BREAK_STOP, no_watch
 
 __all__ = ["broken_error", "check_strain", "strain_watch"]
 
@@ -30,10 +30,14 @@ def strain_watch(prob):
     if prob.strain_limit is None:
         return no_watch()
     n = prob.n_tethers
-    return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float)])
+    on_break = np.where(prob.cut_on_break, ON_BREAK_CUT, ON_BREAK_STOP)
+    return np.vstack([np.full(n, -np.inf), np.full(n, np.nan), prob.strain_limit.astype(float),
+                      on_break])
 
 
 def broken_error(peak) -> TetherBroke:
-    """The error for a strain watch that stopped the integrator: the first tether to break."""
-    j = int(np.nanargmin(peak[1]))
+    """The error for a strain watch that stopped the integrator: the first tether to break (of
+    those whose break stops the run)."""
+    stops = np.where(peak[3] == ON_BREAK_STOP, peak[1], np.nan)
+    j = int(np.nanargmin(stops))
     return TetherBroke(j, float(peak[1, j]), float(peak[0, j]), float(peak[2, j]))

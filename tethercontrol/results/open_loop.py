@@ -15,6 +15,7 @@ from scipy.integrate import solve_ivp
 from .. import interrupts
 from ..errors import SimulationError
 from ..integrate import integrator
+from ..integrate.integrator import ON_BREAK_CUT
 from ..interrupts import Pacer
 from ..model import plant, records
 from ..numba_cache import announce
@@ -31,9 +32,11 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
     Pausing does not change a single step: the integrator resumes where it stopped.
 
     ``cuts``: ``(theta, tether)`` pairs (tether from 0), at which the integration stops exactly
-    and goes on with that tether cut (:func:`tethercontrol.model.records.cut_tether`). Returns
-    the outputs, the events, the counts, and with cuts the tensions and strains at the orbiter
-    (each output with the actuator table of its time; None without)."""
+    and goes on with that tether cut (:func:`tethercontrol.model.records.cut_tether`); a
+    tether with ``on_break = "cut"`` is cut where it breaks, located by the integrator. Returns
+    the outputs, the events, the counts, with cuts (or tethers that may break and be cut) the
+    tensions and strains at the orbiter (each output with the actuator table of its time; None
+    without), and the ``(theta, tether)`` of the tethers that broke and were cut."""
     theta_end = t_eval[-1]
     pacer = Pacer(theta_end) if n_chunks is None else None
     act = prob.act.copy()
@@ -49,6 +52,8 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
     i_done = 0
     k = 0
     peak = strain_watch(prob)  # every accepted step is checked against the breaking strain
+    may_cut = bool(cuts) or peak.shape[1] > 0 and bool(np.any(peak[3] == ON_BREAK_CUT))
+    breaks = []
     # (each entry point compiles one model: a massless run does not compile the beads')
     step = integrator.integrate_beads if prob.n_beads else integrator.integrate_massless
     announce(step, "bead model (tethers with mass)" if prob.n_beads else "open loop")
@@ -63,7 +68,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
         nsteps += ns
         if status == integrator.STATUS_BROKEN:
             raise broken_error(peak)
-        if status != integrator.STATUS_OK:
+        if status not in (integrator.STATUS_OK, integrator.STATUS_CUT):
             raise SimulationError(
                 f"integration failed at theta={t:.6g} rad ({t / (2 * math.pi):.4g} orbits): "
                 f"{integrator.STATUS_MESSAGES[status]}"
@@ -71,7 +76,7 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
         ye = ye[:n_filled].copy()  # (frees the rest of the call's output buffer)
         if not np.all(np.isfinite(ye)):
             raise SimulationError(f"integration produced non-finite states before theta={t:.6g} rad")
-        if cuts:  # (without, the result takes the tensions from the states, all at once)
+        if may_cut:  # (without, the result takes the tensions from the states, all at once)
             lam, strain = plant.tensions_and_strains(t_eval[i_done:i_done + n_filled], ye,
                                                      prob.model, act)
             lams.append(lam)
@@ -83,13 +88,19 @@ def run_compiled(prob, t_eval, rtol, atol, max_steps, progress, n_chunks=None, c
         ev_d.append(ed)
         while todo and t >= todo[0][0]:
             records.cut_tether(act, side, prob.model, todo.pop(0)[1])
+        if status == integrator.STATUS_CUT:  # (a tether broke where it is cut: from here on)
+            j = integrator.pending_break(peak, t)
+            records.cut_tether(act, side, prob.model, j)
+            peak[3, j] = integrator.ON_BREAK_DONE
+            breaks.append((float(t), int(j)))
         if progress is not None:
             progress(min(1.0, t / theta_end))
         interrupts.check(t)
     events = (np.concatenate(ev_t), np.concatenate(ev_j), np.concatenate(ev_d))
-    if not cuts:
-        return np.concatenate(Ys), events, nfev, nsteps, None, None
-    return np.concatenate(Ys), events, nfev, nsteps, np.concatenate(lams), np.concatenate(strains)
+    if not may_cut:
+        return np.concatenate(Ys), events, nfev, nsteps, None, None, breaks
+    return (np.concatenate(Ys), events, nfev, nsteps, np.concatenate(lams), np.concatenate(strains),
+            breaks)
 
 
 def scipy_rhs(prob: Problem, rhs=None, size=None):

@@ -6,16 +6,19 @@ controller from then on, which is the run's design bound again to the case witho
 cut so far (its equilibrium, gains and limits are those of the tethers that remain) and embedded
 into the loop's tethers (:class:`~tethercontrol.loop.reconfigure.Reduced`). In open loop a cut
 takes effect at its time exactly; in closed loop at the first controller sample at or after it.
-The result lists each cut among its events (``kind = "cut"``) and in ``r.faults``.
+A tether with ``on_break = "cut"`` is cut where it breaks (the integrator locates the crossing
+of its breaking strain), and the law is bound again at the end of that controller sample
+(:func:`break_rebinder`). The result lists each cut among its events (``kind = "cut"``) and in
+``r.faults``.
 """
 
 from __future__ import annotations
 
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, SimulationError
 from ..loop.controller import law_form
 from ..loop.reconfigure import Cut, Reduced
 
-__all__ = ["clear_cut_strains", "plan_cuts", "record_cuts"]
+__all__ = ["break_rebinder", "clear_cut_strains", "may_break", "plan_cuts", "record_cuts"]
 
 
 def _check_supported(system, controller):
@@ -59,6 +62,38 @@ def plan_cuts(system, theta_end, controller, parts) -> tuple:
     return tuple(out)
 
 
+def may_break(system, check_strain: bool = True) -> bool:
+    """True if a tether of ``system`` is cut where it breaks (``on_break = "cut"``) and the run
+    watches the strain."""
+    return check_strain and any(t.on_break == "cut" for t in system.tethers)
+
+
+def break_rebinder(system, controller, parts):
+    """For a closed-loop run whose tethers may break and be cut (:func:`may_break`): the
+    function ``keep -> controller`` that binds the run's design again to the tethers ``keep``
+    (indices from 0) that remain, embedded in the loop's tethers, as after a planned cut; None
+    in open loop. Refuses what it could not rebind, saying why."""
+    if controller is None:
+        return None
+    _check_supported(system, controller)
+    if system.faults:
+        raise ConfigurationError("tether.on_break = \"cut\" with tether-cut faults in closed loop "
+                                 "is not supported yet: give one or the other")
+    bound = {}
+
+    def rebind(keep):
+        key = tuple(keep)
+        if key not in bound:
+            try:
+                bound[key] = _after(system, controller, list(keep), parts)
+            except ConfigurationError as exc:
+                raise SimulationError(f"a tether broke and was cut, and the law cannot be bound "
+                                      f"again to the tethers that remain: {exc}") from None
+        return bound[key]
+
+    return rebind
+
+
 def _after(system, controller, keep, parts):
     """The run's design bound to the case with the tethers ``keep`` alone, embedded."""
     from ..design.assembly import assemble_controller
@@ -90,15 +125,20 @@ def clear_cut_strains(strain, t_eval, cuts, applied) -> None:
         strain[t_eval > theta, c.tether] = 0.0
 
 
-def record_cuts(result, cuts, applied, scaling) -> None:
+def record_cuts(result, cuts, applied, scaling, breaks=()) -> None:
     """The cuts as they took effect (``applied``: their orbit angles, in order) in ``result``'s
-    events (``kind = "cut"``) and ``result.faults``. A cut whose controller sample came after
-    the run's end did not take effect: its ``theta`` and ``time_s`` are None."""
+    events (``kind = "cut"``) and ``result.faults``, with the tethers that broke and were cut
+    there (``breaks``: :data:`~tethercontrol.loop.reconfigure.Cut` records; ``"cause":
+    "break"``, the planned ones' ``"fault"``). A cut whose controller sample came after the
+    run's end did not take effect: its ``theta`` and ``time_s`` are None."""
     applied = list(applied) + [None] * (len(cuts) - len(applied))
-    records = [{"kind": "tether-cut", "tether": c.tether + 1,
+    records = [{"kind": "tether-cut", "cause": "fault", "tether": c.tether + 1,
                 "theta": None if theta is None else float(theta),
                 "time_s": None if theta is None else float(scaling.time_s(theta)),
                 "requested_theta": float(c.theta)} for c, theta in zip(cuts, applied, strict=True)]
+    records += [{"kind": "tether-cut", "cause": "break", "tether": c.tether + 1,
+                 "theta": float(c.theta), "time_s": float(scaling.time_s(c.theta)),
+                 "requested_theta": None} for c in breaks]
     result.faults = records
     result.events = sorted(result.events + [{"theta": r["theta"], "time_s": r["time_s"],
                                              "tether": r["tether"], "kind": "cut"}

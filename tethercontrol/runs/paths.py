@@ -33,6 +33,7 @@ from typing import Any
 from ..errors import ConfigurationError
 from ..loop.controller import law_form
 from ..loop.output import LoopOutput
+from ..loop.reconfigure import Cut
 from ..results.open_loop import run_compiled, run_scipy
 
 __all__ = ["PATHS", "LoopParts", "choose_path"]
@@ -42,7 +43,9 @@ __all__ = ["PATHS", "LoopParts", "choose_path"]
 class LoopParts:
     """What runs in a loop: the controller (:class:`~tethercontrol.loop.controller.Controller`)
     and its actuator, and the estimator with its sensors and design; any of them None. ``cuts``:
-    the tether cuts of the run (:data:`tethercontrol.loop.reconfigure.Cut`), by time."""
+    the tether cuts of the run (:data:`tethercontrol.loop.reconfigure.Cut`), by time;
+    ``rebind``: the controller for the tethers that remain (a list of indices) after a tether
+    breaks and is cut (``on_break = "cut"``), or None in open loop."""
 
     controller: Any = None
     actuator: Any = None
@@ -50,15 +53,16 @@ class LoopParts:
     sensors: Any = None
     estimator_design: Any = None
     cuts: tuple = ()
+    rebind: Any = None
 
 
 def _open_compiled(prob, t_eval, parts, settings, progress):
     cuts = [(c.theta, c.tether) for c in parts.cuts]
-    Y, events, nfev, nsteps, lam, strain = run_compiled(prob, t_eval, settings.rtol,
-                                                        settings.atol, settings.max_steps,
-                                                        progress, cuts=cuts)
+    Y, events, nfev, nsteps, lam, strain, breaks = run_compiled(
+        prob, t_eval, settings.rtol, settings.atol, settings.max_steps, progress, cuts=cuts)
     return LoopOutput(Y, lam, strain, events, nfev, nsteps, 0, method="compiled",
-                      cuts=[c.theta for c in parts.cuts])
+                      cuts=[c.theta for c in parts.cuts],
+                      breaks=[Cut(theta, j, None) for theta, j in breaks])
 
 
 def _open_scipy(prob, t_eval, parts, settings, progress):
@@ -70,7 +74,8 @@ def _linear_compiled(prob, t_eval, parts, settings, progress):
     from ..loop.linear_runner import run_linear_compiled
 
     return run_linear_compiled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
-                               settings.atol, settings.max_steps, progress, cuts=parts.cuts)
+                               settings.atol, settings.max_steps, progress, cuts=parts.cuts,
+                               rebind=parts.rebind)
 
 
 def _filter_compiled(prob, t_eval, parts, settings, progress):
@@ -78,7 +83,8 @@ def _filter_compiled(prob, t_eval, parts, settings, progress):
 
     return run_filter_compiled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
                             settings.atol, settings.max_steps, parts.estimator, parts.sensors,
-                            parts.estimator_design, progress, cuts=parts.cuts)
+                            parts.estimator_design, progress, cuts=parts.cuts,
+                            rebind=parts.rebind)
 
 
 def _python(prob, t_eval, parts, settings, progress):
@@ -86,7 +92,8 @@ def _python(prob, t_eval, parts, settings, progress):
 
     return run_sampled(prob, t_eval, parts.controller, parts.actuator, settings.rtol,
                        settings.atol, settings.max_steps, progress, parts.estimator,
-                       parts.sensors, parts.estimator_design, cuts=parts.cuts)
+                       parts.sensors, parts.estimator_design, cuts=parts.cuts,
+                       rebind=parts.rebind)
 
 
 def _continuous(prob, t_eval, parts, settings, progress):

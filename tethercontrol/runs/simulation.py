@@ -24,7 +24,7 @@ from ..problem.build import build_problem
 from ..problem.grid import output_grid
 from ..problem.parameters import Reel, System
 from ..results.result import SimulationResult, make_result
-from .cuts import clear_cut_strains, plan_cuts, record_cuts
+from .cuts import break_rebinder, clear_cut_strains, may_break, plan_cuts, record_cuts
 from .paths import PATHS, LoopParts, choose_path
 from .sensor_faults import plan_sensor_faults, record_sensor_faults
 
@@ -199,14 +199,17 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
     cuts = plan_cuts(system, t_eval[-1], controller, parts)
-    parts = dataclasses.replace(parts, cuts=cuts)
+    breakable = may_break(system, check_strain)
+    rebind = break_rebinder(system, controller, parts) if breakable else None
+    parts = dataclasses.replace(parts, cuts=cuts, rebind=rebind)
     if parts.estimator_design is not None:
         plan_sensor_faults(parts.estimator_design, parts.sensors, system, prob, t_eval[-1])
     path = choose_path(parts, method, loop, system.reel.program == "function")
-    if cuts and path not in ("open-compiled", "linear-compiled", "filter-compiled", "python"):
-        raise ConfigurationError(f"a tether cut runs on the compiled integrator or a sampled "
-                                 f"loop, not on the {path!r} path (method='scipy' or a "
-                                 "continuous-time law)")
+    if (cuts or breakable) and path not in ("open-compiled", "linear-compiled",
+                                            "filter-compiled", "python"):
+        raise ConfigurationError(f"a tether cut (or tether.on_break = \"cut\") runs on the "
+                                 f"compiled integrator or a sampled loop, not on the {path!r} "
+                                 "path (method='scipy' or a continuous-time law)")
     if path in ("filter-compiled", "python"):
         est_design = parts.estimator_design
         _check_samples(t_eval[-1], prob.scaling.theta(est_design.sensor_period_s)
@@ -216,15 +219,18 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     wall = time.perf_counter() - start
     if cuts:
         clear_cut_strains(out.strain, t_eval, cuts, out.cuts)
+    if out.breaks:
+        clear_cut_strains(out.strain, t_eval, out.breaks, [c.theta for c in out.breaks])
     result = make_result(system, prob, t_eval, out.Y, out.events, out.nfev, out.nsteps, wall,
                          out.method, settings.rtol, settings.atol, lam=out.lam,
                          strain=out.strain, unstretched=out.unstretched)
     result.extra.update(out.extra)
-    if cuts:
-        record_cuts(result, cuts, out.cuts, prob.scaling)
+    if cuts or out.breaks:
+        record_cuts(result, cuts, out.cuts, prob.scaling, out.breaks)
     ctrl, est = parts.controller, parts.estimator
     if ctrl is not None:
-        switches = int(ctrl.switches) + sum(int(c.controller.switches) for c in cuts)
+        after = [c.controller for c in list(cuts) + out.breaks]
+        switches = int(ctrl.switches) + sum(int(c.switches) for c in after)
         result.controller = {**info, "samples": out.samples or None,
                              "switches": switches,
                              "reel_travel_m": prob.scaling.length_m(out.travel).tolist(),
@@ -232,7 +238,7 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
                              "loop": {"linear-compiled": "compiled",
                                       "filter-compiled": "compiled"}.get(path, path)}
         if hasattr(ctrl, "stats"):  # (a model-predictive law: its programs' record)
-            result.controller["mpc"] = merged_stats([ctrl] + [c.controller for c in cuts])
+            result.controller["mpc"] = merged_stats([ctrl] + after)
         result.message += f"; closed loop with {info['name']!r}"
     if est is not None:
         _estimator_results(result, out, est, parts.estimator_design, seed)

@@ -108,3 +108,25 @@ def test_the_cli_reports_the_break(tmp_path, capsys):
 
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [f["cause"] for f in summary["faults"]] == ["break"]
+
+
+def test_the_retrieval_law_is_bound_again_after_a_cut():
+    # retrieval-lqr's gain schedule designed again for tether 1 alone: the retrieval goes on
+    # after tether 2 is cut at 0.2 orbit (in the Python loop, which runs the schedule to the bit
+    # as the compiled loop does: the same run up to the cut)
+    s = tc.case("paper-retrieval-1km-two")
+    whole = tc.simulate(s, 0.5, controller="retrieval-lqr", points_per_orbit=400)
+    cut = tc.simulate(s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.2),)), 0.5,
+                      controller="retrieval-lqr", points_per_orbit=400)
+    assert whole.controller["loop"] == "compiled" and cut.controller["loop"] == "python"
+    theta = cut.faults[0]["theta"]
+    before = cut.theta < theta
+    np.testing.assert_array_equal(cut.alpha_rad[before], whole.alpha_rad[before])
+    after = cut.length_m[~before]
+    assert np.all(np.diff(after) < 0) and after[-1] < 0.85 * s.tethers[0].length_m
+    assert np.max(cut.strain[:, 0]) < s.tethers[0].breaking_strain
+    assert np.max(np.abs(cut.alpha_rad)) < 0.2
+    with pytest.raises(ConfigurationError, match="cannot run a gain-scheduled law through a "
+                                                 "tether cut"):
+        tc.simulate(s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.2),)), 0.5,
+                    controller="retrieval-lqr", loop="compiled")

@@ -104,14 +104,12 @@ def _after(system, controller, keep, parts):
         raise ConfigurationError("a tether cut needs the longest tether to remain (the law after "
                                  "the cut is designed in the case's own units)")
     inner, act, _ = assemble_controller(controller, reduced, remaining=True)
-    if getattr(inner, "schedule_form", None) is not None:
-        raise ConfigurationError(f"a tether cut under {getattr(inner, 'name', 'the law')!r} (a "
-                                 "gain schedule) is not supported yet")
     if inner.kind != parts.controller.kind:
         raise ConfigurationError("internal error: the law after the cut commands another "
                                  "actuator")
     reduced_ctrl = Reduced(inner, keep, system.n_tethers)
-    if (law_form(parts.controller, system.n_tethers) is not None) != (
+    scheduled = hasattr(parts.controller, "schedule_form")  # (then the loop runs in Python)
+    if not scheduled and (law_form(parts.controller, system.n_tethers) is not None) != (
             law_form(reduced_ctrl, system.n_tethers) is not None):
         raise ConfigurationError("internal error: the law after the cut runs on another path")
     return reduced_ctrl

@@ -125,6 +125,15 @@ def choose_path(parts: LoopParts, method: str, loop: str, user_function: bool) -
     if method == "scipy":
         raise ConfigurationError("closed-loop runs use the compiled method; got method='scipy'")
     compiled_law = law_form(ctrl, parts.actuator.n) is not None if ctrl is not None else False
+    if compiled_law and (parts.cuts or parts.rebind) and hasattr(ctrl, "schedule_form"):
+        # (a gain schedule bound again to fewer tethers runs in Python: the compiled schedule
+        # has no tethers to leave out)
+        if loop == "compiled":
+            raise ConfigurationError("loop='compiled' cannot run a gain-scheduled law through a "
+                                     "tether cut: after the cut it runs in Python (leave "
+                                     "loop='auto')")
+        compiled_law = False
+        loop = "python"
     why_python = None
     if est is not None:
         from ..loop.ekf_runner import compiled_reason

@@ -1,6 +1,6 @@
 """Study (beyond the paper): the model-predictive laws against the LQRs they share weights with.
 
-`paper-1km-two` and `paper-100km-two` from the paper's start, 3 orbits, under `lqr-tension`
+`paper-1km-two` and `paper-100km-two` from the paper's start, 2 orbits, under `lqr-tension`
 and `mpc-tension` (tension servos), `lqr-reel-rate` and `mpc-reel-rate` (reels); then at 1 km
 with a tight tension limit on the servos (`actuator.tension_max_n` of 1 N and 0.35 N, where
 each tether rests at about 0.3 N), the LQR's command clipped by the servo against the MPC's,
@@ -58,7 +58,7 @@ def _measures(r, design):
     return out
 
 
-def run(orbits: float = 3.0, points_per_orbit: int = 300, cases=CASES, pairs=PAIRS,
+def run(orbits: float = 2.0, points_per_orbit: int = 300, cases=CASES, pairs=PAIRS,
         tight=TIGHT_N):
     table, runs = {}, {}
     for c in cases:
@@ -211,7 +211,7 @@ binds.
 
 
 main = cli(run, note, STEM, "Model-predictive laws against the LQRs, with tight tension limits.",
-           3.0)
+           2.0)
 
 if __name__ == "__main__":
     main()

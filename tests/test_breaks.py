@@ -82,8 +82,8 @@ def test_the_law_is_bound_again_to_the_tether_that_remains(estimator):
     p = tc.simulate(s, 1.0, controller="lqr-reel-rate", estimator=estimator, loop="python",
                     points_per_orbit=300)
     assert _break(p)["theta"] == pytest.approx(rec["theta"], abs=1e-9 if estimator is None else 1e-7)
-    if estimator is None:
-        np.testing.assert_allclose(p.alpha_rad, r.alpha_rad, atol=1e-9)
+    # (the estimator's model loses the tether where it broke, in both loops)
+    np.testing.assert_allclose(p.alpha_rad, r.alpha_rad, atol=1e-9 if estimator is None else 1e-7)
 
 
 def test_what_a_break_cut_cannot_run_with_is_refused():
@@ -130,3 +130,50 @@ def test_the_retrieval_law_is_bound_again_after_a_cut():
                                                  "tether cut"):
         tc.simulate(s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.2),)), 0.5,
                     controller="retrieval-lqr", loop="compiled")
+
+
+def test_a_tether_on_a_tension_servo_does_not_break():
+    # a massless tether on a tension servo carries the servo's tension whatever it is stretched
+    # by: its strain is not watched, with "cut" as with "stop"
+    s = tc.load_case("paper-1km-two", ["tether.2.on_break=cut"])
+    r = tc.simulate(s, 1.0, controller="lqr-tension", points_per_orbit=200)
+    assert r.faults == [] and np.max(r.strain) < 1e-4
+
+
+def test_a_tether_cut_before_it_would_break_is_cut_once():
+    s = tc.load_case("paper-1km-two", CUT)
+    planned = s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.05),))
+    r = tc.simulate(planned, 0.5, points_per_orbit=200)
+    assert [(f["cause"], f["tether"]) for f in r.faults] == [("fault", 2)]
+
+
+def test_a_break_in_the_last_sample_is_recorded_by_every_loop():
+    # the run ends 0.3 s after tether 2 breaks under lqr-reel-rate (1 s samples)
+    s = tc.load_case("paper-1km-two", ["tether.2.breaking_strain=9e-6", "tether.2.on_break=cut"])
+    theta = _break(tc.simulate(s, 1.0, controller="lqr-reel-rate", points_per_orbit=300))["theta"]
+    orbits = (theta + s.scaling.theta(0.3)) / (2 * math.pi)
+    for loop in ("compiled", "python"):
+        r = tc.simulate(s, orbits, controller="lqr-reel-rate", loop=loop, points_per_orbit=300)
+        assert _break(r)["theta"] == pytest.approx(theta, abs=1e-9), loop
+        assert r.strain[-1, 1] == 0.0 and r.tension_n[-1, 1] == 0.0
+
+
+def test_the_ukf_carries_on_through_a_break():
+    s = tc.load_case("paper-1km-two", ["tether.2.breaking_strain=9e-6", "tether.2.on_break=cut"])
+    r = tc.simulate(s, 0.5, controller="lqr-reel-rate", estimator="ukf", points_per_orbit=200)
+    p = tc.simulate(s, 0.5, controller="lqr-reel-rate", estimator="ukf", loop="python",
+                    points_per_orbit=200)
+    assert r.controller["loop"] == "compiled" and not r.estimator["diverged"]
+    assert _break(p)["theta"] == pytest.approx(_break(r)["theta"], abs=1e-7)
+    np.testing.assert_allclose(p.alpha_rad, r.alpha_rad, atol=1e-7)
+
+
+def test_a_tether_with_mass_breaks_and_keeps_its_beads():
+    # 4 beads a tether: tether 2 breaks where its largest segment strain crosses 1.6e-5, is cut
+    # at the orbiter, and its beads hang on from the subsatellite (no tension at the orbiter)
+    s = tc.load_case("paper-1km-two", ["tether.density_kg_m3=7850", "tether.beads=4",
+                                       "tether.2.breaking_strain=1.6e-5", "tether.2.on_break=cut"])
+    r = tc.simulate(s, 0.5, points_per_orbit=200)
+    rec = _break(r)
+    after = r.theta > rec["theta"]
+    assert np.all(r.tension_n[after, 1] == 0.0) and np.all(np.isfinite(r.state))

@@ -149,12 +149,12 @@ def test_the_transition_matrix_in_air_is_the_flows_slope():
         assert np.max(np.abs(Phi[:, k] - fd)) <= 3e-5 * np.max(np.abs(fd)), k
 
 
-def test_the_lumped_tether_drag_is_the_moment_integral():
-    # the quadrature against scipy's quad of the definition, int_0^1 f(s) s l ds, at a state
-    # with the tether swung and moving, the density growing e^12 along it, and the air turning
+def _lumped_against_quad(sets, density_at, breakpoints=None):
+    """The quadrature against scipy's quad of the definition, int_0^1 f(s) s l ds, at a state
+    with the tether swung and moving and the air turning; ``density_at(h [m])`` the density."""
     s = tc.load_case("paper-100km-single",
-                     EXP + ["atmosphere.corotating=true", "orbit.inclination_rad=0.9",
-                            "orbit.argument_of_perigee_rad=0.4"])
+                     sets + ["atmosphere.corotating=true", "orbit.inclination_rad=0.9",
+                             "orbit.argument_of_perigee_rad=0.4"])
     prob = build_problem(s)
     model = prob.model
     y = prob.y0.copy()
@@ -177,12 +177,78 @@ def test_the_lumped_tether_drag_is_the_moment_integral():
         V = np.array([v[0], Rdot + v[1] - w * q[2], R * w + v[2] + w * q[1]])
         V -= np.cross(Wvec, np.array([0.0, R, 0.0]) + q)
         Vn = V - (V @ e) * e
-        rho = _rho(L * (h0 + q[1]))
+        rho = float(density_at(L * (h0 + q[1])))
         return -model[0]["cd_tether"] * rho * np.linalg.norm(Vn) * Vn[i] * sig * ell
 
-    want = np.array([quad(f, 0.0, 1.0, args=(i,), epsabs=0, epsrel=1e-13, limit=200)[0]
-                     for i in range(3)])
+    # (the profile's knots, where its slope changes, as the sigma at which the tether meets them)
+    pts = None
+    if breakpoints is not None:
+        sig = (breakpoints / L - h0 - p[1]) / d[1]
+        pts = sig[(sig > 0.0) & (sig < 1.0)]
+    want = np.array([quad(f, 0.0, 1.0, args=(i,), epsabs=0, epsrel=1e-13, limit=400,
+                          points=pts)[0] for i in range(3)])
+    return got, want
+
+
+def test_the_lumped_tether_drag_is_the_moment_integral():
+    # in an exponential atmosphere, the density growing e^12 along the tether: to a few 1e-10
+    got, want = _lumped_against_quad(EXP, _rho)
     np.testing.assert_allclose(got, want, rtol=2e-9)
+
+
+def test_the_lumped_tether_drag_in_the_nrlmsis_profile():
+    # the tabulated profile's slope changes at its knots, which the panels do not follow: the
+    # quadrature is then good to about 1e-3 (measured 7e-4 with the orbiter at 200 km, where
+    # the subsatellite is at 100 km and the scale height changes most along the tether)
+    pytest.importorskip("pymsis")
+    atm = Atmosphere(model="nrlmsis", date="2026-06-21T12:00", f107=150.0, ap=15.0)
+    for h in (200e3, 300e3):
+        got, want = _lumped_against_quad(MSIS + [f"orbit.altitude_m={h!r}"],
+                                         atm.density_kg_m3_at, atm.profile()[0])
+        np.testing.assert_allclose(got, want, rtol=2e-3)
+
+
+def test_the_air_relative_velocity_is_the_inertial_one():
+    # independent reference: the orbit in the Earth-centred inertial frame (a Keplerian ellipse,
+    # node 0.3 rad), a point at q moving at q' in the orbital frame, and the air turning with the
+    # Earth at w_E about the pole; its velocity through the air turned into the orbital frame
+    rng = np.random.default_rng(1)
+    for inc, argp, ecc in [(0.9, 0.4, 0.0), (2.3, -1.0, 0.0), (0.5, 0.7, 0.05)]:
+        sets = EXP + ["atmosphere.corotating=true", f"orbit.inclination_rad={inc}",
+                      f"orbit.argument_of_perigee_rad={argp}", "orbit.altitude_m=220e3",
+                      f"orbit.eccentricity={ecc}"]
+        s = tc.load_case("paper-100km-two", sets)
+        model = build_problem(s).model
+        L, n, a = s.scaling.length_ref_m, s.orbit.rate_rad_s, s.orbit.semi_major_axis_m
+        theta = 1.1
+        M = theta + model[0]["m0"]
+        E = M
+        for _ in range(50):
+            E -= (E - ecc * math.sin(E) - M) / (1 - ecc * math.cos(E))
+        nu = 2 * math.atan2(math.sqrt(1 + ecc) * math.sin(E / 2), math.sqrt(1 - ecc) * math.cos(E / 2))
+        p = a * (1 - ecc**2)
+        r = p / (1 + ecc * math.cos(nu))
+
+        def R3(t):
+            c, s_ = math.cos(t), math.sin(t)
+            return np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
+
+        def R1(t):
+            c, s_ = math.cos(t), math.sin(t)
+            return np.array([[1, 0, 0], [0, c, -s_], [0, s_, c]])
+
+        Q = R3(0.3) @ R1(inc) @ R3(argp)  # perifocal -> inertial
+        rI = Q @ (r * np.array([math.cos(nu), math.sin(nu), 0.0]))
+        vI = Q @ (math.sqrt(MU / p) * np.array([-math.sin(nu), ecc + math.cos(nu), 0.0]))
+        h = np.cross(rI, vI)
+        x0, y0 = h / np.linalg.norm(h), rI / np.linalg.norm(rI)
+        C = np.vstack([x0, y0, np.cross(x0, y0)])  # inertial -> orbital frame
+        q, v = rng.normal(size=3) * 0.3, rng.normal(size=3) * 0.05
+        qI, vqI = C.T @ (q * L), C.T @ (v * L * n)
+        vel = vI + vqI + np.cross(np.linalg.norm(h) / r**2 * x0, qI)
+        want = C @ (vel - np.cross([0.0, 0.0, W_E], rI + qI)) / (L * n)
+        got = np.array(drag.relative_velocity(drag.air_state(theta, model), *q, *v))
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.linalg.norm(want))
 
 
 def test_the_beaded_tethers_drag_converges_to_the_lumped_massless_one():
@@ -203,7 +269,7 @@ def test_the_beaded_tethers_drag_converges_to_the_lumped_massless_one():
             t.__class__(**{**t.__dict__, "density_kg_m3": 0.01, "beads": n}) for t in s.tethers)))
         errors.append(math.atan2(-y[2], -y[1]) / eq.alpha_rad - 1.0)
     assert 3.5 < errors[0] / errors[1] < 4.5 and 3.5 < errors[1] / errors[2] < 4.5
-    assert abs((4 * errors[2] - errors[1]) / 3) < 3e-4
+    assert abs((4 * errors[2] - errors[1]) / 3) < 2e-4
 
 
 def test_no_air_and_air_that_does_nothing_give_the_same_run():
@@ -294,6 +360,11 @@ def test_the_exponential_profile_is_exact():
     ([*MSIS[:1], 'atmosphere.date="June"', *MSIS[2:]], "atmosphere.date must be a UTC date"),
     (["atmosphere.scale_height_m=8e3"], "atmosphere.scale_height_m is not used by "
                                         "atmosphere.model = 'none'"),
+    (["atmosphere.corotating=true"], "atmosphere.corotating is not used by atmosphere.model = "
+                                     "'none'"),
+    ([*MSIS[:1], 'atmosphere.date="NaT"', *MSIS[2:]], "atmosphere.date must be a UTC date"),
+    ([*MSIS[:1], 'atmosphere.date="2026"', *MSIS[2:]], "atmosphere.date must be a UTC date"),
+    ([*MSIS[:2], "atmosphere.f107=0", *MSIS[3:]], r"atmosphere.f107 must be in \[50, 500\] sfu"),
     ([*EXP, "atmosphere.corotating=true"], "atmosphere.corotating = true needs "
                                            "orbit.inclination_rad"),
     ([*EXP, "atmosphere.model=standard"], "atmosphere.model must be one of none, exponential, "

@@ -68,6 +68,11 @@ Settings = namedtuple("Settings", ["rtol", "atol", "max_steps"])
 #: breaks (and the run goes on); it has been, and the caller has not yet taken the cut up; it
 #: has (:func:`integrate`)
 ON_BREAK_STOP, ON_BREAK_CUT, ON_BREAK_PENDING, ON_BREAK_DONE = 0.0, 1.0, 2.0, 3.0
+#: a step is searched for a break where the strain at either end is within this fraction of the
+#: breaking strain (within a step, a few hundredths of the elastic period, the strain moves far
+#: less), on this many points before the crossing found is bisected
+BREAK_MARGIN = 0.9
+BREAK_SCAN = 8
 
 #: What :func:`integrate` returns. ``t``/``y`` are where the integration stopped, ``h_abs`` the
 #: next step size to try, ``y_eval[:n_eval]`` the filled outputs; events are listed by orbit
@@ -116,10 +121,12 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, pe
         accepted step (and at every event) row 0 takes the largest strain so far. Where a
         tether that stops the run reaches row 2, its orbit angle goes into row 1 and the call
         returns with ``STATUS_BROKEN`` at that step's end. A tether that is cut where it breaks
-        is watched within each step: its crossing is located on the dense output like a
-        slack/taut transition, and the call returns there with ``STATUS_CUT`` (outputs filled
-        up to it), row 1 holding the angle and row 3 :data:`ON_BREAK_PENDING`. The caller cuts
-        the tether (:func:`cut_row`) and goes on from there; it marks the row
+        is watched within each step: where its strain at either end is within
+        :data:`BREAK_MARGIN` of the limit, the step's dense output is looked at on
+        :data:`BREAK_SCAN` points and the first crossing bisected, like a slack/taut
+        transition, and the call returns there with ``STATUS_CUT`` (outputs filled up to it),
+        row 1 holding the angle and row 3 :data:`ON_BREAK_PENDING`. The caller cuts the tether
+        (:func:`cut_row`) and goes on from there; it marks the row
         :data:`ON_BREAK_DONE` once its law is bound again to the tethers that remain. Massless
         tethers held by a tension servo are skipped (their strain follows the servo); on a
         beaded one the servo's first segment is. :func:`no_watch` watches none.
@@ -229,7 +236,7 @@ def _drive(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, mode
             break
         nsteps += 1
         _slack(beaded, t_new, ynew, g_new, model, act)
-        breach = _breach(t_new, ynew, peak, model, act)
+        breach = _breach(t, y, t_new, ynew, peak, model, act)
         if breach or _needs_dense(g_old, g_new, t_eval, i_eval, t_new):
             dop853_coefficients(rhs, t, y, f, ynew, K[N_STAGES], h, K, F, ytmp, model, act)
             nfev += EXTRA_STAGES
@@ -393,30 +400,48 @@ def _watch_strain(t, y, peak, model, act):
 
 
 @kernel
-def _breach(t, y, peak, model, act):
-    """True if a tether that is cut where it breaks (row 3 :data:`ON_BREAK_CUT`) is at or past
-    its breaking strain at ``(t, y)``."""
+def _watched_for_cut(j, peak, model, act):
+    """True if tether ``j`` is cut where it breaks and its strain is watched: not yet broken,
+    and not a massless tether on a tension servo (whose strain follows the servo) or one cut."""
+    return peak[3, j] == ON_BREAK_CUT and not (act[j, 3] != 0.0 and model[j]["beads"] == 0)
+
+
+@kernel
+def _breach(t, y, t_new, ynew, peak, model, act):
+    """True if a tether that is cut where it breaks may cross its breaking strain in the step
+    ``[t, t_new]``: at either end its strain is within :data:`BREAK_MARGIN` of it (the step is
+    then searched within, :func:`_locate_break`)."""
     for j in range(peak.shape[1]):
-        if peak[3, j] == ON_BREAK_CUT and max_strain(t, y, j, model, act) >= peak[2, j]:
-            return True
+        if _watched_for_cut(j, peak, model, act):
+            near = BREAK_MARGIN * peak[2, j]
+            if (max_strain(t_new, ynew, j, model, act) >= near
+                    or max_strain(t, y, j, model, act) >= near):
+                return True
     return False
 
 
 @kernel
 def _locate_break(t, y, h, t_end, F, ytmp, peak, model, act):
     """The earliest crossing of a breaking strain by a tether cut where it breaks, in the step
-    ``[t, t_end]`` (dense output ``F``), bisected on the interpolant to round-off, keeping the
-    end at or past the limit. Returns ``(tether or -1, angle)``."""
+    ``[t, t_end]`` (dense output ``F``): the strain is looked at on :data:`BREAK_SCAN` points
+    of the step and at its end, and the first crossing found bisected on the interpolant to
+    round-off, keeping the end at or past the limit. Returns ``(tether or -1, angle)``."""
     j_break = -1
     t_break = t_end
     for j in range(peak.shape[1]):
-        if peak[3, j] != ON_BREAK_CUT:
+        if not _watched_for_cut(j, peak, model, act):
             continue
-        dop853_eval(t_end, t, h, y, F, ytmp)
-        if max_strain(t_end, ytmp, j, model, act) < peak[2, j]:
-            continue  # (a located slack/taut transition comes first)
         a = t
-        b = t_end
+        b = -1.0
+        for i in range(1, BREAK_SCAN + 1):
+            m = t + (t_end - t) * i / BREAK_SCAN
+            dop853_eval(m, t, h, y, F, ytmp)
+            if max_strain(m, ytmp, j, model, act) >= peak[2, j]:
+                b = m
+                break
+            a = m
+        if b < 0.0:
+            continue
         for _ in range(200):
             m = 0.5 * (a + b)
             if m <= a or m >= b:

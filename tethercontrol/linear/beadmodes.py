@@ -26,6 +26,7 @@ weight, so the massless model's ``slack-j`` branch has no counterpart; asking fo
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import control
@@ -33,6 +34,7 @@ import numpy as np
 
 from ..errors import ConfigurationError
 from ..model import beads, plant
+from ..problem.atmosphere import orbit_averaged
 from ..problem.build import build_problem
 from ..problem.initial import static_beads
 from ..problem.parameters import System
@@ -64,6 +66,8 @@ def bead_equilibrium(system: System):
     ini = system.initial.__class__(alpha_rad=eq0.alpha_rad, gamma_rad=eq0.gamma_rad,
                                    length_m=eq0.length_m)
     prob = build_problem(system.replace(initial=ini), check_strain=False)
+    # (in air, the orbit-averaged wind's rest state, as the massless one's)
+    prob = dataclasses.replace(prob, model=orbit_averaged(prob.model))
     y, message = static_beads(prob.y0, prob.model, prob.act)
     if y is None:
         raise ConfigurationError(f"{system.name}: no static equilibrium of the beaded tethers "

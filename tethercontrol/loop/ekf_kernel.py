@@ -41,7 +41,7 @@ from ..compiled import kernel
 from ..estimation.core import censored_update, predict, wrap
 from ..estimation.encoders import linearized_update
 from ..estimation.isolation import W_FLAG, censored_predictive, screen, servo_predictive, tension_readings
-from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
+from ..integrate.integrator import ON_BREAK_PENDING, STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
 from ..model.plant import attachment_tension
@@ -264,7 +264,28 @@ def _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
         integrate_piece(state, a, b, out, kind, settings, model, act, events, peak)
         if state.st[STATUS] != STATUS_OK:
             return -1
+        n_pc = _split_at_breaks(a, b, cuts, acts, n_pc, act, peak)
     return n_pc
+
+
+@kernel
+def _split_at_breaks(a, b, cuts, acts, n_pc, act, peak):
+    """A piece ``[a, b]`` in which tethers broke and were cut (the strain watch's pending
+    breaks): split where each broke, so that the estimator's model loses the tether there too,
+    the part after with the table as the cut left it. Returns the number of pieces."""
+    last = a
+    while True:  # (in the order they broke; the parts after take the table as it ends)
+        first = b
+        for j in range(peak.shape[1]):
+            if peak[3, j] == ON_BREAK_PENDING and last < peak[1, j] < first:
+                first = peak[1, j]
+        if first >= b:
+            return n_pc
+        cuts[n_pc] = first
+        cuts[n_pc + 1] = b
+        acts[n_pc] = act
+        n_pc += 1
+        last = first
 
 
 @kernel
@@ -281,7 +302,8 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
     u, z = np.empty(n), np.empty(sensors.noise.shape[1])
     zf, zl = np.empty(z.size), np.empty(z.size)
     pts = np.empty(6 + n + 36)
-    cuts, acts = np.empty(n + 2), np.empty((n + 1, act.shape[0], act.shape[1]))
+    # (the reel hold's pieces, and a split where a tether breaks)
+    cuts, acts = np.empty(2 * n + 2), np.empty((2 * n + 1, act.shape[0], act.shape[1]))
     hold = (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
     est_settings = Settings(settings.rtol, settings.atol, settings.max_steps)
     while st[T] < loop.t_end and st[T] < t_pause:

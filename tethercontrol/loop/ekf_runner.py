@@ -135,8 +135,11 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                                                settings, prob.model, estimator.model, act, law,
                                                peak))
         raise_for_status(st, peak, controller)
-        for c in take_breaks(peak, rebind, cut):
-            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
+        going = st[linear_kernel.T] < theta_end  # (at the end: recorded, no law bound again)
+        for c in take_breaks(peak, rebind if going else None, cut):
+            if going:
+                state, loop, law, controller = apply_cut(prob, c, state, loop, act, n,
+                                                         controller)
             breaks.append(c)
         while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
             c = todo.pop(0)

@@ -132,6 +132,7 @@ class _PythonLoop:
             interrupts.check(t)
         if progress is not None:
             progress(1.0)
+        self.breaks += take_breaks(self.peak, None, self.cut)  # (in the last sample: recorded)
         return self._finish()
 
     def _cut(self, cut, t, planned=True):

@@ -37,17 +37,19 @@ Cut = namedtuple("Cut", ["theta", "tether", "controller"])
 def take_breaks(peak, rebind, cut: set) -> list:
     """The tethers the integrator cut where they broke since the last call (the strain watch
     ``peak``'s row 3, :func:`tethercontrol.integrate.integrator.integrate`), as :data:`Cut`
-    records at their breaking angles, in order, each with ``rebind``'s controller for the
-    tethers that remain (None without ``rebind``); marks them taken and adds them to ``cut``,
-    the set of tethers cut so far."""
-    out = []
-    pending = [j for j in range(peak.shape[1]) if peak[3, j] == ON_BREAK_PENDING]
-    for j in sorted(pending, key=lambda j: peak[1, j]):
+    records at their breaking angles, in order, with ``rebind``'s controller for the tethers
+    that remain after them all (bound once; None without ``rebind``: at a run's end, or in open
+    loop); marks them taken and adds them to ``cut``, the set of tethers cut so far."""
+    pending = sorted((j for j in range(peak.shape[1]) if peak[3, j] == ON_BREAK_PENDING),
+                     key=lambda j: peak[1, j])
+    if not pending:
+        return []
+    for j in pending:
         peak[3, j] = ON_BREAK_DONE
         cut.add(j)
-        keep = [k for k in range(peak.shape[1]) if k not in cut]
-        out.append(Cut(float(peak[1, j]), j, None if rebind is None else rebind(keep)))
-    return out
+    keep = [k for k in range(peak.shape[1]) if k not in cut]
+    controller = None if rebind is None else rebind(keep)
+    return [Cut(float(peak[1, j]), j, controller) for j in pending]
 
 
 def signal_selection(keep, n) -> np.ndarray:

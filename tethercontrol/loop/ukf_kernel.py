@@ -137,7 +137,8 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
     events = event_lists()
     u, z, zf, zl = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     pts, ends = np.empty((2 * nx + 1, nx)), np.empty((2 * nx + 1, nx))
-    cuts, acts = np.empty(n + 2), np.empty((n + 1, act.shape[0], act.shape[1]))
+    # (the reel hold's pieces, and a split where a tether breaks)
+    cuts, acts = np.empty(2 * n + 2), np.empty((2 * n + 1, act.shape[0], act.shape[1]))
     hold = (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
     est_settings = Settings(settings.rtol, settings.atol, settings.max_steps)
     while st[T] < loop.t_end and st[T] < t_pause:

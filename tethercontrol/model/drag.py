@@ -152,10 +152,12 @@ def _normal_drag(c, air, h0, qx, qy, qz, vx, vy, vz, ex, ey, ez, model):
 def lumped_tether_drag(j, y, air, model):
     """The part of massless tether ``j``'s drag the subsatellite takes (the module docstring):
     ``int_0^1 f(s) s l ds`` by Gauss-Legendre quadrature, :data:`GL_NODES` on each of panels
-    that span at most :data:`EFOLDS_PER_PANEL` e-folds of the density (which grows e^12 over
-    100 km of tether at 120 km): within a few 1e-10 of the integral (tested against scipy's
-    ``quad``). Where the density changes by more than :data:`EFOLDS_SPAN` e-folds along the
-    tether, the thin end, whose share is below e^-60 of the dense one's, is left out."""
+    that span at most :data:`EFOLDS_PER_PANEL` e-folds of the density, end to end (it grows
+    e^12 over 100 km of tether at 120 km): in an exponential atmosphere within a few 1e-10 of
+    the integral; in a tabulated one, whose slope changes at its knots, within about 1e-3
+    (both tested against scipy's ``quad``). Where the density changes by more than
+    :data:`EFOLDS_SPAN` e-folds along the tether, the thin end, whose share is below e^-60 of
+    the dense one's, is left out."""
     c = model[j]["cd_tether"]
     p = model[j]["P"]
     dx, dy, dz = y[0] - p[0], y[1] - p[1], y[2] - p[2]

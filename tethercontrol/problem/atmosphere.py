@@ -9,6 +9,7 @@ drag coefficients into the model's records.
 
 from __future__ import annotations
 
+import datetime
 import math
 from dataclasses import dataclass, fields
 
@@ -81,6 +82,9 @@ class Atmosphere:
         model = check_value("atmosphere", key("atmosphere", "model"), self.model)
         object.__setattr__(self, "corotating", check_value("atmosphere", key("atmosphere", "corotating"),
                                                            self.corotating))
+        if model == "none" and self.corotating:
+            raise ConfigurationError("atmosphere.corotating is not used by atmosphere.model = "
+                                     "'none' (there is no air to turn); leave it out")
         takes = _MODEL_KEYS[model]
         for f in fields(self):
             value = getattr(self, f.name)
@@ -169,9 +173,12 @@ class Atmosphere:
 
 
 def _date(text):
+    """``text`` as a ``numpy.datetime64``: a calendar date with an optional time of day."""
     try:
+        datetime.date.fromisoformat(text[:10])
+        datetime.datetime.fromisoformat(text)
         return np.datetime64(text)
-    except ValueError:
+    except (TypeError, ValueError):
         raise ConfigurationError(f"atmosphere.date must be a UTC date and time in ISO 8601, such "
                                  f"as \"2026-06-21T12:00\", got {text!r}") from None
 

@@ -110,9 +110,10 @@ CASE_KEYS = {
            "falls by e (required)", 0.0, 1e7, low_open=True),
         Key("date", "-", None, 'nrlmsis: the UTC date and time of the profile, ISO 8601 '
             '("2026-06-21T12:00"; required)', kind="text"),
-        Key("f107", "sfu", None, "nrlmsis: the day's F10.7 solar flux (required)", 0.0, 1000.0),
-        Key("f107a", "sfu", None, "nrlmsis: F10.7 averaged over 81 days (default: f107)", 0.0,
-           1000.0),
+        Key("f107", "sfu", None, "nrlmsis: the day's F10.7 solar flux (required; the quiet Sun's "
+           "is about 65, the largest flares' about 400)", 50.0, 500.0),
+        Key("f107a", "sfu", None, "nrlmsis: F10.7 averaged over 81 days (default: f107)", 50.0,
+           500.0),
         Key("ap", "-", None, "nrlmsis: the day's Ap geomagnetic index (required)", 0.0, 400.0),
         Key("latitude_deg", "deg", 0.0, "nrlmsis: the latitude of the profile", -90.0, 90.0),
         Key("longitude_deg", "deg", 0.0, "nrlmsis: the longitude of the profile (with the "

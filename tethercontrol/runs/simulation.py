@@ -229,7 +229,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
         record_cuts(result, cuts, out.cuts, prob.scaling, out.breaks)
     ctrl, est = parts.controller, parts.estimator
     if ctrl is not None:
-        after = [c.controller for c in list(cuts) + out.breaks]
+        # (a break in the run's last sample has no law after it)
+        after = [c.controller for c in list(cuts) + out.breaks if c.controller is not None]
         switches = int(ctrl.switches) + sum(int(c.switches) for c in after)
         result.controller = {**info, "samples": out.samples or None,
                              "switches": switches,

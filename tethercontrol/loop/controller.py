@@ -29,7 +29,7 @@ from .records import (
     Switching,
 )
 
-__all__ = ["Controller", "Measurement", "law_form", "law_state", "measure", "split_total"]
+__all__ = ["Controller", "Measurement", "law_form", "law_state", "measure", "split_total", "Wrapped"]
 
 
 @dataclass
@@ -92,6 +92,33 @@ class Controller(Protocol):
         """The law's :data:`~tethercontrol.loop.records.LinearForm` if it is linear (it then runs
         inside the compiled loop, with no Python per sample), or None (the loop calls
         :meth:`command` at every sample, unless the law has a ``schedule_form()``: below)."""
+
+
+class Wrapped:
+    """Base of a law that wraps another (``inner``): its kind, period and name, its switch
+    counts, ``reset`` and no linear form of its own (a subclass that has one says so). The
+    wrapper changes what the inner law sees or commands in its ``command``."""
+
+    switching = False
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.kind, self.period = inner.kind, inner.period
+        self.name = getattr(inner, "name", "controller")
+
+    @property
+    def switches(self) -> int:
+        return self.inner.switches
+
+    @property
+    def switch_state(self) -> int:
+        return self.inner.switch_state
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def linear_form(self):
+        return None
 
 
 def law_form(controller, n: int) -> LawForm | None:

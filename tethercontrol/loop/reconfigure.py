@@ -23,7 +23,7 @@ from collections import namedtuple
 import numpy as np
 
 from ..integrate.integrator import ON_BREAK_DONE, ON_BREAK_PENDING
-from .controller import Measurement
+from .controller import Measurement, Wrapped
 from .controllers import LinearController
 from .records import Switching
 
@@ -79,32 +79,23 @@ def embed_linear(inner: LinearController, keep, n) -> LinearController:
                             system=inner.system)
 
 
-class Reduced:
+class Reduced(Wrapped):
     """A controller of the tethers ``keep`` run on all ``n`` (see the module docstring): its
     measurement cut down to them, its commands to the others zero."""
 
     def __init__(self, inner, keep, n):
-        self.inner = inner
+        super().__init__(inner)
         self.keep = list(keep)
         self.n = int(n)
-        self.kind, self.period = inner.kind, inner.period
-        self.name = getattr(inner, "name", "controller")
         self.switching = getattr(inner, "switching", False)
         lin = inner.linear_form()
         self._linear = (embed_linear(inner, self.keep, self.n)
                         if isinstance(inner, LinearController) and lin is not None else None)
 
     @property
-    def switches(self) -> int:
-        return self.inner.switches
-
-    @property
     def switch_state(self) -> int:
         s = self.inner.switch_state
         return self.keep[s - 1] + 1 if s else 0
-
-    def reset(self) -> None:
-        self.inner.reset()
 
     def linear_form(self):
         return None if self._linear is None else self._linear.linear_form()

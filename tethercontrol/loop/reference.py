@@ -20,38 +20,20 @@ import math
 
 import numpy as np
 
-from .controller import Measurement
+from .controller import Measurement, Wrapped
 
 __all__ = ["PeriodicReference"]
 
 
-class PeriodicReference:
+class PeriodicReference(Wrapped):
     """``inner`` (a law on the signal vector, designed about ``s_eq``) about the periodic
     signals ``s_ref`` (rows at the orbit angles ``grid`` over one period ``2 pi``). A per-sample
     law: it runs in the Python loop."""
 
-    switching = False
-
     def __init__(self, inner, grid, s_ref, s_eq):
-        self.inner = inner
-        self.kind, self.period = inner.kind, inner.period
-        self.name = getattr(inner, "name", "controller")
+        super().__init__(inner)
         self.grid = np.asarray(grid, float)
         self.shift = np.asarray(s_ref, float) - np.asarray(s_eq, float)[None, :]
-
-    @property
-    def switches(self) -> int:
-        return self.inner.switches
-
-    @property
-    def switch_state(self) -> int:
-        return self.inner.switch_state
-
-    def reset(self) -> None:
-        self.inner.reset()
-
-    def linear_form(self):
-        return None
 
     def deviation(self, theta) -> np.ndarray:
         """``s_ref(theta) - s_eq``."""

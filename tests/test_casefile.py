@@ -18,10 +18,12 @@ MULTI = {
 }
 #: the deployment presets: the paper's two-tether case, Eq. (17) with K = -0.2
 DEPLOYMENT = {"deployment-300m-two": 300.0, "deployment-1km-two": 1000.0}
+#: the paper's pairs with mass on winches (docs: "Winches")
+WINCH = ["winch-1km-two", "winch-100km-two"]
 
 
 def test_presets_are_exactly_the_papers_and_the_multi_tether_cases():
-    assert sorted(tc.cases()) == sorted(PRESETS + list(MULTI) + list(DEPLOYMENT))
+    assert sorted(tc.cases()) == sorted(PRESETS + list(MULTI) + list(DEPLOYMENT) + WINCH)
     assert all(desc for desc in tc.cases().values())
 
 

@@ -17,7 +17,8 @@ def test_cases_lists_every_preset(capsys):
     assert names == sorted(
         [f"paper-{r}{d}-{n}" for r in ("", "retrieval-") for d in ("1km", "100km")
          for n in ("single", "two")] + ["four-tether-1km", "four-tether-100km", "three-tether-1km",
-                                         "deployment-300m-two", "deployment-1km-two"])
+                                         "deployment-300m-two", "deployment-1km-two",
+                                         "winch-1km-two", "winch-100km-two"])
 
 
 def test_simulate_end_to_end(tmp_path, capsys):

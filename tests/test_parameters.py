@@ -147,7 +147,8 @@ def _outside(k):
 
 
 RANGED = [(section, k) for section, ks in CASE_KEYS.items() for k in ks
-          if (k.low is not None or k.high is not None) and k.name != "attachment_m"]
+          if (k.low is not None or k.high is not None) and k.name != "attachment_m"
+          and section != "winch"]  # (a [[winch]] table has no --set: tests/test_winches.py)
 
 
 @pytest.mark.parametrize("section, k", RANGED, ids=[f"{s}.{k.name}" for s, k in RANGED])

@@ -113,7 +113,8 @@ def linearize_beads(system: System, inputs=None):
     ----------
     inputs : {None, "reel-rate"}
         None: constant unstretched lengths (not states). ``"reel-rate"``: they are states and the
-        reel rates ``dl_j0/dtheta`` the inputs.
+        reel rates ``dl_j0/dtheta`` the inputs. A case's winches are left out (the drums held,
+        or the rates commanded).
 
     Returns
     -------
@@ -123,6 +124,10 @@ def linearize_beads(system: System, inputs=None):
         raise ConfigurationError(f"inputs for a tether with mass must be None or 'reel-rate', got "
                                  f"{inputs!r} (tension servos on beaded tethers are simulated, "
                                  "not linearized)")
+    # (the tethers' modes with the drums held, or the reel rates as inputs: the winches, their
+    # speed loops around the reels, are left out; the drums' own modes are the massless model's
+    # with inputs="reel-speed")
+    system = system.replace(winches=())
     prob, y_eq = bead_equilibrium(system)
     n_t = prob.n_tethers
     keep = np.arange(y_eq.size)

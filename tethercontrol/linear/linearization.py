@@ -44,10 +44,11 @@ from ..problem import signals
 from ..problem.build import build_problem
 from ..problem.parameters import System
 from .equilibria import Equilibrium, drag_terms, refuse_eccentric
+from .winches import WINCH_INPUTS, winch_labels, winch_model, winch_scales
 
 __all__ = ["linearize"]
 
-INPUTS = (None, "tension", "reel-rate")
+INPUTS = (None, "tension", "reel-rate", *WINCH_INPUTS)
 UNITS = ("nondimensional", "si")
 
 
@@ -77,10 +78,13 @@ def linearize(
         The case (the one the equilibrium was computed for).
     equilibrium : Equilibrium
         From :func:`tethercontrol.equilibrium`.
-    inputs : {None, "tension", "reel-rate"}, optional
+    inputs : {None, "tension", "reel-rate", "reel-speed", "winch-torque"}, optional
         None (the default): the free elastic system. ``"tension"``: ideal tension servos, one
         per tether (the elastic stiffness drops out). ``"reel-rate"``: the unstretched lengths
-        become states and their rates ``dL_j0/dt`` the inputs.
+        become states and their rates ``dL_j0/dt`` the inputs. ``"reel-speed"`` and
+        ``"winch-torque"`` (every tether on a winch): the drums' states appended, the inputs
+        the speed loops' commands or the motors' torques
+        (:mod:`tethercontrol.linear.winches`).
     units : {"nondimensional", "si"}, optional
         ``"nondimensional"`` (the default: time the orbit angle, lengths in ``L_ref``, tensions
         in ``m Omega^2 L_ref``) or ``"si"`` (s, m, N, rad/s, m/s).
@@ -103,7 +107,8 @@ def linearize(
         ``branch_only`` is False.
     """
     if inputs not in INPUTS:
-        raise ConfigurationError(f"inputs must be None, 'tension' or 'reel-rate', got {inputs!r}")
+        raise ConfigurationError(f"inputs must be None, 'tension', 'reel-rate', 'reel-speed' or "
+                                 f"'winch-torque', got {inputs!r}")
     if units not in UNITS:
         raise ConfigurationError(f"units must be 'nondimensional' or 'si', got {units!r}")
     if not isinstance(equilibrium, Equilibrium):
@@ -124,6 +129,11 @@ def linearize(
     air = drag_terms(prob)
     D_air = np.zeros((3, 6)) if air is None else air(y)[1]
     A_c[3:6, 0:6] += D_air
+    if inputs in WINCH_INPUTS:
+        A, B, C, D = _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t)
+        labels, (A, B, C, D) = _winch_si(system, prob, inputs, units, A, B, C, D)
+        return control.ss(A, B, C, D, states=labels[0], inputs=labels[1], outputs=labels[2],
+                          name=f"{system.name}:{equilibrium.name}")
     A, B, C, D, m_extra = _paper_coordinates(prob, equilibrium, inputs, A_c, B_reel, C_t, D_t,
                                              D_air)
     labels = _labels(n, inputs, m_extra, units)
@@ -174,6 +184,38 @@ def _paper_coordinates(prob, equilibrium, inputs, A_c, B_reel, C_t, D_t, D_air):
             B = np.zeros((m, 0))
             D = np.zeros((3 + n, 0))
     return A, B, C, D, m_extra
+
+
+def _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t):
+    """The winch model (:mod:`tethercontrol.linear.winches`) in the paper's coordinates."""
+    Ac, Bc, Cc, Dc = winch_model(system, prob, inputs, A_c, C_t)
+    y = equilibrium.state
+    alpha, gamma, ell = kinematics.angles(y[:3])
+    J = _position_jacobian(float(alpha), float(gamma), float(ell))
+    T = np.eye(Ac.shape[0])
+    T[:3, :3] = J
+    T[3:6, 3:6] = J
+    Ti = np.linalg.inv(T)
+    return Ti @ Ac @ T, Ti @ Bc, np.vstack([np.eye(3, Ac.shape[0]), Cc[3:] @ T]), Dc
+
+
+def _winch_si(system, prob, inputs, units, A, B, C, D):
+    """Labels and, for ``units="si"``, the SI model of a winch model."""
+    n = prob.n_tethers
+    drums, ins = winch_labels(n, inputs, units)
+    key = "si" if units == "si" else "nd"
+    labels = (signals.state_labels(n, key) + drums, ins, signals.output_labels(n, key))
+    if units != "si":
+        return labels, (A, B, C, D)
+    sc = prob.scaling
+    s = signals.signal_scales(sc, n)
+    drum_s, in_s = winch_scales(system, inputs)
+    sx = np.concatenate([s[:6 + n], drum_s])
+    sy = np.concatenate([s[:3], s[6 + n:]])
+    Sx, Sxi = np.diag(sx), np.diag(1.0 / sx)
+    A_si = sc.angle_rate_rad_s(Sx @ A @ Sxi)
+    B_si = sc.angle_rate_rad_s(Sx @ B @ np.diag(1.0 / in_s))
+    return labels, (A_si, B_si, np.diag(sy) @ C @ Sxi, np.diag(sy) @ D @ np.diag(1.0 / in_s))
 
 
 def _labels(n, inputs, m_extra, units):

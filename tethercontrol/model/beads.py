@@ -44,7 +44,8 @@ from ..compiled import kernel
 from .drag import air_state, bead_drag, density, lumped_tether_drag, point_drag, relative_velocity
 from .orbit import eccentric_acceleration, frame_terms
 from .records import CUT_MODE, TENSION_MODE, n_beads
-from .tension import actuator_tension, reel_rate, slack_function, tension_law
+from .tension import actuator_tension, line_rate, reel_rate, slack_function, tension_law
+from .winch import has_winch, winch_derivative
 
 __all__ = ["bead_derivative", "bead_masses", "bead_positions", "bead_slices", "has_beads",
            "jacobi_integral", "segment_events", "segment_strain", "segment_tension",
@@ -133,7 +134,7 @@ def segment_strain(theta, y, j, k, model, act):
     if model[j]["eta"] > 0.0:
         ldot = (dx * (y[vb] - avx) + dy * (y[vb + 1] - avy) + dz * (y[vb + 2] - avz)) / ell
         # a servo-held tether's interior segments keep their length
-        s0dot = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act) / nseg
+        s0dot = 0.0 if act[j, 3] != 0.0 else line_rate(theta, j, y, model, act) / nseg
         epsdot = ldot / s0 - ell * s0dot / (s0 * s0)
     else:
         epsdot = 0.0
@@ -185,6 +186,8 @@ def bead_derivative(theta, y, out, model, act):
     if model[0]["drag"] != 0:
         air = air_state(theta, model)
         _body_drag(air, y, fs, model)
+    winches = has_winch(model)
+    drum = np.empty(n_t if winches else 0)  # (the tensions at the drums: the first segments')
     for j in range(n_t):
         nj = model[j]["beads"]
         mu = model[j]["sigma"] * y[6 + j] / (nj + 1)
@@ -197,6 +200,8 @@ def bead_derivative(theta, y, out, model, act):
         for k in range(nj + 1):
             lam, eps, ell, dx, dy, dz = segment_tension(theta, y, j, k, model, act)
             s = lam / ell if lam != 0.0 else 0.0
+            if winches and k == 0:
+                drum[j] = lam
             # segment k pulls node k + 1 towards node k and node k towards node k + 1
             if k > 0:
                 ip = _node(j, k, n_t, model)
@@ -228,6 +233,8 @@ def bead_derivative(theta, y, out, model, act):
             fs[2] += bz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
     _accelerate(out, np.int64(3), np.int64(0), y, fs[0], fs[1], fs[2], m_sub, terms)
+    if winches:
+        winch_derivative(theta, y, drum, out, model, act)
 
 
 @kernel

@@ -30,6 +30,7 @@ from ..compiled import kernel
 from .drag import drag_force
 from .orbit import eccentric_acceleration, frame_terms
 from .tension import reel_rate, slack_function, tether_strain, tether_tension
+from .winch import has_winch, winch_derivative
 
 __all__ = ["eccentric_motion", "jacobi_integral", "orbital_motion", "slack_functions",
            "state_derivative"]
@@ -42,6 +43,8 @@ def state_derivative(theta, y, out, model, act):
     fx = 0.0
     fy = 0.0
     fz = 0.0
+    winches = has_winch(model)
+    drum = np.empty(n_tethers if winches else 0)  # (the tensions at the drums)
     for j in range(n_tethers):
         lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, model, act)
         if lam != 0.0:
@@ -50,6 +53,10 @@ def state_derivative(theta, y, out, model, act):
             fy -= s * dy
             fz -= s * dz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
+        if winches:
+            drum[j] = lam
+    if winches:
+        winch_derivative(theta, y, drum, out, model, act)
     if model[0]["drag"] != 0:
         gx, gy, gz = drag_force(theta, y, model, act)
         fx += gx

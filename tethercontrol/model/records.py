@@ -33,7 +33,13 @@ of arrays costs on every call of the right-hand side). The fields of tether ``j`
     the inclination and argument of perigee [rad];
 ``atm_n`` (int), ``atm_h`` (:data:`N_KNOTS`,), ``atm_lnrho`` (:data:`N_KNOTS`,)
     the air's density profile, the same in every record: ``atm_n`` knots of altitude [L_ref]
-    and ``ln rho`` [kg/m^3].
+    and ``ln rho`` [kg/m^3];
+``winch`` (int), ``w_base`` (int), ``w_mass``, ``w_visc``, ``w_coul``, ``w_cspeed``, ...
+    the tether's winch (:mod:`tethercontrol.model.winch`; ``winch = 0``: none): the index of
+    the winch states in the state vector (the same in every record), and, on the tether's
+    line, the drum's inertia as a mass, its viscous and dry friction, the dry friction's speed
+    scale, and ``w_fmax``, ``w_vmax``, ``w_kp``, ``w_ki``: the motor's force and speed limits
+    and the speed loop's gains, nondimensional.
 
 The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
 tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau]``: a
@@ -58,7 +64,11 @@ TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.fl
                    ("cd_tether", np.float64), ("drag", np.int64), ("cd_sub", np.float64),
                    ("radius", np.float64), ("r_earth", np.float64), ("earth_rate", np.float64),
                    ("incl", np.float64), ("argp", np.float64), ("atm_n", np.int64),
-                   ("atm_h", np.float64, (N_KNOTS,)), ("atm_lnrho", np.float64, (N_KNOTS,))],
+                   ("atm_h", np.float64, (N_KNOTS,)), ("atm_lnrho", np.float64, (N_KNOTS,)),
+                   ("winch", np.int64), ("w_base", np.int64), ("w_mass", np.float64),
+                   ("w_visc", np.float64), ("w_coul", np.float64), ("w_cspeed", np.float64),
+                   ("w_fmax", np.float64), ("w_vmax", np.float64), ("w_kp", np.float64),
+                   ("w_ki", np.float64)],
                   align=True)
 #: a model: a structured array of :data:`TETHER` records (type alias for annotations)
 Model = np.ndarray
@@ -92,9 +102,11 @@ def model_record(P, delta, eta, kreel=None, beads=None, sigma=None, orbit=(0.0, 
 
 
 def massless(model: np.ndarray) -> np.ndarray:
-    """The same tethers without their mass: the model the estimator and the designs use."""
+    """The same tethers without their mass (and without winches: their unstretched lengths
+    move at the rates the reels are commanded): the model the estimator and the designs use."""
     out = model.copy()
     out["beads"] = out["sigma"] = out["first"] = 0
+    out["winch"] = out["w_base"] = 0
     return out
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..compiled import kernel
 
-__all__ = ["actuator_tension", "reel_rate", "servo_reel_lengths", "slack_function",
+__all__ = ["actuator_tension", "line_rate", "reel_rate", "servo_reel_lengths", "slack_function",
            "tension_law", "tether_strain", "tether_tension", "unclipped_tensions"]
 
 
@@ -25,6 +25,15 @@ __all__ = ["actuator_tension", "reel_rate", "servo_reel_lengths", "slack_functio
 def reel_rate(theta, j, y, model, act):
     """``dl_j0/dtheta`` at ``theta``: exponential program plus the (ramped) reel-rate input."""
     return -model[j]["kreel"] * y[6 + j] + act[j, 0] + act[j, 1] * (theta - act[j, 2])
+
+
+@kernel
+def line_rate(theta, j, y, model, act):
+    """``dl_j0/dtheta`` of the state: a tether on a winch moves at its drum's line speed (a
+    state, :mod:`tethercontrol.model.winch`), the others at the reel rate."""
+    if model[j]["winch"] != 0:
+        return y[model[j]["w_base"] + j]
+    return reel_rate(theta, j, y, model, act)
 
 
 @kernel
@@ -51,7 +60,7 @@ def tether_strain(theta, y, j, model, act):
     eps = lj / l0 - 1.0
     if model[j]["eta"] > 0.0:
         ljdot = (dx * y[3] + dy * y[4] + dz * y[5]) / lj
-        l0dot = reel_rate(theta, j, y, model, act)
+        l0dot = line_rate(theta, j, y, model, act)
         epsdot = ljdot / l0 - lj * l0dot / (l0 * l0)
     else:
         epsdot = 0.0
@@ -106,7 +115,7 @@ def unclipped_tensions(theta, y, model, act):
         s[j] = delta * (eps + eta * epsdot)
         l0 = y[6 + j]
         e = (dx / lj, dy / lj, dz / lj)
-        l0dot = reel_rate(theta, j, y, model, act)
+        l0dot = line_rate(theta, j, y, model, act)
         ev = e[0] * y[3] + e[1] * y[4] + e[2] * y[5]
         for b in range(3):
             depsdot = (y[3 + b] - e[b] * ev) / (lj * l0) - e[b] * l0dot / (l0 * l0)

@@ -21,6 +21,7 @@ from .atmosphere import air_fields
 from .initial import equilibrium_length_m, initial_beads
 from .parameters import System
 from .scaling import Scaling
+from .winches import winch_fields
 
 __all__ = ["Problem", "build_problem", "function_actuators"]
 
@@ -172,6 +173,7 @@ def build_problem(system: System, check_strain: bool = True) -> Problem:
     l0 = sc.length(np.array([t.length_m for t in tethers], float))
     _check_scales(system, delta, eta, check_strain)
     y0 = _initial_state(system, model, act, l0, check_strain)
+    y0 = winch_fields(model, system, y0, act)
     length_function, rate_function = _length_program(system)
     limit = np.array([t.breaking_strain for t in tethers]) if check_strain else None
     cut = np.array([t.on_break == "cut" for t in tethers])

@@ -99,6 +99,26 @@ CASE_KEYS = {
            "points and within twice the longest tether", 0.0, 2e7, low_open=True),
         Key("length_rate_m_s", "m/s", 0.0, "dL/dt", -1e3, 1e3),
     ],
+    "winch": [
+        Key("tether", "-", REQUIRED, "the tether the winch reels, from 1", 1, 100, kind="integer"),
+        Key("drum_radius_m", "m", 0.1, "radius of the drum: the tether's speed is the radius "
+           "times the drum's rate", 0.0, 5.0, low_open=True),
+        Key("inertia_kg_m2", "kg m^2", 0.02, "the drum's moment of inertia with the motor's and "
+           "the gear's, referred to the drum", 0.0, 1e6, low_open=True),
+        Key("viscous_n_m_s", "N m s/rad", 0.005, "viscous friction", 0.0, 1e6),
+        Key("coulomb_n_m", "N m", 0.01, "dry friction, against the drum's motion", 0.0, 1e6),
+        Key("brake_n_m", "N m", 0.0, "a friction brake's torque, against the drum's motion",
+           0.0, 1e6),
+        Key("coulomb_speed_rad_s", "rad/s", 0.01, "the drum rate over which the dry friction "
+           "and the brake build up (tanh(rate / coulomb_speed_rad_s))", 0.0, 1e3,
+           low_open=True),
+        Key("torque_max_n_m", "N m", 10.0, "the motor's torque limit; at least the tether's "
+           "static tension times the radius", 0.0, 1e7, low_open=True),
+        Key("speed_max_m_s", "m/s", 5.0, "the tether's speed limit: the speed loop's command "
+           "is held within it", 0.0, 1e3, low_open=True),
+        Key("bandwidth_hz", "Hz", 2.0, "the speed loop's bandwidth: a PI loop with both poles "
+           "at 2 pi bandwidth_hz on the drum's inertia", 0.0, 1e4, low_open=True),
+    ],
     "atmosphere": [
         Key("model", "-", "none", "no air; an exponential density; or the NRLMSIS 2.1 profile "
             "(the pymsis package)", kind="choice", choices=("none", "exponential", "nrlmsis")),

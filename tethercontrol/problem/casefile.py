@@ -14,6 +14,7 @@ A case file has exactly these sections (unknown sections and keys are errors)::
                     length_m (number or "equilibrium"), length_rate_m_s
     [[fault]]       kind = "tether-cut", tether, at_orbits (or at_time_s)  -- optional, any number
     [atmosphere]    model = "none" | "exponential" | "nrlmsis", its keys, corotating -- optional
+    [[winch]]       tether, drum_radius_m, inertia_kg_m2, ... -- optional, one per winch
 
 Every section but ``[[fault]]`` and ``[atmosphere]`` is required (with at least one
 ``[[tether]]``); keys inside ``[reel]`` and ``[initial]`` have defaults (constant lengths; rest at
@@ -31,6 +32,7 @@ from ..errors import ConfigurationError
 from .case_keys import CASE_KEYS
 from .faults import fault_from_table
 from .parameters import Atmosphere, InitialState, Orbit, Reel, Subsatellite, System, Tether
+from .winches import winch_from_table
 
 __all__ = [
     "cases",
@@ -44,12 +46,12 @@ __all__ = [
 
 #: the optional single tables (``--set`` may add one to a case that has none)
 OPTIONAL_TABLES = ("atmosphere",)
-SECTIONS = tuple(s for s in CASE_KEYS if s not in OPTIONAL_TABLES)
+SECTIONS = tuple(s for s in CASE_KEYS if s not in OPTIONAL_TABLES and s != "winch")
 #: the key names allowed in each section, from the one table in :mod:`.keys`
 KEYS = {section: tuple(k.name for k in CASE_KEYS[section]) for section in CASE_KEYS}
 TOP_LEVEL_KEYS = ("description",)
 #: optional arrays of tables (:mod:`tethercontrol.problem.faults`)
-OPTIONAL_SECTIONS = ("fault",)
+OPTIONAL_SECTIONS = ("fault", "winch")
 
 
 def _presets_dir():
@@ -99,7 +101,7 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
                 and key not in OPTIONAL_TABLES):
             raise ConfigurationError(
                 f"unknown section or key {key!r}; allowed sections: {', '.join(SECTIONS)}, "
-                f"optional [atmosphere] and [[fault]] (and top-level 'description')"
+                f"optional [atmosphere], [[winch]] and [[fault]] (and top-level 'description')"
             )
     for sec in SECTIONS:
         if sec not in data:
@@ -137,6 +139,9 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
         )
     ini = data["initial"]
     _check_keys("initial", ini, KEYS["initial"])
+    winches_data = data.get("winch", [])
+    if not isinstance(winches_data, list):
+        raise ConfigurationError("[[winch]] must be tables (write [[winch]], not [winch])")
     atm = data.get("atmosphere", {})
     _check_keys("atmosphere", atm, KEYS["atmosphere"])
     faults_data = data.get("fault", [])
@@ -151,6 +156,7 @@ def system_from_dict(data: dict, name: str = "custom") -> System:
         name=name,
         faults=tuple(fault_from_table(t, i) for i, t in enumerate(faults_data, start=1)),
         atmosphere=Atmosphere(**atm),
+        winches=tuple(winch_from_table(t, i) for i, t in enumerate(winches_data, start=1)),
     )
 
 

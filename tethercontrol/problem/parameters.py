@@ -23,6 +23,7 @@ from .faults import Fault
 from .keys import check_value
 from .orbits import Orbit
 from .scaling import Scaling
+from .winches import Winch
 
 __all__ = ["Atmosphere", "Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 
@@ -386,6 +387,9 @@ class System:
         What fails during a run, and when (:mod:`tethercontrol.problem.faults`); default none.
     atmosphere : Atmosphere, optional
         The air (:mod:`tethercontrol.problem.atmosphere`); default ``Atmosphere()``, none.
+    winches : sequence of Winch, optional
+        The tethers' winches (:mod:`tethercontrol.problem.winches`), at most one a tether;
+        default none (every tether reeled at the rate its actuator delivers).
 
     Raises
     ------
@@ -404,8 +408,19 @@ class System:
     name: str = "custom"
     faults: tuple = ()
     atmosphere: Atmosphere = Atmosphere()
+    winches: tuple = ()
 
     def __post_init__(self):
+        winches = tuple(self.winches)
+        for w in winches:
+            if not isinstance(w, Winch):
+                raise ConfigurationError(f"winches must be Winch objects, got {type(w).__name__}")
+            if w.tether > len(tuple(self.tethers)):
+                raise ConfigurationError(f"winch.tether must be in [1, {len(tuple(self.tethers))}] "
+                                         f"(the case's tethers), got {w.tether}")
+        if len({w.tether for w in winches}) < len(winches):
+            raise ConfigurationError("winch.tether: a tether has two winches (at most one each)")
+        object.__setattr__(self, "winches", winches)
         if not isinstance(self.atmosphere, Atmosphere):
             raise ConfigurationError(f"atmosphere must be an Atmosphere, got "
                                      f"{type(self.atmosphere).__name__}")
@@ -562,6 +577,8 @@ class System:
             d["tether"].append(td)
         if self.atmosphere.on:
             d["atmosphere"] = self.atmosphere.to_dict()
+        if self.winches:
+            d["winch"] = [{f: getattr(w, f) for f in w.__dataclass_fields__} for w in self.winches]
         if self.faults:
             d["fault"] = [{k: v for k, v in (("kind", f.kind), ("tether", f.tether),
                                              ("at_orbits", f.at_orbits),

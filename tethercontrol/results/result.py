@@ -186,7 +186,9 @@ class SimulationResult:
             ``length_rate_m_s`` [m/s], ``tension_J_n`` [N] (at the orbiter),
             ``tension_end_J_n`` [N] (at the subsatellite; only for tethers with mass),
             ``strain_J`` [-],
-            ``unstretched_J_m`` [m] (J = 1 .. N), then the closed loop's ``extra`` columns.
+            ``unstretched_J_m`` [m] (J = 1 .. N), then the ``extra`` columns: the closed
+            loop's, and ``drum_rate_J_rad_s`` [rad/s] of each tether on a winch (paying out
+            positive).
         """
         cols = {
             "theta_rad": self.theta,
@@ -543,7 +545,7 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         lam_end[:, massless] = lam[:, massless]
     alpha, gamma, ell, dalpha, dgamma, dell = kinematics.angles(Y[:, :3], Y[:, 3:6])
     ev_list = _event_list(prob, events)
-    return SimulationResult(
+    result = SimulationResult(
         system=system,
         theta=t_eval,
         time_s=sc.time_s(t_eval),
@@ -571,6 +573,11 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
         atol=atol,
         state=Y,
     )
+    for w in system.winches:  # (the drums' rates, paying out positive)
+        base = int(prob.model[0]["w_base"])
+        result.extra[f"drum_rate_{w.tether}_rad_s"] = (
+            sc.length_rate_m_s(Y[:, base + w.tether - 1]) / w.drum_radius_m)
+    return result
 
 
 def _event_list(prob, events) -> list:

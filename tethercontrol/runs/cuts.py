@@ -14,6 +14,8 @@ of its breaking strain), and the law is bound again at the end of that controlle
 
 from __future__ import annotations
 
+import dataclasses
+
 from ..errors import ConfigurationError, SimulationError
 from ..loop.controller import law_form
 from ..loop.reconfigure import Cut, Reduced
@@ -98,7 +100,11 @@ def _after(system, controller, keep, parts):
     """The run's design bound to the case with the tethers ``keep`` alone, embedded."""
     from ..design.assembly import assemble_controller
 
+    number = {j + 1: i + 1 for i, j in enumerate(keep)}  # (the winches renumbered with them)
+    winches = tuple(dataclasses.replace(w, tether=number[w.tether]) for w in system.winches
+                    if w.tether in number)
     reduced = system.replace(tethers=tuple(system.tethers[j] for j in keep), faults=(),
+                             winches=winches,
                              name=f"{system.name} (tethers {', '.join(str(j + 1) for j in keep)})")
     if reduced.scaling != system.scaling:
         raise ConfigurationError("a tether cut needs the longest tether to remain (the law after "

@@ -198,6 +198,11 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
             or user["units"] != "si"):
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
+    if system.winches and parts.controller is not None and parts.controller.kind == "tension":
+        raise ConfigurationError(
+            f"controller {info['name']!r} commands tension servos, and case {system.name!r} puts "
+            "tethers on winches: tension control through a winch is not built yet; the reel "
+            "laws (lqr-reel-rate, mpc-reel-rate, retrieval-lqr) command the winches' speed loops")
     cuts = plan_cuts(system, t_eval[-1], controller, parts)
     breakable = may_break(system, check_strain)
     rebind = break_rebinder(system, controller, parts) if breakable else None

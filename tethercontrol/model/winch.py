@@ -1,0 +1,81 @@
+"""Winches: a drum on a speed-controlled motor at a tether's attachment, compiled.
+
+On the tether's line (nondimensional: lengths in ``L_ref``, forces in ``m Omega^2 L_ref``, time
+the orbit angle), with ``v`` the speed at which the drum pays the tether out (its rate times its
+radius ``r``) and the drum's inertia ``J`` as a line mass ``M = J / (r^2 m)``::
+
+    l0' = v
+    M v' = T - F - c v - F_c tanh(v / v_c)
+    F = sat(-(k_p e + k_i xi), F_max),   e = v_ref - v,   xi' = e   (held while F is at its
+                                                                     limit and e pushes on)
+
+``T`` is the tether's tension at the drum, ``F`` the motor's pull on the line (its torque over
+``r``; positive reels in), ``c`` the viscous and ``F_c`` the dry friction with the brake (a
+Coulomb law regularized over ``v_c``), and the speed loop a PI on the line speed whose reference
+``v_ref`` is the reel rate the actuator table asks for (:func:`tethercontrol.model.tension.reel_rate`:
+the loop's reel command, or the exponential program), held within ``+-v_max``. The integral
+stops where the motor is at its limit and the error would take it further (no wind-up).
+
+Per winch two states, appended after the others (:data:`~tethercontrol.model.records.TETHER`'s
+``w_base``: ``6 + N + 6 B``): the line speeds ``v_1..v_N`` then the integrals ``xi_1..xi_N``
+(a tether without a winch keeps both at 0). A tether on a winch is elastic: its tension is its
+strain's (:mod:`tethercontrol.model.tension`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..compiled import kernel
+from .tension import line_rate, reel_rate
+
+__all__ = ["has_winch", "line_rate", "motor_force", "winch_derivative"]
+
+
+@kernel
+def has_winch(model):
+    """True if a tether of the model is on a winch."""
+    for j in range(model.size):
+        if model[j]["winch"] != 0:
+            return True
+    return False
+
+
+@kernel
+def motor_force(theta, j, y, model, act):
+    """``(F, e, saturated)``: the motor's pull on tether ``j``'s line, the speed error, and
+    whether the pull is at its limit."""
+    rec = model[j]
+    base = rec["w_base"]
+    n = model.size
+    v_ref = reel_rate(theta, j, y, model, act)
+    v_ref = min(max(v_ref, -rec["w_vmax"]), rec["w_vmax"])
+    e = v_ref - y[base + j]
+    f = -(rec["w_kp"] * e + rec["w_ki"] * y[base + n + j])
+    if f > rec["w_fmax"]:
+        return rec["w_fmax"], e, True
+    if f < -rec["w_fmax"]:
+        return -rec["w_fmax"], e, True
+    return f, e, False
+
+
+@kernel
+def winch_derivative(theta, y, tension, out, model, act):
+    """The winch states' rates into ``out`` (and ``l0' = v`` for the tethers on winches);
+    ``tension[j]`` is tether ``j``'s tension at its drum."""
+    n = model.size
+    for j in range(n):
+        rec = model[j]
+        base = rec["w_base"]
+        if rec["winch"] == 0:
+            out[base + j] = 0.0
+            out[base + n + j] = 0.0
+            continue
+        v = y[base + j]
+        f, e, saturated = motor_force(theta, j, y, model, act)
+        friction = rec["w_visc"] * v + rec["w_coul"] * math.tanh(v / rec["w_cspeed"])
+        out[6 + j] = v
+        out[base + j] = (tension[j] - f - friction) / rec["w_mass"]
+        # (no wind-up: the integral waits while the motor is at its limit and e pushes on)
+        pushes_on = (f > 0.0 and e < 0.0) or (f < 0.0 and e > 0.0)
+        out[base + n + j] = 0.0 if saturated and pushes_on else e

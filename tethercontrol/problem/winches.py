@@ -1,0 +1,141 @@
+"""The winches a case puts its tethers on: :class:`Winch`, one per ``[[winch]]`` table.
+
+A winch is a drum on a motor with a speed loop: the tether's unstretched length follows the
+drum, and the motor's torque is what a PI loop on the drum's speed asks for, within its limit
+(the dynamics: :mod:`tethercontrol.model.winch`). The reel-rate laws command the speed loop; a
+tether without a winch is reeled as before, at the rate the actuator delivers.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, fields
+
+from ..errors import ConfigurationError
+from .case_keys import key
+from .keys import check_value
+
+__all__ = ["Winch", "winch_fields", "winch_from_table"]
+
+
+@dataclass(frozen=True)
+class Winch:
+    """A tether's winch: a drum on a speed-controlled motor.
+
+    Parameters
+    ----------
+    tether : int
+        The tether it reels, from 1.
+    drum_radius_m : float, optional
+        Radius of the drum [m] (the tether's speed is the radius times the drum's rate).
+    inertia_kg_m2 : float, optional
+        The drum's moment of inertia with the motor's and the gear's, referred to the drum
+        [kg m^2].
+    viscous_n_m_s : float, optional
+        Viscous friction [N m s/rad].
+    coulomb_n_m : float, optional
+        Coulomb (dry) friction [N m], against the drum's motion.
+    brake_n_m : float, optional
+        A friction brake's torque [N m], against the drum's motion (0: none).
+    coulomb_speed_rad_s : float, optional
+        The drum rate [rad/s] over which the dry friction and the brake build up
+        (``tanh(rate / coulomb_speed_rad_s)``: a regularized Coulomb law).
+    torque_max_n_m : float, optional
+        The motor's torque limit [N m]; at least the tether's static tension times the radius.
+    speed_max_m_s : float, optional
+        The tether's speed limit [m/s]: the speed loop's command is held within it.
+    bandwidth_hz : float, optional
+        The speed loop's bandwidth [Hz]: a PI loop with both closed-loop poles at
+        ``2 pi bandwidth_hz`` on the drum's inertia.
+
+    Raises
+    ------
+    ConfigurationError
+        If a value is out of its range (:mod:`tethercontrol.problem.case_keys`, section
+        ``winch``).
+    """
+
+    tether: int
+    drum_radius_m: float = 0.1
+    inertia_kg_m2: float = 0.02
+    viscous_n_m_s: float = 0.005
+    coulomb_n_m: float = 0.01
+    brake_n_m: float = 0.0
+    coulomb_speed_rad_s: float = 0.01
+    torque_max_n_m: float = 10.0
+    speed_max_m_s: float = 5.0
+    bandwidth_hz: float = 2.0
+
+    def __post_init__(self):
+        t = self.tether
+        if isinstance(t, bool) or not isinstance(t, numbers.Integral) or t < 1:
+            raise ConfigurationError(f"winch.tether must be a tether's number, from 1, got {t!r}")
+        for f in fields(self):
+            if f.name != "tether":
+                object.__setattr__(self, f.name, check_value(
+                    f"winch.{t}", key("winch", f.name), getattr(self, f.name)))
+
+    @property
+    def omega_rad_s(self) -> float:
+        """The speed loop's closed-loop pole [rad/s]."""
+        return 2.0 * math.pi * self.bandwidth_hz
+
+    def gains(self) -> tuple[float, float]:
+        """The speed loop's ``(k_p, k_i)`` on the tether's speed [N/(m/s), N/m]: both poles at
+        :attr:`omega_rad_s` on the drum's inertia as a line mass ``J / r^2``."""
+        m = self.inertia_kg_m2 / self.drum_radius_m**2
+        w = self.omega_rad_s
+        return 2.0 * m * w, m * w * w
+
+
+def winch_from_table(table: dict, index: int) -> Winch:
+    """A :class:`Winch` from the ``index``-th (from 1) ``[[winch]]`` table of a case file."""
+    from .case_keys import CASE_KEYS
+    from .keys import read_table
+
+    clean = read_table(f"winch.{index}", table, CASE_KEYS["winch"])
+    clean["tether"] = int(clean["tether"])
+    return Winch(**clean)
+
+
+def winch_fields(model, system, y0, act):
+    """Write ``system``'s winches into the model's records, in place, and return the initial
+    state with the winch states appended (:mod:`tethercontrol.model.winch`): each drum at rest,
+    its speed loop's integral holding the tether's initial tension. Nothing where the case has
+    no winch. Refuses a motor that cannot hold that tension."""
+    import numpy as np
+
+    from ..model import plant
+
+    if not system.winches:
+        return y0
+    n = model.size
+    lam = plant.tensions_and_strains(np.zeros(1), y0[None], model, act)[0][0]
+    sc = system.scaling
+    m, w, L = sc.mass_kg, system.orbit.rate_rad_s, sc.length_ref_m
+    force = m * w * w * L  # [N] per unit of nondimensional force
+    model["w_base"] = y0.size
+    extra = np.zeros(2 * n)
+    for win in system.winches:
+        j = win.tether - 1
+        r = win.drum_radius_m
+        static = float(sc.force_n(lam[j]))
+        if static * r > win.torque_max_n_m:
+            raise ConfigurationError(
+                f"winch.{win.tether}.torque_max_n_m = {win.torque_max_n_m:g} N m is below the "
+                f"tether's static tension times the drum radius ({static:.4g} N x {r:g} m = "
+                f"{static * r:.4g} N m): the motor could not hold it")
+        kp, ki = win.gains()
+        rec = model[j]
+        rec["winch"] = 1
+        rec["w_mass"] = win.inertia_kg_m2 / (r * r * m)
+        rec["w_visc"] = win.viscous_n_m_s / (r * r * m * w)
+        rec["w_coul"] = (win.coulomb_n_m + win.brake_n_m) / (r * force)
+        rec["w_cspeed"] = win.coulomb_speed_rad_s * r / (w * L)
+        rec["w_fmax"] = win.torque_max_n_m / (r * force)
+        rec["w_vmax"] = win.speed_max_m_s / (w * L)
+        rec["w_kp"] = kp / (m * w)
+        rec["w_ki"] = ki / (m * w * w)
+        extra[n + j] = -lam[j] / rec["w_ki"]  # (F = -k_i xi = T: the drum held)
+    return np.concatenate([y0, extra])

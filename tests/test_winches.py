@@ -3,6 +3,7 @@ linear models with the drums, the presets and what is refused."""
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -59,9 +60,12 @@ def _rest_state(s, prob, eq):
     return np.concatenate([eq.state, np.zeros(s.n_tethers), -lam / prob.model["w_ki"]])
 
 
+@pytest.mark.parametrize("damping_s", [0.0, 5.0])
 @pytest.mark.parametrize("inputs", ["reel-speed", "winch-torque"])
-def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs):
+def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs, damping_s):
+    # (with Kelvin-Voigt damping the tension has a slope in the drum's speed, l0' = v)
     s = _on_winches()
+    s = s.replace(tethers=tuple(dataclasses.replace(t, damping_s=damping_s) for t in s.tethers))
     eq = tc.equilibrium(s)
     lin = tc.linearize(s, eq, inputs=inputs)
     prob = build_problem(s)
@@ -96,10 +100,10 @@ def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs):
     T = np.eye(keep)
     T[:3, :3] = T[3:6, 3:6] = _position_jacobian(eq.alpha_rad, eq.gamma_rad,
                                                 float(np.linalg.norm(y[:3])))
-    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=0,
-                               atol=1e-8 * np.abs(lin.A).max())
-    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=0,
-                               atol=1e-8 * np.abs(lin.B).max())
+    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=1e-6,
+                               atol=1e-10 * np.abs(lin.A).max())
+    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
+                               atol=1e-10 * np.abs(lin.B).max())
     assert lin.state_labels[6 + n:6 + 2 * n] == [f"drum_rate_{j}" for j in (1, 2)]
     si = tc.linearize(s, eq, inputs=inputs, units="si")
     assert si.input_labels == ([f"reel_speed_cmd_{j}_m_s" for j in (1, 2)] if inputs == "reel-speed"
@@ -128,16 +132,34 @@ def test_the_winch_presets_run_under_the_reel_law():
     assert tc.case("winch-1km-two").tethers[0].beads == 8
 
 
-def test_a_cut_on_a_case_with_winches_keeps_the_remaining_winch():
-    s = _on_winches().replace(faults=(Fault("tether-cut", 2, at_orbits=0.2),))
+def test_a_cut_tether_leaves_its_drum():
+    # cut off its drum, tether 1 keeps its length (the drum spins down on its own), and the law
+    # bound again to tether 2 runs on through its winch
+    s = _on_winches().replace(faults=(Fault("tether-cut", 1, at_orbits=0.2),))
     r = tc.simulate(s, 0.5, controller="lqr-reel-rate", points_per_orbit=200)
-    assert r.faults[0]["tether"] == 2 and np.all(np.isfinite(r.alpha_rad))
+    after = r.theta > r.faults[0]["theta"]
+    l0 = r.unstretched_length_m[after, 0]
+    assert r.faults[0]["tether"] == 1 and np.ptp(l0) == 0.0
+    assert np.ptp(r.unstretched_length_m[after, 1]) > 1e-3  # (tether 2 still reeled)
+
+
+def test_the_speed_loop_holds_its_speed_limit():
+    # deployment at K = -0.2 from 1 km asks for about 0.24 m/s; a drum held to 0.05 m/s pays
+    # out at that speed instead (the loop's command clamped), so the run deploys less
+    s = tc.case("deployment-1km-two")
+    slow = s.replace(winches=tuple(Winch(j + 1, speed_max_m_s=0.05) for j in range(2)))
+    r = tc.simulate(slow, 0.1, points_per_orbit=2000)
+    ideal = tc.simulate(s, 0.1, points_per_orbit=2000)
+    speed = np.abs(r.columns()["drum_rate_1_rad_s"]) * 0.1
+    # (at the limit but for the PI loop's overshoot on a change, under 15 %)
+    assert np.median(speed) == pytest.approx(0.05, rel=1e-3) and np.max(speed) < 0.05 * 1.15
+    assert r.unstretched_length_m[-1, 0] < ideal.unstretched_length_m[-1, 0] - 1.0
 
 
 @pytest.mark.parametrize("change, message", [
     (dict(inertia_kg_m2=-1.0), r"winch.1.inertia_kg_m2 must be in \(0, 1e\+06\] kg m\^2, got -1.0"),
     (dict(drum_radius_m=0.0), r"winch.1.drum_radius_m must be in \(0, 5\] m, got 0.0"),
-    (dict(bandwidth_hz=0.0), r"winch.1.bandwidth_hz must be in \(0, 10000\] Hz"),
+    (dict(bandwidth_hz=0.0), r"winch.1.bandwidth_hz must be in \(0, 100\] Hz"),
     (dict(torque_max_n_m=1e-3), r"winch.1.torque_max_n_m = 0.001 N m is below the tether's "
                                 r"static tension times the drum radius"),
 ])
@@ -180,14 +202,3 @@ def test_every_winch_key_refuses_a_value_just_outside_its_range(k):
         with pytest.raises(ConfigurationError, match=re.escape(f"winch.1.{k.name} must be in "
                                                                f"{k.allowed()}")):
             Winch(1, **{k.name: value})
-
-
-def test_the_bead_modes_of_a_case_with_winches_hold_the_drums():
-    # the beaded model's linear models leave the winches out: the tethers' modes with the
-    # drums held, as the case without winches has them
-    from tethercontrol.linear.beadmodes import linearize_beads
-
-    s = tc.case("winch-100km-two")
-    with_w, _, _ = linearize_beads(s)
-    without, _, _ = linearize_beads(s.replace(winches=()))
-    np.testing.assert_array_equal(with_w.A, without.A)

@@ -147,6 +147,9 @@ def periodic_solution(system: System, *, tol: float = 1e-11, max_iter: int = 20)
         to start from.
     """
     _check_case(system)
+    # (the tethers' libration with their lengths held: a case's winches, which hold them, are
+    # left out; the variational equations are the ideal reels')
+    system = system.replace(winches=())
     circ = equilibrium(system.replace(orbit=system.orbit.circular()), "taut")
     if not circ.exists:
         raise ConfigurationError(f"no taut rest state to start the shooting from: {circ.reason}")

@@ -130,7 +130,7 @@ def linearize(
     D_air = np.zeros((3, 6)) if air is None else air(y)[1]
     A_c[3:6, 0:6] += D_air
     if inputs in WINCH_INPUTS:
-        A, B, C, D = _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t)
+        A, B, C, D = _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t, B_reel, D_t)
         labels, (A, B, C, D) = _winch_si(system, prob, inputs, units, A, B, C, D)
         return control.ss(A, B, C, D, states=labels[0], inputs=labels[1], outputs=labels[2],
                           name=f"{system.name}:{equilibrium.name}")
@@ -186,9 +186,9 @@ def _paper_coordinates(prob, equilibrium, inputs, A_c, B_reel, C_t, D_t, D_air):
     return A, B, C, D, m_extra
 
 
-def _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t):
+def _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t, B_reel, D_t):
     """The winch model (:mod:`tethercontrol.linear.winches`) in the paper's coordinates."""
-    Ac, Bc, Cc, Dc = winch_model(system, prob, inputs, A_c, C_t)
+    Ac, Bc, Cc, Dc = winch_model(system, prob, inputs, A_c, C_t, B_reel, D_t)
     y = equilibrium.state
     alpha, gamma, ell = kinematics.angles(y[:3])
     J = _position_jacobian(float(alpha), float(gamma), float(ell))

@@ -41,10 +41,11 @@ def _records(system, prob):
     return prob.model
 
 
-def winch_model(system, prob, inputs, A_c, C_t):
+def winch_model(system, prob, inputs, A_c, C_t, B_reel, D_t):
     """``(A, B, C, D)`` in the Cartesian states with the drums (the module docstring), from the
-    reel model's ``A_c`` ((6 + N)^2, reel program's rate terms included) and the tensions' slope
-    ``C_t`` (N x (6 + N))."""
+    reel model's ``A_c`` ((6 + N)^2), the tensions' slope ``C_t`` (N x (6 + N)), and the slopes
+    in the reel rates ``B_reel`` ((6 + N) x N) and ``D_t`` (N x N), which a damped tether's
+    tension has through its strain rate: with a winch the reel rate is the drum's speed."""
     model = _records(system, prob)
     n = prob.n_tethers
     m = 6 + n
@@ -57,9 +58,10 @@ def winch_model(system, prob, inputs, A_c, C_t):
         iv = m + j
         A[6 + j, :] = 0.0
         A[6 + j, iv] = 1.0  # l0' = v
+        A[3:6, iv] = B_reel[3:6, j]  # (a damped tether: its force through its strain rate)
         mass = rec["w_mass"]
         A[iv, :m] = C_t[j] / mass
-        damp = rec["w_visc"] + rec["w_coul"] / rec["w_cspeed"]
+        damp = rec["w_visc"] + rec["w_coul"] / rec["w_cspeed"] - D_t[j, j]
         if inputs == "reel-speed":
             ix = m + n + j
             A[iv, iv] = -(damp + rec["w_kp"]) / mass
@@ -72,6 +74,7 @@ def winch_model(system, prob, inputs, A_c, C_t):
             B[iv, j] = -1.0 / mass  # (per unit of the motor's pull on the line)
     C = np.zeros((3 + n, m + extra))
     C[3:, :m] = C_t
+    C[3:, m:m + n] = D_t
     return A, B, C, np.zeros((3 + n, n))
 
 

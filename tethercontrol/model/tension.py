@@ -30,8 +30,8 @@ def reel_rate(theta, j, y, model, act):
 @kernel
 def line_rate(theta, j, y, model, act):
     """``dl_j0/dtheta`` of the state: a tether on a winch moves at its drum's line speed (a
-    state, :mod:`tethercontrol.model.winch`), the others at the reel rate."""
-    if model[j]["winch"] != 0:
+    state, :mod:`tethercontrol.model.winch`; not once it is cut), the others at the reel rate."""
+    if model[j]["winch"] != 0 and act[j, 3] == 0.0:
         return y[model[j]["w_base"] + j]
     return reel_rate(theta, j, y, model, act)
 

@@ -74,7 +74,8 @@ def winch_derivative(theta, y, tension, out, model, act):
         v = y[base + j]
         f, e, saturated = motor_force(theta, j, y, model, act)
         friction = rec["w_visc"] * v + rec["w_coul"] * math.tanh(v / rec["w_cspeed"])
-        out[6 + j] = v
+        if act[j, 3] == 0.0:  # (a tether cut off its drum keeps its length: the drum spins down)
+            out[6 + j] = v
         out[base + j] = (tension[j] - f - friction) / rec["w_mass"]
         # (no wind-up: the integral waits while the motor is at its limit and e pushes on)
         pushes_on = (f > 0.0 and e < 0.0) or (f < 0.0 and e > 0.0)

@@ -110,14 +110,15 @@ CASE_KEYS = {
         Key("brake_n_m", "N m", 0.0, "a friction brake's torque, against the drum's motion",
            0.0, 1e6),
         Key("coulomb_speed_rad_s", "rad/s", 0.01, "the drum rate over which the dry friction "
-           "and the brake build up (tanh(rate / coulomb_speed_rad_s))", 0.0, 1e3,
-           low_open=True),
+           "and the brake build up (tanh(rate / coulomb_speed_rad_s)); below 1e-4 the drum's "
+           "equation is too stiff to integrate", 1e-4, 1e3),
         Key("torque_max_n_m", "N m", 10.0, "the motor's torque limit; at least the tether's "
            "static tension times the radius", 0.0, 1e7, low_open=True),
         Key("speed_max_m_s", "m/s", 5.0, "the tether's speed limit: the speed loop's command "
            "is held within it", 0.0, 1e3, low_open=True),
         Key("bandwidth_hz", "Hz", 2.0, "the speed loop's bandwidth: a PI loop with both poles "
-           "at 2 pi bandwidth_hz on the drum's inertia", 0.0, 1e4, low_open=True),
+           "at 2 pi bandwidth_hz on the drum's inertia (the integrator's step follows it)", 0.0,
+           100.0, low_open=True),
     ],
     "atmosphere": [
         Key("model", "-", "none", "no air; an exponential density; or the NRLMSIS 2.1 profile "

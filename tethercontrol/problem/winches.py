@@ -108,26 +108,21 @@ def winch_fields(model, system, y0, act):
 
     from ..model import plant
 
+    if system.reel.program == "function" and system.winches:
+        raise ConfigurationError("reel.program = 'function' gives the unstretched lengths "
+                                 "themselves; with [[winch]] they follow the drums: give one "
+                                 "or the other")
     if not system.winches:
         return y0
     n = model.size
-    lam = plant.tensions_and_strains(np.zeros(1), y0[None], model, act)[0][0]
     sc = system.scaling
     m, w, L = sc.mass_kg, system.orbit.rate_rad_s, sc.length_ref_m
     force = m * w * w * L  # [N] per unit of nondimensional force
     model["w_base"] = y0.size
-    extra = np.zeros(2 * n)
     for win in system.winches:
-        j = win.tether - 1
         r = win.drum_radius_m
-        static = float(sc.force_n(lam[j]))
-        if static * r > win.torque_max_n_m:
-            raise ConfigurationError(
-                f"winch.{win.tether}.torque_max_n_m = {win.torque_max_n_m:g} N m is below the "
-                f"tether's static tension times the drum radius ({static:.4g} N x {r:g} m = "
-                f"{static * r:.4g} N m): the motor could not hold it")
         kp, ki = win.gains()
-        rec = model[j]
+        rec = model[win.tether - 1]
         rec["winch"] = 1
         rec["w_mass"] = win.inertia_kg_m2 / (r * r * m)
         rec["w_visc"] = win.viscous_n_m_s / (r * r * m * w)
@@ -137,5 +132,17 @@ def winch_fields(model, system, y0, act):
         rec["w_vmax"] = win.speed_max_m_s / (w * L)
         rec["w_kp"] = kp / (m * w)
         rec["w_ki"] = ki / (m * w * w)
-        extra[n + j] = -lam[j] / rec["w_ki"]  # (F = -k_i xi = T: the drum held)
-    return np.concatenate([y0, extra])
+    y = np.concatenate([y0, np.zeros(2 * n)])
+    # (the tensions with the drums at rest: a damped tether's strain rate is the drum's, 0)
+    lam = plant.tensions_and_strains(np.zeros(1), y[None], model, act)[0][0]
+    for win in system.winches:
+        j = win.tether - 1
+        static = float(sc.force_n(lam[j]))
+        if static * win.drum_radius_m > win.torque_max_n_m:
+            raise ConfigurationError(
+                f"winch.{win.tether}.torque_max_n_m = {win.torque_max_n_m:g} N m is below the "
+                f"tether's static tension times the drum radius ({static:.4g} N x "
+                f"{win.drum_radius_m:g} m = {static * win.drum_radius_m:.4g} N m): the motor "
+                "could not hold it")
+        y[y0.size + n + j] = -lam[j] / model[j]["w_ki"]  # (F = -k_i xi = T: the drum held)
+    return y

@@ -191,7 +191,7 @@ def _estimate_figure(result) -> Figure:
 
 
 def _actuators_figure(result) -> Figure:
-    if not result.extra:
+    if result.controller is None:
         raise ConfigurationError("kind='actuators' needs a closed-loop result (no actuator "
                                  "columns)")
     n = result.n_tethers

@@ -14,8 +14,6 @@ of its breaking strain), and the law is bound again at the end of that controlle
 
 from __future__ import annotations
 
-import dataclasses
-
 from ..errors import ConfigurationError, SimulationError
 from ..loop.controller import law_form
 from ..loop.reconfigure import Cut, Reduced
@@ -100,11 +98,10 @@ def _after(system, controller, keep, parts):
     """The run's design bound to the case with the tethers ``keep`` alone, embedded."""
     from ..design.assembly import assemble_controller
 
-    number = {j + 1: i + 1 for i, j in enumerate(keep)}  # (the winches renumbered with them)
-    winches = tuple(dataclasses.replace(w, tether=number[w.tether]) for w in system.winches
-                    if w.tether in number)
+    # (the law is designed on the ideal reels: the reduced case leaves the winches out, whose
+    # torque limits were set for the tethers' shared load)
     reduced = system.replace(tethers=tuple(system.tethers[j] for j in keep), faults=(),
-                             winches=winches,
+                             winches=(),
                              name=f"{system.name} (tethers {', '.join(str(j + 1) for j in keep)})")
     if reduced.scaling != system.scaling:
         raise ConfigurationError("a tether cut needs the longest tether to remain (the law after "

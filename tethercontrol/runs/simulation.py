@@ -210,6 +210,9 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     if parts.estimator_design is not None:
         plan_sensor_faults(parts.estimator_design, parts.sensors, system, prob, t_eval[-1])
     path = choose_path(parts, method, loop, system.reel.program == "function")
+    if system.winches and path == "continuous":
+        raise ConfigurationError("a continuous-time law (sample_period_s = 0) cannot run on a "
+                                 "case with winches: give the design a sample_period_s > 0")
     if (cuts or breakable) and path not in ("open-compiled", "linear-compiled",
                                             "filter-compiled", "python"):
         raise ConfigurationError(f"a tether cut (or tether.on_break = \"cut\") runs on the "

@@ -60,12 +60,9 @@ def _rest_state(s, prob, eq):
     return np.concatenate([eq.state, np.zeros(s.n_tethers), -lam / prob.model["w_ki"]])
 
 
-@pytest.mark.parametrize("damping_s", [0.0, 5.0])
 @pytest.mark.parametrize("inputs", ["reel-speed", "winch-torque"])
-def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs, damping_s):
-    # (with Kelvin-Voigt damping the tension has a slope in the drum's speed, l0' = v)
+def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs):
     s = _on_winches()
-    s = s.replace(tethers=tuple(dataclasses.replace(t, damping_s=damping_s) for t in s.tethers))
     eq = tc.equilibrium(s)
     lin = tc.linearize(s, eq, inputs=inputs)
     prob = build_problem(s)
@@ -176,6 +173,9 @@ def test_what_a_winch_cannot_run_with_is_refused():
         s.replace(winches=(Winch(1), Winch(1)))
     with pytest.raises(ConfigurationError, match="tension control through a winch is not built"):
         tc.simulate(_on_winches(), 0.1, controller="lqr-tension")
+    damped = s.replace(tethers=tuple(dataclasses.replace(t, damping_s=5.0) for t in s.tethers))
+    with pytest.raises(ConfigurationError, match="tether.1.damping_s > 0 with a \\[\\[winch\\]\\]"):
+        damped.replace(winches=(Winch(1),))
     half = s.replace(winches=(Winch(1),))
     with pytest.raises(ConfigurationError, match="needs every tether on a winch; tether 2 has none"):
         tc.linearize(half, tc.equilibrium(half), inputs="reel-speed")

@@ -30,7 +30,7 @@ from ..compiled import kernel
 from .drag import drag_force
 from .orbit import eccentric_acceleration, frame_terms
 from .tension import reel_rate, slack_function, tether_strain, tether_tension
-from .winch import has_winch, winch_derivative
+from .winch import winch_derivative
 
 __all__ = ["eccentric_motion", "jacobi_integral", "orbital_motion", "slack_functions",
            "state_derivative"]
@@ -39,12 +39,13 @@ __all__ = ["eccentric_motion", "jacobi_integral", "orbital_motion", "slack_funct
 @kernel
 def state_derivative(theta, y, out, model, act):
     """Right-hand side ``y' = f(theta, y)``, written into ``out``."""
+    if model[0]["w_base"] != 0:  # (winches: has_winch)
+        _with_winches(theta, y, out, model, act)
+        return
     n_tethers = model.size
     fx = 0.0
     fy = 0.0
     fz = 0.0
-    winches = has_winch(model)
-    drum = np.empty(n_tethers if winches else 0)  # (the tensions at the drums)
     for j in range(n_tethers):
         lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, model, act)
         if lam != 0.0:
@@ -53,10 +54,39 @@ def state_derivative(theta, y, out, model, act):
             fy -= s * dy
             fz -= s * dz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
-        if winches:
-            drum[j] = lam
-    if winches:
-        winch_derivative(theta, y, drum, out, model, act)
+    if model[0]["drag"] != 0:
+        gx, gy, gz = drag_force(theta, y, model, act)
+        fx += gx
+        fy += gy
+        fz += gz
+    if model[0]["ecc"] == 0.0:
+        orbital_motion(y, fx, fy, fz, out)
+    else:
+        eccentric_motion(theta, y, fx, fy, fz, out, model)
+
+
+@kernel
+def _with_winches(theta, y, out, model, act):
+    """:func:`state_derivative` of a model with winches (:mod:`tethercontrol.model.winch`)."""
+    n_tethers = model.size
+    fx = fy = fz = 0.0
+    drum = np.empty(n_tethers)  # (the tensions at the drums)
+    for j in range(n_tethers):
+        lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, model, act)
+        if lam != 0.0:
+            s = lam / lj
+            fx -= s * dx
+            fy -= s * dy
+            fz -= s * dz
+        out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
+        drum[j] = lam
+    winch_derivative(theta, y, drum, out, model, act)
+    _motion(theta, y, fx, fy, fz, out, model, act)
+
+
+@kernel
+def _motion(theta, y, fx, fy, fz, out, model, act):
+    """``out[:6]`` under the tethers' force ``f``, the air's drag added where there is air."""
     if model[0]["drag"] != 0:
         gx, gy, gz = drag_force(theta, y, model, act)
         fx += gx

@@ -60,7 +60,7 @@ def tether_strain(theta, y, j, model, act):
     eps = lj / l0 - 1.0
     if model[j]["eta"] > 0.0:
         ljdot = (dx * y[3] + dy * y[4] + dz * y[5]) / lj
-        l0dot = line_rate(theta, j, y, model, act)
+        l0dot = reel_rate(theta, j, y, model, act)  # (damped tethers are not put on winches)
         epsdot = ljdot / l0 - lj * l0dot / (l0 * l0)
     else:
         epsdot = 0.0
@@ -115,7 +115,7 @@ def unclipped_tensions(theta, y, model, act):
         s[j] = delta * (eps + eta * epsdot)
         l0 = y[6 + j]
         e = (dx / lj, dy / lj, dz / lj)
-        l0dot = line_rate(theta, j, y, model, act)
+        l0dot = reel_rate(theta, j, y, model, act)
         ev = e[0] * y[3] + e[1] * y[4] + e[2] * y[5]
         for b in range(3):
             depsdot = (y[3 + b] - e[b] * ev) / (lj * l0) - e[b] * l0dot / (l0 * l0)

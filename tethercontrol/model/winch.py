@@ -34,11 +34,9 @@ __all__ = ["has_winch", "line_rate", "motor_force", "winch_derivative"]
 
 @kernel
 def has_winch(model):
-    """True if a tether of the model is on a winch."""
-    for j in range(model.size):
-        if model[j]["winch"] != 0:
-            return True
-    return False
+    """True if a tether of the model is on a winch (the winch states' index is set then, the
+    same in every record: one field read on the right-hand side's hot path)."""
+    return model[0]["w_base"] != 0
 
 
 @kernel

@@ -418,6 +418,12 @@ class System:
             if w.tether > len(tuple(self.tethers)):
                 raise ConfigurationError(f"winch.tether must be in [1, {len(tuple(self.tethers))}] "
                                          f"(the case's tethers), got {w.tether}")
+        for w in winches:
+            if tuple(self.tethers)[w.tether - 1].damping_s > 0.0:
+                raise ConfigurationError(
+                    f"tether.{w.tether}.damping_s > 0 with a [[winch]]: a damped tether on a "
+                    "winch is not built yet (its strain rate would be the drum's); give "
+                    "damping_s = 0 or no winch")
         if len({w.tether for w in winches}) < len(winches):
             raise ConfigurationError("winch.tether: a tether has two winches (at most one each)")
         object.__setattr__(self, "winches", winches)

@@ -202,3 +202,20 @@ def test_every_winch_key_refuses_a_value_just_outside_its_range(k):
         with pytest.raises(ConfigurationError, match=re.escape(f"winch.1.{k.name} must be in "
                                                                f"{k.allowed()}")):
             Winch(1, **{k.name: value})
+
+
+def test_the_ekf_on_a_case_with_winches():
+    # the estimator's model is the ideal reel's, and the lengths it reads are the plant's, which
+    # follow the drums. At 100 km the estimate is as good as on ideal reels; at 1 km, where the
+    # static stretch is 8 mm, the drum's lag behind the command is a large tension error and the
+    # divergence watch flags the filter (measured: RMS pitch error 1.1e-4 rad at 100 km with and
+    # without winches; 1.3e-4 rad at 1 km, against 6.5e-6 on ideal reels)
+    far = tc.simulate(_on_winches("paper-100km-two"), 0.5, controller="lqr-reel-rate",
+                      estimator="ekf", points_per_orbit=200)
+    ideal = tc.simulate(tc.case("paper-100km-two"), 0.5, controller="lqr-reel-rate",
+                        estimator="ekf", points_per_orbit=200)
+    assert far.controller["loop"] == "compiled" and not far.estimator["diverged"]
+    assert far.estimator["rms_alpha_error_rad"] < 1.1 * ideal.estimator["rms_alpha_error_rad"]
+    near = tc.simulate(_on_winches(), 0.3, controller="lqr-reel-rate", estimator="ekf",
+                       points_per_orbit=200)
+    assert near.estimator["diverged"]

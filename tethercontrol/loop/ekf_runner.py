@@ -28,7 +28,7 @@ from ..numba_cache import announce
 from ..results.breaking import strain_watch
 from . import ekf_kernel, linear_kernel, ukf_kernel
 from .controller import law_form, law_state
-from .linear_runner import apply_cut, hand_back_switching, loop_settings
+from .linear_runner import apply_cuts, hand_back_switching, loop_settings
 from .output import (
     LoopOutput,
     actuator_columns,
@@ -38,7 +38,6 @@ from .output import (
     servo_outputs,
 )
 from .python_loop import base_period
-from .reconfigure import take_breaks
 from .records import LoopState, Outputs, SensorDraws
 
 __all__ = ["compiled_reason", "run_filter_compiled"]
@@ -135,17 +134,8 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                                                settings, prob.model, estimator.model, act, law,
                                                peak))
         raise_for_status(st, peak, controller)
-        going = st[linear_kernel.T] < theta_end  # (at the end: recorded, no law bound again)
-        for c in take_breaks(peak, rebind if going else None, cut):
-            if going:
-                state, loop, law, controller = apply_cut(prob, c, state, loop, act, n,
-                                                         controller)
-            breaks.append(c)
-        while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
-            c = todo.pop(0)
-            cut.add(c.tether)
-            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
-            applied.append(float(st[linear_kernel.T]))
+        state, loop, law, controller = apply_cuts(prob, (todo, applied, breaks, cut), peak, rebind,
+                                                  state, loop, law, act, n, controller, theta_end)
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
         interrupts.check(st[linear_kernel.T])

@@ -30,7 +30,8 @@ from .output import (
 from .reconfigure import take_breaks
 from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
 
-__all__ = ["apply_cut", "hand_back_switching", "loop_settings", "run_linear_compiled"]
+__all__ = ["apply_cut", "apply_cuts", "hand_back_switching", "loop_settings",
+           "run_linear_compiled"]
 
 
 def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSettings:
@@ -85,17 +86,8 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         evs.append(linear_kernel.run_linear_loop(state, t_pause, out, loop, settings, prob.model,
                                                  act, law, peak))
         raise_for_status(st, peak, controller)
-        going = st[linear_kernel.T] < theta_end  # (at the end: recorded, no law bound again)
-        for c in take_breaks(peak, rebind if going else None, cut):
-            if going:
-                state, loop, law, controller = apply_cut(prob, c, state, loop, act, n,
-                                                         controller)
-            breaks.append(c)
-        while todo and theta_end > st[linear_kernel.T] >= todo[0].theta:
-            c = todo.pop(0)
-            cut.add(c.tether)
-            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
-            applied.append(float(st[linear_kernel.T]))
+        state, loop, law, controller = apply_cuts(prob, (todo, applied, breaks, cut), peak, rebind,
+                                                  state, loop, law, act, n, controller, theta_end)
         if progress is not None:
             progress(min(1.0, st[linear_kernel.T] / theta_end))
         interrupts.check(st[linear_kernel.T])
@@ -121,6 +113,28 @@ def hand_back_switching(controller, state, out, extra) -> None:
     if getattr(controller, "switching", False):
         controller.set_state(state.xc)
         extra["switch_state"] = out.mode.copy()
+
+
+def apply_cuts(prob, plan, peak, rebind, state, loop, law, act, n, controller, theta_end):
+    """After a call of a compiled loop: the tethers that broke and were cut in it
+    (:func:`~tethercontrol.loop.reconfigure.take_breaks`; at the run's end recorded with no law
+    bound again) and the planned cuts due, each through :func:`apply_cut`. ``plan`` is the
+    run's ``(todo, applied, breaks, cut)``: the planned cuts still to come, the angles the
+    planned ones took effect at, the breaks' cuts, and the tethers cut so far (updated).
+    Returns ``(state, loop, law, controller)``."""
+    todo, applied, breaks, cut = plan
+    t = state.st[linear_kernel.T]
+    going = t < theta_end
+    for c in take_breaks(peak, rebind if going else None, cut):
+        if going:
+            state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
+        breaks.append(c)
+    while todo and theta_end > t >= todo[0].theta:
+        c = todo.pop(0)
+        cut.add(c.tether)
+        state, loop, law, controller = apply_cut(prob, c, state, loop, act, n, controller)
+        applied.append(float(t))
+    return state, loop, law, controller
 
 
 def apply_cut(prob, cut, state, loop, act, n, before):

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..compiled import kernel
 
-__all__ = ["actuator_tension", "line_rate", "reel_rate", "servo_reel_lengths", "slack_function",
+__all__ = ["actuator_tension", "reel_rate", "servo_reel_lengths", "slack_function",
            "tension_law", "tether_strain", "tether_tension", "unclipped_tensions"]
 
 
@@ -25,15 +25,6 @@ __all__ = ["actuator_tension", "line_rate", "reel_rate", "servo_reel_lengths", "
 def reel_rate(theta, j, y, model, act):
     """``dl_j0/dtheta`` at ``theta``: exponential program plus the (ramped) reel-rate input."""
     return -model[j]["kreel"] * y[6 + j] + act[j, 0] + act[j, 1] * (theta - act[j, 2])
-
-
-@kernel
-def line_rate(theta, j, y, model, act):
-    """``dl_j0/dtheta`` of the state: a tether on a winch moves at its drum's line speed (a
-    state, :mod:`tethercontrol.model.winch`; not once it is cut), the others at the reel rate."""
-    if model[j]["winch"] != 0 and act[j, 3] == 0.0:
-        return y[model[j]["w_base"] + j]
-    return reel_rate(theta, j, y, model, act)
 
 
 @kernel

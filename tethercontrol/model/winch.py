@@ -27,9 +27,9 @@ from __future__ import annotations
 import math
 
 from ..compiled import kernel
-from .tension import line_rate, reel_rate
+from .tension import reel_rate
 
-__all__ = ["has_winch", "line_rate", "motor_force", "winch_derivative"]
+__all__ = ["has_winch", "motor_force", "winch_derivative"]
 
 
 @kernel

@@ -364,6 +364,20 @@ class InitialState:
                                _check("initial", "initial", "length_m", self.length_m))
 
 
+def _of_tethers(items, cls, field_name: str, key: str, n: int) -> tuple:
+    """``items`` as a tuple of ``cls`` objects (winches, faults), each naming a tether of the
+    ``n`` the case has; the errors name ``field_name`` and ``key.tether``."""
+    items = tuple(items)
+    for x in items:
+        if not isinstance(x, cls):
+            raise ConfigurationError(f"{field_name} must be {cls.__name__} objects, got "
+                                     f"{type(x).__name__}")
+        if x.tether > n:
+            raise ConfigurationError(f"{key}.tether must be in [1, {n}] (the case's tethers), "
+                                     f"got {x.tether}")
+    return items
+
+
 @dataclass(frozen=True)
 class System:
     """A complete case: orbit, subsatellite, tethers, reel program and initial state.
@@ -411,13 +425,7 @@ class System:
     winches: tuple = ()
 
     def __post_init__(self):
-        winches = tuple(self.winches)
-        for w in winches:
-            if not isinstance(w, Winch):
-                raise ConfigurationError(f"winches must be Winch objects, got {type(w).__name__}")
-            if w.tether > len(tuple(self.tethers)):
-                raise ConfigurationError(f"winch.tether must be in [1, {len(tuple(self.tethers))}] "
-                                         f"(the case's tethers), got {w.tether}")
+        winches = _of_tethers(self.winches, Winch, "winches", "winch", len(tuple(self.tethers)))
         for w in winches:
             if tuple(self.tethers)[w.tether - 1].damping_s > 0.0:
                 raise ConfigurationError(
@@ -430,13 +438,7 @@ class System:
         if not isinstance(self.atmosphere, Atmosphere):
             raise ConfigurationError(f"atmosphere must be an Atmosphere, got "
                                      f"{type(self.atmosphere).__name__}")
-        faults = tuple(self.faults)
-        for f in faults:
-            if not isinstance(f, Fault):
-                raise ConfigurationError(f"faults must be Fault objects, got {type(f).__name__}")
-            if f.tether > len(tuple(self.tethers)):
-                raise ConfigurationError(f"fault.tether must be in [1, {len(tuple(self.tethers))}] "
-                                         f"(the case's tethers), got {f.tether}")
+        faults = _of_tethers(self.faults, Fault, "faults", "fault", len(tuple(self.tethers)))
         object.__setattr__(self, "faults", faults)
         tethers = tuple(self.tethers)
         if len(tethers) < 1:

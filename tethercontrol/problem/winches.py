@@ -12,9 +12,12 @@ import math
 import numbers
 from dataclasses import dataclass, fields
 
+import numpy as np
+
 from ..errors import ConfigurationError
-from .case_keys import key
-from .keys import check_value
+from ..model import plant
+from .case_keys import CASE_KEYS, key
+from .keys import check_value, read_table
 
 __all__ = ["Winch", "winch_fields", "winch_from_table"]
 
@@ -91,12 +94,7 @@ class Winch:
 
 def winch_from_table(table: dict, index: int) -> Winch:
     """A :class:`Winch` from the ``index``-th (from 1) ``[[winch]]`` table of a case file."""
-    from .case_keys import CASE_KEYS
-    from .keys import read_table
-
-    clean = read_table(f"winch.{index}", table, CASE_KEYS["winch"])
-    clean["tether"] = int(clean["tether"])
-    return Winch(**clean)
+    return Winch(**read_table(f"winch.{index}", table, CASE_KEYS["winch"]))
 
 
 def winch_fields(model, system, y0, act):
@@ -104,10 +102,6 @@ def winch_fields(model, system, y0, act):
     state with the winch states appended (:mod:`tethercontrol.model.winch`): each drum at rest,
     its speed loop's integral holding the tether's initial tension. Nothing where the case has
     no winch. Refuses a motor that cannot hold that tension."""
-    import numpy as np
-
-    from ..model import plant
-
     if system.reel.program == "function" and system.winches:
         raise ConfigurationError("reel.program = 'function' gives the unstretched lengths "
                                  "themselves; with [[winch]] they follow the drums: give one "

@@ -171,8 +171,6 @@ def test_what_a_winch_cannot_run_with_is_refused():
         s.replace(winches=(Winch(3),))
     with pytest.raises(ConfigurationError, match="a tether has two winches"):
         s.replace(winches=(Winch(1), Winch(1)))
-    with pytest.raises(ConfigurationError, match="tension control through a winch is not built"):
-        tc.simulate(_on_winches(), 0.1, controller="lqr-tension")
     damped = s.replace(tethers=tuple(dataclasses.replace(t, damping_s=5.0) for t in s.tethers))
     with pytest.raises(ConfigurationError, match="tether.1.damping_s > 0 with a \\[\\[winch\\]\\]"):
         damped.replace(winches=(Winch(1),))

@@ -481,7 +481,7 @@ def cut_row(act, side, model, j):
     (its actuator row a cut tether's, its first slack function's side cleared)."""
     act[j, 3] = CUT_MODE
     act[j, 0] = act[j, 1] = 0.0
-    act[j, 4] = act[j, 5] = act[j, 6] = 0.0
+    act[j, 4] = act[j, 5] = act[j, 6] = act[j, 7] = 0.0
     first = 0
     for k in range(j):
         first += model[k]["beads"] + 1

@@ -78,13 +78,13 @@ def linearize(
         The case (the one the equilibrium was computed for).
     equilibrium : Equilibrium
         From :func:`tethercontrol.equilibrium`.
-    inputs : {None, "tension", "reel-rate", "reel-speed", "winch-torque"}, optional
+    inputs : {None, "tension", "reel-rate", "reel-speed", "winch-torque", "winch-tension"}, optional
         None (the default): the free elastic system. ``"tension"``: ideal tension servos, one
         per tether (the elastic stiffness drops out). ``"reel-rate"``: the unstretched lengths
-        become states and their rates ``dL_j0/dt`` the inputs. ``"reel-speed"`` and
-        ``"winch-torque"`` (every tether on a winch): the drums' states appended, the inputs
-        the speed loops' commands or the motors' torques
-        (:mod:`tethercontrol.linear.winches`).
+        become states and their rates ``dL_j0/dt`` the inputs. ``"reel-speed"``,
+        ``"winch-torque"`` and ``"winch-tension"`` (every tether on a winch): the drums' states
+        appended, the inputs the speed loops' commands, the motors' torques or the tension
+        drives' commands (:mod:`tethercontrol.linear.winches`).
     units : {"nondimensional", "si"}, optional
         ``"nondimensional"`` (the default: time the orbit angle, lengths in ``L_ref``, tensions
         in ``m Omega^2 L_ref``) or ``"si"`` (s, m, N, rad/s, m/s).
@@ -107,8 +107,8 @@ def linearize(
         ``branch_only`` is False.
     """
     if inputs not in INPUTS:
-        raise ConfigurationError(f"inputs must be None, 'tension', 'reel-rate', 'reel-speed' or "
-                                 f"'winch-torque', got {inputs!r}")
+        raise ConfigurationError(f"inputs must be None, 'tension', 'reel-rate', 'reel-speed', "
+                                 f"'winch-torque' or 'winch-tension', got {inputs!r}")
     if units not in UNITS:
         raise ConfigurationError(f"units must be 'nondimensional' or 'si', got {units!r}")
     if not isinstance(equilibrium, Equilibrium):
@@ -188,8 +188,8 @@ def _paper_coordinates(prob, equilibrium, inputs, A_c, B_reel, C_t, D_t, D_air):
 
 def _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t, B_reel, D_t):
     """The winch model (:mod:`tethercontrol.linear.winches`) in the paper's coordinates."""
-    Ac, Bc, Cc, Dc = winch_model(system, prob, inputs, A_c, C_t, B_reel, D_t)
     y = equilibrium.state
+    Ac, Bc, Cc, Dc = winch_model(system, prob, inputs, A_c, C_t, B_reel, D_t, y)
     alpha, gamma, ell = kinematics.angles(y[:3])
     J = _position_jacobian(float(alpha), float(gamma), float(ell))
     T = np.eye(Ac.shape[0])

@@ -9,6 +9,10 @@ smooth:
   the sample). The tether then pulls with that tension whatever its strain (the servo pays out or
   reels in as needed), so it has no slack events; its unstretched length is the reel length that
   carries that tension, ``L0 = L_j / (1 + T / EA)``.
+* :class:`WinchTension`: the same command for tethers on winches: each winch's tension loop is
+  asked for the servo's lagged tension (:mod:`tethercontrol.model.winch`), the commands raised
+  to the winches' least tensions with the total kept (:func:`floor_allocation`) and limited to
+  ``tension_max``, and the tether stays elastic, its unstretched length the drum's.
 * :class:`Reel`: a reel-rate actuator. The command is limited to ``+-rate_max``; the rate ramps
   towards it at no more than ``accel_max`` and is then held, and the sample is split where a ramp
   ends. The tether stays elastic, with its slack/taut events.
@@ -26,15 +30,27 @@ import math
 import numpy as np
 
 from ..compiled import kernel
-from ..model.records import LAM_START, LAM_TARGET, TAU, TENSION_MODE, THETA_REF, U_REF, U_SLOPE
+from ..model.records import (
+    LAM_START,
+    LAM_TARGET,
+    TAU,
+    TENSION_MODE,
+    THETA_REF,
+    U_REF,
+    U_SLOPE,
+    WINCH_DRIVE,
+)
 
-__all__ = ["Reel", "TensionServo", "reel_ramp", "reel_segments", "reel_travel", "set_reel"]
+__all__ = ["Reel", "TensionServo", "WinchTension", "floor_allocation", "reel_ramp",
+           "reel_segments", "reel_travel", "set_reel"]
 
 
 class TensionServo:
     """Ideal tension servos, one per tether, with a first-order lag (see the module docstring)."""
 
     kind = "tension"
+    #: the tethers hang on the servos (their tension is the servo's, their length what carries it)
+    servo = True
 
     def __init__(self, n, tension_max, tau):
         self.n = n
@@ -44,6 +60,8 @@ class TensionServo:
         self.travel = np.zeros(n)
         #: 1 per tether, 0 for one that has been cut (its target is zero from then on)
         self.live = np.ones(n)
+        #: the least tension commanded, per tether (0: a servo may be asked to let go)
+        self.floor = np.zeros(n)
 
     def setup(self, act, lam0):
         act[:, TENSION_MODE] = 1.0
@@ -52,7 +70,7 @@ class TensionServo:
         self.delivered_now = np.array(lam0, float)
 
     def limit(self, cmd):
-        return np.clip(cmd, 0.0, self.tension_max)
+        return np.clip(cmd, self.floor, self.tension_max)
 
     def plan(self, t0, t1, cmd, act):
         target = self.limit(cmd) * self.live
@@ -70,6 +88,59 @@ class TensionServo:
 
     def delivered(self, theta, lam, act):
         return lam
+
+
+class WinchTension(TensionServo):
+    """A tension command for tethers on winches: the servo's lagged tension is each winch's
+    tension loop's reference (see the module docstring), held at least at ``floor`` (per
+    tether); ``delivered`` is the tension at the drum."""
+
+    servo = False
+
+    @classmethod
+    def of(cls, servo: TensionServo, floor) -> WinchTension:
+        """The same limits and lag as ``servo``'s, on the winches, with the least tensions
+        ``floor`` (nondimensional, per tether)."""
+        out = cls(servo.n, servo.tension_max, servo.tau)
+        out.floor = np.asarray(floor, float).copy()
+        return out
+
+    def setup(self, act, lam0):
+        super().setup(act, lam0)
+        act[:, TENSION_MODE] = 0.0
+        act[:, WINCH_DRIVE] = 1.0
+
+    def limit(self, cmd):
+        out = np.empty(self.n)
+        floor_allocation(np.asarray(cmd, float), self.floor, self.live, out)
+        return np.minimum(out, self.tension_max)
+
+
+@kernel
+def floor_allocation(u, floor, live, out):
+    """The commands ``u``, held at 0 at least as a servo's are, with each live tether's raised
+    to its ``floor``, into ``out``: what the floor adds is taken from the tethers above their
+    floors, in proportion to their margin over it, so that the total tension stays the law's
+    (the length's control keeps its authority, the differential gives way), unless the law asks
+    for less than the floors' sum. A cut tether (``live`` 0) gets 0; with every floor 0 the
+    commands are the servo's."""
+    deficit = 0.0
+    margin = 0.0
+    for j in range(u.size):
+        uj = max(u[j], 0.0)
+        if live[j] == 0.0:
+            out[j] = 0.0
+        elif uj < floor[j]:
+            deficit += floor[j] - uj
+            out[j] = floor[j]
+        else:
+            margin += uj - floor[j]
+            out[j] = uj
+    if deficit > 0.0 and margin > 0.0:
+        keep = max(0.0, 1.0 - deficit / margin)
+        for j in range(u.size):
+            if live[j] != 0.0 and out[j] > floor[j]:
+                out[j] = floor[j] + (out[j] - floor[j]) * keep
 
 
 def reel_segments(t0, t1, u_cur, u_cmd, a_max):

@@ -11,8 +11,8 @@ with the same parts in Python:
    delivers and its reel length the one that carries it);
 2. the law (:func:`tethercontrol.loop.law_kernel.command`);
 3. the actuator (:mod:`tethercontrol.loop.actuators`): a tension servo limited to
-   ``[0, limit]`` with a first-order lag, or a reel limited to ``+-limit`` reached at the
-   acceleration limit, the sample split where a ramp ends;
+   ``[0, limit]`` with a first-order lag (or that command to winches' tension loops), or a
+   reel limited to ``+-limit`` reached at the acceleration limit, the sample split where a ramp ends;
 4. the plant, integrated over each piece with :func:`tethercontrol.integrate.integrator.integrate`,
    and the outputs (states, tensions, strains, commanded and delivered actuator values) at the
    output points inside it.
@@ -41,9 +41,9 @@ from ..integrate.integrator import (
 from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
-from .actuators import reel_ramp, set_reel
+from .actuators import floor_allocation, reel_ramp, set_reel
 from .law_kernel import COMMAND_OK, command, logged_mode
-from .records import KIND_REEL, KIND_TENSION
+from .records import KIND_REEL, KIND_TENSION, KIND_WINCH_TENSION
 
 __all__ = ["event_lists", "integrate_piece", "law_failed", "run_linear_loop", "servo_targets",
            "signal_vector"]
@@ -148,7 +148,7 @@ def _record(res, i0, out, kind, cmd, mode, model, act):
             out.lam[i, j] = lam
             out.strain[i, j] = lam / model[j]["delta"] if kind == KIND_TENSION else eps
             out.cmd[i, j] = cmd[j]
-            if kind == KIND_TENSION:
+            if kind != KIND_REEL:  # (a servo's tension, or the tension at a winch's drum)
                 out.delivered[i, j] = lam
             else:
                 out.delivered[i, j] = act[j, U_REF] + act[j, U_SLOPE] * (te - act[j, THETA_REF])
@@ -171,12 +171,15 @@ def _reel_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
 
 @kernel
 def servo_targets(state, t, t1, u, loop, act):
-    """A tension command held over ``[t, t1]``: the servos' targets in ``[0, limit]`` (zero for
+    """A tension command held over ``[t, t1]``: the servos' targets in ``[0, limit]`` (winches':
+    raised to their least tensions, :func:`~tethercontrol.loop.actuators.floor_allocation`; zero for
     a tether that has been cut, ``loop.live``) into the actuator table, reached through their lag
     (exactly, referred to the sample's start); the tensions delivered at ``t1`` into
     ``state.lam_del``."""
     decay = math.exp(-(t1 - t) / loop.tau) if loop.tau > 0.0 else 0.0
     lam_del = state.lam_del
+    if loop.kind == KIND_WINCH_TENSION:  # (the winches' least tensions, the total kept)
+        floor_allocation(u.copy(), loop.floor, loop.live, u)
     for j in range(lam_del.size):
         target = min(max(u[j], 0.0), loop.limit) * loop.live[j]
         act[j, THETA_REF] = t
@@ -188,10 +191,10 @@ def servo_targets(state, t, t1, u, loop, act):
 
 @kernel
 def _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
-    """Hold a tension command over ``[t, t1]`` (:func:`servo_targets`), integrating it."""
+    """Hold a tension command over ``[t, t1]`` (:func:`servo_targets`), integrating it (the
+    servos', or the winches' tension loops')."""
     servo_targets(state, t, t1, u, loop, act)
-    integrate_piece(state, t, t1, out, np.int64(KIND_TENSION), settings, model, act, events,
-                    peak)
+    integrate_piece(state, t, t1, out, np.int64(loop.kind), settings, model, act, events, peak)
 
 
 @kernel
@@ -205,7 +208,8 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
     s = np.empty(6 + 2 * n)
     lam = np.empty(n)
     u = np.empty(n)
-    tension = loop.kind == KIND_TENSION
+    tension = loop.kind == KIND_TENSION  # (servos: the tensions and lengths are theirs)
+    held = loop.kind != KIND_REEL  # (a tension command, to servos or to winches)
     while st[T] < loop.t_end and st[T] < t_pause:
         t = st[T]
         k = int(st[K])
@@ -219,7 +223,7 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
         if law_failed(st, command(t, s, state.xc, law, u, state.cmd), s):
             break
         state.mode[0] = logged_mode(law, state.xc)
-        if tension:
+        if held:
             _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak)
         else:
             for j in range(n):

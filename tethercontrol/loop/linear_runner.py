@@ -23,12 +23,13 @@ from .output import (
     LoopOutput,
     actuator_columns,
     concatenate_events,
+    drum_travel,
     initial_tensions,
     raise_for_status,
     servo_outputs,
 )
 from .reconfigure import take_breaks
-from .records import KIND_REEL, KIND_TENSION, LoopSettings, LoopState, Outputs
+from .records import KIND_REEL, KIND_TENSION, KIND_WINCH_TENSION, LoopSettings, LoopState, Outputs
 
 __all__ = ["apply_cut", "apply_cuts", "hand_back_switching", "loop_settings",
            "run_linear_compiled"]
@@ -38,12 +39,13 @@ def loop_settings(actuator, period, n, theta_end, base=None, ratio=1) -> LoopSet
     """The :data:`~tethercontrol.loop.records.LoopSettings` of an actuator part
     (:mod:`tethercontrol.loop.actuators`) and a controller period."""
     tension = actuator.kind == "tension"
-    return LoopSettings(KIND_TENSION if tension else KIND_REEL, float(period),
+    kind = (KIND_TENSION if actuator.servo else KIND_WINCH_TENSION) if tension else KIND_REEL
+    return LoopSettings(kind, float(period),
                         float(period if base is None else base), int(ratio),
                         float(actuator.tension_max if tension else actuator.rate_max),
                         float(actuator.tau if tension else 0.0),
                         np.zeros(n) if tension else actuator.accel_max.copy(), float(theta_end),
-                        np.ones(n))
+                        np.ones(n), actuator.floor.copy() if tension else np.zeros(n))
 
 
 def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_steps,
@@ -95,7 +97,9 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         raise SimulationError(f"internal error: {int(st[linear_kernel.I_EVAL])} of {m} output "
                               "samples")
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel, None
-    if actuator.kind == "tension":
+    if actuator.kind == "tension" and not actuator.servo:  # (winches: the drums' lengths)
+        travel = drum_travel(Y, n)
+    elif actuator.kind == "tension":
         pairs = [(th, c.tether) for c, th in zip(cuts, applied, strict=False)]
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
                                                pairs + [(c.theta, c.tether) for c in breaks])

@@ -19,8 +19,8 @@ from ..model.tension import servo_reel_lengths
 from ..results.breaking import broken_error
 from . import law_kernel, linear_kernel
 
-__all__ = ["LoopOutput", "actuator_columns", "initial_tensions", "raise_for_status",
-           "servo_outputs"]
+__all__ = ["LoopOutput", "actuator_columns", "drum_travel", "initial_tensions",
+           "raise_for_status", "servo_outputs"]
 
 #: ``st[STATUS]`` of the EKF loop beside the linear loop's: the filter's mean could not be
 #: integrated (:mod:`tethercontrol.loop.ekf_kernel`'s code, repeated here so that this module
@@ -71,6 +71,12 @@ def initial_tensions(prob, act):
     """The tensions at the orbiter in the initial state with the actuator table ``act``."""
     lam0, _ = plant.tensions_and_strains(np.zeros(1), prob.y0[None], prob.model, act)
     return lam0[0].copy()
+
+
+def drum_travel(Y, n):
+    """The reel travel of tethers on winches under a tension law: the unstretched lengths'
+    total variation along the outputs ``Y`` (per tether, ``L_ref``)."""
+    return np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
 
 
 def servo_outputs(prob, Y, lam, t_eval=None, cuts=()):

@@ -27,6 +27,7 @@ from .output import (
     LoopOutput,
     actuator_columns,
     concatenate_events,
+    drum_travel,
     initial_tensions,
     servo_outputs,
 )
@@ -92,6 +93,8 @@ class _PythonLoop:
         self.estimator, self.sensors = estimator, sensors
         self.base, self.ratio = base_period(controller, est_design, prob.scaling)
         self.kind = actuator.kind if actuator is not None else None
+        #: the tethers hang on ideal tension servos (not on winches' tension loops)
+        self.servo = self.kind == "tension" and actuator.servo
         self.act = prob.act.copy()
         if actuator is not None:
             actuator.setup(self.act, initial_tensions(prob, self.act))
@@ -217,7 +220,7 @@ class _PythonLoop:
         prob, y, est = self.prob, self.y, self.estimator
         lam_true = plant.tensions_and_strains(np.array([t]), y[None], prob.model, self.act)[0][0]
         reel_true = None
-        if self.kind == "tension":
+        if self.servo:
             reel_true = servo_reel_lengths(y[:3], prob.P, lam_true, prob.delta)
         z = self.sensors.measure(lam_true, reel_true, t)
         l0 = y[6:6 + prob.n_tethers]
@@ -276,7 +279,7 @@ class _PythonLoop:
             lam_view = plant.tensions_and_strains(np.array([t]), self.y[None], prob.model,
                                                   act)[0][0]
         l0 = None
-        if actuator.kind == "tension":
+        if self.servo:
             l0 = servo_reel_lengths(view[:3], prob.P, actuator.delivered_now, prob.delta)
             if est is None:
                 lam_view = actuator.delivered_now
@@ -310,10 +313,12 @@ class _PythonLoop:
         extra = {}
         travel = unstretched = None
         if kind is not None:
-            if kind == "tension":
+            if self.servo:
                 Y, strain, unstretched = servo_outputs(prob, Y, lam, self.t_eval, self.applied
                                                        + [(c.theta, c.tether) for c in self.breaks])
                 travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+            elif kind == "tension":  # (on winches: the drums' lengths)
+                travel = drum_travel(Y, prob.n_tethers)
             else:
                 travel = self.actuator.travel.copy()
             extra = actuator_columns(prob, kind, log.stack("cmd"), log.stack("del"))

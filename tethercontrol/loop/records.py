@@ -50,14 +50,17 @@ LAW_LINEAR = 0
 LAW_SCHEDULED = 1
 LAW_SWITCHING = 2
 
-#: The loop's settings: the actuator ``kind`` (:data:`KIND_TENSION` or :data:`KIND_REEL`), the
+#: The loop's settings: the actuator ``kind`` (:data:`KIND_TENSION`, :data:`KIND_REEL` or
+#: :data:`KIND_WINCH_TENSION`), the
 #: controller's ``period`` and the loop's ``base`` period (the sensors'; the controller samples
 #: every ``ratio`` base periods), the actuator's ``limit`` (tension servo: the largest tension;
 #: reel: the largest rate), the servo's lag ``tau``, the reels' acceleration limits ``a_max``
-#: (N,), the run's end ``t_end`` and ``live`` (N,): 1 for a tether, 0 for one that has been cut
-#: (a servo's target is multiplied by it); all in orbit angle and nondimensional units.
+#: (N,), the run's end ``t_end``, ``live`` (N,): 1 for a tether, 0 for one that has been cut
+#: (a servo's target is multiplied by it), and ``floor`` (N,): the least tension a tension
+#: command asks for (0 for servos; a winch's ``tension_min_n``); all in orbit angle and
+#: nondimensional units.
 LoopSettings = namedtuple("LoopSettings", ["kind", "period", "base", "ratio", "limit", "tau",
-                                           "a_max", "t_end", "live"])
+                                           "a_max", "t_end", "live", "floor"])
 
 #: The loop's state, updated in place: the plant's state ``y``, the scalars ``st`` (the entries
 #: of :mod:`tethercontrol.loop.linear_kernel`), the tethers' sides ``side``, the controller's
@@ -81,6 +84,9 @@ Outputs = namedtuple("Outputs", ["t_eval", "Y", "lam", "strain", "cmd", "deliver
 SensorDraws = namedtuple("SensorDraws", ["noise", "bias", "sigma", "quant", "enc_sigma",
                                          "faults", "held"])
 
-#: actuator kinds of :data:`LoopSettings`
+#: actuator kinds of :data:`LoopSettings`: ideal tension servos, reels, and a tension command
+#: to winches' tension loops (:class:`~tethercontrol.loop.actuators.WinchTension`: held as the
+#: servos' is, the tethers elastic as on reels)
 KIND_TENSION = 0
 KIND_REEL = 1
+KIND_WINCH_TENSION = 2

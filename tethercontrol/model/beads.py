@@ -26,6 +26,10 @@ momentum the material carries along the tether between beads, of order ``rho A l
 the relative speed, is neglected; it vanishes at constant length). With a tension servo the
 reel pays tether in and out of the first segment only: that segment carries the servo's tension
 and the interior segments keep their material and length ``l_j0 / (n_j + 1)`` of the start.
+So does a winch's tension drive (:mod:`tethercontrol.model.winch`): its drum pays out into the
+first segment, whose tension it reads, and the beads keep their mass (the drive is collocated;
+spread over the segments, the travel would reach the far end at once, and the drive's feedback
+would then pump the tether's axial modes).
 
 State ``y = [x, y, z, x', y', z', l_10 .. l_N0, q_1 .. q_B, q_1' .. q_B']``: the massless
 model's ``6 + N`` entries first, then the ``B = sum n_j`` bead positions (3 each, tether by
@@ -43,7 +47,7 @@ import numpy as np
 from ..compiled import kernel
 from .drag import air_state, bead_drag, density, lumped_tether_drag, point_drag, relative_velocity
 from .orbit import eccentric_acceleration, frame_terms
-from .records import CUT_MODE, TENSION_MODE, n_beads
+from .records import CUT_MODE, TENSION_MODE, WINCH_DRIVE, n_beads
 from .tension import actuator_tension, reel_rate, slack_function, tension_law
 from .winch import has_winch, winch_derivative
 
@@ -129,7 +133,12 @@ def segment_strain(theta, y, j, k, model, act):
     dz = y[ib + 2] - az
     ell = math.sqrt(dx * dx + dy * dy + dz * dz)
     nseg = model[j]["beads"] + 1.0
-    s0 = y[6 + j] / nseg
+    if act[j, WINCH_DRIVE] == 0.0:  # (a reel: its travel spread over the segments)
+        s0 = y[6 + j] / nseg
+    elif k == 0:  # (a winch's tension drive pays out into the first segment alone)
+        s0 = y[6 + j] - (nseg - 1.0) * model[j]["w_seg"]
+    else:
+        s0 = model[j]["w_seg"]
     eps = ell / s0 - 1.0
     if model[j]["eta"] > 0.0:
         ldot = (dx * (y[vb] - avx) + dy * (y[vb + 1] - avy) + dz * (y[vb + 2] - avz)) / ell
@@ -187,10 +196,15 @@ def bead_derivative(theta, y, out, model, act):
         air = air_state(theta, model)
         _body_drag(air, y, fs, model)
     winches = has_winch(model)
-    drum = np.empty(n_t if winches else 0)  # (the tensions at the drums: the first segments')
+    # (at the drums: the first segments' tensions and lengths)
+    drum = np.empty((n_t if winches else 0, 2))
     for j in range(n_t):
         nj = model[j]["beads"]
-        mu = model[j]["sigma"] * y[6 + j] / (nj + 1)
+        # (the beads' mass follows the reel, or stays where a winch's drive pays out)
+        if act[j, WINCH_DRIVE] == 0.0:
+            mu = model[j]["sigma"] * y[6 + j] / (nj + 1)
+        else:
+            mu = model[j]["sigma"] * model[j]["w_seg"]
         c = model[j]["cd_tether"] if model[0]["drag"] != 0 else 0.0
         cut = act[j, TENSION_MODE] == CUT_MODE
         # the force on node k of the segment on its orbiter side, carried along the chain, and
@@ -201,7 +215,8 @@ def bead_derivative(theta, y, out, model, act):
             lam, eps, ell, dx, dy, dz = segment_tension(theta, y, j, k, model, act)
             s = lam / ell if lam != 0.0 else 0.0
             if winches and k == 0:
-                drum[j] = lam
+                drum[j, 0] = lam
+                drum[j, 1] = ell
             # segment k pulls node k + 1 towards node k and node k towards node k + 1
             if k > 0:
                 ip = _node(j, k, n_t, model)

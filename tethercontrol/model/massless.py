@@ -70,7 +70,7 @@ def _with_winches(theta, y, out, model, act):
     """:func:`state_derivative` of a model with winches (:mod:`tethercontrol.model.winch`)."""
     n_tethers = model.size
     fx = fy = fz = 0.0
-    drum = np.empty(n_tethers)  # (the tensions at the drums)
+    drum = np.empty((n_tethers, 2))  # (the tensions and the tethers' lengths at the drums)
     for j in range(n_tethers):
         lam, eps, lj, dx, dy, dz = tether_tension(theta, y, j, model, act)
         if lam != 0.0:
@@ -79,7 +79,8 @@ def _with_winches(theta, y, out, model, act):
             fy -= s * dy
             fz -= s * dz
         out[6 + j] = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act)
-        drum[j] = lam
+        drum[j, 0] = lam
+        drum[j, 1] = lj
     winch_derivative(theta, y, drum, out, model, act)
     _motion(theta, y, fx, fy, fz, out, model, act)
 

@@ -38,14 +38,19 @@ of arrays costs on every call of the right-hand side). The fields of tether ``j`
     the tether's winch (:mod:`tethercontrol.model.winch`; ``winch = 0``: none): the index of
     the winch states in the state vector (the same in every record), and, on the tether's
     line, the drum's inertia as a mass, its viscous and dry friction, the dry friction's speed
-    scale, and ``w_fmax``, ``w_vmax``, ``w_kp``, ``w_ki``: the motor's force and speed limits
-    and the speed loop's gains, nondimensional.
+    scale, and ``w_fmax``, ``w_vmax``, ``w_kp``, ``w_ki``, ``w_tgain``, ``w_seg``: the motor's
+    force and speed limits, the speed loop's gains, the tension loop's bandwidth and a beaded
+    tether's segments' unstretched length at the start (where a tension drive pays out into
+    the first segment alone), nondimensional.
 
 The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
-tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau]``: a
-reel-rate input ``u_ref + u_slope (theta - theta_ref)`` (a ramp under an acceleration limit,
-then held), or, with ``tension_mode`` set, an ideal tension servo delivering ``lambda_target``
-through a first-order lag ``tau`` from ``lambda_start`` at ``theta_ref``.
+tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau,
+winch_drive]``: a reel-rate input ``u_ref + u_slope (theta - theta_ref)`` (a ramp under an
+acceleration limit, then held), or, with ``tension_mode`` set, an ideal tension servo
+delivering ``lambda_target`` through a first-order lag ``tau`` from ``lambda_start`` at
+``theta_ref``. With ``winch_drive`` set (a tether on a winch, ``tension_mode`` 0) the winch's
+tension loop is asked for that lagged tension instead of the reel rate
+(:mod:`tethercontrol.model.winch`).
 """
 
 from __future__ import annotations
@@ -68,14 +73,14 @@ TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.fl
                    ("winch", np.int64), ("w_base", np.int64), ("w_mass", np.float64),
                    ("w_visc", np.float64), ("w_coul", np.float64), ("w_cspeed", np.float64),
                    ("w_fmax", np.float64), ("w_vmax", np.float64), ("w_kp", np.float64),
-                   ("w_ki", np.float64)],
+                   ("w_ki", np.float64), ("w_tgain", np.float64), ("w_seg", np.float64)],
                   align=True)
 #: a model: a structured array of :data:`TETHER` records (type alias for annotations)
 Model = np.ndarray
 
 #: columns of the actuator table
-U_REF, U_SLOPE, THETA_REF, TENSION_MODE, LAM_TARGET, LAM_START, TAU = range(7)
-N_ACT = 7
+U_REF, U_SLOPE, THETA_REF, TENSION_MODE, LAM_TARGET, LAM_START, TAU, WINCH_DRIVE = range(8)
+N_ACT = 8
 #: ``act[j, TENSION_MODE]`` of a tether that has been cut (:func:`cut_tether`): a tension servo
 #: (any value but 0 is one, to the core) that the estimators' reading models leave out
 CUT_MODE = 2.0
@@ -145,6 +150,7 @@ def cut_tether(act: np.ndarray, side: np.ndarray, model: np.ndarray, j: int) -> 
     act[j, TENSION_MODE] = CUT_MODE
     act[j, LAM_TARGET] = act[j, LAM_START] = act[j, TAU] = 0.0
     act[j, U_REF] = act[j, U_SLOPE] = 0.0
+    act[j, WINCH_DRIVE] = 0.0  # (its winch, if it has one, no longer drives it: it spins down)
     tether, segment = event_segments(model)
     side[(tether == j) & (segment == 0)] = 0.0
 

@@ -119,6 +119,11 @@ CASE_KEYS = {
         Key("bandwidth_hz", "Hz", 2.0, "the speed loop's bandwidth: a PI loop with both poles "
            "at 2 pi bandwidth_hz on the drum's inertia (the integrator's step follows it)", 0.0,
            100.0, low_open=True),
+        Key("tension_bandwidth_hz", "Hz", 0.5, "the tension loop's bandwidth, around the speed "
+           "loop, where a tension law drives the winch; below half of bandwidth_hz", 0.0, 50.0,
+           low_open=True),
+        Key("tension_min_n", "N", 0.0, "the least tension a tension law asks the winch for (its "
+           "lower commands are raised to it); below the law's tension_max_n", 0.0, 1e7),
     ],
     "atmosphere": [
         Key("model", "-", "none", "no air; an exponential density; or the NRLMSIS 2.1 profile "

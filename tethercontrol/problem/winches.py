@@ -2,8 +2,9 @@
 
 A winch is a drum on a motor with a speed loop: the tether's unstretched length follows the
 drum, and the motor's torque is what a PI loop on the drum's speed asks for, within its limit
-(the dynamics: :mod:`tethercontrol.model.winch`). The reel-rate laws command the speed loop; a
-tether without a winch is reeled as before, at the rate the actuator delivers.
+(the dynamics: :mod:`tethercontrol.model.winch`). The reel-rate laws command the speed loop;
+the tension laws command a tension loop around it, on the tension read at the drum. A tether
+without a winch is reeled as before, at the rate the actuator delivers.
 """
 
 from __future__ import annotations
@@ -51,6 +52,16 @@ class Winch:
     bandwidth_hz : float, optional
         The speed loop's bandwidth [Hz]: a PI loop with both closed-loop poles at
         ``2 pi bandwidth_hz`` on the drum's inertia.
+    tension_bandwidth_hz : float, optional
+        The tension loop's bandwidth [Hz], where a tension law drives the winch: the speed
+        loop's reference pays out the tether's stretch error in ``1 / (2 pi
+        tension_bandwidth_hz)`` (:mod:`tethercontrol.model.winch`). Below half of
+        ``bandwidth_hz``, so that the speed loop follows it (checked where a tension law
+        drives the winch: :meth:`check_tension_drive`).
+    tension_min_n : float, optional
+        The least tension [N] a tension law asks the winch for: the law's commands below it
+        are raised to it, as the servo's are to 0 (0: none). A tether with mass let go slack
+        falls away from its line and snaps taut when it is pulled again; a floor keeps it taut.
 
     Raises
     ------
@@ -69,6 +80,8 @@ class Winch:
     torque_max_n_m: float = 10.0
     speed_max_m_s: float = 5.0
     bandwidth_hz: float = 2.0
+    tension_bandwidth_hz: float = 0.5
+    tension_min_n: float = 0.0
 
     def __post_init__(self):
         t = self.tether
@@ -78,6 +91,27 @@ class Winch:
             if f.name != "tether":
                 object.__setattr__(self, f.name, check_value(
                     f"winch.{t}", key("winch", f.name), getattr(self, f.name)))
+
+    def check_tension_drive(self, tension_max_n: float) -> None:
+        """Refuse a tension loop not below half of the speed loop's bandwidth, a least tension
+        not below the law's largest, ``tension_max_n`` [N], and a motor that could not pull
+        that."""
+        if self.tension_min_n >= tension_max_n:
+            raise ConfigurationError(
+                f"winch.{self.tether}.tension_min_n = {self.tension_min_n:g} N must be below the "
+                f"tension law's tension_max_n ({tension_max_n:g} N)")
+        pull = tension_max_n * self.drum_radius_m
+        if pull > self.torque_max_n_m:
+            raise ConfigurationError(
+                f"winch.{self.tether}.torque_max_n_m = {self.torque_max_n_m:g} N m is below the "
+                f"tension law's tension_max_n times the drum radius ({tension_max_n:g} N x "
+                f"{self.drum_radius_m:g} m = {pull:.4g} N m): the motor could not pull what the "
+                "law asks for")
+        if self.tension_bandwidth_hz >= 0.5 * self.bandwidth_hz:
+            raise ConfigurationError(
+                f"winch.{self.tether}.tension_bandwidth_hz = {self.tension_bandwidth_hz:g} Hz "
+                f"must be below half of bandwidth_hz ({self.bandwidth_hz:g} Hz) where a tension "
+                "law drives the winch: its tension loop commands the speed loop")
 
     @property
     def omega_rad_s(self) -> float:
@@ -126,6 +160,8 @@ def winch_fields(model, system, y0, act):
         rec["w_vmax"] = win.speed_max_m_s / (w * L)
         rec["w_kp"] = kp / (m * w)
         rec["w_ki"] = ki / (m * w * w)
+        rec["w_tgain"] = 2.0 * math.pi * win.tension_bandwidth_hz / w
+        rec["w_seg"] = y0[6 + win.tether - 1] / (rec["beads"] + 1.0)
     y = np.concatenate([y0, np.zeros(2 * n)])
     # (the tensions with the drums at rest: a damped tether's strain rate is the drum's, 0)
     lam = plant.tensions_and_strains(np.zeros(1), y[None], model, act)[0][0]

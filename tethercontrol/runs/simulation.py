@@ -17,8 +17,9 @@ from collections.abc import Callable
 import numpy as np
 
 from .. import interrupts
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, SimulationError
 from ..integrate.integrator import Settings
+from ..loop.actuators import WinchTension
 from ..loop.mpc import merged_stats
 from ..problem.build import build_problem
 from ..problem.grid import output_grid
@@ -198,11 +199,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
             or user["units"] != "si"):
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
-    if system.winches and parts.controller is not None and parts.controller.kind == "tension":
-        raise ConfigurationError(
-            f"controller {info['name']!r} commands tension servos, and case {system.name!r} puts "
-            "tethers on winches: tension control through a winch is not built yet; the reel "
-            "laws (lqr-reel-rate, mpc-reel-rate, retrieval-lqr) command the winches' speed loops")
+    if system.winches and parts.actuator is not None and parts.actuator.kind == "tension":
+        parts = _tension_on_winches(system, parts, info)
     cuts = plan_cuts(system, t_eval[-1], controller, parts)
     breakable = may_break(system, check_strain)
     rebind = break_rebinder(system, controller, parts) if breakable else None
@@ -225,6 +223,8 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     start = time.perf_counter()
     out = PATHS[path](prob, t_eval, parts, settings, progress)
     wall = time.perf_counter() - start
+    if isinstance(parts.actuator, WinchTension):
+        _check_first_segments(prob, out.Y, t_eval)
     if cuts:
         clear_cut_strains(out.strain, t_eval, cuts, out.cuts)
     if out.breaks:
@@ -293,6 +293,47 @@ def _parts(system, controller, estimator, seed, estimate0, check_strain, user):
     est_design, sensors, est = _estimator_parts(estimator, prob, act.kind if act else None,
                                                 seed, estimate0)
     return LoopParts(ctrl, act, est, sensors, est_design), info, prob
+
+
+def _tension_on_winches(system, parts, info):
+    """A tension law on a case with winches: its command goes to the winches' tension loops
+    (:class:`~tethercontrol.loop.actuators.WinchTension`), on every tether."""
+    on = {w.tether for w in system.winches}
+    bare = [j for j in range(1, system.n_tethers + 1) if j not in on]
+    if bare:
+        raise ConfigurationError(
+            f"controller {info['name']!r} commands tensions, and case {system.name!r} puts some "
+            f"tethers on winches but not tether {', '.join(map(str, bare))}: a tension law "
+            "drives either every tether's winch or none (give every tether a [[winch]])")
+    if parts.estimator is not None:
+        raise ConfigurationError(
+            f"controller {info['name']!r} on winches runs on the true state: an estimator for a "
+            "tension law on winches (one with the drums in its model) is not built yet")
+    floor = np.zeros(system.n_tethers)
+    for w in system.winches:
+        w.check_tension_drive(float(system.scaling.force_n(parts.actuator.tension_max)))
+        floor[w.tether - 1] = system.scaling.force(w.tension_min_n)
+    return dataclasses.replace(parts, actuator=WinchTension.of(parts.actuator, floor))
+
+
+def _check_first_segments(prob, Y, t_eval):
+    """Refuse a run in which a winch's tension drive reeled a beaded tether's first segment,
+    which takes its payout (:mod:`tethercontrol.model.beads`), in to a tenth of its length at
+    the start: the bead model no longer stands for the tether there."""
+    model = prob.model
+    for j in range(prob.n_tethers):
+        nb = int(model[j]["beads"])
+        if nb == 0 or model[j]["winch"] == 0:
+            continue
+        first = Y[:, 6 + j] - nb * model[j]["w_seg"]
+        low = np.flatnonzero(first < 0.1 * model[j]["w_seg"])
+        if low.size:
+            raise SimulationError(
+                f"tether {j + 1}'s winch reeled its first segment in to "
+                f"{prob.scaling.length_m(first[low[0]]):.4g} m at theta = {t_eval[low[0]]:.6g} "
+                f"rad, a tenth of its {prob.scaling.length_m(model[j]['w_seg']):.4g} m at the "
+                "start: a tension drive pays out into the first segment alone; use fewer beads "
+                "(longer segments) or a shorter run")
 
 
 def _check_samples(theta_end, period):

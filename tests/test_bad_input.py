@@ -256,10 +256,12 @@ API_CASES = [
      'equilibrium must come from tethercontrol.equilibrium(system, mode)'),
     (lambda: tc.linearize(3, "taut"), 'equilibrium must come from tethercontrol.equilibrium(system, mode)'),
     (lambda: tc.linearize(_system(), tc.equilibrium(_system()), inputs="foo"),
-     "inputs must be None, 'tension', 'reel-rate', 'reel-speed', 'winch-torque' or 'winch-tension', got 'foo'"),
+     "inputs must be None, 'tension', 'reel-rate', 'reel-speed', 'winch-torque' or "
+     "'winch-tension', got 'foo'"),
     (lambda: tc.modes(_system(), "x"), "equilibrium mode must be one of taut, slack-1, slack-2, got 'x'"),
     (lambda: tc.modes(_system(), inputs=3),
-     "inputs must be None, 'tension', 'reel-rate', 'reel-speed', 'winch-torque' or 'winch-tension', got 3"),
+     "inputs must be None, 'tension', 'reel-rate', 'reel-speed', 'winch-torque' or "
+     "'winch-tension', got 3"),
     (lambda: tc.equilibrium(_system(), "x"),
      "equilibrium mode must be one of taut, slack-1, slack-2, got 'x'"),
     (lambda: tc.equilibrium("paper-1km-two"), 'system must be a tethercontrol.System, got str'),

@@ -15,9 +15,11 @@ import tethercontrol as tc
 from tethercontrol.app.cli import main
 from tethercontrol.errors import ConfigurationError
 from tethercontrol.linear.linearization import _position_jacobian
+from tethercontrol.loop.actuators import floor_allocation
 from tethercontrol.model import massless, plant
-from tethercontrol.model.records import LAM_START, LAM_TARGET, WINCH_DRIVE
+from tethercontrol.model.records import LAM_START, LAM_TARGET, WINCH_DRIVE, cut_tether
 from tethercontrol.problem.build import build_problem
+from tethercontrol.problem.faults import Fault
 from tethercontrol.problem.winches import Winch
 
 
@@ -55,31 +57,38 @@ def test_the_drive_holds_the_commanded_tension_at_the_drum():
 
 
 def test_a_beaded_tether_on_a_tension_drive_pays_out_into_its_first_segment():
+    # (a run under the drive sets the records' w_seg: runs.simulation._tension_on_winches)
     s = tc.case("winch-100km-two")
     prob = build_problem(s)
     act = prob.act.copy()
     y = prob.y0.copy()
     reel = plant.segment_tensions(0.0, y, prob.model, act, 0)
-    act[:, WINCH_DRIVE] = 1.0
-    drive = plant.segment_tensions(0.0, y, prob.model, act, 0)
+    model = prob.model.copy()
+    model["w_seg"] = y[6:8] / (model["beads"] + 1)
+    drive = plant.segment_tensions(0.0, y, model, act, 0)
     np.testing.assert_allclose(drive, reel, rtol=1e-12)  # (at the start: the same segments)
     y[6] += prob.scaling.length(10.0)  # (10 m paid out)
-    after = plant.segment_tensions(0.0, y, prob.model, act, 0)
+    after = plant.segment_tensions(0.0, y, model, act, 0)
     assert after[0] < drive[0]
     np.testing.assert_array_equal(after[1:], drive[1:])
-    act[:, WINCH_DRIVE] = 0.0  # (a reel spreads it over every segment)
+    # (a reel spreads it over every segment)
     assert np.all(plant.segment_tensions(0.0, y, prob.model, act, 0) < reel)
 
 
 @pytest.mark.parametrize("law", ["lqr-tension", "onoff"])
 def test_the_tension_laws_drive_the_winches_of_the_heavy_pair(law):
-    # 100 km of steel, 8 beads a tether: the floor keeps both tethers taut at the drum, nothing
-    # breaks, and the drums follow the commands within their speed limit
+    # 100 km of steel, 8 beads a tether: the floor (35 N) keeps both tethers taut at the drum
+    # (measured: 33 N at the least, the drive's lag), nothing breaks, the drums follow their
+    # speed loops' held reference (5 m/s on a 0.1 m drum) but for the PI loop's overshoot (its
+    # zero at half its poles: 13 % to a step), and the far end carries the drum's tension less
+    # the tether's weight (29 N at rest: the median of the difference)
     r = tc.simulate(tc.case("winch-100km-two"), 0.1, controller=law, points_per_orbit=400)
     c = r.columns()
     for j in (1, 2):
-        assert np.all(c[f"tension_{j}_n"] > 0.0)
-        assert np.all(np.abs(c[f"drum_rate_{j}_rad_s"]) <= 5.0 / 0.1 * (1 + 1e-3) + 5.0)
+        assert np.all(c[f"tension_{j}_n"] > 0.9 * 35.0)
+        assert np.all(np.abs(c[f"drum_rate_{j}_rad_s"]) <= 1.15 * 50.0)
+        weight = np.median(c[f"tension_{j}_n"] - c[f"tension_end_{j}_n"])
+        assert weight == pytest.approx(28.66, rel=0.1)
 
 
 @pytest.mark.parametrize("kw, message", [
@@ -198,19 +207,44 @@ def test_the_compiled_and_python_loops_drive_the_winches_alike(law):
     b = tc.simulate(s, 0.05, controller=law, points_per_orbit=2000, loop="python")
     assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
     np.testing.assert_allclose(a.alpha_rad, b.alpha_rad, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(a.tension_n, b.tension_n, rtol=1e-6, atol=1e-6)
+    ca, cb = a.columns(), b.columns()
+    for key in ("tension_1_n", "tension_end_2_n", "tension_cmd_1_n", "drum_rate_2_rad_s"):
+        np.testing.assert_allclose(ca[key], cb[key], rtol=1e-6, atol=1e-6 * np.abs(ca[key]).max())
+
+
+def test_the_floor_keeps_what_the_servos_would_deliver_in_all():
+    # floor_allocation, against the sums worked by hand (nondimensional; floor 1, limit 10)
+    floor, live = np.array([1.0, 1.0, 1.0]), np.ones(3)
+
+    def alloc(u, live=live):
+        out = np.empty(3)
+        floor_allocation(np.array(u, float), floor, 10.0, live, out)
+        return out
+
+    np.testing.assert_allclose(alloc([0.0, 4.0, 5.0]), [1.0, 3.0 + 4 / 7, 4.0 + 3 / 7])
+    assert alloc([0.0, 4.0, 5.0]).sum() == pytest.approx(9.0)  # (the servos' 0 + 4 + 5)
+    assert alloc([-3.0, 4.0, 5.0]).sum() == pytest.approx(9.0)  # (a servo delivers 0, not -3)
+    assert alloc([0.0, 20.0, 5.0]).sum() == pytest.approx(15.0)  # (10 + 5: the limit first)
+    np.testing.assert_allclose(alloc([2.0, 3.0, 4.0]), [2.0, 3.0, 4.0])  # (all above: as asked)
+    np.testing.assert_allclose(alloc([0.0, 0.5, 1.5]), [1.0, 1.0, 1.0])  # (less than the floors)
+    np.testing.assert_allclose(alloc([0.0, 4.0, 5.0], np.array([1.0, 0.0, 1.0])),
+                               [1.0, 0.0, 4.0])  # (a cut tether: 0, and out of the sum)
 
 
 def test_mpc_tension_drives_the_winches():
-    # the model-predictive tension law through the winches (the Python loop), at 1 km: about
-    # the ideal servo's run, behind it by the tension loop's lag (lqr-tension's, above)
+    # the model-predictive tension law through the winches (the Python loop), at 1 km: off the
+    # ideal servo's run by about what the same winches cost lqr-tension (measured: 6.5e-3 and
+    # 5.2e-3 rad over 0.1 orbit), the lag of the same tension loop
     s = _on_winches(torque_max_n_m=20.0)
-    r = tc.simulate(s, 0.1, controller="mpc-tension", points_per_orbit=400)
-    ideal = tc.simulate(tc.case("paper-1km-two"), 0.1, controller="mpc-tension",
-                        points_per_orbit=400)
-    assert r.controller["loop"] == "python"
-    assert np.max(np.abs(r.alpha_rad - ideal.alpha_rad)) < 0.25 * np.max(np.abs(ideal.alpha_rad))
-    assert r.controller["mpc"]["solves"] > 0
+    off = {}
+    for law in ("mpc-tension", "lqr-tension"):
+        r = tc.simulate(s, 0.1, controller=law, points_per_orbit=400)
+        ideal = tc.simulate(tc.case("paper-1km-two"), 0.1, controller=law, points_per_orbit=400)
+        off[law] = np.max(np.abs(r.alpha_rad - ideal.alpha_rad))
+        if law == "mpc-tension":
+            assert r.controller["loop"] == "python"
+            assert r.controller["mpc"]["solves"] == r.controller["samples"]
+    assert 0.5 * off["lqr-tension"] < off["mpc-tension"] < 2.0 * off["lqr-tension"]
 
 
 def test_the_drive_damps_the_heavy_tethers_axial_modes_and_destabilizes_none():
@@ -224,11 +258,12 @@ def test_the_drive_damps_the_heavy_tethers_axial_modes_and_destabilizes_none():
     prob = build_problem(s)
 
     def eigenvalues(drive):
-        act = prob.act.copy()
-        lam = plant.tensions_and_strains(np.zeros(1), prob.y0[None], prob.model, act)[0][0]
-        if drive:
+        act, model = prob.act.copy(), prob.model.copy()
+        lam = plant.tensions_and_strains(np.zeros(1), prob.y0[None], model, act)[0][0]
+        if drive:  # (as a run under the drive sets them: runs.simulation._tension_on_winches)
             act[:, WINCH_DRIVE] = 1.0
             act[:, LAM_TARGET] = act[:, LAM_START] = lam
+            model["w_seg"] = prob.y0[6:8] / (model["beads"] + 1)
         y0 = prob.y0
         J = np.empty((y0.size, y0.size))
         for i in range(y0.size):
@@ -238,7 +273,7 @@ def test_the_drive_damps_the_heavy_tethers_axial_modes_and_destabilizes_none():
                 yy = y0.copy()
                 yy[i] += sign * h
                 out = np.empty(y0.size)
-                plant.plant_derivative(0.0, yy, out, prob.model, act)
+                plant.plant_derivative(0.0, yy, out, model, act)
                 outs.append(out)
             J[:, i] = (outs[0] - outs[1]) / (2 * h)
         return np.linalg.eigvals(J)
@@ -256,3 +291,25 @@ def test_the_drive_damps_the_heavy_tethers_axial_modes_and_destabilizes_none():
             assert grows.size == 1 and grows[0].imag == 0.0
         else:
             assert damped == 0
+
+
+def test_a_cut_under_the_drive_leaves_the_hanging_beads_as_they_were():
+    # winch-100km-two under lqr-tension, tether 2 cut at 0.03 orbit: compiled and Python alike,
+    # and at the cut the beads that stay with the subsatellite keep their segments (the
+    # collocated geometry is the run's, not the drive's: the drum paid out into segment 0)
+    s = tc.case("winch-100km-two").replace(faults=(Fault("tether-cut", 2, at_orbits=0.03),))
+    a = tc.simulate(s, 0.06, controller="lqr-tension", points_per_orbit=2000)
+    b = tc.simulate(s, 0.06, controller="lqr-tension", points_per_orbit=2000, loop="python")
+    np.testing.assert_allclose(a.alpha_rad, b.alpha_rad, rtol=0, atol=1e-9)
+    assert a.faults[0]["tether"] == 2 and np.all(a.columns()["tension_2_n"][a.theta >
+                                                                        a.faults[0]["theta"]] == 0)
+    prob = build_problem(s)
+    prob.model["w_seg"] = prob.y0[6:8] / (prob.model["beads"] + 1)
+    act = prob.act.copy()
+    y = prob.y0.copy()
+    y[7] += prob.scaling.length(5.0)  # (5 m paid out into its first segment, of its 18 m stretch)
+    before = plant.segment_tensions(0.0, y, prob.model, act, 1)
+    cut_tether(act, np.zeros(prob.n_events), prob.model, 1)
+    after = plant.segment_tensions(0.0, y, prob.model, act, 1)
+    assert after[0] == 0.0 and before[0] > 0.0
+    np.testing.assert_array_equal(after[1:], before[1:])

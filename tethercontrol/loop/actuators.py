@@ -112,22 +112,22 @@ class WinchTension(TensionServo):
 
     def limit(self, cmd):
         out = np.empty(self.n)
-        floor_allocation(np.asarray(cmd, float), self.floor, self.live, out)
-        return np.minimum(out, self.tension_max)
+        floor_allocation(np.asarray(cmd, float), self.floor, self.tension_max, self.live, out)
+        return out
 
 
 @kernel
-def floor_allocation(u, floor, live, out):
-    """The commands ``u``, held at 0 at least as a servo's are, with each live tether's raised
-    to its ``floor``, into ``out``: what the floor adds is taken from the tethers above their
-    floors, in proportion to their margin over it, so that the total tension stays the law's
-    (the length's control keeps its authority, the differential gives way), unless the law asks
-    for less than the floors' sum. A cut tether (``live`` 0) gets 0; with every floor 0 the
-    commands are the servo's."""
+def floor_allocation(u, floor, limit, live, out):
+    """The commands ``u`` limited to ``[0, limit]`` as a servo's are, with each live tether's
+    then raised to its ``floor`` (below ``limit``), into ``out``: what the floor adds is taken
+    from the tethers above their floors, in proportion to their margin over it, so that the
+    total tension stays what the servos would deliver (the length's control keeps its
+    authority, the differential gives way), unless that is less than the floors' sum. A cut
+    tether (``live`` 0) gets 0; with every floor 0 the commands are the servo's."""
     deficit = 0.0
     margin = 0.0
     for j in range(u.size):
-        uj = max(u[j], 0.0)
+        uj = min(max(u[j], 0.0), limit)
         if live[j] == 0.0:
             out[j] = 0.0
         elif uj < floor[j]:

@@ -179,7 +179,7 @@ def servo_targets(state, t, t1, u, loop, act):
     decay = math.exp(-(t1 - t) / loop.tau) if loop.tau > 0.0 else 0.0
     lam_del = state.lam_del
     if loop.kind == KIND_WINCH_TENSION:  # (the winches' least tensions, the total kept)
-        floor_allocation(u.copy(), loop.floor, loop.live, u)
+        floor_allocation(u.copy(), loop.floor, loop.limit, loop.live, u)
     for j in range(lam_del.size):
         target = min(max(u[j], 0.0), loop.limit) * loop.live[j]
         act[j, THETA_REF] = t

@@ -75,7 +75,8 @@ def initial_tensions(prob, act):
 
 def drum_travel(Y, n):
     """The reel travel of tethers on winches under a tension law: the unstretched lengths'
-    total variation along the outputs ``Y`` (per tether, ``L_ref``)."""
+    total variation along the outputs ``Y`` (per tether, ``L_ref``): a lower bound, which
+    finer output points bring up to the drums' travel between them."""
     return np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
 
 

@@ -29,7 +29,9 @@ and the interior segments keep their material and length ``l_j0 / (n_j + 1)`` of
 So does a winch's tension drive (:mod:`tethercontrol.model.winch`): its drum pays out into the
 first segment, whose tension it reads, and the beads keep their mass (the drive is collocated;
 spread over the segments, the travel would reach the far end at once, and the drive's feedback
-would then pump the tether's axial modes).
+would then pump the tether's axial modes). A run under the drive sets the record's ``w_seg``,
+the segments' unstretched length at the start, and the geometry is that from start to end,
+through a cut too.
 
 State ``y = [x, y, z, x', y', z', l_10 .. l_N0, q_1 .. q_B, q_1' .. q_B']``: the massless
 model's ``6 + N`` entries first, then the ``B = sum n_j`` bead positions (3 each, tether by
@@ -47,7 +49,7 @@ import numpy as np
 from ..compiled import kernel
 from .drag import air_state, bead_drag, density, lumped_tether_drag, point_drag, relative_velocity
 from .orbit import eccentric_acceleration, frame_terms
-from .records import CUT_MODE, TENSION_MODE, WINCH_DRIVE, n_beads
+from .records import CUT_MODE, TENSION_MODE, n_beads
 from .tension import actuator_tension, reel_rate, slack_function, tension_law
 from .winch import has_winch, winch_derivative
 
@@ -133,7 +135,7 @@ def segment_strain(theta, y, j, k, model, act):
     dz = y[ib + 2] - az
     ell = math.sqrt(dx * dx + dy * dy + dz * dz)
     nseg = model[j]["beads"] + 1.0
-    if act[j, WINCH_DRIVE] == 0.0:  # (a reel: its travel spread over the segments)
+    if model[j]["w_seg"] == 0.0:  # (a reel: its travel spread over the segments)
         s0 = y[6 + j] / nseg
     elif k == 0:  # (a winch's tension drive pays out into the first segment alone)
         s0 = y[6 + j] - (nseg - 1.0) * model[j]["w_seg"]
@@ -142,7 +144,8 @@ def segment_strain(theta, y, j, k, model, act):
     eps = ell / s0 - 1.0
     if model[j]["eta"] > 0.0:
         ldot = (dx * (y[vb] - avx) + dy * (y[vb + 1] - avy) + dz * (y[vb + 2] - avz)) / ell
-        # a servo-held tether's interior segments keep their length
+        # a servo-held tether's interior segments keep their length (damped tethers are not put
+        # on winches: their drive's payout, into the first segment, is not here)
         s0dot = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act) / nseg
         epsdot = ldot / s0 - ell * s0dot / (s0 * s0)
     else:
@@ -201,7 +204,7 @@ def bead_derivative(theta, y, out, model, act):
     for j in range(n_t):
         nj = model[j]["beads"]
         # (the beads' mass follows the reel, or stays where a winch's drive pays out)
-        if act[j, WINCH_DRIVE] == 0.0:
+        if model[j]["w_seg"] == 0.0:
             mu = model[j]["sigma"] * y[6 + j] / (nj + 1)
         else:
             mu = model[j]["sigma"] * model[j]["w_seg"]
@@ -268,7 +271,9 @@ def subsatellite_mass(y, model):
     """The subsatellite's mass ratio with the half segments of the beaded tethers' ends."""
     m = 1.0
     for j in range(model.size):
-        if model[j]["beads"] > 0:
+        if model[j]["beads"] > 0 and model[j]["w_seg"] != 0.0:  # (the drive's: held)
+            m += 0.5 * model[j]["sigma"] * model[j]["w_seg"]
+        elif model[j]["beads"] > 0:
             m += 0.5 * model[j]["sigma"] * y[6 + j] / (model[j]["beads"] + 1.0)
     return m
 

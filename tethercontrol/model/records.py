@@ -39,9 +39,10 @@ of arrays costs on every call of the right-hand side). The fields of tether ``j`
     the winch states in the state vector (the same in every record), and, on the tether's
     line, the drum's inertia as a mass, its viscous and dry friction, the dry friction's speed
     scale, and ``w_fmax``, ``w_vmax``, ``w_kp``, ``w_ki``, ``w_tgain``, ``w_seg``: the motor's
-    force and speed limits, the speed loop's gains, the tension loop's bandwidth and a beaded
-    tether's segments' unstretched length at the start (where a tension drive pays out into
-    the first segment alone), nondimensional.
+    force and speed limits, the speed loop's gains, the tension loop's bandwidth and, set for a
+    run in which a tension law drives the winch (0 otherwise), a beaded tether's segments'
+    unstretched length at the start: its drum then pays out into the first segment alone
+    (:mod:`tethercontrol.model.beads`), nondimensional.
 
 The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
 tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau,
@@ -112,6 +113,7 @@ def massless(model: np.ndarray) -> np.ndarray:
     out = model.copy()
     out["beads"] = out["sigma"] = out["first"] = 0
     out["winch"] = out["w_base"] = 0
+    out["w_seg"] = 0.0
     return out
 
 

@@ -161,7 +161,6 @@ def winch_fields(model, system, y0, act):
         rec["w_kp"] = kp / (m * w)
         rec["w_ki"] = ki / (m * w * w)
         rec["w_tgain"] = 2.0 * math.pi * win.tension_bandwidth_hz / w
-        rec["w_seg"] = y0[6 + win.tether - 1] / (rec["beads"] + 1.0)
     y = np.concatenate([y0, np.zeros(2 * n)])
     # (the tensions with the drums at rest: a damped tether's strain rate is the drum's, 0)
     lam = plant.tensions_and_strains(np.zeros(1), y[None], model, act)[0][0]

@@ -200,7 +200,7 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
         raise ConfigurationError("inputs=, units=, actuator= and sample_period_s= need a controller")
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
     if system.winches and parts.actuator is not None and parts.actuator.kind == "tension":
-        parts = _tension_on_winches(system, parts, info)
+        parts = _tension_on_winches(system, parts, info, prob)
     cuts = plan_cuts(system, t_eval[-1], controller, parts)
     breakable = may_break(system, check_strain)
     rebind = break_rebinder(system, controller, parts) if breakable else None
@@ -295,9 +295,10 @@ def _parts(system, controller, estimator, seed, estimate0, check_strain, user):
     return LoopParts(ctrl, act, est, sensors, est_design), info, prob
 
 
-def _tension_on_winches(system, parts, info):
+def _tension_on_winches(system, parts, info, prob):
     """A tension law on a case with winches: its command goes to the winches' tension loops
-    (:class:`~tethercontrol.loop.actuators.WinchTension`), on every tether."""
+    (:class:`~tethercontrol.loop.actuators.WinchTension`), on every tether, and the beaded
+    tethers' drums pay out into their first segments (``prob.model``'s ``w_seg``, this run's)."""
     on = {w.tether for w in system.winches}
     bare = [j for j in range(1, system.n_tethers + 1) if j not in on]
     if bare:
@@ -310,6 +311,9 @@ def _tension_on_winches(system, parts, info):
             f"controller {info['name']!r} on winches runs on the true state: an estimator for a "
             "tension law on winches (one with the drums in its model) is not built yet")
     floor = np.zeros(system.n_tethers)
+    model = prob.model  # (this run's: a beaded tether's drum pays out into its first segment)
+    beaded = model["beads"] > 0
+    model["w_seg"][beaded] = prob.y0[6:6 + system.n_tethers][beaded] / (model["beads"][beaded] + 1)
     for w in system.winches:
         w.check_tension_drive(float(system.scaling.force_n(parts.actuator.tension_max)))
         floor[w.tether - 1] = system.scaling.force(w.tension_min_n)

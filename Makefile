@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 # when numba's cache was last made consistent with the package's sources (see clean-cache)
 CACHE  := $(VENV)/.numba-cache-fresh
 
-.PHONY: demo test bench docs lint clean clean-cache compile
+.PHONY: demo demo-long test bench docs lint clean clean-cache compile
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,6 +31,10 @@ $(CACHE): $(STAMP) $(shell find tethercontrol -name '*.py')
 # the figures and notes go to docs/validation/, the docs' Validation pages
 demo: $(STAMP) $(CACHE)
 	$(BIN)/python -m analyses.run_all --out docs/validation
+
+# with the studies that take minutes (the tension laws through winches, tethers with mass)
+demo-long: $(STAMP) $(CACHE)
+	$(BIN)/python -m analyses.run_all --out docs/validation --long
 
 # the tests on every core (pytest-xdist); `.venv/bin/python -m pytest` runs them in one process
 test: $(STAMP) $(CACHE)

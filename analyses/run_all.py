@@ -1,7 +1,8 @@
 """``make demo``: reproduce the paper's figures (Figs. 2-6), Figs. 7 and 8 (beyond it), and the modal, controller and tether-mass studies.
 
-Usage: ``python -m analyses.run_all [--out out] [--jobs N] [--only NAME ...]``; the analyses
-run in parallel processes, one per core by default. Ctrl-C ends them: the analyses finished
+Usage: ``python -m analyses.run_all [--out out] [--jobs N] [--only NAME ...] [--long]``; the
+analyses run in parallel processes, one per core by default. ``--long`` (``make demo-long``)
+adds the studies that take minutes (:data:`LONG`). Ctrl-C ends them: the analyses finished
 by then are written whole, the index is not. Each figure's script writes its PNG and a
 Markdown note setting the paper's statements beside our numbers; this writes ``index.md`` too.
 """
@@ -40,11 +41,14 @@ MODULES = (
     "study_sensor_faults",
     "study_mpc",
 )
+#: the studies that take minutes, run with ``--long`` (``make demo-long``): the tension laws
+#: through winches on tethers with mass
+LONG = ("study_winch",)
 
 
 #: the analyses that take longest (tens of seconds each), started first so that the workers
 #: finish together
-_LONG_FIRST = ("study_mpc", "study_bead_robustness", "study_nees_criterion", "fig10_eccentric",
+_LONG_FIRST = ("study_winch", "study_mpc", "study_bead_robustness", "study_nees_criterion", "fig10_eccentric",
                "study_estimation", "study_sensor_faults", "study_bead_convergence",
                "fig8_controlled_retrieval", "study_controllers")
 
@@ -74,13 +78,19 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="analyses run at once, each in its own process (default: every core; "
                          "1 runs them in this process)")
-    ap.add_argument("--only", nargs="+", metavar="NAME", choices=MODULES,
-                    help="these analyses only (default: all)")
+    ap.add_argument("--only", nargs="+", metavar="NAME", choices=MODULES + LONG,
+                    help="these analyses only (default: all but the long ones)")
+    ap.add_argument("--long", action="store_true",
+                    help=f"with the studies that take minutes ({', '.join(LONG)})")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         ap.error(f"--jobs must be an integer >= 1, got {args.jobs}")
     out = Path(args.out)
-    modules = [m for m in MODULES if args.only is None or m in args.only]
+    every = MODULES + LONG
+    if args.only is not None:
+        modules = [m for m in every if m in args.only]
+    else:
+        modules = [m for m in every if m in MODULES or args.long]
     order = [m for m in _LONG_FIRST if m in modules] + [m for m in modules if m not in _LONG_FIRST]
     lines = {}
     n = len(modules)
@@ -107,8 +117,15 @@ def main(argv=None):
               f"{out / 'index.md'} not changed", flush=True)
         raise SystemExit(130) from None
     # the index in the modules' order, whatever order they finished in
+    # (an analysis not run this time, by --only or without --long, keeps its line while its
+    # note is there)
+    for m in every:
+        stem = importlib.import_module(f"analyses.{m}").STEM
+        if m not in lines and (out / f"{stem}.md").exists():
+            title = (out / f"{stem}.md").read_text().splitlines()[0].lstrip("# ")
+            lines[m] = _index_line(stem, title, sorted(out.glob(f"{stem}_*.png")))
     index = ["# tethercontrol: the paper's figures reproduced, and the modal and controller "
-             "studies", ""] + [lines[m] for m in modules]
+             "studies", ""] + [lines[m] for m in every if m in lines]
     write_text(out / "index.md", "\n".join(index) + "\n")
     print(f"wrote {out / 'index.md'}")
 

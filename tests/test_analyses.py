@@ -135,7 +135,8 @@ def test_run_all_writes_every_figure_and_note(tmp_path, monkeypatch, capsys):
         assert {m.split(")")[0] for m in note.split("](")[1:] if m.split(")")[0].endswith(".png")} \
             == set(pngs)
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0] == f"[1/{len(run_all.MODULES)}] {run_all._LONG_FIRST[0]} ..."
+    first = next(m for m in run_all._LONG_FIRST if m in run_all.MODULES)  # (no --long)
+    assert lines[0] == f"[1/{len(run_all.MODULES)}] {first} ..."
 
 
 def test_run_all_in_parallel_processes_writes_the_index_in_the_modules_order(tmp_path,
@@ -385,3 +386,24 @@ def test_drag_study_trails_more_as_the_air_thickens():
     # the tethers carry most of the drag (their lowest scale height: square metres of area)
     assert 0.5 < m["share_100"] < 1.0 and 0.5 < m["share_200"] < 1.0
     assert m["missing"] == [] and set(figs) == {"trailing"}
+
+
+def test_winch_study_short():
+    # the long study (make demo-long) run short: the 100 km pair, lqr-tension, 0.3 orbit. The
+    # 2-orbit table of every law and both pairs is in its note; the law through the winch is
+    # held to the ideal servo in tests/test_winch_tension.py
+    from analyses import study_winch
+
+    m, figs = study_winch.run(orbits=0.3, points_per_orbit=400, pairs=("100 km",),
+                              laws=("lqr-tension",))
+    t = m["table"]
+    servo, winch = t["100 km|massless|servo|lqr-tension"], t["100 km|massless|winch|lqr-tension"]
+    assert winch["first_orbit_max_pitch_rad"] == pytest.approx(servo["first_orbit_max_pitch_rad"],
+                                                               rel=0.05)
+    # with mass, the ideal servo breaks a tether early (measured: 0.026 orbit); the winch holds
+    assert t["100 km|with mass|servo|lqr-tension"]["broke_at_orbits"] < 0.1
+    heavy = t["100 km|with mass|winch|lqr-tension"]
+    assert heavy["broke_at_orbits"] is None and heavy["max_strain_of_breaking"] < 1.0
+    note = study_winch.note(m)
+    assert "breaks at 0.0261 orbit" in note and "| 100 km | with mass | winch | lqr-tension | no |" in note
+    assert set(figs) == {"pitch_tension"}

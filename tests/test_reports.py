@@ -176,3 +176,21 @@ def test_parameters_table_lists_every_tether(report):
 def test_report_bad_case(tmp_path, capsys):
     assert main(["report", "nope", "--out", str(tmp_path)]) == 2
     assert "unknown case" in capsys.readouterr().err
+
+
+def test_parameters_table_lists_the_winches_the_air_and_the_faults():
+    # the optional tables of a case appear in the report's parameters, as in the case file
+    from tethercontrol.app.report import _parameter_rows
+    from tethercontrol.problem.atmosphere import Atmosphere
+    from tethercontrol.problem.faults import Fault
+
+    s = tc.case("winch-100km-two")
+    s = s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.5),),
+                  atmosphere=Atmosphere("exponential", density_kg_m3=1e-9,
+                                        reference_altitude_m=2e5, scale_height_m=4e4))
+    rows = {(r[0], r[1]): r[2] for r in _parameter_rows(s)}
+    assert rows[("winch 2", "tension_min_n")] == "35"
+    assert rows[("winch 1", "torque_max_n_m")] == "20"
+    assert rows[("fault 1", "kind")] == "tether-cut" and rows[("fault 1", "at_orbits")] == "0.5"
+    assert rows[("atmosphere", "scale_height_m")] == "40000"
+    assert ("subsatellite", "drag_area_m2") in rows

@@ -67,15 +67,21 @@ def _parameter_rows(system: System):
         rows.append(("orbit", key, _num(val)))
     if "rate_rad_s" not in d["orbit"]:
         rows.append(("orbit", "rate_rad_s (from the altitude)", _num(system.orbit.rate_rad_s)))
-    rows.append(("subsatellite", "mass_kg", _num(d["subsatellite"]["mass_kg"])))
+    for key, val in d["subsatellite"].items():
+        rows.append(("subsatellite", key, _num(val)))
     for j, (t, td) in enumerate(zip(system.tethers, d["tether"], strict=True), start=1):
         for key, val in td.items():
-            rows.append((f"tether {j}", key, _num(val) if not isinstance(val, list)
-                         else html.escape(str(val))))
+            rows.append((f"tether {j}", key, _num(val)))
         rows.append((f"tether {j}", "axial stiffness EA [N]", _num(t.axial_stiffness_n)))
-    for sec in ("reel", "initial"):
-        for key, val in d[sec].items():
+    for sec in ("reel", "initial", "atmosphere"):
+        for key, val in d.get(sec, {}).items():
             rows.append((sec, key, _num(val)))
+    # (the optional tables, one group per entry: a winch by its tether, faults in their order)
+    for w in d.get("winch", []):
+        rows += [(f"winch {w['tether']}", key, _num(val)) for key, val in w.items()
+                 if key != "tether"]
+    for k, f in enumerate(d.get("fault", []), start=1):
+        rows += [(f"fault {k}", key, _num(val)) for key, val in f.items()]
     return rows
 
 

@@ -98,13 +98,19 @@ def test_end_tension_and_bead_positions_from_a_run():
     assert "tension_end_1_n" in r.columns()
 
 
-def test_forces_are_the_gradient_of_the_potential():
+@pytest.mark.parametrize("drive", [False, True])
+def test_forces_are_the_gradient_of_the_potential(drive):
     """A second formulation: at rest, mass x acceleration from the compiled right-hand side is
-    minus the gradient of the potential of :func:`beads.jacobi_integral` (numpy, written apart)."""
+    minus the gradient of the potential of :func:`beads.jacobi_integral` (numpy, written apart).
+    ``drive``: with a winch's tension drive's geometry (``w_seg``: the first segment takes the
+    payout, here 1 mm of its 2 mm stretch), which both formulations must take alike."""
     s = beaded("paper-1km-two", 3)
     prob = build_problem(s)
     rng = np.random.default_rng(1)
     y = prob.y0.copy()
+    if drive:
+        prob.model["w_seg"] = y[6:8] / (prob.model["beads"] + 1)
+        y[6] += prob.scaling.length(1e-3)
     pos, vel = beads.bead_slices(prob.model)
     y[3:6] = 0.0
     y[vel.ravel()] = 0.0

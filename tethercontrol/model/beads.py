@@ -284,7 +284,9 @@ def bead_masses(y, model) -> np.ndarray:
     parts = [np.full(3, subsatellite_mass(y, model))]
     for j in range(model.size):
         nj = int(model[j]["beads"])
-        parts.append(np.full(3 * nj, model[j]["sigma"] * y[6 + j] / (nj + 1)))
+        seg = model[j]["w_seg"]  # (a winch's tension drive: the beads keep their mass)
+        mu = model[j]["sigma"] * y[6 + j] / (nj + 1) if seg == 0.0 else model[j]["sigma"] * seg
+        parts.append(np.full(3 * nj, mu))
     return np.concatenate(parts)
 
 
@@ -321,14 +323,18 @@ def jacobi_integral(Y, model):
     for j in range(n_t):
         nj = int(model[j]["beads"])
         first = int(model[j]["first"])
-        mu = model[j]["sigma"] * l0[:, j] / (nj + 1)
+        seg = model[j]["w_seg"]  # (a winch's tension drive: the payout in the first segment)
+        mu = model[j]["sigma"] * l0[:, j] / (nj + 1) if seg == 0.0 else model[j]["sigma"] * seg
         q = Y[:, pos[first:first + nj]]  # (n, nj, 3)
         qd = Y[:, vel[first:first + nj]]
         C += mu * np.sum(0.5 * np.sum(qd * qd, axis=2) + 0.5 * (q[..., 0] ** 2 - 3 * q[..., 1] ** 2),
                          axis=1)
         nodes = np.concatenate([np.broadcast_to(P[j], (Y.shape[0], 1, 3)), q, r[:, None, :]], axis=1)
         ell = np.linalg.norm(np.diff(nodes, axis=1), axis=2)
-        s0 = (l0[:, j] / (nj + 1))[:, None]
+        s0 = np.repeat((l0[:, j] / (nj + 1))[:, None], nj + 1, axis=1)
+        if seg != 0.0:
+            s0[:, :] = seg
+            s0[:, 0] = l0[:, j] - nj * seg
         eps = ell / s0 - 1.0
         C += 0.5 * delta[j] * np.sum(s0 * np.where(eps > 0, eps, 0.0) ** 2, axis=1)
     return C

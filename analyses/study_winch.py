@@ -1,13 +1,15 @@
 """Study (beyond the paper): the tension laws on ideal servos and through winches, massless
 and with mass.
 
-The paper's two-tether pairs at 100 km and 1 km, 2 orbits from the paper's start, under each
-shipped tension law (`lqr-tension`, `rate-damping`, `onoff`): on ideal tension servos and on
+The paper's two-tether pairs at 100 km and 1 km, 2 orbits from the paper's start, under the
+shipped tension laws `lqr-tension`, `rate-damping` and `onoff` (`mpc-tension` through winches
+is tested in tests/test_winch_tension.py, short): on ideal tension servos and on
 winches (the presets' winch on each tether, the law driving its tension loop: docs "Winches"),
 massless (`paper-*-two`) and as steel tethers with mass (`winch-*-two`: 7850 kg/m^3, 8 beads;
 on ideal servos, the same case with its winches taken off). The measures: whether a tether
 breaks and where, the largest |pitch| in the first and in the last orbit and their ratio, the
-largest tension and strain, and how long a tether is slack at the subsatellite. The winches' runs with mass take most of the time (about a
+largest tension and strain, the least tension at the drum after the first hundredth of an
+orbit, and how long a tether is slack at the subsatellite. The winches' runs with mass take most of the time (about a
 minute for the 1 km pair's three laws).
 """
 
@@ -59,6 +61,7 @@ def _measure(system, law, orbits, points_per_orbit):
     return {"broke_at_orbits": None, "first_orbit_max_pitch_rad": float(first),
             "last_orbit_max_pitch_rad": float(last), "ratio": float(last / first),
             "max_tension_n": float(r.tension_n.max()),
+            "min_drum_tension_n": float(r.tension_n[o > 0.01].min()),
             "end_slack_fraction": _end_slack(r),
             "max_strain_of_breaking": float(r.strain.max() / breaking)}, r
 
@@ -110,10 +113,11 @@ def _row(key, t):
     pair, tethers, actuator, law = key.split("|")
     what = f"| {pair} | {tethers} | {'ideal servo' if actuator == 'servo' else 'winch'} | {law} |"
     if t["broke_at_orbits"] is not None:
-        return what + f" breaks at {fmt(t['broke_at_orbits'], 3)} orbit | | | | | | |"
+        return what + f" breaks at {fmt(t['broke_at_orbits'], 3)} orbit | | | | | | | |"
     return what + (f" no | {fmt(math.degrees(t['first_orbit_max_pitch_rad']), 3)} | "
                    f"{fmt(math.degrees(t['last_orbit_max_pitch_rad']), 3)} | {fmt(t['ratio'], 2)} | "
-                   f"{fmt(t['max_tension_n'], 3)} | {fmt(100 * t['max_strain_of_breaking'], 2)} % | "
+                   f"{fmt(t['max_tension_n'], 3)} | {fmt(t['min_drum_tension_n'], 3)} | "
+                   f"{fmt(100 * t['max_strain_of_breaking'], 2)} % | "
                    f"{fmt(100 * t['end_slack_fraction'], 2)} % |")
 
 
@@ -126,28 +130,39 @@ def note(m) -> str:
              and t["broke_at_orbits"] is not None]
     slack = [t["end_slack_fraction"] for t in winch.values() if t["broke_at_orbits"] is None]
     lo, hi = (min(slack), max(slack)) if slack else (0.0, 0.0)
+    drum = min((t["min_drum_tension_n"] for k, t in winch.items()
+                if k.startswith("100 km") and t["broke_at_orbits"] is None), default=0.0)
+    when = [t["broke_at_orbits"] for t in m["table"].values() if t["broke_at_orbits"] is not None]
+    cost = []
+    for pair in PAIRS:
+        servo = m["table"].get(f"{pair}|massless|servo|lqr-tension")
+        wound = m["table"].get(f"{pair}|massless|winch|lqr-tension")
+        if servo and wound and servo["broke_at_orbits"] is None and wound["broke_at_orbits"] is None:
+            ratio = wound["last_orbit_max_pitch_rad"] / servo["last_orbit_max_pitch_rad"]
+            cost.append(f"{ratio:.2f} times the ideal servo's at {pair}")
     return f"""# Study: the tension laws on ideal servos and through winches
 
 Made by `python -m analyses.study_winch` ({m['orbits']:g} orbits of each pair from the paper's
 start). Figure: `{STEM}_pitch_tension.png` (`lqr-tension` at 100 km). The winches are the
 presets' (`winch-100km-two`, `winch-1km-two`: a 0.1 m drum, 20 N m, a 2 Hz speed loop and a
-0.5 Hz tension loop); on the massless pairs the same winch with no least tension. The pitch
-columns are the largest |pitch| in the first and in the last orbit.
+0.5 Hz tension loop, least tensions 35 N and 0.05 N); on the massless pairs the same winch with
+no least tension. The pitch columns are the largest |pitch| in the first and in the last orbit.
 
-| pair | tethers | actuator | law | a tether breaks | max pitch, orbit 1 [deg] | last orbit [deg] | last / first | largest tension [N] | largest strain, of breaking | slack at the subsatellite, of the time |
-|---|---|---|---|---|---|---|---|---|---|---|
+| pair | tethers | actuator | law | a tether breaks | max pitch, orbit 1 [deg] | last orbit [deg] | last / first | largest tension [N] | least tension at the drum [N] | largest strain, of breaking | slack at the subsatellite, of the time |
+|---|---|---|---|---|---|---|---|---|---|---|---|
 {rows}
 
-Through the winches, with mass, every shipped tension law {"holds" if ok else "does **not** hold"}
-both pairs without a break and with the last orbit's largest pitch at most
-{fmt(RATIO_BOUND, 2)} of the first's (the worst: {fmt(worst, 2)}). On ideal servos with mass,
-{len(broke)} of the {len(LAWS) * len(PAIRS)} runs break a tether: a commanded drop lets a
-tether with mass fall slack and snap taut. The winch's least tension keeps the tethers taut at
-the drum (the total tension stays the law's: the differential gives way), its tension loop
-pays out into the first segment and damps the tether's axial waves, and its speed limit
-bounds the snap. The heavy tethers' far ends are still slack for {fmt(100 * lo, 2)} to
-{fmt(100 * hi, 2)} % of the time (the last column: the subsatellite bouncing on the tethers'
-last segments, whose waves the drive at the other end damps only in part), without a break. On massless tethers the winch's lag costs little against the ideal servo.
+Through the winches, with mass, `lqr-tension`, `rate-damping` and `onoff` each
+{"hold" if ok else "do **not** all hold"} both pairs without a break and with the last orbit's
+largest pitch at most {fmt(RATIO_BOUND, 2)} of the first's (the worst: {fmt(worst, 2)}). On ideal
+servos with mass (and no least tension) {len(broke)} of the {len(LAWS) * len(PAIRS)} runs break a
+tether{f", within {fmt(max(when), 2)} orbit" if when else ""}. The least tension asked of the
+drives (35 N at 100 km) is not the least delivered: at the drum the tension falls to
+{fmt(drum, 3)} N at its least at 100 km (the heavy tether's waves, by their look in the figure,
+reaching the drum faster than the 0.5 Hz loop answers), and the far ends are slack for {fmt(100 * lo, 2)} to
+{fmt(100 * hi, 2)} % of the time (the last column); none of it breaks a tether. On massless
+tethers the winch's lag leaves `lqr-tension`'s last-orbit pitch at {"; ".join(cost) or "-"}: at
+1 km, where the pitch is damped within an orbit, the lag is a larger share of what is left.
 """
 
 

@@ -60,8 +60,11 @@ class Winch:
         drives the winch: :meth:`check_tension_drive`).
     tension_min_n : float, optional
         The least tension [N] a tension law asks the winch for: the law's commands below it
-        are raised to it, as the servo's are to 0 (0: none). A tether with mass let go slack
-        falls away from its line and snaps taut when it is pulled again; a floor keeps it taut.
+        are raised to it, as the servo's are to 0 (0: none), and what that adds is taken from
+        the other tethers (:func:`tethercontrol.loop.actuators.floor_allocation`). A tether with
+        mass let go slack falls away from its line and snaps taut when it is pulled again; a
+        floor keeps it mostly taut (the waves faster than the tension loop still reach the
+        drum).
 
     Raises
     ------

@@ -15,7 +15,7 @@ from ..model import plant, records
 from ..model.massless import slack_functions, state_derivative
 from ..results.open_loop import run_scipy
 from .controller import measure
-from .output import LoopOutput, actuator_columns, servo_outputs
+from .output import LoopOutput, actuator_columns, length_travel, servo_outputs
 
 __all__ = ["run_continuous"]
 
@@ -80,6 +80,6 @@ def run_continuous(prob, t_eval, controller, actuator, rtol, atol, progress=None
         dels[i] = li[0] if kind == "tension" else act[:, records.U_REF]
     if kind == "tension":  # (massless: a continuous law is refused on beaded tethers)
         Y, strain, _ = servo_outputs(prob, Y, lam)
-    travel = np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
+    travel = length_travel(Y[:, 6:6 + n])
     return LoopOutput(Y, lam, strain, events, nfev, None, 0,
                       actuator_columns(prob, kind, cmds, dels), travel, method="scipy")

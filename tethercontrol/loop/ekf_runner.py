@@ -34,6 +34,7 @@ from .output import (
     actuator_columns,
     concatenate_events,
     initial_tensions,
+    length_travel,
     raise_for_status,
     servo_outputs,
 )
@@ -152,7 +153,7 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
     if servo:
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
                                                pairs + [(c.theta, c.tether) for c in breaks])
-        travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+        travel = length_travel(unstretched)
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, travel,

@@ -23,8 +23,8 @@ from .output import (
     LoopOutput,
     actuator_columns,
     concatenate_events,
-    drum_travel,
     initial_tensions,
+    length_travel,
     raise_for_status,
     servo_outputs,
 )
@@ -98,12 +98,12 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
                               "samples")
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel, None
     if actuator.kind == "tension" and not actuator.servo:  # (winches: the drums' lengths)
-        travel = drum_travel(Y, n)
+        travel = length_travel(Y[:, 6:6 + n])
     elif actuator.kind == "tension":
         pairs = [(th, c.tether) for c, th in zip(cuts, applied, strict=False)]
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
                                                pairs + [(c.theta, c.tether) for c in breaks])
-        travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+        travel = length_travel(unstretched)
     extra = actuator_columns(prob, actuator.kind, out.cmd, out.delivered)
     hand_back_switching(controller, state, out, extra)
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs), int(st[linear_kernel.NFEV]),

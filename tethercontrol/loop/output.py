@@ -19,7 +19,7 @@ from ..model.tension import servo_reel_lengths
 from ..results.breaking import broken_error
 from . import law_kernel, linear_kernel
 
-__all__ = ["LoopOutput", "actuator_columns", "drum_travel", "initial_tensions",
+__all__ = ["LoopOutput", "actuator_columns", "initial_tensions", "length_travel",
            "raise_for_status", "servo_outputs"]
 
 #: ``st[STATUS]`` of the EKF loop beside the linear loop's: the filter's mean could not be
@@ -73,11 +73,11 @@ def initial_tensions(prob, act):
     return lam0[0].copy()
 
 
-def drum_travel(Y, n):
-    """The reel travel of tethers on winches under a tension law: the unstretched lengths'
-    total variation along the outputs ``Y`` (per tether, ``L_ref``): a lower bound, which
-    finer output points bring up to the drums' travel between them."""
-    return np.sum(np.abs(np.diff(Y[:, 6:6 + n], axis=0)), axis=0)
+def length_travel(lengths):
+    """The reel travel along sampled unstretched lengths (samples x N): their total variation,
+    per tether (``L_ref``). Where the lengths move between the samples faster than they show
+    (a winch's tension drive), it is a lower bound that finer output points bring up."""
+    return np.sum(np.abs(np.diff(lengths, axis=0)), axis=0)
 
 
 def servo_outputs(prob, Y, lam, t_eval=None, cuts=()):

@@ -27,8 +27,8 @@ from .output import (
     LoopOutput,
     actuator_columns,
     concatenate_events,
-    drum_travel,
     initial_tensions,
+    length_travel,
     servo_outputs,
 )
 from .reconfigure import take_breaks
@@ -316,9 +316,9 @@ class _PythonLoop:
             if self.servo:
                 Y, strain, unstretched = servo_outputs(prob, Y, lam, self.t_eval, self.applied
                                                        + [(c.theta, c.tether) for c in self.breaks])
-                travel = np.sum(np.abs(np.diff(unstretched, axis=0)), axis=0)
+                travel = length_travel(unstretched)
             elif kind == "tension":  # (on winches: the drums' lengths)
-                travel = drum_travel(Y, prob.n_tethers)
+                travel = length_travel(Y[:, 6:6 + prob.n_tethers])
             else:
                 travel = self.actuator.travel.copy()
             extra = actuator_columns(prob, kind, log.stack("cmd"), log.stack("del"))

@@ -37,7 +37,7 @@ TABLES = list(_tables())
 
 def _outside(k: Key):
     """Values just outside ``k``'s range, one per bound."""
-    step = 1 if k.kind == "integer" else None
+    step = 1 if k.kind in ("integer", "integers") else None
     out = []
     if k.low is not None:
         out.append(k.low if k.low_open else k.low - (step or max(1e-6 * abs(k.low), 1e-9)))
@@ -51,17 +51,19 @@ def test_every_key_is_described_and_checked_at_its_bounds(where, keys):
     names = [k.name for k in keys]
     assert len(names) == len(set(names)), where
     for k in keys:
-        assert k.kind in ("number", "integer", "boolean", "choice", "text"), k
+        assert k.kind in ("number", "integer", "integers", "boolean", "choice", "text"), k
         assert k.text and k.unit, k  # the docs show both
         if k.kind == "choice":
             assert k.choices and (k.default in k.choices or k.default in (REQUIRED, None)), k
+        # (a list of whole numbers: each element is checked at the bounds)
+        wrap = (lambda v: [int(v)]) if k.kind == "integers" else (
+            int if k.kind == "integer" else float)
         for v in _outside(k):
-            v = int(v) if k.kind == "integer" else v
             with pytest.raises(ConfigurationError, match=re.escape(f"x.{k.name} must be")):
-                check_value("x", k, v)
+                check_value("x", k, wrap(v))
         for v, is_open in ((k.low, k.low_open), (k.high, k.high_open)):
             if v is not None and not is_open:
-                check_value("x", k, int(v) if k.kind == "integer" else v)
+                check_value("x", k, wrap(v))
 
 
 def test_values_of_the_wrong_kind_are_refused():
@@ -80,6 +82,12 @@ def test_values_of_the_wrong_kind_are_refused():
     assert check_value("x", period, 0) == 0.0
     with pytest.raises(ConfigurationError, match=re.escape("x.p must be 0 or in [0.001, 10] s")):
         check_value("x", period, 1e-4)
+    tethers = Key("t", "-", (), "some tethers", 1, 4, kind="integers")
+    assert check_value("x", tethers, [2, 3]) == (2, 3)
+    for bad in ([0], [2.0], [True], "2", 2):
+        with pytest.raises(ConfigurationError, match=re.escape(
+                "x.t must be a list of whole numbers in [1, 4], got")):
+            check_value("x", tethers, bad)
     limit = Key("a", "m/s^2", REQUIRED, "a limit", 0.0, None, low_open=True, infinite=True)
     assert check_value("x", limit, math.inf) == math.inf
     with pytest.raises(ConfigurationError, match="finite"):

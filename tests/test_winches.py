@@ -3,7 +3,6 @@ linear models with the drums, the presets and what is refused."""
 
 from __future__ import annotations
 
-import dataclasses
 import re
 
 import numpy as np
@@ -169,11 +168,10 @@ def test_what_a_winch_cannot_run_with_is_refused():
     s = tc.case("paper-1km-two")
     with pytest.raises(ConfigurationError, match=r"winch.tether must be in \[1, 2\]"):
         s.replace(winches=(Winch(3),))
-    with pytest.raises(ConfigurationError, match="a tether has two winches"):
+    with pytest.raises(ConfigurationError, match="a tether is on two winches"):
         s.replace(winches=(Winch(1), Winch(1)))
-    damped = s.replace(tethers=tuple(dataclasses.replace(t, damping_s=5.0) for t in s.tethers))
-    with pytest.raises(ConfigurationError, match="tether.1.damping_s > 0 with a \\[\\[winch\\]\\]"):
-        damped.replace(winches=(Winch(1),))
+    with pytest.raises(ConfigurationError, match="a tether is on two winches"):
+        s.replace(winches=(Winch(1, shared_with=(2,)), Winch(2)))
     half = s.replace(winches=(Winch(1),))
     with pytest.raises(ConfigurationError, match="needs every tether on a winch; tether 2 has none"):
         tc.linearize(half, tc.equilibrium(half), inputs="reel-speed")
@@ -185,7 +183,7 @@ def test_what_a_winch_cannot_run_with_is_refused():
         winch_from_table({}, 1)
 
 
-WINCH_RANGED = [k for k in CASE_KEYS["winch"] if k.name != "tether"]
+WINCH_RANGED = [k for k in CASE_KEYS["winch"] if k.name != "tether" and k.kind == "number"]
 
 
 @pytest.mark.parametrize("k", WINCH_RANGED, ids=[k.name for k in WINCH_RANGED])

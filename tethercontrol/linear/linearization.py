@@ -202,7 +202,7 @@ def _drum_coordinates(system, prob, equilibrium, inputs, A_c, C_t, B_reel, D_t):
 def _winch_si(system, prob, inputs, units, A, B, C, D):
     """Labels and, for ``units="si"``, the SI model of a winch model."""
     n = prob.n_tethers
-    drums, ins = winch_labels(n, inputs, units)
+    drums, ins = winch_labels(system, inputs, units)
     key = "si" if units == "si" else "nd"
     labels = (signals.state_labels(n, key) + drums, ins, signals.output_labels(n, key))
     if units != "si":

@@ -1,27 +1,30 @@
 """Linear models with the winches: the drums' states appended to the reel model.
 
 With every tether on a winch (:mod:`tethercontrol.model.winch`) the unstretched lengths follow
-the drums, ``l_j0' = v_j``, and each drum's line speed moves as
-``M v' = T_j - F_j - c v - (F_c / v_c) v`` (the dry friction's regularized slope at rest).
-Linearized about the rest state (``v = 0``, the speed loop's integral holding the tension,
-the motor inside its limit), with ``T_j`` the tension's slope from the tether model:
+the drums, ``l_j0' = v_d`` for the tethers ``j`` of drum ``d``, and each drum's line speed
+moves as ``M v' = sum_j T_j - F - c v - (F_c / v_c) v`` (the dry friction's regularized slope
+at rest). Linearized about the rest state (``v = 0``, the speed loop's integral holding the
+tension, the motor inside its limits), with ``T_j`` the tension's slope from the tether model,
+for ``D`` drums (``D = N`` with a drum per tether):
 
 ``inputs="reel-speed"``
     the speed loop closed, ``F = -(k_p (u - v) + k_i xi)``, ``xi' = u - v``: states
-    ``[q (6), l0 (N), v (N), xi (N)]``, inputs the speed commands ``u_j``;
+    ``[q (6), l0 (N), v (D), xi (D)]``, inputs the speed commands ``u_d``;
 ``inputs="winch-torque"``
-    the motor's torque ``tau_j`` the input (``F = tau / r``): states ``[q (6), l0 (N), v (N)]``;
+    the motor's torque ``tau_d`` the input (``F = tau / r``): states ``[q (6), l0 (N), v (D)]``;
 ``inputs="winch-tension"``
-    the tension drive closed around the speed loop (:mod:`tethercontrol.model.winch`), its
-    reference ``u = g (l / (1 + T_ref / delta) - l0)`` linearized at ``T_ref`` the rest tension
-    (``l`` the tether's length): the states of ``"reel-speed"``, inputs the tension commands
-    ``T_ref,j`` (the law's command to the drive; what an outer tension law sees as its
-    actuator).
+    a speed drive's tension loop closed around its speed loop (:mod:`tethercontrol.model.winch`),
+    its reference ``u = g (l / (1 + T_ref / delta) - l0)`` (the mean over a shared drum's
+    tethers) linearized at ``T_ref`` the rest tension (``l`` the tether's length): the states of
+    ``"reel-speed"``; for torque drives, ``F = sum_j T_ref,j``: the states of
+    ``"winch-torque"``. Inputs the tension commands ``T_ref,j`` (the law's command to the
+    drive; what an outer tension law sees as its actuator).
 
-Labels (J from 1): the drums' rates ``drum_rate_J_rad_s`` (nondimensional: ``drum_rate_J``, the
-line speed in ``Omega L_ref``), the speed loop's integral ``speed_integral_J_m``
-(``speed_integral_J``); inputs ``reel_speed_cmd_J_m_s``, ``winch_torque_J_n_m`` or
-``tension_cmd_J_n`` (``reel_speed_cmd_J``, ``winch_torque_J``, ``tension_cmd_J``).
+Labels (J the drum's first tether, from 1): the drums' rates ``drum_rate_J_rad_s``
+(nondimensional: ``drum_rate_J``, the line speed in ``Omega L_ref``), the speed loop's
+integral ``speed_integral_J_m`` (``speed_integral_J``); inputs ``reel_speed_cmd_J_m_s``,
+``winch_torque_J_n_m`` or ``tension_cmd_J_n`` (J the tether; ``reel_speed_cmd_J``,
+``winch_torque_J``, ``tension_cmd_J``).
 """
 
 from __future__ import annotations
@@ -35,9 +38,11 @@ __all__ = ["WINCH_INPUTS", "winch_model", "winch_labels", "winch_scales"]
 WINCH_INPUTS = ("reel-speed", "winch-torque", "winch-tension")
 
 
-def _records(system, prob):
-    """The winches' records, tether by tether; every tether must have one."""
-    on = {w.tether for w in system.winches}
+def _drums(system, prob, inputs):
+    """The drums in the order of their first tether: ``(first, tethers, winch)``, tether
+    indices from 0. Every tether must be on one, and a model with a speed loop needs every
+    drum on one."""
+    on = {t for w in system.winches for t in w.tethers}
     missing = [j + 1 for j in range(prob.n_tethers) if j + 1 not in on]
     if missing:
         raise ConfigurationError(
@@ -45,49 +50,72 @@ def _records(system, prob):
             f"winch; tether"
             f"{'s' if len(missing) > 1 else ''} {', '.join(map(str, missing))} "
             f"{'have' if len(missing) > 1 else 'has'} none ([[winch]] tether = J)")
-    return prob.model
+    drives = {w.drive for w in system.winches}
+    if inputs != "winch-torque" and len(drives) > 1:
+        raise ConfigurationError(f"inputs={inputs!r} needs every winch on the same drive; the "
+                                 "case mixes drive = 'speed' and 'torque'")
+    if inputs == "reel-speed" and drives == {"torque"}:
+        raise ConfigurationError("inputs='reel-speed' commands speed loops, and the case's "
+                                 "winches have drive = 'torque' (none): use 'winch-torque' or "
+                                 "'winch-tension'")
+    return sorted((w.tether - 1, [t - 1 for t in w.tethers], w) for w in system.winches)
+
+
+def _speed_loops(system, inputs) -> bool:
+    """Whether the model has the speed loops' integrals among its states."""
+    return inputs == "reel-speed" or (inputs == "winch-tension"
+                                      and system.winches[0].drive == "speed")
 
 
 def winch_model(system, prob, inputs, A_c, C_t, B_reel, D_t, y):
     """``(A, B, C, D)`` in the Cartesian states with the drums (the module docstring), from the
     reel model's ``A_c`` ((6 + N)^2), the tensions' slope ``C_t`` (N x (6 + N)), and the slopes
-    in the reel rates ``B_reel`` ((6 + N) x N) and ``D_t`` (N x N), which a damped tether's
-    tension has through its strain rate: with a winch the reel rate is the drum's speed. ``y``:
-    the rest state (its position and unstretched lengths)."""
-    model = _records(system, prob)
-    n = prob.n_tethers
+    in the reel rates ``B_reel`` ((6 + N) x N) and ``D_t`` (N x N, diagonal), which a damped
+    tether's tension has through its strain rate: with a winch the reel rate is the drum's
+    speed. ``y``: the rest state (its position and unstretched lengths)."""
+    drums = _drums(system, prob, inputs)
+    model = prob.model
+    n, nd = prob.n_tethers, len(drums)
     m = 6 + n
-    extra = n if inputs == "winch-torque" else 2 * n
-    A = np.zeros((m + extra, m + extra))
+    loops = _speed_loops(system, inputs)
+    A = np.zeros((m + (2 if loops else 1) * nd,) * 2)
     A[:m, :m] = A_c
-    B = np.zeros((m + extra, n))
-    for j in range(n):
-        rec = model[j]
-        iv = m + j
-        A[6 + j, :] = 0.0
-        A[6 + j, iv] = 1.0  # l0' = v
-        A[3:6, iv] = B_reel[3:6, j]  # (a damped tether: its force through its strain rate)
-        mass = rec["w_mass"]
-        A[iv, :m] = C_t[j] / mass
-        damp = rec["w_visc"] + rec["w_coul"] / rec["w_cspeed"] - D_t[j, j]
-        if inputs != "winch-torque":
-            ix = m + n + j
-            A[iv, iv] = -(damp + rec["w_kp"]) / mass
-            A[iv, ix] = rec["w_ki"] / mass
-            A[ix, iv] = -1.0
-            # the speed loop's reference: the command, or the tension drive's (its slopes)
-            dref, bref = _drive_slopes(rec, j, y, n) if inputs == "winch-tension" else (0.0, 1.0)
-            A[iv, :m] += rec["w_kp"] / mass * dref
-            A[ix, :m] += dref
-            B[iv, j] = rec["w_kp"] / mass * bref
-            B[ix, j] = bref
-        else:
-            A[iv, iv] = -damp / mass
-            B[iv, j] = -1.0 / mass  # (per unit of the motor's pull on the line)
-    C = np.zeros((3 + n, m + extra))
+    B = np.zeros((A.shape[0], n if inputs == "winch-tension" else nd))
+    C = np.zeros((3 + n, A.shape[0]))
     C[3:, :m] = C_t
-    C[3:, m:m + n] = D_t
-    return A, B, C, np.zeros((3 + n, n))
+    for d, (first, tethers, _) in enumerate(drums):
+        rec = model[first]
+        iv = m + d
+        mass = rec["w_mass"]
+        damp = rec["w_visc"] + rec["w_coul"] / rec["w_cspeed"]
+        for j in tethers:  # (each tether's length follows the drum, whose load is their pull)
+            A[6 + j, :] = 0.0
+            A[6 + j, iv] = 1.0  # l0' = v
+            A[3:6, iv] += B_reel[3:6, j]  # (a damped tether: its force through its strain rate)
+            A[iv, :m] += C_t[j] / mass
+            damp -= D_t[j, j]
+            C[3 + j, iv] = D_t[j, j]
+        if not loops:  # (the motor's pull the input: its torque, or the tension commands' sum)
+            A[iv, iv] = -damp / mass
+            for j in tethers if inputs == "winch-tension" else [d]:
+                B[iv, j] = -1.0 / mass  # (per unit of the motor's pull on the line)
+            continue
+        ix = m + nd + d
+        A[iv, iv] = -(damp + rec["w_kp"]) / mass
+        A[iv, ix] = rec["w_ki"] / mass
+        A[ix, iv] = -1.0
+        if inputs == "reel-speed":
+            B[iv, d] = rec["w_kp"] / mass
+            B[ix, d] = 1.0
+            continue
+        for j in tethers:  # (the speed loop's reference: the mean of the tension drives')
+            dref, bref = _drive_slopes(model[j], j, y, n)
+            w = 1.0 / len(tethers)
+            A[iv, :m] += w * rec["w_kp"] / mass * dref
+            A[ix, :m] += w * dref
+            B[iv, j] = w * rec["w_kp"] / mass * bref
+            B[ix, j] = w * bref
+    return A, B, C, np.zeros((3 + n, B.shape[1]))
 
 
 def _drive_slopes(rec, j, y, n):
@@ -104,37 +132,37 @@ def _drive_slopes(rec, j, y, n):
     return dref, -g * l0 * l0 / (rec["delta"] * ell)
 
 
-def winch_labels(n: int, inputs: str, units: str):
-    """The drums' state labels and the inputs' labels."""
+def winch_labels(system, inputs: str, units: str):
+    """The drums' state labels (J the drum's first tether) and the inputs' labels."""
     si = units == "si"
-    states = [f"drum_rate_{j}_rad_s" if si else f"drum_rate_{j}" for j in range(1, n + 1)]
-    if inputs != "winch-torque":
-        states += [f"speed_integral_{j}_m" if si else f"speed_integral_{j}"
-                   for j in range(1, n + 1)]
+    first = sorted(w.tether for w in system.winches)
+    states = [f"drum_rate_{j}_rad_s" if si else f"drum_rate_{j}" for j in first]
+    if _speed_loops(system, inputs):
+        states += [f"speed_integral_{j}_m" if si else f"speed_integral_{j}" for j in first]
     if inputs == "reel-speed":
-        ins = [f"reel_speed_cmd_{j}_m_s" if si else f"reel_speed_cmd_{j}" for j in range(1, n + 1)]
+        ins = [f"reel_speed_cmd_{j}_m_s" if si else f"reel_speed_cmd_{j}" for j in first]
     elif inputs == "winch-tension":
-        ins = [f"tension_cmd_{j}_n" if si else f"tension_cmd_{j}" for j in range(1, n + 1)]
+        ins = [f"tension_cmd_{j}_n" if si else f"tension_cmd_{j}"
+               for j in range(1, system.n_tethers + 1)]
     else:
-        ins = [f"winch_torque_{j}_n_m" if si else f"winch_torque_{j}" for j in range(1, n + 1)]
+        ins = [f"winch_torque_{j}_n_m" if si else f"winch_torque_{j}" for j in first]
     return states, ins
 
 
 def winch_scales(system, inputs):
     """SI per nondimensional unit of the drums' states and of the inputs: a line speed to the
     drum's rate, an integral of line speed to metres; a speed command to m/s, a pull on the line
-    to the motor's torque."""
+    to the motor's torque, a tension command to newtons."""
     sc = system.scaling
-    by = {w.tether: w for w in system.winches}
-    r = np.array([by[j + 1].drum_radius_m for j in range(system.n_tethers)])
+    r = np.array([w.drum_radius_m for w in sorted(system.winches, key=lambda w: w.tether)])
     speed = sc.length_rate_m_s(1.0)
     states = [speed / r]
-    if inputs != "winch-torque":
+    if _speed_loops(system, inputs):
         states.append(np.full(r.size, sc.length_m(1.0)))
     if inputs == "reel-speed":
         ins = np.full(r.size, speed)
     elif inputs == "winch-tension":
-        ins = np.full(r.size, sc.force_n(1.0))
+        ins = np.full(system.n_tethers, sc.force_n(1.0))
     else:
         ins = sc.force_n(1.0) * r
     return np.concatenate(states), ins

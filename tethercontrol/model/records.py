@@ -42,7 +42,10 @@ of arrays costs on every call of the right-hand side). The fields of tether ``j`
     force and speed limits, the speed loop's gains, the tension loop's bandwidth and, set for a
     run in which a tension law drives the winch (0 otherwise), a beaded tether's segments'
     unstretched length at the start: its drum then pays out into the first segment alone
-    (:mod:`tethercontrol.model.beads`), nondimensional.
+    (:mod:`tethercontrol.model.beads`), nondimensional; ``w_drum`` (int), ``w_torque`` (int),
+    ``w_amax``: the index of the tether whose winch states are its drum's (itself, or a shared
+    drum's first tether), whether the motor's torque is commanded directly (1) rather than by
+    its speed loop (0), and the acceleration limit (``inf``: none).
 
 The actuator table ``act`` (N, :data:`N_ACT`) is what the loop sets from sample to sample, per
 tether: ``[u_ref, u_slope, theta_ref, tension_mode, lambda_target, lambda_start, tau,
@@ -74,7 +77,8 @@ TETHER = np.dtype([("P", np.float64, (3,)), ("delta", np.float64), ("eta", np.fl
                    ("winch", np.int64), ("w_base", np.int64), ("w_mass", np.float64),
                    ("w_visc", np.float64), ("w_coul", np.float64), ("w_cspeed", np.float64),
                    ("w_fmax", np.float64), ("w_vmax", np.float64), ("w_kp", np.float64),
-                   ("w_ki", np.float64), ("w_tgain", np.float64), ("w_seg", np.float64)],
+                   ("w_ki", np.float64), ("w_tgain", np.float64), ("w_seg", np.float64),
+                   ("w_drum", np.int64), ("w_torque", np.int64), ("w_amax", np.float64)],
                   align=True)
 #: a model: a structured array of :data:`TETHER` records (type alias for annotations)
 Model = np.ndarray

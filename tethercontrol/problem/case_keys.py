@@ -101,6 +101,11 @@ CASE_KEYS = {
     ],
     "winch": [
         Key("tether", "-", REQUIRED, "the tether the winch reels, from 1", 1, 100, kind="integer"),
+        Key("shared_with", "-", (), "the other tethers the same drum reels (one motor for "
+           "several tethers; their lengths follow the one drum)", 1, 100, kind="integers"),
+        Key("drive", "-", "speed", "the motor's drive: a PI speed loop on the drum's rate, or "
+           "the motor's torque commanded directly (a tension law's command times the radius)",
+           kind="choice", choices=("speed", "torque")),
         Key("drum_radius_m", "m", 0.1, "radius of the drum: the tether's speed is the radius "
            "times the drum's rate", 0.0, 5.0, low_open=True),
         Key("inertia_kg_m2", "kg m^2", 0.02, "the drum's moment of inertia with the motor's and "
@@ -116,6 +121,9 @@ CASE_KEYS = {
            "static tension times the radius", 0.0, 1e7, low_open=True),
         Key("speed_max_m_s", "m/s", 5.0, "the tether's speed limit: the speed loop's command "
            "is held within it", 0.0, 1e3, low_open=True),
+        Key("accel_max_m_s2", "m/s^2", math.inf, "the tether's acceleration limit: the motor's "
+           "torque is held to what keeps the drum's acceleration within it (inf: none)", 0.0,
+           1e4, low_open=True, infinite=True),
         Key("bandwidth_hz", "Hz", 2.0, "the speed loop's bandwidth: a PI loop with both poles "
            "at 2 pi bandwidth_hz on the drum's inertia (the integrator's step follows it)", 0.0,
            100.0, low_open=True),

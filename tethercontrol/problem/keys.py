@@ -54,6 +54,8 @@ class Key:
             return " | ".join(f'"{c}"' for c in self.choices)
         if self.kind == "text":
             return "one line of text"
+        if self.kind == "integers":
+            return f"a list of whole numbers in [{_fmt(self.low)}, {_fmt(self.high)}]"
         if self.low is None and self.high is None:
             text = "any number"
         else:
@@ -77,6 +79,8 @@ class Key:
             return "true" if self.default else "false"
         if isinstance(self.default, str):
             return f'"{self.default}"'
+        if isinstance(self.default, tuple):
+            return "[" + ", ".join(map(str, self.default)) + "]"
         return f"{self.default:g}"
 
 
@@ -110,6 +114,8 @@ def check_value(owner: str, k: Key, value):
         if not isinstance(value, str) or "\n" in value:
             raise ConfigurationError(f"{owner}.{k.name} must be one line of text, got {value!r}")
         return value
+    if k.kind == "integers":
+        return _integers(owner, k, value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigurationError(f"{owner}.{k.name} must be a number, got {value!r}")
     if k.kind == "integer" and not isinstance(value, numbers.Integral):
@@ -130,6 +136,16 @@ def check_value(owner: str, k: Key, value):
         raise _must(owner, k, f"{what} {k.allowed()[len('0 or '):] if k.zero else k.allowed()}",
                     int(value) if k.kind == "integer" else v)
     return int(value) if k.kind == "integer" else v
+
+
+def _integers(owner: str, k: Key, value) -> tuple:
+    """A list of whole numbers within ``[k.low, k.high]``, as a tuple."""
+    ok = isinstance(value, list | tuple) and all(
+        isinstance(v, numbers.Integral) and not isinstance(v, bool) and k.low <= v <= k.high
+        for v in value)
+    if not ok:
+        raise _must(owner, k, k.allowed(), value)
+    return tuple(int(v) for v in value)
 
 
 def read_table(where: str, table, keys: list[Key]) -> dict:

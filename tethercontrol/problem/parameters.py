@@ -425,15 +425,17 @@ class System:
     winches: tuple = ()
 
     def __post_init__(self):
-        winches = _of_tethers(self.winches, Winch, "winches", "winch", len(tuple(self.tethers)))
+        n = len(tuple(self.tethers))
+        winches = _of_tethers(self.winches, Winch, "winches", "winch", n)
         for w in winches:
-            if tuple(self.tethers)[w.tether - 1].damping_s > 0.0:
+            if any(t > n for t in w.shared_with):
                 raise ConfigurationError(
-                    f"tether.{w.tether}.damping_s > 0 with a [[winch]]: a damped tether on a "
-                    "winch is not built yet (its strain rate would be the drum's); give "
-                    "damping_s = 0 or no winch")
-        if len({w.tether for w in winches}) < len(winches):
-            raise ConfigurationError("winch.tether: a tether has two winches (at most one each)")
+                    f"winch.{w.tether}.shared_with must name tethers in [1, {n}] (the case's "
+                    f"tethers), got {list(w.shared_with)}")
+        reeled = [t for w in winches for t in w.tethers]
+        if len(set(reeled)) < len(reeled):
+            raise ConfigurationError("winch.tether, winch.shared_with: a tether is on two "
+                                     "winches (at most one each)")
         object.__setattr__(self, "winches", winches)
         if not isinstance(self.atmosphere, Atmosphere):
             raise ConfigurationError(f"atmosphere must be an Atmosphere, got "
@@ -586,7 +588,9 @@ class System:
         if self.atmosphere.on:
             d["atmosphere"] = self.atmosphere.to_dict()
         if self.winches:
-            d["winch"] = [{f: getattr(w, f) for f in w.__dataclass_fields__} for w in self.winches]
+            d["winch"] = [{f: list(v) if isinstance(v, tuple) else v
+                           for f in w.__dataclass_fields__ for v in (getattr(w, f),)}
+                          for w in self.winches]
         if self.faults:
             d["fault"] = [{k: v for k, v in (("kind", f.kind), ("tether", f.tether),
                                              ("at_orbits", f.at_orbits),

@@ -30,7 +30,18 @@ class Winch:
     Parameters
     ----------
     tether : int
-        The tether it reels, from 1.
+        The tether it reels, from 1 (with ``shared_with``, the first of the drum's tethers: it
+        names the drum's columns, ``drum_rate_J_rad_s``).
+    shared_with : tuple of int, optional
+        The other tethers the same drum reels, from 1 (default none): one motor for several
+        tethers, whose unstretched lengths all follow the one drum. Its load is their tensions'
+        sum; its speed loop follows the mean of their reel commands.
+    drive : {"speed", "torque"}, optional
+        ``"speed"`` (default): the motor's torque is what a PI loop on the drum's speed asks for,
+        and the reel-rate laws command that loop; ``"torque"``: the motor's torque is commanded
+        directly, a tension law's command times the radius (the drum's inertia and friction
+        come between it and the tether), and with no law it holds the torque of the start (a
+        constant-torque deployer). See :mod:`tethercontrol.model.winch`.
     drum_radius_m : float, optional
         Radius of the drum [m] (the tether's speed is the radius times the drum's rate).
     inertia_kg_m2 : float, optional
@@ -49,6 +60,10 @@ class Winch:
         The motor's torque limit [N m]; at least the tether's static tension times the radius.
     speed_max_m_s : float, optional
         The tether's speed limit [m/s]: the speed loop's command is held within it.
+    accel_max_m_s2 : float, optional
+        The tether's acceleration limit [m/s^2] (default ``inf``: none): the motor's pull is held
+        to what keeps the drum's acceleration within it, as a drive's acceleration limit does
+        (the motor's torque limit still comes first).
     bandwidth_hz : float, optional
         The speed loop's bandwidth [Hz]: a PI loop with both closed-loop poles at
         ``2 pi bandwidth_hz`` on the drum's inertia.
@@ -74,6 +89,8 @@ class Winch:
     """
 
     tether: int
+    shared_with: tuple = ()
+    drive: str = "speed"
     drum_radius_m: float = 0.1
     inertia_kg_m2: float = 0.02
     viscous_n_m_s: float = 0.005
@@ -82,6 +99,7 @@ class Winch:
     coulomb_speed_rad_s: float = 0.01
     torque_max_n_m: float = 10.0
     speed_max_m_s: float = 5.0
+    accel_max_m_s2: float = math.inf
     bandwidth_hz: float = 2.0
     tension_bandwidth_hz: float = 0.5
     tension_min_n: float = 0.0
@@ -94,23 +112,34 @@ class Winch:
             if f.name != "tether":
                 object.__setattr__(self, f.name, check_value(
                     f"winch.{t}", key("winch", f.name), getattr(self, f.name)))
+        if t in self.shared_with or len(set(self.shared_with)) < len(self.shared_with):
+            raise ConfigurationError(
+                f"winch.{t}.shared_with = {list(self.shared_with)} must name other tethers than "
+                f"winch.{t}.tether, each once")
+
+    @property
+    def tethers(self) -> tuple:
+        """The tethers on the drum, ``tether`` first."""
+        return (self.tether, *self.shared_with)
 
     def check_tension_drive(self, tension_max_n: float) -> None:
-        """Refuse a tension loop not below half of the speed loop's bandwidth, a least tension
-        not below the law's largest, ``tension_max_n`` [N], and a motor that could not pull
-        that."""
+        """Refuse a least tension not below the law's largest, ``tension_max_n`` [N], a motor
+        that could not pull that on each of the drum's tethers, and a speed drive's tension loop
+        not below half of its speed loop's bandwidth."""
         if self.tension_min_n >= tension_max_n:
             raise ConfigurationError(
                 f"winch.{self.tether}.tension_min_n = {self.tension_min_n:g} N must be below the "
                 f"tension law's tension_max_n ({tension_max_n:g} N)")
-        pull = tension_max_n * self.drum_radius_m
+        k = len(self.tethers)
+        pull = k * tension_max_n * self.drum_radius_m
         if pull > self.torque_max_n_m:
+            each = f"{k} x " if k > 1 else ""
             raise ConfigurationError(
                 f"winch.{self.tether}.torque_max_n_m = {self.torque_max_n_m:g} N m is below the "
-                f"tension law's tension_max_n times the drum radius ({tension_max_n:g} N x "
+                f"tension law's tension_max_n times the drum radius ({each}{tension_max_n:g} N x "
                 f"{self.drum_radius_m:g} m = {pull:.4g} N m): the motor could not pull what the "
                 "law asks for")
-        if self.tension_bandwidth_hz >= 0.5 * self.bandwidth_hz:
+        if self.drive == "speed" and self.tension_bandwidth_hz >= 0.5 * self.bandwidth_hz:
             raise ConfigurationError(
                 f"winch.{self.tether}.tension_bandwidth_hz = {self.tension_bandwidth_hz:g} Hz "
                 f"must be below half of bandwidth_hz ({self.bandwidth_hz:g} Hz) where a tension "
@@ -145,6 +174,10 @@ def winch_fields(model, system, y0, act):
                                  "or the other")
     if not system.winches:
         return y0
+    if system.reel.program != "constant" and any(w.drive == "torque" for w in system.winches):
+        raise ConfigurationError(f"reel.program = {system.reel.program!r} gives reel rates, "
+                                 "which a winch with drive = 'torque' has no speed loop to "
+                                 "follow: give program = 'constant' or drive = 'speed'")
     n = model.size
     sc = system.scaling
     m, w, L = sc.mass_kg, system.orbit.rate_rad_s, sc.length_ref_m
@@ -153,28 +186,34 @@ def winch_fields(model, system, y0, act):
     for win in system.winches:
         r = win.drum_radius_m
         kp, ki = win.gains()
-        rec = model[win.tether - 1]
-        rec["winch"] = 1
-        rec["w_mass"] = win.inertia_kg_m2 / (r * r * m)
-        rec["w_visc"] = win.viscous_n_m_s / (r * r * m * w)
-        rec["w_coul"] = (win.coulomb_n_m + win.brake_n_m) / (r * force)
-        rec["w_cspeed"] = win.coulomb_speed_rad_s * r / (w * L)
-        rec["w_fmax"] = win.torque_max_n_m / (r * force)
-        rec["w_vmax"] = win.speed_max_m_s / (w * L)
-        rec["w_kp"] = kp / (m * w)
-        rec["w_ki"] = ki / (m * w * w)
-        rec["w_tgain"] = 2.0 * math.pi * win.tension_bandwidth_hz / w
+        for t in win.tethers:  # (a shared drum's values in each of its tethers' records)
+            rec = model[t - 1]
+            rec["winch"] = 1
+            rec["w_drum"] = win.tether - 1
+            rec["w_torque"] = 1 if win.drive == "torque" else 0
+            rec["w_mass"] = win.inertia_kg_m2 / (r * r * m)
+            rec["w_visc"] = win.viscous_n_m_s / (r * r * m * w)
+            rec["w_coul"] = (win.coulomb_n_m + win.brake_n_m) / (r * force)
+            rec["w_cspeed"] = win.coulomb_speed_rad_s * r / (w * L)
+            rec["w_fmax"] = win.torque_max_n_m / (r * force)
+            rec["w_vmax"] = win.speed_max_m_s / (w * L)
+            rec["w_amax"] = win.accel_max_m_s2 / (w * w * L)
+            rec["w_kp"] = kp / (m * w)
+            rec["w_ki"] = ki / (m * w * w)
+            rec["w_tgain"] = 2.0 * math.pi * win.tension_bandwidth_hz / w
     y = np.concatenate([y0, np.zeros(2 * n)])
     # (the tensions with the drums at rest: a damped tether's strain rate is the drum's, 0)
     lam = plant.tensions_and_strains(np.zeros(1), y[None], model, act)[0][0]
     for win in system.winches:
         j = win.tether - 1
-        static = float(sc.force_n(lam[j]))
+        load = float(sum(lam[t - 1] for t in win.tethers))
+        static = float(sc.force_n(load))
         if static * win.drum_radius_m > win.torque_max_n_m:
+            whose = "tether's" if len(win.tethers) == 1 else "drum's tethers'"
             raise ConfigurationError(
                 f"winch.{win.tether}.torque_max_n_m = {win.torque_max_n_m:g} N m is below the "
-                f"tether's static tension times the drum radius ({static:.4g} N x "
+                f"{whose} static tension times the drum radius ({static:.4g} N x "
                 f"{win.drum_radius_m:g} m = {static * win.drum_radius_m:.4g} N m): the motor "
                 "could not hold it")
-        y[y0.size + n + j] = -lam[j] / model[j]["w_ki"]  # (F = -k_i xi = T: the drum held)
+        y[y0.size + n + j] = -load / model[j]["w_ki"]  # (F = -k_i xi = T: the drum held)
     return y

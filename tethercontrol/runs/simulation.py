@@ -201,6 +201,13 @@ def _dispatch(system, t_eval, settings, method, progress, controller, estimator,
     parts, info, prob = _parts(system, controller, estimator, seed, estimate0, check_strain, user)
     if system.winches and parts.actuator is not None and parts.actuator.kind == "tension":
         parts = _tension_on_winches(system, parts, info, prob)
+    elif parts.actuator is not None:
+        torque = [w.tether for w in system.winches if w.drive == "torque"]
+        if torque:
+            raise ConfigurationError(
+                f"controller {info['name']!r} commands reel rates, and winch.{torque[0]}.drive = "
+                "'torque' has no speed loop to follow them: give drive = 'speed', or a tension "
+                "law")
     cuts = plan_cuts(system, t_eval[-1], controller, parts)
     breakable = may_break(system, check_strain)
     rebind = break_rebinder(system, controller, parts) if breakable else None
@@ -299,7 +306,7 @@ def _tension_on_winches(system, parts, info, prob):
     """A tension law on a case with winches: its command goes to the winches' tension loops
     (:class:`~tethercontrol.loop.actuators.WinchTension`), on every tether, and the beaded
     tethers' drums pay out into their first segments (``prob.model``'s ``w_seg``, this run's)."""
-    on = {w.tether for w in system.winches}
+    on = {t for w in system.winches for t in w.tethers}
     bare = [j for j in range(1, system.n_tethers + 1) if j not in on]
     if bare:
         raise ConfigurationError(
@@ -316,7 +323,8 @@ def _tension_on_winches(system, parts, info, prob):
     model["w_seg"][beaded] = prob.y0[6:6 + system.n_tethers][beaded] / (model["beads"][beaded] + 1)
     for w in system.winches:
         w.check_tension_drive(float(system.scaling.force_n(parts.actuator.tension_max)))
-        floor[w.tether - 1] = system.scaling.force(w.tension_min_n)
+        for t in w.tethers:
+            floor[t - 1] = system.scaling.force(w.tension_min_n)
     return dataclasses.replace(parts, actuator=WinchTension.of(parts.actuator, floor))
 
 

@@ -1,0 +1,346 @@
+"""Winch drives beyond one speed-controlled drum per tether: a drum shared by several tethers,
+the motor's torque commanded directly, an acceleration limit, and damped tethers on winches.
+Each is checked against a formulation of its own (split drums, finite differences, the ideal
+servo or reel as its limit)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tethercontrol as tc
+from tethercontrol.app.cli import main
+from tethercontrol.errors import ConfigurationError
+from tethercontrol.linear.linearization import _position_jacobian
+from tethercontrol.model import beads, massless, plant, tension
+from tethercontrol.model.records import LAM_TARGET, U_REF, WINCH_DRIVE
+from tethercontrol.problem.build import build_problem
+from tethercontrol.problem.casefile import load_case
+from tethercontrol.problem.faults import Fault
+from tethercontrol.problem.winches import Winch
+
+ONE_KM = "paper-1km-two"
+
+
+def _damped(s, damping_s=5.0):
+    return s.replace(tethers=tuple(dataclasses.replace(t, damping_s=damping_s)
+                                   for t in s.tethers))
+
+
+def _each(s, **kw):
+    return s.replace(winches=tuple(Winch(j + 1, **kw) for j in range(s.n_tethers)))
+
+
+CONFIGS = {  # (the case, with its winches)
+    "damped": lambda: _each(_damped(tc.case(ONE_KM))),
+    "shared": lambda: tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,),
+                                                             torque_max_n_m=20.0),)),
+    "torque": lambda: _each(tc.case(ONE_KM), drive="torque"),
+}
+
+
+def _rest_state(s, prob, eq):
+    """The equilibrium with each drum at rest and its integral holding its tethers' pull."""
+    lam = np.array([prob.scaling.force(t) for t in eq.tensions_n])
+    n = s.n_tethers
+    xi = np.zeros(n)
+    for w in s.winches:
+        xi[w.tether - 1] = -sum(lam[t - 1] for t in w.tethers) / prob.model[w.tether - 1]["w_ki"]
+    return np.concatenate([eq.state, np.zeros(n), xi]), lam
+
+
+@pytest.mark.parametrize("config, inputs", [
+    ("damped", "reel-speed"), ("damped", "winch-torque"), ("damped", "winch-tension"),
+    ("shared", "reel-speed"), ("shared", "winch-torque"), ("shared", "winch-tension"),
+    ("torque", "winch-torque"), ("torque", "winch-tension")])
+def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
+    # tc.linearize (its own formulas, linear.winches) against central differences of the
+    # compiled right-hand side (model.winch), in the drums' states the model keeps
+    s = CONFIGS[config]()
+    eq = tc.equilibrium(s)
+    lin = tc.linearize(s, eq, inputs=inputs)
+    prob = build_problem(s)
+    n = s.n_tethers
+    y, lam = _rest_state(s, prob, eq)
+    model = prob.model.copy()
+    if inputs == "winch-torque":  # (the motor's pull the input: nothing around it)
+        model["w_kp"] = model["w_ki"] = 0.0
+    firsts = sorted(w.tether - 1 for w in s.winches)
+    base = 6 + n
+    keep = list(range(base)) + [base + d for d in firsts]
+    if lin.nstates > len(keep):
+        keep += [base + n + d for d in firsts]
+    drum_of = {t - 1: w.tether - 1 for w in s.winches for t in w.tethers}
+
+    def f(yy, u):
+        out, act = np.empty(y.size), prob.act.copy()
+        if inputs == "reel-speed":  # (per drum: each of its tethers asks for the same speed)
+            act[:, U_REF] = [u[firsts.index(drum_of[j])] for j in range(n)]
+        elif inputs == "winch-tension":
+            act[:, WINCH_DRIVE] = 1.0
+            act[:, LAM_TARGET] = lam + u
+        massless.state_derivative(0.0, yy, out, model, act)
+        if inputs == "winch-torque":
+            for d, j in enumerate(firsts):
+                out[base + j] -= u[d] / model[j]["w_mass"]
+        return out[keep]
+
+    A = np.empty((len(keep), len(keep)))
+    for c, i in enumerate(keep):
+        h = 1e-7 * max(1.0, abs(y[i]))
+        yp, ym = y.copy(), y.copy()
+        yp[i] += h
+        ym[i] -= h
+        A[:, c] = (f(yp, np.zeros(lin.ninputs)) - f(ym, np.zeros(lin.ninputs))) / (2 * h)
+    B = np.empty((len(keep), lin.ninputs))
+    step = 1e-3 if inputs == "winch-tension" else 1e-7  # (the drive's reference is a
+    for j in range(lin.ninputs):  # difference of lengths, which a smaller step loses)
+        u = np.zeros(lin.ninputs)
+        u[j] = step
+        B[:, j] = (f(y, u) - f(y, -u)) / (2 * step)
+    T = np.eye(len(keep))
+    T[:3, :3] = T[3:6, 3:6] = _position_jacobian(eq.alpha_rad, eq.gamma_rad,
+                                                float(np.linalg.norm(y[:3])))
+    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=1e-6,
+                               atol=1e-9 * np.abs(lin.A).max())
+    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
+                               atol=1e-9 * np.abs(lin.B).max())
+    if config == "shared":  # (one drum, named by its first tether)
+        assert [x for x in lin.state_labels if x.startswith("drum")] == ["drum_rate_1"]
+        assert lin.ninputs == (2 if inputs == "winch-tension" else 1)
+
+
+# --- a drum shared by several tethers
+
+
+def _cross_track():
+    """The 1 km pair with its attachments moved across the track (+-5 m along the orbit
+    normal) and an in-plane start: mirror-symmetric about the orbit plane, so that both
+    tethers carry the same tension at every instant."""
+    s = tc.case(ONE_KM)
+    tethers = tuple(dataclasses.replace(t, attachment_m=(5.0 if j == 0 else -5.0, 0.0, 0.0))
+                    for j, t in enumerate(s.tethers))
+    return s.replace(tethers=tethers, initial=dataclasses.replace(
+        s.initial, gamma_dtheta=0.0, length_rate_m_s=0.05))
+
+
+def test_a_shared_drum_is_two_half_drums_when_its_tethers_pull_alike():
+    # a second formulation: with the tensions equal by symmetry, one drum of inertia J,
+    # friction, brake and torque limit under both tethers moves as each of two drums with half
+    # of each under one (the speed loop's gains scale with the inertia); measured 3e-9 m on
+    # lengths that move 14 mm
+    s = _cross_track()
+    drum = dict(inertia_kg_m2=0.02, viscous_n_m_s=0.005, coulomb_n_m=0.01, brake_n_m=0.002,
+                torque_max_n_m=10.0)
+    half = {k: v / 2 for k, v in drum.items()}
+    shared = tc.simulate(s.replace(winches=(Winch(1, shared_with=(2,), **drum),)), 0.5,
+                         points_per_orbit=400)
+    split = tc.simulate(s.replace(winches=(Winch(1, **half), Winch(2, **half))), 0.5,
+                        points_per_orbit=400)
+    c = shared.columns()
+    np.testing.assert_array_equal(c["tension_1_n"], c["tension_2_n"])  # (the symmetry)
+    assert np.ptp(shared.unstretched_length_m[:, 0]) > 0.01  # (the drum moves: 14 mm)
+    np.testing.assert_allclose(shared.unstretched_length_m, split.unstretched_length_m,
+                               rtol=0, atol=1e-7)
+    np.testing.assert_allclose(shared.alpha_rad, split.alpha_rad, rtol=0, atol=1e-9)
+    assert "drum_rate_2_rad_s" not in c  # (one drum, named by its first tether)
+    np.testing.assert_allclose(c["drum_rate_1_rad_s"], split.columns()["drum_rate_1_rad_s"],
+                               rtol=0, atol=1e-6 * np.abs(c["drum_rate_1_rad_s"]).max())
+
+
+def test_a_shared_drum_reels_its_tethers_together_under_a_law():
+    # lqr-reel-rate asks the two tethers for opposite rates; the drum follows their mean, so
+    # the lengths keep their difference and the differential the law uses is lost
+    s = tc.case(ONE_KM)
+    r = tc.simulate(s.replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),)), 0.5,
+                    controller="lqr-reel-rate", points_per_orbit=200)
+    L = r.unstretched_length_m
+    np.testing.assert_allclose(L[:, 0] - L[:, 1], L[0, 0] - L[0, 1], rtol=0, atol=1e-9)
+    own = tc.simulate(_each(s), 0.5, controller="lqr-reel-rate", points_per_orbit=200)
+    assert np.ptp(own.unstretched_length_m[:, 0] - own.unstretched_length_m[:, 1]) > 0.01
+
+
+def test_a_tether_cut_off_a_shared_drum_keeps_its_length_and_the_drum_goes_on():
+    s = tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),))
+    s = s.replace(faults=(Fault("tether-cut", tether=2, at_orbits=0.2),))
+    r = tc.simulate(s, 0.5, controller="lqr-reel-rate", points_per_orbit=200)
+    after = r.theta > 0.21 * 2 * np.pi
+    L = r.unstretched_length_m[after]
+    assert np.ptp(L[:, 1]) == 0.0
+    assert np.ptp(L[:, 0]) > 1e-3
+    assert np.all(r.columns()["tension_2_n"][after] == 0.0)
+
+
+# --- the motor's torque commanded directly
+
+
+def test_a_light_torque_drive_gives_back_the_ideal_servo():
+    # lqr-tension at 1 km, massless, a quarter orbit: an overdamped drum (inertia M below
+    # c^2 / (4 k), c its viscous friction and k = EA / l the tether's stiffness) lets its
+    # tension follow the motor's pull at the rate k / c; with that rate 4x faster the run comes
+    # 2.8x closer to the ideal servo's (measured: 8.8e-3 and 3.1e-3 rad of a 0.041 rad swing,
+    # and 8.7e-4 at 32 Hz: the 4x of a lag 1 / rate as the drum's own lag falls away)
+    s = tc.case(ONE_KM)
+    ideal = tc.simulate(s, 0.25, controller="lqr-tension", points_per_orbit=400)
+    k = s.tethers[0].axial_stiffness_n / 1000.0  # [N/m]
+    r = 0.1
+    err = []
+    for rate_hz in (2.0, 8.0):
+        c = k / (2 * np.pi * rate_hz)  # [N s/m] on the line
+        w = _each(s, drive="torque", inertia_kg_m2=c * c / (8 * k) * r * r,
+                  viscous_n_m_s=c * r * r, coulomb_n_m=0.0, torque_max_n_m=20.0)
+        run = tc.simulate(w, 0.25, controller="lqr-tension", points_per_orbit=400)
+        err.append(float(np.max(np.abs(run.alpha_rad - ideal.alpha_rad))))
+    assert err[0] > 2.5 * err[1] > 0.0
+    assert err[1] < 0.1 * np.max(np.abs(ideal.alpha_rad))
+
+
+def test_a_constant_torque_drum_runs_away_at_the_linear_models_rate():
+    # with no law a torque drive holds the torque of the start: a constant-tension tether,
+    # whose rest the gravity gradient does not hold. A light drum's linear model has one real
+    # growing mode (1.10 per radian of orbit: the distance and both lengths, with the pitch),
+    # and the nonlinear run from a pitch of 1e-5 rad grows at that rate (measured 1.113 on the
+    # distance, fitted over theta in [2.5, 4.5] rad as it grows to metres)
+    s = tc.case(ONE_KM)
+    s = s.replace(initial=dataclasses.replace(s.initial, alpha_rad=1e-5, alpha_dtheta=0.0,
+                                              gamma_dtheta=0.0))
+    light = _each(s, drive="torque", inertia_kg_m2=2e-5, viscous_n_m_s=5e-4, coulomb_n_m=0.0)
+    lin = tc.linearize(light, tc.equilibrium(light), inputs="winch-torque")
+    grows = [z for z in np.linalg.eigvals(lin.A) if z.real > 1e-6]
+    assert len(grows) == 1 and grows[0].imag == 0.0
+    r = tc.simulate(light, 0.8, points_per_orbit=400)
+    away = np.abs(r.length_m - r.length_m[0])
+    sel = (r.theta > 2.5) & (r.theta < 4.5)
+    rate = np.polyfit(r.theta[sel], np.log(away[sel]), 1)[0]
+    assert rate == pytest.approx(grows[0].real, rel=0.02)
+    assert away[-1] > 1.0
+    # (the speed loop's drum, holding its length, keeps the rest: the pitch only librates)
+    held = tc.simulate(_each(s), 0.8, points_per_orbit=400)
+    assert np.max(np.abs(held.length_m - held.length_m[0])) < 0.01
+
+
+def test_what_a_torque_drive_cannot_run_is_refused():
+    s = _each(tc.case(ONE_KM), drive="torque")
+    with pytest.raises(ConfigurationError, match="winch.1.drive = 'torque' has no speed loop"):
+        tc.simulate(s, 0.01, controller="lqr-reel-rate")
+    with pytest.raises(ConfigurationError, match="has no speed loop to follow"):
+        tc.simulate(s.replace(reel=tc.Reel("exponential", rate_constant=0.1)), 0.01)
+    with pytest.raises(ConfigurationError, match="inputs='reel-speed' commands speed loops"):
+        tc.linearize(s, tc.equilibrium(s), inputs="reel-speed")
+    mixed = s.replace(winches=(Winch(1, drive="torque"), Winch(2)))
+    with pytest.raises(ConfigurationError, match="mixes drive = 'speed' and 'torque'"):
+        tc.linearize(mixed, tc.equilibrium(mixed), inputs="winch-tension")
+    # (a shared drum's motor must pull the law's largest tension on each of its tethers)
+    shared = tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),))
+    with pytest.raises(ConfigurationError, match=r"\(2 x 150 N x 0.1 m = 30 N m\)"):
+        tc.simulate(shared, 0.01, controller="lqr-tension")
+
+
+# --- the acceleration limit
+
+
+def test_the_acceleration_limit_holds_the_drum_and_inf_is_no_limit():
+    s = tc.case(ONE_KM)
+    free = tc.simulate(_each(s), 0.05, controller="lqr-reel-rate", points_per_orbit=20000)
+    wide = tc.simulate(_each(s, accel_max_m_s2=1e4), 0.05, controller="lqr-reel-rate",
+                       points_per_orbit=20000)
+    np.testing.assert_array_equal(wide.alpha_rad, free.alpha_rad)
+    accel = []
+    for run in (free, tc.simulate(_each(s, accel_max_m_s2=2e-4), 0.05,
+                                  controller="lqr-reel-rate", points_per_orbit=20000)):
+        v = run.columns()["drum_rate_1_rad_s"] * 0.1  # [m/s] on the line
+        accel.append(float(np.max(np.abs(np.gradient(v, run.time_s)))))
+    assert accel[0] > 0.02  # (measured: 0.025 m/s^2 free)
+    assert accel[1] == pytest.approx(2e-4, rel=1e-6)
+
+
+# --- damped tethers on winches
+
+
+def test_the_strain_rate_on_a_winch_is_the_strain_s_slope_along_the_flow():
+    # a Kelvin-Voigt tether's strain rate takes the drum's speed: d(eps)/d(theta) by central
+    # differences along the right-hand side, massless and beaded, reeled and under the drive
+    for name, drive in ((ONE_KM, False), ("winch-1km-two", False), ("winch-1km-two", True)):
+        s = _damped(tc.case(name), 2.0)
+        if not s.winches:
+            s = _each(s)
+        prob = build_problem(s)
+        model, act = prob.model.copy(), prob.act.copy()
+        nb = int(model[0]["beads"])
+        if drive:
+            model["w_seg"] = prob.y0[6:8] / (model["beads"] + 1)
+            act[:, WINCH_DRIVE] = 1.0
+        y = prob.y0.copy()
+        rng = np.random.default_rng(3)
+        y[model[0]["w_base"]:model[0]["w_base"] + 2] = [2e-3, -1e-3]  # (the drums paying)
+        y[3:6] += 1e-3 * rng.standard_normal(3)
+        out = np.empty(y.size)
+        plant.plant_derivative(0.0, y, out, model, act)
+        h = 1e-6
+        for k in range(nb + 1):
+            slope = (_strain(y + h * out, k, model, act)[0]
+                     - _strain(y - h * out, k, model, act)[0]) / (2 * h)
+            assert _strain(y, k, model, act)[1] == pytest.approx(slope, rel=1e-6, abs=1e-12)
+
+
+def _strain(y, k, model, act):
+    """Tether 1's (segment ``k``'s, with beads) strain and strain rate."""
+    if model[0]["beads"] == 0:
+        return tension.tether_strain(0.0, y, 0, model, act)[:2]
+    return beads.segment_strain(0.0, y, 0, k, model, act)[:2]
+
+
+def test_a_damped_tether_on_a_faster_winch_gives_back_the_ideal_reel():
+    # lqr-reel-rate at 1 km with Kelvin-Voigt tethers, half an orbit: the run approaches the
+    # ideal reel's as 1 / bandwidth^2, as without damping
+    s = _damped(tc.case(ONE_KM))
+    ideal = tc.simulate(s, 0.5, controller="lqr-reel-rate", points_per_orbit=300)
+    err = []
+    for bw in (2.0, 8.0):
+        r = tc.simulate(_each(s, bandwidth_hz=bw), 0.5, controller="lqr-reel-rate",
+                        points_per_orbit=300)
+        err.append(float(np.max(np.abs(r.alpha_rad - ideal.alpha_rad))))
+    assert err[0] > 8 * err[1] > 0.0
+
+
+# --- the case file
+
+
+def _paper_file(tmp_path, winch: str):
+    """The 1 km pair's case file with one ``[[winch]]`` table of the lines ``winch``."""
+    from tethercontrol.problem import presets
+    text = (Path(presets.__file__).parent / f"{ONE_KM}.toml").read_text()
+    path = tmp_path / "case.toml"
+    path.write_text(text + "\n[[winch]]\ntether = 1\ntorque_max_n_m = 20.0\n" + winch + "\n")
+    return path
+
+
+def test_the_case_file_takes_the_drives(tmp_path):
+    s = load_case(_paper_file(tmp_path, 'shared_with = [2]\ndrive = "torque"\n'
+                                        "accel_max_m_s2 = 0.5"))
+    assert s.winches == (Winch(1, shared_with=(2,), drive="torque", accel_max_m_s2=0.5,
+                               torque_max_n_m=20.0),)
+    assert s.to_dict()["winch"][0]["shared_with"] == [2]
+
+
+@pytest.mark.parametrize("line, message", [
+    ("shared_with = [1]", "winch.1.shared_with = [1] must name other tethers than "
+                          "winch.1.tether, each once"),
+    ("shared_with = [2, 2]", "winch.1.shared_with = [2, 2] must name other tethers than "
+                             "winch.1.tether, each once"),
+    ("shared_with = [3]", "winch.1.shared_with must name tethers in [1, 2] (the case's "
+                          "tethers), got [3]"),
+    ('shared_with = "2"', "winch.1.shared_with must be a list of whole numbers in [1, 100], "
+                          "got '2'"),
+    ("shared_with = [1.5]", "winch.1.shared_with must be a list of whole numbers in [1, 100], "
+                            "got [1.5]"),
+    ('drive = "hydraulic"', "winch.1.drive must be one of speed, torque, got 'hydraulic'"),
+    ("accel_max_m_s2 = 0.0", "winch.1.accel_max_m_s2 must be in (0, 10000] or inf m/s^2, got 0.0"),
+])
+def test_the_cli_refuses_a_drive_it_cannot_be_in_one_line(tmp_path, capsys, line, message):
+    path = _paper_file(tmp_path, line)
+    assert main(["modes", str(path)]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [f"tethercontrol: error: {message}"]

@@ -6,6 +6,7 @@ servo or reel as its limit)."""
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from tethercontrol.linear.linearization import _position_jacobian
 from tethercontrol.model import beads, massless, plant, tension
 from tethercontrol.model.records import LAM_TARGET, U_REF, WINCH_DRIVE
 from tethercontrol.problem.build import build_problem
-from tethercontrol.problem.casefile import load_case
+from tethercontrol.problem.casefile import load_case, system_from_dict
 from tethercontrol.problem.faults import Fault
 from tethercontrol.problem.winches import Winch
 
@@ -39,6 +40,10 @@ CONFIGS = {  # (the case, with its winches)
     "shared": lambda: tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,),
                                                              torque_max_n_m=20.0),)),
     "torque": lambda: _each(tc.case(ONE_KM), drive="torque"),
+    "shared-damped": lambda: _damped(tc.case(ONE_KM)).replace(
+        winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),)),
+    "shared-reversed": lambda: tc.case(ONE_KM).replace(  # (the drum named by tether 2)
+        winches=(Winch(2, shared_with=(1,), torque_max_n_m=20.0),)),
 }
 
 
@@ -55,7 +60,9 @@ def _rest_state(s, prob, eq):
 @pytest.mark.parametrize("config, inputs", [
     ("damped", "reel-speed"), ("damped", "winch-torque"), ("damped", "winch-tension"),
     ("shared", "reel-speed"), ("shared", "winch-torque"), ("shared", "winch-tension"),
-    ("torque", "winch-torque"), ("torque", "winch-tension")])
+    ("torque", "winch-torque"), ("torque", "winch-tension"),
+    ("shared-damped", "reel-speed"), ("shared-damped", "winch-torque"),
+    ("shared-reversed", "winch-tension")])
 def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
     # tc.linearize (its own formulas, linear.winches) against central differences of the
     # compiled right-hand side (model.winch), in the drums' states the model keeps
@@ -108,6 +115,20 @@ def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
                                atol=1e-9 * np.abs(lin.A).max())
     np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
                                atol=1e-9 * np.abs(lin.B).max())
+    # the tensions' slope (a damped tether's takes the drum's speed through its strain rate)
+    act = prob.act.copy()
+    C = np.empty((n, len(keep)))
+    for c, i in enumerate(keep):
+        h = 1e-7 * max(1.0, abs(y[i]))
+        yp, ym = y.copy(), y.copy()
+        yp[i] += h
+        ym[i] -= h
+        C[:, c] = [(tension.tether_tension(0.0, yp, j, model, act)[0]
+                    - tension.tether_tension(0.0, ym, j, model, act)[0]) / (2 * h)
+                   for j in range(n)]
+    np.testing.assert_allclose(C @ T, lin.C[3:], rtol=1e-6, atol=1e-9 * np.abs(lin.C[3:]).max())
+    if config.startswith("shared") and config != "shared-reversed":
+        assert np.any(lin.C[3:, 6 + n] != 0.0) == (config == "shared-damped")
     if config == "shared":  # (one drum, named by its first tether)
         assert [x for x in lin.state_labels if x.startswith("drum")] == ["drum_rate_1"]
         assert lin.ninputs == (2 if inputs == "winch-tension" else 1)
@@ -144,7 +165,7 @@ def test_a_shared_drum_is_two_half_drums_when_its_tethers_pull_alike():
     np.testing.assert_array_equal(c["tension_1_n"], c["tension_2_n"])  # (the symmetry)
     assert np.ptp(shared.unstretched_length_m[:, 0]) > 0.01  # (the drum moves: 14 mm)
     np.testing.assert_allclose(shared.unstretched_length_m, split.unstretched_length_m,
-                               rtol=0, atol=1e-7)
+                               rtol=0, atol=1e-8)
     np.testing.assert_allclose(shared.alpha_rad, split.alpha_rad, rtol=0, atol=1e-9)
     assert "drum_rate_2_rad_s" not in c  # (one drum, named by its first tether)
     np.testing.assert_allclose(c["drum_rate_1_rad_s"], split.columns()["drum_rate_1_rad_s"],
@@ -163,15 +184,25 @@ def test_a_shared_drum_reels_its_tethers_together_under_a_law():
     assert np.ptp(own.unstretched_length_m[:, 0] - own.unstretched_length_m[:, 1]) > 0.01
 
 
-def test_a_tether_cut_off_a_shared_drum_keeps_its_length_and_the_drum_goes_on():
+@pytest.mark.parametrize("cut", [1, 2])
+def test_a_tether_cut_off_a_shared_drum_keeps_its_length_and_the_drum_goes_on(cut):
+    # (tether 1 is the drum's first: its slot holds the drum's states, through its cut too)
     s = tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),))
-    s = s.replace(faults=(Fault("tether-cut", tether=2, at_orbits=0.2),))
-    r = tc.simulate(s, 0.5, controller="lqr-reel-rate", points_per_orbit=200)
+    s = s.replace(faults=(Fault("tether-cut", tether=cut, at_orbits=0.2),))
+    r = tc.simulate(s, 0.25, controller="lqr-reel-rate", points_per_orbit=40000)
     after = r.theta > 0.21 * 2 * np.pi
     L = r.unstretched_length_m[after]
-    assert np.ptp(L[:, 1]) == 0.0
-    assert np.ptp(L[:, 0]) > 1e-3
-    assert np.all(r.columns()["tension_2_n"][after] == 0.0)
+    on = 2 - cut  # (the tether still on the drum, from 0)
+    assert np.ptp(L[:, cut - 1]) == 0.0
+    assert np.ptp(L[:, on]) > 1e-3
+    assert np.all(r.columns()[f"tension_{cut}_n"][after] == 0.0)
+    # the remaining tether pays out what the drum's speed integrates to (finely sampled: the
+    # law's 1 s samples switch the speed loop's reference)
+    speed = r.columns()["drum_rate_1_rad_s"][after] * 0.1
+    t = r.time_s[after]
+    paid = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))])
+    np.testing.assert_allclose(L[:, on] - L[0, on], paid, rtol=0,
+                               atol=0.01 * np.ptp(L[:, on]))
 
 
 # --- the motor's torque commanded directly
@@ -316,6 +347,17 @@ def _paper_file(tmp_path, winch: str):
     path = tmp_path / "case.toml"
     path.write_text(text + "\n[[winch]]\ntether = 1\ntorque_max_n_m = 20.0\n" + winch + "\n")
     return path
+
+
+def test_a_case_with_drives_goes_through_strict_json_and_back():
+    # (summary.json's parameters: no limit, inf, is left out rather than written as null)
+    s = tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),))
+    text = json.dumps(s.to_dict(), allow_nan=False)
+    back = system_from_dict(json.loads(text))
+    assert back.winches == s.winches
+    limited = s.replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0,
+                                       accel_max_m_s2=0.5),))
+    assert system_from_dict(json.loads(json.dumps(limited.to_dict()))).winches == limited.winches
 
 
 def test_the_case_file_takes_the_drives(tmp_path):

@@ -1,9 +1,10 @@
 """The winches a case puts its tethers on: :class:`Winch`, one per ``[[winch]]`` table.
 
-A winch is a drum on a motor with a speed loop: the tether's unstretched length follows the
-drum, and the motor's torque is what a PI loop on the drum's speed asks for, within its limit
-(the dynamics: :mod:`tethercontrol.model.winch`). The reel-rate laws command the speed loop;
-the tension laws command a tension loop around it, on the tension read at the drum. A tether
+A winch is a drum on a motor, reeling one tether or several (a shared drum): their unstretched
+lengths follow the drum. On a speed drive the motor's torque is what a PI loop on the drum's
+speed asks for, within its limits; the reel-rate laws command the speed loop, and the tension
+laws a tension loop around it, on the tension read at the drum. On a torque drive the tension
+laws command the torque itself (the dynamics: :mod:`tethercontrol.model.winch`). A tether
 without a winch is reeled as before, at the rate the actuator delivers.
 """
 
@@ -25,7 +26,7 @@ __all__ = ["Winch", "winch_fields", "winch_from_table"]
 
 @dataclass(frozen=True)
 class Winch:
-    """A tether's winch: a drum on a speed-controlled motor.
+    """A winch: a drum on a motor with a speed or a torque drive, reeling one tether or more.
 
     Parameters
     ----------
@@ -59,11 +60,13 @@ class Winch:
     torque_max_n_m : float, optional
         The motor's torque limit [N m]; at least the tether's static tension times the radius.
     speed_max_m_s : float, optional
-        The tether's speed limit [m/s]: the speed loop's command is held within it.
+        The tether's speed limit [m/s]: the speed loop's command is held within it (a torque
+        drive has no speed loop, and no speed limit: its speed is what the tether and the
+        drum make of its pull).
     accel_max_m_s2 : float, optional
         The tether's acceleration limit [m/s^2] (default ``inf``: none): the motor's pull is held
-        to what keeps the drum's acceleration within it, as a drive's acceleration limit does
-        (the motor's torque limit still comes first).
+        to what keeps the drum's acceleration within it, from the tension read at the drum (an
+        idealized clamp, with no lag of its own; the motor's torque limit still comes first).
     bandwidth_hz : float, optional
         The speed loop's bandwidth [Hz]: a PI loop with both closed-loop poles at
         ``2 pi bandwidth_hz`` on the drum's inertia.

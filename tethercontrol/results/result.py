@@ -187,8 +187,8 @@ class SimulationResult:
             ``tension_end_J_n`` [N] (at the subsatellite; only for tethers with mass),
             ``strain_J`` [-],
             ``unstretched_J_m`` [m] (J = 1 .. N), then the ``extra`` columns: the closed
-            loop's, and ``drum_rate_J_rad_s`` [rad/s] of each tether on a winch (paying out
-            positive).
+            loop's, and ``drum_rate_J_rad_s`` [rad/s] of each winch's drum, J its first
+            tether (paying out positive).
         """
         cols = {
             "theta_rad": self.theta,

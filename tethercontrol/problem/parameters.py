@@ -588,12 +588,7 @@ class System:
         if self.atmosphere.on:
             d["atmosphere"] = self.atmosphere.to_dict()
         if self.winches:
-            # (a list for a tuple; no limit, inf, is left out: strict JSON has no inf, and the
-            # key's default is none)
-            d["winch"] = [{f: list(v) if isinstance(v, tuple) else v
-                           for f in w.__dataclass_fields__ for v in (getattr(w, f),)
-                           if v != math.inf}
-                          for w in self.winches]
+            d["winch"] = [w.to_dict() for w in self.winches]
         if self.faults:
             d["fault"] = [{k: v for k, v in (("kind", f.kind), ("tether", f.tether),
                                              ("at_orbits", f.at_orbits),

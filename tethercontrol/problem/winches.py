@@ -120,6 +120,12 @@ class Winch:
                 f"winch.{t}.shared_with = {list(self.shared_with)} must name other tethers than "
                 f"winch.{t}.tether, each once")
 
+    def to_dict(self) -> dict:
+        """The ``[[winch]]`` table's keys: a list for ``shared_with``, and no limit (``inf``)
+        left out, its default (strict JSON has no inf)."""
+        return {f.name: list(v) if isinstance(v, tuple) else v
+                for f in fields(self) for v in (getattr(self, f.name),) if v != math.inf}
+
     @property
     def tethers(self) -> tuple:
         """The tethers on the drum, ``tether`` first."""

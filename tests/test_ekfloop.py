@@ -342,3 +342,36 @@ def test_the_divergence_watch_over_a_trace_is_the_watch_sample_by_sample():
         assert many.diverged_theta == one.diverged_theta
         assert many.divergence.high == one.divergence.high
         assert many.divergence.history == one.divergence.history
+
+
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_a_covariance_that_is_no_longer_positive_definite_is_a_divergence(loop, monkeypatch):
+    # the filter's covariance checked after every update, in both loops: a broken one (here an
+    # indefinite prior, a negative variance in pitch) stops the run with EstimateDiverged, where
+    # the NEES and the standard deviations would otherwise mean nothing
+    from tethercontrol.errors import EstimateDiverged
+    from tethercontrol.estimation import ekf
+
+    good = ekf.initial_covariance
+
+    def indefinite(*args):
+        P = good(*args)
+        P[0, 0] = -P[0, 0]
+        return P
+
+    monkeypatch.setattr(ekf, "initial_covariance", indefinite)
+    with pytest.raises(EstimateDiverged, match="estimator 'ekf': its covariance is no longer "
+                                               "positive definite at theta=0 rad"):
+        tc.simulate(tc.case("paper-1km-two"), 0.05, controller="lqr-reel-rate", estimator=EKF,
+                    loop=loop)
+
+
+def test_a_filter_whose_covariance_breaks_is_a_diverged_monte_carlo_run():
+    # open loop at 1 km from a draw of the prior, ekf-fading's inflation runs away until its
+    # covariance is no longer positive definite (at theta = 2.49 rad here, measured): a diverged
+    # run, where it was a numpy LinAlgError that ended the whole Monte Carlo
+    from tethercontrol.runs.montecarlo import run_one
+
+    out = run_one("paper-1km-two", (), None, "ekf-fading", 0.5, 0, 2, 12)
+    assert out["failed_kind"] == "diverged"
+    assert "its covariance is no longer positive definite" in out["failed"]

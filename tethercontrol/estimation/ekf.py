@@ -32,7 +32,7 @@ import numpy as np
 from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import ExtendedKalmanFilter
 
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, EstimateDiverged
 from ..integrate.sampleflow import VAR_MAGNUS
 from ..model.transforms import spherical_jacobian, spherical_state
 from . import core
@@ -158,6 +158,22 @@ class Estimator:
     def gate1(self) -> float:
         """The gate on a reading's normalized innovation squared."""
         return self.gate.limit
+
+    def broken(self, theta=None):
+        """The error for a covariance that is no longer positive definite after an update (the
+        filter has diverged: its NEES and standard deviations would mean nothing)."""
+        where = "" if theta is None else f" at theta={theta:.6g} rad"
+        return EstimateDiverged(theta, detail=
+            f"estimator {self.design.name!r}: its covariance is no longer positive "
+            f"definite{where} (the filter has diverged)")
+
+    def check_covariance(self, theta):
+        """Raise :meth:`broken` if the covariance is not positive definite (the compiled loops'
+        check, :data:`tethercontrol.loop.ekf_kernel.STATUS_NOT_POSITIVE`)."""
+        try:
+            np.linalg.cholesky(self.kf.P)
+        except np.linalg.LinAlgError:
+            raise self.broken(theta) from None
 
     @property
     def diverged_theta(self):

@@ -46,11 +46,13 @@ class UnscentedEstimator(Estimator):
         self._fresh = True  # no predict yet: the first update draws its own points
         self.rule = UnscentedCensoredUpdate() if self.censored else UnscentedUpdate()
 
-    def _broken(self):
-        return EstimateDiverged(detail=
-            f"estimator {self.design.name!r}: its covariance is no longer positive definite (the "
-            "filter has diverged, or its sigma points' negative centre weights broke P: raise "
-            "sigma_points.alpha towards 1)")
+    def broken(self, theta=None):
+        """The error for a covariance that is no longer positive definite."""
+        where = "" if theta is None else f" at theta={theta:.6g} rad"
+        return EstimateDiverged(theta, detail=
+            f"estimator {self.design.name!r}: its covariance is no longer positive "
+            f"definite{where} (the filter has diverged, or its sigma points' negative centre "
+            "weights broke P: raise sigma_points.alpha towards 1)")
 
     def _not_finite(self, err) -> bool:
         """Whether ``err`` is scipy's Cholesky refusing a covariance that is no longer finite (a
@@ -64,10 +66,10 @@ class UnscentedEstimator(Estimator):
         try:
             sig = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         except np.linalg.LinAlgError:
-            raise self._broken() from None
+            raise self.broken() from None
         except ValueError as err:
             if self._not_finite(err):
-                raise self._broken() from None
+                raise self.broken() from None
             raise
         return [np.concatenate([self.cartesian(s), l0]) for s in sig], VAR_NONE
 
@@ -84,10 +86,10 @@ class UnscentedEstimator(Estimator):
         try:
             self.kf.predict(dt=T)
         except np.linalg.LinAlgError:
-            raise self._broken() from None
+            raise self.broken() from None
         except ValueError as err:
             if self._not_finite(err):
-                raise self._broken() from None
+                raise self.broken() from None
             raise
         self.kf.P = 0.5 * (self.kf.P + self.kf.P.T)
         self._fresh = False
@@ -103,10 +105,10 @@ class UnscentedEstimator(Estimator):
         try:
             out = self.rule(self, z, theta, l0, act)
         except np.linalg.LinAlgError:
-            raise self._broken() from None
+            raise self.broken() from None
         except ValueError as err:
             if self._not_finite(err):
-                raise self._broken() from None
+                raise self.broken() from None
             raise
         self._fresh = True
         return out

@@ -41,6 +41,7 @@ from ..compiled import kernel
 from ..estimation.core import censored_update, predict, wrap
 from ..estimation.encoders import linearized_update
 from ..estimation.isolation import W_FLAG, censored_predictive, screen, servo_predictive, tension_readings
+from ..estimation.sigma import cholesky_upper
 from ..integrate.integrator import ON_BREAK_PENDING, STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
@@ -63,7 +64,7 @@ from .linear_kernel import (
 )
 from .records import KIND_REEL, KIND_TENSION
 
-__all__ = ["FilterState", "law_hold", "run_ekf_loop"]
+__all__ = ["STATUS_NOT_POSITIVE", "FilterState", "law_hold", "run_ekf_loop"]
 
 #: entries of the loop's scalar state after :mod:`tethercontrol.loop.linear_kernel`'s: the
 #: filter's next step size, the readings rejected by the gate so far, and the filter's
@@ -72,6 +73,9 @@ H_EST, GATED, NFEV_EST = 8, 9, 10
 N_STATE = 11
 #: ``st[STATUS]`` beside the linear loop's: the filter's mean could not be integrated
 STATUS_ESTIMATE_FAILED = -2
+#: ``st[STATUS]``: the filter's covariance was no longer positive definite after an update (the
+#: filter has diverged), the EKF's and the UKF's loops alike
+STATUS_NOT_POSITIVE = -3
 #: columns of the per-sample trace
 TRACE = ("theta", "nis", "nees", "nees_pitch", "alpha_err", "alpha_dtheta_err", "alpha_std",
          "alpha_dtheta_std", "used", "inflation")
@@ -314,6 +318,9 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
                 break
             t_next = min((k + 1) * loop.base, loop.t_end)
             _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z, zf, zl)
+            if not cholesky_upper(fstate.P, np.empty_like(fstate.P)):  # (diverged: say so)
+                st[STATUS] = STATUS_NOT_POSITIVE
+                break
             if sub == 0:
                 ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u)
                 if not ok:

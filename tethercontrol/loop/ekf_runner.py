@@ -128,12 +128,12 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
             evs.append(ukf_kernel.run_ukf_loop(state, fstate, t_pause, out, draws, filt, sig,
                                                loop, settings, prob.model, estimator.model, act,
                                                law, peak))
-            if int(st[linear_kernel.STATUS]) == ukf_kernel.STATUS_NOT_POSITIVE:
-                raise estimator._broken()
         else:
             evs.append(ekf_kernel.run_ekf_loop(state, fstate, t_pause, out, draws, filt, loop,
                                                settings, prob.model, estimator.model, act, law,
                                                peak))
+        if int(st[linear_kernel.STATUS]) == ekf_kernel.STATUS_NOT_POSITIVE:
+            raise estimator.broken(st[linear_kernel.T])
         raise_for_status(st, peak, controller)
         state, loop, law, controller = apply_cuts(prob, (todo, applied, breaks, cut), peak, rebind,
                                                   state, loop, law, act, n, controller, theta_end)

@@ -227,6 +227,7 @@ class _PythonLoop:
         zf, zl = est.screen(z, t, l0, self.act)
         self.flags.append(est.isolation.flags(z))
         nis, used = est.update(zf, t, l0, self.act)
+        est.check_covariance(t)
         a_h, da_h, sa_h, sda_h = est.pitch()
         err = est.error(y[:6])
         a_t, _, _, da_t, _, _ = spherical_state(y[:6])

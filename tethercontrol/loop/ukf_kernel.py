@@ -35,6 +35,7 @@ from .ekf_kernel import (
     H_EST,
     NFEV_EST,
     STATUS_ESTIMATE_FAILED,
+    STATUS_NOT_POSITIVE,
     _plant_sample,
     _readings,
     _record,
@@ -43,10 +44,8 @@ from .ekf_kernel import (
 )
 from .linear_kernel import I_EVAL, NSTEPS, STATUS, K, T, event_lists
 
-__all__ = ["STATUS_NOT_POSITIVE", "run_ukf_loop"]
+__all__ = ["run_ukf_loop"]
 
-#: ``st[STATUS]`` beside the EKF loop's: a covariance was no longer positive definite
-STATUS_NOT_POSITIVE = -3
 
 
 @kernel

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -386,3 +387,24 @@ def test_the_cli_refuses_a_drive_it_cannot_be_in_one_line(tmp_path, capsys, line
     path = _paper_file(tmp_path, line)
     assert main(["modes", str(path)]) == 2
     assert capsys.readouterr().err.strip().splitlines() == [f"tethercontrol: error: {message}"]
+
+
+def test_the_speed_loops_integral_waits_while_the_acceleration_limit_holds_the_pull():
+    # the right-hand side at a state whose speed error asks the motor for more than the limit
+    # lets through: the drum accelerates at a_max exactly and the integral waits; without the
+    # limit the integral runs at the speed error
+    s = tc.case(ONE_KM)
+    for a_max, waits in ((1e-4, True), (math.inf, False)):
+        prob = build_problem(_each(s, accel_max_m_s2=a_max))
+        model, act = prob.model, prob.act.copy()
+        act[:, U_REF] = prob.scaling.length_rate(0.5)  # (0.5 m/s asked for, the drum at rest)
+        out = np.empty(prob.y0.size)
+        massless.state_derivative(0.0, prob.y0, out, model, act)
+        base, n = int(model[0]["w_base"]), s.n_tethers
+        accel = prob.scaling.length_m(out[base:base + n]) * s.orbit.rate_rad_s ** 2  # [m/s^2]
+        if waits:
+            np.testing.assert_allclose(np.abs(accel), a_max, rtol=1e-9)
+            np.testing.assert_array_equal(out[base + n:base + 2 * n], 0.0)
+        else:
+            assert np.all(np.abs(accel) > 1e-2)
+            np.testing.assert_allclose(out[base + n:base + 2 * n], act[:, U_REF], rtol=1e-12)

@@ -173,6 +173,19 @@ def test_a_shared_drum_is_two_half_drums_when_its_tethers_pull_alike():
                                rtol=0, atol=1e-6 * np.abs(c["drum_rate_1_rad_s"]).max())
 
 
+@pytest.mark.parametrize("loop, estimator", [("compiled", None), ("python", None),
+                                             ("compiled", "ekf")])
+def test_the_reel_travel_on_winches_is_what_the_drums_did(loop, estimator):
+    # the summary's reel travel on winches is the lengths' (the drums'), not the commands': on
+    # a shared drum the law asks its tethers for opposite rates, which neither gets
+    s = tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),))
+    r = tc.simulate(s, 0.1, controller="lqr-reel-rate", estimator=estimator, loop=loop,
+                    points_per_orbit=4000)
+    v = r.columns()["drum_rate_1_rad_s"] * 0.1  # [m/s] on the line
+    paid = np.sum(0.5 * np.abs(v[1:] + v[:-1]) * np.diff(r.time_s))
+    np.testing.assert_allclose(r.controller["reel_travel_m"], [paid, paid], rtol=2e-3)
+
+
 def test_a_shared_drum_reels_its_tethers_together_under_a_law():
     # lqr-reel-rate asks the two tethers for opposite rates; the drum follows their mean, so
     # the lengths keep their difference and the differential the law uses is lost

@@ -168,9 +168,9 @@ def test_what_a_winch_cannot_run_with_is_refused():
     s = tc.case("paper-1km-two")
     with pytest.raises(ConfigurationError, match=r"winch.tether must be in \[1, 2\]"):
         s.replace(winches=(Winch(3),))
-    with pytest.raises(ConfigurationError, match="a tether is on two winches"):
+    with pytest.raises(ConfigurationError, match="tether 1 is on two winches"):
         s.replace(winches=(Winch(1), Winch(1)))
-    with pytest.raises(ConfigurationError, match="a tether is on two winches"):
+    with pytest.raises(ConfigurationError, match="tether 2 is on two winches"):
         s.replace(winches=(Winch(1, shared_with=(2,)), Winch(2)))
     half = s.replace(winches=(Winch(1),))
     with pytest.raises(ConfigurationError, match="needs every tether on a winch; tether 2 has none"):

@@ -56,8 +56,8 @@ def _drums(system, prob, inputs):
                                  "case mixes drive = 'speed' and 'torque'")
     if inputs == "reel-speed" and drives == {"torque"}:
         raise ConfigurationError("inputs='reel-speed' commands speed loops, and the case's "
-                                 "winches have drive = 'torque' (none): use 'winch-torque' or "
-                                 "'winch-tension'")
+                                 "winches have drive = 'torque', which has none: use "
+                                 "'winch-torque' or 'winch-tension'")
     return sorted((w.tether - 1, [t - 1 for t in w.tethers], w) for w in system.winches)
 
 

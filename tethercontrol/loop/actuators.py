@@ -159,6 +159,8 @@ class Reel:
     """Reel-rate actuators, one per tether, with rate and acceleration limits."""
 
     kind = "reel-rate"
+    #: the tethers are elastic, their unstretched lengths the reels' (not held by servos)
+    servo = False
 
     def __init__(self, n, rate_max, accel_max):
         self.n = n

@@ -154,6 +154,8 @@ def run_filter_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         Y, strain, unstretched = servo_outputs(prob, Y, out.lam, t_eval,
                                                pairs + [(c.theta, c.tether) for c in breaks])
         travel = length_travel(unstretched)
+    elif np.any(prob.model["winch"]):  # (winches: the drums' lengths, not the commands)
+        travel = length_travel(Y[:, 6:6 + n])
     return LoopOutput(Y, out.lam, strain, concatenate_events(evs),
                       int(st[linear_kernel.NFEV]), int(st[linear_kernel.NSTEPS]),
                       n_samples // ratio + (n_samples % ratio > 0), extra, travel,

@@ -97,7 +97,7 @@ def run_linear_compiled(prob, t_eval, controller, actuator, rtol, atol, max_step
         raise SimulationError(f"internal error: {int(st[linear_kernel.I_EVAL])} of {m} output "
                               "samples")
     Y, strain, travel, unstretched = out.Y, out.strain, state.travel, None
-    if actuator.kind == "tension" and not actuator.servo:  # (winches: the drums' lengths)
+    if not actuator.servo and np.any(prob.model["winch"]):  # (winches: the drums' lengths)
         travel = length_travel(Y[:, 6:6 + n])
     elif actuator.kind == "tension":
         pairs = [(th, c.tether) for c, th in zip(cuts, applied, strict=False)]

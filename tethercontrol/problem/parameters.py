@@ -433,9 +433,10 @@ class System:
                     f"winch.{w.tether}.shared_with must name tethers in [1, {n}] (the case's "
                     f"tethers), got {list(w.shared_with)}")
         reeled = [t for w in winches for t in w.tethers]
-        if len(set(reeled)) < len(reeled):
-            raise ConfigurationError("winch.tether, winch.shared_with: a tether is on two "
-                                     "winches (at most one each)")
+        twice = sorted({t for t in reeled if reeled.count(t) > 1})
+        if twice:
+            raise ConfigurationError(f"winch.tether, winch.shared_with: tether {twice[0]} is on "
+                                     "two winches (at most one each)")
         object.__setattr__(self, "winches", winches)
         if not isinstance(self.atmosphere, Atmosphere):
             raise ConfigurationError(f"atmosphere must be an Atmosphere, got "

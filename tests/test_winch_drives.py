@@ -1,7 +1,7 @@
 """Winch drives beyond one speed-controlled drum per tether: a drum shared by several tethers,
-the motor's torque commanded directly, an acceleration limit, and damped tethers on winches.
-Each is checked against a formulation of its own (split drums, finite differences, the ideal
-servo or reel as its limit)."""
+the motor's torque commanded directly, and an acceleration limit. Each is checked against a
+formulation of its own (split drums, finite differences, the ideal servo as its limit, the
+linear model's growth rate)."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import tethercontrol as tc
 from tethercontrol.app.cli import main
 from tethercontrol.errors import ConfigurationError
 from tethercontrol.linear.linearization import _position_jacobian
-from tethercontrol.model import beads, massless, plant, tension
+from tethercontrol.model import massless, tension
 from tethercontrol.model.records import LAM_TARGET, U_REF, WINCH_DRIVE
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.casefile import load_case, system_from_dict
@@ -27,22 +27,14 @@ from tethercontrol.problem.winches import Winch
 ONE_KM = "paper-1km-two"
 
 
-def _damped(s, damping_s=5.0):
-    return s.replace(tethers=tuple(dataclasses.replace(t, damping_s=damping_s)
-                                   for t in s.tethers))
-
-
 def _each(s, **kw):
     return s.replace(winches=tuple(Winch(j + 1, **kw) for j in range(s.n_tethers)))
 
 
 CONFIGS = {  # (the case, with its winches)
-    "damped": lambda: _each(_damped(tc.case(ONE_KM))),
     "shared": lambda: tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,),
                                                              torque_max_n_m=20.0),)),
     "torque": lambda: _each(tc.case(ONE_KM), drive="torque"),
-    "shared-damped": lambda: _damped(tc.case(ONE_KM)).replace(
-        winches=(Winch(1, shared_with=(2,), torque_max_n_m=20.0),)),
     "shared-reversed": lambda: tc.case(ONE_KM).replace(  # (the drum named by tether 2)
         winches=(Winch(2, shared_with=(1,), torque_max_n_m=20.0),)),
 }
@@ -59,11 +51,9 @@ def _rest_state(s, prob, eq):
 
 
 @pytest.mark.parametrize("config, inputs", [
-    ("damped", "reel-speed"), ("damped", "winch-torque"), ("damped", "winch-tension"),
     ("shared", "reel-speed"), ("shared", "winch-torque"), ("shared", "winch-tension"),
     ("torque", "winch-torque"), ("torque", "winch-tension"),
-    ("shared-damped", "reel-speed"), ("shared-damped", "winch-torque"),
-    ("shared-reversed", "winch-tension")])
+    ("shared-reversed", "reel-speed"), ("shared-reversed", "winch-tension")])
 def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
     # tc.linearize (its own formulas, linear.winches) against central differences of the
     # compiled right-hand side (model.winch), in the drums' states the model keeps
@@ -116,7 +106,7 @@ def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
                                atol=1e-9 * np.abs(lin.A).max())
     np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
                                atol=1e-9 * np.abs(lin.B).max())
-    # the tensions' slope (a damped tether's takes the drum's speed through its strain rate)
+    # the tensions' slope (an undamped tether's does not take the drum's speed)
     act = prob.act.copy()
     C = np.empty((n, len(keep)))
     for c, i in enumerate(keep):
@@ -128,8 +118,6 @@ def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
                     - tension.tether_tension(0.0, ym, j, model, act)[0]) / (2 * h)
                    for j in range(n)]
     np.testing.assert_allclose(C @ T, lin.C[3:], rtol=1e-6, atol=1e-9 * np.abs(lin.C[3:]).max())
-    if config.startswith("shared") and config != "shared-reversed":
-        assert np.any(lin.C[3:, 6 + n] != 0.0) == (config == "shared-damped")
     if config == "shared":  # (one drum, named by its first tether)
         assert [x for x in lin.state_labels if x.startswith("drum")] == ["drum_rate_1"]
         assert lin.ninputs == (2 if inputs == "winch-tension" else 1)
@@ -300,55 +288,6 @@ def test_the_acceleration_limit_holds_the_drum_and_inf_is_no_limit():
         accel.append(float(np.max(np.abs(np.gradient(v, run.time_s)))))
     assert accel[0] > 0.02  # (measured: 0.025 m/s^2 free)
     assert accel[1] == pytest.approx(2e-4, rel=1e-6)
-
-
-# --- damped tethers on winches
-
-
-def test_the_strain_rate_on_a_winch_is_the_strain_s_slope_along_the_flow():
-    # a Kelvin-Voigt tether's strain rate takes the drum's speed: d(eps)/d(theta) by central
-    # differences along the right-hand side, massless and beaded, reeled and under the drive
-    for name, drive in ((ONE_KM, False), ("winch-1km-two", False), ("winch-1km-two", True)):
-        s = _damped(tc.case(name), 2.0)
-        if not s.winches:
-            s = _each(s)
-        prob = build_problem(s)
-        model, act = prob.model.copy(), prob.act.copy()
-        nb = int(model[0]["beads"])
-        if drive:
-            model["w_seg"] = prob.y0[6:8] / (model["beads"] + 1)
-            act[:, WINCH_DRIVE] = 1.0
-        y = prob.y0.copy()
-        rng = np.random.default_rng(3)
-        y[model[0]["w_base"]:model[0]["w_base"] + 2] = [2e-3, -1e-3]  # (the drums paying)
-        y[3:6] += 1e-3 * rng.standard_normal(3)
-        out = np.empty(y.size)
-        plant.plant_derivative(0.0, y, out, model, act)
-        h = 1e-6
-        for k in range(nb + 1):
-            slope = (_strain(y + h * out, k, model, act)[0]
-                     - _strain(y - h * out, k, model, act)[0]) / (2 * h)
-            assert _strain(y, k, model, act)[1] == pytest.approx(slope, rel=1e-6, abs=1e-12)
-
-
-def _strain(y, k, model, act):
-    """Tether 1's (segment ``k``'s, with beads) strain and strain rate."""
-    if model[0]["beads"] == 0:
-        return tension.tether_strain(0.0, y, 0, model, act)[:2]
-    return beads.segment_strain(0.0, y, 0, k, model, act)[:2]
-
-
-def test_a_damped_tether_on_a_faster_winch_gives_back_the_ideal_reel():
-    # lqr-reel-rate at 1 km with Kelvin-Voigt tethers, half an orbit: the run approaches the
-    # ideal reel's as 1 / bandwidth^2, as without damping
-    s = _damped(tc.case(ONE_KM))
-    ideal = tc.simulate(s, 0.5, controller="lqr-reel-rate", points_per_orbit=300)
-    err = []
-    for bw in (2.0, 8.0):
-        r = tc.simulate(_each(s, bandwidth_hz=bw), 0.5, controller="lqr-reel-rate",
-                        points_per_orbit=300)
-        err.append(float(np.max(np.abs(r.alpha_rad - ideal.alpha_rad))))
-    assert err[0] > 8 * err[1] > 0.0
 
 
 # --- the case file

@@ -3,6 +3,7 @@ linear models with the drums, the presets and what is refused."""
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -172,6 +173,10 @@ def test_what_a_winch_cannot_run_with_is_refused():
         s.replace(winches=(Winch(1), Winch(1)))
     with pytest.raises(ConfigurationError, match="tether 2 is on two winches"):
         s.replace(winches=(Winch(1, shared_with=(2,)), Winch(2)))
+    damped = s.replace(tethers=(s.tethers[0], dataclasses.replace(s.tethers[1], damping_s=5.0)))
+    for winches in ((Winch(2),), (Winch(1, shared_with=(2,)),)):
+        with pytest.raises(ConfigurationError, match=r"tether.2.damping_s > 0 with a \[\[winch\]\]"):
+            damped.replace(winches=winches)
     half = s.replace(winches=(Winch(1),))
     with pytest.raises(ConfigurationError, match="needs every tether on a winch; tether 2 has none"):
         tc.linearize(half, tc.equilibrium(half), inputs="reel-speed")

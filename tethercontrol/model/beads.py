@@ -50,7 +50,7 @@ from ..compiled import kernel
 from .drag import air_state, bead_drag, density, lumped_tether_drag, point_drag, relative_velocity
 from .orbit import eccentric_acceleration, frame_terms
 from .records import CUT_MODE, TENSION_MODE, n_beads
-from .tension import actuator_tension, length_rate, reel_rate, slack_function, tension_law
+from .tension import actuator_tension, reel_rate, slack_function, tension_law
 from .winch import has_winch, winch_derivative
 
 __all__ = ["bead_derivative", "bead_masses", "bead_positions", "bead_slices", "has_beads",
@@ -144,14 +144,9 @@ def segment_strain(theta, y, j, k, model, act):
     eps = ell / s0 - 1.0
     if model[j]["eta"] > 0.0:
         ldot = (dx * (y[vb] - avx) + dy * (y[vb + 1] - avy) + dz * (y[vb + 2] - avz)) / ell
-        # (a servo-held tether's segments keep their length; the reel's travel is spread over
-        # them, a tension drive's goes into the first alone)
-        if act[j, 3] != 0.0 or (model[j]["w_seg"] != 0.0 and k > 0):
-            s0dot = 0.0
-        elif model[j]["w_seg"] != 0.0:
-            s0dot = length_rate(theta, j, y, model, act)
-        else:
-            s0dot = length_rate(theta, j, y, model, act) / nseg
+        # a servo-held tether's interior segments keep their length (damped tethers are not put
+        # on winches: their drive's payout, into the first segment, is not here)
+        s0dot = 0.0 if act[j, 3] != 0.0 else reel_rate(theta, j, y, model, act) / nseg
         epsdot = ldot / s0 - ell * s0dot / (s0 * s0)
     else:
         epsdot = 0.0

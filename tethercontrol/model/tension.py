@@ -6,8 +6,7 @@ eta_j eps_j')`` for ``eps_j > 0`` and 0 otherwise: the paper's ``U(eps)`` (a tet
 pull) with an optional Kelvin-Voigt damping term. A tether on an ideal tension servo pulls with
 the servo's tension whatever its strain. Its unstretched length moves as
 ``l_j0' = -K_j l_j0 + u_j(theta)``: the exponential program (Eq. 17) plus the reel-rate input of
-the actuator table (:mod:`tethercontrol.model.records`), or, on a winch, the drum's line speed
-(:mod:`tethercontrol.model.winch`), which a damped tether's strain rate then takes.
+the actuator table (:mod:`tethercontrol.model.records`).
 """
 
 from __future__ import annotations
@@ -18,7 +17,7 @@ import numpy as np
 
 from ..compiled import kernel
 
-__all__ = ["actuator_tension", "length_rate", "reel_rate", "servo_reel_lengths", "slack_function",
+__all__ = ["actuator_tension", "reel_rate", "servo_reel_lengths", "slack_function",
            "tension_law", "tether_strain", "tether_tension", "unclipped_tensions"]
 
 
@@ -26,16 +25,6 @@ __all__ = ["actuator_tension", "length_rate", "reel_rate", "servo_reel_lengths",
 def reel_rate(theta, j, y, model, act):
     """``dl_j0/dtheta`` at ``theta``: exponential program plus the (ramped) reel-rate input."""
     return -model[j]["kreel"] * y[6 + j] + act[j, 0] + act[j, 1] * (theta - act[j, 2])
-
-
-@kernel
-def length_rate(theta, j, y, model, act):
-    """``dl_j0/dtheta``: the drum's line speed for a tether on a winch
-    (:mod:`tethercontrol.model.winch`; 0 once cut off it), the reel rate otherwise."""
-    rec = model[j]
-    if rec["winch"] != 0:
-        return 0.0 if act[j, 3] != 0.0 else y[rec["w_base"] + rec["w_drum"]]
-    return reel_rate(theta, j, y, model, act)
 
 
 @kernel
@@ -62,7 +51,7 @@ def tether_strain(theta, y, j, model, act):
     eps = lj / l0 - 1.0
     if model[j]["eta"] > 0.0:
         ljdot = (dx * y[3] + dy * y[4] + dz * y[5]) / lj
-        l0dot = length_rate(theta, j, y, model, act)
+        l0dot = reel_rate(theta, j, y, model, act)  # (damped tethers are not put on winches)
         epsdot = ljdot / l0 - lj * l0dot / (l0 * l0)
     else:
         epsdot = 0.0

@@ -23,7 +23,7 @@ from .faults import Fault
 from .keys import check_value
 from .orbits import Orbit
 from .scaling import Scaling
-from .winches import Winch
+from .winches import Winch, check_winch_tethers
 
 __all__ = ["Atmosphere", "Orbit", "Subsatellite", "Tether", "Reel", "InitialState", "System"]
 
@@ -427,11 +427,7 @@ class System:
     def __post_init__(self):
         n = len(tuple(self.tethers))
         winches = _of_tethers(self.winches, Winch, "winches", "winch", n)
-        for w in winches:
-            if any(t > n for t in w.shared_with):
-                raise ConfigurationError(
-                    f"winch.{w.tether}.shared_with must name tethers in [1, {n}] (the case's "
-                    f"tethers), got {list(w.shared_with)}")
+        check_winch_tethers(winches, tuple(self.tethers))
         reeled = [t for w in winches for t in w.tethers]
         twice = sorted({t for t in reeled if reeled.count(t) > 1})
         if twice:

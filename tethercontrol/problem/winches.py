@@ -21,7 +21,7 @@ from ..model import plant
 from .case_keys import CASE_KEYS, key
 from .keys import check_value, read_table
 
-__all__ = ["Winch", "winch_fields", "winch_from_table"]
+__all__ = ["Winch", "check_winch_tethers", "winch_fields", "winch_from_table"]
 
 
 @dataclass(frozen=True)
@@ -165,6 +165,25 @@ class Winch:
         m = self.inertia_kg_m2 / self.drum_radius_m**2
         w = self.omega_rad_s
         return 2.0 * m * w, m * w * w
+
+
+def check_winch_tethers(winches, tethers) -> None:
+    """Refuse a drum's other tethers (``shared_with``) outside the case's, and a winch on a
+    tether with Kelvin-Voigt damping: not built (its strain rate would take the drum's speed;
+    that term on the right-hand side made the undamped tethers' path twice as slow, measured,
+    and a way to keep it off the hot path is not found yet)."""
+    n = len(tethers)
+    for w in winches:
+        if any(t > n for t in w.shared_with):
+            raise ConfigurationError(
+                f"winch.{w.tether}.shared_with must name tethers in [1, {n}] (the case's "
+                f"tethers), got {list(w.shared_with)}")
+        for t in w.tethers:
+            if t <= n and tethers[t - 1].damping_s > 0.0:
+                raise ConfigurationError(
+                    f"tether.{t}.damping_s > 0 with a [[winch]]: a damped tether on a winch is "
+                    "not built yet (its strain rate would be the drum's); give damping_s = 0 or "
+                    "no winch")
 
 
 def winch_from_table(table: dict, index: int) -> Winch:

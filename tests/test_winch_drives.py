@@ -334,6 +334,8 @@ def test_the_case_file_takes_the_drives(tmp_path):
                             "got [1.5]"),
     ('drive = "hydraulic"', "winch.1.drive must be one of speed, torque, got 'hydraulic'"),
     ("accel_max_m_s2 = 0.0", "winch.1.accel_max_m_s2 must be in (0, 10000] or inf m/s^2, got 0.0"),
+    ('accel_max_m_s2 = "inf"', "winch.1.accel_max_m_s2 must be a number (inf, unquoted, for no "
+                               "limit), got 'inf'"),
 ])
 def test_the_cli_refuses_a_drive_it_cannot_be_in_one_line(tmp_path, capsys, line, message):
     path = _paper_file(tmp_path, line)

@@ -117,7 +117,8 @@ def check_value(owner: str, k: Key, value):
     if k.kind == "integers":
         return _integers(owner, k, value)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ConfigurationError(f"{owner}.{k.name} must be a number, got {value!r}")
+        hint = " (inf, unquoted, for no limit)" if k.infinite else ""
+        raise ConfigurationError(f"{owner}.{k.name} must be a number{hint}, got {value!r}")
     if k.kind == "integer" and not isinstance(value, numbers.Integral):
         raise _must(owner, k, f"a whole number in {k.allowed()}", value)
     v = float(value)

@@ -310,6 +310,7 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
     cuts, acts = np.empty(2 * n + 2), np.empty((2 * n + 1, act.shape[0], act.shape[1]))
     hold = (np.zeros(1), np.zeros((1, n)), np.zeros((1, n)))
     est_settings = Settings(settings.rtol, settings.atol, settings.max_steps)
+    chol = np.empty_like(fstate.P)  # (the covariance's check after each update: its factor)
     while st[T] < loop.t_end and st[T] < t_pause:
         t_hold = min((int(st[K]) + loop.ratio) * loop.base, loop.t_end)  # (the sensor grid's)
         for sub in range(loop.ratio):
@@ -318,7 +319,7 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
                 break
             t_next = min((k + 1) * loop.base, loop.t_end)
             _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z, zf, zl)
-            if not cholesky_upper(fstate.P, np.empty_like(fstate.P)):  # (diverged: say so)
+            if not cholesky_upper(fstate.P, chol):  # (diverged: say so)
                 st[STATUS] = STATUS_NOT_POSITIVE
                 break
             if sub == 0:

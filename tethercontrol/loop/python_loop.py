@@ -318,7 +318,7 @@ class _PythonLoop:
                 Y, strain, unstretched = servo_outputs(prob, Y, lam, self.t_eval, self.applied
                                                        + [(c.theta, c.tether) for c in self.breaks])
                 travel = length_travel(unstretched)
-            elif kind == "tension" or np.any(prob.model["winch"]):  # (on winches: the drums')
+            elif np.any(prob.model["winch"]):  # (on winches, reeled or driven: the drums')
                 travel = length_travel(Y[:, 6:6 + prob.n_tethers])
             else:
                 travel = self.actuator.travel.copy()

@@ -169,9 +169,9 @@ class Winch:
 
 def check_winch_tethers(winches, tethers) -> None:
     """Refuse a drum's other tethers (``shared_with``) outside the case's, and a winch on a
-    tether with Kelvin-Voigt damping: not built (its strain rate would take the drum's speed;
-    that term on the right-hand side made the undamped tethers' path twice as slow, measured,
-    and a way to keep it off the hot path is not found yet)."""
+    tether with Kelvin-Voigt damping: not built (its strain rate would take the drum's speed,
+    a term in :func:`tethercontrol.model.tension.tether_strain` that the undamped tethers'
+    right-hand side, on the hot path, would pay for; docs: "Winches")."""
     n = len(tethers)
     for w in winches:
         if any(t > n for t in w.shared_with):

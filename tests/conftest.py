@@ -11,7 +11,61 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 matplotlib.use("Agg")
 
+import numpy as np  # noqa: E402
+
 import tethercontrol as tc  # noqa: E402
+from tethercontrol.problem.winches import Winch  # noqa: E402
+
+
+def on_winches(case="paper-1km-two", **kw):
+    """``case`` (a preset's name or a System) with each tether on a winch of its own,
+    ``Winch(J, **kw)``."""
+    s = tc.case(case) if isinstance(case, str) else case
+    return s.replace(winches=tuple(Winch(j + 1, **kw) for j in range(s.n_tethers)))
+
+
+def state_slope(f, y, index):
+    """The columns ``df/dy[i]`` for ``i`` in ``index``, by central differences with the step
+    ``1e-7 max(1, |y[i]|)``."""
+    cols = []
+    for i in index:
+        h = 1e-7 * max(1.0, abs(y[i]))
+        yp, ym = y.copy(), y.copy()
+        yp[i] += h
+        ym[i] -= h
+        cols.append((f(yp) - f(ym)) / (2 * h))
+    return np.column_stack(cols)
+
+
+def paper_transform(eq, size):
+    """The matrix from the paper's states to the Cartesian ones at the equilibrium ``eq``
+    (position and velocity blocks; the states after the sixth kept as they are)."""
+    from tethercontrol.linear.linearization import _position_jacobian
+
+    T = np.eye(size)
+    T[:3, :3] = T[3:6, 3:6] = _position_jacobian(eq.alpha_rad, eq.gamma_rad,
+                                                float(np.linalg.norm(eq.state[:3])))
+    return T
+
+
+def assert_linear_model(lin, A, B, eq, atol):
+    """``lin``'s A and B against the Cartesian slopes ``A``, ``B`` taken to the paper's states,
+    to ``rtol = 1e-6`` and ``atol`` times each matrix's largest entry."""
+    T = paper_transform(eq, A.shape[0])
+    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=1e-6,
+                               atol=atol * np.abs(lin.A).max())
+    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
+                               atol=atol * np.abs(lin.B).max())
+
+
+def input_slope(f, m, step):
+    """The columns ``df/du_j`` at ``u = 0`` (``m`` inputs) by central differences of ``step``."""
+    cols = []
+    for j in range(m):
+        u = np.zeros(m)
+        u[j] = step
+        cols.append((f(u) - f(-u)) / (2 * step))
+    return np.column_stack(cols)
 
 
 @pytest.fixture(scope="session")

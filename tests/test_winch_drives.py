@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_linear_model, input_slope, on_winches, paper_transform, state_slope
 
 import tethercontrol as tc
 from tethercontrol.app.cli import main
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.linear.linearization import _position_jacobian
 from tethercontrol.model import massless, tension
 from tethercontrol.model.records import LAM_TARGET, U_REF, WINCH_DRIVE
 from tethercontrol.problem.build import build_problem
@@ -27,14 +27,10 @@ from tethercontrol.problem.winches import Winch
 ONE_KM = "paper-1km-two"
 
 
-def _each(s, **kw):
-    return s.replace(winches=tuple(Winch(j + 1, **kw) for j in range(s.n_tethers)))
-
-
 CONFIGS = {  # (the case, with its winches)
     "shared": lambda: tc.case(ONE_KM).replace(winches=(Winch(1, shared_with=(2,),
                                                              torque_max_n_m=20.0),)),
-    "torque": lambda: _each(tc.case(ONE_KM), drive="torque"),
+    "torque": lambda: on_winches(tc.case(ONE_KM), drive="torque"),
     "shared-reversed": lambda: tc.case(ONE_KM).replace(  # (the drum named by tether 2)
         winches=(Winch(2, shared_with=(1,), torque_max_n_m=20.0),)),
 }
@@ -86,38 +82,16 @@ def test_the_linear_models_are_the_slope_of_the_right_hand_side(config, inputs):
                 out[base + j] -= u[d] / model[j]["w_mass"]
         return out[keep]
 
-    A = np.empty((len(keep), len(keep)))
-    for c, i in enumerate(keep):
-        h = 1e-7 * max(1.0, abs(y[i]))
-        yp, ym = y.copy(), y.copy()
-        yp[i] += h
-        ym[i] -= h
-        A[:, c] = (f(yp, np.zeros(lin.ninputs)) - f(ym, np.zeros(lin.ninputs))) / (2 * h)
-    B = np.empty((len(keep), lin.ninputs))
-    step = 1e-3 if inputs == "winch-tension" else 1e-7  # (the drive's reference is a
-    for j in range(lin.ninputs):  # difference of lengths, which a smaller step loses)
-        u = np.zeros(lin.ninputs)
-        u[j] = step
-        B[:, j] = (f(y, u) - f(y, -u)) / (2 * step)
-    T = np.eye(len(keep))
-    T[:3, :3] = T[3:6, 3:6] = _position_jacobian(eq.alpha_rad, eq.gamma_rad,
-                                                float(np.linalg.norm(y[:3])))
-    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=1e-6,
-                               atol=1e-9 * np.abs(lin.A).max())
-    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
-                               atol=1e-9 * np.abs(lin.B).max())
+    A = state_slope(lambda yy: f(yy, np.zeros(lin.ninputs)), y, keep)
+    # (the drive's reference is a difference of lengths, which a smaller step loses)
+    B = input_slope(lambda u: f(y, u), lin.ninputs, 1e-3 if inputs == "winch-tension" else 1e-7)
+    assert_linear_model(lin, A, B, eq, atol=1e-9)
     # the tensions' slope (an undamped tether's does not take the drum's speed)
     act = prob.act.copy()
-    C = np.empty((n, len(keep)))
-    for c, i in enumerate(keep):
-        h = 1e-7 * max(1.0, abs(y[i]))
-        yp, ym = y.copy(), y.copy()
-        yp[i] += h
-        ym[i] -= h
-        C[:, c] = [(tension.tether_tension(0.0, yp, j, model, act)[0]
-                    - tension.tether_tension(0.0, ym, j, model, act)[0]) / (2 * h)
-                   for j in range(n)]
-    np.testing.assert_allclose(C @ T, lin.C[3:], rtol=1e-6, atol=1e-9 * np.abs(lin.C[3:]).max())
+    C = state_slope(lambda yy: np.array([tension.tether_tension(0.0, yy, j, model, act)[0]
+                                         for j in range(n)]), y, keep)
+    np.testing.assert_allclose(C @ paper_transform(eq, len(keep)), lin.C[3:], rtol=1e-6,
+                               atol=1e-9 * np.abs(lin.C[3:]).max())
     if config == "shared":  # (one drum, named by its first tether)
         assert [x for x in lin.state_labels if x.startswith("drum")] == ["drum_rate_1"]
         assert lin.ninputs == (2 if inputs == "winch-tension" else 1)
@@ -182,7 +156,7 @@ def test_a_shared_drum_reels_its_tethers_together_under_a_law():
                     controller="lqr-reel-rate", points_per_orbit=200)
     L = r.unstretched_length_m
     np.testing.assert_allclose(L[:, 0] - L[:, 1], L[0, 0] - L[0, 1], rtol=0, atol=1e-9)
-    own = tc.simulate(_each(s), 0.5, controller="lqr-reel-rate", points_per_orbit=200)
+    own = tc.simulate(on_winches(s), 0.5, controller="lqr-reel-rate", points_per_orbit=200)
     assert np.ptp(own.unstretched_length_m[:, 0] - own.unstretched_length_m[:, 1]) > 0.01
 
 
@@ -223,7 +197,7 @@ def test_a_light_torque_drive_gives_back_the_ideal_servo():
     err = []
     for rate_hz in (2.0, 8.0):
         c = k / (2 * np.pi * rate_hz)  # [N s/m] on the line
-        w = _each(s, drive="torque", inertia_kg_m2=c * c / (8 * k) * r * r,
+        w = on_winches(s, drive="torque", inertia_kg_m2=c * c / (8 * k) * r * r,
                   viscous_n_m_s=c * r * r, coulomb_n_m=0.0, torque_max_n_m=20.0)
         run = tc.simulate(w, 0.25, controller="lqr-tension", points_per_orbit=400)
         err.append(float(np.max(np.abs(run.alpha_rad - ideal.alpha_rad))))
@@ -240,7 +214,7 @@ def test_a_constant_torque_drum_runs_away_at_the_linear_models_rate():
     s = tc.case(ONE_KM)
     s = s.replace(initial=dataclasses.replace(s.initial, alpha_rad=1e-5, alpha_dtheta=0.0,
                                               gamma_dtheta=0.0))
-    light = _each(s, drive="torque", inertia_kg_m2=2e-5, viscous_n_m_s=5e-4, coulomb_n_m=0.0)
+    light = on_winches(s, drive="torque", inertia_kg_m2=2e-5, viscous_n_m_s=5e-4, coulomb_n_m=0.0)
     lin = tc.linearize(light, tc.equilibrium(light), inputs="winch-torque")
     grows = [z for z in np.linalg.eigvals(lin.A) if z.real > 1e-6]
     assert len(grows) == 1 and grows[0].imag == 0.0
@@ -251,12 +225,12 @@ def test_a_constant_torque_drum_runs_away_at_the_linear_models_rate():
     assert rate == pytest.approx(grows[0].real, rel=0.02)
     assert away[-1] > 1.0
     # (the speed loop's drum, holding its length, keeps the rest: the pitch only librates)
-    held = tc.simulate(_each(s), 0.8, points_per_orbit=400)
+    held = tc.simulate(on_winches(s), 0.8, points_per_orbit=400)
     assert np.max(np.abs(held.length_m - held.length_m[0])) < 0.01
 
 
 def test_what_a_torque_drive_cannot_run_is_refused():
-    s = _each(tc.case(ONE_KM), drive="torque")
+    s = on_winches(tc.case(ONE_KM), drive="torque")
     with pytest.raises(ConfigurationError, match="winch.1.drive = 'torque' has no speed loop"):
         tc.simulate(s, 0.01, controller="lqr-reel-rate")
     with pytest.raises(ConfigurationError, match="has no speed loop to follow"):
@@ -277,12 +251,12 @@ def test_what_a_torque_drive_cannot_run_is_refused():
 
 def test_the_acceleration_limit_holds_the_drum_and_inf_is_no_limit():
     s = tc.case(ONE_KM)
-    free = tc.simulate(_each(s), 0.05, controller="lqr-reel-rate", points_per_orbit=20000)
-    wide = tc.simulate(_each(s, accel_max_m_s2=1e4), 0.05, controller="lqr-reel-rate",
+    free = tc.simulate(on_winches(s), 0.05, controller="lqr-reel-rate", points_per_orbit=20000)
+    wide = tc.simulate(on_winches(s, accel_max_m_s2=1e4), 0.05, controller="lqr-reel-rate",
                        points_per_orbit=20000)
     np.testing.assert_array_equal(wide.alpha_rad, free.alpha_rad)
     accel = []
-    for run in (free, tc.simulate(_each(s, accel_max_m_s2=2e-4), 0.05,
+    for run in (free, tc.simulate(on_winches(s, accel_max_m_s2=2e-4), 0.05,
                                   controller="lqr-reel-rate", points_per_orbit=20000)):
         v = run.columns()["drum_rate_1_rad_s"] * 0.1  # [m/s] on the line
         accel.append(float(np.max(np.abs(np.gradient(v, run.time_s)))))
@@ -349,7 +323,7 @@ def test_the_speed_loops_integral_waits_while_the_acceleration_limit_holds_the_p
     # limit the integral runs at the speed error
     s = tc.case(ONE_KM)
     for a_max, waits in ((1e-4, True), (math.inf, False)):
-        prob = build_problem(_each(s, accel_max_m_s2=a_max))
+        prob = build_problem(on_winches(s, accel_max_m_s2=a_max))
         model, act = prob.model, prob.act.copy()
         act[:, U_REF] = prob.scaling.length_rate(0.5)  # (0.5 m/s asked for, the drum at rest)
         out = np.empty(prob.y0.size)

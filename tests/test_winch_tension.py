@@ -10,22 +10,17 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+from conftest import assert_linear_model, input_slope, on_winches, state_slope
 
 import tethercontrol as tc
 from tethercontrol.app.cli import main
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.linear.linearization import _position_jacobian
 from tethercontrol.loop.actuators import floor_allocation
 from tethercontrol.model import massless, plant
 from tethercontrol.model.records import LAM_START, LAM_TARGET, WINCH_DRIVE, cut_tether
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.faults import Fault
 from tethercontrol.problem.winches import Winch
-
-
-def _on_winches(name="paper-1km-two", **kw):
-    s = tc.case(name)
-    return s.replace(winches=tuple(Winch(j + 1, **kw) for j in range(s.n_tethers)))
 
 
 def test_a_faster_tension_loop_gives_back_the_ideal_servo():
@@ -36,7 +31,7 @@ def test_a_faster_tension_loop_gives_back_the_ideal_servo():
                         points_per_orbit=400)
     err = []
     for bw in (2.0, 8.0, 32.0):
-        r = tc.simulate(_on_winches(bandwidth_hz=bw, tension_bandwidth_hz=bw / 4,
+        r = tc.simulate(on_winches(bandwidth_hz=bw, tension_bandwidth_hz=bw / 4,
                                     torque_max_n_m=20.0), 0.25,
                         controller="lqr-tension", points_per_orbit=400)
         err.append(float(np.max(np.abs(r.alpha_rad - ideal.alpha_rad))))
@@ -48,7 +43,7 @@ def test_a_faster_tension_loop_gives_back_the_ideal_servo():
 
 def test_the_drive_holds_the_commanded_tension_at_the_drum():
     # 100 km, massless: the law's command and the tension at the drum agree to the loop's lag
-    r = tc.simulate(_on_winches("paper-100km-two", torque_max_n_m=20.0), 0.5,
+    r = tc.simulate(on_winches("paper-100km-two", torque_max_n_m=20.0), 0.5,
                     controller="lqr-tension", points_per_orbit=400)
     c = r.columns()
     for j in (1, 2):
@@ -100,7 +95,7 @@ def test_the_tension_laws_drive_the_winches_of_the_heavy_pair(law):
                                 r"tension_max_n times the drum radius \(150 N x 0.1 m = 15 N m\)"),
 ])
 def test_a_tension_drive_out_of_its_range_is_refused(kw, message):
-    s = _on_winches("paper-100km-two", **{"torque_max_n_m": 20.0, **kw})
+    s = on_winches("paper-100km-two", **{"torque_max_n_m": 20.0, **kw})
     with pytest.raises(ConfigurationError, match=message):
         tc.simulate(s, 0.01, controller="lqr-tension")
 
@@ -145,7 +140,7 @@ def test_the_floor_raises_the_laws_lower_commands():
 def test_the_tension_drives_linear_model_is_the_slope_of_the_right_hand_side():
     # tc.linearize(..., inputs="winch-tension") against central differences of the compiled
     # right-hand side with the drive set (the rest tensions the commands), at 1 km, massless
-    s = _on_winches(tension_bandwidth_hz=0.5)
+    s = on_winches(tension_bandwidth_hz=0.5)
     eq = tc.equilibrium(s)
     lin = tc.linearize(s, eq, inputs="winch-tension")
     prob = build_problem(s)
@@ -160,25 +155,11 @@ def test_the_tension_drives_linear_model_is_the_slope_of_the_right_hand_side():
         return out
 
     np.testing.assert_allclose(f(y, 0.0)[3:], 0.0, atol=1e-9)  # (at rest)
-    A = np.empty((y.size, y.size))
-    for i in range(y.size):
-        h = 1e-7 * max(1.0, abs(y[i]))
-        yp, ym = y.copy(), y.copy()
-        yp[i] += h
-        ym[i] -= h
-        A[:, i] = (f(yp, 0.0) - f(ym, 0.0)) / (2 * h)
-    B = np.empty((y.size, 2))
-    for j in range(2):  # (a step of 1e-3 of a rest tension of 1.5: the drive's reference is a
-        u = np.zeros(2)  # difference of lengths, which a smaller step loses to rounding)
-        u[j] = 1e-3
-        B[:, j] = (f(y, u) - f(y, -u)) / 2e-3
-    T = np.eye(y.size)
-    T[:3, :3] = T[3:6, 3:6] = _position_jacobian(eq.alpha_rad, eq.gamma_rad,
-                                                float(np.linalg.norm(y[:3])))
-    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=1e-6,
-                               atol=1e-9 * np.abs(lin.A).max())
-    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
-                               atol=1e-9 * np.abs(lin.B).max())
+    A = state_slope(lambda yy: f(yy, 0.0), y, range(y.size))
+    # (a step of 1e-3 of a rest tension of 1.5: the drive's reference is a difference of
+    # lengths, which a smaller step loses to rounding)
+    B = input_slope(lambda u: f(y, u), 2, 1e-3)
+    assert_linear_model(lin, A, B, eq, atol=1e-9)
     si = tc.linearize(s, eq, inputs="winch-tension", units="si")
     assert si.input_labels == ["tension_cmd_1_n", "tension_cmd_2_n"]
     # with the far end held, the drive's tension loop has the bandwidth asked for where the
@@ -189,7 +170,7 @@ def test_the_tension_drives_linear_model_is_the_slope_of_the_right_hand_side():
     keep = [6, 7, 8, 9, 10, 11]  # (l0, drum speeds, speed integrals)
     slowest = []
     for bw in (2.0, 40.0):
-        sw = _on_winches(bandwidth_hz=bw, tension_bandwidth_hz=0.5)
+        sw = on_winches(bandwidth_hz=bw, tension_bandwidth_hz=0.5)
         m = tc.linearize(sw, tc.equilibrium(sw), inputs="winch-tension")
         held = control.ss(m.A[np.ix_(keep, keep)], m.B[keep], m.C[3:, :][:, keep], m.D[3:])
         slowest.append(float(np.min(np.abs(held.poles()))))
@@ -235,7 +216,7 @@ def test_mpc_tension_drives_the_winches():
     # the model-predictive tension law through the winches (the Python loop), at 1 km: off the
     # ideal servo's run by about what the same winches cost lqr-tension (measured: 6.5e-3 and
     # 5.2e-3 rad over 0.1 orbit), the lag of the same tension loop
-    s = _on_winches(torque_max_n_m=20.0)
+    s = on_winches(torque_max_n_m=20.0)
     off = {}
     for law in ("mpc-tension", "lqr-tension"):
         r = tc.simulate(s, 0.1, controller=law, points_per_orbit=400)

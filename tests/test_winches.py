@@ -8,20 +8,15 @@ import re
 
 import numpy as np
 import pytest
+from conftest import assert_linear_model, input_slope, on_winches, state_slope
 
 import tethercontrol as tc
 from tethercontrol.errors import ConfigurationError
-from tethercontrol.linear.linearization import _position_jacobian
 from tethercontrol.model import massless
 from tethercontrol.problem.build import build_problem
 from tethercontrol.problem.case_keys import CASE_KEYS
 from tethercontrol.problem.faults import Fault
 from tethercontrol.problem.winches import Winch
-
-
-def _on_winches(name="paper-1km-two", **kw):
-    s = tc.case(name)
-    return s.replace(winches=tuple(Winch(j + 1, **kw) for j in range(s.n_tethers)))
 
 
 def test_a_faster_winch_gives_back_the_ideal_reel():
@@ -32,7 +27,7 @@ def test_a_faster_winch_gives_back_the_ideal_reel():
                         points_per_orbit=300)
     err = []
     for bw in (0.5, 2.0, 8.0):
-        r = tc.simulate(_on_winches(bandwidth_hz=bw), 1.0, controller="lqr-reel-rate",
+        r = tc.simulate(on_winches(bandwidth_hz=bw), 1.0, controller="lqr-reel-rate",
                         points_per_orbit=300)
         err.append(float(np.max(np.abs(r.alpha_rad - ideal.alpha_rad))))
     assert err[0] > 8 * err[1] > 64 * err[2] > 0.0
@@ -42,7 +37,7 @@ def test_a_faster_winch_gives_back_the_ideal_reel():
 def test_a_winch_holds_its_tether_in_open_loop():
     # no command: the speed loop holds the drum at rest against the tension's changes (its
     # integral starts holding the initial tension), so the length moves by what the drum gives
-    s = _on_winches()
+    s = on_winches()
     r = tc.simulate(s, 0.5, points_per_orbit=200)
     cols = r.columns()
     assert np.max(np.abs(r.unstretched_length_m - 1000.0)) < 5e-3
@@ -62,7 +57,7 @@ def _rest_state(s, prob, eq):
 
 @pytest.mark.parametrize("inputs", ["reel-speed", "winch-torque"])
 def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs):
-    s = _on_winches()
+    s = on_winches()
     eq = tc.equilibrium(s)
     lin = tc.linearize(s, eq, inputs=inputs)
     prob = build_problem(s)
@@ -82,25 +77,9 @@ def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs):
             out[6 + n:6 + 2 * n] -= u / model["w_mass"]
         return out[:keep]
 
-    A = np.empty((keep, keep))
-    for i in range(keep):
-        h = 1e-7 * max(1.0, abs(y[i]))
-        yp, ym = y.copy(), y.copy()
-        yp[i] += h
-        ym[i] -= h
-        A[:, i] = (f(yp, 0.0) - f(ym, 0.0)) / (2 * h)
-    B = np.empty((keep, n))
-    for j in range(n):
-        u = np.zeros(n)
-        u[j] = 1e-7
-        B[:, j] = (f(y, u) - f(y, -u)) / 2e-7
-    T = np.eye(keep)
-    T[:3, :3] = T[3:6, 3:6] = _position_jacobian(eq.alpha_rad, eq.gamma_rad,
-                                                float(np.linalg.norm(y[:3])))
-    np.testing.assert_allclose(np.linalg.solve(T, A @ T), lin.A, rtol=1e-6,
-                               atol=1e-10 * np.abs(lin.A).max())
-    np.testing.assert_allclose(np.linalg.solve(T, B), lin.B, rtol=1e-6,
-                               atol=1e-10 * np.abs(lin.B).max())
+    A = state_slope(lambda yy: f(yy, 0.0), y, range(keep))
+    B = input_slope(lambda u: f(y, u), n, 1e-7)
+    assert_linear_model(lin, A, B, eq, atol=1e-10)
     assert lin.state_labels[6 + n:6 + 2 * n] == [f"drum_rate_{j}" for j in (1, 2)]
     si = tc.linearize(s, eq, inputs=inputs, units="si")
     assert si.input_labels == ([f"reel_speed_cmd_{j}_m_s" for j in (1, 2)] if inputs == "reel-speed"
@@ -112,7 +91,7 @@ def test_the_winch_linear_models_are_the_slope_of_the_right_hand_side(inputs):
 
 def test_the_speed_loop_model_approaches_the_reel_model_as_it_gets_faster():
     # the drum's modes leave for high frequency and the rest are the reel-rate model's
-    s = _on_winches(bandwidth_hz=50.0)
+    s = on_winches(bandwidth_hz=50.0)
     eq = tc.equilibrium(s)
     ev = np.linalg.eigvals(tc.linearize(s, eq, inputs="reel-speed").A)
     ref = np.linalg.eigvals(tc.linearize(tc.case("paper-1km-two"), tc.equilibrium(
@@ -132,7 +111,7 @@ def test_the_winch_presets_run_under_the_reel_law():
 def test_a_cut_tether_leaves_its_drum():
     # cut off its drum, tether 1 keeps its length (the drum spins down on its own), and the law
     # bound again to tether 2 runs on through its winch
-    s = _on_winches().replace(faults=(Fault("tether-cut", 1, at_orbits=0.2),))
+    s = on_winches().replace(faults=(Fault("tether-cut", 1, at_orbits=0.2),))
     r = tc.simulate(s, 0.5, controller="lqr-reel-rate", points_per_orbit=200)
     after = r.theta > r.faults[0]["theta"]
     l0 = r.unstretched_length_m[after, 0]
@@ -162,7 +141,7 @@ def test_the_speed_loop_holds_its_speed_limit():
 ])
 def test_bad_winches_are_refused_naming_the_key(change, message):
     with pytest.raises(ConfigurationError, match=message):
-        build_problem(_on_winches(**change))
+        build_problem(on_winches(**change))
 
 
 def test_what_a_winch_cannot_run_with_is_refused():
@@ -211,12 +190,12 @@ def test_the_ekf_on_a_case_with_winches():
     # static stretch is 8 mm, the drum's lag behind the command is a large tension error and the
     # divergence watch flags the filter (measured: RMS pitch error 1.1e-4 rad at 100 km with and
     # without winches; 1.3e-4 rad at 1 km, against 6.5e-6 on ideal reels)
-    far = tc.simulate(_on_winches("paper-100km-two"), 0.5, controller="lqr-reel-rate",
+    far = tc.simulate(on_winches("paper-100km-two"), 0.5, controller="lqr-reel-rate",
                       estimator="ekf", points_per_orbit=200)
     ideal = tc.simulate(tc.case("paper-100km-two"), 0.5, controller="lqr-reel-rate",
                         estimator="ekf", points_per_orbit=200)
     assert far.controller["loop"] == "compiled" and not far.estimator["diverged"]
     assert far.estimator["rms_alpha_error_rad"] < 1.1 * ideal.estimator["rms_alpha_error_rad"]
-    near = tc.simulate(_on_winches(), 0.3, controller="lqr-reel-rate", estimator="ekf",
+    near = tc.simulate(on_winches(), 0.3, controller="lqr-reel-rate", estimator="ekf",
                        points_per_orbit=200)
     assert near.estimator["diverged"]

@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -121,6 +122,52 @@ def test_the_cache_writes_the_data_before_the_index_names_it(tmp_path, monkeypat
     mod = _module(path)
     assert mod.twice(1.5) == 3.0 and mod.twice(2) == 4  # two versions: float64 and int64
     assert seen == [[True], [True, True]]
+
+
+class _Vanished:
+    """A key numba cannot pickle: a dispatcher type whose dispatcher is gone."""
+
+    def __reduce__(self):
+        raise ReferenceError("underlying object has vanished")
+
+
+class _IndexFile:
+    """The parts of numba's IndexDataCacheFile that the save uses, in memory."""
+
+    def __init__(self, overloads):
+        self.overloads, self.data = overloads, {}
+
+    def _load_index(self):
+        return dict(self.overloads)
+
+    def _data_name(self, number):
+        return f"k.{number}.nbc"
+
+    def _save_data(self, name, data):
+        self.data[name] = data
+
+    def _dump(self, obj):
+        return pickle.dumps(obj)
+
+    def _save_index(self, overloads):
+        self._dump(overloads)
+        self.overloads = overloads
+
+
+def test_an_index_entry_keyed_on_a_vanished_dispatcher_is_dropped_not_fatal():
+    # A kernel called from Python with a compiled function as its argument is keyed on that
+    # function's dispatcher; in a later process numba reads the index back with a rebuilt copy,
+    # which can be collected before the index is written again. numba then cannot pickle the
+    # index, and every compile of that kernel failed ("underlying object has vanished"): the
+    # entry, which can never match a call again, is left out instead
+    dead = ("sig", _Vanished())
+    cache = _IndexFile({dead: "k.1.nbc", ("float64",): "k.2.nbc"})
+    numba_cache._save_data_first(cache, ("int64",), b"code")
+    assert cache.overloads == {("float64",): "k.2.nbc", ("int64",): "k.3.nbc"}
+    assert cache.data == {"k.3.nbc": b"code"}
+    # with nothing to drop, the index is written as it is
+    numba_cache._save_data_first(cache, ("bool",), b"more")
+    assert list(cache.overloads.values()) == ["k.2.nbc", "k.3.nbc", "k.1.nbc"]
 
 
 class _Compiles(event.Listener):

@@ -108,7 +108,7 @@ def cache_lock(folder: str):
         os.close(fd)  # (closing releases the lock)
 
 
-_PARTS = ("_index_path", "_load_index", "_save_index", "_save_data", "_data_name")
+_PARTS = ("_index_path", "_load_index", "_save_index", "_save_data", "_data_name", "_dump")
 
 
 def _save_data_first(self, key, data):
@@ -128,7 +128,27 @@ def _save_data_first(self, key, data):
     self._save_data(name, data)
     if new:
         overloads[key] = name
-        self._save_index(overloads)
+        try:
+            self._save_index(overloads)
+        except ReferenceError:
+            self._save_index(_writable(self, overloads))
+
+
+def _writable(self, overloads):
+    """The index's entries that can be written back. A kernel called from Python with a compiled
+    function as an argument (a test passing the right-hand side) is keyed on that function's
+    dispatcher, which exists only in the process that compiled it: reading the index in another
+    process rebuilds it, and once that copy is collected the entry's key holds a dead reference.
+    Such an entry can never match a call again, and numba cannot pickle it; it is left out (its
+    data file stays, unnamed)."""
+    kept = {}
+    for key, name in overloads.items():
+        try:
+            self._dump({key: name})
+        except ReferenceError:
+            continue
+        kept[key] = name
+    return kept
 
 
 def install_lock() -> bool:

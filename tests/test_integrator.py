@@ -2,11 +2,13 @@
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
 import tethercontrol as tc
 from tethercontrol import compiled
+from tethercontrol.integrate import integrator
 from tethercontrol.model import kinematics, massless, plant, records
 from tethercontrol.problem.build import build_problem
 from tethercontrol.results.open_loop import run_compiled, run_scipy
@@ -214,3 +216,56 @@ def test_the_short_step_is_scipys_rk23():
     # a step too long for the tolerances is refused by its norm
     assert stepper.bs23_step(massless.state_derivative, 0.1, y0, 0.05, K, y, rtol, atol,
                              prob.model, act) > 1.0
+
+
+@numba.njit
+def _pieces_into(work, y, cuts, t_eval, y_eval, side, settings, model, act, peak):
+    """integrate_into over the pieces ``cuts`` with one workspace and one set of event lists, as
+    the compiled loops call it; each piece's returns as a row, and the events."""
+    events = integrator.event_lists()
+    rows = np.empty((cuts.size - 1, 6))
+    h, i0 = 0.0, 0
+    for q in range(cuts.size - 1):
+        i1 = np.searchsorted(t_eval, cuts[q + 1], side="right")
+        status, t, h, n_eval, nfev, nsteps = integrator.integrate_into(
+            work, y, cuts[q], cuts[q + 1], cuts[q + 1], h, side, (t_eval[i0:i1], y_eval[i0:i1]),
+            events, settings, model, act, peak)
+        rows[q, 0], rows[q, 1], rows[q, 2] = status, t, h
+        rows[q, 3], rows[q, 4], rows[q, 5] = n_eval, nfev, nsteps
+        i0 += n_eval
+    ev_t, ev_j, ev_d = events
+    return rows, np.array(ev_t), np.array(ev_j), np.array(ev_d)
+
+
+@pytest.mark.parametrize("sets", [(), ("tether.density_kg_m3=7850", "tether.beads=2")],
+                         ids=["massless", "beads"])
+def test_integrate_into_one_workspace_is_integrate_bit_for_bit(sets):
+    # The compiled loops call integrate_into at every piece with one workspace, the outputs
+    # written into their own arrays and the events appended to their lists; the allocating
+    # integrate must give the same run, bit for bit, piece by piece (slack/taut events included:
+    # the 1 km pair goes slack within the first orbit).
+    from tethercontrol.problem.casefile import load_case
+
+    prob = build_problem(load_case("paper-1km-two", list(sets)))
+    settings = integrator.Settings(1e-9, 1e-11, 10**7)
+    cuts = np.linspace(0.0, 2 * math.pi * (1.0 if not sets else 0.02), 41)
+    t_eval = np.linspace(cuts[0], cuts[-1], 333)
+    y_into, y_eval = prob.y0.copy(), np.full((t_eval.size, prob.y0.size), np.nan)
+    side_into = np.zeros(prob.n_events)
+    rows, *events = _pieces_into(integrator.workspace(prob.y0.size, prob.n_events), y_into, cuts,
+                                 t_eval, y_eval, side_into, settings, prob.model, prob.act,
+                                 integrator.no_watch())
+    y, h, side, i0, ev = prob.y0.copy(), 0.0, np.zeros(prob.n_events), 0, []
+    for q, (a, b) in enumerate(zip(cuts[:-1], cuts[1:], strict=True)):
+        i1 = int(np.searchsorted(t_eval, b, side="right"))
+        res = integrator.integrate(y, a, b, b, h, side, t_eval[i0:i1], settings, prob.model,
+                                   prob.act, integrator.no_watch())
+        assert tuple(rows[q]) == (res.status, res.t, res.h_abs, res.n_eval, res.nfev, res.nsteps)
+        assert np.array_equal(y_eval[i0:i0 + res.n_eval], res.y_eval[:res.n_eval])
+        ev += list(zip(res.ev_theta, res.ev_tether, res.ev_direction, strict=True))
+        y, h, i0 = res.y, res.h_abs, i0 + res.n_eval
+    assert np.array_equal(y_into, y) and np.array_equal(side_into, side)
+    assert i0 == t_eval.size and not np.isnan(y_eval).any()
+    assert list(zip(*events, strict=True)) == ev
+    if not sets:
+        assert len(ev) > 5  # (the events' bookkeeping was exercised)

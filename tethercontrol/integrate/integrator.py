@@ -19,7 +19,10 @@ The entry points: :func:`integrate` for the plant (the massless or the beaded mo
 :class:`~tethercontrol.model.records.Model`), :func:`integrate_massless` and
 :func:`integrate_beads` where the caller knows which (each compiles one model only), and
 :func:`integrate_variational` for the massless model with its variational equations (the
-filter's transition matrix).
+filter's transition matrix). Each allocates its scratch, state and outputs;
+:func:`integrate_into` is :func:`integrate` for a loop that calls it at every sample, in a
+:data:`Workspace` and into the caller's arrays (the compiled loops call it three times a sample
+for a reel that ramps, where the allocations cost as much as the integration's own bookkeeping).
 """
 
 from __future__ import annotations
@@ -36,10 +39,12 @@ from ..model.massless import slack_functions
 from ..model.plant import event_function, max_strain
 from ..model.records import CUT_MODE
 from .dense import EXTRA_STAGES, dop853_coefficients, dop853_eval
+from .dop853 import N_STAGES_EXTENDED
 from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
-__all__ = ["Integration", "Settings", "cut_pending", "cut_row", "integrate", "integrate_beads",
-           "integrate_massless", "integrate_variational", "no_watch", "pending_break"]
+__all__ = ["Integration", "Settings", "Workspace", "cut_pending", "cut_row", "event_lists",
+           "integrate", "integrate_beads", "integrate_into", "integrate_massless",
+           "integrate_variational", "no_watch", "pending_break", "workspace"]
 
 #: status codes of an :data:`Integration`
 STATUS_OK = 0
@@ -81,6 +86,13 @@ BREAK_SCAN = 8
 Integration = namedtuple("Integration", ["status", "t", "y", "h_abs", "y_eval", "n_eval",
                                          "ev_theta", "ev_tether", "ev_direction", "nfev",
                                          "nsteps"])
+
+
+#: The scratch arrays of one integration (:func:`workspace`): the stages ``K`` and the dense
+#: output's coefficients ``F``, the derivative at the current step's start ``f``, the step's end
+#: and a trial state, and the slack functions at the step's ends. A loop allocates them once and
+#: hands them to :func:`integrate_into` at every sample.
+Workspace = namedtuple("Workspace", ["K", "F", "f", "ynew", "ytmp", "g_old", "g_new"])
 
 
 @kernel
@@ -145,15 +157,15 @@ def integrate(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, pe
 @kernel
 def integrate_beads(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, peak):
     """:func:`integrate` of a model with beads."""
-    return _drive(beads.bead_derivative, True, y0, t0, t1, t_pause, h_abs, side, t_eval,
-                  settings, model, act, peak)
+    return _allocating(beads.bead_derivative, True, y0, t0, t1, t_pause, h_abs, side, t_eval,
+                       settings, model, act, peak)
 
 
 @kernel
 def integrate_massless(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, peak):
     """:func:`integrate` of a model without beads (the estimator's)."""
-    return _drive(massless.state_derivative, False, y0, t0, t1, t_pause, h_abs, side, t_eval,
-                  settings, model, act, peak)
+    return _allocating(massless.state_derivative, False, y0, t0, t1, t_pause, h_abs, side,
+                       t_eval, settings, model, act, peak)
 
 
 @kernel
@@ -163,8 +175,8 @@ def integrate_variational(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, mo
     model's state and a transition matrix (36 entries, row-major,
     :mod:`tethercontrol.model.variational`) that the returned ``y`` and outputs carry on,
     integrated with the state through DOP853's stages and every located transition."""
-    return _drive(variational.state_derivative_var, False, y0, t0, t1, t_pause, h_abs, side, t_eval,
-                  settings, model, act, peak)
+    return _allocating(variational.state_derivative_var, False, y0, t0, t1, t_pause, h_abs,
+                       side, t_eval, settings, model, act, peak)
 
 
 @kernel
@@ -183,32 +195,74 @@ def _copy(src, dst):
 
 
 @kernel
-def _drive(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act, peak):
-    """The integration loop of :func:`integrate` for the model whose right-hand side is ``rhs``."""
+def workspace(n, n_events):
+    """The scratch arrays of :func:`integrate_into` for a state of ``n`` and ``n_events`` slack
+    functions."""
+    return Workspace(np.empty((N_STAGES_EXTENDED, n)), np.empty((7, n)), np.empty(n),
+                     np.empty(n), np.empty(n), np.empty(n_events), np.empty(n_events))
+
+
+@kernel
+def event_lists():
+    """Empty lists of located events (orbit angle, slack function, direction), typed for numba."""
+    ev_t, ev_j, ev_d = [0.0], [0], [0]
+    ev_t.pop()
+    ev_j.pop()
+    ev_d.pop()
+    return ev_t, ev_j, ev_d
+
+
+@kernel
+def integrate_into(work, y, t0, t1, t_pause, h_abs, side, outputs, events, settings, model,
+                   act, peak):
+    """:func:`integrate` for a loop that calls it at every sample: nothing allocated.
+
+    ``work``: the scratch arrays (:func:`workspace`). ``y`` (in/out): the state at ``t0``, on
+    return where the call stopped. ``outputs = (t_eval, y_eval)``: the output points and the
+    states there, filled up to where the call stopped. ``events``: three lists
+    (:func:`event_lists`) the located events are appended to. Returns ``(status, t, h_abs,
+    n_eval, nfev, nsteps)`` as in :data:`Integration`.
+    """
+    if has_beads(model):
+        return _drive(beads.bead_derivative, True, work, y, t0, t1, t_pause, h_abs, side,
+                      outputs, events, settings, model, act, peak)
+    return _drive(massless.state_derivative, False, work, y, t0, t1, t_pause, h_abs, side,
+                  outputs, events, settings, model, act, peak)
+
+
+@kernel
+def _allocating(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act,
+                peak):
+    """:func:`_drive` with its scratch, state, outputs and events allocated, returning an
+    :data:`Integration`."""
+    y = y0.copy()
+    y_eval = np.empty((t_eval.size, y.size))
+    ev_theta, ev_tether, ev_direction = event_lists()
+    status, t, h_abs, n_eval, nfev, nsteps = _drive(
+        rhs, beaded, workspace(y.size, side.size), y, t0, t1, t_pause, h_abs, side,
+        (t_eval, y_eval), (ev_theta, ev_tether, ev_direction), settings, model, act, peak)
+    return Integration(status, t, y, h_abs, y_eval, n_eval, np.array(ev_theta, dtype=np.float64),
+                       np.array(ev_tether, dtype=np.int64),
+                       np.array(ev_direction, dtype=np.int64), nfev, nsteps)
+
+
+@kernel
+def _drive(rhs, beaded, work, y, t0, t1, t_pause, h_abs, side, outputs, events, settings, model,
+           act, peak):
+    """The integration loop of :func:`integrate_into` for the model whose right-hand side is
+    ``rhs``."""
     if peak.shape[0] != 4:
         raise ValueError("the strain watch must have 4 rows (integrator.no_watch, "
                          "results.breaking.strain_watch)")
-    n = y0.size
-    K = np.empty((16, n))
-    F = np.empty((7, n))
-    y = y0.copy()
-    f = np.empty(n)
-    ynew = np.empty(n)
-    ytmp = np.empty(n)
-    g_old = np.empty(side.size)
-    g_new = np.empty(side.size)
-    y_eval = np.empty((t_eval.size, n))
-    ev_theta, ev_tether, ev_direction = [0.0], [0], [0]
-    ev_theta.pop()
-    ev_tether.pop()
-    ev_direction.pop()
+    K, F, f, ynew, ytmp, g_old, g_new = work
+    t_eval, y_eval = outputs
+    ev_theta, ev_tether, ev_direction = events
 
     t = t0
     rhs(t, y, f, model, act)
     nfev = 1
     if not _finite(f):
-        return _result(np.int64(STATUS_NOT_FINITE), t, y, h_abs, y_eval, np.int64(0), ev_theta,
-                       ev_tether, ev_direction, np.int64(nfev), np.int64(0))
+        return np.int64(STATUS_NOT_FINITE), t, h_abs, np.int64(0), np.int64(nfev), np.int64(0)
     if h_abs <= 0.0:
         h_abs = initial_step(rhs, t0, y, f, t1, settings.rtol, settings.atol, model, act)
         nfev += 1
@@ -281,8 +335,7 @@ def _drive(rhs, beaded, y0, t0, t1, t_pause, h_abs, side, t_eval, settings, mode
 
     for j in range(side.size):
         side[j] = 1.0 if g_old[j] > 0.0 else -1.0
-    return _result(status, t, y, h_abs, y_eval, i_eval, ev_theta, ev_tether, ev_direction, nfev,
-                   nsteps)
+    return status, t, h_abs, i_eval, nfev, nsteps
 
 
 @kernel
@@ -291,14 +344,6 @@ def _finite(v):
         if not math.isfinite(v[i]):
             return False
     return True
-
-
-@kernel
-def _result(status, t, y, h_abs, y_eval, n_eval, ev_theta, ev_tether, ev_direction, nfev,
-            nsteps):
-    return Integration(status, t, y, h_abs, y_eval, n_eval, np.array(ev_theta, dtype=np.float64),
-                       np.array(ev_tether, dtype=np.int64),
-                       np.array(ev_direction, dtype=np.int64), nfev, nsteps)
 
 
 @kernel

@@ -1,7 +1,7 @@
 """The filter's flow over one sample: its pieces, and the transition matrix through them.
 
 Over a sensor sample the known inputs change where a reel's rate ramp ends (one piece per ramp
-end, :func:`tethercontrol.loop.linear_kernel.reel_ramp`), and the plant is integrated piece by piece with
+end, :func:`tethercontrol.loop.actuators.reel_ramp`), and the plant is integrated piece by piece with
 each piece's actuator table. What the estimator propagates over the same sample (the EKF's mean
 with its transition matrix, the UKF's sigma points) goes through the same pieces, with the same
 tables, in one call of :func:`flow_pieces`, which the compiled loop

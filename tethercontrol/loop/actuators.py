@@ -26,6 +26,7 @@ output points; ``travel`` the reel travel so far (per tether, ``L_ref``).
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
@@ -41,8 +42,8 @@ from ..model.records import (
     WINCH_DRIVE,
 )
 
-__all__ = ["Reel", "TensionServo", "WinchTension", "floor_allocation", "reel_ramp",
-           "reel_segments", "reel_travel", "set_reel"]
+__all__ = ["RampBuffers", "Reel", "TensionServo", "WinchTension", "floor_allocation",
+           "ramp_buffers", "ramp_into", "reel_ramp", "reel_segments", "reel_travel", "set_reel"]
 
 
 class TensionServo:
@@ -203,42 +204,76 @@ def reel_travel(u0, slope, dt):
     return abs(u0 * dt + 0.5 * slope * dt * dt)
 
 
+#: The buffers of :func:`ramp_into` for N tethers (:func:`ramp_buffers`): each tether's time to
+#: reach its command, the hold's cuts (at most N + 2), each piece's rates at its start and
+#: slopes (pieces x N) and the rates at the hold's end.
+RampBuffers = namedtuple("RampBuffers", ["reach", "cuts", "u_a", "slope", "end"])
+
+
+@kernel
+def ramp_buffers(n):
+    """Empty :data:`RampBuffers` for ``n`` tethers."""
+    return RampBuffers(np.empty(n), np.empty(n + 2), np.empty((n + 1, n)), np.empty((n + 1, n)),
+                       np.empty(n))
+
+
 @kernel
 def reel_ramp(t, t1, rate, u, a_max):
     """A reel hold over ``[t, t1]``: each rate ramps from ``rate`` towards ``u`` at ``a_max`` and is
     then held. Returns the cuts (where a ramp ends), each piece's rates at its start and slopes
-    (pieces x N), and the rates at ``t1``; :class:`Reel` and the compiled loops use it."""
+    (pieces x N), and the rates at ``t1``; :class:`Reel` uses it, the compiled loops
+    :func:`ramp_into`."""
+    buf = ramp_buffers(rate.size)
+    nc = ramp_into(t, t1, rate, u, a_max, buf)
+    return (buf.cuts[:nc].copy(), buf.u_a[:nc - 1].copy(), buf.slope[:nc - 1].copy(),
+            buf.end.copy())
+
+
+@kernel
+def ramp_into(t, t1, rate, u, a_max, buf):
+    """:func:`reel_ramp` into ``buf`` (:data:`RampBuffers`), nothing allocated: returns the number
+    of cuts ``nc``, the hold being ``buf.cuts[:nc]``, ``buf.u_a[:nc - 1]``,
+    ``buf.slope[:nc - 1]`` and ``buf.end``."""
     n = rate.size
     dt = t1 - t
-    reach = np.zeros(n)
-    cuts = np.empty(n + 2)
-    nc = 0
-    cuts[nc] = t
-    nc += 1
+    reach, cuts, u_a, slope, end = buf
+    nc = 1
+    cuts[0] = t
     for j in range(n):
+        reach[j] = 0.0
         if math.isfinite(a_max[j]) and a_max[j] > 0.0:
             reach[j] = abs(u[j] - rate[j]) / a_max[j]
         if 0.0 < reach[j] < dt:
-            cuts[nc] = t + reach[j]
-            nc += 1
-    cuts[nc] = t1
-    nc += 1
-    cs = np.unique(cuts[:nc])  # sorted; a ramp ending exactly at another cut makes no empty piece
-    u_a = np.empty((cs.size - 1, n))
-    slope = np.zeros((cs.size - 1, n))
-    for q in range(cs.size - 1):
-        mid = 0.5 * (cs[q] + cs[q + 1]) - t  # decide at the midpoint: a cut lies on a ramp's end
+            nc = _insert_cut(cuts, nc, t + reach[j])
+    nc = _insert_cut(cuts, nc, t1)
+    for q in range(nc - 1):
+        mid = 0.5 * (cuts[q] + cuts[q + 1]) - t  # decide at the midpoint: a cut lies on a ramp's end
         for j in range(n):
             if reach[j] > mid:  # ramping throughout this piece
-                s = math.copysign(a_max[j], u[j] - rate[j])
-                u_a[q, j] = rate[j] + s * (cs[q] - t)
-                slope[q, j] = s
+                a = math.copysign(a_max[j], u[j] - rate[j])
+                u_a[q, j] = rate[j] + a * (cuts[q] - t)
+                slope[q, j] = a
             else:
                 u_a[q, j] = u[j]
-    end = np.empty(n)
+                slope[q, j] = 0.0
     for j in range(n):
         end[j] = rate[j] + math.copysign(a_max[j], u[j] - rate[j]) * dt if reach[j] >= dt else u[j]
-    return cs, u_a, slope, end
+    return nc
+
+
+@kernel
+def _insert_cut(cuts, nc, c):
+    """``c`` into the sorted ``cuts[:nc]``, unless it is there already (a ramp ending exactly at
+    another cut makes no empty piece); returns the new count."""
+    i = nc
+    while i > 0 and cuts[i - 1] > c:
+        i -= 1
+    if i > 0 and cuts[i - 1] == c:
+        return nc
+    for q in range(nc, i, -1):
+        cuts[q] = cuts[q - 1]
+    cuts[i] = c
+    return nc + 1
 
 
 @kernel

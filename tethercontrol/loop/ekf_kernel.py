@@ -17,7 +17,7 @@ actuators or on tension servos, this runs at every sensor sample ``theta_k = k T
 3. at every controller sample, the law on the estimate
    (:func:`tethercontrol.loop.linear_kernel.signal_vector` on the estimated state, the known reel
    lengths, or a servo's reel length at the estimate, and the readings) and the actuator's hold
-   (:func:`tethercontrol.loop.actuators.reel_ramp`, or the servos' targets and lag);
+   (:func:`tethercontrol.loop.actuators.ramp_into`, or the servos' targets and lag);
 4. the plant, integrated over each piece of the hold, and then the filter's mean with its
    transition matrix through the same pieces (Magnus steps over a sample without a slack/taut
    transition of the mean, the variational equations through one;
@@ -42,13 +42,21 @@ from ..estimation.core import censored_update, predict, wrap
 from ..estimation.encoders import linearized_update
 from ..estimation.isolation import W_FLAG, censored_predictive, screen, servo_predictive, tension_readings
 from ..estimation.sigma import cholesky_upper
-from ..integrate.integrator import ON_BREAK_PENDING, STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
+from ..integrate.integrator import (
+    ON_BREAK_PENDING,
+    STATUS_MAX_STEPS,
+    STATUS_OK,
+    Settings,
+    cut_pending,
+    event_lists,
+    workspace,
+)
 from ..integrate.sampleflow import VAR_MAGNUS, flow_pieces
 from ..integrate.smallmat import solve
 from ..model.plant import attachment_tension
 from ..model.records import CUT_MODE
 from ..model.transforms import cartesian_state, spherical_state
-from .actuators import reel_ramp, set_reel
+from .actuators import ramp_buffers, ramp_into, set_reel
 from .law_kernel import command, logged_mode
 from .linear_kernel import (
     I_EVAL,
@@ -56,7 +64,6 @@ from .linear_kernel import (
     STATUS,
     K,
     T,
-    event_lists,
     integrate_piece,
     law_failed,
     servo_targets,
@@ -222,31 +229,36 @@ def _control(state, fstate, t, z, servo, model, law, u):
 
 
 @kernel
-def law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u):
+def law_hold(state, fstate, t, t_hold, z, loop, model, act, law, u, ramp):
     """The law on the estimate at a controller sample (:func:`_control`) and its hold over
-    ``[t, t_hold]``: a reel ramp (:func:`tethercontrol.loop.actuators.reel_ramp`), the reels'
-    rates at its end into ``state.rate``, or the servos' targets and lag
+    ``[t, t_hold]``: a reel ramp (:func:`tethercontrol.loop.actuators.ramp_into`, into
+    ``ramp``), the reels' rates at its end into ``state.rate``, or the servos' targets and lag
     (:func:`tethercontrol.loop.linear_kernel.servo_targets`, into ``act``). Returns False and
     an empty hold where the law failed (``st[STATUS]`` says why), else True and the hold ``(cs, u_a,
-    slope)`` (a servo's: one piece, no reel). The EKF's and the UKF's loops share it."""
-    n = model.size
-    empty = (np.array([t, t_hold]), np.zeros((1, n)), np.zeros((1, n)))
+    slope)`` (a servo's: one piece, no reel; a reel's: views of ``ramp``). The EKF's and the
+    UKF's loops share it."""
     servo = loop.kind == KIND_TENSION
     if not _control(state, fstate, t, z, servo, model, law, u):
-        return False, empty
+        return False, _one_piece(t, t_hold, model.size)
     if servo:
         servo_targets(state, t, t_hold, u, loop, act)
-        return True, empty
-    for j in range(n):
+        return True, _one_piece(t, t_hold, model.size)
+    for j in range(model.size):
         u[j] = min(max(u[j], -loop.limit), loop.limit)
-    cs, u_a, slope, end = reel_ramp(t, t_hold, state.rate, u, loop.a_max)
-    state.rate[:] = end
-    return True, (cs, u_a, slope)
+    nc = ramp_into(t, t_hold, state.rate, u, loop.a_max, ramp)
+    state.rate[:] = ramp.end
+    return True, (ramp.cuts[:nc], ramp.u_a[:nc - 1], ramp.slope[:nc - 1])
 
 
 @kernel
-def _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts, acts, events,
-                  peak):
+def _one_piece(t, t_hold, n):
+    """A hold of one piece ``[t, t_hold]`` with no reel."""
+    return np.array([t, t_hold]), np.zeros((1, n)), np.zeros((1, n))
+
+
+@kernel
+def _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts, acts, work,
+                  events, peak):
     """The plant over the sensor sample ``[t, t_next]``, piece by piece through the part of the
     reel hold ``hold = (cs, u_a, slope)`` it covers (tension servos: one piece, the table as
     the hold set it); the pieces' ends and tables into ``cuts`` and ``acts``. Returns the
@@ -265,7 +277,7 @@ def _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
         cuts[n_pc + 1] = b
         acts[n_pc] = act
         n_pc += 1
-        integrate_piece(state, a, b, out, kind, settings, model, act, events, peak)
+        integrate_piece(state, a, b, out, kind, settings, model, act, work, events, peak)
         if state.st[STATUS] != STATUS_OK:
             return -1
         n_pc = _split_at_breaks(a, b, cuts, acts, n_pc, act, peak)
@@ -302,6 +314,7 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
     n = model.size
     st = state.st
     events = event_lists()
+    work, ramp = workspace(state.y.size, state.side.size), ramp_buffers(n)
     servo = loop.kind == KIND_TENSION
     u, z = np.empty(n), np.empty(sensors.noise.shape[1])
     zf, zl = np.empty(z.size), np.empty(z.size)
@@ -323,7 +336,8 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
                 st[STATUS] = STATUS_NOT_POSITIVE
                 break
             if sub == 0:
-                ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u)
+                ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u,
+                                    ramp)
                 if not ok:
                     break
             pts[:6] = cartesian_state(fstate.x[:6])
@@ -332,7 +346,7 @@ def run_ekf_loop(state, fstate, t_pause, out, sensors, filt, loop, settings, mod
             y_start6 = pts[:6].copy()
             i_s = int(st[I_EVAL])
             n_pc = _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
-                                 acts, events, peak)
+                                 acts, work, events, peak)
             if n_pc < 0:
                 break
             if not _estimate_sample(pts, cuts[:n_pc + 1], acts[:n_pc], st, i_s,

@@ -35,18 +35,19 @@ from ..integrate.integrator import (
     Settings,
     cut_pending,
     cut_row,
-    integrate,
+    event_lists,
+    integrate_into,
     pending_break,
+    workspace,
 )
 from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
-from .actuators import floor_allocation, reel_ramp, set_reel
+from .actuators import floor_allocation, ramp_buffers, ramp_into, set_reel
 from .law_kernel import COMMAND_OK, command, logged_mode
 from .records import KIND_REEL, KIND_TENSION, KIND_WINCH_TENSION
 
-__all__ = ["event_lists", "integrate_piece", "law_failed", "run_linear_loop", "servo_targets",
-           "signal_vector"]
+__all__ = ["integrate_piece", "law_failed", "run_linear_loop", "servo_targets", "signal_vector"]
 
 #: entries of the loop's scalar state ``st``: the sample's start, the next step size, the sample,
 #: the next output point, the right-hand-side calls and steps so far, the status
@@ -89,18 +90,9 @@ def law_failed(st, code, s):
 
 
 @kernel
-def event_lists():
-    """Empty lists of located events (orbit angle, tether, direction), typed for numba."""
-    ev_t, ev_j, ev_d = [0.0], [0], [0]
-    ev_t.pop()
-    ev_j.pop()
-    ev_d.pop()
-    return ev_t, ev_j, ev_d
-
-
-@kernel
-def integrate_piece(state, a, b, out, kind, settings, model, act, events, peak):
-    """Integrate ``[a, b]`` with the actuator table as set, fill the outputs inside it and add
+def integrate_piece(state, a, b, out, kind, settings, model, act, work, events, peak):
+    """Integrate ``[a, b]`` with the actuator table as set, in the scratch ``work``
+    (:func:`~tethercontrol.integrate.integrator.workspace`), fill the outputs inside it and add
     its located events to ``events`` (three lists). A tether cut where it breaks is cut there
     (:func:`~tethercontrol.integrate.integrator.cut_row`) and the piece goes on without it."""
     st = state.st
@@ -110,41 +102,35 @@ def integrate_piece(state, a, b, out, kind, settings, model, act, events, peak):
         while i1 < out.t_eval.size and out.t_eval[i1] <= b:
             i1 += 1
         left = Settings(settings.rtol, settings.atol, int(settings.max_steps - st[NSTEPS]))
-        res = integrate(state.y, a, b, b, st[H], state.side, out.t_eval[i0:i1], left, model,
-                        act, peak)
-        st[NFEV] += res.nfev
-        st[NSTEPS] += res.nsteps
-        if res.status != STATUS_OK and res.status != STATUS_CUT:
-            st[STATUS] = res.status
-            st[T] = res.t
+        status, t, h_abs, n_eval, nfev, nsteps = integrate_into(
+            work, state.y, a, b, b, st[H], state.side, (out.t_eval[i0:i1], out.Y[i0:i1]),
+            events, left, model, act, peak)
+        st[NFEV] += nfev
+        st[NSTEPS] += nsteps
+        if status != STATUS_OK and status != STATUS_CUT:
+            st[STATUS] = status
+            st[T] = t
             return
-        state.y[:] = res.y
-        st[H] = res.h_abs
-        ev_t, ev_j, ev_d = events
-        for q in range(res.ev_theta.size):
-            ev_t.append(res.ev_theta[q])
-            ev_j.append(res.ev_tether[q])
-            ev_d.append(res.ev_direction[q])
-        _record(res, i0, out, kind, state.cmd, state.mode[0], model, act)
-        st[I_EVAL] = i0 + res.n_eval
-        if res.status == STATUS_OK:
+        st[H] = h_abs
+        _record(i0, n_eval, out, kind, state.cmd, state.mode[0], model, act)
+        st[I_EVAL] = i0 + n_eval
+        if status == STATUS_OK:
             return
-        cut_row(act, state.side, model, pending_break(peak, res.t))
-        a = res.t
+        cut_row(act, state.side, model, pending_break(peak, t))
+        a = t
 
 
 @kernel
-def _record(res, i0, out, kind, cmd, mode, model, act):
-    """The outputs of one integrated piece: states, tensions and strains at the orbiter, the
-    command, what the actuator delivered and the law's discrete state ``mode``."""
+def _record(i0, n_eval, out, kind, cmd, mode, model, act):
+    """The outputs ``i0 .. i0 + n_eval`` of one integrated piece beside its states: tensions and
+    strains at the orbiter, the command, what the actuator delivered and the law's discrete state
+    ``mode``."""
     n = model.size
-    for q in range(res.n_eval):
-        i = i0 + q
+    for i in range(i0, i0 + n_eval):
         te = out.t_eval[i]
-        out.Y[i] = res.y_eval[q]
         out.mode[i] = mode
         for j in range(n):
-            lam, eps, lj, dx, dy, dz = attachment_tension(te, res.y_eval[q], j, model, act)
+            lam, eps, lj, dx, dy, dz = attachment_tension(te, out.Y[i], j, model, act)
             out.lam[i, j] = lam
             out.strain[i, j] = lam / model[j]["delta"] if kind == KIND_TENSION else eps
             out.cmd[i, j] = cmd[j]
@@ -155,18 +141,19 @@ def _record(res, i0, out, kind, cmd, mode, model, act):
 
 
 @kernel
-def _reel_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
+def _reel_hold(state, t, t1, u, out, loop, settings, model, act, ramp, work, events, peak):
     """Hold a reel command over ``[t, t1]`` (the ramp of
-    :func:`tethercontrol.loop.actuators.reel_ramp`), integrating piece by piece."""
-    cs, u_a, slope, end = reel_ramp(t, t1, state.rate, u, loop.a_max)
-    for q in range(cs.size - 1):
+    :func:`tethercontrol.loop.actuators.ramp_into`, into ``ramp``), integrating piece by piece."""
+    nc = ramp_into(t, t1, state.rate, u, loop.a_max, ramp)
+    cs = ramp.cuts
+    for q in range(nc - 1):
         a, b = cs[q], cs[q + 1]
-        set_reel(act, q, a, b, cs, u_a, slope, state.travel)
-        integrate_piece(state, a, b, out, np.int64(KIND_REEL), settings, model, act, events,
-                        peak)
+        set_reel(act, q, a, b, cs, ramp.u_a, ramp.slope, state.travel)
+        integrate_piece(state, a, b, out, np.int64(KIND_REEL), settings, model, act, work,
+                        events, peak)
         if state.st[STATUS] != STATUS_OK:
             return
-    state.rate[:] = end
+    state.rate[:] = ramp.end
 
 
 @kernel
@@ -190,11 +177,12 @@ def servo_targets(state, t, t1, u, loop, act):
 
 
 @kernel
-def _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak):
+def _servo_hold(state, t, t1, u, out, loop, settings, model, act, work, events, peak):
     """Hold a tension command over ``[t, t1]`` (:func:`servo_targets`), integrating it (the
     servos', or the winches' tension loops')."""
     servo_targets(state, t, t1, u, loop, act)
-    integrate_piece(state, t, t1, out, np.int64(loop.kind), settings, model, act, events, peak)
+    integrate_piece(state, t, t1, out, np.int64(loop.kind), settings, model, act, work, events,
+                    peak)
 
 
 @kernel
@@ -205,6 +193,8 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
     n = model.size
     st = state.st
     events = event_lists()
+    work = workspace(state.y.size, state.side.size)  # (the integrator's and the ramp's scratch)
+    ramp = ramp_buffers(n)
     s = np.empty(6 + 2 * n)
     lam = np.empty(n)
     u = np.empty(n)
@@ -224,11 +214,12 @@ def run_linear_loop(state, t_pause, out, loop, settings, model, act, law, peak):
             break
         state.mode[0] = logged_mode(law, state.xc)
         if held:
-            _servo_hold(state, t, t1, u, out, loop, settings, model, act, events, peak)
+            _servo_hold(state, t, t1, u, out, loop, settings, model, act, work, events, peak)
         else:
             for j in range(n):
                 u[j] = min(max(u[j], -loop.limit), loop.limit)
-            _reel_hold(state, t, t1, u, out, loop, settings, model, act, events, peak)
+            _reel_hold(state, t, t1, u, out, loop, settings, model, act, ramp, work, events,
+                       peak)
         if st[STATUS] != STATUS_OK:
             break
         if st[NSTEPS] >= settings.max_steps and t1 < loop.t_end:  # (at the end: done)

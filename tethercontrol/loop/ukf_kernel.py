@@ -27,10 +27,18 @@ import numpy as np
 from ..compiled import kernel
 from ..estimation.core import accel_noise, wrap
 from ..estimation.sigma import censored_sigma_update, sigma_points, unscented_moments
-from ..integrate.integrator import STATUS_MAX_STEPS, STATUS_OK, Settings, cut_pending
+from ..integrate.integrator import (
+    STATUS_MAX_STEPS,
+    STATUS_OK,
+    Settings,
+    cut_pending,
+    event_lists,
+    workspace,
+)
 from ..integrate.sampleflow import VAR_NONE, flow_pieces
 from ..integrate.smallmat import matmul
 from ..model.transforms import cartesian_state, spherical_jacobian, spherical_state
+from .actuators import ramp_buffers
 from .ekf_kernel import (
     H_EST,
     NFEV_EST,
@@ -42,7 +50,7 @@ from .ekf_kernel import (
     law_hold,
     watch_readings,
 )
-from .linear_kernel import I_EVAL, NSTEPS, STATUS, K, T, event_lists
+from .linear_kernel import I_EVAL, NSTEPS, STATUS, K, T
 
 __all__ = ["run_ukf_loop"]
 
@@ -134,6 +142,7 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
     nx = fstate.x.size
     st = state.st
     events = event_lists()
+    work, ramp = workspace(state.y.size, state.side.size), ramp_buffers(n)
     u, z, zf, zl = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     pts, ends = np.empty((2 * nx + 1, nx)), np.empty((2 * nx + 1, nx))
     # (the reel hold's pieces, and a split where a tether breaks)
@@ -152,13 +161,14 @@ def run_ukf_loop(state, fstate, t_pause, out, sensors, filt, sig, loop, settings
                 st[STATUS] = STATUS_NOT_POSITIVE
                 break
             if sub == 0:
-                ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u)
+                ok, hold = law_hold(state, fstate, t, t_hold, zl, loop, model, act, law, u,
+                                    ramp)
                 if not ok:
                     break
             l0 = state.y[6:6 + n].copy()
             i_s = int(st[I_EVAL])
             n_pc = _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
-                                 acts, events, peak)
+                                 acts, work, events, peak)
             if n_pc < 0:
                 break
             if not sigma_points(fstate.x, fstate.P, sig.lam, pts):

@@ -1,5 +1,6 @@
 """Analytic and paper reference values for the nonlinear model (each with its source)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -42,6 +43,22 @@ def test_equilibrium_tension_is_3_m_omega2_L(name):
     # at rest in equilibrium nothing moves: length and tension stay put to the tolerance
     assert np.ptp(r.length_m) < 1e-8 * length
     assert np.ptp(r.tension_n.sum(axis=1)) < 1e-6 * expected
+
+
+def test_the_remembered_rest_length_is_the_cases_own():
+    # Rest lengths are solved once per case and attitude and then remembered: a case that
+    # differs in one tether's stiffness, or another attitude, is solved again, and each gives
+    # what a fresh solve gives.
+    from tethercontrol.problem.initial import _equilibrium_length_m
+
+    s = tc.case("paper-1km-two")
+    t0 = s.tethers[0]
+    stiffer = s.replace(tethers=(dataclasses.replace(t0, area_factor=2 * t0.area_factor),
+                                 s.tethers[1]))
+    for system, alpha in [(s, 0.0), (stiffer, 0.0), (s, 0.1), (s, 0.0)]:
+        got = tc.equilibrium_length_m(system, alpha)
+        assert got == _equilibrium_length_m(system, alpha, 0.0, 0.0, 0.0)
+    assert tc.equilibrium_length_m(stiffer) < tc.equilibrium_length_m(s)
 
 
 def test_paper_mean_tensions(run_1km_two, run_100km_two):

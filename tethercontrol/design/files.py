@@ -80,10 +80,23 @@ def _shipped(kind_key):
     out = {}
     for entry in sorted(_designs_dir().iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".toml"):
-            data = tomllib.loads(entry.read_text(encoding="utf-8"))
-            if kind_key in data:
-                out[entry.name[:-5]] = data.get("description", "")
+            keys, description = _outline(entry.read_text(encoding="utf-8"))
+            if kind_key in keys:
+                out[entry.name[:-5]] = description
     return out
+
+
+#: a shipped file's text -> its top-level keys and description (every run that names a shipped
+#: design lists them: parsing them all again each time took as long as a short run)
+_OUTLINES: dict[str, tuple[frozenset, str]] = {}
+
+
+def _outline(text):
+    """The top-level keys and the description of a design file's ``text``, parsed once."""
+    if text not in _OUTLINES:
+        data = tomllib.loads(text)
+        _OUTLINES[text] = frozenset(data), data.get("description", "")
+    return _OUTLINES[text]
 
 
 @dataclass(frozen=True)

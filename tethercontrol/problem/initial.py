@@ -58,6 +58,25 @@ def equilibrium_length_m(
         field there does not pull the subsatellite away from the orbiter), so that no static
         length exists.
     """
+    try:
+        key = (system, float(alpha_rad), float(gamma_rad), float(alpha_dtheta), float(gamma_dtheta))
+        hash(key)
+    except TypeError:  # (a case with an unhashable part: solved every time)
+        return _equilibrium_length_m(system, alpha_rad, gamma_rad, alpha_dtheta, gamma_dtheta)
+    if key not in _LENGTHS:
+        if len(_LENGTHS) >= 64:
+            _LENGTHS.pop(next(iter(_LENGTHS)))
+        _LENGTHS[key] = _equilibrium_length_m(*key)
+    return _LENGTHS[key]
+
+
+#: solved rest lengths by case and attitude: a run builds its problem up to four times (the
+#: design's linearizations and the run), and each solve is a Brent search of a millisecond or two
+_LENGTHS: dict = {}
+
+
+def _equilibrium_length_m(system, alpha_rad, gamma_rad, alpha_dtheta, gamma_dtheta):
+    """:func:`equilibrium_length_m`, solved."""
     sc = system.scaling
     P = sc.length(np.array([t.attachment_m for t in system.tethers]))
     delta = sc.force(np.array([t.axial_stiffness_n for t in system.tethers]))

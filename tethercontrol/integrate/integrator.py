@@ -44,7 +44,7 @@ from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
 __all__ = ["Integration", "Settings", "Workspace", "cut_pending", "cut_row", "event_lists",
            "integrate", "integrate_beads", "integrate_into", "integrate_massless",
-           "integrate_variational", "no_watch", "pending_break", "workspace"]
+           "integrate_massless_into", "integrate_variational", "no_watch", "pending_break", "workspace"]
 
 #: status codes of an :data:`Integration`
 STATUS_OK = 0
@@ -226,6 +226,15 @@ def integrate_into(work, y, t0, t1, t_pause, h_abs, side, outputs, events, setti
     if has_beads(model):
         return _drive(beads.bead_derivative, True, work, y, t0, t1, t_pause, h_abs, side,
                       outputs, events, settings, model, act, peak)
+    return integrate_massless_into(work, y, t0, t1, t_pause, h_abs, side, outputs, events,
+                                   settings, model, act, peak)
+
+
+@kernel
+def integrate_massless_into(work, y, t0, t1, t_pause, h_abs, side, outputs, events, settings,
+                            model, act, peak):
+    """:func:`integrate_into` of a model without beads (the estimator's: compiles one model
+    only)."""
     return _drive(massless.state_derivative, False, work, y, t0, t1, t_pause, h_abs, side,
                   outputs, events, settings, model, act, peak)
 

@@ -50,9 +50,11 @@ from .integrator import (
     STATUS_OK,
     Integration,
     Settings,
-    integrate_massless,
+    event_lists,
+    integrate_massless_into,
     integrate_variational,
     no_watch,
+    workspace,
 )
 from .matexp import expm
 from .smallmat import matmul, norm1
@@ -172,14 +174,11 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     in one Bogacki-Shampine step, where that step meets the tolerances and no tether changes
     branch in it (its outputs from the step's cubic dense output); else, and always with
     ``var``, DOP853 takes it."""
-    y = y0
+    y = y0.copy()  # (integrated in place)
     i = nfev = nsteps = 0
-    ev_t, ev_j, ev_d = [0.0], [0], [0]
-    ev_t.pop()
-    ev_j.pop()
-    ev_d.pop()
-    res = Integration(STATUS_OK, cuts[0], y0.copy(), h_abs, y_eval, 0, np.empty(0),
-                      np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), 0, 0)
+    status, t = STATUS_OK, cuts[0]
+    events = event_lists()
+    work = workspace(y.size, side.size) if not var else workspace(0, 0)
     K = np.empty((4, y0.size))
     peak = no_watch()
     for q in range(cuts.size - 1):
@@ -196,30 +195,33 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
                     bs23_eval((t_eval[k] - a) / (b - a), y, b - a, K, y_eval[k])
                 i = j
                 nsteps += 1
-                y = y_new
-                res = Integration(STATUS_OK, b, y, h_abs, y_eval, 0, res.ev_theta,
-                                  res.ev_tether, res.ev_direction, 0, 0)
+                y[:] = y_new
+                t = b
                 continue
         left = Settings(settings.rtol, settings.atol, max(settings.max_steps - nsteps, 1))
-        if var:
+        if var:  # (a sample with a transition: rare, allocating)
             res = integrate_variational(y, a, b, b, h_abs, side, t_eval[i:j], left, model,
                                         acts[q], peak)
+            status, t, h_abs, n_eval, nf, ns = (res.status, res.t, res.h_abs, res.n_eval,
+                                                res.nfev, res.nsteps)
+            y[:] = res.y
+            y_eval[i:i + n_eval] = res.y_eval[:n_eval]
+            for e in range(res.ev_theta.size):
+                events[0].append(res.ev_theta[e])
+                events[1].append(res.ev_tether[e])
+                events[2].append(res.ev_direction[e])
         else:
-            res = integrate_massless(y, a, b, b, h_abs, side, t_eval[i:j], left, model, acts[q],
-                                     peak)
-        nfev += res.nfev
-        nsteps += res.nsteps
-        y_eval[i:i + res.n_eval] = res.y_eval[:res.n_eval]
-        for e in range(res.ev_theta.size):
-            ev_t.append(res.ev_theta[e])
-            ev_j.append(res.ev_tether[e])
-            ev_d.append(res.ev_direction[e])
-        i += res.n_eval
-        y, h_abs = res.y, res.h_abs
-        if res.status != STATUS_OK:
+            status, t, h_abs, n_eval, nf, ns = integrate_massless_into(
+                work, y, a, b, b, h_abs, side, (t_eval[i:j], y_eval[i:j]), events, left, model,
+                acts[q], peak)
+        nfev += nf
+        nsteps += ns
+        i += n_eval
+        if status != STATUS_OK:
             break
-    return Integration(res.status, res.t, res.y, h_abs, y_eval, i, np.array(ev_t),
-                       np.array(ev_j), np.array(ev_d), nfev, nsteps)
+    ev_t, ev_j, ev_d = events
+    return Integration(status, t, y, h_abs, y_eval, i, np.array(ev_t), np.array(ev_j),
+                       np.array(ev_d), nfev, nsteps)
 
 
 @kernel

@@ -10,6 +10,10 @@ in one process. Three runs of the same case, same tolerances
   (``loop="compiled"``, no Python per sample);
 * reference: the same with ``loop="python"`` (Python at every sample: the uncompiled loop).
 
+The closed loop's time is then split: its fixed cost (a run of 0.001 orbit: the LQR design and
+the set-up), its right-hand-side evaluations at the open loop's cost per evaluation, and the
+rest per sample, the loop's own overhead (target: at most 2 us).
+
 Each is warmed up once (numba's compilation is cached across processes) and timed as the best of
 ``--repeat`` runs (the open loop, about 20 ms, as the best of at least 30: its spread on this
 machine is larger than that of the longer runs). The printed ratios are project / baseline and
@@ -47,10 +51,15 @@ def main(argv=None):
 
     for kw in ({}, {"controller": args.controller}, {"controller": args.controller, "loop": "python"}):
         run(**kw)  # warm-up: numba cache load, equilibrium and design
-    t_open, _ = best_of(max(30, args.repeat), run)  # 20 ms: its spread needs more repeats
+    t_open, r_open = best_of(max(30, args.repeat), run)  # 20 ms: its spread needs more repeats
     t_comp, r_comp = best_of(args.repeat, lambda: run(controller=args.controller))
     t_py, r_py = best_of(max(1, args.repeat // 2), lambda: run(controller=args.controller,
                                                                loop="python"))
+    t_fixed, _ = best_of(max(10, args.repeat), lambda: tc.simulate(s, 0.001,
+                                                                   controller=args.controller))
+    samples = r_comp.controller["samples"]
+    t_rhs = t_open * r_comp.nfev / r_open.nfev  # (the loop's evaluations at the open loop's cost)
+    per_sample = (t_comp - t_fixed - t_rhs) / samples
     diff = float(np.max(np.abs(r_comp.alpha_rad - r_py.alpha_rad)))
     print(f"{args.case}, {args.orbits:g} orbits, controller {args.controller} "
           f"({r_comp.controller['samples']} samples)")
@@ -61,12 +70,22 @@ def main(argv=None):
           f"(target <= 4x)")
     print(f"  closed loop, Python loop    {t_py:8.3f} s   {t_py / t_open:6.1f}x the open loop; "
           f"{t_py / t_comp:.1f}x the compiled loop")
+    print(f"  compiled loop's fixed cost  {t_fixed:8.3f} s   (a 0.001-orbit run: design, set-up)")
+    print(f"  its right-hand-side calls   {t_rhs:8.3f} s   ({r_comp.nfev / r_open.nfev:.1f}x the open "
+          f"loop's, at its cost per call)")
+    print(f"  the rest, per sample        {per_sample * 1e6:8.1f} us  (target <= 2 us)")
     print(f"  largest pitch difference compiled - Python: {diff:.2e} rad")
     what = f"{args.case}, {args.orbits:g} orbits"
     rec.figure("open_s", f"open loop, {what}", t_open, "s")
     rec.figure("compiled_s", f"{args.controller}, compiled loop", t_comp, "s",
                f"{r_comp.controller['samples']} samples")
     rec.figure("compiled_ratio", "compiled loop / open loop", t_comp / t_open, "x", "target <= 4")
+    rec.figure("fixed_s", "compiled loop's fixed cost (a 0.001-orbit run)", t_fixed, "s",
+               "LQR design and set-up")
+    rec.figure("rhs_ratio", "its right-hand-side calls / the open loop's",
+               r_comp.nfev / r_open.nfev, "x")
+    rec.figure("per_sample_us", "the rest, per sample: the loop's overhead", per_sample * 1e6,
+               "us", "target <= 2")
     rec.figure("python_s", f"{args.controller}, Python at every sample", t_py, "s")
     rec.figure("python_ratio", "Python loop / compiled loop", t_py / t_comp, "x")
     rec.save()

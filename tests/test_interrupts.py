@@ -166,6 +166,17 @@ def test_ctrl_c_in_a_monte_carlo_stops_the_workers(tmp_path):
     _assert_no_process_left(proc)
 
 
+@pytest.fixture
+def python_takes_ctrl_c():
+    """Python's own SIGINT handler for the test: deferred() takes Ctrl-C over only from it, and
+    leaves an ignored SIGINT ignored (pytest started in the background, or under nohup, inherits
+    SIG_IGN)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.usefixtures("python_takes_ctrl_c")
 def test_interrupted_is_a_keyboard_interrupt_raised_at_the_next_check():
     # in the API (a notebook's Ctrl-C), the same deferral: the run stops with Interrupted
     with pytest.raises(KeyboardInterrupt) as info, interrupts.deferred():
@@ -178,6 +189,7 @@ def test_interrupted_is_a_keyboard_interrupt_raised_at_the_next_check():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+@pytest.mark.usefixtures("python_takes_ctrl_c")
 def test_an_interrupt_after_the_last_check_is_not_dropped():
     with pytest.raises(Interrupted), interrupts.deferred():
         os.kill(os.getpid(), signal.SIGINT)
@@ -201,6 +213,7 @@ def test_interrupted_survives_pickling_from_a_worker():
         assert type(back) is Interrupted and str(back) == str(exc) and back.theta == exc.theta
 
 
+@pytest.mark.usefixtures("python_takes_ctrl_c")
 def test_a_run_in_another_thread_leaves_the_main_threads_ctrl_c_alone():
     # Python delivers SIGINT to the main thread: a run in a worker thread neither takes its
     # flag nor switches off the main thread's deferral

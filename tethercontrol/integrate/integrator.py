@@ -22,7 +22,7 @@ The entry points: :func:`integrate` for the plant (the massless or the beaded mo
 filter's transition matrix). Each allocates its scratch, state and outputs;
 :func:`integrate_into` is :func:`integrate` for a loop that calls it at every sample, in a
 :data:`Workspace` and into the caller's arrays (the compiled loops call it three times a sample
-for a reel that ramps, where the allocations cost as much as the integration's own bookkeeping).
+for a reel that ramps, so that a sample allocates nothing).
 """
 
 from __future__ import annotations
@@ -44,7 +44,8 @@ from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
 __all__ = ["Integration", "Settings", "Workspace", "cut_pending", "cut_row", "event_lists",
            "integrate", "integrate_beads", "integrate_into", "integrate_massless",
-           "integrate_massless_into", "integrate_variational", "no_watch", "pending_break", "workspace"]
+           "integrate_massless_into", "integrate_variational", "integrate_variational_into",
+           "no_watch", "pending_break", "workspace"]
 
 #: status codes of an :data:`Integration`
 STATUS_OK = 0
@@ -177,6 +178,15 @@ def integrate_variational(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, mo
     integrated with the state through DOP853's stages and every located transition."""
     return _allocating(variational.state_derivative_var, False, y0, t0, t1, t_pause, h_abs,
                        side, t_eval, settings, model, act, peak)
+
+
+@kernel
+def integrate_variational_into(work, y, t0, t1, t_pause, h_abs, side, outputs, events, settings,
+                               model, act, peak):
+    """:func:`integrate_into` of :func:`integrate_variational`'s state and transition matrix
+    (``work`` sized for both)."""
+    return _drive(variational.state_derivative_var, False, work, y, t0, t1, t_pause, h_abs, side,
+                  outputs, events, settings, model, act, peak)
 
 
 @kernel

@@ -52,7 +52,7 @@ from .integrator import (
     Settings,
     event_lists,
     integrate_massless_into,
-    integrate_variational,
+    integrate_variational_into,
     no_watch,
     workspace,
 )
@@ -178,7 +178,7 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     i = nfev = nsteps = 0
     status, t = STATUS_OK, cuts[0]
     events = event_lists()
-    work = workspace(y.size, side.size) if not var else workspace(0, 0)
+    work = workspace(y.size, side.size)
     K = np.empty((4, y0.size))
     peak = no_watch()
     for q in range(cuts.size - 1):
@@ -199,21 +199,13 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
                 t = b
                 continue
         left = Settings(settings.rtol, settings.atol, max(settings.max_steps - nsteps, 1))
-        if var:  # (a sample with a transition: rare, allocating)
-            res = integrate_variational(y, a, b, b, h_abs, side, t_eval[i:j], left, model,
-                                        acts[q], peak)
-            status, t, h_abs, n_eval, nf, ns = (res.status, res.t, res.h_abs, res.n_eval,
-                                                res.nfev, res.nsteps)
-            y[:] = res.y
-            y_eval[i:i + n_eval] = res.y_eval[:n_eval]
-            for e in range(res.ev_theta.size):
-                events[0].append(res.ev_theta[e])
-                events[1].append(res.ev_tether[e])
-                events[2].append(res.ev_direction[e])
+        outputs = (t_eval[i:j], y_eval[i:j])
+        if var:
+            status, t, h_abs, n_eval, nf, ns = integrate_variational_into(
+                work, y, a, b, b, h_abs, side, outputs, events, left, model, acts[q], peak)
         else:
             status, t, h_abs, n_eval, nf, ns = integrate_massless_into(
-                work, y, a, b, b, h_abs, side, (t_eval[i:j], y_eval[i:j]), events, left, model,
-                acts[q], peak)
+                work, y, a, b, b, h_abs, side, outputs, events, left, model, acts[q], peak)
         nfev += nf
         nsteps += ns
         i += n_eval

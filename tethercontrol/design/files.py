@@ -87,7 +87,7 @@ def _shipped(kind_key):
 
 
 #: a shipped file's text -> its top-level keys and description (every run that names a shipped
-#: design lists them: parsing them all again each time took as long as a short run)
+#: design lists them all, so each is parsed once, not at every run)
 _OUTLINES: dict[str, tuple[frozenset, str]] = {}
 
 

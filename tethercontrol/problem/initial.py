@@ -71,7 +71,7 @@ def equilibrium_length_m(
 
 
 #: solved rest lengths by case and attitude: a run builds its problem up to four times (the
-#: design's linearizations and the run), and each solve is a Brent search of a millisecond or two
+#: design's linearizations, its equilibrium and the run), each needing the same Brent search
 _LENGTHS: dict = {}
 
 

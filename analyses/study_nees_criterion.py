@@ -72,26 +72,27 @@ def half_lag(lag_orbits, corr):
 
 
 def _model_nees(half_orbits, rng, runs, orbits, times, dim):
-    """The consistent model filter's NEES, ``runs`` values at each of ``times`` times evenly over
-    ``orbits``: each run's error a Gaussian AR(1) process of unit covariance whose NEES keeps half
-    its correlation over ``half_orbits``."""
+    """The consistent model filter's NEES, an array of shape ``runs`` (an int or a shape: a
+    Monte Carlo of runs, or several of them at once) at each of ``times`` times evenly over
+    ``orbits``: each run's error a Gaussian AR(1) process of unit covariance whose NEES keeps
+    half its correlation over ``half_orbits``."""
     rho = np.sqrt(0.5) ** (orbits / times / half_orbits)  # (the NEES' correlation is rho^2)
-    e = rng.standard_normal((runs, dim))
+    e = rng.standard_normal((*np.atleast_1d(runs), dim))
     for _ in range(times):
-        yield np.sum(e * e, axis=1)
+        yield np.sum(e * e, axis=-1)
         e = rho * e + np.sqrt(1.0 - rho * rho) * rng.standard_normal(e.shape)
 
 
 def consistent_fractions(half_orbits, rng, seeds, runs=50, orbits=2.0, times=1080, dim=6):
     """The share of times inside the 95 % bounds of the ``runs``-run average NEES, on each of
-    ``seeds`` seeds, of the consistent model filter (:func:`_model_nees`)."""
+    ``seeds`` seeds, of the consistent model filter (:func:`_model_nees`). The seeds' Monte
+    Carlos are drawn side by side, each its own independent runs."""
     lo, hi = chi2.ppf([0.025, 0.975], dim * runs) / runs
-    out = np.empty(seeds)
-    for s in range(seeds):
-        inside = sum(lo <= np.mean(nees) <= hi
-                     for nees in _model_nees(half_orbits, rng, runs, orbits, times, dim))
-        out[s] = inside / times
-    return out
+    inside = np.zeros(seeds)
+    for nees in _model_nees(half_orbits, rng, (seeds, runs), orbits, times, dim):
+        mean = nees.mean(axis=1)
+        inside += (lo <= mean) & (mean <= hi)
+    return inside / times
 
 
 def model_run_means(half_orbits, rng, runs=2000, orbits=2.0, times=1080, dim=6):

@@ -225,7 +225,7 @@ def test_a_reel_law_about_the_libration_follows_it_and_reels_less():
         off.append(float(np.max(np.abs((r.alpha_rad - ref)[last]))))
     assert off[1] < 0.2 * off[0]
     assert sum(runs[1].controller["reel_travel_m"]) < 0.5 * sum(runs[0].controller["reel_travel_m"])
-    assert runs[1].controller["loop"] == "python" and runs[0].controller["loop"] == "compiled"
+    assert runs[1].controller["loop"] == "compiled" and runs[0].controller["loop"] == "compiled"
     law = tc.bind_design(about, s)
     assert law.params["reference"] == "periodic"
     with pytest.raises(ConfigurationError, match="has no periodic solution"):
@@ -262,6 +262,35 @@ def test_a_tension_law_about_the_libration_feeds_its_tensions_forward():
     m = measure(sol.theta[k], sol.states[k], sol.tensions[k])
     law.controller.reset()
     np.testing.assert_allclose(law.controller.command(m), sol.tensions[k], rtol=1e-9)
+
+
+@pytest.mark.parametrize("law", ["lqr-reel-rate", "lqr-tension"])
+def test_the_compiled_loop_about_the_libration_is_the_python_one(law):
+    # the law about the periodic reference runs compiled (the reference's table inside the
+    # linear law: tethercontrol.loop.law_kernel.linear_law); its Python command is the reference,
+    # here through a cut of tether 2 at 0.5 orbit too, after which the law bound again to
+    # tether 1 follows that case's own libration (measured: 1.7e-14 rad apart at most, on a
+    # swing of 0.06 rad)
+    import dataclasses
+
+    from tethercontrol.problem.faults import Fault
+
+    s = _case("paper-100km-two", 0.05)
+    d = tc.load_design(law)
+    about = dataclasses.replace(d, params={**d.params, "reference": "periodic"})
+    compiled = []
+    for case in (s, s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.5),))):
+        a, b = (tc.simulate(case, 1.0, controller=about, points_per_orbit=100, loop=loop)
+                for loop in ("compiled", "python"))
+        compiled.append(a)
+        assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
+        assert np.max(np.abs(a.alpha_rad - b.alpha_rad)) <= 1e-11 * np.max(np.abs(b.alpha_rad))
+        np.testing.assert_allclose(a.tension_n, b.tension_n, rtol=0,
+                                   atol=1e-9 * np.max(b.tension_n))
+        assert len(a.faults) == len(case.faults)
+    # a reference that moves the law: the same run about the vertical is another one
+    plain = tc.simulate(s, 1.0, controller=d, points_per_orbit=100)
+    assert np.max(np.abs(plain.alpha_rad - compiled[0].alpha_rad)) > 1e-3
 
 
 def test_the_beads_run_the_same_frame():

@@ -8,7 +8,9 @@ same loop. :func:`command` runs one sample of it:
 * :data:`~tethercontrol.loop.records.LAW_LINEAR`: :func:`linear_law`, the
   :data:`~tethercontrol.loop.records.LinearForm` ``e = M (s - s_eq)``,
   ``u = u_eq + C xc + D e``, ``xc <- A xc + B e`` (optionally the tension split of
-  ``rate-damping``);
+  ``rate-damping``, and about a periodic reference:
+  :class:`~tethercontrol.loop.reference.PeriodicReference`, whose ``command`` is the Python
+  reference it is tested against);
 * :data:`~tethercontrol.loop.records.LAW_SCHEDULED`: :func:`scheduled_law`, the gain-scheduled
   reel law of ``retrieval-lqr``
   (:class:`~tethercontrol.loop.controllers.ScheduledReelController`, whose ``command`` is the
@@ -38,17 +40,36 @@ STATUS_OFF_SCHEDULE = -4
 
 
 @kernel
-def linear_law(s, xc, law, u):
-    """One sample of the linear law (a :data:`~tethercontrol.loop.records.LinearForm`): the
-    command into ``u``, the controller state ``xc`` advanced."""
-    A, B, C, D, M, s_eq, u_eq, split = law
-    n_e = M.shape[0]
-    e = np.zeros(n_e)
-    for i in range(n_e):
-        acc = 0.0
-        for k in range(s.size):
-            acc += M[i, k] * (s[k] - s_eq[k])
-        e[i] = acc
+def _reference_row(theta, grid, row):
+    """One row of a periodic reference's deviation at ``theta``: interpolated linearly on
+    ``grid`` (one orbit) at ``theta`` mod ``2 pi``, as :meth:`PeriodicReference.deviation
+    <tethercontrol.loop.reference.PeriodicReference.deviation>`."""
+    return np.interp(np.fmod(theta, 2.0 * math.pi), grid, row)  # (C fmod, as math.fmod)
+
+
+@kernel
+def _error(theta, s, law):
+    """``e = M (s - s_eq)``, or about the law's periodic reference ``M (s - d(theta) - s_eq)``."""
+    M, s_eq = law.M, law.s_eq
+    ref = law.ref_theta.size > 0
+    e = np.zeros(M.shape[0])
+    for k in range(s.size):
+        dev = s[k] - s_eq[k]
+        if ref:
+            dev = s[k] - _reference_row(theta, law.ref_theta, law.ref_shift[k]) - s_eq[k]
+        for i in range(e.size):
+            e[i] += M[i, k] * dev
+    return e
+
+
+@kernel
+def linear_law(theta, s, xc, law, u):
+    """One sample at ``theta`` of the linear law (a
+    :data:`~tethercontrol.loop.records.LinearForm`): the command into ``u``, the controller
+    state ``xc`` advanced; about its periodic reference where it has one."""
+    A, B, C, D, u_eq, split = law.A, law.B, law.C, law.D, law.u_eq, law.split
+    e = _error(theta, s, law)
+    n_e = e.size
     nc = xc.size
     for j in range(u.size):
         acc = u_eq[j]
@@ -70,6 +91,10 @@ def linear_law(s, xc, law, u):
             xc[i] = xn[i]
     if split:
         _split(u)
+    if law.ref_feed:  # (a tension law about a reference: the reference's tensions fed forward)
+        nx = s.size - u.size
+        for j in range(u.size):
+            u[j] += _reference_row(theta, law.ref_theta, law.ref_shift[nx + j])
 
 
 @kernel
@@ -193,7 +218,7 @@ def command(theta, s, xc, law, u, cmd):
     elif law.kind == LAW_SWITCHING:
         onoff_law(theta, s, law.switching, xc, u)
     else:
-        linear_law(s, xc, law.linear, u)
+        linear_law(theta, s, xc, law.linear, u)
     for j in range(u.size):
         cmd[j] = u[j]
         if not math.isfinite(u[j]):

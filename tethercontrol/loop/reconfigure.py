@@ -11,8 +11,9 @@ rate columns, and a tension servo's targets are multiplied by the loop's ``live`
 The law carries on with the tethers that remain: a controller designed for the case without
 the cut tethers (the ``runs`` layer designs it) is embedded into the loop's ``N`` tethers
 (:class:`Reduced`): it reads the remaining tethers' signals and commands nothing to the cut
-ones. A linear law stays linear (its matrices embedded), and the on-off law switching (the cut
-tethers out of its choice), so both keep running compiled; its loaded tether is reported in the
+ones. A linear law stays linear (its matrices embedded, and a periodic reference's rows with
+them), and the on-off law switching (the cut tethers out of its choice), so both keep running
+compiled; its loaded tether is reported in the
 loop's numbering.
 """
 
@@ -26,6 +27,7 @@ from ..integrate.integrator import ON_BREAK_DONE, ON_BREAK_PENDING
 from .controller import Measurement, Wrapped
 from .controllers import LinearController
 from .records import Switching
+from .reference import PeriodicReference
 
 __all__ = ["Cut", "Reduced", "embed_linear", "signal_selection", "take_breaks"]
 
@@ -88,9 +90,19 @@ class Reduced(Wrapped):
         self.keep = list(keep)
         self.n = int(n)
         self.switching = getattr(inner, "switching", False)
-        lin = inner.linear_form()
-        self._linear = (embed_linear(inner, self.keep, self.n)
-                        if isinstance(inner, LinearController) and lin is not None else None)
+        # a linear law, or one about a periodic reference: its matrices (and the reference's
+        # rows) embedded, so that it keeps running compiled
+        about = inner if isinstance(inner, PeriodicReference) else None
+        base = inner if about is None else inner.inner
+        self._linear = (embed_linear(base, self.keep, self.n)
+                        if isinstance(base, LinearController) and inner.linear_form() is not None
+                        else None)
+        self._reference = None
+        if about is not None and self._linear is not None:
+            sel = signal_selection(self.keep, self.n)
+            self._reference = dict(ref_theta=about.grid,
+                                   ref_shift=np.ascontiguousarray(sel.T @ about.shift),
+                                   ref_feed=about.kind == "tension")
 
     @property
     def switch_state(self) -> int:
@@ -98,7 +110,10 @@ class Reduced(Wrapped):
         return self.keep[s - 1] + 1 if s else 0
 
     def linear_form(self):
-        return None if self._linear is None else self._linear.linear_form()
+        if self._linear is None:
+            return None
+        form = self._linear.linear_form()
+        return form if self._reference is None else form._replace(**self._reference)
 
     def __getattr__(self, name):
         # the switching law's compiled form and state, where the inner law has them

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+import numpy as np
+
 __all__ = ["LAW_LINEAR", "LAW_SCHEDULED", "LAW_SWITCHING", "LawForm", "LinearForm",
            "LoopSettings", "LoopState", "Outputs", "Schedule", "SensorDraws", "Switching"]
 
@@ -19,7 +21,16 @@ __all__ = ["LAW_LINEAR", "LAW_SCHEDULED", "LAW_SWITCHING", "LawForm", "LinearFor
 #:
 #: ``split`` (bool): after the linear law, keep the total tension and move it between the
 #: tethers so that none is negative (the saturation of ``rate-damping``).
-LinearForm = namedtuple("LinearForm", ["A", "B", "C", "D", "M", "s_eq", "u_eq", "split"])
+#:
+#: A law about a periodic reference (:class:`~tethercontrol.loop.reference.PeriodicReference`)
+#: has ``ref_theta`` (K,), its grid over one orbit, and ``ref_shift`` (len(s), K), the
+#: reference's deviation ``d = s_ref - s_eq`` at those angles: the law then takes ``s - d(theta)``
+#: (``d`` interpolated linearly in ``theta`` mod ``2 pi``), and with ``ref_feed`` adds the
+#: tension part of ``d`` to its command after the split. No reference: ``ref_theta`` empty (the
+#: defaults).
+LinearForm = namedtuple("LinearForm", ["A", "B", "C", "D", "M", "s_eq", "u_eq", "split",
+                                       "ref_theta", "ref_shift", "ref_feed"],
+                        defaults=(np.zeros(0), np.zeros((0, 0)), False))
 
 #: A gain-scheduled reel law for the compiled loop
 #: (:class:`~tethercontrol.loop.controllers.ScheduledReelController`, nondimensional): the

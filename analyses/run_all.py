@@ -48,9 +48,9 @@ LONG = ("study_winch",)
 
 #: the analyses that take longest (tens of seconds each), started first so that the workers
 #: finish together
-_LONG_FIRST = ("study_winch", "study_mpc", "study_bead_robustness", "study_nees_criterion", "fig10_eccentric",
-               "study_estimation", "study_sensor_faults", "study_bead_convergence",
-               "fig8_controlled_retrieval", "study_controllers")
+_LONG_FIRST = ("study_winch", "study_bead_robustness", "study_mpc", "study_nees_criterion",
+               "study_estimation", "study_bead_convergence", "study_sensor_faults",
+               "fig8_controlled_retrieval", "fig10_eccentric", "study_controllers")
 
 
 def _one(name: str, out: Path) -> tuple[str, float, list[Path], str]:

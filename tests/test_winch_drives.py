@@ -264,6 +264,36 @@ def test_the_acceleration_limit_holds_the_drum_and_inf_is_no_limit():
     assert accel[1] == pytest.approx(2e-4, rel=1e-6)
 
 
+def test_after_the_acceleration_limit_releases_the_speed_loop_does_not_wind_up():
+    # the exponential retrieval program asks the drums at rest for 0.059 m/s at once: each
+    # drum ramps at a_max = 2e-4 m/s^2 exactly (v = -a_max t, the closed form) and reaches the
+    # reference after about 295 s. Its integral waited through the ramp; had it run, it would
+    # hold the ramp's error, about v_ref t / 2 = 8.6 m of line, and the drum would run past
+    # the reference at a_max for about as long as the ramp took. It runs past only while the
+    # integral, frozen at the start's pull, takes up the load that changed during the ramp
+    # (tether 2 went slack): a few seconds at a_max at most, then the PI follows the program
+    # (measured: a peak of 0.78 % on tether 2, 0.09 % on tether 1, and 0.094 % at most from
+    # 10 s after the release on, the PI's lag behind the decelerating reference)
+    a_max, settle = 2e-4, 10.0
+    s = on_winches(load_case(ONE_KM, ["reel.program=exponential", "reel.rate_constant=0.05"]),
+                   accel_max_m_s2=a_max)
+    r = tc.simulate(s, 0.2, points_per_orbit=20000)
+    c = r.columns()
+    t, w = r.time_s, s.orbit.rate_rad_s
+    for j in (1, 2):
+        v = c[f"drum_rate_{j}_rad_s"] * s.winches[j - 1].drum_radius_m  # [m/s], paying out
+        ref = -0.05 * c[f"unstretched_{j}_m"] * w  # the program's rate [m/s]
+        release = np.flatnonzero(np.abs(v) >= np.abs(ref))[0]
+        assert 280.0 < t[release] < 300.0
+        ramp = (t > 1.0) & (t < t[release] - 10.0)
+        np.testing.assert_allclose(-v[ramp] / t[ramp], a_max, rtol=1e-4)
+        after = t >= t[release]
+        settled = t >= t[release] + settle
+        past = np.abs(v - ref)
+        assert np.max(past[after]) <= a_max * settle  # (it runs past for seconds, not minutes)
+        assert np.max(past[settled] / np.abs(ref[settled])) < 2e-3
+
+
 # --- the case file
 
 

@@ -15,9 +15,9 @@ faults, so the sensors that do not fail read what they would have.
 with the reading noise) is white with unit variance while the filter is consistent and the
 sensor sound. Per sensor, over blocks of ``window`` readings, two tests of that:
 
-* too large: the block's mean of ``r^2`` above ``chi2.ppf(1 - p, w) / w`` (a bias, more noise,
+* too large: the block's mean of ``r^2`` above ``chi2_ppf(1 - p, w) / w`` (a bias, more noise,
   a reading stuck away from the truth);
-* too steady: the block's sample variance of ``r`` below ``chi2.ppf(p, w - 1) / (w - 1)`` (a
+* too steady: the block's sample variance of ``r`` below ``chi2_ppf(p, w - 1) / (w - 1)`` (a
   stuck reading has no noise at all; its innovation follows only the prediction).
 
 A sensor whose block fails is **flagged** (left out of the updates) only if another sensor,
@@ -42,10 +42,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.stats import chi2
 
 from ..compiled import kernel
 from ..model.records import CUT_MODE
+from .chisquare import chi2_ppf
 from .core import censored_moments, stretch
 from .encoders import servo_model
 
@@ -211,8 +211,8 @@ class Isolation:
             self.iso = np.zeros(3)
         else:
             w, p = int(table["window_samples"]), float(table["false_alarm_probability"])
-            lower = 0.0 if coarse else chi2.ppf(p, w - 1) / (w - 1)
-            self.iso = np.array([w, chi2.ppf(1.0 - p, w) / w, lower])
+            lower = 0.0 if coarse else chi2_ppf(p, w - 1) / (w - 1)
+            self.iso = np.array([w, chi2_ppf(1.0 - p, w) / w, lower])
         self.watch = np.zeros((n, N_WATCH))
         self.watch[:, W_VERDICT] = -1.0
 

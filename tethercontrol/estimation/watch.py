@@ -13,7 +13,8 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import chi2
+
+from .chisquare import chi2_ppf
 
 __all__ = ["DivergenceWatch", "Fading", "Gate"]
 
@@ -23,7 +24,7 @@ class Gate:
     readings rejected so far (``rejected``)."""
 
     def __init__(self, probability: float):
-        self.limit = float(chi2.ppf(probability, 1))
+        self.limit = float(chi2_ppf(probability, 1))
         self.rejected = 0
 
     def reject(self, innovation, variance):
@@ -38,7 +39,7 @@ class DivergenceWatch:
 
     def __init__(self, window: int, nz: int):
         self.window = int(window)
-        self.bound = chi2.ppf(0.999, self.window * nz) / self.window
+        self.bound = chi2_ppf(0.999, self.window * nz) / self.window
         self.history = []
         self.high = 0
         self.diverged_theta = None

@@ -24,11 +24,11 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 import numpy as np
-from scipy.stats import chi2
 
 from .. import interrupts
 from ..design.files import load_estimator
 from ..errors import ConfigurationError, EstimateDiverged, Interrupted, SimulationError, TetherBroke
+from ..estimation.chisquare import chi2_ppf
 from ..estimation.prior import prior_sigmas
 from ..model import kinematics
 from ..problem.build import build_problem
@@ -356,9 +356,9 @@ def summarize(results, case, controller, estimator, orbits, seed, executor):
     ade = np.array([r["alpha_dtheta_err"][:k] for r in results])
     n, m = 6, results[0]["nis_dimension"]
     anees, anis, aneesp = nees.mean(axis=0), nis.mean(axis=0), neesp.mean(axis=0)
-    nees_lo, nees_hi = chi2.ppf([0.025, 0.975], n_runs * n) / n_runs
-    nis_lo, nis_hi = chi2.ppf([0.025, 0.975], n_runs * m) / n_runs
-    p_lo, p_hi = chi2.ppf([0.025, 0.975], n_runs * 2) / n_runs
+    nees_lo, nees_hi = chi2_ppf([0.025, 0.975], n_runs * n) / n_runs
+    nis_lo, nis_hi = chi2_ppf([0.025, 0.975], n_runs * m) / n_runs
+    p_lo, p_hi = chi2_ppf([0.025, 0.975], n_runs * 2) / n_runs
 
     def block(avg, lo, hi, dim):
         inside = float(np.mean((avg >= lo) & (avg <= hi)))

@@ -2,8 +2,9 @@
 
 ``chi2_ppf(p, df)`` is ``scipy.stats.chi2.ppf(p, df)`` for ``0 < p < 1`` and ``df > 0``, to
 the bit: ``2 gammaincinv(df / 2, p)``, the expression ``scipy.stats`` evaluates there, taken
-from ``scipy.special`` directly. Importing ``scipy.stats`` takes about half a second, in every
-process that runs a filter; ``scipy.special`` is loaded already.
+from ``scipy.special`` directly, so that importing the run modules does not load
+``scipy.stats`` (about half a second): an open-loop run does without it. (python-control and
+filterpy load it for a closed-loop or filtered run.)
 """
 
 from __future__ import annotations

@@ -46,8 +46,8 @@ MODULES = (
 LONG = ("study_winch",)
 
 
-#: the analyses that take longest (tens of seconds each), started first so that the workers
-#: finish together
+#: the analyses that take longest (seconds to tens of seconds each), longest first, started
+#: before the others so that the workers finish together
 _LONG_FIRST = ("study_winch", "study_bead_robustness", "study_mpc", "study_nees_criterion",
                "study_estimation", "study_bead_convergence", "study_sensor_faults",
                "fig8_controlled_retrieval", "fig10_eccentric", "study_controllers")

@@ -8,7 +8,8 @@ same loop. :func:`command` runs one sample of it:
 * :data:`~tethercontrol.loop.records.LAW_LINEAR`: :func:`linear_law`, the
   :data:`~tethercontrol.loop.records.LinearForm` ``e = M (s - s_eq)``,
   ``u = u_eq + C xc + D e``, ``xc <- A xc + B e`` (optionally the tension split of
-  ``rate-damping``, and about a periodic reference:
+  ``rate-damping``, and about a periodic reference ``d(theta)``: ``e = M (s - d - s_eq)``, and a
+  tension law's ``u`` plus the tension rows of ``d`` after the split:
   :class:`~tethercontrol.loop.reference.PeriodicReference`, whose ``command`` is the Python
   reference it is tested against);
 * :data:`~tethercontrol.loop.records.LAW_SCHEDULED`: :func:`scheduled_law`, the gain-scheduled
@@ -44,7 +45,7 @@ def _reference_row(theta, grid, row):
     """One row of a periodic reference's deviation at ``theta``: interpolated linearly on
     ``grid`` (one orbit) at ``theta`` mod ``2 pi``, as :meth:`PeriodicReference.deviation
     <tethercontrol.loop.reference.PeriodicReference.deviation>`."""
-    return np.interp(np.fmod(theta, 2.0 * math.pi), grid, row)  # (C fmod, as math.fmod)
+    return np.interp(np.fmod(theta, 2.0 * math.pi), grid, row)  # (numba has no math.fmod)
 
 
 @kernel

@@ -19,6 +19,8 @@ __all__ = ["LAW_LINEAR", "LAW_SCHEDULED", "LAW_SWITCHING", "LawForm", "LinearFor
 #:
 #:     e = M (s - s_eq);   u = u_eq + C xc + D e;   xc <- A xc + B e
 #:
+#: (about a periodic reference ``d``, below: ``e = M (s - d(theta) - s_eq)``)
+#:
 #: ``split`` (bool): after the linear law, keep the total tension and move it between the
 #: tethers so that none is negative (the saturation of ``rate-damping``).
 #:

@@ -174,8 +174,8 @@ docstring.
   mean).
 - A filter consistent by construction with that persistence passes the required test (the 50-run
   average inside its 95 % bounds at >= 90 % of times) on {fmt(100 * m['pass_share'], 3)} % of
-  seeds (median share of times inside {fmt(100 * m['median_fraction'], 3)} %, 5th percentile
-  {fmt(100 * m['p05_fraction'], 3)} %).
+  seeds (median share of times inside {fmt(100 * m['median_fraction'], 4)} %, 5th percentile
+  {fmt(100 * m['p05_fraction'], 4)} %).
 - How much of that persistence is the filter's own: its runs' time-mean NEES spread by
   {fmt(m['run_mean_std'], 2)} (largest {fmt(m['run_mean_max'], 3)}) against the model's
   {fmt(m['model_run_mean_std'], 2)} (a run at or above that largest in

@@ -13,8 +13,7 @@ the cut tethers (the ``runs`` layer designs it) is embedded into the loop's ``N`
 (:class:`Reduced`): it reads the remaining tethers' signals and commands nothing to the cut
 ones. A linear law stays linear (its matrices embedded, and a periodic reference's rows with
 them), and the on-off law switching (the cut tethers out of its choice), so both keep running
-compiled; its loaded tether is reported in the
-loop's numbering.
+compiled; its loaded tether is reported in the loop's numbering.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@
 Each law runs from the paper's initial state reading the true state, and reading the EKF's
 estimate (``controllers/ekf.toml``: tension readings at 1 Hz with 0.01 N noise, encoders for the
 tension-servo laws, the estimate starting 0.02 rad and 0.05 orbital rates off); `lqr-reel-rate`,
-the law that acts on tension readings alone, also reads the EKF with fading
-(``controllers/ekf-fading.toml``) and the UKF (``controllers/ukf.toml``). The table gives
+the law that acts on tension readings alone, also reads the EKF without fading
+(``controllers/ekf-plain.toml``) and the UKF (``controllers/ukf.toml``). The table gives
 consistency, error and the wall time per sample of each.
 """
 
@@ -24,9 +24,9 @@ STEM = "study_estimation"
 LAWS = ("onoff", "lqr-tension", "lqr-reel-rate")
 CASES = ("paper-1km-two", "paper-100km-two")
 #: what feeds lqr-reel-rate, the law on tension readings alone: the truth and each estimator
-REEL_FEDS = ("truth", "ekf", "ekf-fading", "ukf")
+REEL_FEDS = ("truth", "ekf", "ekf-plain", "ukf")
 #: line styles of the feeds in the figure
-STYLES = {"truth": "-", "ekf": "--", "ekf-fading": "-.", "ukf": ":"}
+STYLES = {"truth": "-", "ekf": "--", "ekf-plain": "-.", "ukf": ":"}
 
 
 def swings(r):

@@ -10,7 +10,7 @@ nearly the same draw, and the share of times inside is an average over few indep
 This study
 
 1. measures that persistence: ``runs`` runs of that Monte Carlo (seed 0, the shipped
-   ``ekf-fading``; :func:`tethercontrol.runs.montecarlo.run_one`, the command's own runs), the
+   ``ekf``; :func:`tethercontrol.runs.montecarlo.run_one`, the command's own runs), the
    autocorrelation over time of each run's NEES about the runs' average at that time (after the
    first 0.04 orbit), averaged over the runs, and the lag at which it falls to one half;
 2. builds a filter consistent by construction with that persistence: each run's error, 6
@@ -20,8 +20,8 @@ This study
    pass.
 
 The model is a simplification: one exponential persistence, matched at half correlation (the
-measured one, for the shipped ``ekf-fading``, falls faster over the first 0.2 orbit and slower
-after 0.6, by up to 0.17 either way; the figure shows both); it leaves out the filter's first
+measured one, for the shipped ``ekf``, falls faster over the first few tenths of an orbit and
+slower after; the figure shows both); it leaves out the filter's first
 0.04 orbit and its bias. And the persistence is measured on the filter itself, so
 runs that stay overconfident or conservative for the whole run lengthen it: the note compares
 the spread of the runs' time-mean NEES with the model's, which says how much of it is that.
@@ -38,7 +38,7 @@ from tethercontrol.runs.montecarlo import run_one
 from ._common import cli, fmt
 
 STEM = "study_nees_criterion"
-CASE, LAW, ESTIMATOR = "paper-1km-two", "lqr-reel-rate", "ekf-fading"
+CASE, LAW, ESTIMATOR = "paper-1km-two", "lqr-reel-rate", "ekf"
 START = 0.04  # orbits: the filter's first transient, left out of the persistence
 PASS = 0.90  # the requirement: inside at >= 90 % of times
 

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 
 from tethercontrol import case, simulate
 from tethercontrol.design.files import load_estimator
+from tethercontrol.errors import EstimateDiverged
 from tethercontrol.problem.faults import SensorFault
 
 from ._common import cli, fmt
@@ -44,6 +45,13 @@ def _design(name, fault, watch):
                                isolation={**d.isolation, "enabled": watch})
 
 
+def _lost(exc) -> dict:
+    """The measures of a run whose estimate was lost (its propagation failed): where."""
+    return {"flagged_after_s": None, "flagged_fraction": None, "diverged": True,
+            "lost_at_orbits": float(exc.theta / (2 * math.pi)), "rms_alpha_error_last_rad": None,
+            "last_orbit_swing_rad": None, "swing_over_fault_free": None}
+
+
 def _measures(r, clean_swing):
     o = r.theta / (2 * math.pi)
     last = o >= o[-1] - 1.0
@@ -52,7 +60,7 @@ def _measures(r, clean_swing):
     swing = float(0.5 * np.ptp(r.alpha_rad[last]))
     return {"flagged_after_s": rec.get("flagged_after_s"),
             "flagged_fraction": rec.get("flagged_fraction"),
-            "diverged": bool(r.estimator["diverged"]),
+            "diverged": bool(r.estimator["diverged"]), "lost_at_orbits": None,
             "rms_alpha_error_last_rad": float(np.sqrt(np.mean(err[last] ** 2))),
             "last_orbit_swing_rad": swing,
             "swing_over_fault_free": None if clean_swing is None else swing / clean_swing}
@@ -72,7 +80,11 @@ def run(orbits: float = 2.0, points_per_orbit: int = 500, faults=tuple(FAULTS),
     for label in faults:
         table[label] = {}
         for watch in (True, False):
-            r = sim("ekf", FAULTS[label], watch)
+            try:
+                r = sim("ekf", FAULTS[label], watch)
+            except EstimateDiverged as exc:  # (a result: the faulty readings lost the state)
+                table[label]["on" if watch else "off"] = _lost(exc)
+                continue
             table[label]["on" if watch else "off"] = _measures(r, clean_m["last_orbit_swing_rad"])
             runs[(label, watch)] = r
     if ukf:
@@ -80,10 +92,10 @@ def run(orbits: float = 2.0, points_per_orbit: int = 500, faults=tuple(FAULTS),
         table["stuck, ukf"] = {"on": _measures(r, clean_m["last_orbit_swing_rad"])}
     period_s = 2 * math.pi / system.orbit.rate_rad_s
     return ({"orbits": orbits, "period_s": period_s, "table": table},
-            {"faults": _figure(runs, faults)})
+            {"faults": _figure(runs, faults, table)})
 
 
-def _figure(runs, faults):
+def _figure(runs, faults, table):
     fig = Figure(figsize=(11, 9.5), layout="constrained")
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
     stuck = runs.get(("stuck", True))
@@ -100,7 +112,13 @@ def _figure(runs, faults):
     ax1.set_title("a) a stuck tension sensor and the watch's flag")
     for k, label in enumerate(faults):
         for watch, ls in ((True, "-"), (False, "--")):
-            r = runs[(label, watch)]
+            r = runs.get((label, watch))
+            if r is None:  # (lost: no history; where it was lost, marked)
+                at = table[label]["on" if watch else "off"]["lost_at_orbits"]
+                ax2.axvline(at, color=f"C{k}", ls=ls, lw=1.2,
+                            label=f"{label}, watch {'on' if watch else 'off'}: estimate lost "
+                                  f"at {at:.3g} orbit")
+                continue
             x = r.theta / (2 * math.pi)
             err = np.abs(r.extra["alpha_est_rad"] - r.alpha_rad)
             ax2.semilogy(x, np.maximum(err, 1e-12), color=f"C{k}", ls=ls, lw=0.9,
@@ -112,7 +130,9 @@ def _figure(runs, faults):
     ax3.plot(clean.theta / (2 * math.pi), np.degrees(clean.alpha_rad), color="0.4", lw=1.6,
              label="fault-free")
     for k, label in enumerate(faults):
-        r = runs[(label, True)]
+        r = runs.get((label, True))
+        if r is None:
+            continue
         ax3.plot(r.theta / (2 * math.pi), np.degrees(r.alpha_rad), color=f"C{k}", lw=0.8,
                  ls="--", label=f"{label}, watch on")
     ax3.set_ylabel("pitch α [deg]")
@@ -130,18 +150,27 @@ def _row(label, watch, t):
     after = "never" if t["flagged_after_s"] is None else fmt(t["flagged_after_s"], 3)
     ratio = "-" if t["swing_over_fault_free"] is None else fmt(t["swing_over_fault_free"], 4)
     frac = "-" if t["flagged_fraction"] is None else f"{fmt(100 * t['flagged_fraction'], 3)} %"
+    err = (f"lost at {fmt(t['lost_at_orbits'], 3)} orbit" if t["lost_at_orbits"] is not None
+           else fmt(t["rms_alpha_error_last_rad"], 3))
     return (f"| {label} | {watch} | {after} | {frac} | {'yes' if t['diverged'] else 'no'} | "
-            f"{fmt(t['rms_alpha_error_last_rad'], 3)} | {ratio} |")
+            f"{err} | {ratio} |")
 
 
 def note(m) -> str:
     rows = [_row(label, watch, t) for label, by in m["table"].items() for watch, t in by.items()]
     faulty = [t for label, by in m["table"].items() if label != "fault-free"
               for w, t in by.items() if w == "on"]
-    ok = all(t["flagged_after_s"] is not None and not t["diverged"]
+    ok = all(t["flagged_after_s"] is not None and not t["diverged"] and t["lost_at_orbits"] is None
              and t["flagged_after_s"] <= FLAG_WITHIN_ORBITS * m["period_s"]
              and t["swing_over_fault_free"] <= SWING_FACTOR for t in faulty)
-    off = [t for by in m["table"].values() for w, t in by.items() if w == "off"]
+    off = [t for by in m["table"].values() for w, t in by.items()
+           if w == "off" and t["lost_at_orbits"] is None]
+    lost = [(label, by["off"]["lost_at_orbits"]) for label, by in m["table"].items()
+            if "off" in by and by["off"]["lost_at_orbits"] is not None]
+    lost_text = "".join(f" With a {label} sensor it loses the state: its propagation fails at "
+                        f"{fmt(at, 3)} orbit (the fading takes the faulty readings' excess for "
+                        "the filter's own error and widens the prior to follow them)."
+                        for label, at in lost)
     worst = max(off, key=lambda t: t["rms_alpha_error_last_rad"]) if off else None
     clean = m["table"]["fault-free"]["on"]
     return f"""# Sensor faults and the sensor watch
@@ -165,8 +194,9 @@ not there is never used). Without the watch the filter takes the faulty readings
 watch fires, and its pitch error in the last orbit grows up to
 {fmt(worst["rms_alpha_error_last_rad"] / clean["rms_alpha_error_last_rad"], 3) if worst else "-"} times the
 fault-free run's. That error is still small against the pitch swing
-({fmt(clean["last_orbit_swing_rad"], 3)} rad), so here the law holds the pitch either way: what
-the watch keeps is an estimate as good as without the fault, and a filter that stays consistent.
+({fmt(clean["last_orbit_swing_rad"], 3)} rad), so there the law holds the pitch either way.{lost_text}
+What the watch keeps is an estimate as good as without the fault, and a filter that stays
+consistent.
 """
 
 

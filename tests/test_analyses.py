@@ -219,7 +219,7 @@ def test_estimation_study_estimate_fed_matches_truth_fed():
     m, _ = _result("study_estimation")
     key = "paper-100km-two/lqr-reel-rate"
     t = m["table"][f"{key}/truth"]
-    for fed in ("ekf", "ekf-fading", "ukf"):
+    for fed in ("ekf", "ekf-plain", "ukf"):
         e = m["table"][f"{key}/{fed}"]
         assert e["last_swing_rad"] == pytest.approx(t["last_swing_rad"], rel=0.05)
         assert not e["diverged"] and e["rms_alpha_error_rad"] < 1e-3
@@ -346,8 +346,10 @@ def test_sensor_faults_are_flagged_and_the_watch_keeps_the_estimate():
         assert 0.0 < on["flagged_after_s"] <= 0.1 * m["period_s"] and not on["diverged"]
         assert on["swing_over_fault_free"] <= 1.5
         # without the watch the faulty readings are taken: flagged never, the estimate worse
+        # (the stuck one's lost: the ekf's fading follows it; tests/test_sensor_faults.py)
         assert off["flagged_after_s"] is None
-        assert off["rms_alpha_error_last_rad"] > 2 * on["rms_alpha_error_last_rad"]
+        assert (off["lost_at_orbits"] is not None
+                or off["rms_alpha_error_last_rad"] > 2 * on["rms_alpha_error_last_rad"])
         assert on["rms_alpha_error_last_rad"] < 1.5 * clean["rms_alpha_error_last_rad"]
     assert set(figs) == {"faults"}
 

@@ -115,7 +115,7 @@ def test_roll_taken_as_known_is_a_consider_state():
     xs, Ps = x.copy(), P0.copy()
     filt = core.FilterSettings(r, 1e9, True, np.array([0.0, 0.0, 1.0]), est.estimated_states,
                                0.0, np.zeros(3))
-    core.censored_update(xs, Ps, np.zeros(3), z, 0.0, l0, est.model, prob.act, filt)
+    core.censored_update(xs, Ps, np.zeros(3), z, 0.0, l0, est.model, prob.act, filt, False)
     xr, Pr = x.copy(), P0.copy()  # reference: the Joseph form with the roll rows of k zeroed
     m = est.estimated_states.astype(float)
     for j in range(2):
@@ -243,3 +243,31 @@ def test_a_tether_predicted_deep_slack_leaves_the_kalman_update_of_the_other(upd
     assert step > 0
     np.testing.assert_allclose(est.kf.x, x_ref, rtol=0, atol=1e-6 * step)
     np.testing.assert_allclose(est.kf.P, P_ref, rtol=1e-6, atol=1e-9 * np.abs(P).max())
+
+
+def test_the_fading_waits_while_a_sensor_gives_no_reading():
+    # readings 20 sigma off a prior a hundredth of the initial one's standard deviations: the
+    # update inflates it (the ekf's fading), unless ``wait`` (a sensor gave no reading: the
+    # fading then neither inflates nor moves its average; docs, "Estimation: Fading")
+    from tethercontrol.model.records import CUT_MODE
+
+    est, prob = _estimator("censored")
+    l0 = prob.y0[6:].copy()
+    x = est.kf.x.copy()
+    P0 = est.kf.P * 1e-4
+    s, _ = core.stretch(x, True, 0.0, l0, est.model, prob.act)
+    z = s + 20 * np.sqrt(np.diag(est.kf.R)[:2])
+    runs = {}
+    for wait in (False, True):
+        xs, Ps, memory = x.copy(), P0.copy(), est.fade_memory.copy()
+        lam = core.censored_update(xs, Ps, memory, z, 0.0, l0, est.model, prob.act,
+                                   est.filter_settings(), wait)[2]
+        runs[wait] = (lam, memory)
+    assert runs[False][0] == 2.0 and runs[True][0] == 1.0
+    np.testing.assert_array_equal(runs[True][1], est.fade_memory)
+    # what makes the loops wait: a tether not cut whose reading is missing (a cut one's is not)
+    act = prob.act.copy()
+    assert not core.sensor_missing(np.array([1.0, 2.0]), act)
+    assert core.sensor_missing(np.array([1.0, np.nan]), act)
+    act[1, 3] = CUT_MODE
+    assert not core.sensor_missing(np.array([1.0, np.nan]), act)

@@ -111,9 +111,9 @@ def test_console_script_is_installed(tmp_path):
 
 
 def test_the_monte_carlo_prints_shares_of_times_rounded_down():
-    # seed 5 of the 50-run, 2-orbit ekf-fading Monte Carlo at 1 km is inside its NEES bounds at
-    # 89.95 % of times; rounded to the nearest 0.1 that would print as the required 90 % it misses,
-    # so shares are printed to 0.1, rounded down
+    # seed 5 of a 50-run, 2-orbit Monte Carlo of an EKF with fading at 1 km was inside its NEES
+    # bounds at 89.95 % of times; rounded to the nearest 0.1 that would print as the required
+    # 90 % it misses, so shares are printed to 0.1, rounded down
     from tethercontrol.app.cli import _share
 
     assert _share(0.8995305164319248) == "89.9"

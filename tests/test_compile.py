@@ -198,7 +198,7 @@ def test_after_compile_no_run_path_compiles_anything(capsys):
         tc.simulate(s, 0.002)
         for law in ("rate-damping", "lqr-tension"):
             tc.simulate(s, 0.003, controller=law)
-        tc.simulate(s, 0.003, controller="lqr-reel-rate", estimator="ekf-fading")
+        tc.simulate(s, 0.003, controller="lqr-reel-rate", estimator="ekf-plain")
         tc.simulate(tc.case("four-tether-100km"), 0.003, controller="rate-damping",
                     estimator="ukf")
         tc.simulate(s, 0.003, controller="onoff", estimator="ekf")

@@ -177,21 +177,60 @@ def test_fading_factor_matches_the_innovations_it_sees_and_leaves_known_roll_alo
                      ALL2) == 2.0
 
 
-def test_fading_memory_is_an_exponential_average():
-    r, vz, ez = np.array([1e-4]), np.array([2e-4]), np.array([0.0])
+def test_fading_memory_is_an_exponential_average_of_normalized_innovations():
+    r, ez = np.array([1e-4]), np.array([0.0])
     memory = np.zeros(2)
     P = np.eye(6)
     fading = np.array([0.9, 1e9, 2.0])  # threshold out of reach: only the memory moves
     expected = None
-    for inn in (0.01, 0.02, 0.03):
-        core.fade(P, np.array([inn]), r, ez, vz, memory, fading, np.ones(6, bool),
+    for inn, vz in ((0.01, 2e-4), (0.02, 5e-4), (0.03, 3e-4)):
+        core.fade(P, np.array([inn]), r, ez, np.array([vz]), memory, fading, np.ones(6, bool),
                   np.ones(1, bool))
-        expected = inn**2 if expected is None else 0.9 * expected + 0.1 * inn**2
+        u = inn**2 / vz
+        expected = u if expected is None else 0.9 * expected + 0.1 * u
         assert memory[0] == pytest.approx(expected, rel=1e-14)
 
 
+def test_a_converged_filter_is_not_inflated_for_its_wide_start():
+    # A filter from a wide prior: its first innovation is large, and so is its predicted
+    # variance (consistent: one standard deviation); once converged both are a million times
+    # smaller and again consistent. The average of normalized innovations stays at 1 and never
+    # inflates. Averaging the raw squared innovations (the earlier design) carried the start's
+    # 1e-2 N^2 into the converged samples, 1e6 times their variance, and doubled the prior at
+    # every sample for about 270 samples (0.95^270 = 1e-6): the runaway of the estimation guide
+    r = np.array([1e-8])
+    fading = np.array([0.95, 2.5, 2.0])
+    memory = np.zeros(2)
+    mask = np.ones(6, bool)
+    for k in range(100):
+        vz = np.array([1e-2 if k == 0 else 1e-8 + 1e-8])  # N^2: the wide start, then converged
+        P = np.eye(6)
+        z = np.array([np.sqrt(vz[0])])  # one predicted standard deviation off
+        assert core.fade(P, z, r, np.zeros(1), vz, memory, fading, mask, np.ones(1, bool)) == 1.0
+        np.testing.assert_array_equal(P, np.eye(6))
+
+
+def test_the_inflation_stops_at_the_initial_prior():
+    # innovations far beyond any prior: the factor asked for is the cap of 2, but no state's
+    # variance is inflated past its ceiling (appended to the table: the initial prior's)
+    r = np.array([1e-4, 1e-4])
+    vz = np.array([5e-4, 3e-4])
+    ez = np.zeros(2)
+    P0 = np.diag([1.0, 1.0, 3.0, 1.0, 1.0, 1.0])
+    ceiling = np.array([1.5, 1.0, 4.0, 0.5, 9.0, 9.0])  # (state 3 already above its ceiling)
+    P = P0.copy()
+    table = np.concatenate([[0.0, 1.2, 2.0], ceiling])
+    lam = core.fade(P, 10 * np.sqrt(vz), r, ez, vz, np.zeros(3), table, np.ones(6, bool), ALL2)
+    np.testing.assert_allclose(np.diag(P), [1.5, 1.0, 4.0, 1.0, 2.0, 2.0], rtol=1e-14)
+    assert lam == 2.0  # the largest factor applied
+    P = np.diag(ceiling)
+    assert core.fade(P, 10 * np.sqrt(vz), r, ez, vz, np.zeros(3), table, np.ones(6, bool),
+                     ALL2) == 1.0  # (all at the ceiling: nothing moves)
+    np.testing.assert_array_equal(P, np.diag(ceiling))
+
+
 def test_the_shipped_fading_threshold_is_out_of_reach_of_a_consistent_filter():
-    # ekf-fading's threshold against what a consistent filter's innovations do, as fade()
+    # the ekf's fading threshold against what a consistent filter's innovations do, as fade()
     # averages them (the memory test above): two readings a sample, each squared and
     # standardized a chi-square of one degree, of equal predicted variance, as late in a run
     # where both are nearly all sensor noise. At the earlier threshold 1.6 that average crosses
@@ -203,7 +242,7 @@ def test_the_shipped_fading_threshold_is_out_of_reach_of_a_consistent_filter():
     # threshold against that model of the innovations, not the filter
     from scipy.signal import lfilter
 
-    f = load_estimator("ekf-fading").fading
+    f = load_estimator("ekf").fading
     orbit = 2 * np.pi / tc.case("paper-1km-two").orbit.rate_rad_s  # samples at 1 Hz
     rho = 1.0 - 1.0 / f["memory_samples"]
     x = np.random.default_rng(3).chisquare(1, size=(4_000_000, 2)).sum(axis=1)
@@ -215,11 +254,13 @@ def test_the_shipped_fading_threshold_is_out_of_reach_of_a_consistent_filter():
 
 
 def test_compiled_loop_with_fading_is_the_python_loop():
+    # a prior four and five times too confident for the start's 0.02 rad and 0.05 error: the
+    # innovations outgrow it and the fading inflates it (115 samples, measured)
     est = dataclasses.replace(EKF, fading=FADING,
-                              initial={**EKF.initial, "length_sigma_m": 1e-3,
-                                       "length_rate_sigma_m_s": 1e-4})
+                              initial={**EKF.initial, "alpha_sigma_rad": 0.005,
+                                       "alpha_dtheta_sigma": 0.01})
     py, co = _pair("paper-1km-two", 0.2, estimator=est, seed=1)
-    assert py.estimator["inflated_samples"] > 0  # the transient from 0.02 rad off inflates
+    assert py.estimator["inflated_samples"] > 0
     assert np.array_equal(py.estimator_trace["inflation"] > 1, co.estimator_trace["inflation"] > 1)
     _assert_same(py, co, rtol=1e-5)
 
@@ -236,7 +277,7 @@ def test_compiled_loop_with_fading_is_the_python_loop():
 def test_bad_fading_tables_are_refused(tmp_path, table, fragment):
     from importlib import resources
 
-    text = (resources.files("tethercontrol.controllers") / "ekf.toml").read_text()
+    text = (resources.files("tethercontrol.controllers") / "ekf-plain.toml").read_text()
     p = tmp_path / "bad.toml"
     p.write_text(text + "\n" + table + "\n")
     with pytest.raises(ConfigurationError, match=fragment):
@@ -268,7 +309,7 @@ def test_fading_acts_in_the_linearized_update_and_the_cartesian_state(old, new):
     assert r.estimator["inflated_samples"] > 0
 
 
-def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
+def test_the_ekf_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     # The 1 km estimation Monte Carlo, short: 8 runs of 1 orbit from the shipped prior (0.02 rad,
     # 0.05), lqr-reel-rate acting on the estimate; seed 0, the default. Consistency after
     # Bar-Shalom et al. 2001, Sec. 5.4, in the two forms whose verdict does not hang on the
@@ -280,14 +321,14 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     #   so the share of times inside the bounds is a noisy test on 8 runs. Its average over the
     #   second half-orbit, one draw per run at the least, is a chi-square of 8 x 6 degrees of
     #   freedom over 8 at the widest: inside its 99.9 % interval [2.8, 10.9] for a consistent
-    #   filter whatever the seed. The plain ekf is far outside it (it diverges), as is a filter
-    #   overconfident by 2x.
+    #   filter whatever the seed. The ekf without fading (ekf-plain) is far outside it (it
+    #   diverges), as is a filter overconfident by 2x.
     from scipy.stats import chi2
 
     from tethercontrol.runs.montecarlo import run_montecarlo
 
     runs = 8
-    s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf-fading", runs=runs, orbits=1.0,
+    s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf", runs=runs, orbits=1.0,
                           seed=0, workers=WORKERS)
     assert s["nis"]["fraction_of_times_inside"] >= 0.9, s["nis"]
     assert s["diverged_runs"] == 0 and not s["failed_runs"]
@@ -300,8 +341,8 @@ def test_ekf_with_fading_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     # and on the law: its swing within 20 % of the truth-fed law's from the same starts
     ratio = np.median(s["final_swing_rad"]) / np.median(s["truth_fed_swing_rad"])
     assert abs(ratio - 1.0) < 0.2, ratio
-    plain, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf", runs=runs, orbits=1.0,
-                              seed=0, workers=WORKERS)
+    plain, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf-plain", runs=runs,
+                              orbits=1.0, seed=0, workers=WORKERS)
     plain_late = float(np.mean(np.array(plain["average_nees"])[late]))
     assert plain["diverged_runs"] >= 1 or plain_late > hi, plain_late
 
@@ -367,11 +408,29 @@ def test_a_covariance_that_is_no_longer_positive_definite_is_a_divergence(loop, 
 
 
 def test_a_filter_whose_covariance_breaks_is_a_diverged_monte_carlo_run():
-    # open loop at 1 km from a draw of the prior, ekf-fading's inflation runs away until its
-    # covariance is no longer positive definite (at theta = 2.49 rad here, measured): a diverged
-    # run, where it was a numpy LinAlgError that ended the whole Monte Carlo
+    # open loop at 1 km from a draw of the prior (where every shipped filter loses the state),
+    # the ekf's covariance is no longer positive definite at theta = 4.89 rad (measured): a
+    # diverged run, where it was a numpy LinAlgError that ended the whole Monte Carlo
     from tethercontrol.runs.montecarlo import run_one
 
-    out = run_one("paper-1km-two", (), None, "ekf-fading", 0.5, 0, 2, 12)
+    out = run_one("paper-1km-two", (), None, "ekf", 1.0, 0, 0, 4)
     assert out["failed_kind"] == "diverged"
     assert "its covariance is no longer positive definite" in out["failed"]
+
+
+def test_a_covariance_singular_to_working_precision_is_a_diverged_filter_not_a_crash():
+    # the NEES the Python loop records solves with the covariance; where that is singular to
+    # working precision (a filter that has lost the state) the run stops as diverged, with the
+    # estimator's message, rather than on numpy's LinAlgError
+    from tethercontrol.errors import EstimateDiverged
+    from tethercontrol.estimation.ekf import Estimator
+    from tethercontrol.loop.sensors import TensionSensors
+    from tethercontrol.problem.build import build_problem
+
+    prob = build_problem(tc.case("paper-1km-two"))
+    est = Estimator(EKF, prob, False, TensionSensors(EKF, prob.scaling, 2, np.random.default_rng(0)),
+                    prob.y0[:6])
+    assert est.nees(prob.y0[:6], 0.0) >= 0.0
+    est.kf.P[:6, :6] = 0.0
+    with pytest.raises(EstimateDiverged, match="no longer positive definite at theta=1.5 rad"):
+        est.nees(prob.y0[:6], 1.5)

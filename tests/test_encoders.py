@@ -72,7 +72,7 @@ def test_update_is_filterpys_with_the_gate(off, rejected):
     l0 = prob.y0[6:8].copy()
     x, P = est.kf.x.astype(float).copy(), est.kf.P.astype(float).copy()
     nis, n_rej, _ = encoders.linearized_update(x, P, est.fade_memory.copy(), z, theta, l0, est.model, act,
-                                            est.filter_settings())
+                                            est.filter_settings(), False)
     x0 = est.kf.x.copy()
     nis_ref, used = est.update(z, theta, l0, act)  # filterpy's update, the gate, the consider states
     assert n_rej == rejected == est.gated
@@ -93,7 +93,7 @@ def test_four_tethers_with_roll_estimated():
     l0 = prob.y0[6:10].copy()
     x, P = est.kf.x.astype(float).copy(), est.kf.P.astype(float).copy()
     nis, n_rej, _ = encoders.linearized_update(x, P, est.fade_memory.copy(), z, 0.0, l0, est.model, act,
-                                            est.filter_settings())
+                                            est.filter_settings(), False)
     nis_ref, _ = est.update(z, 0.0, l0, act)
     # four encoders on three position coordinates: S's condition number is 2.3e9, so two
     # orders of elimination may differ by cond(S) * eps = 5e-7 relative (1.5e-11 measured)
@@ -104,12 +104,14 @@ def test_four_tethers_with_roll_estimated():
 
 
 def test_fading_on_the_encoders_is_filterpys_update_on_the_inflated_prior():
-    # ekf-fading's fading on tension servos: encoder readings 3 m off, one way and then the
+    # the ekf's fading on tension servos: encoder readings 3 m off, one way and then the
     # other from sample to sample, outgrow the predicted variance; the compiled update inflates
     # the prior as the Python rule does (tethercontrol.estimation.core.fade on h(x) and the
-    # diagonal of S) and updates on it
-    est, prob, act = _servo_estimator(design="ekf-fading")
+    # diagonal of S) and updates on it. The prior is a hundredth of the initial one's standard
+    # deviations (a filter that had converged): the inflation stops at the initial prior
+    est, prob, act = _servo_estimator(design="ekf")
     assert est.fading[2] > 1.0
+    est.kf.P = est.kf.P * 1e-4
     l0 = prob.y0[6:8].copy()
     x, P = est.kf.x.astype(float).copy(), est.kf.P.astype(float).copy()
     memory = est.fade_memory.copy()
@@ -119,7 +121,7 @@ def test_fading_on_the_encoders_is_filterpys_update_on_the_inflated_prior():
         sign = (-1.0) ** k
         z = _readings(est, prob, act, theta, [0.0, 0.0, 3.0 * sign, -3.0 * sign])
         nis, _, lam = encoders.linearized_update(x, P, memory, z, theta, l0, est.model, act,
-                                                 est.filter_settings())
+                                                 est.filter_settings(), False)
         nis_ref, _ = est.update(z, theta, l0, act)
         assert lam == pytest.approx(est.inflation, rel=1e-12)
         assert nis == pytest.approx(nis_ref, rel=1e-10)

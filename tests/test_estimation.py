@@ -291,23 +291,24 @@ def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
 
 
 def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
-    # Open loop at 1 km with the EKF from its shipped prior, seed 0: each of 4 runs loses its
-    # estimate within two orbits (it leaves the region the model integrates; between 0.28 and 1.34
-    # orbits, measured, at angles that move with the round-off of the filter's arithmetic, so
-    # they are found here first). A Monte Carlo that ends between the first two failures has one
-    # failed run. `tethercontrol montecarlo paper-1km-two` used to stop there. It is a result of
-    # the Monte Carlo: the run counts as diverged and is listed, the averages are over the
-    # others, the filter is not called consistent; where every run fails, that is the error.
+    # Open loop at 1 km with the EKF without fading (ekf-plain) from its shipped prior, seed 0:
+    # each of 4 runs loses its estimate within two orbits (it leaves the region the model
+    # integrates; between 0.21 and 1.38 orbits, measured, at angles that move with the round-off
+    # of the filter's arithmetic, so they are found here first). A Monte Carlo that ends
+    # between the first two failures has one failed run. `tethercontrol montecarlo
+    # paper-1km-two` used to stop there. It is a result of the Monte Carlo: the run counts as
+    # diverged and is listed, the averages are over the others, the filter is not called
+    # consistent; where every run fails, that is the error.
     from tethercontrol.errors import EstimateDiverged, SimulationError
 
-    alone = [run_one("paper-1km-two", (), None, "ekf", 2.0, 0, i, 4) for i in range(4)]
+    alone = [run_one("paper-1km-two", (), None, "ekf-plain", 2.0, 0, i, 4) for i in range(4)]
     assert all("failed" in a for a in alone)
     theta = [a["failed_theta"] for a in alone]
     first, second = np.argsort(theta)[:2]
     assert theta[second] - theta[first] > 0.05  # (room for the shorter run's end between them)
     orbits = 0.5 * (theta[first] + theta[second]) / (2 * np.pi)
-    summary, runs = run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=orbits, seed=0,
-                                   workers=1)
+    summary, runs = run_montecarlo("paper-1km-two", None, "ekf-plain", runs=4, orbits=orbits,
+                                   seed=0, workers=1)
     failed = summary["failed_runs"]
     assert [f["index"] for f in failed] == [first]
     # the same run fails at the same angle in the shorter Monte Carlo (a run is a pure function of

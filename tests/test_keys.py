@@ -124,7 +124,7 @@ def test_a_design_file_is_read_through_its_tables(name):
                     design_from_dict(edited, name)
 
 
-@pytest.mark.parametrize("name", ["ekf", "ekf-fading", "ukf"])
+@pytest.mark.parametrize("name", ["ekf", "ekf-plain", "ukf"])
 def test_an_estimator_file_is_read_through_its_tables(name):
     data = _shipped(name)
     tables = dict(dk.ESTIMATOR_KEYS)

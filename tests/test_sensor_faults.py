@@ -298,18 +298,26 @@ def test_no_sound_sensor_is_flagged(case):
 
 @pytest.mark.xdist_group("sensor-faults")
 def test_without_the_watch_a_stuck_sensor_drags_the_estimate_off():
-    # the same run with [isolation] enabled = false: the filter takes the stuck readings
-    on = tc.simulate(tc.case("paper-1km-two"), 1.2, controller="lqr-reel-rate",
-                     estimator=_with(EKF, STUCK))
-    off = tc.simulate(tc.case("paper-1km-two"), 1.2, controller="lqr-reel-rate",
-                      estimator=_with(EKF, STUCK, enabled=False))
+    # the same run with [isolation] enabled = false: the filter takes the stuck readings. The
+    # EKF without fading is dragged off; the ekf's fading takes the stuck reading's excess for
+    # its own error and widens its prior to follow it, until the estimate is lost
+    from tethercontrol.errors import EstimateDiverged
+
+    def run(design, watch):
+        return tc.simulate(tc.case("paper-1km-two"), 1.2, controller="lqr-reel-rate",
+                           estimator=_with(design, STUCK, enabled=watch))
 
     def err(r):
         late = r.theta >= 2 * math.pi
         return float(np.sqrt(np.mean((r.extra["alpha_est_rad"] - r.alpha_rad)[late] ** 2)))
 
+    plain = load_estimator("ekf-plain")
+    on, off = run(plain, True), run(plain, False)
     assert off.estimator["flagged_samples"] == [0, 0]
     assert err(off) > 5 * err(on)
+    assert err(run(EKF, True)) < 1.5 * err(on)
+    with pytest.raises(EstimateDiverged, match="propagation failed"):
+        run(EKF, False)
 
 
 @pytest.mark.xdist_group("sensor-faults")

@@ -12,7 +12,10 @@ small against the mean's square (they moved by about 1e-9 relative). Two ran on 
 on purpose and were recorded again: ``est-ukf-*`` when the UKF-fed loop was compiled, and
 ``est-ekf-lqr-tension-1km`` when the EKF of the tension servos was (the earlier recording of
 that run, the Python loop's, is kept to the bit as ``est-ekf-lqr-tension-python-loop-1km``).
-Every other run is the recording from before the move.
+When the shipped ``ekf`` gained its fading (the earlier ``ekf-fading``, reworked) the
+``est-ekf-fading-*`` run was dropped and ``est-ekf-plain-*`` (the EKF without fading) recorded;
+the ``ekf`` runs, in which the fading does not act, kept their recordings to the bit. Every
+other run is the recording from before the move.
 
 Run: ``.venv/bin/python tests/data/record_reference.py [--only PREFIX]`` (about a minute once
 compiled); ``--only`` records the runs whose key starts with ``PREFIX`` again and keeps the
@@ -54,8 +57,8 @@ RUNS = [
      {"orbits": 0.01, "controller": "lqr-reel-rate"}),
     ("est-ekf-lqr-reel-rate-1km", "paper-1km-two", (),
      {"orbits": 0.05, "controller": "lqr-reel-rate", "estimator": "ekf"}),
-    ("est-ekf-fading-lqr-reel-rate-1km", "paper-1km-two", (),
-     {"orbits": 0.05, "controller": "lqr-reel-rate", "estimator": "ekf-fading"}),
+    ("est-ekf-plain-lqr-reel-rate-1km", "paper-1km-two", (),
+     {"orbits": 0.05, "controller": "lqr-reel-rate", "estimator": "ekf-plain"}),
     ("est-ekf-python-loop-1km", "paper-1km-two", (),
      {"orbits": 0.02, "controller": "lqr-reel-rate", "estimator": "ekf", "loop": "python"}),
     ("est-ekf-lqr-tension-1km", "paper-1km-two", (),

@@ -429,8 +429,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controller", metavar="NAME|FILE.toml",
                    help="run in closed loop with a controller design (see `tethercontrol design`)")
     s.add_argument("--estimator", metavar="NAME|FILE.toml",
-                   help="run tension sensors and an estimator in the loop (ekf, ekf-fading for "
-                        "slack/taut switching, ukf); the controller then acts on the estimate")
+                   help="run tension sensors and an estimator in the loop (ekf, ekf-plain, "
+                        "ukf); the controller then acts on the estimate")
     s.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
     s.add_argument("--quiet", action="store_true", help="no progress bar and no summary on stdout")
     s.add_argument("--no-strain-limit", action="store_true",

@@ -255,10 +255,10 @@ SIGMA_POINT_KEYS = [
 
 #: the EKF's optional ``[fading]`` (any update and state; the ukf has none): all three
 FADING_KEYS = [
-    Key("memory_samples", "samples", REQUIRED, "the squared innovations are averaged with "
-        "weight 1/memory_samples on the newest", 1.0, 1e4, high_open=True),
+    Key("memory_samples", "samples", REQUIRED, "the normalized innovations squared are "
+        "averaged with weight 1/memory_samples on the newest", 1.0, 1e4, high_open=True),
     Key("threshold", "-", REQUIRED, "the prior is inflated where the average exceeds this "
-        "many times the predicted variance", 1.0, 100.0, low_open=True, high_open=True),
+        "(a consistent filter's averages 1)", 1.0, 100.0, low_open=True, high_open=True),
     Key("max_factor", "-", REQUIRED, "largest inflation per sample", 1.0, 100.0,
         low_open=True, high_open=True),
 ]

@@ -27,7 +27,7 @@ from ..model.tension import unclipped_tensions
 from ..model.transforms import cartesian_jacobian, cartesian_state, spherical_jacobian, spherical_state
 
 __all__ = ["FilterSettings", "accel_noise", "censored_moments", "censored_update", "fade",
-           "log_ndtr", "predict", "stretch", "wrap"]
+           "log_ndtr", "predict", "sensor_missing", "stretch", "wrap"]
 
 #: What the filter's compiled update and prediction read besides its state: each reading's
 #: variance ``r`` (nondimensional; the tensions, then any encoders), the gate ``gate1`` on a
@@ -172,19 +172,29 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask, use):
     """Innovation-driven inflation of the prior (a fading-memory filter with an adaptive factor,
     after Xia, Rao, Ying & Shen 1994 and Zhou & Frank's strong tracking filter 1996), in place.
 
-    ``memory[:n]`` holds an exponentially weighted average of each reading's squared innovation,
-    with weight ``1 - rho`` on the newest, and ``memory[n]`` the number of samples it has seen;
-    ``fading = (rho, threshold, max_factor)``. Where the average exceeds ``threshold`` times the
-    sum of the readings' censored predictive variances, the
-    estimated states' covariance (``mask``; roll taken as known is left alone) is scaled by
-    ``lam = (sum c - r) / (sum Var[z] - r)``, at most ``max_factor`` per sample. For taut
-    readings that makes the predicted innovations match the averaged ones; for readings that the
-    prior holds slack, whose predictive variance grows less than in proportion, it inflates by
-    less. It acts from the first sample on, while the average holds few innovations, where a
-    prior far off (the case it is for) needs it most; the threshold is set so that a
-    consistent filter's average seldom crosses it by chance once the average holds its memory
-    (the estimation guide gives the rates). ``use`` marks the readings it looks at (False: a
-    cut tether's, which says nothing). Returns ``lam`` (1: no inflation)."""
+    ``memory[:n]`` holds an exponentially weighted average of each reading's normalized
+    innovation squared ``(z - E[z])^2 / Var[z]``, with weight ``1 - rho`` on the newest, and
+    ``memory[n]`` the number of samples it has seen; ``fading = (rho, threshold, max_factor)``,
+    then, optionally, a ceiling on each state's variance (the design's initial prior, which
+    :class:`tethercontrol.estimation.watch.Fading` appends).
+    Reading ``j`` then asks for the predictive variance ``c_j = memory[j] Var[z_j]`` (today's
+    variance times its averaged excess). Where ``sum c`` exceeds ``threshold`` times the sum of
+    the readings' censored predictive variances, the estimated states' covariance (``mask``;
+    roll taken as known is left alone) is scaled by ``lam = (sum c - r) / (sum Var[z] - r)``, at
+    most ``max_factor`` per sample, and no state's variance past its ceiling: a prior wider
+    than what was known before the first reading says nothing more, and an inflation that
+    runs on past it (a filter that has lost the state) only makes the covariance singular.
+    For taut readings that makes the predicted innovations match
+    the averaged ones; for readings that the prior holds slack, whose predictive variance grows
+    less than in proportion, it inflates by less. Averaging raw squared innovations instead
+    would carry the large innovations of a wide start over into the samples after the filter
+    has converged, whose variance is orders of magnitude smaller, and inflate there at every
+    sample (the estimation guide's "Fading" shows what that did). It acts from the first sample
+    on, where a prior far off (the case it is for) needs it most; the threshold is set so that
+    a consistent filter's average seldom crosses it by chance (the estimation guide gives the
+    rates). ``use`` marks the readings it looks at (False: a
+    cut tether's, which says nothing). Returns the largest factor applied to a state's
+    variance (1: no inflation)."""
     n = z.size
     rho, threshold, max_factor = fading[0], fading[1], fading[2]
     seen = memory[n]
@@ -192,32 +202,59 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask, use):
     for j in range(n):
         if not use[j]:
             continue
-        inn2 = (z[j] - ez[j]) ** 2
+        # the squared innovation in units of its own predictive variance, so that the average
+        # compares like with like while that variance falls by orders of magnitude (a filter
+        # converging from a wide prior); the variance it would need now is the average times
+        # today's variance
+        inn2 = (z[j] - ez[j]) ** 2 / vz[j]
         memory[j] = inn2 if seen == 0.0 else rho * memory[j] + (1.0 - rho) * inn2
-        c_tot += memory[j]
+        need = memory[j] * vz[j]
+        c_tot += need
         v_tot += vz[j]
-        num += memory[j] - r[j]
+        num += need - r[j]
         den += vz[j] - r[j]
     memory[n] = seen + 1.0
     if c_tot <= threshold * v_tot or den <= 0.0:
         return 1.0
     lam = min(max_factor, max(1.0, num / den))
+    applied = 1.0
     d = np.ones(Pm.shape[0])
     for i in range(mask.size):
         if mask[i]:
-            d[i] = math.sqrt(lam)
+            f = lam
+            if fading.size > 3 + i:  # (the ceiling: the initial prior's variance)
+                f = min(lam, max(1.0, fading[3 + i] / Pm[i, i]))
+            d[i] = math.sqrt(f)
+            applied = max(applied, f)
+    if applied == 1.0:
+        return 1.0
     for i in range(Pm.shape[0]):
         for k in range(Pm.shape[1]):
             Pm[i, k] *= d[i] * d[k]
-    return lam
+    return applied
 
 
 @kernel
-def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
+def sensor_missing(z, act):
+    """Whether a tether that is not cut has no tension reading (NaN in the raw readings
+    ``z[:n]``: its sensor dropped out); the fading waits then (:func:`censored_update`)."""
+    for j in range(act.shape[0]):
+        if act[j, 3] != CUT_MODE and math.isnan(z[j]):
+            return True
+    return False
+
+
+@kernel
+def censored_update(x, Pm, memory, z, theta, l0, model, act, filt, wait):
     """The Tobit update (:class:`tethercontrol.estimation.updates.CensoredUpdate`) on ``x``
     (filter state) and ``Pm`` (its covariance), in place, with the readings ``z`` at ``theta``
     and the known unstretched lengths ``l0``, after the prior's inflation (:func:`fade`, with
-    ``memory`` and ``filt.fading``; ``fading[2] <= 1`` turns it off). ``filt`` is the
+    ``memory`` and ``filt.fading``; ``fading[2] <= 1`` turns it off), which waits where
+    ``wait`` (a sensor gave no reading: :func:`sensor_missing`): with the readings left the
+    innovations cannot tell a sensor's fault from the filter's error, and inflating would
+    take a faulty reading's excess into the estimate, where the sensor watch could no longer
+    find it once the missing sensor is back. (A sensor the watch has left out does not make it
+    wait: the watch also leaves out a sound sensor while the filter is far off, at a start.) ``filt`` is the
     :data:`FilterSettings`: its ``mask`` marks the states the filter estimates; the others are
     Schmidt's consider states (roll taken as known,
     :func:`tethercontrol.estimation.prior.estimated_mask`), which no reading moves or shrinks.
@@ -236,7 +273,7 @@ def censored_update(x, Pm, memory, z, theta, l0, model, act, filt):
     s, Hs = stretch(x, spherical, theta, l0, model, act)
     ez, vz = _predictive(s, Hs, Pm, z, r)
     lam = 1.0
-    if filt.fading[2] > 1.0:
+    if filt.fading[2] > 1.0 and not wait:
         lam = fade(Pm, z, r, ez, vz, memory, filt.fading, mask, use)
         if lam > 1.0:  # the prior moved: its predictive with it
             ez, vz = _predictive(s, Hs, Pm, z, r)

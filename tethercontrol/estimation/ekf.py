@@ -118,12 +118,15 @@ class Estimator:
         # states use the linearized (or iterated) update; the fading acts in either
         self.censored = (design.gating["update"] == "censored" and not tension_mode
                          and not self.bias_states)
-        self.fading_part = Fading(design.fading, self.n)  # (on the tensions, or the encoders)
+        # (on the tensions, or the encoders; never past the initial prior's variances)
+        self.fading_part = Fading(design.fading, self.n, np.diag(ekf.P))
         # the tension sensors' watch (readings quantized coarser than their noise repeat)
         self.isolation = Isolation(design.isolation, self.n, sensors.quant > sensors.sigma)
         self.rule = _update_rule(design, self.censored)
         #: which of the six position and velocity states the filter estimates (False: consider)
         self.estimated_states = estimated_mask(self.spherical, self.roll_estimated)
+        #: whether the last readings screened missed one of a tether not cut (the fading waits)
+        self.sensor_missing = False
 
     @staticmethod
     def _check(design, prob, tension_mode):
@@ -182,7 +185,8 @@ class Estimator:
 
     @property
     def fading(self) -> np.ndarray:
-        """The fading table ``(rho, threshold, max_factor)`` (``max_factor`` 1: off)."""
+        """The fading table ``(rho, threshold, max_factor)`` (``max_factor`` 1: off), then the
+        ceiling on each state's variance."""
         return self.fading_part.table
 
     @property
@@ -253,6 +257,7 @@ class Estimator:
             ez = self.hx(x, theta, l0, act)[:n]
             vz = np.diag(Hm @ P @ Hm.T)[:n] + r[:n]
         z = np.asarray(z, float)
+        self.sensor_missing = bool(core.sensor_missing(z, act))  # (the fading waits: core)
         zf, zl = np.empty_like(z), np.empty_like(z)
         screen(z, np.ascontiguousarray(ez), np.ascontiguousarray(vz), act, self.isolation.watch,
                self.isolation.iso, zf, zl)
@@ -317,6 +322,16 @@ class Estimator:
         if self.spherical:
             e[0] = np.angle(np.exp(1j * e[0]))
         return e
+
+    def nees(self, y_true6, theta=None):
+        """NEES of the six position and velocity states against the truth (a covariance that
+        passes :meth:`check_covariance` but is singular to working precision is
+        :meth:`broken`)."""
+        e = self.error(y_true6)
+        try:
+            return float(e @ np.linalg.solve(self.kf.P[:6, :6], e))
+        except np.linalg.LinAlgError:
+            raise self.broken(theta) from None
 
     def pitch_nees(self, y_true6):
         """NEES of (alpha, alpha') alone (2 degrees of freedom)."""

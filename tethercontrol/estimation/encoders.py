@@ -114,10 +114,11 @@ def _kalman(x, Pm, Hm, inn, r, idx, mask):
 
 
 @kernel
-def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt):
+def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt, wait):
     """The linearized update with the gate on the readings ``z`` (tensions, then encoders) of
     servo-held tethers, on ``x`` (spherical) and ``Pm`` in place, after the prior's inflation
-    (``memory``, ``filt.fading``: ``fading[2] <= 1`` turns it off); ``filt`` is the
+    (``memory``, ``filt.fading``: ``fading[2] <= 1`` turns it off; none where ``wait``, as in
+    :func:`~tethercontrol.estimation.core.censored_update`); ``filt`` is the
     :data:`~tethercontrol.estimation.core.FilterSettings` (``r``: every reading's variance).
     Returns the NIS of the readings against the prior the update uses, the number the gate
     rejected (all of them: no update) and the inflation factor. A cut tether's two readings
@@ -138,7 +139,7 @@ def linearized_update(x, Pm, memory, z, theta, l0, model, act, filt):
     live = live[:nl]
     _, S = _joint(Hm, Pm, filt.r, live)
     lam = 1.0
-    if filt.fading[2] > 1.0:  # on the encoders: a servo's tension reading carries no state
+    if filt.fading[2] > 1.0 and not wait:  # on the encoders: a servo's tension reading has no state
         vz = np.zeros(n)
         for q in range(nl):
             if live[q] >= n:

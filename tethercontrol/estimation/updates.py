@@ -22,7 +22,8 @@ the prior the update uses and whether any reading was used. Every rule inflates 
 first where the design has ``[fading]`` (:func:`tethercontrol.estimation.core.fade`, on the
 readings' predictive moments: the censored ones, or ``h(x)`` and the diagonal of ``S``; on
 tension servos on the encoders' alone, as a servo's tension reading says nothing of the state
-and its variance, a force's, is not to be summed with a length's), and
+and its variance, a force's, is not to be summed with a length's; not while a reading it
+is missing: :func:`tethercontrol.estimation.core.sensor_missing`), and
 leaves the consider states (roll taken as known) where the prior had them
 (:func:`keep_considered`).
 """
@@ -68,7 +69,7 @@ class CensoredUpdate:
         x, Pm = kf.x.astype(float), kf.P.astype(float)
         nis, n_rej, est.fading_part.inflation = core.censored_update(
             x, Pm, est.fading_part.memory, np.asarray(z, float), float(theta),
-            np.asarray(l0, float), est.model, act, est.filter_settings())
+            np.asarray(l0, float), est.model, act, est.filter_settings(), est.sensor_missing)
         kf.x, kf.P = x, Pm
         kf.x_post, kf.P_post = kf.x.copy(), kf.P.copy()
         est.divergence.add(nis, theta)
@@ -95,7 +96,7 @@ class LinearizedUpdate:
         y = z - hx
         S = Hm @ kf.P @ Hm.T + kf.R
         fading = est.fading_part
-        if fading.table[2] > 1.0:  # inflate the prior where the innovations outgrow it
+        if fading.table[2] > 1.0 and not est.sensor_missing:  # (it waits, as compiled)
             P = np.array(kf.P, float)
             f = slice(est.n, None) if est.tension_mode else slice(0, est.n)  # (the informative)
             fading.inflation = core.fade(P, np.asarray(z, float)[f].copy(),

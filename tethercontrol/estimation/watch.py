@@ -73,12 +73,13 @@ class DivergenceWatch:
 
 class Fading:
     """The ``[fading]`` table of a design as the compiled update takes it, ``(rho, threshold,
-    max_factor)`` (``max_factor`` 1: off), the averaged innovations ``memory`` (one per
+    max_factor)`` (``max_factor`` 1: off) followed by the ceiling on each state's variance
+    (``ceiling``: the initial prior's), the averaged innovations ``memory`` (one per
     reading, then the samples seen) and the last update's ``inflation`` (1: none)."""
 
-    def __init__(self, table, n_readings: int):
-        self.table = (np.array([1.0 - 1.0 / table["memory_samples"], table["threshold"],
-                                table["max_factor"]])
-                      if table is not None else np.array([0.0, 0.0, 1.0]))
+    def __init__(self, table, n_readings: int, ceiling=()):
+        head = ([1.0 - 1.0 / table["memory_samples"], table["threshold"], table["max_factor"]]
+                if table is not None else [0.0, 0.0, 1.0])
+        self.table = np.concatenate([head, np.asarray(ceiling, float)])
         self.memory = np.zeros(n_readings + 1)
         self.inflation = 1.0

@@ -38,7 +38,7 @@ from collections import namedtuple
 import numpy as np
 
 from ..compiled import kernel
-from ..estimation.core import censored_update, predict, wrap
+from ..estimation.core import censored_update, predict, sensor_missing, wrap
 from ..estimation.encoders import linearized_update
 from ..estimation.isolation import W_FLAG, censored_predictive, screen, servo_predictive, tension_readings
 from ..estimation.sigma import cholesky_upper
@@ -189,12 +189,13 @@ def _update(state, fstate, k, sensors, filt, servo, model, est_model, act, z, zf
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
     l0 = y[6:6 + n].copy()
     watch_readings(fstate, k, z, t, l0, servo, est_model, act, filt, zf, zl)
+    wait = sensor_missing(z, act)  # (the fading waits while a sensor gives no reading)
     if servo:
         nis, n_rej, lam = linearized_update(fstate.x, fstate.P, fstate.memory, zf, t, l0,
-                                            est_model, act, filt)
+                                            est_model, act, filt, wait)
     else:
         nis, n_rej, lam = censored_update(fstate.x, fstate.P, fstate.memory, zf, t, l0,
-                                          est_model, act, filt)
+                                          est_model, act, filt, wait)
     st[GATED] += n_rej
     n_live = 0  # (the readings there are: of the tethers not cut, of the sensors not left out)
     for a in range(zf.size):

@@ -229,10 +229,8 @@ class _PythonLoop:
         nis, used = est.update(zf, t, l0, self.act)
         est.check_covariance(t)
         a_h, da_h, sa_h, sda_h = est.pitch()
-        err = est.error(y[:6])
         a_t, _, _, da_t, _, _ = spherical_state(y[:6])
-        for key, v in (("theta", t), ("nis", nis),
-                       ("nees", float(err @ np.linalg.solve(est.kf.P[:6, :6], err))),
+        for key, v in (("theta", t), ("nis", nis), ("nees", est.nees(y[:6], t)),
                        ("nees_pitch", est.pitch_nees(y[:6])),
                        ("alpha_err", float(np.angle(np.exp(1j * (a_h - a_t))))),
                        ("alpha_dtheta_err", float(da_h - da_t)), ("alpha_std", sa_h),

@@ -138,8 +138,7 @@ def run_montecarlo(case, controller=None, estimator="ekf", runs=10, orbits=1.0, 
     controller : str, path-like or None, optional
         A shipped controller design or a design file; None (the default) runs open loop.
     estimator : str or path-like, optional
-        A shipped estimator design or a file (required; default ``"ekf"``; at 1 km
-        ``"ekf-fading"``).
+        A shipped estimator design or a file (default ``"ekf"``).
     runs : int, optional
         Number of runs, >= 2 (default 10).
     orbits : float, optional

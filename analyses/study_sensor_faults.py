@@ -48,7 +48,8 @@ def _design(name, fault, watch):
 def _lost(exc) -> dict:
     """The measures of a run whose estimate was lost (its propagation failed): where."""
     return {"flagged_after_s": None, "flagged_fraction": None, "diverged": True,
-            "lost_at_orbits": float(exc.theta / (2 * math.pi)), "rms_alpha_error_last_rad": None,
+            "lost_at_orbits": math.nan if exc.theta is None else float(exc.theta / (2 * math.pi)),
+            "rms_alpha_error_last_rad": None,
             "last_orbit_swing_rad": None, "swing_over_fault_free": None}
 
 

@@ -348,8 +348,10 @@ def test_sensor_faults_are_flagged_and_the_watch_keeps_the_estimate():
         # without the watch the faulty readings are taken: flagged never, the estimate worse
         # (the stuck one's lost: the ekf's fading follows it; tests/test_sensor_faults.py)
         assert off["flagged_after_s"] is None
-        assert (off["lost_at_orbits"] is not None
-                or off["rms_alpha_error_last_rad"] > 2 * on["rms_alpha_error_last_rad"])
+        if label == "stuck":
+            assert off["lost_at_orbits"] is not None
+        else:
+            assert off["rms_alpha_error_last_rad"] > 2 * on["rms_alpha_error_last_rad"]
         assert on["rms_alpha_error_last_rad"] < 1.5 * clean["rms_alpha_error_last_rad"]
     assert set(figs) == {"faults"}
 

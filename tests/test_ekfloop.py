@@ -152,8 +152,9 @@ ALL2 = np.ones(2, bool)  # (both readings looked at: no tether cut)
 
 
 def test_fading_factor_matches_the_innovations_it_sees_and_leaves_known_roll_alone():
-    # rho = 0 (memory of one sample): the averaged squared innovation is this sample's. Built
-    # so that it equals lam * (Var[z] - r) + r with lam = 1.5, the factor is 1.5 and the masked
+    # rho = 0 (memory of one sample): the averaged normalized innovation squared is this
+    # sample's, so the variance it asks for is this squared innovation. Built so that it
+    # equals lam * (Var[z] - r) + r with lam = 1.5, the factor is 1.5 and the masked
     # states' covariance is scaled by it (cross terms by its square root against the others)
     r = np.array([1e-4, 1e-4])
     vz = np.array([5e-4, 3e-4])

@@ -108,7 +108,9 @@ def test_fading_on_the_encoders_is_filterpys_update_on_the_inflated_prior():
     # other from sample to sample, outgrow the predicted variance; the compiled update inflates
     # the prior as the Python rule does (tethercontrol.estimation.core.fade on h(x) and the
     # diagonal of S) and updates on it. The prior is a hundredth of the initial one's standard
-    # deviations (a filter that had converged): the inflation stops at the initial prior
+    # deviations (a filter that had converged), so that the inflation has room under its
+    # ceiling, the initial prior (fresh from that prior, the gated readings would leave it
+    # there and nothing could be inflated)
     est, prob, act = _servo_estimator(design="ekf")
     assert est.fading[2] > 1.0
     est.kf.P = est.kf.P * 1e-4

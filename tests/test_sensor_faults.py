@@ -377,3 +377,29 @@ def test_a_sensor_fault_without_an_estimator_is_refused_in_one_line(capsys, tmp_
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert re.search(r"a sensor fault needs an estimator \(--estimator NAME\)", err)
+
+
+@pytest.mark.xdist_group("sensor-faults")
+def test_both_loops_hold_the_fading_through_a_dropout_and_then_find_the_bias():
+    # sensor 2 out from 0.1 to 0.2 orbit, sensor 1 biased by 0.05 N from 0.15: while sensor 2
+    # gives no reading the ekf's fading waits in both loops (inflating then took the bias into
+    # the estimate, and the watch never found it: measured before the fading waited); once
+    # sensor 2 is back the watch flags sensor 1, at the same sample in both loops
+    faults = (SensorFault("sensor-dropout", 2, at_orbits=0.1, until_orbits=0.2),
+              SensorFault("sensor-bias", 1, at_orbits=0.15, value=0.05))
+    design = _with(EKF, *faults)
+    a, b = [tc.simulate(tc.case("paper-1km-two"), 0.3, controller="lqr-reel-rate",
+                        estimator=design, loop=loop) for loop in ("compiled", "python")]
+    assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
+    for r in (a, b):
+        tr = r.estimator_trace
+        o = tr["theta"] / (2 * math.pi)
+        out = (o >= 0.1) & (o < 0.2)
+        assert np.all(tr["inflation"][out] == 1.0)
+        assert np.any(tr["inflation"][o >= 0.2] > 1.0)  # (it acts again on sensor 2's return)
+        assert r.faults[1]["flagged_after_s"] is not None
+    assert a.faults[1]["flagged_after_s"] == b.faults[1]["flagged_after_s"]
+    np.testing.assert_array_equal(a.estimator_trace["inflation"] > 1,
+                                  b.estimator_trace["inflation"] > 1)
+    np.testing.assert_allclose(a.extra["alpha_est_rad"], b.extra["alpha_est_rad"], rtol=0,
+                               atol=1e-10)

@@ -33,7 +33,7 @@ __all__ = ["FilterSettings", "accel_noise", "censored_moments", "censored_update
 #: variance ``r`` (nondimensional; the tensions, then any encoders), the gate ``gate1`` on a
 #: reading's normalized innovation squared, whether the state is ``spherical`` (else
 #: Cartesian), the fading table
-#: ``(rho, threshold, max_factor)`` (:func:`fade`), the ``mask`` of the states it estimates (the
+#: ``(rho, threshold, max_factor, ceiling...)`` (:func:`fade`), the ``mask`` of the states it estimates (the
 #: others are consider states), the process noise's acceleration PSD ``q_psd`` and the sensor
 #: watch's ``iso = (window, upper, lower)``
 #: (:class:`tethercontrol.estimation.isolation.Isolation`).

@@ -333,8 +333,9 @@ class Estimator:
         except np.linalg.LinAlgError:
             raise self.broken(theta) from None
 
-    def pitch_nees(self, y_true6):
-        """NEES of (alpha, alpha') alone (2 degrees of freedom)."""
+    def pitch_nees(self, y_true6, theta=None):
+        """NEES of (alpha, alpha') alone (2 degrees of freedom; a block singular to working
+        precision is :meth:`broken`, as in :meth:`nees`)."""
         if self.spherical:
             e = self.error(y_true6)[[0, 3]]
             C = self.kf.P[np.ix_([0, 3], [0, 3])]
@@ -344,7 +345,10 @@ class Estimator:
             q_t = self.to_spherical(y_true6)
             q_h = self.to_spherical(self.kf.x[:6])
             e = np.array([np.angle(np.exp(1j * (q_h[0] - q_t[0]))), q_h[3] - q_t[3]])
-        return float(e @ np.linalg.solve(C, e))
+        try:
+            return float(e @ np.linalg.solve(C, e))
+        except np.linalg.LinAlgError:
+            raise self.broken(theta) from None
 
     def _angle(self, i):
         """Estimated angle ``i`` (0: alpha, 1: gamma), its rate and their 1-sigma."""

@@ -74,8 +74,8 @@ class DivergenceWatch:
 class Fading:
     """The ``[fading]`` table of a design as the compiled update takes it, ``(rho, threshold,
     max_factor)`` (``max_factor`` 1: off) followed by the ceiling on each state's variance
-    (``ceiling``: the initial prior's), the averaged innovations ``memory`` (one per
-    reading, then the samples seen) and the last update's ``inflation`` (1: none)."""
+    (``ceiling``: the initial prior's), the averaged normalized innovations squared ``memory``
+    (one per reading, then the samples seen) and the last update's ``inflation`` (1: none)."""
 
     def __init__(self, table, n_readings: int, ceiling=()):
         head = ([1.0 - 1.0 / table["memory_samples"], table["threshold"], table["max_factor"]]

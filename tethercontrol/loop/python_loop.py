@@ -231,7 +231,7 @@ class _PythonLoop:
         a_h, da_h, sa_h, sda_h = est.pitch()
         a_t, _, _, da_t, _, _ = spherical_state(y[:6])
         for key, v in (("theta", t), ("nis", nis), ("nees", est.nees(y[:6], t)),
-                       ("nees_pitch", est.pitch_nees(y[:6])),
+                       ("nees_pitch", est.pitch_nees(y[:6], t)),
                        ("alpha_err", float(np.angle(np.exp(1j * (a_h - a_t))))),
                        ("alpha_dtheta_err", float(da_h - da_t)), ("alpha_std", sa_h),
                        ("alpha_dtheta_std", sda_h), ("used", bool(used)),

@@ -32,10 +32,9 @@ __all__ = ["FilterSettings", "accel_noise", "censored_moments", "censored_update
 #: What the filter's compiled update and prediction read besides its state: each reading's
 #: variance ``r`` (nondimensional; the tensions, then any encoders), the gate ``gate1`` on a
 #: reading's normalized innovation squared, whether the state is ``spherical`` (else
-#: Cartesian), the fading table
-#: ``(rho, threshold, max_factor, ceiling...)`` (:func:`fade`), the ``mask`` of the states it estimates (the
-#: others are consider states), the process noise's acceleration PSD ``q_psd`` and the sensor
-#: watch's ``iso = (window, upper, lower)``
+#: Cartesian), the fading table ``(rho, threshold, max_factor, ceiling...)`` (:func:`fade`),
+#: the ``mask`` of the states it estimates (the others are consider states), the process
+#: noise's acceleration PSD ``q_psd`` and the sensor watch's ``iso = (window, upper, lower)``
 #: (:class:`tethercontrol.estimation.isolation.Isolation`).
 FilterSettings = namedtuple("FilterSettings", ["r", "gate1", "spherical", "fading", "mask",
                                                "q_psd", "iso"])
@@ -184,16 +183,16 @@ def fade(Pm, z, r, ez, vz, memory, fading, mask, use):
     most ``max_factor`` per sample, and no state's variance past its ceiling: a prior wider
     than what was known before the first reading says nothing more, and an inflation that
     runs on past it (a filter that has lost the state) only makes the covariance singular.
-    For taut readings that makes the predicted innovations match
-    the averaged ones; for readings that the prior holds slack, whose predictive variance grows
+    For taut readings that makes the predicted innovations match the averaged ones (where no
+    ceiling binds); for readings that the prior holds slack, whose predictive variance grows
     less than in proportion, it inflates by less. Averaging raw squared innovations instead
     would carry the large innovations of a wide start over into the samples after the filter
     has converged, whose variance is orders of magnitude smaller, and inflate there at every
     sample (the estimation guide's "Fading" shows what that did). It acts from the first sample
     on, where a prior far off (the case it is for) needs it most; the threshold is set so that
-    a consistent filter's average seldom crosses it by chance (the estimation guide gives the
-    rates). ``use`` marks the readings it looks at (False: a
-    cut tether's, which says nothing). Returns the largest factor applied to a state's
+    a consistent filter's average seldom crosses it by chance (the estimation guide's
+    "Fading"). ``use`` marks the readings it looks at (False: a cut tether's, which says nothing,
+    or a reading that is not there). Returns the largest factor applied to a state's
     variance (1: no inflation)."""
     n = z.size
     rho, threshold, max_factor = fading[0], fading[1], fading[2]
@@ -254,8 +253,8 @@ def censored_update(x, Pm, memory, z, theta, l0, model, act, filt, wait):
     innovations cannot tell a sensor's fault from the filter's error, and inflating would
     take a faulty reading's excess into the estimate, where the sensor watch could no longer
     find it once the missing sensor is back. (A sensor the watch has left out does not make it
-    wait: the watch also leaves out a sound sensor while the filter is far off, at a start.) ``filt`` is the
-    :data:`FilterSettings`: its ``mask`` marks the states the filter estimates; the others are
+    wait: the watch also leaves out a sound sensor while the filter is far off, at a start.)
+    ``filt`` is the :data:`FilterSettings`: its ``mask`` marks the states the filter estimates; the others are
     Schmidt's consider states (roll taken as known,
     :func:`tethercontrol.estimation.prior.estimated_mask`), which no reading moves or shrinks.
     A cut tether's reading (``act`` row :data:`~tethercontrol.model.records.CUT_MODE`) and a

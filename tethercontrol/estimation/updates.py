@@ -22,8 +22,8 @@ the prior the update uses and whether any reading was used. Every rule inflates 
 first where the design has ``[fading]`` (:func:`tethercontrol.estimation.core.fade`, on the
 readings' predictive moments: the censored ones, or ``h(x)`` and the diagonal of ``S``; on
 tension servos on the encoders' alone, as a servo's tension reading says nothing of the state
-and its variance, a force's, is not to be summed with a length's; not while a reading it
-is missing: :func:`tethercontrol.estimation.core.sensor_missing`), and
+and its variance, a force's, is not to be summed with a length's; not while a sensor gives
+no reading: :func:`tethercontrol.estimation.core.sensor_missing`), and
 leaves the consider states (roll taken as known) where the prior had them
 (:func:`keep_considered`).
 """

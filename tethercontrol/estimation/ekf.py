@@ -327,11 +327,7 @@ class Estimator:
         """NEES of the six position and velocity states against the truth (a covariance that
         passes :meth:`check_covariance` but is singular to working precision is
         :meth:`broken`)."""
-        e = self.error(y_true6)
-        try:
-            return float(e @ np.linalg.solve(self.kf.P[:6, :6], e))
-        except np.linalg.LinAlgError:
-            raise self.broken(theta) from None
+        return self._normalized_square(self.error(y_true6), self.kf.P[:6, :6], theta)
 
     def pitch_nees(self, y_true6, theta=None):
         """NEES of (alpha, alpha') alone (2 degrees of freedom; a block singular to working
@@ -345,6 +341,10 @@ class Estimator:
             q_t = self.to_spherical(y_true6)
             q_h = self.to_spherical(self.kf.x[:6])
             e = np.array([np.angle(np.exp(1j * (q_h[0] - q_t[0]))), q_h[3] - q_t[3]])
+        return self._normalized_square(e, C, theta)
+
+    def _normalized_square(self, e, C, theta):
+        """``e^T C^-1 e``; a ``C`` singular to working precision is :meth:`broken`."""
         try:
             return float(e @ np.linalg.solve(C, e))
         except np.linalg.LinAlgError:

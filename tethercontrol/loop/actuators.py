@@ -237,7 +237,7 @@ def ramp_into(t, t1, rate, u, a_max, buf):
     n = rate.size
     dt = t1 - t
     reach, cuts, u_a, slope, end = buf
-    nc = 1
+    nc = np.int64(1)  # (not the literal 1, for which numba would compile _insert_cut apart)
     cuts[0] = t
     for j in range(n):
         reach[j] = 0.0

@@ -66,10 +66,11 @@ def _update(state, fstate, k, sensors, filt, sig, model, est_model, act, z, zf, 
     t = st[T]
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
     l0 = y[6:6 + n].copy()
-    watch_readings(fstate, k, z, t, l0, False, est_model, act, filt, zf, zl)
+    # (np.bool_: a literal False would compile a second version of the watch, and of _record)
+    watch_readings(fstate, k, z, t, l0, np.bool_(False), est_model, act, filt, zf, zl)
     nis, ok = censored_sigma_update(fstate.x, fstate.P, zf, t, l0, est_model, act, filt.r,
                                     filt.mask, sig, pts)
-    used = False
+    used = np.bool_(False)
     for j in range(n):
         used = used or not np.isnan(zf[j])
     _record(fstate.trace[k], t, nis, used, 1.0, fstate.x, fstate.P, y)
@@ -105,7 +106,7 @@ def _propagate(pts, cuts, acts, st, i0, n_ev, out, fstate, z, l0, settings, est_
         y0[:6] = cartesian_state(pts[q, :6])
         t_out = out.t_eval[i0:i0 + n_ev] if q == 0 else out.t_eval[i0:i0]
         res = flow_pieces(y0, cuts, acts, t_out, st[H_EST], np.zeros(est_model.size),
-                          settings, est_model, VAR_NONE)
+                          settings, est_model, np.int64(VAR_NONE))  # (one version: see the EKF's)
         if res.status != STATUS_OK:
             return np.empty(0)
         st[NFEV_EST] += res.nfev

@@ -169,11 +169,14 @@ def test_the_ukf_carries_on_through_a_break():
 
 
 def test_a_tether_with_mass_breaks_and_keeps_its_beads():
-    # 4 beads a tether: tether 2 breaks where its largest segment strain crosses 1.6e-5, is cut
-    # at the orbiter, and its beads hang on from the subsatellite (no tension at the orbiter)
+    # 4 beads a tether: tether 2 breaks where its largest segment strain crosses 1.6e-5 (at 0.28
+    # orbit), is cut at the orbiter, and its beads hang on from the subsatellite (no tension at
+    # the orbiter). Damped (1 ms): undamped, the beads of the slack tether bounce on their
+    # segments from the start, and the run takes five times as long for the same break
     s = tc.load_case("paper-1km-two", ["tether.density_kg_m3=7850", "tether.beads=4",
+                                       "tether.damping_s=0.001",
                                        "tether.2.breaking_strain=1.6e-5", "tether.2.on_break=cut"])
-    r = tc.simulate(s, 0.5, points_per_orbit=200)
+    r = tc.simulate(s, 0.35, points_per_orbit=200)
     rec = _break(r)
     after = r.theta > rec["theta"]
     assert np.all(r.tension_n[after, 1] == 0.0) and np.all(np.isfinite(r.state))

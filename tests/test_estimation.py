@@ -291,35 +291,36 @@ def test_a_case_file_that_is_not_utf8_is_refused_as_such(tmp_path, capsys):
 
 
 def test_a_run_whose_estimate_diverges_is_counted_not_fatal():
-    # Open loop at 1 km with the EKF without fading (ekf-plain) from its shipped prior, seed 0:
-    # each of 4 runs loses its estimate within two orbits (it leaves the region the model
-    # integrates; between 0.21 and 1.38 orbits, measured, at angles that move with the round-off
-    # of the filter's arithmetic, so they are found here first). A Monte Carlo that ends
-    # between the first two failures has one failed run. `tethercontrol montecarlo
+    # Open loop at 1 km with the EKF without fading (ekf-plain) from its shipped prior, seed 2:
+    # each of a 2-run Monte Carlo's runs loses its estimate within an orbit (it leaves the region
+    # the model integrates; at 0.23 and 0.52 orbits, measured, at angles that move with the
+    # round-off of the filter's arithmetic, so they are found here first). A Monte Carlo that
+    # ends between the two failures has one failed run. `tethercontrol montecarlo
     # paper-1km-two` used to stop there. It is a result of the Monte Carlo: the run counts as
-    # diverged and is listed, the averages are over the others, the filter is not called
-    # consistent; where every run fails, that is the error.
+    # diverged and is listed, the averages are over the other, the filter is not called
+    # consistent; where every run fails, that is the error (the ekf with fading loses both runs
+    # of seed 2 too, within 0.6 orbit).
     from tethercontrol.errors import EstimateDiverged, SimulationError
 
-    alone = [run_one("paper-1km-two", (), None, "ekf-plain", 2.0, 0, i, 4) for i in range(4)]
+    alone = [run_one("paper-1km-two", (), None, "ekf-plain", 2.0, 2, i, 2) for i in range(2)]
     assert all("failed" in a for a in alone)
     theta = [a["failed_theta"] for a in alone]
-    first, second = np.argsort(theta)[:2]
+    first, second = np.argsort(theta)
     assert theta[second] - theta[first] > 0.05  # (room for the shorter run's end between them)
     orbits = 0.5 * (theta[first] + theta[second]) / (2 * np.pi)
-    summary, runs = run_montecarlo("paper-1km-two", None, "ekf-plain", runs=4, orbits=orbits,
-                                   seed=0, workers=1)
+    summary, runs = run_montecarlo("paper-1km-two", None, "ekf-plain", runs=2, orbits=orbits,
+                                   seed=2, workers=1)
     failed = summary["failed_runs"]
     assert [f["index"] for f in failed] == [first]
     # the same run fails at the same angle in the shorter Monte Carlo (a run is a pure function of
     # its arguments, and the length of the run does not change its samples)
     assert failed[0]["theta"] == theta[first]
     assert "estimate's propagation failed" in failed[0]["reason"]
-    assert summary["runs"] == 4 and summary["averaged_runs"] == 3
+    assert summary["runs"] == 2 and summary["averaged_runs"] == 1
     assert summary["diverged_runs"] >= 1
     assert not summary["nees"]["consistent"] and not summary["nis"]["consistent"]
-    with pytest.raises(SimulationError, match="every one of the 4 runs failed"):
-        run_montecarlo("paper-1km-two", None, "ekf", runs=4, orbits=2.0, seed=0, workers=1)
+    with pytest.raises(SimulationError, match="every one of the 2 runs failed"):
+        run_montecarlo("paper-1km-two", None, "ekf", runs=2, orbits=1.0, seed=2, workers=1)
     # the error crosses from a worker process intact
     import pickle
 

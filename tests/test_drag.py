@@ -126,7 +126,7 @@ def test_the_linear_model_in_air_is_the_slope_of_the_right_hand_side():
 def test_the_transition_matrix_in_air_is_the_flows_slope():
     # the filters' variational equations carry the drag's slope: Phi against central
     # differences of the flow over a tenth of an orbit
-    from tethercontrol.integrate import integrator
+    from tethercontrol.integrate import integrator, sampleflow
 
     s = tc.load_case("paper-100km-two", EXP + ["subsatellite.drag_area_m2=1.0"])
     prob = build_problem(s)
@@ -134,10 +134,14 @@ def test_the_transition_matrix_in_air_is_the_flows_slope():
     settings = integrator.Settings(1e-12, 1e-14, 10**7)
 
     def flow(x, var=False):
-        y = np.concatenate([x, prob.y0[6:]] + ([np.eye(6).ravel()] if var else []))
-        step = integrator.integrate_variational if var else integrator.integrate
-        return step(y, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), settings, prob.model,
-                    prob.act, integrator.no_watch()).y
+        if var:  # (as the filters integrate it)
+            y = np.concatenate([x, prob.y0[6:], np.eye(6).ravel()])
+            return sampleflow.flow_pieces(y, np.array([0.0, T]), prob.act[None].copy(),
+                                          np.array([T]), 0.0, np.zeros(2), settings, prob.model,
+                                          sampleflow.VAR_EQUATIONS).y
+        return integrator.integrate(np.concatenate([x, prob.y0[6:]]), 0.0, T, T, 0.0,
+                                    np.zeros(2), np.array([T]), settings, prob.model, prob.act,
+                                    integrator.no_watch()).y
 
     x0 = prob.y0[:6]
     Phi = flow(x0, var=True)[8:].reshape(6, 6)

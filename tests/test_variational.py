@@ -14,10 +14,16 @@ PROB = build_problem(tc.case("paper-1km-two"))
 
 
 def _flow(y0, T, var=False):
-    step = integrator.integrate_variational if var else integrator.integrate
-    return step(y0, 0.0, T, T, 0.0, np.zeros(2), np.array([T]),
-                integrator.Settings(1e-12, 1e-14, 10**7), PROB.model, PROB.act,
-                integrator.no_watch())
+    """The plant's flow over ``[0, T]``; with ``var`` the state's transition matrix along, as
+    the filters and the Floquet analysis integrate it (``flow_pieces`` with ``VAR_EQUATIONS``:
+    the variational equations through DOP853's stages and every transition)."""
+    settings = integrator.Settings(1e-12, 1e-14, 10**7)
+    if var:
+        return sampleflow.flow_pieces(y0, np.array([0.0, T]), PROB.act[None].copy(),
+                                      np.array([T]), 0.0, np.zeros(2), settings, PROB.model,
+                                      sampleflow.VAR_EQUATIONS)
+    return integrator.integrate(y0, 0.0, T, T, 0.0, np.zeros(2), np.array([T]), settings,
+                                PROB.model, PROB.act, integrator.no_watch())
 
 
 def _central(flow, x0, steps):

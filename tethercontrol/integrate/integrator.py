@@ -17,12 +17,12 @@ vibration.
 
 The entry points: :func:`integrate` for the plant (the massless or the beaded model, by the
 :class:`~tethercontrol.model.records.Model`), :func:`integrate_massless` and
-:func:`integrate_beads` where the caller knows which (each compiles one model only), and
-:func:`integrate_variational` for the massless model with its variational equations (the
-filter's transition matrix). Each allocates its scratch, state and outputs;
-:func:`integrate_into` is :func:`integrate` for a loop that calls it at every sample, in a
-:data:`Workspace` and into the caller's arrays (the compiled loops call it three times a sample
-for a reel that ramps, so that a sample allocates nothing).
+:func:`integrate_beads` where the caller knows which (each compiles one model only). Each
+allocates its scratch, state and outputs; :func:`integrate_into` is :func:`integrate` for a loop
+that calls it at every sample, in a :data:`Workspace` and into the caller's arrays (the compiled
+loops call it three times a sample for a reel that ramps, so that a sample allocates nothing),
+and :func:`integrate_variational_into` the same for the massless model with its variational
+equations (the filter's transition matrix).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
 __all__ = ["Integration", "Settings", "Workspace", "cut_pending", "cut_row", "event_lists",
            "integrate", "integrate_beads", "integrate_into", "integrate_massless",
-           "integrate_massless_into", "integrate_variational", "integrate_variational_into",
+           "integrate_massless_into", "integrate_variational_into",
            "no_watch", "pending_break", "workspace"]
 
 #: status codes of an :data:`Integration`
@@ -170,21 +170,13 @@ def integrate_massless(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model
 
 
 @kernel
-def integrate_variational(y0, t0, t1, t_pause, h_abs, side, t_eval, settings, model, act,
-                          peak):
-    """:func:`integrate` of the massless model with its variational equations: ``y0`` holds the
-    model's state and a transition matrix (36 entries, row-major,
-    :mod:`tethercontrol.model.variational`) that the returned ``y`` and outputs carry on,
-    integrated with the state through DOP853's stages and every located transition."""
-    return _allocating(variational.state_derivative_var, False, y0, t0, t1, t_pause, h_abs,
-                       side, t_eval, settings, model, act, peak)
-
-
-@kernel
 def integrate_variational_into(work, y, t0, t1, t_pause, h_abs, side, outputs, events, settings,
                                model, act, peak):
-    """:func:`integrate_into` of :func:`integrate_variational`'s state and transition matrix
-    (``work`` sized for both)."""
+    """:func:`integrate_into` of the massless model with its variational equations: ``y`` holds
+    the model's state and a transition matrix (36 entries, row-major,
+    :mod:`tethercontrol.model.variational`) that it carries on, integrated with the state through
+    DOP853's stages and every located transition (``work`` sized for both). The filters and the
+    Floquet analysis reach it through :func:`tethercontrol.integrate.sampleflow.flow_pieces`."""
     return _drive(variational.state_derivative_var, False, work, y, t0, t1, t_pause, h_abs, side,
                   outputs, events, settings, model, act, peak)
 

@@ -514,6 +514,7 @@ def make_result(system, prob, t_eval, Y, events, nfev, nsteps, wall, method, rto
     ``status`` is the integrator's code (``integrator.STATUS_*``; 0, the default, for a run that
     reached the end); the message starts with its description."""
     sc = prob.scaling
+    Y = np.ascontiguousarray(Y, dtype=float)  # (one compiled version of the kernels below)
     if Y.shape[0] != t_eval.size:
         raise SimulationError(
             f"internal error: {Y.shape[0]} output samples for {t_eval.size} requested times"

@@ -42,23 +42,34 @@ def _simulate(sets=(), **kw):
     from ..problem.casefile import load_case
     from .simulation import simulate
 
-    simulate(load_case(_CASE, list(sets)), _ORBITS, **kw)
+    return simulate(load_case(_CASE, list(sets)), _ORBITS, **kw)
 
 
 _MASS = ("tether.density_kg_m3=7850", "tether.beads=2")
 
 
+def _run_open():
+    _simulate()
+    _simulate(("orbit.eccentricity=0.01",)).columns()  # (an eccentric orbit's true anomalies)
+
+
+def _run_beads():
+    _simulate(_MASS)
+    _simulate(_MASS, controller="lqr-reel-rate")  # (the law bound to the beaded rest position)
+
+
 def _open_entries():
     from ..integrate import integrator
+    from ..model import orbit
 
-    return (integrator.integrate_massless,)
+    return (integrator.integrate_massless, orbit.true_anomalies)
 
 
 def _beads_entries():
     from ..integrate import integrator
     from ..model import plant
 
-    return (integrator.integrate_beads, plant.end_tensions)
+    return (integrator.integrate_beads, plant.end_tensions, plant.event_functions)
 
 
 def _linear_entries():
@@ -100,14 +111,14 @@ def _run_python():
 #: the compile steps, in the order :func:`compile_ahead` takes them (each reuses what the ones
 #: before it compiled)
 GROUPS = (
-    Group("open loop", _open_entries, lambda: _simulate()),
+    Group("open loop", _open_entries, _run_open),
     Group("closed loop", _linear_entries, _run_linear),
     Group("sampled loop in Python", _python_entries, _run_python),
     Group("closed loop with the EKF", _ekf_entries,
           lambda: _simulate(controller="lqr-reel-rate", estimator="ekf")),
     Group("closed loop with the UKF", _ukf_entries,
           lambda: _simulate(controller="lqr-reel-rate", estimator="ukf")),
-    Group("bead model (tethers with mass)", _beads_entries, lambda: _simulate(_MASS)),
+    Group("bead model (tethers with mass)", _beads_entries, _run_beads),
 )
 
 

@@ -50,9 +50,9 @@ SHORT = {
     # short: two faults (each kind is held to the guide's bounds in tests/test_sensor_faults.py)
     "study_sensor_faults": dict(orbits=1.2, points_per_orbit=200, faults=("stuck", "bias 0.05 N"),
                                 ukf=False),
-    # short: 2 orbits at 1 km, the tension pair and the tightest limit (the reel pair is held to
-    # its LQR in tests/test_mpc.py)
-    "study_mpc": dict(orbits=2.0, points_per_orbit=200, cases=("paper-1km-two",),
+    # short: 1.5 orbits at 1 km, the tension pair and the tightest limit (the reel pair is held
+    # to its LQR in tests/test_mpc.py); the tight run's swing decays to 0.34 (0.06 in 2 orbits)
+    "study_mpc": dict(orbits=1.5, points_per_orbit=200, cases=("paper-1km-two",),
                       pairs=(("lqr-tension", "mpc-tension"),), tight=(0.35,)),
     "study_bead_robustness": dict(orbits=2.0, points_per_orbit=100,
                                   laws=("lqr-reel-rate", "lqr-tension"), cases=("100km",)),

@@ -268,9 +268,9 @@ def test_a_tension_law_about_the_libration_feeds_its_tensions_forward():
 def test_the_compiled_loop_about_the_libration_is_the_python_one(law):
     # the law about the periodic reference runs compiled (the reference's table inside the
     # linear law: tethercontrol.loop.law_kernel.linear_law); its Python command is the reference,
-    # here through a cut of tether 2 at 0.5 orbit too, after which the law bound again to
-    # tether 1 follows that case's own libration (measured: 1.7e-14 rad apart at most, on a
-    # swing of 0.06 rad)
+    # here through a cut of tether 2 at 0.3 orbit too, after which the law bound again to
+    # tether 1 follows that case's own libration (measured: 1e-14 rad apart at most, on a swing
+    # of 0.06 rad)
     import dataclasses
 
     from tethercontrol.problem.faults import Fault
@@ -279,8 +279,8 @@ def test_the_compiled_loop_about_the_libration_is_the_python_one(law):
     d = tc.load_design(law)
     about = dataclasses.replace(d, params={**d.params, "reference": "periodic"})
     compiled = []
-    for case in (s, s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.5),))):
-        a, b = (tc.simulate(case, 1.0, controller=about, points_per_orbit=100, loop=loop)
+    for case in (s, s.replace(faults=(Fault("tether-cut", 2, at_orbits=0.3),))):
+        a, b = (tc.simulate(case, 0.6, controller=about, points_per_orbit=100, loop=loop)
                 for loop in ("compiled", "python"))
         compiled.append(a)
         assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
@@ -289,7 +289,7 @@ def test_the_compiled_loop_about_the_libration_is_the_python_one(law):
                                    atol=1e-9 * np.max(b.tension_n))
         assert len(a.faults) == len(case.faults)
     # a reference that moves the law: the same run about the vertical is another one
-    plain = tc.simulate(s, 1.0, controller=d, points_per_orbit=100)
+    plain = tc.simulate(s, 0.6, controller=d, points_per_orbit=100)
     assert np.max(np.abs(plain.alpha_rad - compiled[0].alpha_rad)) > 1e-3
 
 

@@ -24,6 +24,10 @@ from tethercontrol.errors import Interrupted
 from tethercontrol.results.outputs import OutputFolder
 from tethercontrol.runs import ahead
 
+# in one pytest-xdist worker (make test passes --dist loadgroup): the previous run's folder
+# is made once
+pytestmark = pytest.mark.xdist_group("interrupts")
+
 CLI = [sys.executable, "-m", "tethercontrol.app.cli"]
 #: a run that takes about a minute here: far longer than any interrupt may take to act
 LONG = ["simulate", "paper-1km-two", "--orbits", "20000", "--points-per-orbit", "1"]

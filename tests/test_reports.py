@@ -11,6 +11,10 @@ from tethercontrol.app.report import eigenvalue_figure, eigenvalue_sets
 from tethercontrol.design.files import load_design
 from tethercontrol.design.margins import design_report
 
+# in one pytest-xdist worker (make test passes --dist loadgroup): the module's report (a CLI
+# run) is made once
+pytestmark = pytest.mark.xdist_group("reports")
+
 
 class _Collect(HTMLParser):
     def __init__(self):

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import WORKERS
 from filterpy.common import Q_continuous_white_noise
 from scipy.special import log_ndtr as scipy_log_ndtr
 
@@ -330,7 +329,7 @@ def test_the_ekf_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
 
     runs = 8
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf", runs=runs, orbits=1.0,
-                          seed=0, workers=WORKERS)
+                          seed=0, workers=1)
     assert s["nis"]["fraction_of_times_inside"] >= 0.9, s["nis"]
     assert s["diverged_runs"] == 0 and not s["failed_runs"]
     late = np.array(s["time_theta"]) > np.pi
@@ -343,7 +342,7 @@ def test_the_ekf_is_consistent_in_a_short_seeded_monte_carlo_at_1km():
     ratio = np.median(s["final_swing_rad"]) / np.median(s["truth_fed_swing_rad"])
     assert abs(ratio - 1.0) < 0.2, ratio
     plain, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ekf-plain", runs=runs,
-                              orbits=1.0, seed=0, workers=WORKERS)
+                              orbits=1.0, seed=0, workers=1)
     plain_late = float(np.mean(np.array(plain["average_nees"])[late]))
     assert plain["diverged_runs"] >= 1 or plain_late > hi, plain_late
 

@@ -144,7 +144,7 @@ def test_estimate_fed_controller_still_damps_pitch(case):
 def test_monte_carlo_nees_consistent_at_100km():
     # Bar-Shalom et al. (2001), Sec. 5.4: N * average NEES ~ chi-square(N n)
     summary, runs = run_montecarlo("paper-100km-two", "lqr-reel-rate", "ekf", runs=4, orbits=0.25,
-                                   seed=11, workers=WORKERS)
+                                   seed=11, workers=1)
     lo, hi = summary["nees"]["bounds_95"]
     assert lo <= summary["nees"]["average"] <= hi
     assert summary["nees"]["fraction_of_times_inside"] >= 0.8
@@ -256,9 +256,15 @@ def test_damped_tethers_are_refused_and_older_files_still_load(tmp_path):
 
 def test_monte_carlo_reports_each_completed_run_on_a_pool():
     seen = []
-    run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02, workers=WORKERS,
-                   progress=seen.append)
+    pooled, runs = run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02,
+                                  workers=WORKERS, progress=seen.append)
     assert seen == [1 / 3, 2 / 3, 1.0]
+    # the runs are the same in this process (so the consistency tests run there, without a pool)
+    alone, runs_alone = run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02,
+                                       workers=1)
+    for a, b in zip(runs, runs_alone, strict=True):
+        assert np.array_equal(a["nees"], b["nees"]) and np.array_equal(a["nis"], b["nis"])
+    assert pooled["nees"]["average"] == alone["nees"]["average"]
 
 
 def test_monte_carlo_refuses_more_workers_than_cores_and_runs_that_do_not_fit(tmp_path, capsys):

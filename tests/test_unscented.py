@@ -10,7 +10,6 @@ import tomllib
 
 import numpy as np
 import pytest
-from conftest import WORKERS
 
 import tethercontrol as tc
 from tethercontrol.design.files import estimator_from_dict, load_estimator
@@ -206,7 +205,7 @@ def test_censored_ukf_in_a_short_seeded_monte_carlo_at_1km():
     from tethercontrol.runs.montecarlo import run_montecarlo
 
     s, _ = run_montecarlo("paper-1km-two", "lqr-reel-rate", "ukf", runs=4, orbits=0.5, seed=0,
-                          workers=WORKERS)
+                          workers=1)
     assert s["nis"]["consistent"], s["nis"]
     assert s["diverged_runs"] == 0 and not s["failed_runs"]
     theta = np.array(s["time_theta"])

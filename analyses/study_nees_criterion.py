@@ -46,7 +46,8 @@ PASS = 0.90  # the requirement: inside at >= 90 % of times
 def measured_runs(runs: int, orbits: float, seed: int = 0):
     """The NEES traces (runs x samples) and their times [orbits] of the Monte Carlo's first
     ``runs`` runs (of a Monte Carlo of ``runs`` runs; no run may diverge)."""
-    traces = [run_one(CASE, [], LAW, ESTIMATOR, orbits, seed, i, runs) for i in range(runs)]
+    traces = [run_one(CASE, [], LAW, ESTIMATOR, orbits, seed, i, runs, truth_fed=False)
+              for i in range(runs)]  # (the NEES only: no truth-fed twin of each run)
     failed = [t["index"] for t in traces if "failed" in t]
     if failed:
         raise RuntimeError(f"runs {failed} diverged: the persistence needs every run")

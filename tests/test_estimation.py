@@ -153,6 +153,13 @@ def test_monte_carlo_nees_consistent_at_100km():
     assert summary["diverged_runs"] == 0 and len(runs) == 4
 
 
+def test_a_run_without_its_truth_fed_twin_is_the_same_run():
+    a = run_one("paper-1km-two", (), "lqr-reel-rate", "ekf", 0.05, 0, 1, 3)
+    b = run_one("paper-1km-two", (), "lqr-reel-rate", "ekf", 0.05, 0, 1, 3, truth_fed=False)
+    assert a["truth_fed_swing_rad"] > 0.0 and b["truth_fed_swing_rad"] is None
+    assert np.array_equal(a["nees"], b["nees"]) and a["final_swing_rad"] == b["final_swing_rad"]
+
+
 def test_dask_gives_the_same_numbers_as_the_local_pool():
     distributed = pytest.importorskip("distributed")
     local, runs_local = run_montecarlo("paper-1km-two", None, "ekf", runs=2, orbits=0.05, seed=3,

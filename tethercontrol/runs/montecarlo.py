@@ -82,8 +82,10 @@ def _failed(index, exc, kind):
     return {"index": index, "failed": str(exc), "failed_theta": exc.theta, "failed_kind": kind}
 
 
-def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
-    """One Monte Carlo run (a pure function of its arguments); returns its traces and figures."""
+def run_one(case, overrides, controller, estimator, orbits, seed, index, runs, truth_fed=True):
+    """One Monte Carlo run (a pure function of its arguments); returns its traces and figures.
+    With a controller and ``truth_fed`` (the Monte Carlo's way) the law also runs from the same
+    start on the truth, for ``truth_fed_swing_rad``; without, that is None."""
     ss = np.random.SeedSequence(seed).spawn(runs)[index]
     rng = np.random.default_rng(ss)
     system = load_case(case, overrides)
@@ -100,7 +102,7 @@ def run_one(case, overrides, controller, estimator, orbits, seed, index, runs):
     tr = r.estimator_trace
     last = r.theta >= r.theta[-1] - min(2 * math.pi, r.theta[-1])
     truth_swing = None
-    if controller is not None:  # the same start, the law reading the truth: what it would do
+    if controller is not None and truth_fed:  # the same start, the law reading the truth
         try:
             rt = simulate(truth, orbits=orbits, controller=controller, points_per_orbit=200)
         except TetherBroke as exc:  # (the run has no comparison to stand beside)

@@ -185,13 +185,14 @@ def test_a_tether_cut_off_a_shared_drum_keeps_its_length_and_the_drum_goes_on(cu
 
 
 def test_a_light_torque_drive_gives_back_the_ideal_servo():
-    # lqr-tension at 1 km, massless, a quarter orbit: an overdamped drum (inertia M below
-    # c^2 / (4 k), c its viscous friction and k = EA / l the tether's stiffness) lets its
-    # tension follow the motor's pull at the rate k / c; with that rate 4x faster the run comes
-    # 2.8x closer to the ideal servo's (measured: 8.8e-3 and 3.1e-3 rad of a 0.041 rad swing,
-    # and 8.7e-4 at 32 Hz: the 4x of a lag 1 / rate as the drum's own lag falls away)
+    # lqr-tension at 1 km, massless, 0.15 orbit (the largest errors come in the first swing;
+    # a quarter orbit gives the same): an overdamped drum (inertia M below c^2 / (4 k), c its
+    # viscous friction and k = EA / l the tether's stiffness) lets its tension follow the
+    # motor's pull at the rate k / c; with that rate 4x faster the run comes 3.6x closer to the
+    # ideal servo's (measured: 3.1e-3 and 8.7e-4 rad of a 0.041 rad swing at 2 and 8 Hz: near
+    # the 4x of a lag 1 / rate)
     s = tc.case(ONE_KM)
-    ideal = tc.simulate(s, 0.25, controller="lqr-tension", points_per_orbit=400)
+    ideal = tc.simulate(s, 0.15, controller="lqr-tension", points_per_orbit=400)
     k = s.tethers[0].axial_stiffness_n / 1000.0  # [N/m]
     r = 0.1
     err = []
@@ -199,7 +200,7 @@ def test_a_light_torque_drive_gives_back_the_ideal_servo():
         c = k / (2 * np.pi * rate_hz)  # [N s/m] on the line
         w = on_winches(s, drive="torque", inertia_kg_m2=c * c / (8 * k) * r * r,
                   viscous_n_m_s=c * r * r, coulomb_n_m=0.0, torque_max_n_m=20.0)
-        run = tc.simulate(w, 0.25, controller="lqr-tension", points_per_orbit=400)
+        run = tc.simulate(w, 0.15, controller="lqr-tension", points_per_orbit=400)
         err.append(float(np.max(np.abs(run.alpha_rad - ideal.alpha_rad))))
     assert err[0] > 2.5 * err[1] > 0.0
     assert err[1] < 0.1 * np.max(np.abs(ideal.alpha_rad))

@@ -24,15 +24,16 @@ from tethercontrol.problem.winches import Winch
 
 
 def test_a_faster_tension_loop_gives_back_the_ideal_servo():
-    # lqr-tension at 1 km, massless, a quarter orbit: with both loops 4x faster at each step
+    # lqr-tension at 1 km, massless, 0.15 orbit (the largest errors come in the first swing;
+    # a quarter orbit gives the same): with both loops 4x faster at each step
     # (the tension loop at a quarter of the speed loop's bandwidth), the run approaches the
     # ideal servo's as the lag of a tension loop of bandwidth g does: error ~ 1 / g
-    ideal = tc.simulate(tc.case("paper-1km-two"), 0.25, controller="lqr-tension",
+    ideal = tc.simulate(tc.case("paper-1km-two"), 0.15, controller="lqr-tension",
                         points_per_orbit=400)
     err = []
     for bw in (2.0, 8.0, 32.0):
         r = tc.simulate(on_winches(bandwidth_hz=bw, tension_bandwidth_hz=bw / 4,
-                                    torque_max_n_m=20.0), 0.25,
+                                    torque_max_n_m=20.0), 0.15,
                         controller="lqr-tension", points_per_orbit=400)
         err.append(float(np.max(np.abs(r.alpha_rad - ideal.alpha_rad))))
     # (measured: 8.8e-3, 3.1e-3, 8.6e-4 rad of a 0.041 rad swing: ratios 2.8 and 3.6, going to

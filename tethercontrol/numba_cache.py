@@ -38,8 +38,8 @@ FIRST_COMPILE_S = {"open loop": 20, "closed loop": 75, "sampled loop in Python":
 
 #: the same, each path after those before it (in this order) are compiled: what ``tethercontrol
 #: compile`` (:mod:`tethercontrol.runs.ahead`) quotes
-AHEAD_S = {"open loop": 15, "closed loop": 40, "sampled loop in Python": 85,
-           "closed loop with the EKF": 35, "closed loop with the UKF": 25,
+AHEAD_S = {"open loop": 20, "closed loop": 35, "sampled loop in Python": 70,
+           "closed loop with the EKF": 25, "closed loop with the UKF": 30,
            "bead model (tethers with mass)": 1}
 
 _ANNOUNCED: set = set()

@@ -33,7 +33,7 @@ __all__ = ["FIRST_COMPILE_S", "AHEAD_S", "is_cached", "announce", "announcing", 
 #: rough time [s] numba takes to compile each run path from a cold cache, on one core of a
 #: 2020s laptop or CI machine (compiling is single-threaded): what :func:`announce` quotes
 FIRST_COMPILE_S = {"open loop": 20, "closed loop": 75, "sampled loop in Python": 110,
-                   "closed loop with the EKF": 170, "closed loop with the UKF": 160,
+                   "closed loop with the EKF": 125, "closed loop with the UKF": 115,
                    "bead model (tethers with mass)": 20}
 
 #: the same, each path after those before it (in this order) are compiled: what ``tethercontrol

@@ -168,15 +168,19 @@ def test_the_ukf_carries_on_through_a_break():
     np.testing.assert_allclose(p.alpha_rad, r.alpha_rad, atol=1e-7)
 
 
-def test_a_tether_with_mass_breaks_and_keeps_its_beads():
-    # 4 beads a tether: tether 2 breaks where its largest segment strain crosses 1.6e-5 (at 0.28
-    # orbit), is cut at the orbiter, and its beads hang on from the subsatellite (no tension at
-    # the orbiter). Damped (1 ms): undamped, the beads of the slack tether bounce on their
-    # segments from the start, and the run takes five times as long for the same break
-    s = tc.load_case("paper-1km-two", ["tether.density_kg_m3=7850", "tether.beads=4",
-                                       "tether.damping_s=0.001",
+@pytest.mark.parametrize("beads", [["tether.beads=4", "tether.damping_s=0.001"],
+                                   ["tether.beads=2"]], ids=["4-damped", "2-undamped"])
+def test_a_tether_with_mass_breaks_and_keeps_its_beads(beads):
+    # tether 2 breaks where its largest segment strain crosses 1.6e-5 (at 0.28 orbit), is cut
+    # at the orbiter, and its beads hang on from the subsatellite (no tension at the orbiter).
+    # Undamped, the beads of the slack tether bounce on their segments from the start: with 4
+    # beads the run takes four times as long as damped for the same break, so the undamped
+    # case has 2
+    s = tc.load_case("paper-1km-two", ["tether.density_kg_m3=7850", *beads,
                                        "tether.2.breaking_strain=1.6e-5", "tether.2.on_break=cut"])
     r = tc.simulate(s, 0.35, points_per_orbit=200)
     rec = _break(r)
+    assert 0.27 < rec["theta"] / (2 * np.pi) < 0.29
     after = r.theta > rec["theta"]
+    assert after.sum() >= 10
     assert np.all(r.tension_n[after, 1] == 0.0) and np.all(np.isfinite(r.state))

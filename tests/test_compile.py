@@ -206,6 +206,10 @@ def test_after_compile_no_run_path_compiles_anything(capsys):
         assert r.controller["loop"] == "compiled"
         r = tc.simulate(tc.case("paper-retrieval-1km-two"), 0.003, controller="retrieval-lqr")
         assert r.controller["loop"] == "compiled"  # (the scheduled law: the linear law's loop)
+        # an eccentric orbit's outputs (its true anomalies), a law bound to tethers with mass
+        tc.simulate(tc.load_case("paper-100km-two", ["orbit.eccentricity=0.02"]), 0.002).columns()
+        tc.simulate(tc.load_case("paper-100km-two", ["tether.density_kg_m3=7850", "tether.beads=3"]),
+                    0.002, controller="lqr-tension")
     finally:
         event.unregister("numba:compile", listener)
     assert listener.names == [], f"compiled although tethercontrol compile ran: {listener.names}"

@@ -261,16 +261,22 @@ def test_damped_tethers_are_refused_and_older_files_still_load(tmp_path):
     assert d.gating["update"] == "linearized" and d.gating["iterations"] == 1
 
 
+@pytest.mark.skipif(WORKERS < 2, reason="a pool needs two cores")
 def test_monte_carlo_reports_each_completed_run_on_a_pool():
+    # a law on the estimate and its truth-fed twin, in the pool's workers
     seen = []
-    pooled, runs = run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02,
-                                  workers=WORKERS, progress=seen.append)
+    pooled, runs = run_montecarlo("paper-100km-two", "lqr-reel-rate", "ekf", runs=3,
+                                  orbits=0.02, workers=WORKERS, progress=seen.append)
     assert seen == [1 / 3, 2 / 3, 1.0]
+    assert pooled["executor"] != "this process"
     # the runs are the same in this process (so the consistency tests run there, without a pool)
-    alone, runs_alone = run_montecarlo("paper-100km-two", None, "ekf", runs=3, orbits=0.02,
-                                       workers=1)
+    alone, runs_alone = run_montecarlo("paper-100km-two", "lqr-reel-rate", "ekf", runs=3,
+                                       orbits=0.02, workers=1)
+    assert alone["executor"] == "this process"
     for a, b in zip(runs, runs_alone, strict=True):
         assert np.array_equal(a["nees"], b["nees"]) and np.array_equal(a["nis"], b["nis"])
+        assert a["final_swing_rad"] == b["final_swing_rad"]
+        assert a["truth_fed_swing_rad"] == b["truth_fed_swing_rad"] > 0.0
     assert pooled["nees"]["average"] == alone["nees"]["average"]
 
 

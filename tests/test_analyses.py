@@ -51,7 +51,8 @@ SHORT = {
     "study_sensor_faults": dict(orbits=1.2, points_per_orbit=200, faults=("stuck", "bias 0.05 N"),
                                 ukf=False),
     # short: 1.5 orbits at 1 km, the tension pair and the tightest limit (the reel pair is held
-    # to its LQR in tests/test_mpc.py); the tight run's swing decays to 0.34 (0.06 in 2 orbits)
+    # to its LQR in tests/test_mpc.py). Its "last orbit" [0.5, 1.5] overlaps the first by half:
+    # the tight run's swing ratio is 0.34 there (0.06 in 2 orbits), against the test's 0.5
     "study_mpc": dict(orbits=1.5, points_per_orbit=200, cases=("paper-1km-two",),
                       pairs=(("lqr-tension", "mpc-tension"),), tight=(0.35,)),
     "study_bead_robustness": dict(orbits=2.0, points_per_orbit=100,

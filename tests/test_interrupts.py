@@ -24,9 +24,9 @@ from tethercontrol.errors import Interrupted
 from tethercontrol.results.outputs import OutputFolder
 from tethercontrol.runs import ahead
 
-# in one pytest-xdist worker (make test passes --dist loadgroup): the previous run's folder
-# is made once
-pytestmark = pytest.mark.xdist_group("interrupts")
+#: the tests of a previous run's folder, in one pytest-xdist worker (make test passes --dist
+#: loadgroup), so that the folder is made once
+_PREVIOUS = pytest.mark.xdist_group("previous-run")
 
 CLI = [sys.executable, "-m", "tethercontrol.app.cli"]
 #: a run that takes about a minute here: far longer than any interrupt may take to act
@@ -85,6 +85,7 @@ def previous_run(tmp_path_factory):
     return out
 
 
+@_PREVIOUS
 @pytest.mark.parametrize("delay_s", [0.2, 1.0, 2.5, 5.0])
 def test_ctrl_c_during_a_run_exits_130_and_leaves_the_old_folder(previous_run, tmp_path, delay_s):
     # the moments: importing numpy/scipy/numba, loading the compiled core, running (before
@@ -118,6 +119,7 @@ def test_ctrl_c_in_the_integration_names_the_orbit_angle(tmp_path):
     assert not list((tmp_path / "x").glob(".tethercontrol-partial-*"))
 
 
+@_PREVIOUS
 def test_ctrl_c_while_writing_keeps_the_old_files(previous_run, tmp_path):
     # 10^6 rows of history take seconds to write: interrupt as soon as the staged CSV appears
     out = tmp_path / "run"
@@ -138,6 +140,7 @@ def test_ctrl_c_while_writing_keeps_the_old_files(previous_run, tmp_path):
     assert _snapshot(out) == before  # the old run, whole; no staging folder, no new file
 
 
+@_PREVIOUS
 def test_a_new_run_replaces_every_old_file(previous_run, tmp_path):
     out = tmp_path / "run"
     out.mkdir()

@@ -36,8 +36,8 @@ FIRST_COMPILE_S = {"open loop": 20, "closed loop": 75, "sampled loop in Python":
                    "closed loop with the EKF": 125, "closed loop with the UKF": 115,
                    "bead model (tethers with mass)": 20}
 
-#: the same, each path after those before it (in this order) are compiled: what ``tethercontrol
-#: compile`` (:mod:`tethercontrol.runs.ahead`) quotes
+#: the same, each path as ``tethercontrol compile`` (:mod:`tethercontrol.runs.ahead`) takes it on
+#: two cores, after the paths before it in its process: what that command quotes
 AHEAD_S = {"open loop": 20, "closed loop": 35, "sampled loop in Python": 70,
            "closed loop with the EKF": 25, "closed loop with the UKF": 30,
            "bead model (tethers with mass)": 1}

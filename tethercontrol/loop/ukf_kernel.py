@@ -66,11 +66,11 @@ def _update(state, fstate, k, sensors, filt, sig, model, est_model, act, z, zf, 
     t = st[T]
     _readings(t, y, sensors.noise[k], sensors, model, act, z)
     l0 = y[6:6 + n].copy()
-    # (np.bool_: a literal False would compile a second version of the watch, and of _record)
+    # (np.bool_: a literal False would compile a second version of the watch)
     watch_readings(fstate, k, z, t, l0, np.bool_(False), est_model, act, filt, zf, zl)
     nis, ok = censored_sigma_update(fstate.x, fstate.P, zf, t, l0, est_model, act, filt.r,
                                     filt.mask, sig, pts)
-    used = np.bool_(False)
+    used = np.bool_(False)  # (likewise of _record: a literal False reaches it through the loop)
     for j in range(n):
         used = used or not np.isnan(zf[j])
     _record(fstate.trace[k], t, nis, used, 1.0, fstate.x, fstate.P, y)

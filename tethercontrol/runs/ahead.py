@@ -35,7 +35,7 @@ class Group:
 
     name: str  # a key of tethercontrol.numba_cache.AHEAD_S
     entries: Callable[[], tuple]
-    run: Callable[[], None]
+    run: Callable[[], object]
 
 
 def _simulate(sets=(), **kw):
@@ -170,7 +170,7 @@ def compile_ahead(jobs: int | None = None, out=None) -> float:
         return 0.0
     chains = _chains(todo, jobs)
     expected = max(sum(AHEAD_S[n] for n in chain) for chain in chains)
-    about = f"{expected / 60:.0f} minutes" if expected >= 90 else f"{expected:.0f} s"
+    about = f"{expected / 60:.1f} minutes" if expected >= 90 else f"{expected:.0f} s"
     print(f"compile: {len(todo)} groups of kernels in {len(chains)} process"
           f"{'es' if len(chains) > 1 else ''}, about {about} (once after an install or an "
           "update)", file=out, flush=True)

@@ -63,8 +63,10 @@ from .stepper import bs23_step
 __all__ = ["MagnusGrid", "flow_pieces", "magnus_grid", "merge_points"]
 
 #: what :func:`flow_pieces` carries besides the state: nothing, the variational equations, or
-#: Magnus steps (with the variational equations where a tether changes branch)
-VAR_NONE, VAR_EQUATIONS, VAR_MAGNUS = 0, 1, 2
+#: Magnus steps (with the variational equations where a tether changes branch). numpy integers:
+#: a plain int constant reaches a compiled callee as a literal type, and numba would compile
+#: ``flow_pieces`` once per constant a loop passes besides the int64 version Python's callers use
+VAR_NONE, VAR_EQUATIONS, VAR_MAGNUS = np.int64(0), np.int64(1), np.int64(2)
 
 #: The Magnus steps over a sample (:func:`magnus_grid`): the steps' ends ``t_sub``, the points
 #: ``t_pts`` where ``J`` is needed (increasing), the rows of ``t_pts`` at each step's two Gauss

@@ -144,10 +144,8 @@ def _estimate_sample(pts, cuts, acts, st, i0, n_ev, out, fstate, z, settings, es
     """The filter's mean and transition matrix over the sample's pieces (``cuts``, ``acts``: the
     plant's, whose output rows start at ``i0``), with the estimate logged at its ``n_ev`` output
     points. Returns False if the mean could not be integrated."""
-    # (np.int64: a global constant alone would reach flow_pieces as a literal type, and numba
-    # compiles a version of it for each literal besides the one for Python's callers)
     res = flow_pieces(pts, cuts, acts, out.t_eval[i0:i0 + n_ev], st[H_EST],
-                      np.zeros(est_model.size), settings, est_model, np.int64(VAR_MAGNUS))
+                      np.zeros(est_model.size), settings, est_model, VAR_MAGNUS)
     # (the sides start afresh each sample: the update may have moved the mean across a boundary)
     if res.status != STATUS_OK:
         return False

@@ -106,7 +106,7 @@ def _propagate(pts, cuts, acts, st, i0, n_ev, out, fstate, z, l0, settings, est_
         y0[:6] = cartesian_state(pts[q, :6])
         t_out = out.t_eval[i0:i0 + n_ev] if q == 0 else out.t_eval[i0:i0]
         res = flow_pieces(y0, cuts, acts, t_out, st[H_EST], np.zeros(est_model.size),
-                          settings, est_model, np.int64(VAR_NONE))  # (one version: see the EKF's)
+                          settings, est_model, VAR_NONE)
         if res.status != STATUS_OK:
             return np.empty(0)
         st[NFEV_EST] += res.nfev

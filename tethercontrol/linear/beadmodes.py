@@ -275,8 +275,8 @@ def string_limit(mass_ratio: float, n_modes: int = 3, plane: str = "in") -> np.n
         def f(s, z):  # z = (u, T u')
             T = 3.0 * (1.0 + mu * (1.0 - s * s) / 2.0)
             return [z[1] / T, -mu * (w2 - c) * z[0]]
-        # (DOP853: at this tolerance a quarter of RK45's evaluations and time; the roots
-        # agree to 1e-12 relative)
+        # (DOP853: an eighth-order method needs far fewer evaluations than RK45 at this
+        # tight tolerance, for the same roots)
         sol = solve_ivp(f, (0.0, 1.0), [0.0, 1.0], method="DOP853", rtol=1e-11, atol=1e-13)
         u1, tu1 = sol.y[0, -1], sol.y[1, -1]
         return tu1 - (w2 - c) * u1

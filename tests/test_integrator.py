@@ -201,8 +201,8 @@ def test_the_short_step_is_scipys_rk23():
         ref.step()
         assert ref.t == t0 + h  # (one step of h, accepted)
         K, y = np.empty((4, y0.size)), np.empty(y0.size)
-        err = stepper.bs23_step(massless.state_derivative, t0, y0, h, K, y, rtol, atol,
-                                prob.model, act)
+        err = stepper.bs23_step(massless.state_derivative, t0, y0, h, K, y, np.empty(y0.size),
+                                rtol, atol, prob.model, act)
         np.testing.assert_allclose(y, ref.y, rtol=1e-15, atol=1e-15)  # (states of order 1)
         np.testing.assert_allclose(K, ref.K, rtol=1e-13, atol=1e-13 * np.abs(ref.K).max())
         scale = atol + rtol * np.maximum(np.abs(y0), np.abs(ref.y))
@@ -214,8 +214,8 @@ def test_the_short_step_is_scipys_rk23():
             dense.bs23_eval(x, y0, h, K, out)
             np.testing.assert_allclose(out, interpolant(t0 + x * h), rtol=1e-15, atol=1e-15)
     # a step too long for the tolerances is refused by its norm
-    assert stepper.bs23_step(massless.state_derivative, 0.1, y0, 0.05, K, y, rtol, atol,
-                             prob.model, act) > 1.0
+    assert stepper.bs23_step(massless.state_derivative, 0.1, y0, 0.05, K, y, np.empty(y0.size),
+                             rtol, atol, prob.model, act) > 1.0
 
 
 @numba.njit

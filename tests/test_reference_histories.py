@@ -9,7 +9,10 @@ positional arguments) keep every floating-point operation and its order. The est
 were recorded again after one deliberate change of arithmetic (the censored update's moments,
 see the recording script); the rest are the recording from before the move. The sensor watch's
 arrays (``sensor_J_flagged``, ``trace:flags``) were added when the watch came, every other
-array of those runs checked to the bit against the recording before it.
+array of those runs checked to the bit against the recording before it. The runs of reel laws
+whose ramps end a short way into a sample were recorded again when the plant took those pieces
+in one Bogacki-Shampine step, each within 7e-12 (EKF-fed: 4e-10) of its earlier state history
+(the recording script gives the figures).
 """
 
 from __future__ import annotations

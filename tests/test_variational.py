@@ -235,8 +235,8 @@ def test_the_flow_through_pieces_is_the_integrators_piece_by_piece():
     t_eval = np.array([1e-7, 0.004, 0.007, 0.01])
     got = _sample(PROB.y0, cuts, acts, t_eval, sampleflow.VAR_NONE)
     K, y, first = np.empty((4, PROB.y0.size)), np.empty(PROB.y0.size), np.empty(PROB.y0.size)
-    assert stepper.bs23_step(massless.state_derivative, 0.0, PROB.y0, 3e-7, K, y, 1e-9, 1e-12,
-                             PROB.model, acts[0]) < 1.0
+    assert stepper.bs23_step(massless.state_derivative, 0.0, PROB.y0, 3e-7, K, y,
+                             np.empty(y.size), 1e-9, 1e-12, PROB.model, acts[0]) < 1.0
     dense.bs23_eval(1e-7 / 3e-7, PROB.y0, 3e-7, K, first)
     h, side, rows, nfev, nsteps = 0.0, np.ones(2), [first[None]], 4, 1
     for q in (1, 2):
@@ -292,8 +292,8 @@ def test_a_short_piece_with_a_transition_is_left_to_dop853():
     cuts = np.array([a, ev + 2e-8, a + 0.01])
     acts = np.repeat(PROB.act[None], 2, axis=0)
     K, y = np.empty((4, y0.size)), np.empty(y0.size)
-    assert stepper.bs23_step(massless.state_derivative, a, y0, cuts[1] - a, K, y, 1e-9, 1e-12,
-                             PROB.model, acts[0]) < 1.0
+    assert stepper.bs23_step(massless.state_derivative, a, y0, cuts[1] - a, K, y,
+                             np.empty(y.size), 1e-9, 1e-12, PROB.model, acts[0]) < 1.0
     got = _sample(y0, cuts, acts, np.array([cuts[-1]]), sampleflow.VAR_NONE)
     y, h, side, nfev, nsteps = y0, 0.0, np.zeros(2), 0, 0
     for q in range(2):

@@ -14,8 +14,14 @@ on purpose and were recorded again: ``est-ukf-*`` when the UKF-fed loop was comp
 that run, the Python loop's, is kept to the bit as ``est-ekf-lqr-tension-python-loop-1km``).
 When the shipped ``ekf`` gained its fading (the earlier ``ekf-fading``, reworked) the
 ``est-ekf-fading-*`` run was dropped and ``est-ekf-plain-*`` (the EKF without fading) recorded;
-the ``ekf`` runs, in which the fading does not act, kept their recordings to the bit. Every
-other run is the recording from before the move.
+the ``ekf`` runs, in which the fading does not act, kept their recordings to the bit. When the
+plant took a reel ramp's short pieces in one Bogacki-Shampine step
+(:mod:`tethercontrol.integrate.shortpiece`), the runs whose ramps end a short way into a sample
+were recorded again (``law-lqr-reel-rate-1km``, ``law-lqr-reel-rate-four``,
+``law-retrieval-lqr``, ``law-deployment-lqr`` and the three EKF-fed ``lqr-reel-rate`` runs at
+1 km): against the earlier recording their states moved by at most 7e-12 and their tensions by
+2e-10 of their largest values; the EKF-fed ones, whose law acts on the estimate, by 4e-10 and
+3e-8. Every other run is the recording from before the move.
 
 Run: ``.venv/bin/python tests/data/record_reference.py [--only PREFIX]`` (about a minute once
 compiled); ``--only`` records the runs whose key starts with ``PREFIX`` again and keeps the

@@ -20,7 +20,8 @@ The entry points: :func:`integrate` for the plant (the massless or the beaded mo
 :func:`integrate_beads` where the caller knows which (each compiles one model only). Each
 allocates its scratch, state and outputs; :func:`integrate_into` is :func:`integrate` for a loop
 that calls it at every sample, in a :data:`Workspace` and into the caller's arrays (the compiled
-loops call it three times a sample for a reel that ramps, so that a sample allocates nothing),
+loops call it on every piece of a sample that :func:`tethercontrol.integrate.shortpiece.short_piece`
+does not take, so that a sample allocates nothing),
 and :func:`integrate_variational_into` the same for the massless model with its variational
 equations (the filter's transition matrix).
 """
@@ -42,10 +43,10 @@ from .dense import EXTRA_STAGES, dop853_coefficients, dop853_eval
 from .dop853 import N_STAGES_EXTENDED
 from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
-__all__ = ["Integration", "Settings", "Workspace", "cut_pending", "cut_row", "event_lists",
-           "integrate", "integrate_beads", "integrate_into", "integrate_massless",
-           "integrate_massless_into", "integrate_variational_into",
-           "no_watch", "pending_break", "workspace"]
+__all__ = ["Integration", "Settings", "Workspace", "breach", "cut_pending", "cut_row",
+           "event_lists", "integrate", "integrate_beads", "integrate_into", "integrate_massless",
+           "integrate_massless_into", "integrate_variational_into", "no_watch", "pending_break",
+           "stops", "watch_strain", "workspace"]
 
 #: status codes of an :data:`Integration`
 STATUS_OK = 0
@@ -301,13 +302,13 @@ def _drive(rhs, beaded, work, y, t0, t1, t_pause, h_abs, side, outputs, events, 
             break
         nsteps += 1
         _slack(beaded, t_new, ynew, g_new, model, act)
-        breach = _breach(t, y, t_new, ynew, peak, model, act)
-        if breach or _needs_dense(g_old, g_new, t_eval, i_eval, t_new):
+        near_break = breach(t, y, t_new, ynew, peak, model, act)
+        if near_break or _needs_dense(g_old, g_new, t_eval, i_eval, t_new):
             dop853_coefficients(rhs, t, y, f, ynew, K[N_STAGES], h, K, F, ytmp, model, act)
             nfev += EXTRA_STAGES
         j_event, t_event = _locate(t, y, h, t_new, F, ytmp, g_old, g_new, model, act)
         j_break = -1
-        if breach:  # a tether that is cut where it breaks: the crossing, if it comes first
+        if near_break:  # a tether that is cut where it breaks: the crossing, if it comes first
             j_break, t_break = _locate_break(t, y, h, t_event, F, ytmp, peak, model, act)
         if j_break >= 0:  # (the caller cuts it and goes on from here)
             i_eval = _fill(t_eval, i_eval, t_break, t_new, t, y, ynew, h, F, y_eval)
@@ -340,7 +341,7 @@ def _drive(rhs, beaded, work, y, t0, t1, t_pause, h_abs, side, outputs, events, 
             _copy(ynew, y)
             _copy(K[N_STAGES], f)
             _copy(g_new, g_old)
-        if _watch_strain(t, y, peak, model, act):
+        if watch_strain(t, y, peak, model, act):
             status = STATUS_BROKEN
             break
 
@@ -436,16 +437,14 @@ def _fill(t_eval, i_eval, t_stop, t_new, t, y, ynew, h, F, y_eval):
 
 
 @kernel
-def _watch_strain(t, y, peak, model, act):
+def watch_strain(t, y, peak, model, act):
     """Update the strain watch ``peak`` (see :func:`integrate`) at ``(t, y)``; True if a tether
     that stops the run reached its breaking strain (its first such angle is kept in row 1). A
     beaded tether's is its largest segment strain (a servo-held one's, the servo's segment left
     out)."""
     broken = False
     for j in range(peak.shape[1]):
-        if act[j, 3] != 0.0 and model[j]["beads"] == 0:  # a massless tether on a tension servo
-            continue
-        eps = max_strain(t, y, j, model, act)
+        eps = _watched_strain(t, y, j, model, act)
         if eps > peak[0, j]:
             peak[0, j] = eps
         if eps >= peak[2, j] and peak[3, j] == ON_BREAK_STOP:
@@ -456,6 +455,24 @@ def _watch_strain(t, y, peak, model, act):
 
 
 @kernel
+def stops(t, y, peak, model, act):
+    """True if :func:`watch_strain` at ``(t, y)`` would stop the run (``peak`` unchanged)."""
+    for j in range(peak.shape[1]):
+        if peak[3, j] == ON_BREAK_STOP and _watched_strain(t, y, j, model, act) >= peak[2, j]:
+            return True
+    return False
+
+
+@kernel
+def _watched_strain(t, y, j, model, act):
+    """Tether ``j``'s strain as the watch sees it: ``-inf`` for a massless tether on a tension
+    servo, whose strain follows the servo."""
+    if act[j, 3] != 0.0 and model[j]["beads"] == 0:
+        return -math.inf
+    return max_strain(t, y, j, model, act)
+
+
+@kernel
 def _watched_for_cut(j, peak, model, act):
     """True if tether ``j`` is cut where it breaks and its strain is watched: not yet broken,
     and not a massless tether on a tension servo (whose strain follows the servo) or one cut."""
@@ -463,10 +480,10 @@ def _watched_for_cut(j, peak, model, act):
 
 
 @kernel
-def _breach(t, y, t_new, ynew, peak, model, act):
+def breach(t, y, t_new, ynew, peak, model, act):
     """True if a tether that is cut where it breaks may cross its breaking strain in the step
     ``[t, t_new]``: at either end its strain is within :data:`BREAK_MARGIN` of it (the step is
-    then searched within, :func:`_locate_break`)."""
+    then searched for the crossing)."""
     for j in range(peak.shape[1]):
         if _watched_for_cut(j, peak, model, act):
             near = BREAK_MARGIN * peak[2, j]

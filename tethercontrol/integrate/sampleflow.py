@@ -28,10 +28,10 @@ The transition matrix (``var``):
   equations.
 
 The state alone (the Magnus path's first pass, the UKF's sigma points) takes a piece of at most
-:data:`SHORT_PIECE` of the sample, where a ramp ends, in one Bogacki-Shampine step
-(:func:`~tethercontrol.integrate.stepper.bs23_step`) when that step meets the tolerances and no
-tether changes branch in it, not in a twelve-stage DOP853 step. The plant keeps DOP853 on every
-piece.
+:data:`~tethercontrol.integrate.shortpiece.SHORT_PIECE` of the sample, where a ramp ends, in one
+Bogacki-Shampine step (:func:`tethercontrol.integrate.shortpiece.short_piece`, as the plant
+does) when that step meets the tolerances and no tether changes branch in it, not in a
+twelve-stage DOP853 step.
 """
 
 from __future__ import annotations
@@ -42,10 +42,7 @@ from collections import namedtuple
 import numpy as np
 
 from ..compiled import kernel
-from ..model import massless
-from ..model.massless import slack_functions
 from ..model.variational import N_VAR, flow_jacobian, magnus_commutator
-from .dense import bs23_eval
 from .integrator import (
     STATUS_OK,
     Integration,
@@ -57,8 +54,8 @@ from .integrator import (
     workspace,
 )
 from .matexp import expm
+from .shortpiece import is_short, short_piece
 from .smallmat import matmul, norm1
-from .stepper import bs23_step
 
 __all__ = ["MagnusGrid", "flow_pieces", "magnus_grid", "merge_points"]
 
@@ -79,9 +76,6 @@ _GAUSS = math.sqrt(3.0) / 6.0
 #: the elastic phase (``h sqrt(|J|_1)``, the stretch's frequency times the step) a Magnus step
 #: may span (the validation pages compare the steps with the variational equations)
 MAGNUS_PHASE = 0.36
-#: the longest piece, as a fraction of the sample, that :func:`_through` tries in one
-#: Bogacki-Shampine step (a reel's ramp ends a small fraction of a sample in)
-SHORT_PIECE = 0.1
 
 
 @kernel
@@ -172,7 +166,8 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     last piece's :data:`~tethercontrol.integrate.integrator.Integration` with the calls' events,
     output count, evaluations and steps summed (and those of the failed one, where one fails).
 
-    The state alone (``var`` False) takes a piece of at most :data:`SHORT_PIECE` of the whole
+    The state alone (``var`` False) takes a piece of at most
+    :data:`~tethercontrol.integrate.shortpiece.SHORT_PIECE` of the whole
     in one Bogacki-Shampine step, where that step meets the tolerances and no tether changes
     branch in it (its outputs from the step's cubic dense output); else, and always with
     ``var``, DOP853 takes it."""
@@ -181,23 +176,18 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     status, t = STATUS_OK, cuts[0]
     events = event_lists()
     work = workspace(y.size, side.size)
-    K = np.empty((4, y0.size))
     peak = no_watch()
     for q in range(cuts.size - 1):
         j = i
         while j < t_eval.size and t_eval[j] <= cuts[q + 1]:
             j += 1
         a, b = cuts[q], cuts[q + 1]
-        if not var and b - a <= SHORT_PIECE * (cuts[-1] - cuts[0]) \
-                and nsteps < settings.max_steps:
-            y_new = _short_piece(y, a, b, side, K, settings, model, acts[q])
+        if not var and is_short(a, b, cuts[-1] - cuts[0]) and nsteps < settings.max_steps:
             nfev += 4
-            if y_new.size:
-                for k in range(i, j):
-                    bs23_eval((t_eval[k] - a) / (b - a), y, b - a, K, y_eval[k])
+            if short_piece(work, y, a, b, side, t_eval[i:j], y_eval[i:j], settings, model,
+                           acts[q], peak):
                 i = j
                 nsteps += 1
-                y[:] = y_new
                 t = b
                 continue
         left = Settings(settings.rtol, settings.atol, max(settings.max_steps - nsteps, 1))
@@ -216,30 +206,6 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     ev_t, ev_j, ev_d = events
     return Integration(status, t, y, h_abs, y_eval, i, np.array(ev_t), np.array(ev_j),
                        np.array(ev_d), nfev, nsteps)
-
-
-@kernel
-def _short_piece(y, a, b, side, K, settings, model, act):
-    """The state at ``b`` by one Bogacki-Shampine step from ``(a, y)`` (its stages into ``K``),
-    with the tethers' sides (``side``, 0 where unknown, as the integrator's) set, if the step
-    meets the tolerances and no tether changes branch in it; else an empty state and ``side``
-    left alone."""
-    n_t = side.size
-    g0, g1 = np.empty(n_t), np.empty(n_t)
-    y_new = np.empty(y.size)
-    err = bs23_step(massless.state_derivative, a, y, b - a, K, y_new, settings.rtol, settings.atol, model,
-                    act)
-    if not err < 1.0:
-        return np.empty(0)
-    slack_functions(a, y, g0, model, act)
-    slack_functions(b, y_new, g1, model, act)
-    for k in range(n_t):
-        taut = side[k] > 0.0 if side[k] != 0.0 else g0[k] > 0.0
-        if (g1[k] > 0.0) != taut:  # (a transition: DOP853 locates it)
-            return np.empty(0)
-    for k in range(n_t):
-        side[k] = 1.0 if g1[k] > 0.0 else -1.0
-    return y_new
 
 
 @kernel

@@ -278,7 +278,8 @@ def _plant_sample(state, t, t_next, hold, out, loop, settings, model, act, cuts,
         cuts[n_pc + 1] = b
         acts[n_pc] = act
         n_pc += 1
-        integrate_piece(state, a, b, out, kind, settings, model, act, work, events, peak)
+        integrate_piece(state, a, b, t_next - t, out, kind, settings, model, act, work, events,
+                        peak)
         if state.st[STATUS] != STATUS_OK:
             return -1
         n_pc = _split_at_breaks(a, b, cuts, acts, n_pc, act, peak)

@@ -13,9 +13,10 @@ with the same parts in Python:
 3. the actuator (:mod:`tethercontrol.loop.actuators`): a tension servo limited to
    ``[0, limit]`` with a first-order lag (or that command to winches' tension loops), or a
    reel limited to ``+-limit`` reached at the acceleration limit, the sample split where a ramp ends;
-4. the plant, integrated over each piece with :func:`tethercontrol.integrate.integrator.integrate`,
-   and the outputs (states, tensions, strains, commanded and delivered actuator values) at the
-   output points inside it.
+4. the plant, integrated over each piece (a ramp's short piece in one Bogacki-Shampine step,
+   :func:`tethercontrol.integrate.shortpiece.short_piece`, the others with
+   :func:`tethercontrol.integrate.integrator.integrate_into`), and the outputs (states,
+   tensions, strains, commanded and delivered actuator values) at the output points inside it.
 
 The loop's records are those of :mod:`tethercontrol.loop.records`. The tests compare this loop
 with the Python one.
@@ -40,6 +41,8 @@ from ..integrate.integrator import (
     pending_break,
     workspace,
 )
+from ..integrate.shortpiece import is_short, short_piece
+from ..model.beads import has_beads
 from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
@@ -90,17 +93,29 @@ def law_failed(st, code, s):
 
 
 @kernel
-def integrate_piece(state, a, b, out, kind, settings, model, act, work, events, peak):
-    """Integrate ``[a, b]`` with the actuator table as set, in the scratch ``work``
-    (:func:`~tethercontrol.integrate.integrator.workspace`), fill the outputs inside it and add
-    its located events to ``events`` (three lists). A tether cut where it breaks is cut there
-    (:func:`~tethercontrol.integrate.integrator.cut_row`) and the piece goes on without it."""
+def integrate_piece(state, a, b, span, out, kind, settings, model, act, work, events, peak):
+    """Integrate ``[a, b]``, a piece of a sample ``span`` long, with the actuator table as set,
+    in the scratch ``work`` (:func:`~tethercontrol.integrate.integrator.workspace`), fill the
+    outputs inside it and add its located events to ``events`` (three lists). A piece of at most
+    :data:`~tethercontrol.integrate.shortpiece.SHORT_PIECE` of the sample (before a ramp's end)
+    is first tried in one Bogacki-Shampine step
+    (:func:`~tethercontrol.integrate.shortpiece.short_piece`). A tether cut where it breaks is
+    cut there (:func:`~tethercontrol.integrate.integrator.cut_row`) and the piece goes on
+    without it."""
     st = state.st
+    if is_short(a, b, span) and not has_beads(model) and st[NSTEPS] < settings.max_steps:
+        i0 = int(st[I_EVAL])
+        i1 = _outputs_to(out.t_eval, i0, b)
+        st[NFEV] += 4
+        if short_piece(work, state.y, a, b, state.side, out.t_eval[i0:i1], out.Y[i0:i1],
+                       settings, model, act, peak):
+            st[NSTEPS] += 1
+            _record(i0, i1 - i0, out, kind, state.cmd, state.mode[0], model, act)
+            st[I_EVAL] = i1
+            return
     while True:
         i0 = int(st[I_EVAL])
-        i1 = i0
-        while i1 < out.t_eval.size and out.t_eval[i1] <= b:
-            i1 += 1
+        i1 = _outputs_to(out.t_eval, i0, b)
         left = Settings(settings.rtol, settings.atol, int(settings.max_steps - st[NSTEPS]))
         status, t, h_abs, n_eval, nfev, nsteps = integrate_into(
             work, state.y, a, b, b, st[H], state.side, (out.t_eval[i0:i1], out.Y[i0:i1]),
@@ -118,6 +133,15 @@ def integrate_piece(state, a, b, out, kind, settings, model, act, work, events, 
             return
         cut_row(act, state.side, model, pending_break(peak, t))
         a = t
+
+
+@kernel
+def _outputs_to(t_eval, i0, b):
+    """The end of the output points from ``i0`` on that lie at or before ``b``."""
+    i1 = i0
+    while i1 < t_eval.size and t_eval[i1] <= b:
+        i1 += 1
+    return i1
 
 
 @kernel
@@ -149,8 +173,8 @@ def _reel_hold(state, t, t1, u, out, loop, settings, model, act, ramp, work, eve
     for q in range(nc - 1):
         a, b = cs[q], cs[q + 1]
         set_reel(act, q, a, b, cs, ramp.u_a, ramp.slope, state.travel)
-        integrate_piece(state, a, b, out, np.int64(KIND_REEL), settings, model, act, work,
-                        events, peak)
+        integrate_piece(state, a, b, t1 - t, out, np.int64(KIND_REEL), settings, model, act,
+                        work, events, peak)
         if state.st[STATUS] != STATUS_OK:
             return
     state.rate[:] = ramp.end
@@ -181,8 +205,8 @@ def _servo_hold(state, t, t1, u, out, loop, settings, model, act, work, events, 
     """Hold a tension command over ``[t, t1]`` (:func:`servo_targets`), integrating it (the
     servos', or the winches' tension loops')."""
     servo_targets(state, t, t1, u, loop, act)
-    integrate_piece(state, t, t1, out, np.int64(loop.kind), settings, model, act, work, events,
-                    peak)
+    integrate_piece(state, t, t1, t1 - t, out, np.int64(loop.kind), settings, model, act, work,
+                    events, peak)
 
 
 @kernel

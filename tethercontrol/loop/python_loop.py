@@ -14,8 +14,9 @@ import numpy as np
 
 from .. import interrupts
 from ..errors import ConfigurationError, EstimateDiverged, SimulationError
-from ..integrate import integrator, sampleflow
+from ..integrate import integrator, sampleflow, shortpiece
 from ..model import kinematics, plant
+from ..model.beads import has_beads
 from ..model.records import cut_tether
 from ..model.tension import servo_reel_lengths
 from ..model.transforms import spherical_state
@@ -103,6 +104,8 @@ class _PythonLoop:
         self.y = prob.y0.copy()
         self.h = self.h_est = 0.0
         self.side = np.zeros(prob.n_events)
+        self.beaded = bool(has_beads(prob.model))
+        self.work = integrator.workspace(self.y.size, self.side.size)  # (the short pieces')
         self.log = _Log()
         self.trace = {k: [] for k in TRACE}
         self.nfev = self.nsteps = self.i_done = self.samples = 0
@@ -166,7 +169,7 @@ class _PythonLoop:
         pieces = [(max(a, t), min(b, t_next), p) for p in self.plan for a, b in [p[:2]]
                   if min(b, t_next) > max(a, t)] or [(t, t_next, None)]
         l0 = self.y[6:6 + self.prob.n_tethers]
-        done = self._plant(pieces)
+        done = self._plant(pieces, t_next - t)
         ye_est = pts = end = None
         if est is not None:
             ye_est, pts, end = self._propagate(done, l0)
@@ -179,14 +182,20 @@ class _PythonLoop:
         if est is not None:
             est.predict_from(pts, end, t_next - t)
 
-    def _plant(self, pieces):
-        """The plant through the sample's pieces; their ends, actuator tables and outputs."""
+    def _plant(self, pieces, span):
+        """The plant through the pieces of a sample ``span`` long; their ends, actuator tables
+        and outputs."""
         prob, act = self.prob, self.act
         done = []
         for a, b, piece in pieces:
             if piece is not None:
                 self.actuator.apply(piece, a, b, act)
             j_end = int(np.searchsorted(self.t_eval, b, side="right"))
+            y_eval = self._short(a, b, span, j_end)
+            if y_eval is not None:
+                done.append((a, b, act.copy(), self.t_eval[self.i_done:j_end], y_eval))
+                self.i_done = j_end
+                continue
             s = self.settings
             while True:
                 res = integrator.integrate(self.y, a, b, b, self.h, self.side,
@@ -213,6 +222,24 @@ class _PythonLoop:
                 cut_tether(act, self.side, prob.model, integrator.pending_break(self.peak, res.t))
                 a = res.t
         return done
+
+    def _short(self, a, b, span, j_end):
+        """A short piece before a ramp's end in one Bogacki-Shampine step, as the compiled loops
+        take it (:func:`~tethercontrol.integrate.shortpiece.short_piece`): the states at its
+        output points, or None where it was not taken."""
+        if not shortpiece.is_short(a, b, span) or self.beaded \
+                or self.nsteps >= self.settings.max_steps:
+            return None
+        t_eval = self.t_eval[self.i_done:j_end]
+        y_eval = np.empty((t_eval.size, self.y.size))
+        y = self.y.copy()  # (the sample's start state stays as the caller holds it)
+        self.nfev += 4
+        if not shortpiece.short_piece(self.work, y, a, b, self.side, t_eval, y_eval,
+                                      self.settings, self.prob.model, self.act, self.peak):
+            return None
+        self.y = y
+        self.nsteps += 1
+        return y_eval
 
     def _readings_and_update(self, t):
         """Readings at ``theta = t`` and the filter's update; appends to the trace, returns the

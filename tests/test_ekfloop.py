@@ -26,12 +26,12 @@ def _pair(case, orbits, estimator=EKF, seed=0, controller="lqr-reel-rate"):
     return runs
 
 
-def _assert_same(py, co, rtol=1e-7, scale=1e-9, extra_rtol=None, alpha_atol=1e-10):
+def _assert_same(py, co, rtol=1e-7, scale=1e-9, rate_rtol=None, alpha_atol=1e-10):
     # the same arithmetic in another order (numba's against numpy's), step for step: agreement to
     # round-off, grown by the loop's feedback over a few hundred samples (a logic difference, a
     # reading or a piece out of place, shows at O(1)); ``scale``: the absolute tolerance as a
-    # fraction of the signal's largest value; ``extra_rtol``: the estimates', readings' and
-    # commands' (``rtol`` where not given); ``alpha_atol``: the true pitch's, in rad
+    # fraction of the signal's largest value; ``rate_rtol``: the reels' commanded and delivered
+    # rates' (``rtol`` where not given); ``alpha_atol``: the true pitch's, in rad
     # The NIS and NEES square errors that are differences of nearly equal numbers (the estimate's
     # length is right to a few 1e-9 of itself): there round-off shows at 1e-7 relative (2.6e-7
     # measured at 100 km, where the standard deviations agree to 4e-11), so they get 10 rtol.
@@ -47,8 +47,8 @@ def _assert_same(py, co, rtol=1e-7, scale=1e-9, extra_rtol=None, alpha_atol=1e-1
     assert sorted(co.extra) == sorted(py.extra)
     for key in py.extra:  # (estimates, readings, commands and what the actuators delivered)
         a, b = py.extra[key], co.extra[key]
-        np.testing.assert_allclose(b, a, rtol=rtol if extra_rtol is None else extra_rtol,
-                                   atol=scale * np.max(np.abs(a)), err_msg=key)
+        r_key = rate_rtol if rate_rtol is not None and key.startswith("reel_rate") else rtol
+        np.testing.assert_allclose(b, a, rtol=r_key, atol=scale * np.max(np.abs(a)), err_msg=key)
     np.testing.assert_allclose(co.alpha_rad, py.alpha_rad, rtol=0, atol=alpha_atol)
     assert len(co.events) == len(py.events)
     assert co.estimator["gated"] == py.estimator["gated"]

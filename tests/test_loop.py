@@ -23,11 +23,15 @@ def amplitudes(r):
 def test_compiled_loop_equals_the_python_loop(law):
     # the same sampled-data loop, once inside the compiled core and once with Python at every
     # sample: equal to the integrator tolerance (both integrate the same pieces with the same
-    # steps; only the order of floating-point operations in the law differs)
+    # steps; only the order of floating-point operations in the law differs). The step counts
+    # are equal too: both take the same pieces in one Bogacki-Shampine step (a ramp's short
+    # ones) and the rest in the same DOP853 steps, which the states' agreement alone could not
+    # tell from a different choice (one step or the other moves a state by about 1e-11)
     a = tc.simulate(S1, 0.5, controller=law)
     b = tc.simulate(S1, 0.5, controller=law, loop="python")
     assert a.controller["loop"] == "compiled" and b.controller["loop"] == "python"
     assert a.controller["samples"] == b.controller["samples"]
+    assert (a.nfev, a.nsteps) == (b.nfev, b.nsteps)
     np.testing.assert_allclose(a.alpha_rad, b.alpha_rad, rtol=0, atol=1e-9)
     # tensions are EA (39 kN per tether) times the strain: a state difference of 1e-12 (L_ref
     # units) is a few 1e-8 N

@@ -77,7 +77,7 @@ def test_a_ramp_piece_meets_the_tolerances_against_solve_ivp():
     scale = ATOL + RTOL * np.abs(want_end)
     assert np.all(np.abs(y - want_end) <= scale)
     assert np.all(np.abs(y_eval - want_pts) <= scale)
-    assert np.array_equal(y_eval[-1], y)  # (the dense output ends at the step's end)
+    assert np.array_equal(y_eval[-1], y)  # (the output at the step's end is its end state)
     assert np.all(side == 1.0)  # (both taut, recorded)
 
 
@@ -87,9 +87,11 @@ def test_a_piece_holding_a_slack_event_is_refused_and_left_alone():
                               PROB.model, PROB.act, integrator.no_watch()).ev_theta[0]
     y0, side = _start(ev - 2e-8)
     y, side0 = y0.copy(), side.copy()
-    ok, _ = _try(y, ev - 2e-8, ev + 2e-8, side, PROB.act, integrator.no_watch())
+    ok, y_eval = _try(y, ev - 2e-8, ev + 2e-8, side, PROB.act, integrator.no_watch(),
+                      np.array([ev]))
     assert not ok
     assert np.array_equal(y, y0) and np.array_equal(side, side0)
+    assert np.all(y_eval == 0.0)  # (the output point inside is left to DOP853)
 
 
 def _watch(limit, mode):
@@ -103,22 +105,24 @@ def test_the_strain_watch_is_updated_or_hands_the_piece_to_dop853():
     y0, side = _start(a)
     act = _ramp_act(a)
     eps = max(max_strain(a, y0, j, PROB.model, act) for j in range(2))
-    # far from breaking: taken, the watch holds the strain at the piece's end
-    peak = _watch(10 * eps, integrator.ON_BREAK_STOP)
-    y = y0.copy()
-    assert _try(y, a, b, side.copy(), act, peak)[0]
-    np.testing.assert_array_equal(peak[0], [max_strain(b, y, j, PROB.model, act)
-                                            for j in range(2)])
-    assert np.all(np.isnan(peak[1]))
+    # far from breaking, whether a break stops the run or cuts the tether: taken, the watch
+    # holds the strain at the piece's end
+    for mode in (integrator.ON_BREAK_STOP, integrator.ON_BREAK_CUT):
+        peak = _watch(10 * eps, mode)
+        y = y0.copy()
+        assert _try(y, a, b, side.copy(), act, peak)[0]
+        np.testing.assert_array_equal(peak[0], [max_strain(b, y, j, PROB.model, act)
+                                                for j in range(2)])
+        assert np.all(np.isnan(peak[1])) and np.all(peak[3] == mode)
     # within BREAK_MARGIN of a tether's breaking strain where it is cut: DOP853 locates it
     for limit, mode in ((1.05 * eps, integrator.ON_BREAK_CUT),  # (the breach search)
                         (0.5 * eps, integrator.ON_BREAK_STOP)):  # (a break that stops the run)
         peak = _watch(limit, mode)
-        before = peak.copy()
-        y = y0.copy()
-        assert not _try(y, a, b, side.copy(), act, peak)[0]
+        before, y, sides = peak.copy(), y0.copy(), side.copy()
+        ok, y_eval = _try(y, a, b, sides, act, peak, np.array([b]))
+        assert not ok
         np.testing.assert_array_equal(peak, before)
-        assert np.array_equal(y, y0)
+        assert np.array_equal(y, y0) and np.array_equal(sides, side) and np.all(y_eval == 0.0)
 
 
 def test_the_reel_loop_takes_its_ramp_pieces_in_short_steps():
@@ -127,4 +131,3 @@ def test_the_reel_loop_takes_its_ramp_pieces_in_short_steps():
     # restarts); with the short steps, 4 + 4 and the hold's step, 22
     r = tc.simulate(tc.case("paper-1km-two"), 0.05, controller="lqr-reel-rate")
     assert r.nfev / r.controller["samples"] < 25
-    assert r.nsteps / r.controller["samples"] > 2.9  # (every piece a step of its own)

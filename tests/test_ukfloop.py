@@ -56,13 +56,14 @@ def test_sigma_points_and_moments_are_filterpys(alpha, beta, kappa):
 # near zero (0.02, against 12 at the start) agrees to 1.6e-7 absolute, 1.3e-8 of the largest
 # value; with roll estimated (four tethers) the NEES to 2.8e-5 relative, the pitch NEES near
 # zero to 3.7e-6 absolute (3e-7 of its largest) and a pitch error of 8e-7 rad to 6e-10 rad.
-# There the estimates' difference, a few 1e-8 of roll's rate, reaches the commands through the
-# law's gains and the true pitch through them. How far a round-off difference grows depends on
-# the run: over seeds 1 to 6 the reels' rates agree to 1e-7 .. 1.3e-5 of themselves and the
+# There the estimates' difference, a few 1e-8 of roll's rate, reaches the reels' rates through
+# the law's gains and the true pitch through them. How far a round-off difference grows depends
+# on the run: over seeds 1 to 6 the delivered rates agree to 1e-7 .. 1.3e-5 of themselves and the
 # pitch to 3e-14 .. 1.1e-10 rad, seed 3 (this test's) the largest of both (with DOP853 on the
-# ramps' short pieces: 7e-8 .. 3.9e-6 and 6e-14 .. 2.2e-11 rad, seed 3 again the largest).
-# So the commands get UKF_ROLL_RTOL and the pitch UKF_ROLL_PITCH (rad). A logic difference (a
-# reading, a point or a piece out of place) shows at O(1).
+# ramps' short pieces: 7e-8 .. 3.9e-6 and 6e-14 .. 2.2e-11 rad, seed 3 again the largest). So
+# the reels' rates get UKF_ROLL_RTOL (the commands, up to 20 m/s before the 1 m/s limit, pass
+# on the absolute part) and the pitch UKF_ROLL_PITCH (rad). A logic difference (a reading, a
+# point or a piece out of place) shows at O(1).
 UKF_RTOL, UKF_SCALE = 5e-6, 1e-6
 UKF_ROLL_RTOL, UKF_ROLL_PITCH = 3e-5, 3e-10
 
@@ -97,7 +98,7 @@ def test_compiled_ukf_loop_is_the_python_loop_with_roll_estimated():
             for loop in ("python", "compiled")]
     py, co = runs
     assert [r.controller["loop"] for r in runs] == ["python", "compiled"]
-    _assert_same(py, co, rtol=UKF_RTOL, scale=UKF_SCALE, extra_rtol=UKF_ROLL_RTOL,
+    _assert_same(py, co, rtol=UKF_RTOL, scale=UKF_SCALE, rate_rtol=UKF_ROLL_RTOL,
                  alpha_atol=UKF_ROLL_PITCH)
     np.testing.assert_allclose(co.extra["gamma_est_rad"], py.extra["gamma_est_rad"],
                                rtol=UKF_RTOL, atol=1e-9 * np.max(np.abs(py.extra["gamma_est_rad"])))

@@ -2,8 +2,8 @@
 
 Where a reel's rate ramp ends inside a sample (:func:`tethercontrol.loop.actuators.ramp_into`),
 the sample is integrated piece by piece, and the pieces before a ramp's end are a small
-fraction of the sample (a rate change of a few mm/s at the reel's acceleration limit takes a few
-milliseconds of a one-second sample). DOP853 would spend a twelve-stage step and a restart on
+fraction of the sample (at 1 km a rate change of a few mm/s at the reel's acceleration limit
+takes a few milliseconds of a one-second sample). DOP853 would spend a twelve-stage step and a restart on
 each. :func:`short_piece` takes such a piece, of at most :data:`SHORT_PIECE` of its sample, in
 one step of Bogacki and Shampine's 3(2) pair (:func:`~tethercontrol.integrate.stepper.bs23_step`,
 four right-hand-side calls), with the same error norm and tolerances as scipy's ``RK23``, and
@@ -12,10 +12,11 @@ nothing to locate in it. Otherwise the piece is left to the DOP853 integrator
 (:mod:`tethercontrol.integrate.integrator`), which locates transitions and breaks.
 
 The plant's loops (:mod:`tethercontrol.loop.linear_kernel`, the estimators' compiled loops and
-:mod:`tethercontrol.loop.python_loop`) and the filter's flow
-(:mod:`tethercontrol.integrate.sampleflow`) take the same step on the same pieces. A model with
-beads keeps DOP853 on every piece (its bead modes would make the three-stage step fail its
-tolerances).
+:mod:`tethercontrol.loop.python_loop`) decide alike on the same pieces, so that the compiled
+and the Python loop take the same steps. The filter's flow
+(:mod:`tethercontrol.integrate.sampleflow`) applies the same rule to the estimate, with no strain
+watch. A model with beads keeps DOP853 on every piece (its bead modes would make the
+three-stage step fail its tolerances).
 """
 
 from __future__ import annotations
@@ -48,9 +49,9 @@ def short_piece(work, y, a, b, side, t_eval, y_eval, settings, model, act, peak)
     where unknown, as the integrator's) and the strain watch ``peak`` sees no breach in it.
 
     Returns True with ``y`` the state at ``b``, ``side`` set there, ``y_eval`` the states at the
-    output points ``t_eval`` (inside ``(a, b]``, from the step's cubic dense output) and ``peak``
-    updated at ``b``; or False with all of them untouched (DOP853 then takes the piece). The
-    step calls the right-hand side four times.
+    output points ``t_eval`` (inside ``(a, b]``: from the step's cubic dense output, at ``b`` the
+    step's end) and ``peak`` updated at ``b``; or False with all of them untouched (DOP853 then
+    takes the piece). The step calls the right-hand side four times.
     """
     K, _, _, y_new, ytmp, g0, g1 = work
     h = b - a
@@ -71,6 +72,9 @@ def short_piece(work, y, a, b, side, t_eval, y_eval, settings, model, act, peak)
     for k in range(n_t):
         side[k] = 1.0 if g1[k] > 0.0 else -1.0
     for i in range(t_eval.size):
-        bs23_eval((t_eval[i] - a) / h, y, h, K, y_eval[i])
+        if t_eval[i] == b:  # (the step's end itself, not the cubic's round-off of it)
+            y_eval[i, :] = y_new
+        else:
+            bs23_eval((t_eval[i] - a) / h, y, h, K, y_eval[i])
     y[:] = y_new
     return True

@@ -6,8 +6,8 @@ constant (one specialization per model, each with its right-hand side inlined in
 On it sit the Dormand-Prince 8(5,3) step of scipy's ``solve_ivp(method="DOP853")``, with the
 same error norm, step-size controller (safety 0.9, factors 0.2..10, exponent -1/8) and
 initial-step heuristic (Hairer, Norsett & Wanner, *Solving ODEs I*, Sec. II.4), and the
-Bogacki-Shampine 3(2) step of scipy's ``RK23``, which the filter takes over pieces of a sample
-far shorter than a DOP853 step.
+Bogacki-Shampine 3(2) step of scipy's ``RK23``, which the plant and the filter take over pieces
+of a sample far shorter than a DOP853 step (:mod:`tethercontrol.integrate.shortpiece`).
 
 Every ``rhs`` has the signature ``rhs(theta, y, out, model, act)``
 (:mod:`tethercontrol.model.plant`).

@@ -92,9 +92,10 @@ def _ukf_entries():
 
 def _python_entries():
     from ..estimation import core
-    from ..integrate import integrator, sampleflow
+    from ..integrate import integrator, sampleflow, shortpiece
 
-    return (integrator.integrate, sampleflow.flow_pieces, core.censored_update)
+    return (integrator.integrate, sampleflow.flow_pieces, shortpiece.short_piece,
+            core.censored_update)
 
 
 def _run_linear():

@@ -44,6 +44,7 @@ bench: $(STAMP) $(CACHE)
 	$(BIN)/python benchmarks/bench_simulate.py
 	$(BIN)/python benchmarks/bench_closed_loop.py
 	$(BIN)/python benchmarks/bench_estimator.py
+	$(BIN)/python benchmarks/bench_filter_flow.py
 	$(BIN)/python benchmarks/bench_beads.py
 	$(BIN)/python benchmarks/bench_mpc.py
 	$(BIN)/python benchmarks/bench_compile.py
@@ -63,7 +64,8 @@ clean:
 	$(MAKE) clean-cache
 
 # numba's cache keys a compiled function on its own file only: after editing a core module,
-# the functions of other modules that inline it must be compiled again. demo, test and bench
-# do this by themselves when a module changed since they last did ($(CACHE))
+# the functions of other modules that inline it (the benchmarks' compiled wrappers too) must be
+# compiled again. demo, test and bench do this by themselves when a module changed since they
+# last did ($(CACHE))
 clean-cache:
-	find tethercontrol -name '*.nbi' -delete -o -name '*.nbc' -delete
+	find tethercontrol benchmarks -name '*.nbi' -delete -o -name '*.nbc' -delete

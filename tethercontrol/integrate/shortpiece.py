@@ -3,13 +3,14 @@
 Where a reel's rate ramp ends inside a sample (:func:`tethercontrol.loop.actuators.ramp_into`),
 the sample is integrated piece by piece, and the pieces before a ramp's end are a small
 fraction of the sample (at 1 km a rate change of a few mm/s at the reel's acceleration limit
-takes a few milliseconds of a one-second sample). DOP853 would spend a twelve-stage step and a restart on
-each. :func:`short_piece` takes such a piece, of at most :data:`SHORT_PIECE` of its sample, in
-one step of Bogacki and Shampine's 3(2) pair (:func:`~tethercontrol.integrate.stepper.bs23_step`,
-four right-hand-side calls), with the same error norm and tolerances as scipy's ``RK23``, and
-only where that step meets them, no tether changes branch in it and the strain watch has
-nothing to locate in it. Otherwise the piece is left to the DOP853 integrator
-(:mod:`tethercontrol.integrate.integrator`), which locates transitions and breaks.
+takes a few milliseconds of a one-second sample). DOP853 would spend a twelve-stage step and a
+restart on each. :func:`short_piece` takes such a piece, of at most :data:`SHORT_PIECE` of its
+sample, in one step of Bogacki and Shampine's 3(2) pair
+(:func:`~tethercontrol.integrate.stepper.bs23_step`, four right-hand-side calls), with the same
+error norm and tolerances as scipy's ``RK23``, and only where that step meets them, no tether
+changes branch in it and the strain watch has nothing to locate in it. Otherwise the piece is
+left to the DOP853 integrator (:mod:`tethercontrol.integrate.integrator`), which locates
+transitions and breaks.
 
 The plant's loops (:mod:`tethercontrol.loop.linear_kernel`, the estimators' compiled loops and
 :mod:`tethercontrol.loop.python_loop`) decide alike on the same pieces, so that the compiled

@@ -13,8 +13,8 @@ left to the DOP853 integrator (:mod:`tethercontrol.integrate.integrator`), which
 transitions and breaks.
 
 The plant's loops (:mod:`tethercontrol.loop.linear_kernel`, the estimators' compiled loops and
-:mod:`tethercontrol.loop.python_loop`) decide alike on the same pieces, so that the compiled
-and the Python loop take the same steps. The filter's flow
+:mod:`tethercontrol.loop.python_loop`) decide alike on the same pieces, so that a compiled
+loop and the Python one integrate a sample the same way. The filter's flow
 (:mod:`tethercontrol.integrate.sampleflow`) applies the same rule to the estimate, with no strain
 watch. A model with beads keeps DOP853 on every piece (its bead modes would make the
 three-stage step fail its tolerances).

@@ -20,10 +20,10 @@ The entry points: :func:`integrate` for the plant (the massless or the beaded mo
 :func:`integrate_beads` where the caller knows which (each compiles one model only). Each
 allocates its scratch, state and outputs; :func:`integrate_into` is :func:`integrate` for a loop
 that calls it at every sample, in a :data:`Workspace` and into the caller's arrays (the compiled
-loops call it on every piece of a sample that :func:`tethercontrol.integrate.shortpiece.short_piece`
-does not take, so that a sample allocates nothing),
-and :func:`integrate_variational_into` the same for the massless model with its variational
-equations (the filter's transition matrix).
+loops call it on every piece of a sample that
+:func:`tethercontrol.integrate.shortpiece.short_piece` does not take, so that a sample allocates
+nothing), and :func:`integrate_variational_into` the same for the massless model with its
+variational equations (the filter's transition matrix).
 """
 
 from __future__ import annotations

@@ -155,10 +155,10 @@ def initial_step(rhs, t0, y0, f0, t_bound, rtol, atol, model, act):
 @kernel
 def bs23_step(rhs, t, y, h, K, ynew, ytmp, rtol, atol, model, act):
     """One step of Bogacki & Shampine's 3(2) pair (scipy's ``RK23`` step) from ``(t, y)`` over
-    ``h`` into ``ynew`` (``ytmp``: scratch of the state's size), its stages into ``K`` (4 x n, for
-    :func:`tethercontrol.integrate.dense.bs23_eval`). Returns its error norm (``RK23``'s, with
-    ``solve_ivp``'s tolerances: the step meets them below 1; NaN where a stage is not finite);
-    it calls the right-hand side 4 times."""
+    ``h`` into ``ynew`` (``ytmp``: scratch of the state's size), its stages into the first four
+    rows of ``K`` (at least 4 x n; for :func:`tethercontrol.integrate.dense.bs23_eval`).
+    Returns its error norm (``RK23``'s, with ``solve_ivp``'s tolerances: the step meets them
+    below 1; NaN where a stage is not finite); it calls the right-hand side 4 times."""
     n = y.size
     rhs(t, y, K[0], model, act)
     rk_stages(rhs, t, y, h, K, ytmp, _BS_A, _BS_C, np.int64(1), np.int64(_bs.N_STAGES), model,

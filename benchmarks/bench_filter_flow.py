@@ -60,7 +60,7 @@ def _plant_calls(n, y0, cuts, acts, h, settings, model):
         h_abs = h
         for q in range(cuts.size - 1):
             a, b = cuts[q], cuts[q + 1]
-            if shortpiece.is_short(a, b, span) and shortpiece.short_piece(
+            if shortpiece.to_try(a, b, span, model, 0, 1) and shortpiece.short_piece(
                     work, y, a, b, side, t_eval, y_eval, settings, model, acts[q], peak):
                 continue
             h_abs = integrator.integrate_into(work, y, a, b, b, h_abs, side, (t_eval, y_eval),

@@ -45,8 +45,8 @@ from .stepper import N_STAGES, dop853_step, error_norm, initial_step, step_size
 
 __all__ = ["Integration", "Settings", "Workspace", "breach", "cut_pending", "cut_row",
            "event_lists", "integrate", "integrate_beads", "integrate_into", "integrate_massless",
-           "integrate_massless_into", "integrate_variational_into", "no_watch", "pending_break",
-           "stops", "watch_strain", "workspace"]
+           "integrate_massless_into", "integrate_variational_into", "no_watch", "outputs_to",
+           "pending_break", "stops", "watch_strain", "workspace"]
 
 #: status codes of an :data:`Integration`
 STATUS_OK = 0
@@ -348,6 +348,16 @@ def _drive(rhs, beaded, work, y, t0, t1, t_pause, h_abs, side, outputs, events, 
     for j in range(side.size):
         side[j] = 1.0 if g_old[j] > 0.0 else -1.0
     return status, t, h_abs, i_eval, nfev, nsteps
+
+
+@kernel
+def outputs_to(t_eval, i0, b):
+    """The end of the output points ``t_eval`` (increasing) from ``i0`` on that lie at or before
+    ``b``: the ones a piece ending at ``b`` fills."""
+    i1 = i0
+    while i1 < t_eval.size and t_eval[i1] <= b:
+        i1 += 1
+    return i1
 
 
 @kernel

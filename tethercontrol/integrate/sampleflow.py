@@ -51,10 +51,11 @@ from .integrator import (
     integrate_massless_into,
     integrate_variational_into,
     no_watch,
+    outputs_to,
     workspace,
 )
 from .matexp import expm
-from .shortpiece import is_short, short_piece
+from .shortpiece import short_piece, to_try
 from .smallmat import matmul, norm1
 
 __all__ = ["MagnusGrid", "flow_pieces", "magnus_grid", "merge_points"]
@@ -178,11 +179,9 @@ def _through(y0, cuts, acts, t_eval, h_abs, side, settings, model, var, y_eval):
     work = workspace(y.size, side.size)
     peak = no_watch()
     for q in range(cuts.size - 1):
-        j = i
-        while j < t_eval.size and t_eval[j] <= cuts[q + 1]:
-            j += 1
+        j = outputs_to(t_eval, i, cuts[q + 1])
         a, b = cuts[q], cuts[q + 1]
-        if not var and is_short(a, b, cuts[-1] - cuts[0]) and nsteps < settings.max_steps:
+        if not var and to_try(a, b, cuts[-1] - cuts[0], model, nsteps, settings.max_steps):
             nfev += 4
             if short_piece(work, y, a, b, side, t_eval[i:j], y_eval[i:j], settings, model,
                            acts[q], peak):

@@ -24,22 +24,25 @@ from __future__ import annotations
 
 from ..compiled import kernel
 from ..model import massless
+from ..model.beads import has_beads
 from ..model.massless import slack_functions
 from .dense import bs23_eval
 from .integrator import breach, stops, watch_strain
 from .stepper import bs23_step
 
-__all__ = ["SHORT_PIECE", "is_short", "short_piece"]
+__all__ = ["SHORT_PIECE", "short_piece", "to_try"]
 
 #: the longest piece, as a fraction of its sample, that :func:`short_piece` is tried on
 SHORT_PIECE = 0.1
 
 
 @kernel
-def is_short(a, b, span):
-    """Whether the piece ``[a, b]`` of a sample ``span`` long is short enough to try
-    :func:`short_piece` on (at most :data:`SHORT_PIECE` of the sample)."""
-    return b - a <= SHORT_PIECE * span
+def to_try(a, b, span, model, nsteps, max_steps):
+    """Whether :func:`short_piece` is tried on the piece ``[a, b]`` of a sample ``span`` long: at
+    most :data:`SHORT_PIECE` of the sample, a model without beads, and a step left of the
+    budget (``nsteps`` taken of ``max_steps``). Every caller decides by it, so that the compiled
+    and the Python loops take the same pieces alike."""
+    return b - a <= SHORT_PIECE * span and not has_beads(model) and nsteps < max_steps
 
 
 @kernel

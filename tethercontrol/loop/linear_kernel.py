@@ -38,11 +38,11 @@ from ..integrate.integrator import (
     cut_row,
     event_lists,
     integrate_into,
+    outputs_to,
     pending_break,
     workspace,
 )
-from ..integrate.shortpiece import is_short, short_piece
-from ..model.beads import has_beads
+from ..integrate.shortpiece import short_piece, to_try
 from ..model.plant import attachment_tension
 from ..model.records import LAM_START, LAM_TARGET, TAU, THETA_REF, U_REF, U_SLOPE
 from ..model.transforms import spherical_state
@@ -103,9 +103,9 @@ def integrate_piece(state, a, b, span, out, kind, settings, model, act, work, ev
     cut there (:func:`~tethercontrol.integrate.integrator.cut_row`) and the piece goes on
     without it."""
     st = state.st
-    if is_short(a, b, span) and not has_beads(model) and st[NSTEPS] < settings.max_steps:
+    if to_try(a, b, span, model, st[NSTEPS], settings.max_steps):
         i0 = int(st[I_EVAL])
-        i1 = _outputs_to(out.t_eval, i0, b)
+        i1 = outputs_to(out.t_eval, i0, b)
         st[NFEV] += 4
         if short_piece(work, state.y, a, b, state.side, out.t_eval[i0:i1], out.Y[i0:i1],
                        settings, model, act, peak):
@@ -115,7 +115,7 @@ def integrate_piece(state, a, b, span, out, kind, settings, model, act, work, ev
             return
     while True:
         i0 = int(st[I_EVAL])
-        i1 = _outputs_to(out.t_eval, i0, b)
+        i1 = outputs_to(out.t_eval, i0, b)
         left = Settings(settings.rtol, settings.atol, int(settings.max_steps - st[NSTEPS]))
         status, t, h_abs, n_eval, nfev, nsteps = integrate_into(
             work, state.y, a, b, b, st[H], state.side, (out.t_eval[i0:i1], out.Y[i0:i1]),
@@ -133,15 +133,6 @@ def integrate_piece(state, a, b, span, out, kind, settings, model, act, work, ev
             return
         cut_row(act, state.side, model, pending_break(peak, t))
         a = t
-
-
-@kernel
-def _outputs_to(t_eval, i0, b):
-    """The end of the output points from ``i0`` on that lie at or before ``b``."""
-    i1 = i0
-    while i1 < t_eval.size and t_eval[i1] <= b:
-        i1 += 1
-    return i1
 
 
 @kernel

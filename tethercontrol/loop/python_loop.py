@@ -16,7 +16,6 @@ from .. import interrupts
 from ..errors import ConfigurationError, EstimateDiverged, SimulationError
 from ..integrate import integrator, sampleflow, shortpiece
 from ..model import kinematics, plant
-from ..model.beads import has_beads
 from ..model.records import cut_tether
 from ..model.tension import servo_reel_lengths
 from ..model.transforms import spherical_state
@@ -104,7 +103,6 @@ class _PythonLoop:
         self.y = prob.y0.copy()
         self.h = self.h_est = 0.0
         self.side = np.zeros(prob.n_events)
-        self.beaded = bool(has_beads(prob.model))
         self.work = integrator.workspace(self.y.size, self.side.size)  # (the short pieces')
         self.log = _Log()
         self.trace = {k: [] for k in TRACE}
@@ -227,8 +225,8 @@ class _PythonLoop:
         """A short piece before a ramp's end in one Bogacki-Shampine step, as the compiled loops
         take it (:func:`~tethercontrol.integrate.shortpiece.short_piece`): the states at its
         output points, or None where it was not taken."""
-        if not shortpiece.is_short(a, b, span) or self.beaded \
-                or self.nsteps >= self.settings.max_steps:
+        if not shortpiece.to_try(a, b, span, self.prob.model, self.nsteps,
+                                 self.settings.max_steps):
             return None
         t_eval = self.t_eval[self.i_done:j_end]
         y_eval = np.empty((t_eval.size, self.y.size))
